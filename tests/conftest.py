@@ -1,0 +1,60 @@
+"""Shared test plumbing: DDS on loopback, one ROS domain per pytest worker, bounded spins."""
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+from typing import Callable, Iterator
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+CONFIG = REPO / 'config'
+FASTDDS_PROFILE = CONFIG / 'fastdds_localhost.xml'
+
+# Before any rclpy import: every participant in a test binds 127.0.0.1 only.
+os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(FASTDDS_PROFILE)
+os.environ['FASTDDS_DEFAULT_PROFILES_FILE'] = str(FASTDDS_PROFILE)
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+
+# pytest-xdist workers (gw0, gw1, ...) each get their own domain so parallel test
+# processes never see each other's topics. Domains 100+ keep clear of a developer's graph.
+_WORKER = os.environ.get('PYTEST_XDIST_WORKER', 'gw0')
+DOMAIN_ID = 100 + int(_WORKER[2:] or 0) * 10 if _WORKER.startswith('gw') else 100
+os.environ['ROS_DOMAIN_ID'] = str(DOMAIN_ID)
+
+
+def free_domain_id(offset: int) -> int:
+    """A domain id for a subprocess of this worker (offset 1-9), distinct across workers."""
+    if not 1 <= offset <= 9:
+        raise ValueError(f'offset must be in [1, 9], got {offset}')
+    return DOMAIN_ID + offset
+
+
+@pytest.fixture
+def ros_context() -> Iterator[object]:
+    """A private rclpy context on this worker's domain, shut down after the test."""
+    import rclpy
+    from rclpy.context import Context
+
+    context = Context()
+    rclpy.init(context=context, domain_id=DOMAIN_ID)
+    try:
+        yield context
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+def spin_until(executor: object, condition: Callable[[], bool], timeout_s: float = 10.0) -> bool:
+    """Spin `executor` until `condition()` is true or `timeout_s` of wall time passes."""
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        if time.monotonic() > deadline:
+            return False
+        executor.spin_once(timeout_sec=0.05)  # type: ignore[attr-defined]
+    return True
+
+
+@pytest.fixture
+def spin() -> Callable[..., bool]:
+    return spin_until
