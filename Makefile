@@ -53,7 +53,8 @@ $(VENV)/.installed: requirements.lock .ci/fix_ros_wheels.py .ci/check_machine.sh
 	touch $@
 
 install/.built: $(VENV)/.installed $(BUILD_INPUTS)
-	source $(VENV)/ros_env.sh && colcon --log-base log build --symlink-install \
+	# flock: several shells (or test sessions) may ask for a build at once.
+	source $(VENV)/ros_env.sh && flock install.lock colcon --log-base log build --symlink-install \
 	  --cmake-args -DPython3_EXECUTABLE=$(ROOT)/$(VENV_PY) -DBUILD_TESTING=OFF
 	touch $@
 

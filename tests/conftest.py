@@ -56,5 +56,18 @@ def spin_until(executor: object, condition: Callable[[], bool], timeout_s: float
 
 
 @pytest.fixture
+def ros_subprocess_env() -> Callable[[int], dict[str, str]]:
+    """Environment for a ROS subprocess of this test: loopback DDS, its own domain id."""
+
+    def make(offset: int) -> dict[str, str]:
+        env = dict(os.environ)
+        env['ROS_DOMAIN_ID'] = str(free_domain_id(offset))
+        env.pop('_ROS_WHEELS_BOOTSTRAP_COMPLETE', None)
+        return env
+
+    return make
+
+
+@pytest.fixture
 def spin() -> Callable[..., bool]:
     return spin_until
