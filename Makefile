@@ -47,7 +47,8 @@ $(VENV)/.installed: requirements.lock .ci/fix_ros_wheels.py .ci/check_machine.sh
 	  'export CMAKE_PREFIX_PATH="$(ROOT)/$(VENV)$${CMAKE_PREFIX_PATH:+:$$CMAKE_PREFIX_PATH}"' \
 	  'export FASTRTPS_DEFAULT_PROFILES_FILE="$${FASTRTPS_DEFAULT_PROFILES_FILE:-$(ROOT)/config/fastdds_localhost.xml}"' \
 	  'export FASTDDS_DEFAULT_PROFILES_FILE="$${FASTDDS_DEFAULT_PROFILES_FILE:-$(ROOT)/config/fastdds_localhost.xml}"' \
-	  'export ROS_AUTOMATIC_DISCOVERY_RANGE="$${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"' \
+	  '# LOCALHOST discovery range makes rmw add a transport on the LAN address: leave it unset.' \
+	  'unset ROS_AUTOMATIC_DISCOVERY_RANGE' \
 	  'if [ -f "$(ROOT)/install/setup.bash" ]; then source "$(ROOT)/install/setup.bash"; fi' \
 	  > $(VENV)/ros_env.sh
 	touch $@

@@ -15,7 +15,9 @@ FASTDDS_PROFILE = CONFIG / 'fastdds_localhost.xml'
 # Before any rclpy import: every participant in a test binds 127.0.0.1 only.
 os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(FASTDDS_PROFILE)
 os.environ['FASTDDS_DEFAULT_PROFILES_FILE'] = str(FASTDDS_PROFILE)
-os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+# ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST makes rmw_fastrtps add a transport bound to the LAN
+# address on top of the profile (seen with `ss`): the profile alone keeps everything on loopback.
+os.environ.pop('ROS_AUTOMATIC_DISCOVERY_RANGE', None)
 
 # pytest-xdist workers (gw0, gw1, ...) each get their own domain so parallel test
 # processes never see each other's topics. Domains 100+ keep clear of a developer's graph.

@@ -1,0 +1,50 @@
+"""The workspace layout and package manifests other tools rely on."""
+from __future__ import annotations
+
+import configparser
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+PACKAGES = ['boom_roll_msgs', 'boom_roll_bridge', 'boom_roll_controller', 'boom_roll_sim']
+PYTHON_PACKAGES = PACKAGES[1:]
+
+
+def test_top_level_is_exactly_the_workspace() -> None:
+    import subprocess
+
+    tracked = subprocess.run(['git', 'ls-files'], cwd=REPO, capture_output=True, text=True,
+                             check=True).stdout.split()
+    top = {path.split('/')[0] for path in tracked}
+    assert top <= {'src', 'config', 'tests', 'docs', 'README.md', 'Makefile', '.ci',
+                   '.gitignore', 'requirements.lock'}, top
+    assert {'src', 'config', 'tests', 'README.md'} <= top
+    assert sorted(p.name for p in (REPO / 'src').iterdir()) == sorted(PACKAGES)
+
+
+@pytest.mark.parametrize('package', PACKAGES)
+def test_package_xml_is_format_3_and_valid(package: str) -> None:
+    from catkin_pkg.package import parse_package
+
+    manifest = parse_package(str(REPO / 'src' / package / 'package.xml'))
+    manifest.validate()
+    assert manifest.package_format == 3
+    assert manifest.name == package
+
+
+@pytest.mark.parametrize('package', PYTHON_PACKAGES)
+def test_python_package_installs_executables_to_lib_package(package: str) -> None:
+    cfg = configparser.ConfigParser()
+    cfg.read(REPO / 'src' / package / 'setup.cfg')
+    assert cfg['install']['install_scripts'] == f'$base/lib/{package}'
+    assert cfg['develop']['script_dir'] == f'$base/lib/{package}'
+    assert (REPO / 'src' / package / 'resource' / package).is_file()
+
+
+def test_packages_carry_no_venv_plumbing() -> None:
+    # The same packages must build with apt-installed ROS 2: nothing may point at the venv.
+    for path in (REPO / 'src').rglob('*'):
+        if path.is_file() and path.suffix in {'.py', '.xml', '.txt', '.cfg', '.cmake'}:
+            text = path.read_text(errors='replace')
+            assert '.venv' not in text and 'ros_env.sh' not in text, path
