@@ -1,0 +1,437 @@
+"""The controller core: samples in, one damper command per control tick out.
+
+Vectorised over cases: Controller(params) runs one case (the node), Controller([p0, p1, ...])
+runs a batch (the batch simulator) with the same code; every per-case quantity is an array
+(n_cases,). Time is an argument: sample stamps and `now` are float seconds; the core never
+reads a clock. Samples are filtered as they arrive (at the sensor rate); triggers, fail-safe
+and the state machines run at `step(now)`, which uses every sample passed in before it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Sequence, Union
+
+import numpy as np
+import numpy.typing as npt
+
+from . import triggers as tr
+from .damper import CURRENT_MAX_A, CURRENT_MIN_A, current_to_rate, rate_to_current
+from .errors import InputShapeError, ParameterError
+from .filters import FILTER_SPECS, AngleRateFilter, RollingStd
+from .inputs import (BOOM_RATE_MAX, BOOM_ROLL_MAX, CHASSIS_RATE_MAX, CHASSIS_ROLL_MAX,
+                     CYLINDER_EXTENSION_RANGE, CYLINDER_RATE_MAX, HEIGHT_RANGE, Health, Input,
+                     reason_key, reason_texts)
+from .params import STYLES, ControllerParams
+from .samples import (BoomSample, ChassisSample, DamperCommandSample, DamperMode,
+                      HeightsSample)
+from .state_machine import TriggerStateMachine
+
+F = npt.NDArray[np.float64]
+B = npt.NDArray[np.bool_]
+I = npt.NDArray[np.int64]
+
+STYLE_INDEX = {name: i for i, name in enumerate(STYLES)}  # constant 0, wing 1, '2'..'6', skyhook 7
+_S_WING, _S_SKYHOOK, _S6 = STYLE_INDEX['wing'], STYLE_INDEX['skyhook'], STYLE_INDEX['6']
+# Trigger names as in DamperCommand.trigger; index = style index, plus 'wing' for the wing.
+TRIGGER_NAMES = np.array(['', 'wing', 'style2', 'style3', 'style4', 'style5', 'style6', 'skyhook'],
+                         dtype=object)
+_TRIG_WING = 1
+
+
+@dataclass(frozen=True)
+class ControlOutput:
+    """One control tick, arrays (n_cases,). Currents in A (per damper, finite, in [0, 2]),
+    rates N*s/m, angular rates rad/s."""
+
+    stamp: float
+    current: F
+    damping_rate: F
+    mode: I  # DamperMode values
+    failsafe: B
+    terrain_severity: F
+    gate_open: B
+    chassis_rate_filtered: F
+    boom_rate_to_ground_filtered: F
+    duty_cycle: F
+    trigger: tuple[str, ...]
+    failsafe_reason: tuple[str, ...]
+    trigger_count: I
+    failsafe_count: I
+    messages_received: I
+    messages_rejected: I
+
+    @property
+    def n_cases(self) -> int:
+        return int(self.current.shape[0])
+
+    def command(self, i: int = 0) -> DamperCommandSample:
+        """The damper command of case `i`: the same current on all four dampers."""
+        return DamperCommandSample(
+            stamp=self.stamp, currents=np.full(4, float(self.current[i])),
+            damping_rate=float(self.damping_rate[i]), mode=DamperMode(int(self.mode[i])),
+            trigger=self.trigger[i])
+
+    def commands(self) -> DamperCommandSample:
+        """All cases' commands as one batch sample: currents (n_cases, 4)."""
+        return DamperCommandSample(
+            stamp=self.stamp, currents=np.repeat(self.current[:, None], 4, axis=1),
+            damping_rate=self.damping_rate.copy(), mode=self.mode.copy(), trigger=self.trigger)
+
+
+class _InputState:
+    """Arrival bookkeeping of one input: last stamp seen, last good stamp, health of the latest sample."""
+
+    def __init__(self, n: int) -> None:
+        self.last_stamp = -np.inf  # one float: all cases sample at the same instants
+        self.last_good = np.full(n, -np.inf)
+        self.code = np.full(n, int(Health.NO_SAMPLE), dtype=np.int64)
+
+    def health(self, now: float, stale_timeout: F) -> I:
+        never = ~np.isfinite(self.last_good)
+        stale = (now - self.last_good) > stale_timeout
+        ok = self.code == Health.OK
+        return np.where(ok & never, int(Health.NO_SAMPLE),
+                        np.where(ok & stale, int(Health.STALE), self.code))
+
+
+class Controller:
+    """Triggered semi-active damping for one or many cases (see module docstring)."""
+
+    def __init__(self, params: Union[ControllerParams, Sequence[ControllerParams]]) -> None:
+        plist = [params] if isinstance(params, ControllerParams) else list(params)
+        if not plist or not all(isinstance(p, ControllerParams) for p in plist):
+            raise ParameterError('Controller needs a ControllerParams or a non-empty sequence of them')
+        rates = {p.control_rate for p in plist}
+        if len(rates) != 1:
+            raise ParameterError(
+                f'parameter control_rate must be the same for all cases of a batch, got {sorted(rates)}')
+        self.n_cases = len(plist)
+        n = self.n_cases
+        self._rows = np.arange(n)
+        self._inputs = [_InputState(n) for _ in Input]
+        self._heights_map: dict[tuple[str, ...], tuple[I, I, B]] = {}
+        self._left_err = np.full(n, np.nan)
+        self._right_err = np.full(n, np.nan)
+        self._last_dir = np.zeros(n, dtype=np.int8)
+        self._ticks = 0
+        self._raised_ticks = np.zeros(n, dtype=np.int64)
+        self._prev_mode = np.full(n, int(DamperMode.DEFAULT), dtype=np.int64)
+        self._prev_failsafe = np.zeros(n, dtype=bool)
+        self.trigger_count = np.zeros(n, dtype=np.int64)
+        self.failsafe_count = np.zeros(n, dtype=np.int64)
+        self.messages_received = np.zeros(n, dtype=np.int64)
+        self.messages_rejected = np.zeros(n, dtype=np.int64)
+        self._filters_key: tuple[str, ...] = ()
+        self._window_key: tuple[float, ...] = ()
+        self.set_params(plist)
+
+    # ----------------------------------------------------------------- parameters
+    @property
+    def params(self) -> tuple[ControllerParams, ...]:
+        return self._params
+
+    @property
+    def control_period(self) -> float:
+        """s, 1 / control_rate."""
+        return self._params[0].control_period
+
+    def set_params(self, params: Union[ControllerParams, Sequence[ControllerParams]]) -> None:
+        """Apply new parameters, keeping filter and trigger state where they still apply.
+
+        A change of `filter` restarts the filters, of `severity_window` the severity estimate.
+        """
+        plist = [params] if isinstance(params, ControllerParams) else list(params)
+        if len(plist) != self.n_cases:
+            raise ParameterError(f'set_params needs {self.n_cases} cases, got {len(plist)}')
+        if {p.control_rate for p in plist} != {plist[0].control_rate} or (
+                hasattr(self, '_params') and plist[0].control_rate != self._params[0].control_rate):
+            raise ParameterError('parameter control_rate cannot change on a running controller')
+        self._params = tuple(plist)
+
+        def arr(name: str) -> F:
+            return np.array([getattr(p, name) for p in plist], dtype=np.float64)
+
+        self._style = np.array([STYLE_INDEX[p.style] for p in plist], dtype=np.int64)
+        self._default_rate = np.array([p.default_rate for p in plist])
+        self._default_current = np.asarray(rate_to_current(self._default_rate), dtype=np.float64)
+        self._trig_rate = np.array([p.triggered_rate for p in plist])
+        self._wing_rate = np.array([p.wing_triggered_rate for p in plist])
+        self._deadband = arr('chassis_rate_deadband')
+        self._stale = arr('stale_timeout')
+        self._wing_thr = arr('wing_rate_threshold')
+        self._sky_gain = arr('skyhook_gain')
+        self._sky_onoff = np.array([p.skyhook_mode == 'onoff' for p in plist])
+        self._gate = arr('severity_gate')
+        self._uses_wing = np.array([p.uses_wing for p in plist])
+        self._chassis_trig_name = TRIGGER_NAMES[self._style]
+        s = self._style
+        chassis_style = (s >= STYLE_INDEX['2'])
+        self._need = np.stack([
+            chassis_style,  # every chassis style and skyhook read the chassis
+            np.isin(s, [STYLE_INDEX['3'], STYLE_INDEX['4'], STYLE_INDEX['5'], _S_SKYHOOK]),
+            self._uses_wing,
+            s == _S6,
+        ])
+        self._is_skyhook = s == _S_SKYHOOK
+        if hasattr(self, '_sm_chassis'):
+            self._sm_chassis.set_rates(self._default_rate, self._trig_rate, arr('hold_time'), arr('ramp_time'))
+            self._sm_wing.set_rates(self._default_rate, self._wing_rate, arr('wing_hold_time'), arr('wing_ramp_time'))
+        else:
+            self._sm_chassis = TriggerStateMachine(self._default_rate, self._trig_rate,
+                                                   arr('hold_time'), arr('ramp_time'))
+            self._sm_wing = TriggerStateMachine(self._default_rate, self._wing_rate,
+                                                arr('wing_hold_time'), arr('wing_ramp_time'))
+        filters_key = tuple(p.filter for p in plist)
+        if filters_key != self._filters_key:
+            na = [FILTER_SPECS[f].angle_taps for f in filters_key]
+            nr = [FILTER_SPECS[f].rate_taps for f in filters_key]
+            self._f_chassis = AngleRateFilter(na, nr)
+            self._f_boom = AngleRateFilter(na, nr)
+            self._f_left = AngleRateFilter(na, nr)
+            self._f_right = AngleRateFilter(na, nr)
+            self._filters_key = filters_key
+        window_key = tuple(p.severity_window for p in plist)
+        if window_key != self._window_key:
+            ticks = np.round(np.array(window_key) * plist[0].control_rate).astype(np.int64)
+            self._severity = RollingStd(ticks)
+            self._window_key = window_key
+        self._heights_map.clear()
+
+    # ----------------------------------------------------------------- samples
+    def _vec(self, x: Any, what: str) -> F:
+        a = np.asarray(x, dtype=np.float64)
+        if a.ndim == 0:
+            return np.full(self.n_cases, float(a))
+        if a.shape != (self.n_cases,):
+            raise InputShapeError(f'{what}: shape {a.shape}, expected () or ({self.n_cases},)')
+        return a
+
+    def _flag(self, x: Any, what: str) -> B:
+        a = np.asarray(x, dtype=bool)
+        if a.ndim == 0:
+            return np.full(self.n_cases, bool(a))
+        if a.shape != (self.n_cases,):
+            raise InputShapeError(f'{what}: shape {a.shape}, expected () or ({self.n_cases},)')
+        return a
+
+    def _arrive(self, inputs: Sequence[Input], stamp: Any) -> tuple[float, bool, bool]:
+        """Stamp bookkeeping shared by the inputs of one message: (stamp, ok, newer)."""
+        stamp = float(stamp)
+        st = self._inputs[inputs[0]]
+        if not np.isfinite(stamp):
+            return stamp, False, False
+        if stamp < st.last_stamp:
+            # Time went back (a replay loop, a sim restart): this sample is rejected and the
+            # inputs restart from it, so the next newer sample is accepted again.
+            for inp in inputs:
+                s = self._inputs[inp]
+                s.last_stamp = stamp
+                s.last_good[:] = -np.inf
+                s.code[:] = Health.BACKWARDS
+            return stamp, False, False
+        newer = stamp > st.last_stamp
+        for inp in inputs:
+            self._inputs[inp].last_stamp = stamp
+        return stamp, True, newer
+
+    @staticmethod
+    def _code(flag_ok: B, finite: B, in_range: B) -> I:
+        return np.where(~flag_ok, int(Health.FLAGGED),
+                        np.where(~finite, int(Health.NOT_FINITE),
+                                 np.where(~in_range, int(Health.OUT_OF_RANGE), int(Health.OK))))
+
+    def _accept(self, inp: Input, stamp: float, code: I) -> B:
+        st = self._inputs[inp]
+        good = code == Health.OK
+        st.code = code
+        st.last_good = np.where(good, stamp, st.last_good)
+        return good
+
+    def on_chassis(self, s: ChassisSample) -> None:
+        """Take a chassis sample (roll rad, roll_rate rad/s or NaN = differentiate roll)."""
+        self.messages_received += 1
+        roll = self._vec(s.roll, 'ChassisSample.roll')
+        rate = self._vec(s.roll_rate, 'ChassisSample.roll_rate')
+        valid = self._flag(s.valid, 'ChassisSample.valid')
+        stamp, ok, newer = self._arrive([Input.CHASSIS], s.stamp)
+        if not ok:
+            self.messages_rejected += 1
+            if not np.isfinite(stamp):
+                self._inputs[Input.CHASSIS].code[:] = Health.NOT_FINITE
+            return
+        with np.errstate(invalid='ignore'):
+            finite = np.isfinite(roll) & ~np.isinf(rate)
+            in_range = (np.abs(roll) <= CHASSIS_ROLL_MAX) & ~(np.abs(rate) > CHASSIS_RATE_MAX)
+        code = self._code(valid, finite, in_range)
+        good = self._accept(Input.CHASSIS, stamp, code)
+        self.messages_rejected += ~good
+        if newer:
+            self._f_chassis.update(stamp, roll, rate, good, self._stale)
+
+    def on_boom(self, s: BoomSample) -> None:
+        """Take a boom sample: relative roll (rad, rate rad/s or NaN) and wing cylinders (m, m/s or NaN)."""
+        self.messages_received += 1
+        roll = self._vec(s.roll, 'BoomSample.roll')
+        rate = self._vec(s.roll_rate, 'BoomSample.roll_rate')
+        lx = self._vec(s.left_cylinder_extension, 'BoomSample.left_cylinder_extension')
+        lv = self._vec(s.left_cylinder_rate, 'BoomSample.left_cylinder_rate')
+        rx = self._vec(s.right_cylinder_extension, 'BoomSample.right_cylinder_extension')
+        rv = self._vec(s.right_cylinder_rate, 'BoomSample.right_cylinder_rate')
+        roll_valid = self._flag(s.roll_valid, 'BoomSample.roll_valid')
+        cyl_valid = self._flag(s.cylinders_valid, 'BoomSample.cylinders_valid')
+        stamp, ok, newer = self._arrive([Input.BOOM_ROLL, Input.CYLINDERS], s.stamp)
+        if not ok:
+            self.messages_rejected += 1
+            if not np.isfinite(stamp):
+                self._inputs[Input.BOOM_ROLL].code[:] = Health.NOT_FINITE
+                self._inputs[Input.CYLINDERS].code[:] = Health.NOT_FINITE
+            return
+        lo, hi = CYLINDER_EXTENSION_RANGE
+        with np.errstate(invalid='ignore'):
+            roll_code = self._code(roll_valid, np.isfinite(roll) & ~np.isinf(rate),
+                                   (np.abs(roll) <= BOOM_ROLL_MAX) & ~(np.abs(rate) > BOOM_RATE_MAX))
+            cyl_code = self._code(
+                cyl_valid,
+                np.isfinite(lx) & np.isfinite(rx) & ~np.isinf(lv) & ~np.isinf(rv),
+                (lx >= lo) & (lx <= hi) & (rx >= lo) & (rx <= hi)
+                & ~(np.abs(lv) > CYLINDER_RATE_MAX) & ~(np.abs(rv) > CYLINDER_RATE_MAX))
+        roll_good = self._accept(Input.BOOM_ROLL, stamp, roll_code)
+        cyl_good = self._accept(Input.CYLINDERS, stamp, cyl_code)
+        # A machine without string pots sends cylinders_valid false: only count it if used.
+        self.messages_rejected += ~roll_good | (~cyl_good & self._uses_wing)
+        if newer:
+            self._f_boom.update(stamp, roll, rate, roll_good, self._stale)
+            self._f_left.update(stamp, lx, lv, cyl_good, self._stale)
+            self._f_right.update(stamp, rx, rv, cyl_good, self._stale)
+
+    def _sensor_index(self, names: tuple[str, ...]) -> tuple[I, I, B]:
+        cached = self._heights_map.get(names)
+        if cached is None:
+            lookup = {name: i for i, name in enumerate(names)}
+            left = {p.left_sensor for p in self._params}
+            right = {p.right_sensor for p in self._params}
+            li = np.array([lookup.get(p.left_sensor, -1) for p in self._params], dtype=np.int64)
+            ri = np.array([lookup.get(p.right_sensor, -1) for p in self._params], dtype=np.int64)
+            del left, right
+            cached = (li, ri, (li >= 0) & (ri >= 0))
+            self._heights_map[names] = cached
+        return cached
+
+    def on_heights(self, s: HeightsSample) -> None:
+        """Take boom heights (m, NaN = out of range): heights (k,) or (n_cases, k)."""
+        self.messages_received += 1
+        n = self.n_cases
+        stamp, ok, _ = self._arrive([Input.HEIGHTS], s.stamp)
+        if not ok:
+            self.messages_rejected += 1
+            if not np.isfinite(stamp):
+                self._inputs[Input.HEIGHTS].code[:] = Health.NOT_FINITE
+            return
+        names = tuple(s.names)
+        k = len(names)
+        h = np.asarray(s.heights, dtype=np.float64)
+        v = np.asarray(s.valid, dtype=bool)
+        target = self._vec(s.target_height, 'HeightsSample.target_height')
+        if h.ndim == 1 and h.shape == (k,):
+            h = np.broadcast_to(h, (n, k))
+        if v.ndim == 1 and v.shape == (k,):
+            v = np.broadcast_to(v, (n, k))
+        if h.shape != (n, k) or v.shape != (n, k):
+            code = np.full(n, int(Health.BAD_SHAPE), dtype=np.int64)
+        else:
+            li, ri, found = self._sensor_index(names)
+            lo, hi = HEIGHT_RANGE
+            with np.errstate(invalid='ignore'):
+                code = np.where(~found, int(Health.MISSING_SENSOR),
+                                self._code(np.ones(n, bool), np.isfinite(target),
+                                           (target >= lo) & (target <= hi)))
+            li0, ri0 = np.maximum(li, 0), np.maximum(ri, 0)
+            hl, hr = h[self._rows, li0], h[self._rows, ri0]
+            with np.errstate(invalid='ignore'):
+                okl = found & v[self._rows, li0] & (hl >= lo) & (hl <= hi)
+                okr = found & v[self._rows, ri0] & (hr >= lo) & (hr <= hi)
+            good = code == Health.OK
+            # Out of range (no echo) is missing data, never a height, and never fail-safe.
+            self._left_err = np.where(good & okl, hl - target, np.where(good, np.nan, self._left_err))
+            self._right_err = np.where(good & okr, hr - target, np.where(good, np.nan, self._right_err))
+        good = self._accept(Input.HEIGHTS, stamp, code)
+        self.messages_rejected += ~good
+
+    # ----------------------------------------------------------------- control tick
+    def step(self, now: float) -> ControlOutput:
+        """One control tick at `now` (s): the command from every sample passed in so far."""
+        now = float(now)
+        self._ticks += 1
+        health = np.stack([st.health(now, self._stale) for st in self._inputs])
+        failing = self._need & (health != Health.OK)
+        failsafe = failing.any(axis=0)
+
+        usable = health == Health.OK
+        cr = np.where(usable[Input.CHASSIS], self._f_chassis.rate, np.nan)
+        ca = np.where(usable[Input.CHASSIS], self._f_chassis.angle, np.nan)
+        br = np.where(usable[Input.BOOM_ROLL], self._f_boom.rate, np.nan)
+        ba = np.where(usable[Input.BOOM_ROLL], self._f_boom.angle, np.nan)
+        bg = cr + br
+        db = self._deadband
+
+        direction = tr.chassis_direction(cr, db)
+        e2 = tr.style2_event(direction, self._last_dir)
+        self._last_dir = np.where(direction != 0, direction, self._last_dir)
+        hmask = usable[Input.HEIGHTS]
+        e6 = tr.style6_event(cr, np.where(hmask, self._left_err, np.nan),
+                             np.where(hmask, self._right_err, np.nan), db)
+        none = np.zeros(self.n_cases, dtype=bool)
+        events = np.stack([none, none, e2, tr.style3_event(cr, br, db), tr.style4_event(ca, ba, cr, db),
+                           tr.style5_event(cr, bg, db), e6, none])
+        chassis_event = events[self._style, self._rows]
+
+        severity = self._severity.push(cr, np.isfinite(cr))
+        gate_open = (self._gate <= 0.0) | (severity > self._gate)
+        chassis_event &= gate_open & ~failsafe
+
+        self._sm_chassis.reset(failsafe)
+        self._sm_wing.reset(failsafe)
+        self._last_dir = np.where(failsafe, 0, self._last_dir).astype(np.int8)
+        rate_c, mode_c = self._sm_chassis.step(now, chassis_event)
+        sky = tr.skyhook_rate(bg, br, self._default_rate, self._trig_rate, self._sky_gain, self._sky_onoff)
+        sky_on = self._is_skyhook & gate_open & (sky > self._default_rate)
+        rate_c = np.where(self._is_skyhook, np.where(sky_on, sky, self._default_rate), rate_c)
+        mode_c = np.where(self._is_skyhook,
+                          np.where(sky_on, int(DamperMode.TRIGGERED), int(DamperMode.DEFAULT)), mode_c)
+
+        usable_cyl = usable[Input.CYLINDERS]
+        wing_ev = self._uses_wing & ~failsafe & tr.wing_event(
+            np.where(usable_cyl, self._f_left.rate, np.nan),
+            np.where(usable_cyl, self._f_right.rate, np.nan), self._wing_thr)
+        rate_w, mode_w = self._sm_wing.step(now, wing_ev)
+
+        wing_wins = rate_w > rate_c
+        rate = np.where(wing_wins, rate_w, rate_c)
+        mode = np.where(wing_wins, mode_w, mode_c)
+        trig_code = np.where(wing_wins, _TRIG_WING, self._style)
+        raised = (mode != DamperMode.DEFAULT) & ~failsafe
+        rate = np.where(raised, rate, self._default_rate)
+        mode = np.where(failsafe, int(DamperMode.FAILSAFE), mode)
+        current = np.where(raised, rate_to_current(rate), self._default_current)
+        # Belt and braces: whatever happened above, a damper only ever sees a finite 0-2 A.
+        current = np.clip(np.nan_to_num(current, nan=CURRENT_MIN_A), CURRENT_MIN_A, CURRENT_MAX_A)
+        rate = np.asarray(current_to_rate(current), dtype=np.float64) if not np.all(np.isfinite(rate)) else rate
+        trig_code = np.where(raised, trig_code, 0)
+
+        was_low = (self._prev_mode == DamperMode.DEFAULT) | (self._prev_mode == DamperMode.FAILSAFE)
+        self.trigger_count += was_low & (mode == DamperMode.TRIGGERED)
+        self.failsafe_count += failsafe & ~self._prev_failsafe
+        self._prev_mode = mode
+        self._prev_failsafe = failsafe
+        self._raised_ticks += raised
+
+        trigger = (str(TRIGGER_NAMES[trig_code[0]]),) if self.n_cases == 1 else tuple(TRIGGER_NAMES[trig_code])
+        return ControlOutput(
+            stamp=now, current=current, damping_rate=rate, mode=mode.astype(np.int64),
+            failsafe=failsafe, terrain_severity=severity, gate_open=gate_open,
+            chassis_rate_filtered=cr, boom_rate_to_ground_filtered=bg,
+            duty_cycle=self._raised_ticks / self._ticks,
+            trigger=trigger, failsafe_reason=reason_texts(reason_key(health, failing)),
+            trigger_count=self.trigger_count.copy(), failsafe_count=self.failsafe_count.copy(),
+            messages_received=self.messages_received.copy(),
+            messages_rejected=self.messages_rejected.copy())

@@ -1,0 +1,162 @@
+"""Causal angle/rate filters at the sensor rate, vectorised over cases.
+
+'ma5' is the study's chain made causal: angle -> 5-sample moving average; rate = difference of
+consecutive filtered angles / dt; rate -> 5-sample moving average. A causal N-sample moving
+average delays a slowly varying signal by (N-1)/2 samples, the difference by 1/2 sample:
+
+| filter | angle lag | rate lag (differentiated) | rate lag (measured rate) |
+| ma5    | 2 samples | 4.5 samples (0.45 s at 10 Hz, 45 ms at 100 Hz) | 2 samples |
+| lowlag | 1 sample  | 2.5 samples (25 ms at 100 Hz) | 1 sample |
+
+When a sample carries a measured rate (an IMU), the rate buffer takes it instead of the
+difference, so only the rate average's lag remains.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+F = npt.NDArray[np.float64]
+B = npt.NDArray[np.bool_]
+
+
+@dataclass(frozen=True)
+class FilterSpec:
+    name: str
+    angle_taps: int
+    rate_taps: int
+
+    def angle_lag_samples(self) -> float:
+        return (self.angle_taps - 1) / 2.0
+
+    def rate_lag_samples(self, measured: bool) -> float:
+        base = (self.rate_taps - 1) / 2.0
+        return base if measured else base + self.angle_lag_samples() + 0.5
+
+
+FILTER_SPECS = {'ma5': FilterSpec('ma5', 5, 5), 'lowlag': FilterSpec('lowlag', 3, 3)}
+
+
+class AngleRateFilter:
+    """Filtered angle and rate of one signal for n cases; cases may use different filters.
+
+    `update` takes only the cases in `mask` (valid samples); the others keep their state.
+    A case whose gap since its last accepted sample exceeds `reset_gap` restarts, so a rate is
+    never differentiated across an outage.
+    """
+
+    def __init__(self, taps_angle: npt.ArrayLike, taps_rate: npt.ArrayLike) -> None:
+        self.na = np.asarray(taps_angle, dtype=np.int64)
+        self.nr = np.asarray(taps_rate, dtype=np.int64)
+        n = self.na.shape[0]
+        self.n = n
+        self._wa = self._weights(self.na)
+        self._wr = self._weights(self.nr)
+        self.angle_buf = np.zeros((n, int(self.na.max())))
+        self.rate_buf = np.zeros((n, int(self.nr.max())))
+        self.angle = np.full(n, np.nan)  # filtered angle, NaN until the first sample
+        self.rate = np.full(n, np.nan)  # filtered rate
+        self.last_stamp = np.full(n, -np.inf)
+        self.started = np.zeros(n, dtype=bool)
+
+    @staticmethod
+    def _weights(taps: npt.NDArray[np.int64]) -> F:
+        # Newest sample in column 0; a case with fewer taps than the buffer width weighs only
+        # its newest `taps` columns, so one buffer serves cases with different filters.
+        width = int(taps.max())
+        w = (np.arange(width)[None, :] < taps[:, None]).astype(np.float64)
+        return w / taps[:, None]
+
+    def update(self, stamp: float, angle: F, rate_measured: F, mask: B, reset_gap: F) -> None:
+        """Push one sample (arrays (n,)) for the cases in `mask`; stamps there are > last_stamp."""
+        if not mask.any():
+            return
+        restart = mask & (~self.started | (stamp - self.last_stamp > reset_gap))
+        cont = mask & ~restart
+        has_rate = np.isfinite(rate_measured)
+        if restart.any():
+            r0 = np.where(has_rate, rate_measured, 0.0)
+            self.angle_buf[restart] = angle[restart, None]
+            self.rate_buf[restart] = r0[restart, None]
+            self.angle[restart] = angle[restart]
+            self.rate[restart] = r0[restart]
+            self.started |= restart
+        if cont.any():
+            ab = self.angle_buf
+            shifted = np.empty_like(ab)
+            shifted[:, 0] = angle
+            shifted[:, 1:] = ab[:, :-1]
+            ab = np.where(cont[:, None], shifted, ab)
+            new_angle = np.einsum('ij,ij->i', ab, self._wa)
+            dt = np.where(cont, stamp - self.last_stamp, 1.0)
+            diff = (new_angle - self.angle) / dt
+            r = np.where(has_rate, rate_measured, diff)
+            rb = self.rate_buf
+            shifted_r = np.empty_like(rb)
+            shifted_r[:, 0] = r
+            shifted_r[:, 1:] = rb[:, :-1]
+            rb = np.where(cont[:, None], shifted_r, rb)
+            self.angle_buf = ab
+            self.rate_buf = rb
+            self.angle = np.where(cont, new_angle, self.angle)
+            self.rate = np.where(cont, np.einsum('ij,ij->i', rb, self._wr), self.rate)
+        self.last_stamp = np.where(mask, stamp, self.last_stamp)
+
+    def reset(self, mask: B) -> None:
+        """Forget the cases in `mask` (next sample restarts them)."""
+        self.started &= ~mask
+        self.last_stamp = np.where(mask, -np.inf, self.last_stamp)
+
+
+class RollingStd:
+    """Rolling sample StDev (N-1) over the last `window` ticks, per case, of a per-tick value.
+
+    Ticks where the value is invalid are left out of the statistics. Running sums keep a tick
+    O(n); they are recomputed from the buffer once per wrap to stop round-off drift.
+    """
+
+    def __init__(self, window_ticks: npt.ArrayLike) -> None:
+        self.L = np.maximum(np.asarray(window_ticks, dtype=np.int64), 2)
+        self.n = self.L.shape[0]
+        self.width = int(self.L.max())
+        self.buf = np.zeros((self.n, self.width))
+        self.ok = np.zeros((self.n, self.width), dtype=bool)
+        self.pos = 0
+        self.s1 = np.zeros(self.n)
+        self.s2 = np.zeros(self.n)
+        self.cnt = np.zeros(self.n)
+        self._rows = np.arange(self.n)
+
+    def push(self, value: F, ok: B) -> F:
+        """Add one tick; returns the StDev (rad/s), 0 until two valid ticks are in the window."""
+        v = np.where(ok, value, 0.0)
+        old_idx = (self.pos - self.L) % self.width
+        old_v = self.buf[self._rows, old_idx]
+        old_ok = self.ok[self._rows, old_idx]
+        # Column `pos - L` leaves the window of a case with window L (zeros before filled).
+        self.s1 += v - np.where(old_ok, old_v, 0.0)
+        self.s2 += v * v - np.where(old_ok, old_v * old_v, 0.0)
+        self.cnt += ok.astype(np.float64) - old_ok.astype(np.float64)
+        self.buf[:, self.pos] = v
+        self.ok[:, self.pos] = ok
+        self.pos = (self.pos + 1) % self.width
+        if self.pos == 0:
+            self._recompute()
+        return self.value()
+
+    def _recompute(self) -> None:
+        idx = (self.pos - 1 - np.arange(self.width)) % self.width  # newest first
+        in_win = np.arange(self.width)[None, :] < self.L[:, None]
+        vals = self.buf[:, idx]
+        oks = self.ok[:, idx] & in_win
+        self.s1 = np.where(oks, vals, 0.0).sum(axis=1)
+        self.s2 = np.where(oks, vals * vals, 0.0).sum(axis=1)
+        self.cnt = oks.sum(axis=1).astype(np.float64)
+
+    def value(self) -> F:
+        c = self.cnt
+        with np.errstate(invalid='ignore', divide='ignore'):
+            var = (self.s2 - self.s1 * self.s1 / c) / (c - 1.0)
+        return np.where(c >= 2, np.sqrt(np.maximum(var, 0.0)), 0.0)

@@ -1,0 +1,287 @@
+"""Controller parameters: one table of specs (names, types, ranges, units) that both the core
+validation and the ROS node's ParameterDescriptors come from, the frozen ControllerParams, and
+the loader for ROS params YAML files (config/controller*.yaml)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any, Mapping, Optional, Union
+
+import yaml
+
+from .damper import RATE_MAX_NS_M, RATE_MIN_NS_M, current_to_rate
+from .errors import ParameterError
+
+STYLES = ('constant', 'wing', '2', '3', '4', '5', '6', 'skyhook')
+CHASSIS_STYLES = ('2', '3', '4', '5', '6', 'skyhook')
+FILTERS = ('ma5', 'lowlag')
+SKYHOOK_MODES = ('onoff', 'continuous')
+# Names a ROS params file may carry that belong to rclpy itself, not to the controller.
+ROS_OWN_PARAMETERS = ('use_sim_time', 'start_type_description_service')
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One public parameter: its ROS type, default, allowed range or choices, unit, meaning."""
+
+    name: str
+    type: type
+    default: Any
+    min: Optional[float] = None
+    max: Optional[float] = None
+    unit: str = ''
+    description: str = ''
+    choices: tuple[str, ...] = ()
+    read_only: bool = False
+
+    def allowed(self) -> str:
+        """The allowed values in words, for error messages."""
+        if self.choices:
+            return 'one of ' + ', '.join(repr(c) for c in self.choices)
+        if self.type is bool:
+            return 'true or false'
+        if self.min is not None and self.max is not None:
+            return f'[{self.min:g}, {self.max:g}]{(" " + self.unit) if self.unit else ""}'
+        return f'a {self.type.__name__}'
+
+
+_K = 'kN*s/m'
+PARAMETERS: tuple[ParamSpec, ...] = (
+    ParamSpec('style', str, 'constant', unit='', choices=STYLES,
+              description="trigger style: 'constant' (study style 1, production), 'wing' (wing "
+              "trigger alone), '2'..'6' (the study's chassis trigger styles), 'skyhook' "
+              '(semi-active skyhook law)'),
+    ParamSpec('default_current', float, 0.0, 0.0, 2.0, 'A',
+              'current per damper when no trigger raises the rate; also the fail-safe current'),
+    ParamSpec('triggered_current', float, 2.0, 0.0, 2.0, 'A',
+              'current per damper while a chassis trigger (styles 2-6) fires; skyhook maximum'),
+    ParamSpec('default_rate_kNs_m', float, 0.0, 0.0, 123.0, _K,
+              'default total damping rate; 0 = use default_current, else 5-123 and it wins'),
+    ParamSpec('triggered_rate_kNs_m', float, 0.0, 0.0, 123.0, _K,
+              'chassis triggered total damping rate; 0 = use triggered_current, else 5-123 and it wins'),
+    ParamSpec('hold_time', float, 0.5, 0.0, 10.0, 's',
+              'chassis trigger: time the triggered rate is held after the event ends'),
+    ParamSpec('ramp_time', float, 0.1, 0.0, 10.0, 's',
+              'chassis trigger: linear ramp from triggered to default rate after the hold'),
+    ParamSpec('chassis_rate_deadband', float, 0.0, 0.0, 0.2, 'rad/s',
+              'chassis styles 2-6 fire only while |filtered chassis roll rate| exceeds this '
+              '(field style 5: 0.5 deg/s = 0.008727 rad/s)'),
+    ParamSpec('stale_timeout', float, 0.3, 0.01, 10.0, 's',
+              'an input the active style needs with no valid sample for this long -> fail-safe '
+              '(default 3 GPS periods)'),
+    ParamSpec('control_rate', float, 50.0, 1.0, 1000.0, 'Hz',
+              'control tick rate: one damper command per tick', read_only=True),
+    ParamSpec('wing_trigger', bool, False, unit='',
+              description="run the wing trigger alongside the chassis style (style 'wing' is the "
+              'wing trigger alone); the higher rate wins'),
+    ParamSpec('wing_triggered_current', float, 1.0, 0.0, 2.0, 'A',
+              'current per damper while the wing trigger fires (study: 1.0 A = 64 kN*s/m)'),
+    ParamSpec('wing_triggered_rate_kNs_m', float, 0.0, 0.0, 123.0, _K,
+              'wing triggered total damping rate; 0 = use wing_triggered_current, else 5-123 and it wins'),
+    ParamSpec('wing_hold_time', float, 0.5, 0.0, 10.0, 's',
+              'wing trigger: hold after the wing cylinders stop'),
+    ParamSpec('wing_ramp_time', float, 0.5, 0.0, 10.0, 's',
+              'wing trigger: linear ramp down after the hold'),
+    ParamSpec('wing_rate_threshold', float, 0.02, 0.001, 1.0, 'm/s',
+              'a wing is moving while |filtered cylinder extension rate| exceeds this'),
+    ParamSpec('filter', str, 'ma5', choices=FILTERS, read_only=True,
+              description="signal filter: 'ma5' (the study's 5-sample moving averages) or "
+              "'lowlag' (3-sample, for a 100 Hz IMU)"),
+    ParamSpec('skyhook_mode', str, 'continuous', choices=SKYHOOK_MODES,
+              description="skyhook law: 'onoff' (triggered rate when the boom's motion to ground "
+              "and the relative motion agree) or 'continuous' (gain * v_ground / v_rel, clipped)"),
+    ParamSpec('skyhook_gain', float, 60e3, 0.0, 1e6, 'N*s/m',
+              'continuous skyhook: equivalent sky damping rate'),
+    ParamSpec('severity_gate', float, 0.0, 0.0, 1.0, 'rad/s',
+              'chassis triggers enabled only while terrain severity exceeds this; 0 = always'),
+    ParamSpec('severity_window', float, 10.0, 0.5, 120.0, 's',
+              'window of the rolling StDev of the filtered chassis roll rate (terrain severity)',
+              read_only=True),
+    ParamSpec('left_sensor', str, 'L2', description='boom height sensor for the left wing (style 6)'),
+    ParamSpec('right_sensor', str, 'R2', description='boom height sensor for the right wing (style 6)'),
+)
+SPECS: dict[str, ParamSpec] = {s.name: s for s in PARAMETERS}
+
+
+def _d(name: str) -> Any:
+    return SPECS[name].default
+
+
+def check_value(name: str, value: Any, source: str = '') -> Any:
+    """Check one parameter value against its spec; returns it converted (int -> float).
+
+    Raises ParameterError naming the source (file), the parameter, the value and the range.
+    """
+    where = f'{source}: ' if source else ''
+    spec = SPECS.get(name)
+    if spec is None:
+        raise ParameterError(f'{where}unknown parameter {name!r}; known: {", ".join(SPECS)}')
+    if spec.type is bool:
+        if not isinstance(value, bool):
+            raise ParameterError(f'{where}parameter {name!r} = {value!r} must be true or false')
+        return value
+    if spec.type is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParameterError(
+                f'{where}parameter {name!r} = {value!r} must be a number in {spec.allowed()}')
+        value = float(value)
+        assert spec.min is not None and spec.max is not None
+        if not (math.isfinite(value) and spec.min <= value <= spec.max):
+            raise ParameterError(
+                f'{where}parameter {name!r} = {value!r} out of range: allowed {spec.allowed()}')
+        return value
+    if not isinstance(value, str):
+        hint = f" (quote it: '{value}')" if isinstance(value, (int, float)) else ''
+        raise ParameterError(
+            f'{where}parameter {name!r} = {value!r} must be a string, {spec.allowed()}{hint}')
+    if spec.choices and value not in spec.choices:
+        raise ParameterError(f'{where}parameter {name!r} = {value!r} invalid: allowed {spec.allowed()}')
+    if not spec.choices and not value:
+        raise ParameterError(f'{where}parameter {name!r} must not be empty')
+    return value
+
+
+def _rate(current: float, rate_kNs_m: float) -> float:
+    return rate_kNs_m * 1e3 if rate_kNs_m > 0.0 else float(current_to_rate(current))
+
+
+@dataclass(frozen=True)
+class ControllerParams:
+    """Every controller parameter, validated on construction (see PARAMETERS for units/ranges).
+
+    Rates may be given as currents (A) or as total damping rates (``*_rate_kNs_m``, nonzero
+    wins); the damper table converts. Raises ParameterError on any invalid value.
+    """
+
+    style: str = _d('style')
+    default_current: float = _d('default_current')
+    triggered_current: float = _d('triggered_current')
+    default_rate_kNs_m: float = _d('default_rate_kNs_m')
+    triggered_rate_kNs_m: float = _d('triggered_rate_kNs_m')
+    hold_time: float = _d('hold_time')
+    ramp_time: float = _d('ramp_time')
+    chassis_rate_deadband: float = _d('chassis_rate_deadband')
+    stale_timeout: float = _d('stale_timeout')
+    control_rate: float = _d('control_rate')
+    wing_trigger: bool = _d('wing_trigger')
+    wing_triggered_current: float = _d('wing_triggered_current')
+    wing_triggered_rate_kNs_m: float = _d('wing_triggered_rate_kNs_m')
+    wing_hold_time: float = _d('wing_hold_time')
+    wing_ramp_time: float = _d('wing_ramp_time')
+    wing_rate_threshold: float = _d('wing_rate_threshold')
+    filter: str = _d('filter')
+    skyhook_mode: str = _d('skyhook_mode')
+    skyhook_gain: float = _d('skyhook_gain')
+    severity_gate: float = _d('severity_gate')
+    severity_window: float = _d('severity_window')
+    left_sensor: str = _d('left_sensor')
+    right_sensor: str = _d('right_sensor')
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            object.__setattr__(self, f.name, check_value(f.name, getattr(self, f.name)))
+        for name in ('default_rate_kNs_m', 'triggered_rate_kNs_m', 'wing_triggered_rate_kNs_m'):
+            v = getattr(self, name)
+            if 0.0 < v < RATE_MIN_NS_M / 1e3:
+                raise ParameterError(
+                    f'parameter {name!r} = {v!r} out of range: allowed 0 (use the current) or '
+                    f'[{RATE_MIN_NS_M / 1e3:g}, {RATE_MAX_NS_M / 1e3:g}] kN*s/m')
+        if self.triggered_rate < self.default_rate:
+            raise ParameterError(
+                f'parameter triggered_current/triggered_rate_kNs_m gives {self.triggered_rate:g} N*s/m, '
+                f'below the default rate {self.default_rate:g} N*s/m: a trigger must not lower damping')
+        if self.uses_wing and self.wing_triggered_rate < self.default_rate:
+            raise ParameterError(
+                f'parameter wing_triggered_current/wing_triggered_rate_kNs_m gives '
+                f'{self.wing_triggered_rate:g} N*s/m, below the default rate {self.default_rate:g} N*s/m')
+        if self.left_sensor == self.right_sensor:
+            raise ParameterError(
+                f'parameters left_sensor and right_sensor are both {self.left_sensor!r}: must differ')
+
+    @property
+    def default_rate(self) -> float:
+        """Default total damping rate, N*s/m."""
+        return _rate(self.default_current, self.default_rate_kNs_m)
+
+    @property
+    def triggered_rate(self) -> float:
+        """Chassis triggered (and skyhook maximum) total damping rate, N*s/m."""
+        return _rate(self.triggered_current, self.triggered_rate_kNs_m)
+
+    @property
+    def wing_triggered_rate(self) -> float:
+        """Wing triggered total damping rate, N*s/m."""
+        return _rate(self.wing_triggered_current, self.wing_triggered_rate_kNs_m)
+
+    @property
+    def uses_wing(self) -> bool:
+        """True when the wing trigger runs (style 'wing', or wing_trigger with another style)."""
+        return self.style == 'wing' or (self.wing_trigger and self.style != 'constant')
+
+    @property
+    def control_period(self) -> float:
+        """s."""
+        return 1.0 / self.control_rate
+
+    def replace(self, **changes: Any) -> 'ControllerParams':
+        """A copy with `changes` applied, validated."""
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        for name in changes:
+            if name not in values:
+                raise ParameterError(f'unknown parameter {name!r}; known: {", ".join(SPECS)}')
+        values.update(changes)
+        return ControllerParams(**values)
+
+
+def params_from_mapping(values: Mapping[str, Any], source: str = '') -> ControllerParams:
+    """ControllerParams from a name -> value mapping (missing names take their defaults).
+
+    Errors name `source` (a file name, say) and the parameter.
+    """
+    checked = {}
+    for name, value in values.items():
+        if name in ROS_OWN_PARAMETERS:
+            continue
+        checked[name] = check_value(name, value, source)
+    try:
+        return ControllerParams(**checked)
+    except ParameterError as e:
+        raise ParameterError(f'{source}: {e}' if source else str(e)) from None
+
+
+def _node_matches(key: Any, node_name: str) -> bool:
+    if not isinstance(key, str):
+        return False
+    return key == '/**' or key.lstrip('/').split('/')[-1] == node_name
+
+
+def load_params_file(path: Union[str, Path], overrides: Optional[Mapping[str, Any]] = None,
+                     node_name: str = 'controller') -> ControllerParams:
+    """ControllerParams from a ROS params YAML file (`controller:` or `/**:` then
+    `ros__parameters:`), with `overrides` applied on top. Wildcard `/**` entries apply first.
+
+    Raises ParameterError naming the file and the parameter.
+    """
+    path = Path(path)
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except OSError as e:
+        raise ParameterError(f'{path}: cannot read parameter file: {e.strerror}') from None
+    except yaml.YAMLError as e:
+        raise ParameterError(f'{path}: not valid YAML: {e}') from None
+    if not isinstance(doc, dict):
+        raise ParameterError(f'{path}: expected a mapping with a {node_name!r} or "/**" key')
+    values: dict[str, Any] = {}
+    keys = sorted((k for k in doc if _node_matches(k, node_name)), key=lambda k: k != '/**')
+    if not keys:
+        raise ParameterError(
+            f'{path}: no {node_name!r} or "/**" entry (found {", ".join(map(str, doc)) or "nothing"})')
+    for key in keys:
+        entry = doc[key]
+        if not isinstance(entry, dict) or not isinstance(entry.get('ros__parameters'), dict):
+            raise ParameterError(f'{path}: entry {key!r} has no "ros__parameters:" mapping')
+        values.update(entry['ros__parameters'])
+    if overrides:
+        values.update(overrides)
+    return params_from_mapping(values, str(path))

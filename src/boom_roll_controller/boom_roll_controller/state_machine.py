@@ -1,0 +1,56 @@
+"""The trigger state machine, vectorised over cases: default -> triggered while the event
+lasts -> hold -> linear ramp of the damping rate -> default; an event during hold or ramp
+goes straight back to triggered."""
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from .samples import DamperMode
+
+F = npt.NDArray[np.float64]
+B = npt.NDArray[np.bool_]
+
+
+class TriggerStateMachine:
+    """Per-case trigger timing. Rates in N*s/m, times in s (arrays (n,))."""
+
+    def __init__(self, default_rate: F, triggered_rate: F, hold_time: F, ramp_time: F) -> None:
+        self.set_rates(default_rate, triggered_rate, hold_time, ramp_time)
+        n = self.default_rate.shape[0]
+        # Time of the first tick without the event after it fired; NaN = not raised.
+        self.t_off = np.full(n, np.nan)
+        self.active = np.zeros(n, dtype=bool)  # event on at the last tick
+
+    def set_rates(self, default_rate: F, triggered_rate: F, hold_time: F, ramp_time: F) -> None:
+        self.default_rate = np.asarray(default_rate, dtype=np.float64)
+        self.triggered_rate = np.asarray(triggered_rate, dtype=np.float64)
+        self.hold_time = np.asarray(hold_time, dtype=np.float64)
+        self.ramp_time = np.asarray(ramp_time, dtype=np.float64)
+
+    def step(self, now: float, event: B) -> tuple[F, npt.NDArray[np.int64]]:
+        """Advance to tick `now` with this tick's events; returns (rate N*s/m, DamperMode)."""
+        ending = self.active & ~event
+        self.t_off = np.where(event, np.nan, np.where(ending, now, self.t_off))
+        self.active = event.copy()
+        elapsed = now - self.t_off  # NaN where never raised or still triggered
+        in_hold = elapsed < self.hold_time
+        ramp_left = self.hold_time + self.ramp_time - elapsed
+        in_ramp = ~in_hold & (ramp_left > 0.0)
+        with np.errstate(divide='ignore', invalid='ignore'):
+            frac = np.clip(ramp_left / self.ramp_time, 0.0, 1.0)
+        span = self.triggered_rate - self.default_rate
+        rate = np.where(event | in_hold, self.triggered_rate,
+                        np.where(in_ramp, self.default_rate + span * frac, self.default_rate))
+        mode = np.where(event, DamperMode.TRIGGERED,
+                        np.where(in_hold, DamperMode.HOLD,
+                                 np.where(in_ramp, DamperMode.RAMP, DamperMode.DEFAULT)))
+        # Once the ramp is over the case is idle again.
+        done = ~event & ~in_hold & ~in_ramp
+        self.t_off = np.where(done, np.nan, self.t_off)
+        return rate, mode.astype(np.int64)
+
+    def reset(self, mask: B) -> None:
+        """Drop the cases in `mask` to default (fail-safe)."""
+        self.t_off = np.where(mask, np.nan, self.t_off)
+        self.active = self.active & ~mask
