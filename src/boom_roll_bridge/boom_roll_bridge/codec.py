@@ -1,0 +1,439 @@
+"""CAN frames <-> sample values through the DBC and the mapping file. No rclpy here.
+
+Bridge side: ``decode(frame)`` turns sensor frames into ChassisSample / BoomSample /
+HeightsSample (a sample is completed by its ``publish_on`` message, with the latest values of
+the other messages), ``encode_command`` turns a DamperCommandSample into the command frame.
+Sim side: ``encode_samples`` and ``decode_command`` do the reverse, so a bench can close the loop
+through CAN. All bit packing is cantools'; values are SI in samples, DBC units on the wire.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any, Sequence
+
+import can
+import numpy as np
+
+from boom_roll_bridge.errors import BridgeError
+from boom_roll_bridge.mapping import BridgeConfig, SampleSpec, SignalRef
+from boom_roll_controller.samples import (
+    BoomSample,
+    ChassisSample,
+    DamperCommandSample,
+    DamperMode,
+    HeightsSample,
+    SensorSample,
+)
+
+NAN = math.nan
+# J1939: identity of a parameter group is DP + PF + PS (PS = destination for PDU1); the
+# priority (top 3 bits) and source address (low 8 bits) vary between machines.
+J1939_KEY_MASK = 0x03FFFF00
+EFF_MASK = 0x1FFFFFFF
+SFF_MASK = 0x7FF
+
+
+def j1939_key(arbitration_id: int) -> int:
+    """The part of a 29-bit identifier that names the parameter group (and destination)."""
+    return arbitration_id & J1939_KEY_MASK
+
+
+def _crc8_table() -> list[int]:
+    table = []
+    for byte in range(256):
+        crc = byte
+        for _ in range(8):
+            crc = ((crc << 1) ^ 0x1D) & 0xFF if crc & 0x80 else (crc << 1) & 0xFF
+        table.append(crc)
+    return table
+
+
+_CRC8 = _crc8_table()
+
+
+def crc8_sae_j1850(data: bytes) -> int:
+    """CRC-8 SAE J1850: polynomial 0x1D, init 0xFF, final xor 0xFF (AUTOSAR E2E profile 1)."""
+    crc = 0xFF
+    for byte in data:
+        crc = _CRC8[crc ^ byte]
+    return crc ^ 0xFF
+
+
+def sum8(data: bytes) -> int:
+    return sum(data) & 0xFF
+
+
+CHECKSUMS = {'crc8_sae_j1850': crc8_sae_j1850, 'sum8': sum8}
+
+
+@dataclass
+class DecodeStats:
+    """Counters of what the codec saw; every frame lands in exactly one of the first five."""
+
+    decoded: int = 0  # frames of a mapped message, decoded
+    unknown_id: int = 0  # no DBC message for the identifier: ignored
+    wrong_length: int = 0  # DLC differs from the DBC length
+    undecodable: int = 0  # cantools failed on the payload
+    ignored: int = 0  # remote/error frames, or DBC messages the mapping does not use
+    samples: int = 0  # samples completed (ChassisSample, BoomSample, HeightsSample)
+    special_values: int = 0  # signal raws that were not-available/error/out-of-range codes
+    commands_rejected_checksum: int = 0  # decode_command: checksum failed
+    commands_rejected_counter: int = 0  # decode_command: counter did not change
+    command_counter_gaps: int = 0  # decode_command: counter skipped (frames lost), accepted
+
+    def snapshot(self) -> DecodeStats:
+        return DecodeStats(**{f.name: getattr(self, f.name) for f in fields(self)})
+
+
+@dataclass(frozen=True)
+class _SignalCodec:
+    """One mapped signal, precomputed for the per-frame path."""
+
+    name: str
+    scale: float
+    offset: float
+    minimum: float
+    maximum: float
+    specials: frozenset[int]  # raw values listed in the VAL_ table
+    to_si: float  # includes the mapping's sign
+    raw_not_available: int
+    raw_error: int
+    raw_out_of_range: int
+
+
+def _special_raw(sig: Any, names: Sequence[str]) -> int:
+    choices = sig.choices or {}
+    for raw, label in choices.items():
+        if str(label).replace('_', '').lower() in names:
+            return int(raw)
+    return (1 << sig.length) - 1  # J1939 not available: all ones
+
+
+def _signal_codec(sig: Any, ref: SignalRef) -> _SignalCodec:
+    na = _special_raw(sig, ('notavailable',))
+    return _SignalCodec(
+        name=sig.name, scale=float(sig.scale), offset=float(sig.offset),
+        minimum=-math.inf if sig.minimum is None else float(sig.minimum),
+        maximum=math.inf if sig.maximum is None else float(sig.maximum),
+        specials=frozenset(int(k) for k in (sig.choices or {})),
+        to_si=ref.to_si * ref.sign, raw_not_available=na,
+        raw_error=_special_raw(sig, ('error',)) if sig.choices else na,
+        raw_out_of_range=_special_raw(sig, ('outofrange', 'parameterspecific', 'notavailable')),
+    )
+
+
+class _MessageCodec:
+    def __init__(self, message: Any) -> None:
+        self.message = message
+        self.name: str = message.name
+        self.length: int = message.length
+        self.signals: dict[str, _SignalCodec] = {}  # mapped signals only
+        self.completes: list[str] = []  # sample kinds this message publishes
+
+    def value(self, sc: _SignalCodec, raw: int | float) -> float:
+        """SI value of a raw signal, NaN for a special code or a raw outside the DBC range."""
+        if raw in sc.specials:
+            return NAN
+        scaled = raw * sc.scale + sc.offset
+        if not sc.minimum - 1e-9 <= scaled <= sc.maximum + 1e-9:
+            return NAN
+        return scaled * sc.to_si
+
+    def raw(self, sc: _SignalCodec, value_si: float, code: str = 'not_available') -> int:
+        if not math.isfinite(value_si):
+            return {'error': sc.raw_error, 'out_of_range': sc.raw_out_of_range}.get(
+                code, sc.raw_not_available)
+        scaled = min(max(value_si / sc.to_si, sc.minimum), sc.maximum)
+        return int(round((scaled - sc.offset) / sc.scale))
+
+
+class Codec:
+    """Decode sensor frames and encode command frames as the mapping file says.
+
+    One instance per bus endpoint: it keeps the latest value of every mapped signal (to
+    assemble samples) and the rolling counter of the command frames it encodes.
+    """
+
+    def __init__(self, config: BridgeConfig, db: Any) -> None:
+        self.config = config
+        self.stats = DecodeStats()
+        self._exact: dict[tuple[int, bool], _MessageCodec] = {}
+        self._by_key: dict[int, _MessageCodec] = {}
+        self._by_name: dict[str, _MessageCodec] = {}
+        for message in db.messages:
+            mc = _MessageCodec(message)
+            self._by_name[mc.name] = mc
+            self._exact[(message.frame_id, bool(message.is_extended_frame))] = mc
+            if message.is_extended_frame and config.match_j1939_by_pgn:
+                self._by_key.setdefault(j1939_key(message.frame_id), mc)
+        for kind, spec in (('chassis', config.chassis), ('boom', config.boom)):
+            if spec is not None:
+                for ref in spec.fields.values():
+                    self._add_signal(ref)
+                self._by_name[spec.publish_on].completes.append(kind)
+        if config.heights is not None:
+            for sensor in config.heights.sensors:
+                self._add_signal(sensor.ref)
+            self._by_name[config.heights.publish_on].completes.append('heights')
+        cmd = config.command
+        self._cmd = self._by_name[cmd.message]
+        for ref in cmd.currents:
+            self._add_signal(ref)
+        self._cmd_checksum = CHECKSUMS[cmd.checksum_algorithm]
+        sig = self._cmd.message.get_signal_by_name(cmd.checksum_signal)
+        self._cmd_checksum_byte = sig.start // 8
+        self._cmd_counter_modulo = 1 << self._cmd.message.get_signal_by_name(
+            cmd.counter_signal).length
+        self._tx_counter = 0
+        self._rx_counter: int | None = None
+        self._latest: dict[tuple[str, str], tuple[float, float]] = {}
+
+    def _add_signal(self, ref: SignalRef) -> None:
+        mc = self._by_name[ref.message]
+        mc.signals[ref.signal] = _signal_codec(mc.message.get_signal_by_name(ref.signal), ref)
+
+    # --- identifiers -----------------------------------------------------------------
+
+    def lookup(self, arbitration_id: int, is_extended: bool) -> _MessageCodec | None:
+        mc = self._exact.get((arbitration_id, is_extended))
+        if mc is None and is_extended:
+            mc = self._by_key.get(j1939_key(arbitration_id))
+        return mc
+
+    @property
+    def command_frame_id(self) -> tuple[int, bool]:
+        """(arbitration id, is_extended) of the command frame: the only frame the bridge sends."""
+        return self._cmd.message.frame_id, bool(self._cmd.message.is_extended_frame)
+
+    def _filter(self, mc: _MessageCodec) -> dict[str, Any]:
+        message = mc.message
+        if message.is_extended_frame and self.config.match_j1939_by_pgn:
+            return {'can_id': j1939_key(message.frame_id), 'can_mask': J1939_KEY_MASK,
+                    'extended': True}
+        mask = EFF_MASK if message.is_extended_frame else SFF_MASK
+        return {'can_id': message.frame_id, 'can_mask': mask,
+                'extended': bool(message.is_extended_frame)}
+
+    def receive_filters(self) -> list[dict[str, Any]]:
+        """python-can ``can_filters`` for the sensor messages the mapping uses."""
+        return [self._filter(mc) for mc in self._by_name.values()
+                if mc.signals and mc is not self._cmd]
+
+    def command_filters(self) -> list[dict[str, Any]]:
+        """python-can ``can_filters`` for the command frame (the sim/damper side)."""
+        return [self._filter(self._cmd)]
+
+    # --- bridge side: sensor frames -> samples ------------------------------------------
+
+    def decode(self, frame: can.Message) -> SensorSample | None:
+        """The sample a frame completes, or None (stored for later, ignored, or counted bad).
+
+        Never raises for frame content: unknown IDs, wrong lengths and undecodable payloads
+        are counted in ``stats``.
+        """
+        if frame.is_error_frame or frame.is_remote_frame:
+            self.stats.ignored += 1
+            return None
+        mc = self.lookup(frame.arbitration_id, frame.is_extended_id)
+        if mc is None:
+            self.stats.unknown_id += 1
+            return None
+        if not mc.signals or mc is self._cmd:
+            self.stats.ignored += 1
+            return None
+        if len(frame.data) != mc.length:
+            self.stats.wrong_length += 1
+            return None
+        try:
+            raws = mc.message.decode(bytes(frame.data), decode_choices=False, scaling=False)
+        except Exception:  # cantools raises DecodeError and others for odd payloads
+            self.stats.undecodable += 1
+            return None
+        self.stats.decoded += 1
+        stamp = float(frame.timestamp)
+        for name, sc in mc.signals.items():
+            value = mc.value(sc, raws[name])
+            if value != value:
+                self.stats.special_values += 1
+            self._latest[(mc.name, name)] = (value, stamp)
+        sample: SensorSample | None = None
+        for kind in mc.completes:
+            sample = self._assemble(kind, stamp)
+        if sample is not None:
+            self.stats.samples += 1
+        return sample
+
+    def _get(self, ref: SignalRef, stamp: float, max_age_s: float) -> float:
+        value, at = self._latest.get((ref.message, ref.signal), (NAN, -math.inf))
+        return value if stamp - at <= max_age_s else NAN
+
+    def _assemble(self, kind: str, stamp: float) -> SensorSample:
+        if kind == 'heights':
+            spec_h = self.config.heights
+            assert spec_h is not None
+            heights = np.array([self._get(s.ref, stamp, spec_h.max_age_s) for s in spec_h.sensors])
+            return HeightsSample(
+                stamp=stamp, names=tuple(s.name for s in spec_h.sensors),
+                positions=np.array([s.position_m for s in spec_h.sensors]), heights=heights,
+                valid=np.isfinite(heights), target_height=spec_h.target_height_m)
+        spec = self.config.chassis if kind == 'chassis' else self.config.boom
+        assert spec is not None
+        values = {name: self._get(ref, stamp, spec.max_age_s) for name, ref in spec.fields.items()}
+        flags = {flag: all(math.isfinite(values[f]) for f in names)
+                 for flag, names in spec.flags.items()}
+        if kind == 'chassis':
+            return ChassisSample(
+                stamp=stamp, roll=values['roll'], roll_rate=values.get('roll_rate', NAN),
+                pitch=values.get('pitch', NAN), yaw_rate=values.get('yaw_rate', NAN),
+                speed=values.get('speed', NAN), source=spec.source, valid=flags['valid'])
+        return BoomSample(
+            stamp=stamp, roll=values['roll'], roll_rate=values.get('roll_rate', NAN),
+            left_cylinder_extension=values.get('left_cylinder_extension', NAN),
+            left_cylinder_rate=values.get('left_cylinder_rate', NAN),
+            right_cylinder_extension=values.get('right_cylinder_extension', NAN),
+            right_cylinder_rate=values.get('right_cylinder_rate', NAN),
+            roll_valid=flags['roll_valid'], cylinders_valid=flags['cylinders_valid'])
+
+    # --- bridge side: command -> frame ------------------------------------------------------
+
+    def _frame(self, mc: _MessageCodec, raws: dict[str, int], timestamp: float) -> can.Message:
+        data = mc.message.encode(raws, scaling=False, padding=True, strict=False)
+        return can.Message(arbitration_id=mc.message.frame_id, data=data,
+                           is_extended_id=bool(mc.message.is_extended_frame), timestamp=timestamp)
+
+    def _checksum(self, data: bytes | bytearray) -> int:
+        i = self._cmd_checksum_byte
+        return self._cmd_checksum(bytes(data[:i]) + bytes(data[i + 1:]))
+
+    def encode_command(self, command: DamperCommandSample,
+                       timestamp: float | None = None) -> can.Message:
+        """The command frame: currents clamped to [0, max_current_a] (NaN -> 0 A, the passive
+        fail-safe), the mode, the next rolling counter and the checksum.
+
+        Raises BridgeError when the command is not one case of 4 currents.
+        """
+        spec = self.config.command
+        currents = np.asarray(command.currents, dtype=np.float64)
+        if currents.shape != (len(spec.currents),):
+            raise BridgeError(f'damper command: currents must have shape ({len(spec.currents)},), '
+                              f'got {currents.shape}')
+        currents = np.clip(np.nan_to_num(currents, nan=0.0), 0.0, spec.max_current_a)
+        mc = self._cmd
+        raws: dict[str, int] = {}
+        for ref, amps in zip(spec.currents, currents):
+            raws[ref.signal] = mc.raw(mc.signals[ref.signal], float(amps))
+        mode_sig = mc.message.get_signal_by_name(spec.mode_signal)
+        raws[spec.mode_signal] = min(max(int(np.asarray(command.mode).item()), 0),
+                                     (1 << mode_sig.length) - 1)
+        raws[spec.counter_signal] = self._tx_counter
+        raws[spec.checksum_signal] = 0
+        self._tx_counter = (self._tx_counter + 1) % self._cmd_counter_modulo
+        frame = self._frame(mc, raws, command.stamp if timestamp is None else timestamp)
+        frame.data[self._cmd_checksum_byte] = self._checksum(frame.data)
+        return frame
+
+    # --- sim side: samples -> frames, command frame -> command ---------------------------------
+
+    def encode_samples(self, sample: SensorSample) -> list[can.Message]:
+        """The frames that carry one sample (one case), the completing message last.
+
+        NaN values and fields whose flag is false go out as J1939 not-available / error raws
+        (heights as the out-of-range code); unmapped signals as not available.
+        """
+        stamp = float(sample.stamp)
+        if isinstance(sample, HeightsSample):
+            spec_h = self.config.heights
+            if spec_h is None:
+                return []
+            heights = np.asarray(sample.heights, dtype=np.float64)
+            if heights.ndim != 1:
+                raise BridgeError(f'encode_samples: heights must be one case (n_sensors,), got '
+                                  f'shape {heights.shape}')
+            by_name = {n: (float(h), bool(v)) for n, h, v in
+                       zip(sample.names, heights, np.asarray(sample.valid))}
+            values = {}
+            for s in spec_h.sensors:
+                h, ok = by_name.get(s.name, (NAN, False))
+                values[(s.ref.message, s.ref.signal)] = (h if ok else NAN, 'out_of_range')
+            return self._frames(values, spec_h.publish_on, stamp)
+        spec: SampleSpec | None
+        if isinstance(sample, ChassisSample):
+            spec, flag_values = self.config.chassis, {'valid': sample.valid}
+        elif isinstance(sample, BoomSample):
+            spec = self.config.boom
+            flag_values = {'roll_valid': sample.roll_valid,
+                           'cylinders_valid': sample.cylinders_valid}
+        else:
+            raise BridgeError(f'encode_samples: not a sensor sample: {type(sample).__name__}')
+        if spec is None:
+            return []
+        bad = {f for flag, names in spec.flags.items() if not bool(np.all(flag_values[flag]))
+               for f in names}
+        values = {}
+        for name, ref in spec.fields.items():
+            value = np.asarray(getattr(sample, name), dtype=np.float64)
+            if value.ndim != 0:
+                raise BridgeError(f'encode_samples: {name} must be one case (a float), got shape '
+                                  f'{value.shape}')
+            values[(ref.message, ref.signal)] = (NAN, 'error') if name in bad else (
+                float(value), 'not_available')
+        return self._frames(values, spec.publish_on, stamp)
+
+    def _frames(self, values: dict[tuple[str, str], tuple[float, str]], last: str,
+                stamp: float) -> list[can.Message]:
+        names = sorted({m for m, _ in values}, key=lambda m: m == last)
+        frames = []
+        for name in names:
+            mc = self._by_name[name]
+            raws = {s.name: (1 << s.length) - 1 for s in mc.message.signals}
+            for sig_name, sc in mc.signals.items():
+                if (name, sig_name) in values:
+                    value, code = values[(name, sig_name)]
+                    raws[sig_name] = mc.raw(sc, value, code)
+            frames.append(self._frame(mc, raws, stamp))
+        return frames
+
+    def decode_command(self, frame: can.Message) -> DamperCommandSample | None:
+        """The command a frame carries, as a damper ECU checks it: None (counted) unless the
+        identifier and length are right, the checksum verifies and the counter changed."""
+        mc = self.lookup(frame.arbitration_id, frame.is_extended_id)
+        if mc is not self._cmd or frame.is_error_frame or frame.is_remote_frame:
+            self.stats.unknown_id += 1
+            return None
+        if len(frame.data) != mc.length:
+            self.stats.wrong_length += 1
+            return None
+        spec = self.config.command
+        if self._checksum(frame.data) != frame.data[self._cmd_checksum_byte]:
+            self.stats.commands_rejected_checksum += 1
+            return None
+        try:
+            raws = mc.message.decode(bytes(frame.data), decode_choices=False, scaling=False)
+        except Exception:
+            self.stats.undecodable += 1
+            return None
+        counter = int(raws[spec.counter_signal])
+        if self._rx_counter is not None:
+            if counter == self._rx_counter:
+                self.stats.commands_rejected_counter += 1
+                return None
+            if counter != (self._rx_counter + 1) % self._cmd_counter_modulo:
+                self.stats.command_counter_gaps += 1
+        self._rx_counter = counter
+        self.stats.decoded += 1
+        currents = np.array([mc.value(mc.signals[r.signal], raws[r.signal])
+                             for r in spec.currents])
+        mode_raw = int(raws[spec.mode_signal])
+        mode = DamperMode(mode_raw) if mode_raw in DamperMode._value2member_map_ else DamperMode.FAILSAFE
+        return DamperCommandSample(stamp=float(frame.timestamp),
+                                   currents=np.nan_to_num(currents, nan=0.0),
+                                   damping_rate=NAN, mode=mode, trigger='')
+
+
+def load_codec(config_path: str, dbc_path: str | None = None) -> Codec:
+    """Codec for a mapping file (and optionally another DBC); raises BridgeConfigError."""
+    from boom_roll_bridge.mapping import load_bridge_config
+
+    config, db = load_bridge_config(config_path, dbc_path)
+    return Codec(config, db)
