@@ -1,0 +1,328 @@
+"""The `bridge` node: CAN frames -> /chassis/state, /boom/state, /boom/heights;
+/damper/command -> the damper command frame (the only frame it ever transmits).
+
+Frames arrive on python-can's Notifier thread (or a replay thread), wait in a bounded queue
+and are decoded and published on the executor thread, woken by a guard condition. A composer
+can put BridgeNode on its own executor beside other nodes, and hand it an open bus.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import time
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import can
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from boom_roll_bridge import _conversions as conv
+from boom_roll_bridge.bus import BoundedQueueListener, ManagedBus, open_bus
+from boom_roll_bridge.codec import Codec
+from boom_roll_bridge.command import CommandScheduler, Transmission
+from boom_roll_bridge.diagnostics import (
+    HARDWARE_ID,
+    CommandState,
+    StatusReport,
+    bus_report,
+    command_report,
+    decode_report,
+)
+from boom_roll_bridge.errors import BridgeConfigError, BridgeError
+from boom_roll_bridge.mapping import load_bridge_config
+from boom_roll_bridge.replay import ReplaySource, open_log_writer
+from boom_roll_controller.samples import BoomSample, ChassisSample, HeightsSample
+from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, DamperCommand
+
+DRAIN_BATCH = 500  # frames per executor callback, so timers and subscriptions interleave
+LOG_THROTTLE_S = 5.0
+
+
+def default_config_file() -> str:
+    """share/boom_roll_bridge/config/bridge.yaml of the installed package."""
+    from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+
+    try:
+        return str(Path(get_package_share_directory('boom_roll_bridge')) / 'config' / 'bridge.yaml')
+    except PackageNotFoundError:
+        return ''
+
+
+def _string(description: str) -> ParameterDescriptor:
+    return ParameterDescriptor(description=description, read_only=True)
+
+
+def _float(description: str, lo: float, hi: float) -> ParameterDescriptor:
+    return ParameterDescriptor(description=description, read_only=True, floating_point_range=[
+        FloatingPointRange(from_value=lo, to_value=hi, step=0.0)])
+
+
+PARAMETERS: dict[str, tuple[Any, Callable[[], ParameterDescriptor]]] = {
+    'config_file': ('', lambda: _string(
+        'mapping file (bridge.yaml); empty: share/boom_roll_bridge/config/bridge.yaml')),
+    'dbc_file': ('', lambda: _string('DBC file; empty: the one the mapping file names')),
+    'interface': ('', lambda: _string(
+        'python-can interface (socketcan, virtual, pcan, ...); empty: the mapping file\'s')),
+    'channel': ('', lambda: _string('CAN channel (can0, ...); empty: the mapping file\'s')),
+    'bitrate': (0, lambda: ParameterDescriptor(
+        description='bit/s for interfaces that set it; 0: the mapping file\'s', read_only=True,
+        integer_range=[IntegerRange(from_value=0, to_value=8_000_000, step=1)])),
+    'replay_file': ('', lambda: _string(
+        'CAN log (.asc .blf .log .trc .csv) to replay instead of a bus; empty: live bus')),
+    'replay_rate': (1.0, lambda: _float(
+        'replay speed: 1.0 recorded timing, 2.0 twice as fast, 0 as fast as possible', 0.0, 1000.0)),
+    'log_file': ('', lambda: _string(
+        'write every received and transmitted frame to this CAN log; empty: no log')),
+    'command_rate': (0.0, lambda: _float(
+        'Hz, command frame rate; 0: the mapping file\'s (50 Hz)', 0.0, 1000.0)),
+    'command_timeout': (0.0, lambda: _float(
+        's without /damper/command before 0 A is sent; 0: the mapping file\'s (0.2 s)', 0.0, 10.0)),
+}
+
+
+class BridgeNode(Node):
+    """CAN <-> ROS bridge. ``bus``: an open python-can bus to use (not shut down by the node);
+    ``bus_opener``: a callable returning a new bus, called again after every fault. Without
+    either, the interface in the parameters/mapping file is opened. Node kwargs (context,
+    parameter_overrides, ...) pass through. Raises BridgeConfigError on a bad mapping/DBC."""
+
+    def __init__(self, node_name: str = 'bridge', *, bus: can.BusABC | None = None,
+                 bus_opener: Callable[[], can.BusABC] | None = None, **kwargs: Any) -> None:
+        super().__init__(node_name, **kwargs)
+        p = {name: self.declare_parameter(name, default, make()).value
+             for name, (default, make) in PARAMETERS.items()}
+        config_file = p['config_file'] or default_config_file()
+        if not config_file:
+            raise BridgeConfigError('parameter config_file: empty and package boom_roll_bridge '
+                                    'is not installed (no share/boom_roll_bridge/config)')
+        config, db = load_bridge_config(config_file, p['dbc_file'] or None)
+        bus_spec = config.bus
+        for key in ('interface', 'channel', 'bitrate'):
+            if p[key]:
+                bus_spec = dataclasses.replace(bus_spec, **{key: p[key]})
+        self.config = dataclasses.replace(config, bus=bus_spec)
+        self.codec = Codec(self.config, db)
+        cmd = self.config.command
+        self.scheduler = CommandScheduler(p['command_rate'] or cmd.rate_hz,
+                                          p['command_timeout'] or cmd.timeout_s)
+        self.commands_rejected = 0
+        self.frames_transmitted = 0
+        self.published = 0
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+
+        self._pub_chassis = self.create_publisher(ChassisState, '/chassis/state', 10)
+        self._pub_boom = self.create_publisher(BoomState, '/boom/state', 10)
+        self._pub_heights = self.create_publisher(BoomHeights, '/boom/heights', 10)
+        self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._wake = self.create_guard_condition(self._drain)
+        self.create_subscription(DamperCommand, '/damper/command', self._on_command, 10)
+
+        self._log_writer: can.Listener | None = (
+            open_log_writer(p['log_file']) if p['log_file'] else None)
+        self._replay: ReplaySource | None = None
+        self.bus: ManagedBus | None = None
+        if p['replay_file']:
+            self._listener = BoundedQueueListener(bus_spec.receive_queue_size, self._wake.trigger)
+            self._source = p['replay_file']
+            self._replay = ReplaySource(p['replay_file'], p['replay_rate'], self._replay_sink)
+        else:
+            if bus is not None:
+                opener, owns = (lambda: bus), False
+            elif bus_opener is not None:
+                opener, owns = bus_opener, True
+            else:
+                filters = self.codec.receive_filters() if bus_spec.receive_filters else None
+                opener, owns = (lambda: open_bus(bus_spec, filters)), True
+            self.bus = ManagedBus(
+                opener, queue_size=bus_spec.receive_queue_size, on_ready=self._wake.trigger,
+                owns_bus=owns, backoff_initial_s=bus_spec.reconnect_initial_s,
+                backoff_max_s=bus_spec.reconnect_max_s,
+                send_failures_before_reconnect=bus_spec.send_failures_before_reconnect,
+                idle_warn_s=bus_spec.idle_warn_s)
+            self._listener = self.bus.listener
+            self._source = f'{bus_spec.interface}:{bus_spec.channel}'
+        self._last_levels: tuple[int, ...] = ()
+        self.create_timer(self.scheduler.tick_period_s, self._on_command_tick, clock=self._steady)
+        self.create_timer(0.05, self._on_poll, clock=self._steady)
+        self.create_timer(1.0, self._publish_diagnostics, clock=self._steady)
+        if self.bus is not None:
+            self.bus.start()
+            self._log_bus_events()
+        if self._replay is not None:
+            self._replay.start()
+        self.get_logger().info(
+            f'bridge: {self._source}, mapping {config_file}, DBC {self.config.dbc_path}, '
+            f'command {self.codec.command_frame_id[0]:#x} at {1 / self.scheduler.period_s:g} Hz, '
+            f'timeout {self.scheduler.timeout_s:g} s')
+
+    # --- receive ------------------------------------------------------------------------
+
+    def _replay_sink(self, frame: can.Message) -> None:
+        # A file can wait for a stalled consumer: block instead of dropping.
+        q = self._listener.queue
+        while self._replay is not None and not self._replay.stopping:
+            try:
+                q.put(frame, timeout=0.1)
+            except Exception:
+                continue
+            self._listener.received += 1
+            self._wake.trigger()
+            return
+
+    def _drain(self) -> None:
+        frames = self._listener.drain(DRAIN_BATCH)
+        for frame in frames:
+            self._handle_frame(frame)
+        if len(frames) == DRAIN_BATCH:
+            self._wake.trigger()
+
+    def _handle_frame(self, frame: can.Message) -> None:
+        if self._log_writer is not None:
+            self._log_writer.on_message_received(frame)
+        try:
+            sample = self.codec.decode(frame)
+            if sample is None:
+                return
+            if isinstance(sample, ChassisSample):
+                self._pub_chassis.publish(conv.chassis_msg(sample))
+            elif isinstance(sample, BoomSample):
+                self._pub_boom.publish(conv.boom_msg(sample))
+            elif isinstance(sample, HeightsSample):
+                self._pub_heights.publish(conv.heights_msg(sample))
+            self.published += 1
+        except Exception as exc:  # a node never dies on a frame
+            self.codec.stats.undecodable += 1
+            self.get_logger().warning(f'frame {frame.arbitration_id:#x} dropped: {exc}',
+                                      throttle_duration_sec=LOG_THROTTLE_S)
+
+    # --- transmit -------------------------------------------------------------------------
+
+    def _on_command(self, msg: DamperCommand) -> None:
+        try:
+            sample = conv.command_sample(msg)
+        except Exception as exc:
+            self.commands_rejected += 1
+            self.get_logger().warning(f'/damper/command rejected: {exc}',
+                                      throttle_duration_sec=LOG_THROTTLE_S)
+            return
+        was_timed_out = self.scheduler.timed_out
+        self._transmit(self.scheduler.on_command(sample, time.monotonic()))
+        if was_timed_out:
+            self.get_logger().info('/damper/command arriving: forwarding it')
+            self._publish_diagnostics()
+
+    def _on_command_tick(self) -> None:
+        was_timed_out = self.scheduler.timed_out
+        tx = self.scheduler.on_tick(time.monotonic())
+        if tx is not None:
+            self._transmit(tx)
+        if self.scheduler.timed_out and not was_timed_out:
+            self.get_logger().warning(
+                f'no /damper/command for {self.scheduler.timeout_s:g} s: transmitting 0 A')
+            self._publish_diagnostics()
+
+    def _transmit(self, tx: Transmission) -> None:
+        try:
+            frame = self.codec.encode_command(tx.command, timestamp=time.time())
+        except BridgeError as exc:
+            self.commands_rejected += 1
+            self.get_logger().warning(f'/damper/command rejected: {exc}',
+                                      throttle_duration_sec=LOG_THROTTLE_S)
+            return
+        # Defence in depth: nothing but the configured command frame may reach the bus.
+        if (frame.arbitration_id, frame.is_extended_id) != self.codec.command_frame_id:
+            return
+        if self._log_writer is not None:
+            self._log_writer.on_message_received(frame)
+        if self.bus is not None and self.bus.send(frame):
+            self.frames_transmitted += 1
+
+    # --- faults and diagnostics -------------------------------------------------------------
+
+    def _on_poll(self) -> None:
+        if self.bus is not None:
+            self.bus.poll()
+            self._log_bus_events()
+        self._drain()
+        if self._replay is not None and self._replay.error is not None:
+            self.get_logger().error(str(self._replay.error), throttle_duration_sec=60.0)
+        levels = tuple(int(r.level) for r in self.reports())
+        if levels != self._last_levels:
+            self._publish_diagnostics()
+
+    def _log_bus_events(self) -> None:
+        assert self.bus is not None
+        for event in self.bus.pop_events():
+            self.get_logger().warning(f'CAN {self._source}: {event}')
+
+    def reports(self) -> list[StatusReport]:
+        now = time.monotonic()
+        state = CommandState(
+            timed_out=self.scheduler.timed_out,
+            since_last_command_s=self.scheduler.since_last_command(now),
+            timeout_s=self.scheduler.timeout_s, frames_sent=self.frames_transmitted,
+            timeouts=self.scheduler.timeouts, rejected=self.commands_rejected)
+        return [bus_report(self.bus.stats() if self.bus else None, self._source),
+                decode_report(self.codec.stats), command_report(state)]
+
+    def _publish_diagnostics(self) -> None:
+        reports = self.reports()
+        self._last_levels = tuple(int(r.level) for r in reports)
+        array = DiagnosticArray()
+        array.header.stamp = self.get_clock().now().to_msg()
+        array.status = [DiagnosticStatus(
+            level=bytes([int(r.level)]), name=r.name, message=r.message, hardware_id=HARDWARE_ID,
+            values=[KeyValue(key=k, value=v) for k, v in r.values]) for r in reports]
+        self._pub_diag.publish(array)
+
+    def destroy_node(self) -> None:
+        if self._replay is not None:
+            self._replay.stop()
+        if self.bus is not None:
+            self.bus.close()
+        if self._log_writer is not None:
+            self._log_writer.stop()
+            self._log_writer = None
+        super().destroy_node()
+
+
+def _parser() -> argparse.ArgumentParser:
+    lines = [f'  {name} (default {default!r}): {make().description}'
+             for name, (default, make) in PARAMETERS.items()]
+    return argparse.ArgumentParser(
+        prog='bridge', formatter_class=argparse.RawDescriptionHelpFormatter,
+        description='CAN bridge: CAN frames -> /chassis/state /boom/state /boom/heights, '
+                    '/damper/command -> damper command frame; faults on /diagnostics.',
+        epilog='ROS parameters (--ros-args -p name:=value or --params-file):\n' + '\n'.join(lines))
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv if args is None else args)
+    from rclpy.utilities import remove_ros_args
+
+    _parser().parse_args(remove_ros_args(argv)[1:])
+    rclpy.init(args=argv)
+    node = None
+    try:
+        node = BridgeNode()
+        rclpy.spin(node)
+    except BridgeError as exc:  # bad mapping, DBC, log file: refuse to start, say why
+        print(f'bridge: refusing to start: {exc}', file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
