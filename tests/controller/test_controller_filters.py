@@ -1,0 +1,80 @@
+"""Causal filters: the lags the docs state, measured-rate preference, restart after gaps,
+and the rolling StDev against numpy."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from boom_roll_controller.filters import FILTER_SPECS, AngleRateFilter, RollingStd
+
+
+def _run(name: str, angle_fn, rate_fn=None, fs: float = 10.0, n: int = 40):
+    spec = FILTER_SPECS[name]
+    f = AngleRateFilter([spec.angle_taps], [spec.rate_taps])
+    dt = 1.0 / fs
+    for k in range(n):
+        t = k * dt
+        r = rate_fn(t) if rate_fn else math.nan
+        f.update(t, np.array([angle_fn(t)]), np.array([r]), np.array([True]), np.array([1.0]))
+    return f, (n - 1) * dt, dt
+
+
+@pytest.mark.parametrize('name, angle_lag, rate_lag_diff, rate_lag_meas', [
+    ('ma5', 2.0, 4.5, 2.0), ('lowlag', 1.0, 2.5, 1.0),
+])
+@pytest.mark.parametrize('fs', [10.0, 100.0])
+def test_lags_as_documented(name: str, angle_lag: float, rate_lag_diff: float,
+                            rate_lag_meas: float, fs: float) -> None:
+    spec = FILTER_SPECS[name]
+    assert (spec.angle_lag_samples(), spec.rate_lag_samples(False), spec.rate_lag_samples(True)) == (
+        angle_lag, rate_lag_diff, rate_lag_meas)
+    a = 0.02  # rad/s^2: rate grows linearly, so a delay shows as a rate offset
+    f, t_end, dt = _run(name, lambda t: 0.5 * a * t * t, fs=fs)
+    # A moving average of a parabola sits above the delayed parabola by a constant; the delay
+    # is what matters here.
+    assert f.angle[0] == pytest.approx(0.5 * a * (t_end - angle_lag * dt) ** 2, rel=0.05)
+    assert f.rate[0] == pytest.approx(a * (t_end - rate_lag_diff * dt), rel=1e-9)
+    f, t_end, dt = _run(name, lambda t: 0.5 * a * t * t, rate_fn=lambda t: a * t, fs=fs)
+    assert f.rate[0] == pytest.approx(a * (t_end - rate_lag_meas * dt), rel=1e-9)
+
+
+def test_ramp_angle_lag_exact() -> None:
+    f, t_end, dt = _run('ma5', lambda t: 0.1 * t)
+    assert f.angle[0] == pytest.approx(0.1 * (t_end - 2 * dt))
+    assert f.rate[0] == pytest.approx(0.1)
+
+
+def test_masked_cases_keep_state() -> None:
+    f = AngleRateFilter([5, 3], [5, 3])
+    for k in range(10):
+        f.update(k * 0.1, np.array([0.1 * k, 0.2 * k]), np.full(2, math.nan),
+                 np.array([True, k < 7]), np.full(2, 1.0))
+    assert f.rate[0] == pytest.approx(1.0)
+    assert f.rate[1] == pytest.approx(2.0)
+    assert f.last_stamp[1] == pytest.approx(0.6)
+
+
+def test_restart_after_gap_does_not_differentiate_across_it() -> None:
+    f = AngleRateFilter([5], [5])
+    one = np.array([True])
+    for k in range(10):
+        f.update(k * 0.1, np.array([0.0]), np.array([math.nan]), one, np.array([0.3]))
+    f.update(5.0, np.array([0.5]), np.array([math.nan]), one, np.array([0.3]))  # 4.1 s later
+    assert f.angle[0] == 0.5 and f.rate[0] == 0.0
+
+
+@pytest.mark.parametrize('window', [2, 7, 50])
+def test_rolling_std_matches_numpy(window: int) -> None:
+    rng = np.random.default_rng(window)
+    x = rng.normal(size=(3, 200))
+    ok = rng.random(size=(3, 200)) > 0.2
+    rs = RollingStd([window, window + 3, 10])
+    for k in range(200):
+        got = rs.push(x[:, k], ok[:, k])
+        for c, L in enumerate([window, window + 3, 10]):
+            lo = max(0, k + 1 - L)
+            vals = x[c, lo:k + 1][ok[c, lo:k + 1]]
+            want = vals.std(ddof=1) if vals.size >= 2 else 0.0
+            assert got[c] == pytest.approx(want, abs=1e-9), (k, c)
