@@ -230,26 +230,32 @@ class Codec:
         """The sample a frame completes, or None (stored for later, ignored, or counted bad).
 
         Never raises for frame content: unknown IDs, wrong lengths and undecodable payloads
-        are counted in ``stats``.
+        are counted in ``stats``. A message that completes two samples (a mapping may do
+        that): use ``decode_all``.
         """
+        samples = self.decode_all(frame)
+        return samples[0] if samples else None
+
+    def decode_all(self, frame: can.Message) -> list[SensorSample]:
+        """Every sample a frame completes (usually none or one)."""
         if frame.is_error_frame or frame.is_remote_frame:
             self.stats.ignored += 1
-            return None
+            return []
         mc = self.lookup(frame.arbitration_id, frame.is_extended_id)
         if mc is None:
             self.stats.unknown_id += 1
-            return None
-        if not mc.signals or mc is self._cmd:
+            return []
+        if mc is self._cmd or not mc.signals:
             self.stats.ignored += 1
-            return None
+            return []
         if len(frame.data) != mc.length:
             self.stats.wrong_length += 1
-            return None
+            return []
         try:
             raws = mc.message.decode(bytes(frame.data), decode_choices=False, scaling=False)
         except Exception:  # cantools raises DecodeError and others for odd payloads
             self.stats.undecodable += 1
-            return None
+            return []
         self.stats.decoded += 1
         stamp = float(frame.timestamp)
         for name, sc in mc.signals.items():
@@ -257,12 +263,9 @@ class Codec:
             if value != value:
                 self.stats.special_values += 1
             self._latest[(mc.name, name)] = (value, stamp)
-        sample: SensorSample | None = None
-        for kind in mc.completes:
-            sample = self._assemble(kind, stamp)
-        if sample is not None:
-            self.stats.samples += 1
-        return sample
+        samples = [self._assemble(kind, stamp) for kind in mc.completes]
+        self.stats.samples += len(samples)
+        return samples
 
     def _get(self, ref: SignalRef, stamp: float, max_age_s: float) -> float:
         value, at = self._latest.get((ref.message, ref.signal), (NAN, -math.inf))

@@ -186,20 +186,21 @@ class BridgeNode(Node):
         if self._log_writer is not None:
             self._log_writer.on_message_received(frame)
         try:
-            sample = self.codec.decode(frame)
-            if sample is None:
-                return
-            if isinstance(sample, ChassisSample):
-                self._pub_chassis.publish(conv.chassis_msg(sample))
-            elif isinstance(sample, BoomSample):
-                self._pub_boom.publish(conv.boom_msg(sample))
-            elif isinstance(sample, HeightsSample):
-                self._pub_heights.publish(conv.heights_msg(sample))
-            self.published += 1
+            for sample in self.codec.decode_all(frame):
+                self._publish(sample)
         except Exception as exc:  # a node never dies on a frame
             self.codec.stats.undecodable += 1
             self.get_logger().warning(f'frame {frame.arbitration_id:#x} dropped: {exc}',
                                       throttle_duration_sec=LOG_THROTTLE_S)
+
+    def _publish(self, sample: object) -> None:
+        if isinstance(sample, ChassisSample):
+            self._pub_chassis.publish(conv.chassis_msg(sample))
+        elif isinstance(sample, BoomSample):
+            self._pub_boom.publish(conv.boom_msg(sample))
+        elif isinstance(sample, HeightsSample):
+            self._pub_heights.publish(conv.heights_msg(sample))
+        self.published += 1
 
     # --- transmit -------------------------------------------------------------------------
 
