@@ -1,0 +1,66 @@
+# Named simulator scenarios (boom_roll_sim.scenarios). Every event starts at t = 0 s.
+# kind: wing_raise | sine | step | release | ramp | terrain (drive_file:<path> is built-in).
+# duration (s): default run length; metric_window [t0, t1] (s).
+# height_control: the production automatic boom height control runs (wings follow the ground).
+# boom_ground: level (0), mean (mean of the wheel tracks) or plane (through the wheel tracks).
+wing_raise:
+  kind: wing_raise
+  duration: 6.0
+  metric_window: [0.0, 6.0]
+  side: left               # cylinder raised
+  raise_time: 1.0          # s at full valve command (cylinder_max_speed)
+sine:                      # template for sine_<A>deg_<P>s; A and P come from the name
+  kind: sine
+  duration: 30.0
+  metric_window: [0.0, 30.0]
+step_5deg:
+  kind: step
+  duration: 15.0
+  metric_window: [0.0, 15.0]
+  amplitude_deg: 5.0
+  rise_time: 0.2           # s, raised-cosine edge of the differential wheel step
+release_5deg:
+  kind: release
+  duration: 15.0
+  metric_window: [0.0, 15.0]
+  amplitude_deg: 5.0       # boom released from 5 deg relative to the chassis
+  roll_stops: false        # 5 deg is beyond the +-2.5 deg stops: the classic pendulum check
+ramp:
+  kind: ramp
+  duration: 12.0
+  metric_window: [0.0, 12.0]
+  speed_kmh: 16.0
+  height: 0.45
+  slope_deg: 10.0
+  flat: 3.0
+  side: left
+  boom_ground: level
+  lead_in: 0.0             # m before the ramp's foot at t = 0
+terrain_mild:
+  kind: terrain
+  duration: 60.0
+  metric_window: [0.0, 60.0]
+  speed_kmh: 19.3
+  gd0: 4.0e-6              # m^3, Gd(0.1 /m): below ISO A (calibrated: mild < medium severity)
+  coherence_n: 0.08        # cycles/m
+  height_control: true
+  boom_ground: mean
+terrain_medium:
+  kind: terrain
+  duration: 60.0
+  metric_window: [0.0, 60.0]
+  speed_kmh: 19.3
+  gd0: 16.0e-6             # m^3, ISO A (calibrated to about 0.9-1 deg/s chassis roll rate StDev)
+  coherence_n: 0.08
+  height_control: true
+  boom_ground: mean
+terrain_aggressive:
+  kind: terrain
+  duration: 60.0
+  metric_window: [0.0, 60.0]
+  speed_kmh: 19.3
+  gd0: 16.0e-6
+  coherence_n: 0.08
+  height_control: true
+  boom_ground: mean
+  waterway: {distance: 150.0, width: 3.0, depth: 0.3, angle_deg: 45.0}

@@ -1,0 +1,328 @@
+"""Named scenarios (config/scenarios.yaml + drive files): what drives the plant.
+
+A scenario gives the ground heights under the left/right wheel tracks as a function of time,
+the scripted wing cylinder valve commands, the initial boom offset, and run options. Every
+event starts at t = 0; before that the simulation sits in static equilibrium.
+"""
+from __future__ import annotations
+
+import csv
+import functools
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping, Optional, Union
+
+import numpy as np
+import numpy.typing as npt
+import yaml
+
+from . import terrain
+from .errors import ScenarioError
+from .machine import MachineParams, config_dir
+from .model import GRAVITY
+
+F = npt.NDArray[np.float64]
+KINDS = ('wing_raise', 'sine', 'step', 'release', 'ramp', 'terrain', 'drive_file')
+BOOM_GROUNDS = ('level', 'mean', 'plane')
+_SINE = re.compile(r'^sine_(\d+(?:\.\d+)?)deg_(\d+(?:\.\d+)?)s$')
+_COMMON = {'kind', 'duration', 'metric_window', 'height_control', 'boom_ground', 'roll_stops'}
+_KIND_KEYS = {
+    'wing_raise': {'side', 'raise_time'},
+    'sine': {'amplitude_deg', 'period'},
+    'step': {'amplitude_deg', 'rise_time'},
+    'release': {'amplitude_deg'},
+    'ramp': {'speed_kmh', 'height', 'slope_deg', 'flat', 'side', 'lead_in'},
+    'terrain': {'speed_kmh', 'gd0', 'coherence_n', 'waterway'},
+    'drive_file': {'path'},
+}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One scenario for one machine. Times in s, heights in m, angles in rad."""
+
+    name: str
+    kind: str
+    duration: float
+    metric_window: tuple[float, float]
+    machine: MachineParams = field(repr=False)
+    speed: float = 0.0  # m/s travel speed (reported by the GPS)
+    height_control: bool = False
+    boom_ground: str = 'level'
+    roll_stops: bool = True
+    initial_boom_roll: float = 0.0  # rad relative to the chassis, released at t = 0
+    options: tuple[tuple[str, Any], ...] = ()
+    drive: Optional[tuple[tuple[float, ...], tuple[float, ...]]] = field(default=None, repr=False)
+
+    def opt(self, key: str) -> Any:
+        return dict(self.options)[key]
+
+    def _differential_gain(self, omega: float) -> float:
+        """|chassis roll / (wheel height difference / track)| of the chassis roll mode alone
+        (springs, dampers, gravity); used to set wheel amplitudes for a wanted roll."""
+        m = self.machine
+        a = m.track_width / 2
+        k = 2 * m.wheel_stiffness * a * a
+        c = 2 * m.wheel_damping * a * a
+        mb = m.center_mass + 2 * m.wing_mass
+        kg = (m.chassis_mass * m.chassis_cg_height + mb * m.pivot_height) * GRAVITY
+        J = (m.chassis_roll_inertia + m.chassis_mass * m.chassis_cg_height ** 2
+             + mb * m.pivot_height ** 2)
+        return abs(complex(k, c * omega) / complex(k - kg - J * omega ** 2, c * omega))
+
+    def wheel_ground(self, t: F, seed: int = 0) -> tuple[F, F]:
+        """Ground heights (m) under the left and right wheel tracks at times t (s)."""
+        t = np.asarray(t, dtype=float)
+        track = self.machine.track_width
+        zero = np.zeros_like(t)
+        if self.kind in ('wing_raise', 'release'):
+            return zero, zero.copy()
+        if self.kind == 'sine':
+            A, P = math.radians(self.opt('amplitude_deg')), self.opt('period')
+            dz = track * math.tan(A) / self._differential_gain(2 * math.pi / P)
+            s = 0.5 * dz * np.sin(2 * np.pi * np.maximum(t, 0.0) / P)
+            return s, -s
+        if self.kind == 'step':
+            A, rise = math.radians(self.opt('amplitude_deg')), self.opt('rise_time')
+            dz = track * math.tan(A) / self._differential_gain(0.0)
+            u = np.clip(t / rise, 0.0, 1.0)
+            s = 0.5 * dz * 0.5 * (1 - np.cos(np.pi * u))
+            return s, -s
+        if self.kind == 'ramp':
+            x = self.speed * t - self.opt('lead_in')
+            z = terrain.ramp_profile(x, self.opt('height'), self.opt('slope_deg'), self.opt('flat'))
+            return (z, zero) if self.opt('side') == 'left' else (zero, z)
+        if self.kind == 'terrain':
+            left, right, dx = _terrain_tracks(self, seed)
+            x = self.speed * np.maximum(t, 0.0)
+            wb = self.machine.wheelbase
+            xs = np.arange(left.size) * dx
+
+            def track_z(prof: F) -> F:
+                # front and rear axle lumped into one wheel per side: their mean
+                return 0.5 * (np.interp(x + wb, xs, prof) + np.interp(x, xs, prof))
+
+            return track_z(left), track_z(right)
+        assert self.kind == 'drive_file' and self.drive is not None
+        ts, rolls = (np.asarray(v) for v in self.drive)
+        idx = np.clip(np.searchsorted(ts, t, side='right') - 1, 0, ts.size - 1)
+        roll = np.where(t < ts[0], rolls[0], rolls[idx])
+        s = 0.5 * track * np.tan(roll) / self._differential_gain(0.0)
+        return s, -s
+
+    def cylinder_command(self, t: float) -> tuple[float, float]:
+        """Scripted valve speed commands (m/s, positive raising) for the left/right cylinder,
+        held over the integration step starting at t."""
+        if self.kind == 'wing_raise' and 0.0 <= t < self.opt('raise_time') - 1e-9:
+            v = self.machine.cylinder_max_speed
+            return (v, 0.0) if self.opt('side') == 'left' else (0.0, v)
+        return 0.0, 0.0
+
+
+@functools.lru_cache(maxsize=64)
+def _terrain_cached(key: tuple[Any, ...], seed: int) -> tuple[F, F, float]:
+    length, gd0, track, coh, waterway, scen_hash = key
+    rng = np.random.default_rng([seed, scen_hash])
+    dx = 0.05
+    left, right = terrain.iso8608_tracks(length, dx, gd0, track, coh, rng)
+    if waterway is not None:
+        dist, width, depth, angle = waterway
+        xs = np.arange(left.size) * dx
+        along = width / math.cos(math.radians(angle))
+        shift = track * math.tan(math.radians(angle))  # right track meets it later
+        left = left + terrain.ditch_profile(xs, dist, along, depth)
+        right = right + terrain.ditch_profile(xs, dist + shift, along, depth)
+    return left, right, dx
+
+
+def _terrain_tracks(s: Scenario, seed: int) -> tuple[F, F, float]:
+    ww = s.opt('waterway')
+    wkey = None if ww is None else (ww['distance'], ww['width'], ww['depth'], ww['angle_deg'])
+    length = s.speed * (s.duration + 120.0) + s.machine.wheelbase + 10.0
+    h = sum(ord(c) * (i + 1) for i, c in enumerate(s.name)) % (2 ** 31)
+    return _terrain_cached((length, s.opt('gd0'), s.machine.track_width, s.opt('coherence_n'),
+                            wkey, h), int(seed))
+
+
+def _scenario_file() -> Path:
+    return config_dir() / 'scenarios.yaml'
+
+
+@functools.lru_cache(maxsize=4)
+def _read_defs(path: str, mtime: float) -> dict[str, Any]:
+    try:
+        doc = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as e:
+        raise ScenarioError(f'{path}: cannot read scenarios: {e}') from None
+    if not isinstance(doc, dict):
+        raise ScenarioError(f'{path}: expected a mapping of scenario name -> definition')
+    return doc
+
+
+def _defs(path: Optional[Path] = None) -> tuple[Path, dict[str, Any]]:
+    p = path or _scenario_file()
+    return p, _read_defs(str(p), p.stat().st_mtime if p.exists() else 0.0)
+
+
+def scenario_names() -> list[str]:
+    """The public names (sine as its pattern, drive_file as drive_file:<path>)."""
+    _, defs = _defs()
+    names = [n for n in defs if n != 'sine']
+    return names + ['sine_<A>deg_<P>s', 'drive_file:<path>']
+
+
+def _num(path: Path, name: str, key: str, value: Any, lo: float = -math.inf,
+         hi: float = math.inf) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (lo <= value <= hi):
+        raise ScenarioError(f'{path}: scenario {name!r} field {key!r} = {value!r} must be a number '
+                            f'in [{lo:g}, {hi:g}]')
+    return float(value)
+
+
+def _build(path: Path, name: str, d: Mapping[str, Any], machine: MachineParams,
+           extra: Mapping[str, Any], drive: Any = None) -> Scenario:
+    if not isinstance(d, Mapping):
+        raise ScenarioError(f'{path}: scenario {name!r} must be a mapping, got {d!r}')
+    kind = d.get('kind')
+    if kind not in KINDS:
+        raise ScenarioError(f'{path}: scenario {name!r} field \'kind\' = {kind!r} must be one of '
+                            f'{", ".join(KINDS)}')
+    d = {**d, **extra}
+    unknown = set(d) - _COMMON - _KIND_KEYS[kind]
+    if unknown:
+        raise ScenarioError(f'{path}: scenario {name!r} has unknown field(s) {sorted(unknown)}; '
+                            f'allowed: {sorted(_COMMON | _KIND_KEYS[kind])}')
+    duration = _num(path, name, 'duration', d.get('duration'), 0.01, 1e5)
+    win = d.get('metric_window', [0.0, duration])
+    if not (isinstance(win, (list, tuple)) and len(win) == 2):
+        raise ScenarioError(f'{path}: scenario {name!r} field \'metric_window\' = {win!r} must be '
+                            '[t0, t1]')
+    t0 = _num(path, name, 'metric_window', win[0], 0.0, duration)
+    t1 = _num(path, name, 'metric_window', win[1], t0, duration)
+    ground = d.get('boom_ground', 'mean' if kind == 'terrain' else 'level')
+    if ground not in BOOM_GROUNDS:
+        raise ScenarioError(f'{path}: scenario {name!r} field \'boom_ground\' = {ground!r} must be '
+                            f'one of {", ".join(BOOM_GROUNDS)}')
+    opts: dict[str, Any] = {}
+    speed = 0.0
+    rel0 = 0.0
+    for key in sorted(_KIND_KEYS[kind] - {'waterway', 'side', 'path'}):
+        if key not in d:
+            raise ScenarioError(f'{path}: scenario {name!r} is missing field {key!r}')
+        opts[key] = _num(path, name, key, d[key], 0.0, 1e6)
+    if 'side' in _KIND_KEYS[kind]:
+        side = d.get('side', 'left')
+        if side not in ('left', 'right'):
+            raise ScenarioError(f'{path}: scenario {name!r} field \'side\' = {side!r} must be left '
+                                'or right')
+        opts['side'] = side
+    if kind == 'terrain':
+        ww = d.get('waterway')
+        if ww is not None:
+            need = {'distance', 'width', 'depth', 'angle_deg'}
+            if not isinstance(ww, Mapping) or set(ww) != need:
+                raise ScenarioError(f'{path}: scenario {name!r} field \'waterway\' must have '
+                                    f'exactly {sorted(need)}')
+            for k in need:
+                _num(path, name, f'waterway.{k}', ww[k], 0.0, 1e5)
+            if not ww['angle_deg'] < 89.0:
+                raise ScenarioError(f'{path}: scenario {name!r} field \'waterway.angle_deg\' must '
+                                    'be below 89')
+        opts['waterway'] = ww
+    if kind in ('sine',) and opts['period'] <= 0:
+        raise ScenarioError(f'{path}: scenario {name!r} field \'period\' must be > 0')
+    if 'speed_kmh' in opts:
+        speed = opts['speed_kmh'] / 3.6
+    if kind == 'release':
+        rel0 = math.radians(opts['amplitude_deg'])
+    for flag in ('height_control', 'roll_stops'):
+        if flag in d and not isinstance(d[flag], bool):
+            raise ScenarioError(f'{path}: scenario {name!r} field {flag!r} = {d[flag]!r} must be '
+                                'true or false')
+    return Scenario(name=name, kind=kind, duration=duration, metric_window=(t0, t1),
+                    machine=machine, speed=speed,
+                    height_control=bool(d.get('height_control', False)), boom_ground=ground,
+                    roll_stops=bool(d.get('roll_stops', True)), initial_boom_roll=rel0,
+                    options=tuple(sorted(opts.items(), key=lambda kv: kv[0])), drive=drive)
+
+
+def read_drive_file(path: Union[str, Path]) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """A chassis roll CSV: header with `t` (s) and `chassis_roll` (rad) or `chassis_roll_deg`;
+    times strictly increasing (recorded at 10 Hz). Returns (times, rolls in rad)."""
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as e:
+        raise ScenarioError(f'drive file {p}: cannot read: {e}') from None
+    rows = list(csv.reader(line for line in text.splitlines()
+                           if line.strip() and not line.lstrip().startswith('#')))
+    if not rows:
+        raise ScenarioError(f'drive file {p}: empty (want a header t,chassis_roll)')
+    header = [h.strip() for h in rows[0]]
+    if 't' not in header:
+        raise ScenarioError(f'drive file {p}, line 1: no field \'t\' in header {header}')
+    if 'chassis_roll' in header:
+        col, scale = header.index('chassis_roll'), 1.0
+    elif 'chassis_roll_deg' in header:
+        col, scale = header.index('chassis_roll_deg'), math.pi / 180.0
+    else:
+        raise ScenarioError(f'drive file {p}, line 1: no field \'chassis_roll\' or '
+                            f'\'chassis_roll_deg\' in header {header}')
+    tcol = header.index('t')
+    ts: list[float] = []
+    rolls: list[float] = []
+    lines = [i + 1 for i, line in enumerate(text.splitlines())
+             if line.strip() and not line.lstrip().startswith('#')]
+    for line_no, row in zip(lines[1:], rows[1:]):
+        vals = []
+        for c, fname in ((tcol, 't'), (col, header[col])):
+            try:
+                v = float(row[c])
+            except (IndexError, ValueError):
+                got = row[c] if c < len(row) else '<missing>'
+                raise ScenarioError(f'drive file {p}, line {line_no}: field {fname!r} = {got!r} '
+                                    'is not a number') from None
+            if not math.isfinite(v):
+                raise ScenarioError(f'drive file {p}, line {line_no}: field {fname!r} = {v!r} '
+                                    'is not finite')
+            vals.append(v)
+        if ts and vals[0] <= ts[-1]:
+            raise ScenarioError(f'drive file {p}, line {line_no}: field \'t\' = {vals[0]!r} does '
+                                f'not increase (previous {ts[-1]!r})')
+        if abs(vals[1] * scale) > math.radians(30):
+            raise ScenarioError(f'drive file {p}, line {line_no}: field {header[col]!r} = '
+                                f'{vals[1]!r} outside +-30 deg')
+        ts.append(vals[0])
+        rolls.append(vals[1] * scale)
+    if len(ts) < 2:
+        raise ScenarioError(f'drive file {p}: needs at least two data lines')
+    return tuple(t - ts[0] for t in ts), tuple(rolls)
+
+
+def load_scenario(name: str, machine: MachineParams,
+                  scenarios_file: Optional[Union[str, Path]] = None) -> Scenario:
+    """The scenario called `name` for `machine` (see scenario_names()).
+
+    Raises ScenarioError listing the known names for an unknown one, and naming the file,
+    line/scenario and field for a malformed definition or drive file."""
+    path, defs = _defs(Path(scenarios_file) if scenarios_file else None)
+    if name.startswith('drive_file:'):
+        drive = read_drive_file(name[len('drive_file:'):])
+        dur = drive[0][-1] + 0.1
+        return _build(path, name, {'kind': 'drive_file', 'duration': dur,
+                                   'metric_window': [0.0, dur]}, machine, {}, drive)
+    m = _SINE.match(name)
+    if m:
+        if 'sine' not in defs:
+            raise ScenarioError(f'{path}: no \'sine\' template for {name!r}')
+        amp, period = float(m.group(1)), float(m.group(2))
+        if not (0 < amp <= 15 and 0.2 <= period <= 120):
+            raise ScenarioError(f'scenario {name!r}: amplitude {amp:g} deg must be in (0, 15], '
+                                f'period {period:g} s in [0.2, 120]')
+        return _build(path, name, defs['sine'], machine,
+                      {'amplitude_deg': amp, 'period': period})
+    if name not in defs or name == 'sine':
+        raise ScenarioError(f'unknown scenario {name!r}; known: {", ".join(scenario_names())}')
+    return _build(path, name, defs[name], machine, {})
