@@ -231,6 +231,7 @@ class ManagedBus:
         except Exception as exc:
             self._schedule_retry(now, f'open failed: {exc}')
             return
+        self._fault = None  # before the receive thread starts: it may report a fault at once
         try:
             notifier = can.Notifier(bus, [self.listener], timeout=self._notifier_timeout)
         except Exception as exc:  # e.g. the bus already has a Notifier
@@ -239,7 +240,6 @@ class ManagedBus:
             return
         with self._lock:
             self._bus, self._notifier = bus, notifier
-        self._fault = None
         self._health = BusHealth.ACTIVE
         self._connected_at = self._last_frame_at = now
         self._last_frame_count = self.listener.received
