@@ -1,13 +1,18 @@
-"""Repair an MCAP bag whose writer died in the middle of a checkpoint (no rclpy here).
+"""Repair a bag whose writer died in the middle of a checkpoint (no rclpy here).
 
-The recorder checkpoints by truncating the old MCAP summary and writing chunk + new summary
-+ footer in one write, so the only damage a crash can do is a file that ends without a
-complete footer. Everything up to the last complete chunk is still there; this copies it
-into a fresh bag of the same name and keeps the damaged file beside it (``*.mcap.damaged``).
+MCAP: the recorder checkpoints by truncating the old summary and writing chunk + new
+summary + footer in one write, so the only damage a crash can do is a file that ends
+without a complete footer. Everything up to the last complete chunk is still there; this
+copies it into a fresh bag of the same name and keeps the damaged file beside it
+(``*.mcap.damaged``).
+
+sqlite3: a crash inside a commit leaves a hot rollback journal, which rosbags' read-only
+``immutable`` reader ignores; opening the database once normally lets sqlite roll it back.
 """
 from __future__ import annotations
 
 import shutil
+import sqlite3
 import struct
 from contextlib import suppress
 from pathlib import Path
@@ -57,6 +62,22 @@ def _complete_records(mcap_path: Path) -> Iterator[object]:
             return
 
 
+def _recover_sqlite(path: Path, database: Path) -> int:
+    try:
+        conn = sqlite3.connect(database)  # rolls a hot journal back on first read
+        try:
+            check = conn.execute('PRAGMA quick_check').fetchall()
+        finally:
+            conn.close()
+    except sqlite3.Error as err:
+        raise BagRecoverError(f'bag {path}: {database} cannot be repaired: {err}') from err
+    if check != [('ok',)]:
+        raise BagRecoverError(f'bag {path}: {database} is damaged: {check[:3]}')
+    if (count := _bag_opens(path)) is None:
+        raise BagRecoverError(f'bag {path}: {database} is consistent but the bag does not open')
+    return count
+
+
 def recover_bag(path: Path | str) -> int:
     """Make the MCAP bag at `path` readable again; returns its message count.
 
@@ -65,11 +86,14 @@ def recover_bag(path: Path | str) -> int:
     path = Path(path)
     if (count := _bag_opens(path)) is not None:
         return count
+    databases = sorted(path.glob('*.db3'))
+    if len(databases) == 1:
+        return _recover_sqlite(path, databases[0])
     mcaps = sorted(path.glob('*.mcap'))
     if not path.is_dir() or len(mcaps) != 1:
         raise BagRecoverError(
             f'bag {path}: does not open and is not a directory with one .mcap file '
-            f'(found {len(mcaps)}); only MCAP bags can be recovered'
+            f'(found {len(mcaps)}); nor with one .db3 file'
         )
     source = mcaps[0]
     damaged = source.with_name(source.name + '.damaged')

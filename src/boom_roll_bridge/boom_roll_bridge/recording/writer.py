@@ -10,8 +10,9 @@ so far a complete, readable bag on disk (the recorder calls it every half second
   in the middle of a checkpoint leaves a file without footer (:func:`recover_bag` repairs
   it) and never a stale footer that points into new data. Between checkpoints messages
   wait in memory, so a SIGKILL loses at most one checkpoint period.
-* sqlite3: WAL journal, a commit and a WAL checkpoint, so the database file itself always
-  holds the last commit (rosbags opens bags ``immutable``, ignoring journals).
+* sqlite3: a commit. Cache spill is off, so the database file changes only inside a
+  commit and otherwise holds exactly the last one (rosbags opens it ``immutable``,
+  ignoring journals); a crash inside a commit leaves a hot journal (:func:`recover_bag`).
 * ``metadata.yaml``: rewritten (temporary file + rename) with the counts of that state.
 
 No rclpy here: topics arrive as (name, :class:`TypeDefinition`, QoS list), messages as bytes.
@@ -149,11 +150,17 @@ class _DurableMcapWriter(McapWriter):
 
 
 class _DurableSqlite3Writer(Sqlite3Writer):
-    """Sqlite3Writer whose close() is a commit until `final` is set."""
+    """Sqlite3Writer whose close() is a commit until `final` is set.
+
+    Rollback journal with cache spill off: the database file changes only inside a
+    commit, so between commits it is exactly the last commit, which is what rosbags'
+    ``immutable`` reader sees (it ignores journals and WAL files). A failed commit (disk
+    full) is rolled back by sqlite into that same state.
+    """
 
     def __init__(self, path: Path, compression: CompressionMode) -> None:
         super().__init__(path, compression)
-        _ = self.conn.execute('PRAGMA journal_mode=WAL').fetchall()
+        _ = self.conn.execute('PRAGMA cache_spill=OFF').fetchall()
         self._fsync = True
         self.final = False
 
@@ -164,7 +171,7 @@ class _DurableSqlite3Writer(Sqlite3Writer):
     @fsync.setter
     def fsync(self, value: bool) -> None:
         # Set right after open, outside any transaction (sqlite refuses it inside one).
-        _ = self.conn.execute(f'PRAGMA synchronous={"FULL" if value else "NORMAL"}')
+        _ = self.conn.execute(f'PRAGMA synchronous={"FULL" if value else "OFF"}').fetchall()
         self._fsync = value
 
     @property
@@ -174,16 +181,12 @@ class _DurableSqlite3Writer(Sqlite3Writer):
     def close(self, version: int, metadata: str) -> None:
         _ = self.cursor.execute('DELETE FROM metadata')
         if self.final:
-            self.conn.commit()
-            # A plain single-file database again, as rosbag2 itself writes one.
-            _ = self.conn.execute('PRAGMA journal_mode=DELETE').fetchall()
             super().close(version, metadata)
             return
         _ = self.cursor.execute(
             'INSERT INTO metadata(metadata_version, metadata) VALUES(?, ?)', (version, metadata)
         )
         self.conn.commit()
-        _ = self.conn.execute('PRAGMA wal_checkpoint(TRUNCATE)').fetchall()
 
     def abort(self) -> None:
         # Keep what was committed; only the open transaction goes.
