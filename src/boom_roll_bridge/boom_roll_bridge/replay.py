@@ -30,8 +30,10 @@ def read_log(path: str | Path) -> Iterator[can.Message]:
     _check_suffix(path)
     if not path.is_file():
         raise ReplayError(f'{path}: CAN log file not found')
+    # .asc stores times relative to a "date" header; absolute ones are what a ROS stamp needs.
+    kwargs = {'relative_timestamp': False} if path.suffix.lower() == '.asc' else {}
     try:
-        reader = can.LogReader(str(path))
+        reader = can.LogReader(str(path), **kwargs)
     except Exception as exc:
         raise ReplayError(f'{path}: cannot open CAN log: {exc}') from exc
     try:
