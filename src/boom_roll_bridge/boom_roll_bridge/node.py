@@ -22,7 +22,6 @@ from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-from boom_roll_bridge import _conversions as conv
 from boom_roll_bridge.bus import BoundedQueueListener, ManagedBus, open_bus
 from boom_roll_bridge.codec import Codec
 from boom_roll_bridge.command import CommandScheduler, Transmission
@@ -37,6 +36,7 @@ from boom_roll_bridge.diagnostics import (
 from boom_roll_bridge.errors import BridgeConfigError, BridgeError
 from boom_roll_bridge.mapping import load_bridge_config
 from boom_roll_bridge.replay import ReplaySource, open_log_writer
+from boom_roll_controller import ros_conversions as conv
 from boom_roll_controller.samples import BoomSample, ChassisSample, HeightsSample
 from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, DamperCommand
 
@@ -195,18 +195,18 @@ class BridgeNode(Node):
 
     def _publish(self, sample: object) -> None:
         if isinstance(sample, ChassisSample):
-            self._pub_chassis.publish(conv.chassis_msg(sample))
+            self._pub_chassis.publish(conv.chassis_to_msg(sample))
         elif isinstance(sample, BoomSample):
-            self._pub_boom.publish(conv.boom_msg(sample))
+            self._pub_boom.publish(conv.boom_to_msg(sample))
         elif isinstance(sample, HeightsSample):
-            self._pub_heights.publish(conv.heights_msg(sample))
+            self._pub_heights.publish(conv.heights_to_msg(sample))
         self.published += 1
 
     # --- transmit -------------------------------------------------------------------------
 
     def _on_command(self, msg: DamperCommand) -> None:
         try:
-            sample = conv.command_sample(msg)
+            sample = conv.command_from_msg(msg)
         except Exception as exc:
             self.commands_rejected += 1
             self.get_logger().warning(f'/damper/command rejected: {exc}',
