@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import threading
 import time
+from contextlib import suppress
 from collections import deque
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable, Union
@@ -79,6 +80,7 @@ class BackgroundWriter:
         self._refused = 0
         self._written = 0
         self._high_water = 0
+        self._open_error: RecordingError | None = None
 
     @property
     def recording(self) -> bool:
@@ -94,16 +96,22 @@ class BackgroundWriter:
             queue_high_water=self._high_water,
         )
 
-    def start(self) -> None:
-        """Open the bag in the caller's thread (BagOpenError raised here), then start."""
+    def start(self, timeout_s: float = 10.0) -> None:
+        """Start the thread and open the bag there; a BagOpenError is raised here."""
         if self._thread is not None:
             raise RecordingError(f'bag {self.bag.path}: writer started twice')
-        self.bag.open()
-        self._accepting = True
+        # The thread opens the bag itself: sqlite connections belong to their thread.
+        opened = threading.Event()
         self._thread = threading.Thread(
-            target=self._run, name=f'bag-writer:{self.bag.path.name}', daemon=True
+            target=self._run, args=(opened,), name=f'bag-writer:{self.bag.path.name}', daemon=True
         )
         self._thread.start()
+        if not opened.wait(timeout_s):
+            raise RecordingError(f'bag {self.bag.path}: not opened within {timeout_s} s')
+        if self._open_error is not None:
+            self._thread.join()
+            self._thread = None
+            raise self._open_error
 
     def add_topic(self, topic: str, definition: TypeDefinition, qos: Sequence[Qos] = ()) -> int:
         """Queue a new topic; returns the id for write() (valid at once)."""
@@ -134,7 +142,15 @@ class BackgroundWriter:
                 f'bag {self.bag.path}: writer thread did not finish within {timeout_s} s'
             )
 
-    def _run(self) -> None:
+    def _run(self, opened: threading.Event) -> None:
+        try:
+            self.bag.open()
+        except RecordingError as err:
+            self._open_error = err
+            return
+        finally:
+            self._accepting = self._open_error is None
+            opened.set()
         next_checkpoint = time.monotonic() + self.checkpoint_period_s
         try:
             while True:
@@ -147,9 +163,14 @@ class BackgroundWriter:
                     self.bag.checkpoint()
                     next_checkpoint = now + self.checkpoint_period_s
             self.bag.close()
-        except RecordingError as err:
+        except Exception as exc:  # noqa: BLE001 - the thread must report, never die silently
+            err = exc if isinstance(exc, RecordingError) else RecordingError(
+                f'bag {self.bag.path}: writer failed: {exc!r}'
+            )
             self._accepting = False
             self._queue.clear()
+            with suppress(Exception):
+                self.bag.close()
             self.error = err
             if self.on_error is not None:
                 self.on_error(err)
