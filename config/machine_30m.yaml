@@ -22,8 +22,8 @@ parameters:
   center_mass: {value: 700.0, unit: kg, source: estimated (center section + suspension frame)}
   center_cg_below_pivot: {value: 1.0, unit: m, source: estimated}
   center_inertia: {value: 800.0, unit: kg*m^2, source: estimated (about its own CG)}
-  centering_stiffness: {value: 60000.0, unit: N*m/rad, source: calibrated (wing raise settling and StDev)}
-  suspension_damping: {value: 22000.0, unit: N*m*s/rad, source: calibrated (link bushings, hoses; equivalent viscous)}
+  centering_stiffness: {value: 70000.0, unit: N*m/rad, source: calibrated (wing raise settling and StDev)}
+  suspension_damping: {value: 50000.0, unit: N*m*s/rad, source: calibrated (link bushings, hoses; equivalent viscous)}
   damper_lever_arm: {value: 1.0, unit: m, source: estimated (MR damper moment arm about P; damper velocity = arm * relative roll rate)}
   mr_time_constant: {value: 0.02, unit: s, source: estimated (MR fluid + coil current response)}
   roll_stop_angle: {value: 0.0436332, unit: rad, source: measured (DOMAIN.md +-2.5 deg with MR dampers; stock 3.0 deg = 0.0523599)}
@@ -36,7 +36,7 @@ parameters:
   wing_cg_from_hinge: {value: 5.0, unit: m, source: estimated (tapered truss)}
   wing_inertia: {value: 5000.0, unit: kg*m^2, source: estimated (about its own CG)}
   wing_length: {value: 13.4, unit: m, source: derived (tip at 15.0 m = half of 30 m)}
-  cylinder_lever_arm: {value: 1.3, unit: m/rad, source: calibrated (cylinder extension per wing angle)}
+  cylinder_lever_arm: {value: 0.9, unit: m/rad, source: calibrated (cylinder extension per wing angle)}
   cylinder_max_speed: {value: 0.09, unit: m/s, source: measured (DOMAIN.md 90 mm/s at full valve)}
   cylinder_time_constant: {value: 0.08, unit: s, source: estimated (valve opening and oil compressibility)}
   cylinder_stroke: {value: 0.4, unit: m, source: estimated}

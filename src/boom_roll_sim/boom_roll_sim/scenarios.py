@@ -92,7 +92,10 @@ class Scenario:
             return s, -s
         if self.kind == 'ramp':
             x = self.speed * t - self.opt('lead_in')
-            z = terrain.ramp_profile(x, self.opt('height'), self.opt('slope_deg'), self.opt('flat'))
+            args = (self.opt('height'), self.opt('slope_deg'), self.opt('flat'))
+            # front and rear axle on the ramp one wheelbase apart, lumped into one wheel
+            z = 0.5 * (terrain.ramp_profile(x, *args)
+                       + terrain.ramp_profile(x - self.machine.wheelbase, *args))
             return (z, zero) if self.opt('side') == 'left' else (zero, z)
         if self.kind == 'terrain':
             left, right, dx = _terrain_tracks(self, seed)

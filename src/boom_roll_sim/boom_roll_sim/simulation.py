@@ -208,6 +208,7 @@ class Simulation:
         self._X: Any = [float(v[0]) for v in X] if self.scalar else X
         self._ground_now = (self._per_case(zl), self._per_case(zr))
         self._ground_tables(0)
+        self._sense()  # delayed streams (GPS) measure at t = 0 for their first stamp
 
     # --- stepping ---------------------------------------------------------------------------
 
@@ -282,7 +283,7 @@ class Simulation:
         step, dt, m = self._step, self.dt, self.machine
         X = self._X
         for s in self._streams:
-            if not s.measures_at(step):
+            if not s.measures_at(step) or (step == 0 and s.latency == 0):
                 continue
             k = self._sample_k[s.name]
             self._sample_k[s.name] = k + 1

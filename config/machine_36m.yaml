@@ -1,0 +1,67 @@
+# 36 m boom on the same chassis (the study's 2D model size); wing values scaled from 30 m, rear-view roll-plane model.
+# Every value: unit (checked by boom_roll_sim.machine) and source:
+#   measured   - a figure in DOMAIN.md
+#   estimated  - engineering estimate for a machine of this class (no measurement given)
+#   calibrated - set so the stationary wing raise at 0 A matches DOMAIN.md (docs/model.md)
+#   derived    - follows from other values
+# Coordinates and equations: docs/model.md.
+name: 36m
+parameters:
+  # --- chassis ---
+  track_width: {value: 3.0, unit: m, source: measured (DOMAIN.md 3 m tread)}
+  wheelbase: {value: 4.0, unit: m, source: estimated (front/rear axle ground heights are averaged)}
+  roll_axis_height: {value: 0.7, unit: m, source: estimated (axle height; chassis roll axis)}
+  chassis_mass: {value: 9000.0, unit: kg, source: estimated (sprung mass incl. tank half full)}
+  chassis_roll_inertia: {value: 9000.0, unit: kg*m^2, source: estimated (about the chassis CG)}
+  chassis_cg_height: {value: 0.8, unit: m, source: estimated (above the roll axis)}
+  wheel_stiffness: {value: 450000.0, unit: N/m, source: estimated (per side, tyres in series with air bags, both axles)}
+  wheel_damping: {value: 20000.0, unit: N*s/m, source: estimated (per side, air-bag dampers + tyres, about 0.25 of critical in roll)}
+  travel_speed_default: {value: 0.0, unit: m/s, source: estimated (stationary unless the scenario drives)}
+  # --- boom suspension (effective pendulum pivot P of the twin-link suspension) ---
+  pivot_height: {value: 1.2, unit: m, source: estimated (P above the roll axis, on the center frame)}
+  center_mass: {value: 700.0, unit: kg, source: estimated (center section + suspension frame)}
+  center_cg_below_pivot: {value: 1.0, unit: m, source: estimated}
+  center_inertia: {value: 800.0, unit: kg*m^2, source: estimated (about its own CG)}
+  centering_stiffness: {value: 70000.0, unit: N*m/rad, source: calibrated (on the 30 m machine, kept) (wing raise settling and StDev)}
+  suspension_damping: {value: 50000.0, unit: N*m*s/rad, source: calibrated (on the 30 m machine, kept) (link bushings, hoses; equivalent viscous)}
+  damper_lever_arm: {value: 1.0, unit: m, source: estimated (MR damper moment arm about P; damper velocity = arm * relative roll rate)}
+  mr_time_constant: {value: 0.02, unit: s, source: estimated (MR fluid + coil current response)}
+  roll_stop_angle: {value: 0.0436332, unit: rad, source: measured (DOMAIN.md +-2.5 deg with MR dampers; stock 3.0 deg = 0.0523599)}
+  roll_stop_stiffness: {value: 5.0e+7, unit: N*m/rad, source: estimated (rubber stop, contact about 5-6 Hz)}
+  roll_stop_damping: {value: 6.0e+5, unit: N*m*s/rad, source: estimated (about 0.2 of critical in contact)}
+  # --- wings (hinged to the center section, raised by one cylinder each) ---
+  hinge_lateral: {value: 1.6, unit: m, source: estimated (hinge y, center section half width)}
+  hinge_below_pivot: {value: 0.9, unit: m, source: estimated (boom beam line below P)}
+  wing_mass: {value: 420.0, unit: kg, source: estimated (30 m wing scaled by length)}
+  wing_cg_from_hinge: {value: 6.1, unit: m, source: estimated (tapered truss)}
+  wing_inertia: {value: 9400.0, unit: kg*m^2, source: estimated (about its own CG)}
+  wing_length: {value: 16.4, unit: m, source: derived (tip at 18.0 m = half of 36 m)}
+  cylinder_lever_arm: {value: 0.9, unit: m/rad, source: calibrated (on the 30 m machine, kept) (cylinder extension per wing angle)}
+  cylinder_max_speed: {value: 0.09, unit: m/s, source: measured (DOMAIN.md 90 mm/s at full valve)}
+  cylinder_time_constant: {value: 0.08, unit: s, source: estimated (valve opening and oil compressibility)}
+  cylinder_stroke: {value: 0.4, unit: m, source: estimated}
+  cylinder_rest_extension: {value: 0.2, unit: m, source: estimated (wing level at this extension)}
+  # --- sensors ---
+  sensor_names: {value: [L2, L1, R1, R2], unit: '-', source: measured (DOMAIN.md naming)}
+  sensor_positions: {value: [17.0, 8.5, -8.5, -17.0], unit: m, source: estimated (outer sensors near the wing tips)}
+  target_height: {value: 1.0, unit: m, source: measured (DOMAIN.md about 1 m)}
+  ultrasonic_rate: {value: 20.0, unit: Hz, source: estimated (issue 3, about 20 Hz)}
+  ultrasonic_latency: {value: 0.0, unit: s, source: estimated}
+  ultrasonic_noise: {value: 0.005, unit: m, source: estimated}
+  ultrasonic_min_range: {value: 0.25, unit: m, source: estimated}
+  ultrasonic_max_range: {value: 2.5, unit: m, source: estimated}
+  gps_rate: {value: 10.0, unit: Hz, source: measured (DOMAIN.md 10 Hz)}
+  gps_latency: {value: 0.1, unit: s, source: estimated (receiver + CAN delay)}
+  gps_roll_noise: {value: 0.0003, unit: rad, source: estimated (dual-antenna roll, about 0.02 deg)}
+  imu_enabled: {value: false, unit: '-', source: measured (the test machine had GPS only)}
+  imu_rate: {value: 100.0, unit: Hz, source: measured (DOMAIN.md recommended 100 Hz IMU)}
+  imu_latency: {value: 0.01, unit: s, source: estimated}
+  imu_roll_noise: {value: 0.0002, unit: rad, source: estimated}
+  imu_rate_noise: {value: 0.001, unit: rad/s, source: estimated}
+  pot_rate: {value: 100.0, unit: Hz, source: measured (DOMAIN.md string pots 100 Hz)}
+  pot_roll_noise: {value: 0.0001, unit: rad, source: estimated}
+  pot_extension_noise: {value: 0.0002, unit: m, source: estimated}
+  pot_rates_differenced: {value: false, unit: '-', source: estimated (the bus carries no rates; NaN)}
+  # --- automatic boom height control (production, used by the terrain passes) ---
+  height_control_deadband: {value: 0.1, unit: m, source: estimated}
+  height_control_gain: {value: 0.3, unit: 1/s, source: estimated (cylinder speed per metre of height error, valve limited)}
