@@ -1,0 +1,176 @@
+"""The installed ``record`` program as a user runs it: help, SIGTERM, SIGKILL, bad paths."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+from rosbags.rosbag2 import Reader
+
+from boom_roll_bridge.recording.writer import StorageFormat
+
+REPO = Path(__file__).resolve().parents[2]
+RECORD = REPO / 'install' / 'boom_roll_bridge' / 'lib' / 'boom_roll_bridge' / 'record'
+
+pytestmark = pytest.mark.slow
+
+
+def _values_on_disk(bag: Path) -> list[float] | None:
+    """/seq values in the bag as it is on disk now (None while it does not open)."""
+    import struct
+
+    try:
+        with Reader(bag) as reader:
+            return [struct.unpack_from('<d', raw, 4)[0] for _, _, raw in reader.messages()]
+    except Exception:  # noqa: BLE001 - mid-checkpoint or not created yet: try again
+        return None
+
+
+class _Publisher:
+    """A /seq Float64 publisher (0, 1, 2, ...) on the domain of the record subprocess."""
+
+    def __init__(self, domain_id: int) -> None:
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        from std_msgs.msg import Float64
+
+        self.rclpy = rclpy
+        self.Float64 = Float64
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node('seq_pub', context=self.context)
+        self.pub = self.node.create_publisher(Float64, '/seq', 1000)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.sent: list[float] = []  # monotonic time of each publish
+
+    def publish_for(self, seconds: float, rate_hz: float = 500.0) -> None:
+        end = time.monotonic() + seconds
+        period = 1.0 / rate_hz
+        next_t = time.monotonic()
+        while (now := time.monotonic()) < end:
+            if now >= next_t:
+                self.pub.publish(self.Float64(data=float(len(self.sent))))
+                self.sent.append(now)
+                next_t += period
+            self.executor.spin_once(timeout_sec=min(period, 0.002))
+
+    def wait_matched(self, timeout_s: float) -> bool:
+        deadline = time.monotonic() + timeout_s
+        while self.pub.get_subscription_count() < 1:
+            if time.monotonic() > deadline:
+                return False
+            self.executor.spin_once(timeout_sec=0.05)
+        return True
+
+    def close(self) -> None:
+        self.node.destroy_node()
+        self.executor.shutdown()
+        self.rclpy.try_shutdown(context=self.context)
+
+
+def _start_record(env: dict[str, str], bag: Path, storage: StorageFormat, tmp_path: Path):
+    log = (tmp_path / 'record.log').open('w')
+    proc = subprocess.Popen(
+        [str(RECORD), '-o', str(bag), '--storage', storage.value, '/seq'],
+        env=env, stdout=log, stderr=subprocess.STDOUT,
+    )
+    return proc, tmp_path / 'record.log'
+
+
+def _wait_on_disk(bag: Path, count: int, timeout_s: float, publisher: _Publisher) -> list[float]:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        publisher.publish_for(0.1)
+        values = _values_on_disk(bag)
+        if values is not None and len(values) >= count:
+            return values
+    raise AssertionError(f'{bag}: fewer than {count} messages on disk after {timeout_s} s')
+
+
+def test_help_exits_zero():
+    proc = subprocess.run([str(RECORD), '--help'], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith('usage: record')
+    assert '--storage {mcap,sqlite3}' in proc.stdout and '--exclude REGEX' in proc.stdout
+
+
+def test_unwritable_output_fails_at_start_naming_it(ros_subprocess_env, tmp_path):
+    (tmp_path / 'file').write_text('')
+    proc = subprocess.run(
+        [str(RECORD), '-o', str(tmp_path / 'file' / 'bag')],
+        env=ros_subprocess_env(1), capture_output=True, text=True, timeout=60,
+    )
+    assert proc.returncode == 1
+    assert f'record: bag {tmp_path / "file" / "bag"}: cannot create it' in proc.stderr
+
+
+@pytest.mark.parametrize('storage', list(StorageFormat))
+def test_sigterm_closes_a_complete_bag(ros_subprocess_env, tmp_path, storage):
+    env = ros_subprocess_env(2)
+    bag = tmp_path / 'bag'
+    proc, log = _start_record(env, bag, storage, tmp_path)
+    publisher = _Publisher(int(env['ROS_DOMAIN_ID']))
+    try:
+        assert publisher.wait_matched(30.0), log.read_text()
+        # Live checkpoints: the bag opens and fills while recording.
+        _wait_on_disk(bag, 100, 20.0, publisher)
+        publisher.publish_for(0.5)
+        proc.send_signal(signal.SIGTERM)
+        t_signal = time.monotonic()
+        publisher.publish_for(0.2)  # still publishing while it shuts down
+        assert proc.wait(timeout=10) == 0, log.read_text()
+        shutdown_s = time.monotonic() - t_signal
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        publisher.close()
+    values = _values_on_disk(bag)
+    assert values is not None
+    first = int(values[0])
+    assert values == [float(v) for v in range(first, first + len(values))]  # no gap
+    sent_before_signal = sum(1 for t in publisher.sent if t < t_signal - 0.2)
+    assert first + len(values) >= sent_before_signal
+    with Reader(bag) as reader:
+        assert reader.message_count == len(values)  # metadata.yaml of the closed bag
+    if storage is StorageFormat.MCAP:
+        with (bag / 'bag.mcap').open('rb') as stream:
+            reader = make_reader(stream)
+            assert sum(1 for _ in reader.iter_messages()) == len(values)
+            assert reader.get_summary().statistics.message_count == len(values)
+    print(f'shutdown after SIGTERM: {shutdown_s:.2f} s')
+    assert shutdown_s < 5.0
+
+
+@pytest.mark.parametrize('storage', list(StorageFormat))
+def test_sigkill_loses_at_most_the_last_second(ros_subprocess_env, tmp_path, storage):
+    env = ros_subprocess_env(3)
+    bag = tmp_path / 'bag'
+    proc, log = _start_record(env, bag, storage, tmp_path)
+    publisher = _Publisher(int(env['ROS_DOMAIN_ID']))
+    try:
+        assert publisher.wait_matched(30.0), log.read_text()
+        _wait_on_disk(bag, 100, 20.0, publisher)
+        publisher.publish_for(1.5)
+        os.kill(proc.pid, signal.SIGKILL)
+        t_kill = time.monotonic()
+        assert proc.wait(timeout=10) == -signal.SIGKILL
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        publisher.close()
+    values = _values_on_disk(bag)  # opens as it is, no repair
+    assert values is not None, sorted(p.name for p in bag.iterdir())
+    first = int(values[0])
+    assert values == [float(v) for v in range(first, first + len(values))]
+    due = sum(1 for t in publisher.sent if t < t_kill - 1.0)
+    assert first + len(values) >= due, (first, len(values), due, len(publisher.sent))
+    lost = [t_kill - t for t in publisher.sent[first + len(values):] if t < t_kill]
+    print(f'SIGKILL lost the last {len(lost)} messages, {max(lost, default=0.0):.2f} s')
+    with Reader(bag) as reader:
+        assert reader.message_count == len(values)
