@@ -1,0 +1,79 @@
+"""sim_batch: scenario x controller-parameter grids closed-loop without ROS, a metrics table."""
+from __future__ import annotations
+
+import argparse
+import itertools
+import math
+import sys
+from typing import Optional, Sequence
+
+from boom_roll_controller.errors import ControllerError
+from boom_roll_controller.params import ControllerParams, check_value
+
+from .batch import Case, run_batch
+from .errors import SimError
+
+COLUMNS = (('std_r2_height_m', 'R2 mm', 1e3), ('std_boom_roll_rad', 'roll deg', 180 / math.pi),
+           ('std_boom_roll_rate_rad_s', 'rate deg/s', 180 / math.pi),
+           ('std_chassis_roll_rate_rad_s', 'chassis deg/s', 180 / math.pi),
+           ('rms_height_error_m', 'rms err mm', 1e3), ('trigger_duty_cycle', 'duty', 1.0))
+
+
+def _grid(items: Sequence[str]) -> list[dict[str, object]]:
+    """name=v1,v2 ... -> every combination as a dict of checked controller parameters."""
+    axes = []
+    for item in items:
+        if '=' not in item:
+            raise SystemExit(f'sim_batch: --param {item!r} must be name=value[,value...]')
+        name, values = item.split('=', 1)
+        vals = []
+        for v in values.split(','):
+            raw: object = v
+            for conv in (int, float):
+                try:
+                    raw = conv(v)
+                    break
+                except ValueError:
+                    pass
+            if v in ('true', 'false'):
+                raw = v == 'true'
+            if name == 'style':
+                raw = v
+            vals.append((name, check_value(name, raw, '--param')))
+        axes.append(vals)
+    return [dict(c) for c in itertools.product(*axes)] if axes else [{}]
+
+
+def main(args: Optional[Sequence[str]] = None) -> int:
+    ap = argparse.ArgumentParser(prog='sim_batch', description=__doc__)
+    ap.add_argument('--scenario', '-s', action='append', required=True,
+                    help='scenario name (repeat): wing_raise, sine_<A>deg_<P>s, step_5deg, ...')
+    ap.add_argument('--param', '-p', action='append', default=[],
+                    help='controller parameter grid axis name=v1,v2 (repeat), e.g. style=constant,5')
+    ap.add_argument('--seed', type=int, action='append', help='seed (repeat; default 0)')
+    ap.add_argument('--machine', default='30m', help='machine name or file (default 30m)')
+    ap.add_argument('--duration', type=float, help='s, run length (default: the scenario\'s)')
+    ap.add_argument('--no-progress', action='store_true', help='no progress bar')
+    ns = ap.parse_args(args)
+    try:
+        grid = _grid(ns.param)
+        cases = [Case(scenario=s, controller=ControllerParams(**g), seed=seed, machine=ns.machine,
+                      duration=ns.duration)
+                 for s in ns.scenario for g in grid for seed in (ns.seed or [0])]
+        results = run_batch(cases, progress=not ns.no_progress)
+    except (SimError, ControllerError, TypeError) as e:
+        print(f'sim_batch: {e}', file=sys.stderr)
+        return 2
+    head = ['scenario', 'params', 'seed'] + [c[1] for c in COLUMNS]
+    rows = [[r.case.scenario, ' '.join(f'{k}={v}' for k, v in g.items()) or 'defaults',
+             str(r.case.seed)] + [f'{r.metrics[k] * f:.3f}' for k, _, f in COLUMNS]
+            for r, g in zip(results, [g for _ in ns.scenario for g in grid
+                                      for _ in (ns.seed or [0])])]
+    widths = [max(len(x) for x in col) for col in zip(head, *rows)]
+    for row in [head] + rows:
+        print('  '.join(x.ljust(w) for x, w in zip(row, widths)))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
