@@ -358,6 +358,29 @@ class Controller:
         self.messages_rejected += ~good
 
     # ----------------------------------------------------------------- control tick
+    def _tick_state(self) -> list[tuple[Any, str, Any]]:
+        """Everything step() changes, copied (for peek)."""
+        objs: list[tuple[Any, tuple[str, ...]]] = [
+            (self, ('_ticks', '_raised_ticks', '_prev_mode', '_prev_failsafe', '_last_dir',
+                    'trigger_count', 'failsafe_count')),
+            (self._sm_chassis, ('t_off', 'active')), (self._sm_wing, ('t_off', 'active')),
+            (self._severity, ('buf', 'ok', 'pos', 's1', 's2', 'cnt')),
+        ]
+        return [(o, a, np.copy(getattr(o, a))) for o, names in objs for a in names]
+
+    def peek(self, now: float) -> ControlOutput:
+        """What step(now) would output, without advancing any tick state.
+
+        For a node that publishes at once when a sample changes the command, between its
+        periodic ticks, without disturbing the periodic sequence (node and batch stay equal).
+        """
+        saved = self._tick_state()
+        try:
+            return self.step(now)
+        finally:
+            for obj, attr, value in saved:
+                setattr(obj, attr, value if np.ndim(value) else value.item())
+
     def step(self, now: float) -> ControlOutput:
         """One control tick at `now` (s): the command from every sample passed in so far."""
         now = float(now)
