@@ -123,8 +123,9 @@ def latency_bridge_only(context, seconds: float) -> None:
     codec = load_codec(BRIDGE_YAML)
     node = bridge(context, channel)
     probe = Node('probe', context=context, start_parameter_services=False)
-    arrivals: list[float] = []
-    probe.create_subscription(BoomState, '/boom/state', lambda m: arrivals.append(time.monotonic()), 10)
+    arrivals: dict[int, float] = {}  # frame number (carried in the left cylinder) -> arrival
+    probe.create_subscription(BoomState, '/boom/state', lambda m: arrivals.setdefault(
+        round(m.left_cylinder_extension * 1e4), time.monotonic()), 10)
     ex = SingleThreadedExecutor(context=context)
     ex.add_node(node)
     ex.add_node(probe)
@@ -132,16 +133,17 @@ def latency_bridge_only(context, seconds: float) -> None:
     while node._pub_boom.get_subscription_count() < 1 and time.monotonic() < deadline:
         ex.spin_once(timeout_sec=0.05)
     sender = can.Bus(interface='virtual', channel=channel)
-    sent_at: list[float] = []
+    sent_at: dict[int, float] = {}
     stop = threading.Event()
 
     def send() -> None:  # 100 Hz boom frames
         k, start = 0, time.monotonic()
         while not stop.is_set():
-            for f in codec.encode_samples(BoomSample(0.0, 0.001 * (k % 50), math.nan, 0.3,
-                                                     math.nan, 0.3, math.nan, True, True)):
-                if f.arbitration_id & 0xFFFF00 == 0xFF1000:
-                    sent_at.append(time.monotonic())
+            for f in codec.encode_samples(BoomSample(0.0, 0.001 * (k % 50), math.nan,
+                                                     1e-4 * (k + 1), math.nan, 0.3, math.nan,
+                                                     True, True)):
+                if f.arbitration_id & 0xFFFF00 == 0xFF1000:  # BRP: completes the sample
+                    sent_at[k + 1] = time.monotonic()
                 sender.send(f)
             k += 1
             stop.wait(max(0.0, start + k * 0.01 - time.monotonic()))
@@ -156,9 +158,8 @@ def latency_bridge_only(context, seconds: float) -> None:
     end = time.monotonic() + 1.0
     while len(arrivals) < len(sent_at) and time.monotonic() < end:
         ex.spin_once(timeout_sec=0.01)
-    n = min(len(arrivals), len(sent_at))
-    print(f'latency bridge only, CAN frame in -> /boom/state received: '
-          f'{percentiles([a - s for a, s in zip(arrivals[:n], sent_at[:n])])} '
+    lat = [arrivals[k] - t for k, t in sent_at.items() if k in arrivals]
+    print(f'latency bridge only, CAN frame in -> /boom/state received: {percentiles(lat)} '
           f'(frames {len(sent_at)}, messages {len(arrivals)})')
     ex.shutdown()
     node.destroy_node()
