@@ -20,23 +20,25 @@ dts = st.sampled_from([-1.0, -0.01, 0.0, 0.0, 0.01, 0.02, 0.02, 0.1, 0.5, math.n
 op = st.tuples(st.sampled_from(['chassis', 'boom', 'heights', 'step', 'step']), dts,
                values, values, values, st.booleans(), st.booleans())
 
-INPUT_OF_REASON = {'chassis state': 'chassis', 'boom roll': 'boom', 'wing cylinders': 'boom',
+INPUT_OF_REASON = {'chassis state': 'chassis', 'boom roll': 'boom_roll', 'wing cylinders': 'cylinders',
                    'boom heights': 'heights'}
 
 
-def _apply(ctl: Controller, kind: str, t: float, a: float, b: float, c: float, f1: bool, f2: bool) -> bool:
-    """Feed one message; returns True when it is plainly valid (flags true, key values finite)."""
+def _apply(ctl: Controller, kind: str, t: float, a: float, b: float, c: float, f1: bool,
+           f2: bool) -> dict[str, bool]:
+    """Feed one message; returns, per input it carries, whether it is plainly valid (flags
+    true, the values that must be numbers finite)."""
     if kind == 'chassis':
         ctl.on_chassis(syn.chassis(t, roll=a, roll_rate=b, valid=f1))
-        return f1 and math.isfinite(a)
+        return {'chassis': f1 and math.isfinite(a)}
     if kind == 'boom':
         ctl.on_boom(syn.boom(t, roll=a, roll_rate=b, left_rate=c, roll_valid=f1, cylinders_valid=f2))
-        return f1 and f2 and math.isfinite(a)
+        return {'boom_roll': f1 and math.isfinite(a), 'cylinders': f2 and not math.isinf(c)}
     ctl.on_heights(syn.heights(t, (a, 1.0, 1.0, b), target=c if f1 else 1.0))
-    return math.isfinite(c) or not f1
+    return {'heights': math.isfinite(c) or not f1}
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=150, deadline=None, database=None)
 @given(style=st.sampled_from(STYLES), filt=st.sampled_from(['ma5', 'lowlag']),
        wing=st.booleans(), ops=st.lists(op, min_size=1, max_size=80))
 def test_output_finite_in_range_and_failsafe_sticks(style: str, filt: str, wing: bool, ops: list) -> None:
@@ -48,8 +50,8 @@ def test_output_finite_in_range_and_failsafe_sticks(style: str, filt: str, wing:
     for kind, dt, a, b, c, f1, f2 in ops:
         t = t + dt if math.isfinite(dt) else math.nan
         if kind != 'step':
-            ok = _apply(ctl, kind, t, a, b, c, f1, f2)
-            got_valid[kind] = got_valid.get(kind, False) or ok
+            for inp, ok in _apply(ctl, kind, t, a, b, c, f1, f2).items():
+                got_valid[inp] = got_valid.get(inp, False) or ok
             if not math.isfinite(t):
                 t = 0.0
             continue
@@ -72,7 +74,7 @@ def test_output_finite_in_range_and_failsafe_sticks(style: str, filt: str, wing:
         got_valid = {}
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, database=None)
 @given(style=st.sampled_from([s for s in STYLES if s != 'constant']),
        ops=st.lists(st.tuples(st.sampled_from(['chassis', 'boom', 'heights']), values, values), max_size=60))
 def test_only_invalid_samples_always_failsafe(style: str, ops: list) -> None:
