@@ -26,7 +26,7 @@ ROS_ENV := source $(VENV)/ros_env.sh
 .PHONY: bench test build setup clean distclean
 
 bench: build
-	$(ROS_ENV) && bench --compare constant,5 $(BENCH_ARGS)
+	$(ROS_ENV) && install/boom_roll_sim/lib/boom_roll_sim/bench --compare constant,5 --bag runs/bench $(BENCH_ARGS)
 
 test: build
 	$(ROS_ENV) && python -m pytest tests $(PYTEST_ARGS)

@@ -13,7 +13,12 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>boom_roll_msgs</exec_depend>
   <exec_depend>boom_roll_controller</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-can</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <!-- cantools, rosbags and mcap come from pip on an apt-installed ROS (see README). -->
   <exec_depend>python3-yaml</exec_depend>
 
   <export>

@@ -1,0 +1,253 @@
+"""The bench graph: sim + controller (+ bridge over a virtual CAN bus) (+ recorder) on one
+executor in a private context, run to the end of the scenario or to SIGINT/SIGTERM."""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import time
+from pathlib import Path
+from typing import Any, Optional
+
+import rclpy
+import yaml
+from rclpy.context import Context
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from boom_roll_controller.errors import ControllerError
+from boom_roll_controller.params import SPECS, ControllerParams, load_params_file
+from boom_roll_sim.errors import SimError
+from boom_roll_sim.metrics import study_metrics
+from boom_roll_sim.series_io import SERIES_TOPICS, SeriesBuilder
+
+# The preset each style starts from; styles without their own take the study's chassis
+# trigger settings of the style 5 field preset with the style replaced.
+STYLE_PRESETS = {'constant': 'controller_constant.yaml', 'wing': 'controller_wing.yaml',
+                 '5': 'controller_style5_field.yaml', 'skyhook': 'controller_skyhook.yaml'}
+CHASSIS_PRESET = 'controller_style5_field.yaml'
+START_TIMEOUT_S = 20.0  # wall time for the graph's endpoints to find each other
+
+
+def config_file(name: str) -> Path:
+    """A file of the workspace config/: the installed share dir first, then the source tree."""
+    candidates = []
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        for package in ('boom_roll_controller', 'boom_roll_sim', 'boom_roll_bridge'):
+            try:
+                candidates.append(Path(get_package_share_directory(package)) / 'config' / name)
+            except LookupError:
+                continue
+    except ImportError:
+        pass
+    candidates.append(Path(__file__).resolve().parents[3] / 'config' / name)
+    for path in candidates:
+        if path.is_file():
+            return path
+    raise SimError(f'config file {name} not found (looked in {", ".join(map(str, candidates))})')
+
+
+def parse_overrides(pairs: list[str]) -> dict[str, Any]:
+    """--set NAME=VALUE strings -> typed values by the controller's parameter specs."""
+    values: dict[str, Any] = {}
+    for pair in pairs:
+        name, sep, raw = pair.partition('=')
+        name = name.strip()
+        if not sep or not name:
+            raise SimError(f'--set {pair!r}: expected NAME=VALUE')
+        spec = SPECS.get(name)
+        if spec is None:
+            raise SimError(f'--set {name}: unknown controller parameter; known: '
+                           f'{", ".join(SPECS)}')
+        if spec.type is str:
+            values[name] = raw.strip()
+        elif spec.type is bool:
+            parsed = yaml.safe_load(raw)
+            if not isinstance(parsed, bool):
+                raise SimError(f'--set {name}={raw}: must be true or false')
+            values[name] = parsed
+        else:
+            try:
+                values[name] = spec.type(raw)
+            except ValueError:
+                raise SimError(f'--set {name}={raw}: must be a {spec.type.__name__} in '
+                               f'{spec.allowed()}') from None
+    return values
+
+
+def controller_params(style: str, params_file: Optional[Path],
+                      overrides: list[str]) -> tuple[ControllerParams, Path]:
+    """The controller parameters of a bench run, validated (ParameterError names the field)."""
+    values = parse_overrides(overrides)
+    if params_file is not None:
+        path = params_file
+    else:
+        path = config_file(STYLE_PRESETS.get(style, CHASSIS_PRESET))
+        values = {'style': style, **values}
+    return load_params_file(path, values), path
+
+
+def as_ros_parameters(params: ControllerParams) -> list[Parameter]:
+    fields = dataclasses.asdict(params)
+    return [Parameter(name, value=fields[name]) for name in SPECS if name in fields]
+
+
+class SeriesCollector(Node):
+    """Keeps what the metrics need from the run's topics, in memory."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('bench_collector', **kwargs)
+        from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, DamperCommand, SimTruth
+
+        self.builder = SeriesBuilder()
+        types = {'/chassis/state': ChassisState, '/boom/state': BoomState,
+                 '/boom/heights': BoomHeights, '/damper/command': DamperCommand,
+                 '/sim/truth': SimTruth}
+        for topic in SERIES_TOPICS:
+            self.create_subscription(types[topic], topic,
+                                     lambda msg, topic=topic: self.builder.add(topic, msg), 1000)
+
+
+def run_bench(style: str, opts: argparse.Namespace, bag: Optional[Path]) -> Any:
+    """One bench run; returns a bench.BenchRun."""
+    from boom_roll_controller.node import ControllerNode
+    from boom_roll_sim.bench import BenchRun
+    from boom_roll_sim.node import SimNode
+
+    try:
+        params, preset = controller_params(style, opts.params, opts.overrides)
+    except ControllerError as error:
+        raise SimError(str(error)) from error
+    context = Context()
+    domain = int(os.environ.get('ROS_DOMAIN_ID', '0'))
+    rclpy.init(context=context, domain_id=domain)
+    executor = SingleThreadedExecutor(context=context)
+    nodes: list[Node] = []
+    buses: list[Any] = []
+    recorder = None
+    interrupted = False
+    started = time.monotonic()
+    sim_node: Optional[SimNode] = None
+    try:
+        controller = ControllerNode(context=context, parameter_overrides=[
+            Parameter('use_sim_time', value=True), *as_ros_parameters(params)])
+        nodes.append(controller)
+        sim_kwargs: dict[str, Any] = {}
+        expected_subscribers = 2  # controller + collector
+        if opts.through_can:
+            sim_kwargs, bridge = _through_can(context, buses)
+            nodes.append(bridge)
+        collector = SeriesCollector(context=context)
+        nodes.append(collector)
+        if bag is not None:
+            recorder = _recorder(context, bag, opts.storage)
+            nodes.append(recorder)
+            expected_subscribers += 1
+        sim_parameters = [
+            Parameter('scenario', value=opts.scenario), Parameter('seed', value=int(opts.seed)),
+            Parameter('machine', value=str(opts.machine)),
+            Parameter('duration', value=float(opts.duration or 0.0)),
+            Parameter('step_period', value=float(params.control_period)),
+            Parameter('realtime', value=bool(opts.realtime))]
+        sim_node = SimNode(context=context, parameter_overrides=sim_parameters, autostart=False,
+                           **sim_kwargs)
+        nodes.append(sim_node)
+        for node in nodes:
+            executor.add_node(node)
+        _wait_for_graph(executor, sim_node, controller, expected_subscribers, recorder)
+        sim_node.start()
+        wall_start = time.monotonic()
+        while context.ok() and not sim_node.finished:
+            executor.spin_once(timeout_sec=0.1)
+        # The last command and status of the final period.
+        for _ in range(20):
+            executor.spin_once(timeout_sec=0.01)
+        wall = time.monotonic() - wall_start
+    except (KeyboardInterrupt, ExternalShutdownException):
+        interrupted = True
+        wall = time.monotonic() - started
+    finally:
+        if recorder is not None:
+            recorder.close()
+        executor.shutdown(timeout_sec=1.0)
+        for node in reversed(nodes):
+            node.destroy_node()
+        for bus in buses:
+            bus.shutdown()
+        rclpy.try_shutdown(context=context)
+    sim_seconds = sim_node.sim.t if sim_node is not None else 0.0
+    metrics: dict[str, float] = {}
+    if sim_node is not None and not collector.builder.empty:
+        window = sim_node.metric_window
+        metrics = study_metrics(collector.builder.series(), window)
+    if interrupted:
+        metrics['interrupted'] = 1.0
+    return BenchRun(style=style, scenario=opts.scenario, bag=bag, metrics=metrics,
+                    sim_seconds=sim_seconds, wall_seconds=wall, preset=preset)
+
+
+def _recorder(context: Context, bag: Path, storage: str) -> Any:
+    from boom_roll_bridge.recording.node import RecorderConfig, RecorderNode
+
+    config = RecorderConfig(output=bag, storage=storage)
+    try:
+        return RecorderNode(config, context=context,
+                            parameter_overrides=[Parameter('use_sim_time', value=True)])
+    except Exception as error:  # BagOpenError: unwritable path, full disk
+        raise SimError(f'cannot record to {bag}: {error}') from error
+
+
+def _through_can(context: Context, buses: list[Any]) -> tuple[dict[str, Any], Node]:
+    """A virtual CAN channel with the bridge on one end and the sim's encoder on the other."""
+    import can
+
+    from boom_roll_bridge.codec import load_codec
+    from boom_roll_bridge.node import BridgeNode
+    from boom_roll_bridge.sim_can import SimCanEncoder, open_sim_bus
+
+    channel = f'boom_roll_bench_{os.getpid()}_{time.monotonic_ns()}'
+    bridge_bus = can.Bus(interface='virtual', channel=channel, preserve_timestamps=True)
+    buses.append(bridge_bus)
+    bridge = BridgeNode(context=context, bus=bridge_bus)
+    sim_bus = open_sim_bus(channel, bridge.codec)
+    buses.append(sim_bus)
+    encoder = SimCanEncoder(sim_bus, bridge.codec)
+
+    def latest_command() -> Optional[float]:
+        latest = None
+        while True:
+            command = encoder.poll_command(0.0)
+            if command is None:
+                break
+            latest = command
+        if latest is None:
+            return None
+        return float(sum(latest.currents) / len(latest.currents))
+
+    return {'sample_sink': encoder.send, 'command_source': latest_command,
+            'count_forwarded': True}, bridge
+
+
+def _wait_for_graph(executor: SingleThreadedExecutor, sim_node: Any, controller: Node,
+                    expected_subscribers: int, recorder: Any) -> None:
+    """Every endpoint matched before the first sample, so nothing of the run is lost."""
+    deadline = time.monotonic() + START_TIMEOUT_S
+
+    def ready() -> bool:
+        if not sim_node.graph_ready(expected_subscribers):
+            return False
+        if controller.count_subscribers('/damper/command') < 1 + (recorder is not None):
+            return False
+        if recorder is not None:
+            recorded = set(recorder.recorded_topics)
+            if not set(SERIES_TOPICS) <= recorded:
+                return False
+        return True
+
+    while not ready():
+        if time.monotonic() > deadline:
+            raise SimError(f'bench: the graph did not connect within {START_TIMEOUT_S:.0f} s')
+        executor.spin_once(timeout_sec=0.05)

@@ -1,0 +1,270 @@
+"""The `sim` node: the plant on the ROS graph, publishing exactly what the CAN bridge would.
+
+Publishes /chassis/state, /boom/state, /boom/heights at the sensor rates (stamps = arrival
+time, latency inside the values, as on the bus), /sim/truth and /clock; takes the damper
+current from /damper/command. Two ways to run:
+
+* lock-step (default): per control period the sim integrates to t_k, publishes the samples
+  due in (t_{k-1}, t_k], then /clock = t_k, and integrates further only once a command
+  stamped >= t_k has come back. A run gives the same numbers whatever the machine's load.
+* real time (`realtime:=true`): a wall-clock timer advances the plant; the latest command
+  applies.
+
+A missing command (no controller answering within `command_timeout` of wall time) or a NaN
+current means 0 A, the MR damper's passive state, and is logged.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+from typing import Any, Callable, Optional, Sequence
+
+import rclpy
+from boom_roll_msgs.msg import DamperCommand, SimTruth
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rosgraph_msgs.msg import Clock
+
+from boom_roll_controller.samples import BoomSample, ChassisSample, HeightsSample
+from boom_roll_sim.errors import SimError
+from boom_roll_sim.machine import load_machine
+from boom_roll_sim.scenarios import load_scenario
+from boom_roll_sim.simulation import Simulation
+from boom_roll_sim.sim_publishing import SamplePublisher, truth_message
+
+PASSIVE_CURRENT_A = 0.0
+
+
+def _descriptor(description: str, *, low: Optional[float] = None, high: Optional[float] = None,
+                integer: bool = False, read_only: bool = True) -> ParameterDescriptor:
+    descriptor = ParameterDescriptor(description=description, read_only=read_only)
+    if low is not None and high is not None:
+        if integer:
+            descriptor.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=1)]
+        else:
+            descriptor.floating_point_range = [FloatingPointRange(from_value=low, to_value=high)]
+    return descriptor
+
+
+class SimNode(Node):
+    """The simulated sprayer. `sample_sink` replaces topic publishing (bench --through-can)."""
+
+    def __init__(self, *, sample_sink: Optional[Callable[[Any], None]] = None,
+                 command_source: Optional[Callable[[], Optional[float]]] = None,
+                 count_forwarded: bool = False, autostart: bool = True,
+                 **kwargs: Any) -> None:
+        """`sample_sink`/`command_source`: the CAN encoder's send and command poll (bench
+        --through-can); `count_forwarded`: hold /clock until the bridge has republished every
+        sample of the period, so the controller's tick sees them all (deterministic through
+        CAN too); `autostart=False`: wait for start() (the bench first connects the graph)."""
+        super().__init__('sim', **kwargs)
+        p = self._declare_parameters()
+        try:
+            machine = load_machine(p['machine'])
+            scenario = load_scenario(p['scenario'], machine)
+            self.sim = Simulation(machine, scenario, seed=p['seed'])
+        except (SimError, OSError, ValueError) as error:
+            raise SimError(f'sim: cannot start: {error}') from error
+        self.duration = p['duration'] if p['duration'] > 0 else float(scenario.duration)
+        self.metric_window = (float(scenario.metric_window[0]),
+                              min(float(scenario.metric_window[1]), self.duration))
+        self.step_period = p['step_period']
+        self.command_timeout = p['command_timeout']
+        self.lockstep = not p['realtime']
+        self.finished = False
+        self._current = PASSIVE_CURRENT_A
+        self._waiting_since: Optional[float] = None
+        self._awaiting_stamp: Optional[float] = None
+        self._missing_commands = 0
+        self._command_source = command_source
+        self._pending_can = False
+        self._started = autostart
+        self._forwarded = 0
+        self._pending_clock: Optional[float] = None
+        if count_forwarded:
+            self._count_forwarded_samples()
+        self._publisher = SamplePublisher(self, sample_sink)
+        self._truth_pub = self.create_publisher(SimTruth, '/sim/truth', 10)
+        self._clock_pub = self.create_publisher(Clock, '/clock', 10)
+        self.create_subscription(DamperCommand, '/damper/command', self._on_command,
+                                 QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        if self.lockstep:
+            # Wall-clock watchdog: starts the run and covers a controller that never answers.
+            self._watchdog = self.create_timer(0.05, self._on_watchdog)
+        else:
+            self._realtime_timer = self.create_timer(self.step_period, self._advance_one_period)
+        self.get_logger().info(
+            f'sim: machine {p["machine"]}, scenario {p["scenario"]}, seed {p["seed"]}, '
+            f'{self.duration:.1f} s, {"lock-step" if self.lockstep else "real time"}, '
+            f'step {self.step_period * 1e3:.0f} ms')
+
+    def _declare_parameters(self) -> dict[str, Any]:
+        specs: Sequence[tuple[str, Any, ParameterDescriptor]] = (
+            ('machine', '30m', _descriptor('machine: 30m, 36m or a machine YAML path')),
+            ('scenario', 'wing_raise', _descriptor(
+                'scenario name: wing_raise, sine_<A>deg_<P>s, step_5deg, release_5deg, ramp, '
+                'terrain_mild|medium|aggressive, drive_file:<path>')),
+            ('seed', 0, _descriptor('noise and terrain seed', low=0, high=2**31 - 1, integer=True)),
+            ('duration', 0.0, _descriptor('s of sim time to run; 0 = the scenario default',
+                                          low=0.0, high=86400.0)),
+            ('step_period', 0.02, _descriptor(
+                's per lock-step period; match the controller period (1/control_rate)',
+                low=0.001, high=1.0)),
+            ('realtime', False, _descriptor('run against the wall clock instead of lock-step')),
+            ('command_timeout', 2.0, _descriptor(
+                's of wall time lock-step waits for a command before applying 0 A',
+                low=0.01, high=60.0)),
+        )
+        values: dict[str, Any] = {}
+        for name, default, descriptor in specs:
+            values[name] = self.declare_parameter(name, default, descriptor).value
+        return values
+
+    def start(self) -> None:
+        """Begin the run (with autostart=False)."""
+        self._started = True
+        if self.lockstep:
+            self._advance_one_period()
+
+    def graph_ready(self, subscribers: int) -> bool:
+        """Each sensor topic has `subscribers` subscriptions (direct) and a command publisher."""
+        counts = self._publisher.subscriber_counts()
+        if any(count < subscribers for count in counts):
+            return False
+        return self.count_publishers('/damper/command') >= 1
+
+    def _count_forwarded_samples(self) -> None:
+        from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState
+
+        for msg_type, topic in ((ChassisState, '/chassis/state'), (BoomState, '/boom/state'),
+                                (BoomHeights, '/boom/heights')):
+            self.create_subscription(msg_type, topic, self._on_forwarded, 1000)
+
+    def _on_forwarded(self, _msg: Any) -> None:
+        self._forwarded += 1
+        if self._pending_clock is not None and self._forwarded >= self._publisher.published:
+            self._publish_clock(self._pending_clock)
+
+    # -- lock-step -----------------------------------------------------------------------
+    def _on_command(self, msg: DamperCommand) -> None:
+        current = _command_current(msg)
+        if current is None:
+            self.get_logger().warning('sim: /damper/command with a non-finite current: 0 A',
+                                      throttle_duration_sec=5.0)
+            current = PASSIVE_CURRENT_A
+        if self._command_source is None:
+            self._current = current
+        if not self.lockstep or self._awaiting_stamp is None:
+            return
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        if stamp + 1e-9 >= self._awaiting_stamp:
+            self._answered()
+
+    def _answered(self) -> None:
+        if self._command_source is not None:
+            # Through CAN: the command frame the bridge sent is the one that counts.
+            current = self._command_source()
+            if current is None:
+                self._pending_can = True
+                return
+            self._current = current
+        self._pending_can = False
+        self._awaiting_stamp = None
+        self._advance_one_period()
+
+    def _on_watchdog(self) -> None:
+        if self.finished:
+            return
+        if self._pending_can:
+            self._answered()
+            return
+        now = time.monotonic()
+        if self._awaiting_stamp is None:
+            if self._started and self.sim.t == 0.0 and self._waiting_since is None:
+                self._advance_one_period()
+            return
+        if self._waiting_since is not None and now - self._waiting_since > self.command_timeout:
+            self._missing_commands += 1
+            self.get_logger().warning(
+                f'sim: no /damper/command for t={self._awaiting_stamp:.3f} s within '
+                f'{self.command_timeout:.2f} s: 0 A', throttle_duration_sec=5.0)
+            self._current = PASSIVE_CURRENT_A
+            self._awaiting_stamp = None
+            self._advance_one_period()
+
+    # -- plant ---------------------------------------------------------------------------
+    def _advance_one_period(self) -> None:
+        if self.finished:
+            return
+        t_end = round((self.sim.t + self.step_period) / self.step_period) * self.step_period
+        for sample in self.sim.advance(t_end, self._current):
+            self._publisher.publish(sample)
+        self._truth_pub.publish(truth_message(self.sim.truth(), t_end))
+        if self.lockstep:
+            self._awaiting_stamp = t_end
+            self._waiting_since = time.monotonic()
+        if hasattr(self, '_forwarded') and self._command_source is not None and \
+                self._forwarded < self._publisher.published:
+            self._pending_clock = t_end  # /clock once the bridge has forwarded the samples
+        else:
+            self._publish_clock(t_end)
+
+    def _publish_clock(self, t_end: float) -> None:
+        self._pending_clock = None
+        self._clock_pub.publish(Clock(clock=_time_msg(t_end)))
+        if t_end >= self.duration - 1e-9:
+            self.finished = True
+            self._awaiting_stamp = None
+            self.get_logger().info(
+                f'sim: finished at t={t_end:.2f} s ({self._missing_commands} missing commands)')
+
+
+def _command_current(msg: DamperCommand) -> Optional[float]:
+    currents = [float(c) for c in msg.currents]
+    if not currents or not all(math.isfinite(c) for c in currents):
+        return None
+    # The plant's damper table is for all four dampers at one current: use their mean.
+    return sum(currents) / len(currents)
+
+
+def _time_msg(t: float) -> Any:
+    from builtin_interfaces.msg import Time
+
+    nanoseconds = int(round(t * 1e9))
+    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
+
+
+def main(args: Optional[list[str]] = None) -> int:
+    argv = sys.argv if args is None else args
+    if '--help' in argv or '-h' in argv:
+        print('usage: ros2 run boom_roll_sim sim [--ros-args -p scenario:=NAME -p seed:=N '
+              '-p duration:=S -p realtime:=true|false -p machine:=30m|36m ...]\n\n'
+              'The 2D boom roll simulator node. Publishes /chassis/state, /boom/state, '
+              '/boom/heights, /sim/truth, /clock; subscribes /damper/command.')
+        return 0
+    rclpy.init(args=argv)
+    node: Optional[SimNode] = None
+    executor = SingleThreadedExecutor()
+    try:
+        node = SimNode()
+        executor.add_node(node)
+        while rclpy.ok() and not node.finished:
+            executor.spin_once(timeout_sec=0.1)
+        return 0
+    except SimError as error:
+        print(error, file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    finally:
+        executor.shutdown()
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    sys.exit(main())
