@@ -184,3 +184,22 @@ def test_failsafe_drops_pending_hold() -> None:
     out = ctl.step(t)
     assert not out.failsafe[0]
     assert out.mode[0] == DamperMode.DEFAULT and out.current[0] == 0.0
+
+
+def test_stamp_far_ahead_of_clock_invalid_until_replaced() -> None:
+    ctl, t = warm(ControllerParams(style='2'), mode=DamperMode.DEFAULT)
+    ctl.on_chassis(syn.chassis(t + 10.0, 0.0, 0.05))  # a clock 10 s fast
+    out = ctl.step(t + DT)
+    assert out.failsafe[0] and 'stamp ahead of the control clock' in out.failsafe_reason[0]
+    # Catching up with the bad stamp does not clear it: only a new sample does.
+    assert ctl.step(t + 10.0).failsafe[0]
+    ctl.on_chassis(syn.chassis(t + 10.01, 0.0, 0.05))
+    assert not ctl.step(t + 10.02).failsafe[0]
+
+
+def test_clock_going_back_forgets_freshness() -> None:
+    ctl, t = warm(ControllerParams(style='2'), mode=DamperMode.DEFAULT)
+    out = ctl.step(0.0)  # e.g. the simulator restarted
+    assert out.failsafe[0] and 'chassis state (/chassis/state): no sample received yet' in out.failsafe_reason[0]
+    ctl.on_chassis(syn.chassis(0.01, 0.0, 0.05))
+    assert not ctl.step(0.02).failsafe[0]

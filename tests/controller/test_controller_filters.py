@@ -78,3 +78,12 @@ def test_rolling_std_matches_numpy(window: int) -> None:
             vals = x[c, lo:k + 1][ok[c, lo:k + 1]]
             want = vals.std(ddof=1) if vals.size >= 2 else 0.0
             assert got[c] == pytest.approx(want, abs=1e-9), (k, c)
+
+
+def test_restart_when_time_goes_back() -> None:
+    f = AngleRateFilter([5], [5])
+    one = np.array([True])
+    for k in range(10):
+        f.update(5.0 + k * 0.1, np.array([0.01 * k]), np.array([math.nan]), one, np.array([0.3]))
+    f.update(0.0, np.array([0.2]), np.array([math.nan]), one, np.array([0.3]))
+    assert f.angle[0] == 0.2 and f.rate[0] == 0.0

@@ -36,6 +36,10 @@ _S_WING, _S_SKYHOOK, _S6 = STYLE_INDEX['wing'], STYLE_INDEX['skyhook'], STYLE_IN
 TRIGGER_NAMES = np.array(['', 'wing', 'style2', 'style3', 'style4', 'style5', 'style6', 'skyhook'],
                          dtype=object)
 _TRIG_WING = 1
+# Plain ints in the hot path: Enum attribute access costs more than the numpy work on one case.
+_OK = int(Health.OK)
+_M_DEFAULT, _M_TRIGGERED, _M_FAILSAFE = int(DamperMode.DEFAULT), int(DamperMode.TRIGGERED), int(DamperMode.FAILSAFE)
+_STALE, _NO_SAMPLE, _AHEAD = int(Health.STALE), int(Health.NO_SAMPLE), int(Health.AHEAD)
 
 
 @dataclass(frozen=True)
@@ -87,11 +91,19 @@ class _InputState:
         self.code = np.full(n, int(Health.NO_SAMPLE), dtype=np.int64)
 
     def health(self, now: float, stale_timeout: F) -> I:
-        never = ~np.isfinite(self.last_good)
-        stale = (now - self.last_good) > stale_timeout
-        ok = self.code == Health.OK
-        return np.where(ok & never, int(Health.NO_SAMPLE),
-                        np.where(ok & stale, int(Health.STALE), self.code))
+        age = now - self.last_good
+        ok = self.code == _OK
+        # A stamp far ahead of the clock would look fresh until the clock caught up, hiding a
+        # dead sensor: invalid, and it stays so until a new sample replaces it.
+        ahead = ok & (-age > stale_timeout)
+        if ahead.any():
+            self.code = np.where(ahead, _AHEAD, self.code)
+            ok = ok & ~ahead
+        stale = age > stale_timeout  # also true while never received (-inf)
+        if not (ok & stale).any():
+            return self.code
+        never = np.isneginf(self.last_good)
+        return np.where(ok & stale, np.where(never, _NO_SAMPLE, _STALE), self.code)
 
 
 class Controller:
@@ -114,6 +126,7 @@ class Controller:
         self._right_err = np.full(n, np.nan)
         self._last_dir = np.zeros(n, dtype=np.int8)
         self._ticks = 0
+        self._last_now = -np.inf
         self._raised_ticks = np.zeros(n, dtype=np.int64)
         self._prev_mode = np.full(n, int(DamperMode.DEFAULT), dtype=np.int64)
         self._prev_failsafe = np.zeros(n, dtype=bool)
@@ -173,6 +186,9 @@ class Controller:
             s == _S6,
         ])
         self._is_skyhook = s == _S_SKYHOOK
+        self._styles_present = frozenset(int(x) for x in np.unique(s))
+        self._any_wing = bool(self._uses_wing.any())
+        self._no_reasons = ('',) * self.n_cases
         if hasattr(self, '_sm_chassis'):
             self._sm_chassis.set_rates(self._default_rate, self._trig_rate, arr('hold_time'), arr('ramp_time'))
             self._sm_wing.set_rates(self._default_rate, self._wing_rate, arr('wing_hold_time'), arr('wing_ramp_time'))
@@ -362,7 +378,8 @@ class Controller:
         """Everything step() changes, copied (for peek)."""
         objs: list[tuple[Any, tuple[str, ...]]] = [
             (self, ('_ticks', '_raised_ticks', '_prev_mode', '_prev_failsafe', '_last_dir',
-                    'trigger_count', 'failsafe_count')),
+                    'trigger_count', 'failsafe_count', '_last_now')),
+            *((st, ('code', 'last_good', 'last_stamp')) for st in self._inputs),
             (self._sm_chassis, ('t_off', 'active')), (self._sm_wing, ('t_off', 'active')),
             (self._severity, ('buf', 'ok', 'pos', 's1', 's2', 'cnt')),
         ]
@@ -384,77 +401,104 @@ class Controller:
     def step(self, now: float) -> ControlOutput:
         """One control tick at `now` (s): the command from every sample passed in so far."""
         now = float(now)
+        if now < self._last_now:
+            # The clock went back (sim restart, bag loop): nothing received so far is known to
+            # be fresh any more; inputs count as not received until new samples arrive, and
+            # the first of those is not "backwards".
+            for st in self._inputs:
+                st.last_good[:] = -np.inf
+                st.last_stamp = -np.inf
+        self._last_now = now
         self._ticks += 1
+        n = self.n_cases
         health = np.stack([st.health(now, self._stale) for st in self._inputs])
-        failing = self._need & (health != Health.OK)
+        usable = health == _OK
+        failing = self._need & ~usable
         failsafe = failing.any(axis=0)
 
-        usable = health == Health.OK
         cr = np.where(usable[Input.CHASSIS], self._f_chassis.rate, np.nan)
-        ca = np.where(usable[Input.CHASSIS], self._f_chassis.angle, np.nan)
         br = np.where(usable[Input.BOOM_ROLL], self._f_boom.rate, np.nan)
-        ba = np.where(usable[Input.BOOM_ROLL], self._f_boom.angle, np.nan)
         bg = cr + br
         db = self._deadband
+        present = self._styles_present
 
-        direction = tr.chassis_direction(cr, db)
-        e2 = tr.style2_event(direction, self._last_dir)
-        self._last_dir = np.where(direction != 0, direction, self._last_dir)
-        hmask = usable[Input.HEIGHTS]
-        e6 = tr.style6_event(cr, np.where(hmask, self._left_err, np.nan),
-                             np.where(hmask, self._right_err, np.nan), db)
-        none = np.zeros(self.n_cases, dtype=bool)
-        events = np.stack([none, none, e2, tr.style3_event(cr, br, db), tr.style4_event(ca, ba, cr, db),
-                           tr.style5_event(cr, bg, db), e6, none])
-        chassis_event = events[self._style, self._rows]
+        # Each style's event for all cases, then each case takes its own style's (only the
+        # styles some case runs are computed).
+        chassis_event = np.zeros(n, dtype=bool)
+        if STYLE_INDEX['2'] in present:
+            direction = tr.chassis_direction(cr, db)
+            e = tr.style2_event(direction, self._last_dir)
+            self._last_dir = np.where(failsafe, 0, np.where(direction != 0, direction, self._last_dir)).astype(np.int8)
+            chassis_event |= e & (self._style == STYLE_INDEX['2'])
+        if STYLE_INDEX['3'] in present:
+            chassis_event |= tr.style3_event(cr, br, db) & (self._style == STYLE_INDEX['3'])
+        if STYLE_INDEX['4'] in present:
+            ca = np.where(usable[Input.CHASSIS], self._f_chassis.angle, np.nan)
+            ba = np.where(usable[Input.BOOM_ROLL], self._f_boom.angle, np.nan)
+            chassis_event |= tr.style4_event(ca, ba, cr, db) & (self._style == STYLE_INDEX['4'])
+        if STYLE_INDEX['5'] in present:
+            chassis_event |= tr.style5_event(cr, bg, db) & (self._style == STYLE_INDEX['5'])
+        if _S6 in present:
+            hmask = usable[Input.HEIGHTS]
+            e = tr.style6_event(cr, np.where(hmask, self._left_err, np.nan),
+                                np.where(hmask, self._right_err, np.nan), db)
+            chassis_event |= e & (self._style == _S6)
 
         severity = self._severity.push(cr, np.isfinite(cr))
         gate_open = (self._gate <= 0.0) | (severity > self._gate)
         chassis_event &= gate_open & ~failsafe
 
         self._sm_chassis.reset(failsafe)
-        self._sm_wing.reset(failsafe)
-        self._last_dir = np.where(failsafe, 0, self._last_dir).astype(np.int8)
         rate_c, mode_c = self._sm_chassis.step(now, chassis_event)
-        sky = tr.skyhook_rate(bg, br, self._default_rate, self._trig_rate, self._sky_gain, self._sky_onoff)
-        sky_on = self._is_skyhook & gate_open & (sky > self._default_rate)
-        rate_c = np.where(self._is_skyhook, np.where(sky_on, sky, self._default_rate), rate_c)
-        mode_c = np.where(self._is_skyhook,
-                          np.where(sky_on, int(DamperMode.TRIGGERED), int(DamperMode.DEFAULT)), mode_c)
+        if _S_SKYHOOK in present:
+            sky = tr.skyhook_rate(bg, br, self._default_rate, self._trig_rate, self._sky_gain, self._sky_onoff)
+            sky_on = self._is_skyhook & gate_open & ~failsafe & (sky > self._default_rate)
+            rate_c = np.where(self._is_skyhook, np.where(sky_on, sky, self._default_rate), rate_c)
+            mode_c = np.where(self._is_skyhook, np.where(sky_on, _M_TRIGGERED, _M_DEFAULT), mode_c)
 
-        usable_cyl = usable[Input.CYLINDERS]
-        wing_ev = self._uses_wing & ~failsafe & tr.wing_event(
-            np.where(usable_cyl, self._f_left.rate, np.nan),
-            np.where(usable_cyl, self._f_right.rate, np.nan), self._wing_thr)
-        rate_w, mode_w = self._sm_wing.step(now, wing_ev)
-
-        wing_wins = rate_w > rate_c
-        rate = np.where(wing_wins, rate_w, rate_c)
-        mode = np.where(wing_wins, mode_w, mode_c)
-        trig_code = np.where(wing_wins, _TRIG_WING, self._style)
-        raised = (mode != DamperMode.DEFAULT) & ~failsafe
+        if self._any_wing:
+            usable_cyl = usable[Input.CYLINDERS]
+            wing_ev = self._uses_wing & ~failsafe & tr.wing_event(
+                np.where(usable_cyl, self._f_left.rate, np.nan),
+                np.where(usable_cyl, self._f_right.rate, np.nan), self._wing_thr)
+            self._sm_wing.reset(failsafe)
+            rate_w, mode_w = self._sm_wing.step(now, wing_ev)
+            wing_wins = rate_w > rate_c
+            rate = np.where(wing_wins, rate_w, rate_c)
+            mode = np.where(wing_wins, mode_w, mode_c)
+            trig_code = np.where(wing_wins, _TRIG_WING, self._style)
+        else:
+            rate, mode, trig_code = rate_c, mode_c, self._style
+        raised = (mode != _M_DEFAULT) & ~failsafe
         rate = np.where(raised, rate, self._default_rate)
-        mode = np.where(failsafe, int(DamperMode.FAILSAFE), mode)
+        mode = np.where(failsafe, _M_FAILSAFE, mode)
         current = np.where(raised, rate_to_current(rate), self._default_current)
         # Belt and braces: whatever happened above, a damper only ever sees a finite 0-2 A.
-        current = np.clip(np.nan_to_num(current, nan=CURRENT_MIN_A), CURRENT_MIN_A, CURRENT_MAX_A)
-        rate = np.asarray(current_to_rate(current), dtype=np.float64) if not np.all(np.isfinite(rate)) else rate
+        if not np.all(np.isfinite(current)):
+            current = np.nan_to_num(current, nan=CURRENT_MIN_A)
+            rate = np.asarray(current_to_rate(current), dtype=np.float64)
+        current = np.clip(current, CURRENT_MIN_A, CURRENT_MAX_A)
         trig_code = np.where(raised, trig_code, 0)
 
-        was_low = (self._prev_mode == DamperMode.DEFAULT) | (self._prev_mode == DamperMode.FAILSAFE)
-        self.trigger_count += was_low & (mode == DamperMode.TRIGGERED)
+        prev = self._prev_mode
+        self.trigger_count += ((prev == _M_DEFAULT) | (prev == _M_FAILSAFE)) & (mode == _M_TRIGGERED)
         self.failsafe_count += failsafe & ~self._prev_failsafe
         self._prev_mode = mode
         self._prev_failsafe = failsafe
         self._raised_ticks += raised
 
-        trigger = (str(TRIGGER_NAMES[trig_code[0]]),) if self.n_cases == 1 else tuple(TRIGGER_NAMES[trig_code])
+        if n == 1:
+            trigger: tuple[str, ...] = (TRIGGER_NAMES[trig_code[0]],)
+            reason = reason_texts(reason_key(health, failing)) if failsafe[0] else ('',)
+        else:
+            trigger = tuple(TRIGGER_NAMES[trig_code])
+            reason = reason_texts(reason_key(health, failing)) if failsafe.any() else self._no_reasons
         return ControlOutput(
             stamp=now, current=current, damping_rate=rate, mode=mode.astype(np.int64),
             failsafe=failsafe, terrain_severity=severity, gate_open=gate_open,
             chassis_rate_filtered=cr, boom_rate_to_ground_filtered=bg,
             duty_cycle=self._raised_ticks / self._ticks,
-            trigger=trigger, failsafe_reason=reason_texts(reason_key(health, failing)),
+            trigger=trigger, failsafe_reason=reason,
             trigger_count=self.trigger_count.copy(), failsafe_count=self.failsafe_count.copy(),
             messages_received=self.messages_received.copy(),
             messages_rejected=self.messages_rejected.copy())

@@ -70,10 +70,12 @@ class AngleRateFilter:
         return w / taps[:, None]
 
     def update(self, stamp: float, angle: F, rate_measured: F, mask: B, reset_gap: F) -> None:
-        """Push one sample (arrays (n,)) for the cases in `mask`; stamps there are > last_stamp."""
+        """Push one sample (arrays (n,)) for the cases in `mask`; a stamp not after the case's
+        last one (a clock reset) restarts the case like a gap does."""
         if not mask.any():
             return
-        restart = mask & (~self.started | (stamp - self.last_stamp > reset_gap))
+        dt = stamp - self.last_stamp
+        restart = mask & (~self.started | ~((dt > 0.0) & (dt <= reset_gap)))
         cont = mask & ~restart
         has_rate = np.isfinite(rate_measured)
         if restart.any():
@@ -83,7 +85,15 @@ class AngleRateFilter:
             self.angle[restart] = angle[restart]
             self.rate[restart] = r0[restart]
             self.started |= restart
-        if cont.any():
+        if cont.all():
+            # The usual case: every case takes the sample; shift in place, no copies.
+            self._push_all(self.angle_buf, angle)
+            new_angle = np.einsum('ij,ij->i', self.angle_buf, self._wa)
+            r = np.where(has_rate, rate_measured, (new_angle - self.angle) / (stamp - self.last_stamp))
+            self._push_all(self.rate_buf, r)
+            self.angle = new_angle
+            self.rate = np.einsum('ij,ij->i', self.rate_buf, self._wr)
+        elif cont.any():
             ab = self.angle_buf
             shifted = np.empty_like(ab)
             shifted[:, 0] = angle
@@ -103,6 +113,11 @@ class AngleRateFilter:
             self.angle = np.where(cont, new_angle, self.angle)
             self.rate = np.where(cont, np.einsum('ij,ij->i', rb, self._wr), self.rate)
         self.last_stamp = np.where(mask, stamp, self.last_stamp)
+
+    @staticmethod
+    def _push_all(buf: F, x: F) -> None:
+        buf[:, 1:] = buf[:, :-1].copy()
+        buf[:, 0] = x
 
     def reset(self, mask: B) -> None:
         """Forget the cases in `mask` (next sample restarts them)."""

@@ -34,6 +34,7 @@ class Health(IntEnum):
     BACKWARDS = 6
     MISSING_SENSOR = 7
     BAD_SHAPE = 8
+    AHEAD = 9
 
 
 HEALTH_TEXT = {
@@ -45,6 +46,7 @@ HEALTH_TEXT = {
     Health.BACKWARDS: 'invalid: stamp went backwards',
     Health.MISSING_SENSOR: 'invalid: configured height sensor not in the message',
     Health.BAD_SHAPE: 'invalid: heights/valid/names lengths differ',
+    Health.AHEAD: 'invalid: stamp ahead of the control clock by more than stale_timeout',
 }
 
 # Physical plausibility limits: a value beyond these is a sensor or decoding fault.
