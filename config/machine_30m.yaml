@@ -20,23 +20,25 @@ parameters:
   # --- boom suspension (effective pendulum pivot P of the twin-link suspension) ---
   pivot_height: {value: 1.2, unit: m, source: estimated (P above the roll axis, on the center frame)}
   center_mass: {value: 700.0, unit: kg, source: estimated (center section + suspension frame)}
-  center_cg_below_pivot: {value: 1.0, unit: m, source: estimated}
+  center_cg_below_pivot: {value: 0.45, unit: m, source: estimated (the twin-link's instantaneous centre sits about 0.4 m above the boom CG, gravity stiffness 5.5 kN*m/rad, docs/model.md)}
   center_inertia: {value: 800.0, unit: kg*m^2, source: estimated (about its own CG)}
-  centering_stiffness: {value: 70000.0, unit: N*m/rad, source: calibrated (wing raise settling and StDev)}
-  suspension_damping: {value: 50000.0, unit: N*m*s/rad, source: calibrated (link bushings, hoses; equivalent viscous)}
-  damper_lever_arm: {value: 1.0, unit: m, source: estimated (MR damper moment arm about P; damper velocity = arm * relative roll rate)}
+  centering_stiffness: {value: 25000.0, unit: N*m/rad, source: calibrated (boom mode 0.14 Hz with gravity, rate/angle ratio of the real wing raise; 82 % of parallel on a slope; docs/model.md)}
+  suspension_damping: {value: 5000.0, unit: N*m*s/rad, source: estimated (link bushings, hoses; viscous part, about the 0 A MR set's own)}
+  suspension_friction: {value: 800.0, unit: N*m, source: calibrated (wing raise settling 3-5 s; Coulomb friction of links, bushings, seals and the MR dampers' off-state yield)}
+  friction_velocity: {value: 0.005, unit: rad/s, source: estimated (smoothing of the friction's sign; about 0.3 deg/s)}
+  damper_lever_arm: {value: 0.8, unit: m, source: estimated (MR damper moment arm about P; 2.0 A gives 1.0 of critical boom damping, docs/model.md)}
   mr_time_constant: {value: 0.02, unit: s, source: estimated (MR fluid + coil current response)}
   roll_stop_angle: {value: 0.0436332, unit: rad, source: measured (DOMAIN.md +-2.5 deg with MR dampers; stock 3.0 deg = 0.0523599)}
   roll_stop_stiffness: {value: 5.0e+7, unit: N*m/rad, source: estimated (rubber stop, contact about 5-6 Hz)}
   roll_stop_damping: {value: 6.0e+5, unit: N*m*s/rad, source: estimated (about 0.2 of critical in contact)}
   # --- wings (hinged to the center section, raised by one cylinder each) ---
   hinge_lateral: {value: 1.6, unit: m, source: estimated (hinge y, center section half width)}
-  hinge_below_pivot: {value: 0.9, unit: m, source: estimated (boom beam line below P)}
+  hinge_below_pivot: {value: 0.35, unit: m, source: estimated (boom beam line below P)}
   wing_mass: {value: 350.0, unit: kg, source: estimated}
   wing_cg_from_hinge: {value: 5.0, unit: m, source: estimated (tapered truss)}
   wing_inertia: {value: 5000.0, unit: kg*m^2, source: estimated (about its own CG)}
   wing_length: {value: 13.4, unit: m, source: derived (tip at 15.0 m = half of 30 m)}
-  cylinder_lever_arm: {value: 0.9, unit: m/rad, source: calibrated (cylinder extension per wing angle)}
+  cylinder_lever_arm: {value: 0.95, unit: m/rad, source: calibrated (cylinder extension per wing angle; wing raise StDev R2)}
   cylinder_max_speed: {value: 0.09, unit: m/s, source: measured (DOMAIN.md 90 mm/s at full valve)}
   cylinder_time_constant: {value: 0.08, unit: s, source: estimated (valve opening and oil compressibility)}
   cylinder_stroke: {value: 0.4, unit: m, source: estimated}

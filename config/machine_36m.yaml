@@ -20,23 +20,25 @@ parameters:
   # --- boom suspension (effective pendulum pivot P of the twin-link suspension) ---
   pivot_height: {value: 1.2, unit: m, source: estimated (P above the roll axis, on the center frame)}
   center_mass: {value: 700.0, unit: kg, source: estimated (center section + suspension frame)}
-  center_cg_below_pivot: {value: 1.0, unit: m, source: estimated}
+  center_cg_below_pivot: {value: 0.45, unit: m, source: estimated (as the 30 m machine, instantaneous centre about 0.4 m above the boom CG)}
   center_inertia: {value: 800.0, unit: kg*m^2, source: estimated (about its own CG)}
-  centering_stiffness: {value: 70000.0, unit: N*m/rad, source: calibrated (on the 30 m machine, kept) (wing raise settling and StDev)}
-  suspension_damping: {value: 50000.0, unit: N*m*s/rad, source: calibrated (on the 30 m machine, kept) (link bushings, hoses; equivalent viscous)}
-  damper_lever_arm: {value: 1.0, unit: m, source: estimated (MR damper moment arm about P; damper velocity = arm * relative roll rate)}
+  centering_stiffness: {value: 25000.0, unit: N*m/rad, source: calibrated (on the 30 m machine, kept)}
+  suspension_damping: {value: 5000.0, unit: N*m*s/rad, source: estimated (as the 30 m machine, link bushings, hoses; viscous part)}
+  suspension_friction: {value: 800.0, unit: N*m, source: calibrated (on the 30 m machine, kept) (Coulomb friction of links, bushings, seals, MR off-state yield)}
+  friction_velocity: {value: 0.005, unit: rad/s, source: estimated (smoothing of the friction's sign; about 0.3 deg/s)}
+  damper_lever_arm: {value: 0.8, unit: m, source: estimated (as the 30 m machine, MR damper moment arm about P)}
   mr_time_constant: {value: 0.02, unit: s, source: estimated (MR fluid + coil current response)}
   roll_stop_angle: {value: 0.0436332, unit: rad, source: measured (DOMAIN.md +-2.5 deg with MR dampers; stock 3.0 deg = 0.0523599)}
   roll_stop_stiffness: {value: 5.0e+7, unit: N*m/rad, source: estimated (rubber stop, contact about 5-6 Hz)}
   roll_stop_damping: {value: 6.0e+5, unit: N*m*s/rad, source: estimated (about 0.2 of critical in contact)}
   # --- wings (hinged to the center section, raised by one cylinder each) ---
   hinge_lateral: {value: 1.6, unit: m, source: estimated (hinge y, center section half width)}
-  hinge_below_pivot: {value: 0.9, unit: m, source: estimated (boom beam line below P)}
+  hinge_below_pivot: {value: 0.35, unit: m, source: estimated (boom beam line below P)}
   wing_mass: {value: 420.0, unit: kg, source: estimated (30 m wing scaled by length)}
   wing_cg_from_hinge: {value: 6.1, unit: m, source: estimated (tapered truss)}
   wing_inertia: {value: 9400.0, unit: kg*m^2, source: estimated (about its own CG)}
   wing_length: {value: 16.4, unit: m, source: derived (tip at 18.0 m = half of 36 m)}
-  cylinder_lever_arm: {value: 0.9, unit: m/rad, source: calibrated (on the 30 m machine, kept) (cylinder extension per wing angle)}
+  cylinder_lever_arm: {value: 0.95, unit: m/rad, source: calibrated (on the 30 m machine, kept) (cylinder extension per wing angle)}
   cylinder_max_speed: {value: 0.09, unit: m/s, source: measured (DOMAIN.md 90 mm/s at full valve)}
   cylinder_time_constant: {value: 0.08, unit: s, source: estimated (valve opening and oil compressibility)}
   cylinder_stroke: {value: 0.4, unit: m, source: estimated}

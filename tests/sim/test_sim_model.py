@@ -58,7 +58,7 @@ def test_no_input_energy_only_decays():
 
 
 def test_undamped_energy_is_conserved():
-    m = M30.replace(wheel_damping=0.0, suspension_damping=0.0)
+    m = M30.replace(wheel_damping=0.0, suspension_damping=0.0, suspension_friction=0.0)
     plant = Plant(m, scalar=False)
     X = np.zeros((11, 1))
     X[7] = X[9] = m.cylinder_rest_extension

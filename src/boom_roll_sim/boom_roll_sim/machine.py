@@ -66,6 +66,8 @@ class MachineParams:
     center_inertia: float = _p('kg*m^2', 0, 1e6)
     centering_stiffness: float = _p('N*m/rad', 0, 1e8)
     suspension_damping: float = _p('N*m*s/rad', 0, 1e8)
+    suspension_friction: float = _p('N*m', 0, 1e6)
+    friction_velocity: float = _p('rad/s', 1e-4, 1.0)
     damper_lever_arm: float = _p('m', 0.05, 5)
     mr_time_constant: float = _p('s', 0, 1)
     roll_stop_angle: float = _p('rad', 0.001, 0.5)

@@ -37,11 +37,13 @@ class Ops:
     cos: Callable[[Any], Any]
     pos: Callable[[Any], Any]  # max(x, 0)
     neg: Callable[[Any], Any]  # min(x, 0)
+    tanh: Callable[[Any], Any]
 
 
 SCALAR_OPS = Ops(math.sin, math.cos, lambda x: x if x > 0.0 else 0.0,
-                 lambda x: x if x < 0.0 else 0.0)
-ARRAY_OPS = Ops(np.sin, np.cos, lambda x: np.maximum(x, 0.0), lambda x: np.minimum(x, 0.0))
+                 lambda x: x if x < 0.0 else 0.0, math.tanh)
+ARRAY_OPS = Ops(np.sin, np.cos, lambda x: np.maximum(x, 0.0), lambda x: np.minimum(x, 0.0),
+                np.tanh)
 
 
 class Plant:
@@ -77,7 +79,7 @@ class Plant:
 
     def _make_rhs(self) -> Callable[..., tuple[Any, ...]]:
         m, o = self.m, self.ops
-        sin, cos, pos, neg = o.sin, o.cos, o.pos, o.neg
+        sin, cos, pos, neg, tanh = o.sin, o.cos, o.pos, o.neg, o.tanh
         mb, mwl, I0, sGz0, M11 = self.mb, self.mwl, self.I0, self.sGz0, self.M11
         mwl_mb, two_mwl = mwl / mb, 2.0 * mwl
         l, yh, dh, Jw = m.wing_cg_from_hinge, m.hinge_lateral, m.hinge_below_pivot, m.wing_inertia
@@ -87,6 +89,9 @@ class Plant:
         mbhp_mchc = mb * hp + m.chassis_mass * m.chassis_cg_height
         kc, cs_, rd2 = m.centering_stiffness, m.suspension_damping, m.damper_lever_arm ** 2
         stop, ks, cst = m.roll_stop_angle, self.k_stop, self.c_stop
+        # Coulomb friction of the suspension, smoothed over +-friction_velocity so RK4 stays
+        # smooth: below that relative rate it acts as a viscous damper of tf / vf.
+        tf, inv_vf = m.suspension_friction, 1.0 / m.friction_velocity
 
         def rhs(z: Any, zd: Any, ph: Any, phd: Any, th: Any, thd: Any, cmr: Any,
                 xL: Any, vL: Any, xR: Any, vR: Any,
@@ -121,7 +126,8 @@ class Plant:
             rel = th - ph
             reld = thd - phd
             pen = pos(rel - stop) + neg(rel + stop)
-            tau = -kc * rel - (cmr * rd2 + cs_) * reld - ks * pen - cst * reld * (pen != 0.0)
+            tau = (-kc * rel - (cmr * rd2 + cs_) * reld - tf * tanh(reld * inv_vf)
+                   - ks * pen - cst * reld * (pen != 0.0))
             gz = zdd + g
             phd2 = phd * phd
             R2 = (tau - inertia_dot * thd - wing_torque
