@@ -1,0 +1,157 @@
+"""One tuning study: design, evaluation, Pareto front, local optimisation, held-out check.
+
+    result = run_study(StudyConfig(samples=200, seed=0, suite='full'), Evaluator(cache))
+
+Everything follows from the config (the seed fixes the design, the suite fixes the terrain
+seeds), so the same config gives the same result, and, with a cache, costs nothing the second
+time.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Mapping, Optional, Sequence
+
+import numpy as np
+
+from boom_roll_controller.params import CHASSIS_STYLES, ControllerParams
+
+from .design import DIM_NAMES, USED_DIMS, SearchSpace, Setting, latin_hypercube, search_space
+from .errors import SearchSpaceError
+from .evaluate import Evaluator
+from .optimise import StartResult, minimise_batched
+from .pareto import pareto_front
+from .suites import Item, Scores, Suite, get_suite, score
+
+BASELINE_NAME = 'constant 0 A'
+# The study's own settings, the yardstick for the tuned one.
+REFERENCES: Mapping[str, ControllerParams] = {
+    'study style 5 field (2.0 A, hold 0.5 s, ramp 0.1 s, dead band 0.5 deg/s)': ControllerParams(
+        style='5', triggered_current=2.0, hold_time=0.5, ramp_time=0.1,
+        chassis_rate_deadband=round(math.radians(0.5), 6)),
+    'study style 5 (2.0 A, hold 0.5 s, ramp 0.5 s, no dead band)': ControllerParams(
+        style='5', triggered_current=2.0, hold_time=0.5, ramp_time=0.5),
+}
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """What a study does. max_chassis_increase is a fraction (0.05 = 5 %)."""
+
+    samples: int = 200
+    seed: int = 0
+    suite: str = 'full'
+    machine: str = '30m'
+    max_chassis_increase: float = 0.05
+    styles: tuple[str, ...] = CHASSIS_STYLES
+    ranges: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+    starts: int = 3
+    opt_evals: int = 40
+    max_duration: Optional[float] = None
+
+
+@dataclass(frozen=True)
+class Point:
+    """One evaluated setting: where it came from ('sample' or 'optimiser'), its scores."""
+
+    setting: Setting
+    params: ControllerParams
+    scores: Scores
+    origin: str
+
+
+@dataclass(frozen=True)
+class StudyResult:
+    config: StudyConfig
+    suite: Suite
+    space: SearchSpace
+    points: tuple[Point, ...]
+    front: tuple[int, ...]
+    starts: tuple[StartResult, ...]
+    optimiser_style: str
+    chosen: int
+    references: Mapping[str, Scores]
+    heldout: Mapping[str, Scores]
+    evaluated: int
+    reused: int
+
+    @property
+    def best(self) -> Point:
+        return self.points[self.chosen]
+
+
+def _score_many(ev: Evaluator, suite: Suite, items: Sequence[Item],
+                params: Sequence[ControllerParams], desc: str) -> list[Scores]:
+    """Scores of each params on `items`, all in one evaluator call (baseline first)."""
+    base = ControllerParams(style='constant')
+    allp = [base] + list(params)
+    cases = [c for p in allp for c in suite.cases(items, p)]
+    m = ev.metrics(cases, desc=desc)
+    k = len(items)
+    rows = [m[i * k:(i + 1) * k] for i in range(len(allp))]
+    return [score(items, r, rows[0]) for r in rows[1:]]
+
+
+def run_study(config: StudyConfig, evaluator: Optional[Evaluator] = None) -> StudyResult:
+    """Run the study of `config`; `evaluator` carries the cache and progress settings."""
+    ev = evaluator or Evaluator()
+    ev0, re0 = ev.evaluated, ev.reused
+    if config.starts < 0 or config.opt_evals < 0:
+        raise SearchSpaceError(f'starts {config.starts} and optimiser evaluations '
+                               f'{config.opt_evals} must be >= 0')
+    suite = get_suite(config.suite, config.machine, config.max_duration)
+    space = search_space(config.styles, config.ranges)
+    limit = config.max_chassis_increase
+    settings = latin_hypercube(space, config.samples, config.seed)
+    params = [s.params() for s in settings]
+    ref_names = list(REFERENCES)
+    scored = _score_many(ev, suite, suite.tuning, [REFERENCES[n] for n in ref_names] + params,
+                         desc='design')
+    references = {BASELINE_NAME: Scores(1.0, 0.0, ())}
+    references.update(dict(zip(ref_names, scored[:len(ref_names)])))
+    points = [Point(s, p, sc, 'sample') for s, p, sc in zip(settings, params,
+                                                            scored[len(ref_names):])]
+
+    j = np.array([pt.scores.scalarised(limit) for pt in points])
+    style = points[int(np.argmin(j))].setting.style
+    same = [i for i in np.argsort(j, kind='stable') if points[i].setting.style == style]
+    starts_idx = same[:config.starts]
+    starts: list[StartResult] = []
+    if starts_idx and config.opt_evals > 0:
+        rounds = [0]
+        # Only the dims the style reads are searched; the rest do not reach the params.
+        used = [k for k, n in enumerate(DIM_NAMES) if n in USED_DIMS[style]]
+
+        def _embed(x: np.ndarray) -> np.ndarray:
+            full = np.zeros(len(DIM_NAMES))
+            full[used] = x
+            return full
+        seen = {pt.params for pt in points}
+
+        def evaluate_many(xs: list[np.ndarray]) -> list[float]:
+            rounds[0] += 1
+            ss = [space.setting(style, _embed(x)) for x in xs]
+            ps = [s.params() for s in ss]
+            sc = _score_many(ev, suite, suite.tuning, ps, desc=f'optimiser {rounds[0]}')
+            for s, p, c in zip(ss, ps, sc):
+                # Nelder-Mead revisits its start and rounding merges near points: one row each.
+                if p not in seen:
+                    seen.add(p)
+                    points.append(Point(s, p, c, 'optimiser'))
+            return [c.scalarised(limit) for c in sc]
+
+        starts = minimise_batched(evaluate_many, [space.unit(points[i].setting)[used]
+                                                  for i in starts_idx], config.opt_evals)
+
+    j_all = np.array([pt.scores.scalarised(limit) for pt in points])
+    chosen = int(np.argmin(j_all))
+    obj = np.array([[pt.scores.height_ratio, pt.scores.chassis_increase] for pt in points])
+    front = tuple(int(i) for i in pareto_front(obj))
+
+    held_names = ['tuned'] + [BASELINE_NAME] + ref_names
+    held_params = [points[chosen].params, ControllerParams(style='constant')] + \
+        [REFERENCES[n] for n in ref_names]
+    held = _score_many(ev, suite, suite.heldout, held_params, desc='held-out')
+    heldout = dict(zip(held_names, held))
+    return StudyResult(config, suite, space, tuple(points), front, tuple(starts), style, chosen,
+                       references, heldout, ev.evaluated - ev0, ev.reused - re0)
