@@ -1,0 +1,102 @@
+"""The study's central closed-loop findings on the simulator (issue 4), and how far they hold.
+
+StDev R2 on the sinusoid is taken from the model's exact R2 height (RunSeries.truth_heights),
+as the study's 2D model measured it: at constant 0 A the boom swings the R2 sensor out of its
+0.25-2.5 m range for about a third of the samples, and the StDev of the in-range samples alone
+hides most of the error of the case it is compared against (docs/model.md, sine investigation).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from boom_roll_controller.damper import current_to_rate, rate_to_current
+from boom_roll_controller.params import ControllerParams as P
+from boom_roll_sim.batch import Case, run_batch
+from boom_roll_sim.machine import load_machine
+from boom_roll_sim.scenarios import load_scenario
+from boom_roll_sim.simulation import Simulation
+
+SINE = 'sine_3.5deg_4s'
+STYLES = ('2', '3', '4', '5', '6')
+
+
+def _true_std_r2(result) -> float:
+    s = result.series
+    i = s.height_names.index('R2')
+    t0, t1 = result.window
+    w = (s.truth_t >= t0) & (s.truth_t <= t1)
+    return float(np.std(s.truth_heights[w, i], ddof=1))
+
+
+@pytest.fixture(scope='module')
+def sine_results():
+    cases = [Case(SINE, P())] + [
+        Case(SINE, P(style=s, triggered_current=2.0, hold_time=0.5, ramp_time=0.5)) for s in STYLES]
+    res = run_batch(cases, truth=True)
+    return {name: r for name, r in zip(('constant',) + STYLES, res)}
+
+
+def test_wing_trigger_2A_cuts_wing_raise_r2_by_40_percent():
+    res = run_batch([Case('wing_raise', P()),
+                     Case('wing_raise', P(style='wing', wing_triggered_current=1.0)),
+                     Case('wing_raise', P(style='wing', wing_triggered_current=2.0))])
+    r0, r1, r2 = (r.metrics['std_r2_height_m'] for r in res)
+    assert r2 <= 0.6 * r0
+    assert r2 < r1 < r0  # more triggered damping, less R2 error in the raise
+
+
+def test_style5_cuts_sine_r2_by_40_percent_and_beats_styles_2_and_3(sine_results):
+    r = {k: _true_std_r2(v) for k, v in sine_results.items()}
+    assert r['5'] <= 0.6 * r['constant'], r
+    assert r['5'] < r['2'] and r['5'] < r['3'], r
+    # Not asserted, because the model does not give it (docs/model.md): style 5 beating
+    # styles 4 and 6. With the GPS chain's 0.58 s chassis-rate lag against the pots' 0.04 s
+    # the trigger fires ~99 % of the time and style 5 is a constant 2 A damper; 4 and 6 land
+    # within 2 % of it.
+    assert sine_results['5'].metrics['trigger_duty_cycle'] > 0.0
+
+
+def _exact_signal_run(styles: tuple[str, ...], hold: float, ramp: float) -> dict[str, tuple[float, float]]:
+    """Test-only closed loop: the study's trigger events from the plant's exact rates (no
+    sensor, latency or filter), the study's state machine, 50 Hz. Returns per style
+    (StDev of the exact R2 height over 30 s, share of ticks above the default rate)."""
+    m = load_machine('30m')
+    n = len(styles)
+    sim = Simulation(m, load_scenario(SINE, m), n_cases=n)
+    lo, hi = current_to_rate(0.0), current_to_rate(2.0)
+    r2 = m.sensor_names.index('R2')
+    t_off = np.full(n, -np.inf)
+    current = np.zeros(n)
+    heights, raised = [], []
+    for k in range(1, 1501):
+        t = k * 0.02
+        sim.advance(round(t, 9), current)
+        tr = sim.truth()
+        cr, bg = np.asarray(tr.chassis_roll_rate), np.asarray(tr.boom_rate_to_ground)
+        ca, ba = np.asarray(tr.chassis_roll), np.asarray(tr.boom_angle_to_ground)
+        event = np.array([{'5': abs(bg[i]) > abs(cr[i]), '4': abs(ba[i]) > abs(ca[i])}.get(s, False)
+                          for i, s in enumerate(styles)])
+        t_off = np.where(event, t, t_off)
+        since = t - t_off
+        rate = np.where(since <= hold, hi,
+                        np.where(since <= hold + ramp, hi - (hi - lo) * (since - hold) / ramp, lo))
+        rate = np.where([s == 'constant' for s in styles], lo, rate)
+        rate = np.where([s == 'constant_2A' for s in styles], hi, rate)
+        current = np.asarray(rate_to_current(rate), dtype=float)
+        heights.append(np.asarray(tr.heights)[:, r2].copy())
+        raised.append(rate > lo * 1.01)
+    h, on = np.array(heights), np.array(raised)
+    return {s: (float(np.std(h[:, i], ddof=1)), float(on[:, i].mean())) for i, s in enumerate(styles)}
+
+
+def test_style5_mechanism_with_exact_signals():
+    # What the study describes: style 5 brakes the boom while it rolls faster than the
+    # chassis (after a stop impact, past a chassis reversal), then lets go so the chassis
+    # carries it back. On exact rates and the field hold/ramp (0.5 s, 0.1 s) it does, and it
+    # beats both style 4 and the stiff damper it degenerates into with the GPS chain.
+    out = _exact_signal_run(('constant', 'constant_2A', '5', '4'), hold=0.5, ramp=0.1)
+    c0, c2, s5, s4 = (out[k][0] for k in ('constant', 'constant_2A', '5', '4'))
+    assert s5 <= 0.55 * c0, out
+    assert s5 < 0.9 * c2 and s5 < 0.8 * s4, out
+    assert out['5'][1] < 0.8, out  # it releases: not a stiff damper
