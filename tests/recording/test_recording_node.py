@@ -240,3 +240,19 @@ def test_unwritable_output_is_an_error_at_start(ros_context, tmp_path):
 def test_config_rejects_bad_values(tmp_path, field, value, match):
     with pytest.raises(ValueError, match=match):
         RecorderConfig(output=tmp_path / 'bag', **{field: value})
+
+
+def test_a_burst_beyond_one_batch_is_recorded_in_order(graph, ros_context, spin, tmp_path):
+    executor, node, _ = graph
+    value = node.create_publisher(Float64, '/value', QoSProfile(depth=2000))
+    recorder = _recorder(graph, ros_context, tmp_path / 'bag', topics=('/value',), qos_depth=2000)
+    _matched(executor, spin, [value])
+    for i in range(1500):  # queued while nothing spins: the callbacks take it in batches
+        value.publish(Float64(data=float(i)))
+    assert spin(executor, lambda: recorder.stats.accepted == 1500, 20.0), recorder.stats
+    recorder.close()
+    import struct
+
+    with Reader(tmp_path / 'bag') as reader:
+        values = [struct.unpack_from('<d', raw, 4)[0] for _, _, raw in reader.messages()]
+    assert values == [float(i) for i in range(1500)]

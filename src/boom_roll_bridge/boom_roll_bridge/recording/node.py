@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Callable
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import (
@@ -158,6 +159,54 @@ def _is_hidden(topic: str) -> bool:
     return any(part.startswith('_') for part in topic.split('/'))
 
 
+class _TopicRecorder:
+    """Raw-subscription callback: stamps and queues the message, then takes what else waits.
+
+    An executor round trip costs ~100-200 us per message in rclpy, the take itself a few:
+    draining up to MAX_BATCH queued messages per callback is what lets one Python executor
+    record thousands of messages a second. The bound keeps the executor's other callbacks
+    (the controller's tick) from waiting more than a few milliseconds behind a burst.
+    """
+
+    MAX_BATCH = 256
+
+    def __init__(
+        self, write: Callable[[int, int, bytes], bool], topic_id: int, clock: Clock, header: bool
+    ) -> None:
+        self.write = write
+        self.topic_id = topic_id
+        self.clock = clock
+        self.header = header
+        self.subscription: Subscription | None = None
+
+    def stamp(self, data: bytes) -> int:
+        if self.header:
+            # CDR: 4 bytes encapsulation (byte 1 odd = little endian), then header.stamp.
+            try:
+                sec, nsec = (_STAMP if data[1] & 1 else _STAMP_BE).unpack_from(data, 4)
+                return int(sec * 1_000_000_000 + nsec)
+            except (struct.error, IndexError):
+                pass
+        return int(self.clock.now().nanoseconds)
+
+    def __call__(self, data: bytes) -> None:
+        write, topic_id, stamp = self.write, self.topic_id, self.stamp
+        write(topic_id, stamp(data), data)
+        sub = self.subscription
+        if sub is None:
+            return
+        try:
+            with sub.handle:
+                take = sub.handle.take_message
+                for _ in range(self.MAX_BATCH - 1):
+                    taken = take(sub.msg_type, True)
+                    if taken is None:
+                        break
+                    write(topic_id, stamp(taken[0]), taken[0])
+        except _rclpy.InvalidHandle:
+            pass  # destroyed while shutting down
+
+
 class RecorderNode(Node):
     """Records topics of the graph into a rosbag2 bag; compose it with any other nodes.
 
@@ -261,36 +310,18 @@ class RecorderNode(Node):
             topic, definition, [offered_qos(p.qos_profile) for p in publishers]
         )
         header = definition.has_header and self.config.stamp is StampSource.HEADER
-        self._recorded[topic] = self.create_subscription(
+        callback = self._callback(topic_id, header)
+        callback.subscription = self._recorded[topic] = self.create_subscription(
             msg_class,
             topic,
-            self._callback(topic_id, header),
+            callback,
             subscription_qos(publishers, self.config.qos_depth),
             raw=True,
         )
         self.get_logger().info(f'recording {topic} [{msgtype}]')
 
-    def _callback(self, topic_id: int, header_stamp: bool) -> Callable[[bytes], None]:
-        write = self._writer.write
-        clock = self._stamp_clock
-
-        if not header_stamp:
-
-            def on_message(data: bytes) -> None:
-                write(topic_id, clock.now().nanoseconds, data)
-
-            return on_message
-
-        def on_stamped_message(data: bytes) -> None:
-            # CDR: 4 bytes encapsulation (byte 1 odd = little endian), then header.stamp.
-            try:
-                sec, nsec = (_STAMP if data[1] & 1 else _STAMP_BE).unpack_from(data, 4)
-                stamp = sec * 1_000_000_000 + nsec
-            except (struct.error, IndexError):
-                stamp = clock.now().nanoseconds
-            write(topic_id, stamp, data)
-
-        return on_stamped_message
+    def _callback(self, topic_id: int, header_stamp: bool) -> _TopicRecorder:
+        return _TopicRecorder(self._writer.write, topic_id, self._stamp_clock, header_stamp)
 
     def _on_bag_error(self, err: RecordingError) -> None:
         # Runs in the writer thread: log and flag only; the executor thread reacts.
