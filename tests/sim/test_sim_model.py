@@ -71,7 +71,7 @@ def test_undamped_energy_is_conserved():
 
 
 def test_isolation_above_boom_frequency():
-    # chassis rolled at 1 s period (well above the ~0.2 Hz boom mode), 0 A
+    # chassis rolled at 1 s period (well above the 0.14 Hz boom mode), 0 A
     _, rows = _run(M30, 'sine_1deg_1s', 0.0, 20.0)
     t = np.array([r[0] for r in rows])
     ch = np.array([r[1] for r in rows])
