@@ -174,3 +174,35 @@ def test_sigkill_loses_at_most_the_last_second(ros_subprocess_env, tmp_path, sto
     print(f'SIGKILL lost the last {len(lost)} messages, {max(lost, default=0.0):.2f} s')
     with Reader(bag) as reader:
         assert reader.message_count == len(values)
+
+
+def test_max_duration_stops_with_a_complete_bag(ros_subprocess_env, tmp_path):
+    t0 = time.monotonic()
+    proc = subprocess.run(
+        [str(RECORD), '-o', str(tmp_path / 'bag'), '--max-duration', '0.5', '--no-fsync'],
+        env=ros_subprocess_env(4), capture_output=True, text=True, timeout=60,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert 'messages on 0 topics' in proc.stderr
+    with Reader(tmp_path / 'bag') as reader:
+        assert reader.message_count == 0
+    assert time.monotonic() - t0 < 30.0
+
+
+def test_recover_option_repairs_a_truncated_bag(tmp_path, capsys):
+    from boom_roll_bridge.recording.node import main
+    from boom_roll_bridge.recording.typestore import MessageTypes
+    from boom_roll_bridge.recording.writer import BagWriter
+
+    with BagWriter(tmp_path / 'bag', fsync=False) as bag:
+        tid = bag.add_topic('/v', MessageTypes().definition('std_msgs/msg/Float64'))
+        for i in range(30):
+            bag.write(tid, i, b'\x00\x01\x00\x00' + bytes(8))
+            if i % 10 == 9:
+                bag.checkpoint()
+    mcap = tmp_path / 'bag' / 'bag.mcap'
+    mcap.write_bytes(mcap.read_bytes()[:-10])
+    assert main(['--recover', str(tmp_path / 'bag')]) == 0
+    assert capsys.readouterr().out.strip() == f'{tmp_path / "bag"}: 30 messages'
+    assert main(['--recover', str(tmp_path / 'nothing')]) == 1
+    assert 'nothing: does not open' in capsys.readouterr().err
