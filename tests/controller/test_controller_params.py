@@ -149,3 +149,9 @@ def test_presets_load_and_match_the_study(name: str) -> None:
             key = stripped.split(':', 1)[0]
             if key in SPECS and SPECS[key].unit:
                 assert SPECS[key].unit in stripped.split('#', 1)[1], f'{name}: {key} comment lacks unit'
+
+
+def test_docs_list_every_parameter() -> None:
+    doc = (REPO / 'docs' / 'controller.md').read_text()
+    for spec in PARAMETERS:
+        assert f'| `{spec.name}` |' in doc, spec.name
