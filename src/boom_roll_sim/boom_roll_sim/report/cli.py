@@ -7,7 +7,7 @@ import argparse
 import math
 import sys
 from pathlib import Path
-from typing import Optional, Sequence
+from typing import Optional, Sequence, TextIO
 
 from boom_roll_sim.metrics import RunSeries
 
@@ -81,7 +81,8 @@ def _window(s: RunSeries, opts: argparse.Namespace) -> tuple[float, float]:
     return w
 
 
-def report_runs(runs: Sequence[BagRun], opts: argparse.Namespace, out=sys.stdout) -> Document:
+def report_runs(runs: Sequence[BagRun], opts: argparse.Namespace, out: Optional[TextIO] = None) -> Document:
+    out = out or sys.stdout
     names = _unique_names(runs)
     thr = math.radians(opts.peak_threshold_deg)
     windows = [_window(r.series, opts) for r in runs]
@@ -119,7 +120,8 @@ def report_runs(runs: Sequence[BagRun], opts: argparse.Namespace, out=sys.stdout
 
 
 def report_groups(groups: dict[str, list[BagRun]], opts: argparse.Namespace,
-                  out=sys.stdout) -> Document:
+                  out: Optional[TextIO] = None) -> Document:
+    out = out or sys.stdout
     thr = math.radians(opts.peak_threshold_deg)
     per: dict[str, list[dict[str, float]]] = {}
     rep_rows = []
