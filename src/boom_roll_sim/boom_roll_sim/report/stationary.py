@@ -151,10 +151,9 @@ def main(args: Optional[Sequence[str]] = None) -> int:
                   '--allow-wing-commands given, but driving the real wing valve is not '
                   'implemented in this version; nothing was sent.', file=sys.stderr)
             return EXIT_REFUSED
-        styles = [s.strip() for item in (opts.style or [None]) for s in
-                  ((item or '').split(',') if item else [None])]  # type: ignore[list-item]
-        conds = conditions([s or None for s in styles], opts.params, opts.overrides,
-                           opts.group_by)
+        styles: list[Optional[str]] = ([s.strip() for item in opts.style for s in item.split(',')
+                                        if s.strip()] if opts.style else [None])
+        conds = conditions(styles, opts.params, opts.overrides, opts.group_by)
         import time
 
         started = time.monotonic()
