@@ -171,6 +171,7 @@ def test_bad_messages_survived_and_counted(harness: Callable[..., Harness], spin
     ('hold_time', 20.0, r"parameter 'hold_time' = 20.0 out of range: allowed \[0, 10\] s"),
     ('style', '9', r"parameter 'style' = '9' invalid: allowed one of 'constant'"),
     ('triggered_current', 2, r"parameter 'triggered_current' = 2 is an integer; ROS needs a double: write 2.0"),
+    ('holdtime', 1.0, r"unknown parameter 'holdtime'; known: style, default_current"),
     ('triggered_rate_kNs_m', 3.0, r"'triggered_rate_kNs_m' = 3.0 out of range: allowed 0 \(use the current\) or \[5, 123\]"),
 ])
 def test_invalid_parameter_refused(ros_context: Any, name: str, value: Any, match: str) -> None:
@@ -251,3 +252,26 @@ def test_executable_exit_codes(ros_subprocess_env: Callable[[int], dict]) -> Non
     yaml_bad = subprocess.run([str(EXE), '--ros-args', '--params-file', str(REPO / 'config' / 'nope.yaml')],
                               capture_output=True, text=True, env=env, timeout=60)
     assert yaml_bad.returncode == 2 and 'cannot start ROS' in yaml_bad.stderr and 'Traceback' not in yaml_bad.stderr
+
+
+@pytest.mark.parametrize('preset', ['controller_constant.yaml', 'controller_wing.yaml',
+                                    'controller_style5_field.yaml', 'controller_skyhook.yaml'])
+def test_presets_start_the_node_as_the_core_reads_them(preset: str) -> None:
+    """--params-file through rclpy gives the same parameters as load_params_file."""
+    import os
+
+    from rclpy.context import Context
+
+    from boom_roll_controller.params import load_params_file
+    path = REPO / 'config' / preset
+    ctx = Context()
+    rclpy.init(args=['controller', '--ros-args', '--params-file', str(path)], context=ctx,
+               domain_id=int(os.environ['ROS_DOMAIN_ID']))
+    try:
+        node = ControllerNode(context=ctx, start_parameter_services=False)
+        try:
+            assert node.controller.params[0] == load_params_file(path)
+        finally:
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)

@@ -23,7 +23,7 @@ from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, ControllerS
 from . import ros_conversions as conv
 from .core import Controller, ControlOutput
 from .errors import ParameterError
-from .params import PARAMETERS, ParamSpec, check_value, params_from_mapping
+from .params import PARAMETERS, ROS_OWN_PARAMETERS, ParamSpec, check_value, params_from_mapping
 from .samples import DamperMode
 
 NODE_NAME = 'controller'
@@ -62,6 +62,10 @@ class ControllerNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
         overrides = {p.name: p.value for p in getattr(self, '_parameter_overrides', {}).values()}
+        known = {s.name for s in PARAMETERS} | set(ROS_OWN_PARAMETERS)
+        unknown = sorted(n for n in overrides if n not in known and not n.startswith('qos_overrides.'))
+        if unknown:  # rclpy would ignore them silently; a typo in a preset must not pass
+            raise ParameterError(f'unknown parameter {unknown[0]!r}; known: {", ".join(s.name for s in PARAMETERS)}')
         values = {}
         for spec in PARAMETERS:
             if spec.name in overrides:
