@@ -40,6 +40,9 @@ _TRIG_WING = 1
 _OK = int(Health.OK)
 _M_DEFAULT, _M_TRIGGERED, _M_FAILSAFE = int(DamperMode.DEFAULT), int(DamperMode.TRIGGERED), int(DamperMode.FAILSAFE)
 _STALE, _NO_SAMPLE, _AHEAD = int(Health.STALE), int(Health.NO_SAMPLE), int(Health.AHEAD)
+_FLAGGED, _NOT_FINITE, _OUT_OF_RANGE = int(Health.FLAGGED), int(Health.NOT_FINITE), int(Health.OUT_OF_RANGE)
+_BACKWARDS, _BAD_SHAPE, _MISSING_SENSOR = int(Health.BACKWARDS), int(Health.BAD_SHAPE), int(Health.MISSING_SENSOR)
+_CH, _BR, _CY, _HE = int(Input.CHASSIS), int(Input.BOOM_ROLL), int(Input.CYLINDERS), int(Input.HEIGHTS)
 
 
 @dataclass(frozen=True)
@@ -88,7 +91,7 @@ class _InputState:
     def __init__(self, n: int) -> None:
         self.last_stamp = -np.inf  # one float: all cases sample at the same instants
         self.last_good = np.full(n, -np.inf)
-        self.code = np.full(n, int(Health.NO_SAMPLE), dtype=np.int64)
+        self.code = np.full(n, _NO_SAMPLE, dtype=np.int64)
 
     def health(self, now: float, stale_timeout: F) -> I:
         age = now - self.last_good
@@ -128,7 +131,7 @@ class Controller:
         self._ticks = 0
         self._last_now = -np.inf
         self._raised_ticks = np.zeros(n, dtype=np.int64)
-        self._prev_mode = np.full(n, int(DamperMode.DEFAULT), dtype=np.int64)
+        self._prev_mode = np.full(n, _M_DEFAULT, dtype=np.int64)
         self._prev_failsafe = np.zeros(n, dtype=bool)
         self.trigger_count = np.zeros(n, dtype=np.int64)
         self.failsafe_count = np.zeros(n, dtype=np.int64)
@@ -243,7 +246,7 @@ class Controller:
                 s = self._inputs[inp]
                 s.last_stamp = stamp
                 s.last_good[:] = -np.inf
-                s.code[:] = Health.BACKWARDS
+                s.code[:] = _BACKWARDS
             return stamp, False, False
         newer = stamp > st.last_stamp
         for inp in inputs:
@@ -252,13 +255,13 @@ class Controller:
 
     @staticmethod
     def _code(flag_ok: B, finite: B, in_range: B) -> I:
-        return np.where(~flag_ok, int(Health.FLAGGED),
-                        np.where(~finite, int(Health.NOT_FINITE),
-                                 np.where(~in_range, int(Health.OUT_OF_RANGE), int(Health.OK))))
+        return np.where(~flag_ok, _FLAGGED,
+                        np.where(~finite, _NOT_FINITE,
+                                 np.where(~in_range, _OUT_OF_RANGE, _OK)))
 
     def _accept(self, inp: Input, stamp: float, code: I) -> B:
         st = self._inputs[inp]
-        good = code == Health.OK
+        good = code == _OK
         st.code = code
         st.last_good = np.where(good, stamp, st.last_good)
         return good
@@ -269,17 +272,17 @@ class Controller:
         roll = self._vec(s.roll, 'ChassisSample.roll')
         rate = self._vec(s.roll_rate, 'ChassisSample.roll_rate')
         valid = self._flag(s.valid, 'ChassisSample.valid')
-        stamp, ok, newer = self._arrive([Input.CHASSIS], s.stamp)
+        stamp, ok, newer = self._arrive([_CH], s.stamp)
         if not ok:
             self.messages_rejected += 1
             if not np.isfinite(stamp):
-                self._inputs[Input.CHASSIS].code[:] = Health.NOT_FINITE
+                self._inputs[_CH].code[:] = _NOT_FINITE
             return
         with np.errstate(invalid='ignore'):
             finite = np.isfinite(roll) & ~np.isinf(rate)
             in_range = (np.abs(roll) <= CHASSIS_ROLL_MAX) & ~(np.abs(rate) > CHASSIS_RATE_MAX)
         code = self._code(valid, finite, in_range)
-        good = self._accept(Input.CHASSIS, stamp, code)
+        good = self._accept(_CH, stamp, code)
         self.messages_rejected += ~good
         if newer:
             self._f_chassis.update(stamp, roll, rate, good, self._stale)
@@ -295,12 +298,12 @@ class Controller:
         rv = self._vec(s.right_cylinder_rate, 'BoomSample.right_cylinder_rate')
         roll_valid = self._flag(s.roll_valid, 'BoomSample.roll_valid')
         cyl_valid = self._flag(s.cylinders_valid, 'BoomSample.cylinders_valid')
-        stamp, ok, newer = self._arrive([Input.BOOM_ROLL, Input.CYLINDERS], s.stamp)
+        stamp, ok, newer = self._arrive([_BR, _CY], s.stamp)
         if not ok:
             self.messages_rejected += 1
             if not np.isfinite(stamp):
-                self._inputs[Input.BOOM_ROLL].code[:] = Health.NOT_FINITE
-                self._inputs[Input.CYLINDERS].code[:] = Health.NOT_FINITE
+                self._inputs[_BR].code[:] = _NOT_FINITE
+                self._inputs[_CY].code[:] = _NOT_FINITE
             return
         lo, hi = CYLINDER_EXTENSION_RANGE
         with np.errstate(invalid='ignore'):
@@ -311,8 +314,8 @@ class Controller:
                 np.isfinite(lx) & np.isfinite(rx) & ~np.isinf(lv) & ~np.isinf(rv),
                 (lx >= lo) & (lx <= hi) & (rx >= lo) & (rx <= hi)
                 & ~(np.abs(lv) > CYLINDER_RATE_MAX) & ~(np.abs(rv) > CYLINDER_RATE_MAX))
-        roll_good = self._accept(Input.BOOM_ROLL, stamp, roll_code)
-        cyl_good = self._accept(Input.CYLINDERS, stamp, cyl_code)
+        roll_good = self._accept(_BR, stamp, roll_code)
+        cyl_good = self._accept(_CY, stamp, cyl_code)
         # A machine without string pots sends cylinders_valid false: only count it if used.
         self.messages_rejected += ~roll_good | (~cyl_good & self._uses_wing)
         if newer:
@@ -337,11 +340,11 @@ class Controller:
         """Take boom heights (m, NaN = out of range): heights (k,) or (n_cases, k)."""
         self.messages_received += 1
         n = self.n_cases
-        stamp, ok, _ = self._arrive([Input.HEIGHTS], s.stamp)
+        stamp, ok, _ = self._arrive([_HE], s.stamp)
         if not ok:
             self.messages_rejected += 1
             if not np.isfinite(stamp):
-                self._inputs[Input.HEIGHTS].code[:] = Health.NOT_FINITE
+                self._inputs[_HE].code[:] = _NOT_FINITE
             return
         names = tuple(s.names)
         k = len(names)
@@ -353,12 +356,12 @@ class Controller:
         if v.ndim == 1 and v.shape == (k,):
             v = np.broadcast_to(v, (n, k))
         if h.shape != (n, k) or v.shape != (n, k):
-            code = np.full(n, int(Health.BAD_SHAPE), dtype=np.int64)
+            code = np.full(n, _BAD_SHAPE, dtype=np.int64)
         else:
             li, ri, found = self._sensor_index(names)
             lo, hi = HEIGHT_RANGE
             with np.errstate(invalid='ignore'):
-                code = np.where(~found, int(Health.MISSING_SENSOR),
+                code = np.where(~found, _MISSING_SENSOR,
                                 self._code(np.ones(n, bool), np.isfinite(target),
                                            (target >= lo) & (target <= hi)))
             li0, ri0 = np.maximum(li, 0), np.maximum(ri, 0)
@@ -366,11 +369,11 @@ class Controller:
             with np.errstate(invalid='ignore'):
                 okl = found & v[self._rows, li0] & (hl >= lo) & (hl <= hi)
                 okr = found & v[self._rows, ri0] & (hr >= lo) & (hr <= hi)
-            good = code == Health.OK
+            good = code == _OK
             # Out of range (no echo) is missing data, never a height, and never fail-safe.
             self._left_err = np.where(good & okl, hl - target, np.where(good, np.nan, self._left_err))
             self._right_err = np.where(good & okr, hr - target, np.where(good, np.nan, self._right_err))
-        good = self._accept(Input.HEIGHTS, stamp, code)
+        good = self._accept(_HE, stamp, code)
         self.messages_rejected += ~good
 
     # ----------------------------------------------------------------- control tick
@@ -416,8 +419,8 @@ class Controller:
         failing = self._need & ~usable
         failsafe = failing.any(axis=0)
 
-        cr = np.where(usable[Input.CHASSIS], self._f_chassis.rate, np.nan)
-        br = np.where(usable[Input.BOOM_ROLL], self._f_boom.rate, np.nan)
+        cr = np.where(usable[_CH], self._f_chassis.rate, np.nan)
+        br = np.where(usable[_BR], self._f_boom.rate, np.nan)
         bg = cr + br
         db = self._deadband
         present = self._styles_present
@@ -433,13 +436,13 @@ class Controller:
         if STYLE_INDEX['3'] in present:
             chassis_event |= tr.style3_event(cr, br, db) & (self._style == STYLE_INDEX['3'])
         if STYLE_INDEX['4'] in present:
-            ca = np.where(usable[Input.CHASSIS], self._f_chassis.angle, np.nan)
-            ba = np.where(usable[Input.BOOM_ROLL], self._f_boom.angle, np.nan)
+            ca = np.where(usable[_CH], self._f_chassis.angle, np.nan)
+            ba = np.where(usable[_BR], self._f_boom.angle, np.nan)
             chassis_event |= tr.style4_event(ca, ba, cr, db) & (self._style == STYLE_INDEX['4'])
         if STYLE_INDEX['5'] in present:
             chassis_event |= tr.style5_event(cr, bg, db) & (self._style == STYLE_INDEX['5'])
         if _S6 in present:
-            hmask = usable[Input.HEIGHTS]
+            hmask = usable[_HE]
             e = tr.style6_event(cr, np.where(hmask, self._left_err, np.nan),
                                 np.where(hmask, self._right_err, np.nan), db)
             chassis_event |= e & (self._style == _S6)
@@ -457,7 +460,7 @@ class Controller:
             mode_c = np.where(self._is_skyhook, np.where(sky_on, _M_TRIGGERED, _M_DEFAULT), mode_c)
 
         if self._any_wing:
-            usable_cyl = usable[Input.CYLINDERS]
+            usable_cyl = usable[_CY]
             wing_ev = self._uses_wing & ~failsafe & tr.wing_event(
                 np.where(usable_cyl, self._f_left.rate, np.nan),
                 np.where(usable_cyl, self._f_right.rate, np.nan), self._wing_thr)

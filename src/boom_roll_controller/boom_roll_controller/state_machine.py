@@ -8,6 +8,8 @@ import numpy.typing as npt
 
 from .samples import DamperMode
 
+_TRIGGERED, _HOLD, _RAMP, _DEFAULT = (int(DamperMode.TRIGGERED), int(DamperMode.HOLD),
+                                      int(DamperMode.RAMP), int(DamperMode.DEFAULT))
 F = npt.NDArray[np.float64]
 B = npt.NDArray[np.bool_]
 
@@ -42,9 +44,7 @@ class TriggerStateMachine:
         span = self.triggered_rate - self.default_rate
         rate = np.where(event | in_hold, self.triggered_rate,
                         np.where(in_ramp, self.default_rate + span * frac, self.default_rate))
-        mode = np.where(event, DamperMode.TRIGGERED,
-                        np.where(in_hold, DamperMode.HOLD,
-                                 np.where(in_ramp, DamperMode.RAMP, DamperMode.DEFAULT)))
+        mode = np.where(event, _TRIGGERED, np.where(in_hold, _HOLD, np.where(in_ramp, _RAMP, _DEFAULT)))
         # Once the ramp is over the case is idle again.
         done = ~event & ~in_hold & ~in_ramp
         self.t_off = np.where(done, np.nan, self.t_off)
