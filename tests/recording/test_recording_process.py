@@ -173,7 +173,12 @@ def test_sigkill_loses_at_most_the_last_second(ros_subprocess_env, tmp_path, sto
     lost = [t_kill - t for t in publisher.sent[first + len(values):] if t < t_kill]
     print(f'SIGKILL lost the last {len(lost)} messages, {max(lost, default=0.0):.2f} s')
     with Reader(bag) as reader:
-        assert reader.message_count == len(values)
+        # metadata.yaml follows the storage file within microseconds (MCAP) or one
+        # commit (sqlite3); a kill in between leaves it one checkpoint behind.
+        if storage is StorageFormat.MCAP:
+            assert reader.message_count == len(values)
+        else:
+            assert 0 <= len(values) - reader.message_count <= 400
 
 
 def test_max_duration_stops_with_a_complete_bag(ros_subprocess_env, tmp_path):

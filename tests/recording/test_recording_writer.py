@@ -175,6 +175,11 @@ def test_checkpoint_metadata_equals_close_metadata(tmp_path, types, storage):
     bag.checkpoint()
     yaml = YAML(typ='safe')
     at_checkpoint = yaml.load((tmp_path / 'bag' / 'metadata.yaml').read_text())
+    if storage is StorageFormat.MCAP:
+        # The text written early (just after the MCAP write) says the same as rosbags' own.
+        with (tmp_path / 'bag' / 'bag.mcap').open('rb') as stream:
+            inner = next(make_reader(stream).iter_metadata()).metadata['serialized_metadata']
+        assert yaml.load(writer_module.metadata_yaml_text(inner)) == at_checkpoint
     bag.close()
     assert yaml.load((tmp_path / 'bag' / 'metadata.yaml').read_text()) == at_checkpoint
     assert bag.durable_count == 10

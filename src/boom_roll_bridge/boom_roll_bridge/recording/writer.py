@@ -22,6 +22,7 @@ from __future__ import annotations
 import os
 import shutil
 import sqlite3
+import textwrap
 from contextlib import suppress
 from enum import Enum
 from io import BytesIO
@@ -61,6 +62,17 @@ class StorageFormat(Enum):
     SQLITE3 = 'sqlite3'
 
 
+def metadata_yaml_text(bagfile_information: str) -> str:
+    """metadata.yaml from the ``rosbag2_bagfile_information`` YAML rosbags hands its storage."""
+    return 'rosbag2_bagfile_information:\n' + textwrap.indent(bagfile_information, '  ') + '\n'
+
+
+def _replace_text(path: Path, text: str) -> None:
+    tmp = path.with_suffix('.yaml.tmp')
+    _ = tmp.write_text(text, 'utf8')
+    _ = tmp.replace(path)
+
+
 def _pwrite_all(fd: int, data: bytes, offset: int) -> None:
     view = memoryview(data)
     while view:
@@ -97,6 +109,7 @@ class _DurableMcapWriter(McapWriter):
         self.fd = self.file.fileno()
         self.data_end = self.file.tell()  # end of the last committed chunk and its indexes
         self.tail = b''  # metadata + summary + footer currently on disk after data_end
+        self.metapath = path / 'metadata.yaml'
         self.fsync = True
         self.final = False
 
@@ -129,6 +142,9 @@ class _DurableMcapWriter(McapWriter):
             # an old footer pointing at what is now chunk data.
             os.ftruncate(self.fd, self.data_end)
             _pwrite_all(self.fd, payload, self.data_end)
+            # metadata.yaml right away, fsync after: a SIGKILL between the two files then
+            # has a window of microseconds (rosbags rewrites the same text after us).
+            _replace_text(self.metapath, metadata_yaml_text(metadata))
             if self.fsync:
                 os.fsync(self.fd)
         except OSError:
@@ -161,6 +177,7 @@ class _DurableSqlite3Writer(Sqlite3Writer):
     def __init__(self, path: Path, compression: CompressionMode) -> None:
         super().__init__(path, compression)
         _ = self.conn.execute('PRAGMA cache_spill=OFF').fetchall()
+        self.metapath = path / 'metadata.yaml'
         self._fsync = True
         self.final = False
 
@@ -187,6 +204,7 @@ class _DurableSqlite3Writer(Sqlite3Writer):
             'INSERT INTO metadata(metadata_version, metadata) VALUES(?, ?)', (version, metadata)
         )
         self.conn.commit()
+        _replace_text(self.metapath, metadata_yaml_text(metadata))
 
     def abort(self) -> None:
         # Keep what was committed; only the open transaction goes.
