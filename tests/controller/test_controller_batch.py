@@ -1,7 +1,6 @@
 """The vectorised batch equals the same cases run one by one (styles and parameters per case)."""
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest

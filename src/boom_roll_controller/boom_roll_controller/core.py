@@ -179,7 +179,6 @@ class Controller:
         self._sky_onoff = np.array([p.skyhook_mode == 'onoff' for p in plist])
         self._gate = arr('severity_gate')
         self._uses_wing = np.array([p.uses_wing for p in plist])
-        self._chassis_trig_name = TRIGGER_NAMES[self._style]
         s = self._style
         chassis_style = (s >= STYLE_INDEX['2'])
         self._need = np.stack([
@@ -326,12 +325,10 @@ class Controller:
     def _sensor_index(self, names: tuple[str, ...]) -> tuple[I, I, B]:
         cached = self._heights_map.get(names)
         if cached is None:
+            # Once per distinct names tuple, so the loop over cases is not in the hot path.
             lookup = {name: i for i, name in enumerate(names)}
-            left = {p.left_sensor for p in self._params}
-            right = {p.right_sensor for p in self._params}
             li = np.array([lookup.get(p.left_sensor, -1) for p in self._params], dtype=np.int64)
             ri = np.array([lookup.get(p.right_sensor, -1) for p in self._params], dtype=np.int64)
-            del left, right
             cached = (li, ri, (li >= 0) & (ri >= 0))
             self._heights_map[names] = cached
         return cached
