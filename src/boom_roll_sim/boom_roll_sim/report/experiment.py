@@ -174,7 +174,8 @@ def exp1(ctx: Context, doc: Document) -> None:
     cut_top = (base - top) / base * 100
     cut88 = (base - at88) / base * 100
     share88 = cut88 / cut_top * 100 if cut_top > 0 else math.nan
-    verdict = 'agrees' if cut_top > 50 else 'does not agree'
+    verdict = ('agrees' if cut_top > 50 else 'comes close to (about half, not more)'
+               if cut_top > 40 else 'does not agree')
     doc.table(['', 'study (simulation)', 'this project'], [
         ['StDev R2 cut, first -> highest rate', '> 50 % (0 -> 175 kN*s/m)',
          f'{cut_top:.0f} % (0 -> {applied[names[-1]]:g} kN*s/m)'],
@@ -256,7 +257,8 @@ def exp3(ctx: Context, doc: Document) -> None:
                               / res[(s, 'constant')].metrics[key] * 100 for s in scen]))
             for n in settings if n != 'constant'}
     best = max(cuts, key=cuts.get)  # type: ignore[arg-type]
-    doc.para('Mean cut over the grid: ' + ', '.join(f'{n} {v:.0f} %' for n, v in cuts.items())
+    doc.para('Mean change of StDev R2 vs constant over the grid: '
+             + ', '.join(f'{n} {-v:+.0f} %' for n, v in cuts.items())
              + f'; best timing: {best}.')
     path, rel = ctx.png('exp3_timing.png')
     plots.lines(path, list(range(len(scen))),
@@ -274,7 +276,8 @@ def exp4(ctx: Context, doc: Document) -> None:
     for scen, dur, study in (('wing_raise', None, 'StDev R2 at 0 A: 99 mm MR set vs 107 mm '
                               'production dampers (no significant difference)'),
                              ('terrain_medium', tdur, 'StDev R2 at 0 A: 234 mm MR set vs 233 mm '
-                              'production; in the field a stiffer damper made height error worse')):
+                              'production; in the field a stiffer damper made height error worse; '
+                              'medium terrain severity (StDev chassis roll rate) about 0.94 deg/s')):
         groups = {f'{c:g} A': ctx.run([Case(scen, ControllerParams(style='constant', default_current=c),
                                              seed=s, duration=dur) for s in ctx.seeds()])
                   for c in currents}
@@ -435,7 +438,7 @@ Where we disagree, the section says why as far as we know it (docs/model.md).
 def assemble(docs_dir: Path) -> Path:
     """docs/results.md from the header and every docs/results/exp<N>.md present."""
     parts = [HEADER]
-    for k in NAMES:
+    for k in [*NAMES, 'graph']:
         f = docs_dir / 'results' / f'exp{k}.md'
         if f.is_file():
             parts.append(f.read_text(encoding='utf-8'))
@@ -487,11 +490,18 @@ def main(args: Optional[Sequence[str]] = None) -> int:
                      f'{wall:.1f} s wall for this section.\n')
             (ctx.results_dir / f'exp{k}.md').write_text(text, encoding='utf-8')
             print(f'experiment {k} ({NAMES[k]}): {wall:.1f} s wall')
-        out = assemble(docs)
         if ctx.graph_rows:
             header = ['exp', 'scenario', 'style', 'metric', 'batch', 'graph', 'graph vs batch',
                       'graph wall [s]']
-            print(md_table(header, ctx.graph_rows))
+            table = md_table(header, ctx.graph_rows)
+            print(table)
+            (ctx.results_dir / 'expgraph.md').write_text(
+                '## Batch simulator vs the full node graph\n\nOne case per experiment run '
+                'again through the bench (`boom_roll_sim.bench_graph.run_bench`: sim node, '
+                'controller node, lock-step on sim time) with the same parameters and seed. '
+                'Metric units as in the tables above (mm, deg, %).\n\n' + table
+                + f'\n\nProduced by `{command}`.\n', encoding='utf-8')
+        out = assemble(docs)
         print(f'experiment: {len(ctx.cache)} batch cases, {time.monotonic() - total:.1f} s wall; '
               f'wrote {out}')
     except (ReportError, SimError, ControllerError) as e:
