@@ -87,3 +87,14 @@ def test_restart_when_time_goes_back() -> None:
         f.update(5.0 + k * 0.1, np.array([0.01 * k]), np.array([math.nan]), one, np.array([0.3]))
     f.update(0.0, np.array([0.2]), np.array([math.nan]), one, np.array([0.3]))
     assert f.angle[0] == 0.2 and f.rate[0] == 0.0
+
+
+def test_history_interpolates_and_clamps() -> None:
+    from boom_roll_controller.filters import History
+    h = History(2, 4)
+    for k in range(6):  # wraps: keeps stamps 2..5
+        h.push(float(k), np.array([k, 10.0 * k]), np.array([-k, -10.0 * k]))
+    np.testing.assert_allclose(h.at(np.array([2.5, 4.0]), 0), [2.5, 40.0])
+    np.testing.assert_allclose(h.at(np.array([0.0, 9.0]), 1), [-2.0, -50.0])  # clamped
+    h.push(1.0, np.zeros(2), np.zeros(2))  # time went back: history restarts
+    assert h.count == 1

@@ -145,3 +145,27 @@ def test_duty_cycle_and_trigger_count() -> None:
     raised = sum(o.mode[0] != DamperMode.DEFAULT for o in outs)
     assert outs[-1].duty_cycle[0] == pytest.approx(raised / len(outs))
     assert outs[-1].trigger_count[0] == 3
+
+
+@pytest.mark.parametrize('lag_match, level_error_max', [(True, 0.1), (False, None)])
+def test_lag_match_boom_level_to_ground(lag_match: bool, level_error_max) -> None:
+    """A boom held level to ground (boom roll = -chassis roll exactly) under a 10 Hz GPS chassis
+    and a 100 Hz pot: boom rate to ground is 0. With lag matching the estimate stays near 0;
+    without, the 0.45 s vs 0.045 s lags leave most of the chassis rate in it."""
+    ctl = Controller(ControllerParams(style='5', lag_match=lag_match))
+    amp, w = math.radians(3.5), 2 * math.pi / 4.0
+    peak = amp * w
+    worst = 0.0
+    for k in range(int(12.0 / 0.01)):
+        t = k * 0.01
+        if k % 10 == 0:
+            ctl.on_chassis(syn.chassis(t, roll=amp * math.sin(w * t)))
+        ctl.on_boom(syn.boom(t, roll=-amp * math.sin(w * t)))
+        if k % 2 == 0:
+            out = ctl.step(t)
+            if t > 4.0:
+                worst = max(worst, abs(out.boom_rate_to_ground_filtered[0]))
+    if level_error_max is None:
+        assert worst > 0.5 * peak
+    else:
+        assert worst < level_error_max * peak

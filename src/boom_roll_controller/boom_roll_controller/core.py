@@ -8,6 +8,7 @@ and the state machines run at `step(now)`, which uses every sample passed in bef
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, Sequence, Union
 
@@ -17,7 +18,7 @@ import numpy.typing as npt
 from . import triggers as tr
 from .damper import CURRENT_MAX_A, CURRENT_MIN_A, current_to_rate, rate_to_current
 from .errors import InputShapeError, ParameterError
-from .filters import FILTER_SPECS, AngleRateFilter, RollingStd
+from .filters import FILTER_SPECS, AngleRateFilter, History, RollingStd
 from .inputs import (BOOM_RATE_MAX, BOOM_ROLL_MAX, CHASSIS_RATE_MAX, CHASSIS_ROLL_MAX,
                      CYLINDER_EXTENSION_RANGE, CYLINDER_RATE_MAX, HEIGHT_RANGE, Health, Input,
                      reason_key, reason_texts)
@@ -92,6 +93,12 @@ class _InputState:
         self.last_stamp = -np.inf  # one float: all cases sample at the same instants
         self.last_good = np.full(n, -np.inf)
         self.code = np.full(n, _NO_SAMPLE, dtype=np.int64)
+        self.period = math.nan  # s, smoothed sample interval (lag matching), NaN until known
+
+    def observe_period(self, dt: float) -> None:
+        if dt > 1.0:  # an outage, not the sensor's rate
+            return
+        self.period = dt if math.isnan(self.period) else 0.9 * self.period + 0.1 * dt
 
     def health(self, now: float, stale_timeout: F) -> I:
         age = now - self.last_good
@@ -128,6 +135,9 @@ class Controller:
         self._left_err = np.full(n, np.nan)
         self._right_err = np.full(n, np.nan)
         self._last_dir = np.zeros(n, dtype=np.int8)
+        self._chassis_measured = np.zeros(n, dtype=bool)
+        self._boom_measured = np.zeros(n, dtype=bool)
+        self._boom_hist = History(n, 256)
         self._ticks = 0
         self._last_now = -np.inf
         self._raised_ticks = np.zeros(n, dtype=np.int64)
@@ -199,6 +209,13 @@ class Controller:
                                                    arr('hold_time'), arr('ramp_time'))
             self._sm_wing = TriggerStateMachine(self._default_rate, self._wing_rate,
                                                 arr('wing_hold_time'), arr('wing_ramp_time'))
+        specs = [FILTER_SPECS[p.filter] for p in plist]
+        self._lag_angle = np.array([f.angle_lag_samples() for f in specs])
+        self._lag_rate_diff = np.array([f.rate_lag_samples(False) for f in specs])
+        self._lag_rate_meas = np.array([f.rate_lag_samples(True) for f in specs])
+        self._lag_match = np.array([p.lag_match for p in plist])
+        self._any_lag_match = bool(self._lag_match.any())
+        self._latency = arr('chassis_latency')
         filters_key = tuple(p.filter for p in plist)
         if filters_key != self._filters_key:
             na = [FILTER_SPECS[f].angle_taps for f in filters_key]
@@ -248,6 +265,8 @@ class Controller:
                 s.code[:] = _BACKWARDS
             return stamp, False, False
         newer = stamp > st.last_stamp
+        if newer and np.isfinite(st.last_stamp):
+            st.observe_period(stamp - st.last_stamp)
         for inp in inputs:
             self._inputs[inp].last_stamp = stamp
         return stamp, True, newer
@@ -285,6 +304,7 @@ class Controller:
         self.messages_rejected += ~good
         if newer:
             self._f_chassis.update(stamp, roll, rate, good, self._stale)
+            self._chassis_measured = np.where(good, np.isfinite(rate), self._chassis_measured)
 
     def on_boom(self, s: BoomSample) -> None:
         """Take a boom sample: relative roll (rad, rate rad/s or NaN) and wing cylinders (m, m/s or NaN)."""
@@ -321,6 +341,8 @@ class Controller:
             self._f_boom.update(stamp, roll, rate, roll_good, self._stale)
             self._f_left.update(stamp, lx, lv, cyl_good, self._stale)
             self._f_right.update(stamp, rx, rv, cyl_good, self._stale)
+            self._boom_measured = np.where(roll_good, np.isfinite(rate), self._boom_measured)
+            self._boom_hist.push(stamp, self._f_boom.angle, self._f_boom.rate)
 
     def _sensor_index(self, names: tuple[str, ...]) -> tuple[I, I, B]:
         cached = self._heights_map.get(names)
@@ -385,6 +407,24 @@ class Controller:
         ]
         return [(o, a, np.copy(getattr(o, a))) for o, names in objs for a in names]
 
+    def _boom_aligned(self) -> tuple[F, F]:
+        """Filtered boom (angle, rate), delayed where lag_match is on so that they refer to the
+        instant the latest chassis values stand for: a boom rate 45 ms old added to a chassis
+        rate 0.45 s old is not a boom rate to ground."""
+        angle, rate = self._f_boom.angle, self._f_boom.rate
+        tc, tb = self._inputs[_CH].period, self._inputs[_BR].period
+        if not self._any_lag_match or math.isnan(tc) or math.isnan(tb) or self._boom_hist.count < 2:
+            return angle, rate
+        t_ch = self._inputs[_CH].last_stamp
+        lag_c_rate = np.where(self._chassis_measured, self._lag_rate_meas, self._lag_rate_diff) * tc + self._latency
+        lag_b_rate = np.where(self._boom_measured, self._lag_rate_meas, self._lag_rate_diff) * tb
+        lag_c_angle = self._lag_angle * tc + self._latency
+        lag_b_angle = self._lag_angle * tb
+        # The boom output stamped s stands for s - lag_b; we want the chassis' instant t_ch - lag_c.
+        a_d = self._boom_hist.at(t_ch - lag_c_angle + lag_b_angle, 0)
+        r_d = self._boom_hist.at(t_ch - lag_c_rate + lag_b_rate, 1)
+        return np.where(self._lag_match, a_d, angle), np.where(self._lag_match, r_d, rate)
+
     def peek(self, now: float) -> ControlOutput:
         """What step(now) would output, without advancing any tick state.
 
@@ -417,7 +457,8 @@ class Controller:
         failsafe = failing.any(axis=0)
 
         cr = np.where(usable[_CH], self._f_chassis.rate, np.nan)
-        br = np.where(usable[_BR], self._f_boom.rate, np.nan)
+        b_angle, b_rate = self._boom_aligned()
+        br = np.where(usable[_BR], b_rate, np.nan)
         bg = cr + br
         db = self._deadband
         present = self._styles_present
@@ -434,7 +475,7 @@ class Controller:
             chassis_event |= tr.style3_event(cr, br, db) & (self._style == STYLE_INDEX['3'])
         if STYLE_INDEX['4'] in present:
             ca = np.where(usable[_CH], self._f_chassis.angle, np.nan)
-            ba = np.where(usable[_BR], self._f_boom.angle, np.nan)
+            ba = np.where(usable[_BR], b_angle, np.nan)
             chassis_event |= tr.style4_event(ca, ba, cr, db) & (self._style == STYLE_INDEX['4'])
         if STYLE_INDEX['5'] in present:
             chassis_event |= tr.style5_event(cr, bg, db) & (self._style == STYLE_INDEX['5'])
@@ -451,7 +492,10 @@ class Controller:
         self._sm_chassis.reset(failsafe)
         rate_c, mode_c = self._sm_chassis.step(now, chassis_event)
         if _S_SKYHOOK in present:
-            sky = tr.skyhook_rate(bg, br, self._default_rate, self._trig_rate, self._sky_gain, self._sky_onoff)
+            # The damper's force acts on the relative rate of now: the law takes the freshest
+            # one, while the rate to ground is the (lag-matched) best estimate.
+            br_now = np.where(usable[_BR], self._f_boom.rate, np.nan)
+            sky = tr.skyhook_rate(bg, br_now, self._default_rate, self._trig_rate, self._sky_gain, self._sky_onoff)
             sky_on = self._is_skyhook & gate_open & ~failsafe & (sky > self._default_rate)
             rate_c = np.where(self._is_skyhook, np.where(sky_on, sky, self._default_rate), rate_c)
             mode_c = np.where(self._is_skyhook, np.where(sky_on, _M_TRIGGERED, _M_DEFAULT), mode_c)

@@ -175,3 +175,39 @@ class RollingStd:
         with np.errstate(invalid='ignore', divide='ignore'):
             var = (self.s2 - self.s1 * self.s1 / c) / (c - 1.0)
         return np.where(c >= 2, np.sqrt(np.maximum(var, 0.0)), 0.0)
+
+
+class History:
+    """The last `size` values of two per-case signals with their (shared) stamps, and linear
+    interpolation at per-case times (clamped to the oldest/newest kept)."""
+
+    def __init__(self, n: int, size: int) -> None:
+        self.size = size
+        self.t = np.zeros(size)
+        self.v = np.zeros((2, n, size))
+        self.pos = 0
+        self.count = 0
+        self._rows = np.arange(n)
+
+    def push(self, stamp: float, a: F, b: F) -> None:
+        if self.count and stamp <= self.t[(self.pos - 1) % self.size]:
+            self.count = 0  # time went back: the old values are not comparable any more
+        self.t[self.pos] = stamp
+        self.v[0, :, self.pos] = a
+        self.v[1, :, self.pos] = b
+        self.pos = (self.pos + 1) % self.size
+        self.count = min(self.count + 1, self.size)
+
+    def at(self, t: F, which: int) -> F:
+        """Signal `which` (0 or 1) at times t (n,), linear between the kept samples."""
+        order = (self.pos - self.count + np.arange(self.count)) % self.size
+        ts = self.t[order]
+        k = np.searchsorted(ts, t, side='right')
+        lo = np.clip(k - 1, 0, self.count - 1)
+        hi = np.clip(k, 0, self.count - 1)
+        t_lo, t_hi = ts[lo], ts[hi]
+        with np.errstate(invalid='ignore', divide='ignore'):
+            w = np.where(hi > lo, (t - t_lo) / (t_hi - t_lo), 0.0)
+        w = np.clip(np.nan_to_num(w), 0.0, 1.0)
+        v = self.v[which]
+        return v[self._rows, order[lo]] * (1.0 - w) + v[self._rows, order[hi]] * w

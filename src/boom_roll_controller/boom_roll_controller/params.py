@@ -88,6 +88,12 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('filter', str, 'ma5', choices=FILTERS, read_only=True,
               description="signal filter: 'ma5' (the study's 5-sample moving averages) or "
               "'lowlag' (3-sample, for a 100 Hz IMU)"),
+    ParamSpec('lag_match', bool, False, unit='',
+              description='delay the boom roll signals so that they refer to the same instant as '
+              'the (slower, more filtered) chassis signals before they are combined'),
+    ParamSpec('chassis_latency', float, 0.0, 0.0, 1.0, 's',
+              'sensor latency inside the chassis values (GPS: about 0.1 s), added to the chassis '
+              'filter lag for lag_match'),
     ParamSpec('skyhook_mode', str, 'continuous', choices=SKYHOOK_MODES,
               description="skyhook law: 'onoff' (triggered rate when the boom's motion to ground "
               "and the relative motion agree) or 'continuous' (gain * v_ground / v_rel, clipped)"),
@@ -171,6 +177,8 @@ class ControllerParams:
     wing_ramp_time: float = _d('wing_ramp_time')
     wing_rate_threshold: float = _d('wing_rate_threshold')
     filter: str = _d('filter')
+    lag_match: bool = _d('lag_match')
+    chassis_latency: float = _d('chassis_latency')
     skyhook_mode: str = _d('skyhook_mode')
     skyhook_gain: float = _d('skyhook_gain')
     severity_gate: float = _d('severity_gate')
