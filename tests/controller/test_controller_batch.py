@@ -29,6 +29,7 @@ def _params(rng: np.random.Generator) -> list[ControllerParams]:
             severity_gate=float(rng.choice([0.0, 0.02])),
             severity_window=float(rng.choice([1.0, 2.0])),
             stale_timeout=float(rng.choice([0.1, 0.3])),
+            lag_match=bool(rng.integers(2)), chassis_latency=float(rng.choice([0.0, 0.1])),
         ))
     return out
 
