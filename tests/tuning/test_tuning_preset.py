@@ -40,3 +40,15 @@ def test_unwritable_preset_path(tmp_path):
     blocker.write_text('x')
     with pytest.raises(TuningError, match=r'file/p.yaml: cannot write the preset'):
         write_preset(blocker / 'p.yaml', P(style='5'), [], [])
+
+
+def test_committed_tuned_preset_loads_and_is_a_searched_style():
+    from boom_roll_controller.params import CHASSIS_STYLES
+    from boom_roll_sim.machine import config_dir
+
+    path = config_dir() / 'controller_tuned.yaml'
+    if not path.is_file():
+        pytest.skip(f'{path} not generated yet (tune --write-preset)')
+    p = load_params_file(path)
+    assert p.style in CHASSIS_STYLES
+    assert path.read_text().startswith('# Tuned by `tune ')
