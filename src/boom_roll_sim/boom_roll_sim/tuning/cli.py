@@ -11,7 +11,6 @@ import argparse
 import shlex
 import sys
 import time
-from pathlib import Path
 from typing import Optional, Sequence
 
 from boom_roll_controller.errors import ControllerError
