@@ -88,12 +88,14 @@ class ControllerNode(Node):
         self._pub_cmd = self.create_publisher(DamperCommand, '/damper/command', 10)
         self._pub_status = self.create_publisher(ControllerStatus, '/controller/status', 10)
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_subscription(ChassisState, '/chassis/state',
-                                 lambda m: self._on_msg(m, conv.chassis_from_msg, self._ctl.on_chassis), qos)
-        self.create_subscription(BoomState, '/boom/state',
-                                 lambda m: self._on_msg(m, conv.boom_from_msg, self._ctl.on_boom), qos)
-        self.create_subscription(BoomHeights, '/boom/heights',
-                                 lambda m: self._on_msg(m, conv.heights_from_msg, self._ctl.on_heights), qos)
+        self._inputs = []
+        for msg_type, topic, convert, feed in (
+                (ChassisState, '/chassis/state', conv.chassis_from_msg, self._ctl.on_chassis),
+                (BoomState, '/boom/state', conv.boom_from_msg, self._ctl.on_boom),
+                (BoomHeights, '/boom/heights', conv.heights_from_msg, self._ctl.on_heights)):
+            sub = self.create_subscription(
+                msg_type, topic, lambda m, c=convert, f=feed: self._on_msg(m, c, f), qos)
+            self._inputs.append((sub, convert, feed))
         self._last_key: Optional[tuple] = None
         self._last_diag_ns = -1
         self._errors = 0
@@ -124,9 +126,11 @@ class ControllerNode(Node):
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
-    def _on_msg(self, msg: Any, convert: Any, feed: Any) -> None:
+    def _on_msg(self, msg: Any, convert: Any, feed: Any, publish_change: bool = True) -> None:
         try:
             feed(convert(msg))
+            if not publish_change:
+                return
             out = self._ctl.peek(self._now())
         except Exception as e:  # a bad message never kills the node
             self._errors += 1
@@ -139,7 +143,30 @@ class ControllerNode(Node):
                 if self.context.ok():
                     raise
 
+    def _take_pending(self) -> None:
+        """Feed every sample already delivered but not yet handed to a callback, in stamp order.
+
+        The executor hands a subscription one message per wait cycle and runs ready timers
+        first, so a tick could otherwise miss samples stamped before it that sit in the queue
+        (two 100 Hz pot samples per 50 Hz tick); on sim time that would make a run depend on
+        scheduling instead of stamps."""
+        pending = []
+        for sub, convert, feed in self._inputs:
+            try:
+                with sub.handle:
+                    while True:
+                        taken = sub.handle.take_message(sub.msg_type, False)
+                        if taken is None:
+                            break
+                        pending.append((conv.stamp_from_msg(taken[0].header.stamp), taken[0], convert, feed))
+            except Exception:  # destroyed while shutting down, or an rclpy without this API
+                continue
+        pending.sort(key=lambda item: item[0])
+        for _, msg, convert, feed in pending:
+            self._on_msg(msg, convert, feed, publish_change=False)
+
     def _tick(self) -> None:
+        self._take_pending()
         try:
             self._publish(self._ctl.step(self._now()))
         except Exception as e:

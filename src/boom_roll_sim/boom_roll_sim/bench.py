@@ -32,6 +32,7 @@ class BenchRun:
     sim_seconds: float
     wall_seconds: float
     preset: Optional[Path] = None
+    series: Any = None  # metrics.RunSeries of the run's topics
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -180,13 +180,15 @@ def run_bench(style: str, opts: argparse.Namespace, bag: Optional[Path]) -> Any:
         rclpy.try_shutdown(context=context)
     sim_seconds = sim_node.sim.t if sim_node is not None else 0.0
     metrics: dict[str, float] = {}
+    series = None
     if sim_node is not None and not collector.builder.empty:
-        window = sim_node.metric_window
-        metrics = study_metrics(collector.builder.series(), window)
+        series = collector.builder.series()
+        metrics = study_metrics(series, sim_node.metric_window)
     if interrupted:
         metrics['interrupted'] = 1.0
     return BenchRun(style=style, scenario=opts.scenario, bag=bag, metrics=metrics,
-                    sim_seconds=sim_seconds, wall_seconds=wall, preset=preset)
+                    sim_seconds=sim_seconds, wall_seconds=wall, preset=preset,
+                    series=series)
 
 
 def _recorder(context: Context, bag: Path, storage: str) -> Any:
@@ -216,19 +218,33 @@ def _through_can(context: Context, buses: list[Any]) -> tuple[dict[str, Any], No
     buses.append(sim_bus)
     encoder = SimCanEncoder(sim_bus, bridge.codec)
 
-    def latest_command() -> Optional[float]:
-        latest = None
+    received: list[float] = []
+
+    def latest_command(expected: Optional[float]) -> Optional[float]:
+        """The current of the newest command frame, once it carries the controller's answer
+        (1 mA resolution on the bus); None: not on the bus yet."""
         while True:
             command = encoder.poll_command(0.0)
             if command is None:
                 break
-            latest = command
-        if latest is None:
+            received.append(float(sum(command.currents) / len(command.currents)))
+        if not received:
             return None
-        return float(sum(latest.currents) / len(latest.currents))
+        if expected is not None and abs(received[-1] - expected) > 1.5e-3:
+            return None
+        return received[-1]
+
+    from boom_roll_sim.sim_publishing import flush_publishers
+
+    # The bridge's sensor publishers, so the sim can wait until the controller has them.
+    bridge_publishers = [p for p in bridge.publishers if p.topic_name in
+                         ('/chassis/state', '/boom/state', '/boom/heights')]
+
+    def flush_forwarded() -> None:
+        flush_publishers(bridge_publishers, 2.0)
 
     return {'sample_sink': encoder.send, 'command_source': latest_command,
-            'count_forwarded': True}, bridge
+            'count_forwarded': True, 'flush_forwarded': flush_forwarded}, bridge
 
 
 def _wait_for_graph(executor: SingleThreadedExecutor, sim_node: Any, controller: Node,

@@ -20,7 +20,7 @@ _UNITS = (
 def display(key: str, value: float) -> tuple[str, str]:
     """('std_r2_height', '115.2 mm') style label and value for an SI metric."""
     if key.startswith('share_') or key.endswith('duty_cycle'):
-        return key, _fmt(value * 100.0, '%')
+        return key.removesuffix('_m'), _fmt(value * 100.0, '%')
     for suffix, unit, factor in _UNITS:
         if key.endswith(suffix):
             label = key[: -len(suffix)]

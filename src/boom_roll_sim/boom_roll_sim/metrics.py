@@ -73,6 +73,14 @@ def filtered_angle_rate(t: F, angle: F, grid: F) -> tuple[F, F]:
     return a, ma5(r)
 
 
+def hold_weights(t: F) -> F:
+    """Seconds each sample of a zero-order-hold signal holds (the last: the median period)."""
+    t = np.asarray(t, dtype=float)
+    if t.size < 2:
+        return np.ones(t.shape)
+    return np.diff(t, append=t[-1] + float(np.median(np.diff(t))))
+
+
 def _std(x: F) -> float:
     x = x[np.isfinite(x)]
     return float(np.std(x, ddof=1)) if x.size > 1 else float('nan')
@@ -115,9 +123,15 @@ def study_metrics(s: RunSeries, window: tuple[float, float]) -> dict[str, float]
     out['share_within_0_10_m'] = float(np.mean(np.abs(e) <= 0.10)) if e.size else float('nan')
     out['share_within_0_25_m'] = float(np.mean(np.abs(e) <= 0.25)) if e.size else float('nan')
     cw = (s.command_t >= t0 - 1e-9) & (s.command_t <= t1 + 1e-9)
-    out['trigger_duty_cycle'] = (float(np.mean(np.isin(s.mode[cw], RAISED_MODES)))
-                                 if np.any(cw) else float('nan'))
-    out['mean_current_a'] = float(np.mean(s.current[cw])) if np.any(cw) else float('nan')
+    # Each command holds until the next: a node also publishes at once on a state change,
+    # between or on its ticks, so shares are weighted by time, not by message count.
+    held = hold_weights(s.command_t)[cw]
+    if np.any(cw) and held.sum() > 0:
+        raised = np.isin(s.mode[cw], RAISED_MODES)
+        out['trigger_duty_cycle'] = float(np.sum(held * raised) / held.sum())
+        out['mean_current_a'] = float(np.sum(held * s.current[cw]) / held.sum())
+    else:
+        out['trigger_duty_cycle'] = out['mean_current_a'] = float('nan')
     if s.truth_t is not None and s.truth_boom_angle_to_ground is not None:
         tw = (s.truth_t >= t0 - 1e-9) & (s.truth_t <= t1 + 1e-9)
         out['truth_std_boom_angle_to_ground_rad'] = _std(s.truth_boom_angle_to_ground[tw])

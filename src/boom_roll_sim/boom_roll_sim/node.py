@@ -21,7 +21,7 @@ import time
 from typing import Any, Callable, Optional, Sequence
 
 import rclpy
-from boom_roll_msgs.msg import DamperCommand, SimTruth
+from boom_roll_msgs.msg import ControllerStatus, DamperCommand, SimTruth
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -53,8 +53,9 @@ class SimNode(Node):
     """The simulated sprayer. `sample_sink` replaces topic publishing (bench --through-can)."""
 
     def __init__(self, *, sample_sink: Optional[Callable[[Any], None]] = None,
-                 command_source: Optional[Callable[[], Optional[float]]] = None,
+                 command_source: Optional[Callable[[Optional[float]], Optional[float]]] = None,
                  count_forwarded: bool = False, autostart: bool = True,
+                 flush_forwarded: Optional[Callable[[], None]] = None,
                  **kwargs: Any) -> None:
         """`sample_sink`/`command_source`: the CAN encoder's send and command poll (bench
         --through-can); `count_forwarded`: hold /clock until the bridge has republished every
@@ -76,26 +77,36 @@ class SimNode(Node):
         self.lockstep = not p['realtime']
         self.finished = False
         self._current = PASSIVE_CURRENT_A
-        self._waiting_since: Optional[float] = None
+        self._waiting_since = 0.0
         self._awaiting_stamp: Optional[float] = None
         self._missing_commands = 0
         self._command_source = command_source
         self._pending_can = False
-        self._started = autostart
+        self._answer_current: Optional[float] = None
+        self._started = False
+        self._autostart = autostart
+        self._created = time.monotonic()
+        self._count_forwarded = count_forwarded
+        self._flush_samples = flush_forwarded or self._publisher_flush
         self._forwarded = 0
         self._pending_clock: Optional[float] = None
         if count_forwarded:
             self._count_forwarded_samples()
+        # Through CAN the command frame may trail the /damper/command that acknowledged the
+        # period by one executor cycle: poll the bus briefly then, not every 50 ms.
+        self._can_poll = self.create_timer(0.001, self._answered)
+        self._can_poll.cancel()
         self._publisher = SamplePublisher(self, sample_sink)
         self._truth_pub = self.create_publisher(SimTruth, '/sim/truth', 10)
         self._clock_pub = self.create_publisher(Clock, '/clock', 10)
         self.create_subscription(DamperCommand, '/damper/command', self._on_command,
                                  QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        self.create_subscription(ControllerStatus, '/controller/status', self._on_status, 10)
         if self.lockstep:
             # Wall-clock watchdog: starts the run and covers a controller that never answers.
             self._watchdog = self.create_timer(0.05, self._on_watchdog)
         else:
-            self._realtime_timer = self.create_timer(self.step_period, self._advance_one_period)
+            self._realtime_timer = self.create_timer(self.step_period, self._on_realtime_tick)
         self.get_logger().info(
             f'sim: machine {p["machine"]}, scenario {p["scenario"]}, seed {p["seed"]}, '
             f'{self.duration:.1f} s, {"lock-step" if self.lockstep else "real time"}, '
@@ -124,7 +135,9 @@ class SimNode(Node):
         return values
 
     def start(self) -> None:
-        """Begin the run (with autostart=False)."""
+        """Begin the run (with autostart=False; real time starts with the node)."""
+        if self._started:
+            return
         self._started = True
         if self.lockstep:
             self._advance_one_period()
@@ -155,24 +168,47 @@ class SimNode(Node):
             self.get_logger().warning('sim: /damper/command with a non-finite current: 0 A',
                                       throttle_duration_sec=5.0)
             current = PASSIVE_CURRENT_A
-        if self._command_source is None:
-            self._current = current
-        if not self.lockstep or self._awaiting_stamp is None:
+        if not self.lockstep:
+            if self._command_source is None:
+                self._current = current
             return
-        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        if stamp + 1e-9 >= self._awaiting_stamp:
+        if self._awaiting_stamp is None or _stamp(msg) + 1e-9 < self._awaiting_stamp:
+            return
+        if self.count_publishers('/controller/status') == 0:
+            # A controller without our status topic: its command is the answer.
+            self._answer_current = current
             self._answered()
 
+    def _on_status(self, msg: ControllerStatus) -> None:
+        # The answer to a period is the first status stamped >= t_k that has consumed every
+        # sample published so far: the controller may publish at once when a sample changes
+        # its command, before the rest of the period's samples are in. The status carries the
+        # current itself, so no ordering between /damper/command and the status matters.
+        if (not self.lockstep or self._awaiting_stamp is None
+                or _stamp(msg) + 1e-9 < self._awaiting_stamp
+                or msg.messages_received < self._publisher.published):
+            return
+        current = float(msg.current)
+        self._answer_current = current if math.isfinite(current) else PASSIVE_CURRENT_A
+        self._answered()
+
     def _answered(self) -> None:
+        if self._answer_current is not None and self._command_source is None:
+            self._current = self._answer_current
         if self._command_source is not None:
             # Through CAN: the command frame the bridge sent is the one that counts.
-            current = self._command_source()
+            current = self._command_source(self._answer_current)
             if current is None:
-                self._pending_can = True
+                if not self._pending_can:
+                    self._pending_can = True
+                    self._can_poll.reset()
                 return
             self._current = current
+        if self._pending_can:
+            self._can_poll.cancel()
         self._pending_can = False
         self._awaiting_stamp = None
+        self._answer_current = None
         self._advance_one_period()
 
     def _on_watchdog(self) -> None:
@@ -182,17 +218,34 @@ class SimNode(Node):
             self._answered()
             return
         now = time.monotonic()
+        controller_present = self.count_publishers('/damper/command') > 0
         if self._awaiting_stamp is None:
-            if self._started and self.sim.t == 0.0 and self._waiting_since is None:
-                self._advance_one_period()
+            # Standalone (`ros2 run`): start once a controller is there, or alone after the
+            # timeout; the bench starts the run itself once the whole graph is connected.
+            if self._autostart and not self._started and (controller_present or now - self._created
+                                      > self.command_timeout):
+                self.start()
             return
-        if self._waiting_since is not None and now - self._waiting_since > self.command_timeout:
+        if not controller_present or now - self._waiting_since > self.command_timeout:
             self._missing_commands += 1
             self.get_logger().warning(
-                f'sim: no /damper/command for t={self._awaiting_stamp:.3f} s within '
-                f'{self.command_timeout:.2f} s: 0 A', throttle_duration_sec=5.0)
+                f'sim: no /damper/command for t={self._awaiting_stamp:.3f} s '
+                + ('(no controller on the graph)' if not controller_present else
+                   f'within {self.command_timeout:.2f} s') + ': 0 A',
+                throttle_duration_sec=5.0)
             self._current = PASSIVE_CURRENT_A
             self._awaiting_stamp = None
+            self._answer_current = None
+            self._advance_one_period()
+
+    def _publisher_flush(self) -> None:
+        if not self._publisher.flush(self.command_timeout):
+            self.get_logger().warning('sim: sensor samples not acknowledged by every subscriber '
+                                      f'within {self.command_timeout:.2f} s',
+                                      throttle_duration_sec=5.0)
+
+    def _on_realtime_tick(self) -> None:
+        if self._started or self._autostart:
             self._advance_one_period()
 
     # -- plant ---------------------------------------------------------------------------
@@ -206,14 +259,18 @@ class SimNode(Node):
         if self.lockstep:
             self._awaiting_stamp = t_end
             self._waiting_since = time.monotonic()
-        if hasattr(self, '_forwarded') and self._command_source is not None and \
-                self._forwarded < self._publisher.published:
+        if self._count_forwarded and self._forwarded < self._publisher.published:
             self._pending_clock = t_end  # /clock once the bridge has forwarded the samples
         else:
             self._publish_clock(t_end)
 
     def _publish_clock(self, t_end: float) -> None:
         self._pending_clock = None
+        if self.lockstep:
+            # Sensor topics and /clock are separate DDS topics with no order between them:
+            # the samples must sit in every subscriber's queue before time moves on, so the
+            # controller's tick at t_k sees all samples stamped <= t_k.
+            self._flush_samples()
         self._clock_pub.publish(Clock(clock=_time_msg(t_end)))
         if t_end >= self.duration - 1e-9:
             self.finished = True
@@ -228,6 +285,10 @@ def _command_current(msg: DamperCommand) -> Optional[float]:
         return None
     # The plant's damper table is for all four dampers at one current: use their mean.
     return sum(currents) / len(currents)
+
+
+def _stamp(msg: Any) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
 def _time_msg(t: float) -> Any:

@@ -37,10 +37,23 @@ class SamplePublisher:
             publisher.publish(to_msg(sample))
         self.published += 1
 
+    def flush(self, timeout_s: float) -> bool:
+        """Wait until every reliable subscriber acknowledged what was published."""
+        if self._sink is not None:
+            return True
+        return flush_publishers([pub for pub, _ in self._publishers.values()], timeout_s)
+
     def subscriber_counts(self) -> list[int]:
         if self._sink is not None:
             return []
         return [pub.get_subscription_count() for pub, _ in self._publishers.values()]
+
+
+def flush_publishers(publishers: list[Any], timeout_s: float) -> bool:
+    from rclpy.duration import Duration
+
+    timeout = Duration(nanoseconds=int(timeout_s * 1e9))
+    return all(pub.wait_for_all_acked(timeout) for pub in publishers)
 
 
 def truth_message(truth: Any, stamp: float) -> SimTruth:
