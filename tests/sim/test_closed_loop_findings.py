@@ -19,6 +19,8 @@ from boom_roll_sim.simulation import Simulation
 
 SINE = 'sine_3.5deg_4s'
 STYLES = ('2', '3', '4', '5', '6')
+HOLD_RAMPS = ((0.5, 0.5), (0.5, 0.1))  # the study's comparison; the field's chassis trigger
+GPS, IMU = '30m', '30m_imu'  # the test machine (10 Hz GPS), the study's recommended 100 Hz IMU
 
 
 def _true_std_r2(result) -> float:
@@ -31,10 +33,23 @@ def _true_std_r2(result) -> float:
 
 @pytest.fixture(scope='module')
 def sine_results():
-    cases = [Case(SINE, P())] + [
-        Case(SINE, P(style=s, triggered_current=2.0, hold_time=0.5, ramp_time=0.5)) for s in STYLES]
+    """{(machine, case): (exact StDev R2 m, trigger duty)}; case 'constant', 'constant_2A' or
+    (style, hold, ramp); 123 kN*s/m (2.0 A) triggered, 5 kN*s/m (0 A) default, ma5 filter."""
+    keys, cases = [], []
+    for m in (GPS, IMU):
+        keys += [(m, 'constant'), (m, 'constant_2A')]
+        cases += [Case(SINE, P(), machine=m), Case(SINE, P(default_current=2.0), machine=m)]
+        for hold, ramp in HOLD_RAMPS:
+            for s in STYLES:
+                keys.append((m, (s, hold, ramp)))
+                cases.append(Case(SINE, P(style=s, triggered_current=2.0, hold_time=hold,
+                                          ramp_time=ramp), machine=m))
     res = run_batch(cases, truth=True)
-    return {name: r for name, r in zip(('constant',) + STYLES, res)}
+    return {k: (_true_std_r2(r), r.metrics['trigger_duty_cycle']) for k, r in zip(keys, res)}
+
+
+def _styles(results, machine, hold, ramp):
+    return {s: results[(machine, (s, hold, ramp))][0] for s in STYLES}
 
 
 def test_wing_trigger_2A_cuts_wing_raise_r2_by_40_percent():
@@ -46,15 +61,46 @@ def test_wing_trigger_2A_cuts_wing_raise_r2_by_40_percent():
     assert r2 < r1 < r0  # more triggered damping, less R2 error in the raise
 
 
-def test_style5_cuts_sine_r2_by_40_percent_and_beats_styles_2_and_3(sine_results):
-    r = {k: _true_std_r2(v) for k, v in sine_results.items()}
-    assert r['5'] <= 0.6 * r['constant'], r
-    assert r['5'] < r['2'] and r['5'] < r['3'], r
-    # Not asserted, because the model does not give it (docs/model.md): style 5 beating
-    # styles 4 and 6. With the GPS chain's 0.58 s chassis-rate lag against the pots' 0.04 s
-    # the trigger fires ~99 % of the time and style 5 is a constant 2 A damper; 4 and 6 land
-    # within 2 % of it.
-    assert sine_results['5'].metrics['trigger_duty_cycle'] > 0.0
+def test_imu_style5_cuts_sine_r2_by_40_percent_and_beats_styles_2_to_6(sine_results):
+    # Issue 4's target, on the machine with the study's recommended 100 Hz IMU (measured roll
+    # rate, 0.01 s latency): with chassis and boom rates at about the same lag the event is
+    # the study's, style 5 -44 %. Style 4 is close behind at this long hold + ramp (within
+    # 1 % over seeds 0-4, docs/model.md): both are near the stiff damper there.
+    c0 = sine_results[(IMU, 'constant')][0]
+    r = _styles(sine_results, IMU, 0.5, 0.5)
+    assert r['5'] <= 0.6 * c0, (c0, r)
+    assert all(r['5'] < r[s] for s in ('2', '3', '4', '6')), r
+    assert r['5'] < 0.96 * min(r['3'], r['6']) and r['5'] < 0.7 * r['2'], r
+
+
+def test_imu_style5_with_field_ramp_is_the_best_and_not_a_stiff_damper(sine_results):
+    # With the field's 0.1 s ramp the braking is released between events (duty ~0.7) and
+    # style 5 clearly beats every other style and the constant 2 A damper it would be at
+    # 100 % duty.
+    c0, c2 = sine_results[(IMU, 'constant')][0], sine_results[(IMU, 'constant_2A')][0]
+    r = _styles(sine_results, IMU, 0.5, 0.1)
+    assert r['5'] <= 0.55 * c0, (c0, r)
+    assert r['5'] < 0.8 * r['4'] and r['5'] < 0.93 * min(r['3'], r['6']), r
+    assert r['5'] < 0.93 * c2, (c2, r)
+    assert sine_results[(IMU, ('5', 0.5, 0.1))][1] < 0.8
+
+
+def test_gps_style5_cuts_sine_r2_but_is_only_a_stiff_damper(sine_results):
+    # The field's 10 Hz GPS: chassis rate differenced through MA5 (0.58 s lag with the 0.1 s
+    # latency) against the pots' 0.04 s, so |boom rate to ground| > |chassis rate| holds ~99 %
+    # of the time: style 5 still cuts 40 % (as constant 2 A does) and beats 2 and 3, but not
+    # 4 and 6: what the study saw when the field disappointed and why it asked for an IMU.
+    c0, c2 = sine_results[(GPS, 'constant')][0], sine_results[(GPS, 'constant_2A')][0]
+    for hold, ramp in HOLD_RAMPS:
+        r = _styles(sine_results, GPS, hold, ramp)
+        duty = sine_results[(GPS, ('5', hold, ramp))][1]
+        assert r['5'] <= 0.6 * c0, (hold, ramp, r)
+        assert r['5'] < r['2'] and r['5'] < r['3'], (hold, ramp, r)
+        assert duty > 0.95, (hold, ramp, duty)
+        assert abs(r['5'] / c2 - 1.0) < 0.03, (hold, ramp, c2, r)
+        assert r['5'] > 0.97 * r['4'], (hold, ramp, r)  # no better than style 4
+    # the IMU's gain over the GPS with the field ramp
+    assert _styles(sine_results, IMU, 0.5, 0.1)['5'] < 0.92 * _styles(sine_results, GPS, 0.5, 0.1)['5']
 
 
 def _exact_signal_run(styles: tuple[str, ...], hold: float, ramp: float) -> dict[str, tuple[float, float]]:

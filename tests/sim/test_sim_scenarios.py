@@ -88,8 +88,32 @@ def test_malformed_machine_file(tmp_path, edit, match):
 
 
 def test_unknown_machine():
-    with pytest.raises(MachineError, match=r"unknown machine '99m'.*known: \['30m', '36m'\]"):
+    with pytest.raises(MachineError, match=r"unknown machine '99m'.*known: \['30m', '30m_imu', '36m'\]"):
         load_machine('99m')
+
+
+def test_imu_variant_takes_the_base_machine_and_its_overrides():
+    imu = load_machine('30m_imu')
+    assert imu.name == '30m_imu' and imu.imu_enabled and not M30.imu_enabled
+    assert imu.replace(name='30m', imu_enabled=False) == M30
+    sim = Simulation(imu, load_scenario('wing_raise', imu))
+    chassis = [s for s in sim.advance(0.1, 0.0) if type(s).__name__ == 'ChassisSample']
+    assert len(chassis) == 10 and all(math.isfinite(s.roll_rate) for s in chassis)
+
+
+@pytest.mark.parametrize('body,match', [
+    ("extends: 99m\nparameters: {}\n", r"machine_var.yaml: field 'extends' = '99m': cannot read"),
+    ("extends: ../30m\nparameters: {}\n", r"field 'extends' = '../30m' must name another machine"),
+    ("extends: 30m\nparameters:\n  imu_rate: {value: 5000.0, unit: Hz, source: estimated}\n",
+     r"machine_var.yaml: parameter 'imu_rate' = 5000.0 Hz out of range"),
+    ("extends: 30m\nparameters:\n  imu_speed: {value: 1.0, unit: Hz, source: estimated}\n",
+     r"machine_var.yaml: unknown parameter\(s\) \['imu_speed'\]"),
+])
+def test_malformed_machine_variant(tmp_path, body, match):
+    f = tmp_path / 'machine_var.yaml'
+    f.write_text(body)
+    with pytest.raises(MachineError, match=match):
+        load_machine(f)
 
 
 def test_sine_amplitude_as_requested():

@@ -167,7 +167,9 @@ def _check(path: str, name: str, entry: Any) -> Any:
 
 
 def load_machine(name_or_path: Union[str, Path] = '30m') -> MachineParams:
-    """Machine parameters by name ('30m', '36m': config/machine_<name>.yaml) or file path.
+    """Machine parameters by name ('30m', '36m', '30m_imu': config/machine_<name>.yaml) or
+    file path. A file with `extends: <name>` takes that machine's parameters and overrides the
+    ones it lists.
 
     Raises MachineError naming the file and the parameter on any missing or bad value."""
     p = Path(name_or_path)
@@ -184,7 +186,30 @@ def load_machine(name_or_path: Union[str, Path] = '30m') -> MachineParams:
         raise MachineError(f'{path}: cannot read machine file: {e}') from None
     if not isinstance(doc, dict) or not isinstance(doc.get('parameters'), dict):
         raise MachineError(f'{path}: expected a mapping with a "parameters" mapping')
-    params = doc['parameters']
+    params = dict(doc['parameters'])
+    base = doc.get('extends')
+    if base is not None:
+        # a variant (say the same machine with the optional IMU) names its base machine and
+        # gives only the values it changes, each with its own unit and source
+        if not isinstance(base, str) or Path(base).name != base or base == path.stem[len('machine_'):]:
+            raise MachineError(f'{path}: field \'extends\' = {base!r} must name another machine '
+                               f'(config/machine_<name>.yaml)')
+        base_path = path.parent / f'machine_{base}.yaml'
+        if not base_path.is_file():
+            base_path = config_dir() / f'machine_{base}.yaml'
+        try:
+            base_doc = yaml.safe_load(base_path.read_text())
+        except (OSError, yaml.YAMLError) as e:
+            raise MachineError(f'{path}: field \'extends\' = {base!r}: cannot read {base_path}: '
+                               f'{e}') from None
+        if not isinstance(base_doc, dict) or not isinstance(base_doc.get('parameters'), dict) \
+                or 'extends' in base_doc:
+            raise MachineError(f'{path}: field \'extends\' = {base!r}: {base_path} must be a full '
+                               'machine file (with "parameters", not itself a variant)')
+        unknown = set(params) - set(_SPECS)
+        if unknown:
+            raise MachineError(f'{path}: unknown parameter(s) {sorted(unknown)}')
+        params = {**base_doc['parameters'], **params}
     values: dict[str, Any] = {'name': str(doc.get('name', path.stem))}
     for name in _SPECS:
         if name == 'name':
