@@ -93,7 +93,10 @@ class BridgeNode(Node):
     parameter_overrides, ...) pass through. Raises BridgeConfigError on a bad mapping/DBC."""
 
     def __init__(self, node_name: str = 'bridge', *, bus: can.BusABC | None = None,
-                 bus_opener: Callable[[], can.BusABC] | None = None, **kwargs: Any) -> None:
+                 bus_opener: Callable[[], can.BusABC] | None = None,
+                 autostart_replay: bool = True, **kwargs: Any) -> None:
+        """``autostart_replay=False``: a replay waits for start_replay(), so a composer can
+        first let its other nodes connect (nothing of a fast replay is published unheard)."""
         super().__init__(node_name, **kwargs)
         p = {name: self.declare_parameter(name, default, make()).value
              for name, (default, make) in PARAMETERS.items()}
@@ -154,12 +157,31 @@ class BridgeNode(Node):
         if self.bus is not None:
             self.bus.start()
             self._log_bus_events()
-        if self._replay is not None:
+        if self._replay is not None and autostart_replay:
             self._replay.start()
         self.get_logger().info(
             f'bridge: {self._source}, mapping {config_file}, DBC {self.config.dbc_path}, '
             f'command {self.codec.command_frame_id[0]:#x} at {1 / self.scheduler.period_s:g} Hz, '
             f'timeout {self.scheduler.timeout_s:g} s')
+
+    def feed(self, frame: can.Message) -> None:
+        """Handle one frame now, on the caller's thread (a lock-step replay drives the bridge
+        this way instead of through the bus queue)."""
+        self._handle_frame(frame)
+
+    @property
+    def sensor_publishers(self) -> list[Any]:
+        return [self._pub_chassis, self._pub_boom, self._pub_heights]
+
+    def start_replay(self) -> None:
+        if self._replay is not None and not self._replay.started:
+            self._replay.start()
+
+    @property
+    def replay_finished(self) -> bool:
+        """A replayed log has been read to its end and every frame of it handled."""
+        return (self._replay is not None and self._replay.done
+                and self._listener.queue.empty())
 
     # --- receive ------------------------------------------------------------------------
 

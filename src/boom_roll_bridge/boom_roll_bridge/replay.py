@@ -90,6 +90,10 @@ class ReplaySource:
         self._thread = threading.Thread(target=self._run, name=f'replay {self.path.name}',
                                         daemon=True)
 
+    @property
+    def started(self) -> bool:
+        return self._thread.is_alive() or self.done
+
     def start(self) -> None:
         self._thread.start()
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any, Mapping, Optional, Union
+from typing import Any, Mapping, Optional, Sequence, Union
 
 import yaml
 
@@ -293,3 +293,29 @@ def load_params_file(path: Union[str, Path], overrides: Optional[Mapping[str, An
     if overrides:
         values.update(overrides)
     return params_from_mapping(values, str(path))
+
+
+def parse_assignments(pairs: Sequence[str], option: str = '--set') -> dict[str, Any]:
+    """Command-line `NAME=VALUE` strings -> values typed by the parameter specs (not yet range
+    checked: load_params_file / params_from_mapping do that, naming the parameter)."""
+    values: dict[str, Any] = {}
+    for pair in pairs:
+        name, sep, raw = pair.partition('=')
+        name, raw = name.strip(), raw.strip()
+        spec = SPECS.get(name)
+        if not sep or spec is None:
+            raise ParameterError(f'{option} {pair!r}: expected NAME=VALUE with NAME one of '
+                                 f'{", ".join(SPECS)}')
+        if spec.type is str:
+            values[name] = raw
+        elif spec.type is bool:
+            if raw.lower() not in ('true', 'false'):
+                raise ParameterError(f'{option} {name}={raw}: must be true or false')
+            values[name] = raw.lower() == 'true'
+        else:
+            try:
+                values[name] = spec.type(raw)
+            except ValueError:
+                raise ParameterError(f'{option} {name}={raw}: must be a number in '
+                                     f'{spec.allowed()}') from None
+    return values

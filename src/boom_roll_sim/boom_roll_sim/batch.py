@@ -16,7 +16,7 @@ from boom_roll_controller.samples import BoomSample, ChassisSample, HeightsSampl
 from .errors import SimulationError
 from .machine import MachineParams, load_machine
 from .metrics import RunSeries, study_metrics
-from .scenarios import load_scenario
+from .scenarios import Scenario, load_scenario
 from .simulation import Simulation
 
 
@@ -42,44 +42,66 @@ class RunResult:
     window: tuple[float, float] = (0.0, 0.0)
 
 
+_KINDS = ('c', 'b', 'h', 'cmd', 'tr')
+
+
 class _Recorder:
-    """Rows of per-case values (each stored as an (n,) or (n, k) array), split per case."""
+    """Rows of per-case values (floats for one case, (n,) or (n, k) arrays for a batch),
+    split per case. Rows are kept as given and each column is stacked once, in finish():
+    stacking per case and per column was a quarter of a batch's time."""
 
     def __init__(self, n: int) -> None:
         self.n = n
-        self.rows: dict[str, list[tuple[float, tuple[np.ndarray, ...]]]] = {
-            'c': [], 'b': [], 'h': [], 'cmd': [], 'tr': []}
+        self.stamps: dict[str, list[float]] = {k: [] for k in _KINDS}
+        self.rows: dict[str, list[tuple[Any, ...]]] = {k: [] for k in _KINDS}
         self.names: tuple[str, ...] = ()
         self.target = 1.0
+        self._t: dict[str, np.ndarray] = {}
+        self._cols: dict[str, list[np.ndarray]] = {}
 
     def add(self, kind: str, stamp: float, *values: Any) -> None:
-        n = self.n
-        self.rows[kind].append((stamp, tuple(np.asarray(v, dtype=float).reshape(n, -1)
-                                             for v in values)))
+        self.stamps[kind].append(stamp)
+        # non-float values (modes) are converted now: the caller may reuse its int arrays
+        self.rows[kind].append(tuple(v if type(v) is float or (
+            isinstance(v, np.ndarray) and v.dtype == np.float64) else
+            np.asarray(v, dtype=float) for v in values))
 
-    def _t(self, kind: str) -> np.ndarray:
-        return np.array([r[0] for r in self.rows[kind]], dtype=float)
+    def finish(self) -> None:
+        """Stack every recorded column once into an (n_cases, n_rows, width) array."""
+        n = self.n
+        for kind in _KINDS:
+            rows = self.rows[kind]
+            self._t[kind] = np.array(self.stamps[kind], dtype=float)
+            cols = []
+            for j in range(len(rows[0]) if rows else 0):
+                a = np.asarray([r[j] for r in rows], dtype=float).reshape(len(rows), n, -1)
+                cols.append(np.ascontiguousarray(a.transpose(1, 0, 2)))
+            self._cols[kind] = cols
+            self.rows[kind], self.stamps[kind] = [], []
+
+    def _time(self, kind: str) -> np.ndarray:
+        return self._t[kind].copy()  # one array per case, as a caller may edit its own
 
     def _col(self, kind: str, j: int, i: int, width: int = 1) -> np.ndarray:
-        rows = self.rows[kind]
-        if not rows:
+        cols = self._cols[kind]
+        if not cols:
             return np.zeros((0, width)) if width > 1 else np.zeros(0)
-        a = np.stack([r[1][j][i] for r in rows])
-        return a if width > 1 else a[:, 0]
+        a = cols[j][i]
+        return a if width > 1 else a[:, 0].copy()
 
     def series(self, i: int) -> RunSeries:
         k = len(self.names)
-        tr = bool(self.rows['tr'])
+        tr = bool(self._cols['tr'])
         return RunSeries(
-            chassis_t=self._t('c'), chassis_roll=self._col('c', 0, i),
-            chassis_roll_rate=self._col('c', 1, i), boom_t=self._t('b'),
+            chassis_t=self._time('c'), chassis_roll=self._col('c', 0, i),
+            chassis_roll_rate=self._col('c', 1, i), boom_t=self._time('b'),
             boom_roll=self._col('b', 0, i), boom_roll_rate=self._col('b', 1, i),
             left_cylinder_extension=self._col('b', 2, i),
             right_cylinder_extension=self._col('b', 3, i),
-            heights_t=self._t('h'), heights=self._col('h', 0, i, k), height_names=self.names,
-            target_height=self.target, command_t=self._t('cmd'), current=self._col('cmd', 0, i),
-            mode=self._col('cmd', 1, i).astype(np.int64),
-            truth_t=self._t('tr') if tr else None,
+            heights_t=self._time('h'), heights=self._col('h', 0, i, k), height_names=self.names,
+            target_height=self.target, command_t=self._time('cmd'),
+            current=self._col('cmd', 0, i), mode=self._col('cmd', 1, i).astype(np.int64),
+            truth_t=self._time('tr') if tr else None,
             truth_chassis_roll=self._col('tr', 0, i) if tr else None,
             truth_boom_roll=self._col('tr', 1, i) if tr else None,
             truth_boom_angle_to_ground=self._col('tr', 2, i) if tr else None,
@@ -98,22 +120,36 @@ def closed_loop(sim: Simulation, controller: Controller, duration: float, record
     rec.names, rec.target = sim.machine.sensor_names, sim.machine.target_height
     current: Any = np.zeros(sim.n_cases) if sim.n_cases > 1 else 0.0
     one = sim.n_cases == 1
+    # per sample: a dict lookup on its exact type instead of an isinstance chain; the
+    # recorded rows are appended directly (this loop runs ~5000 samples per 30 s run)
+    on_c, on_b, on_h = controller.on_chassis, controller.on_boom, controller.on_heights
+    c_t, c_v = rec.stamps['c'], rec.rows['c']
+    b_t, b_v = rec.stamps['b'], rec.rows['b']
+    h_t, h_v = rec.stamps['h'], rec.rows['h']
+    kinds = {ChassisSample: 0, BoomSample: 1, HeightsSample: 2}
     for k in range(k0 + 1, k0 + n_ticks + 1):
         t_k = k * period
         for s in sim.advance(t_k, current):
-            if isinstance(s, ChassisSample):
-                controller.on_chassis(s)
+            kind = kinds.get(type(s))
+            if kind is None:  # a subclass: the slow, general dispatch
+                kind = (0 if isinstance(s, ChassisSample) else 1 if isinstance(s, BoomSample)
+                        else 2 if isinstance(s, HeightsSample) else -1)
+            if kind == 0:
+                on_c(s)
                 if record:
-                    rec.add('c', s.stamp, s.roll, s.roll_rate)
-            elif isinstance(s, BoomSample):
-                controller.on_boom(s)
+                    c_t.append(s.stamp)
+                    c_v.append((s.roll, s.roll_rate))
+            elif kind == 1:
+                on_b(s)
                 if record:
-                    rec.add('b', s.stamp, s.roll, s.roll_rate, s.left_cylinder_extension,
-                            s.right_cylinder_extension)
-            elif isinstance(s, HeightsSample):
-                controller.on_heights(s)
+                    b_t.append(s.stamp)
+                    b_v.append((s.roll, s.roll_rate, s.left_cylinder_extension,
+                                s.right_cylinder_extension))
+            elif kind == 2:
+                on_h(s)
                 if record:
-                    rec.add('h', s.stamp, s.heights)
+                    h_t.append(s.stamp)
+                    h_v.append((s.heights,))
         out = controller.step(t_k)
         current = float(out.current[0]) if one else out.current
         if record:
@@ -124,7 +160,10 @@ def closed_loop(sim: Simulation, controller: Controller, duration: float, record
                         tr.heights)
         if on_tick is not None:
             on_tick(k - k0, n_ticks)
-    return [rec.series(i) for i in range(sim.n_cases)] if record else []
+    if not record:
+        return []
+    rec.finish()
+    return [rec.series(i) for i in range(sim.n_cases)]
 
 
 def run_batch(cases: Sequence[Case], progress: bool = False, truth: bool = False,
@@ -132,11 +171,18 @@ def run_batch(cases: Sequence[Case], progress: bool = False, truth: bool = False
     """Run every case closed-loop; cases with the same machine, duration and control rate run
     vectorised in one Simulation. Results in the order of `cases`."""
     machines: dict[str, MachineParams] = {}
+    # one Scenario object per (machine, name): loading is not free, and the Simulation
+    # computes the ground input once per distinct (scenario object, seed)
+    scenarios: dict[tuple[str, str], Scenario] = {}
     groups: dict[tuple[str, float, float, bool, str], list[int]] = {}
     scen = []
     for i, c in enumerate(cases):
-        m = machines.setdefault(c.machine, load_machine(c.machine))
-        s = load_scenario(c.scenario, m)
+        m = machines.get(c.machine)
+        if m is None:
+            m = machines[c.machine] = load_machine(c.machine)
+        s = scenarios.get((c.machine, c.scenario))
+        if s is None:
+            s = scenarios[(c.machine, c.scenario)] = load_scenario(c.scenario, m)
         scen.append(s)
         dur = float(c.duration if c.duration is not None else s.duration)
         groups.setdefault((c.machine, dur, c.controller.control_rate, s.roll_stops,
@@ -151,11 +197,7 @@ def run_batch(cases: Sequence[Case], progress: bool = False, truth: bool = False
             sim = Simulation(machines[mname], [scen[i] for i in idx],
                              seed=[cases[i].seed for i in idx], n_cases=len(idx), dt=dt)
             ctl = Controller([cases[i].controller for i in idx])
-
-            def tick(k: int, n: int) -> None:
-                if bar is not None:
-                    bar.update(1)
-
+            tick = None if bar is None else (lambda k, n, b=bar: b.update(1))
             series = closed_loop(sim, ctl, dur, truth=truth, on_tick=tick)
             for j, i in enumerate(idx):
                 w = scen[i].metric_window

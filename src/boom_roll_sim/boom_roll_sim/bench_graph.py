@@ -10,85 +10,19 @@ from pathlib import Path
 from typing import Any, Optional
 
 import rclpy
-import yaml
 from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from boom_roll_controller.errors import ControllerError
-from boom_roll_controller.params import SPECS, ControllerParams, load_params_file
+from boom_roll_controller.params import SPECS, ControllerParams
 from boom_roll_sim.errors import SimError
+from boom_roll_sim.controller_config import controller_params
 from boom_roll_sim.metrics import study_metrics
-from boom_roll_sim.series_io import SERIES_TOPICS, SeriesBuilder
 
-# The preset each style starts from; styles without their own take the study's chassis
-# trigger settings of the style 5 field preset with the style replaced.
-STYLE_PRESETS = {'constant': 'controller_constant.yaml', 'wing': 'controller_wing.yaml',
-                 '5': 'controller_style5_field.yaml', 'skyhook': 'controller_skyhook.yaml'}
-CHASSIS_PRESET = 'controller_style5_field.yaml'
 START_TIMEOUT_S = 20.0  # wall time for the graph's endpoints to find each other
-
-
-def config_file(name: str) -> Path:
-    """A file of the workspace config/: the installed share dir first, then the source tree."""
-    candidates = []
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        for package in ('boom_roll_controller', 'boom_roll_sim', 'boom_roll_bridge'):
-            try:
-                candidates.append(Path(get_package_share_directory(package)) / 'config' / name)
-            except LookupError:
-                continue
-    except ImportError:
-        pass
-    candidates.append(Path(__file__).resolve().parents[3] / 'config' / name)
-    for path in candidates:
-        if path.is_file():
-            return path
-    raise SimError(f'config file {name} not found (looked in {", ".join(map(str, candidates))})')
-
-
-def parse_overrides(pairs: list[str]) -> dict[str, Any]:
-    """--set NAME=VALUE strings -> typed values by the controller's parameter specs."""
-    values: dict[str, Any] = {}
-    for pair in pairs:
-        name, sep, raw = pair.partition('=')
-        name = name.strip()
-        if not sep or not name:
-            raise SimError(f'--set {pair!r}: expected NAME=VALUE')
-        spec = SPECS.get(name)
-        if spec is None:
-            raise SimError(f'--set {name}: unknown controller parameter; known: '
-                           f'{", ".join(SPECS)}')
-        if spec.type is str:
-            values[name] = raw.strip()
-        elif spec.type is bool:
-            parsed = yaml.safe_load(raw)
-            if not isinstance(parsed, bool):
-                raise SimError(f'--set {name}={raw}: must be true or false')
-            values[name] = parsed
-        else:
-            try:
-                values[name] = spec.type(raw)
-            except ValueError:
-                raise SimError(f'--set {name}={raw}: must be a {spec.type.__name__} in '
-                               f'{spec.allowed()}') from None
-    return values
-
-
-def controller_params(style: str, params_file: Optional[Path],
-                      overrides: list[str]) -> tuple[ControllerParams, Path]:
-    """The controller parameters of a bench run, validated (ParameterError names the field)."""
-    values = parse_overrides(overrides)
-    if params_file is not None:
-        path = params_file
-    else:
-        path = config_file(STYLE_PRESETS.get(style, CHASSIS_PRESET))
-        values = {'style': style, **values}
-    return load_params_file(path, values), path
-
+from boom_roll_sim.series_io import SERIES_TOPICS, SeriesBuilder
 
 def as_ros_parameters(params: ControllerParams) -> list[Parameter]:
     fields = dataclasses.asdict(params)

@@ -54,7 +54,7 @@ def resolve(style: Optional[str], params_file: Optional[Path],
     if params_file is not None and style is not None:
         overrides = [f'style={style}', *overrides]
     # The bench owns the preset rules; its module imports rclpy, so import it only here.
-    from boom_roll_sim.bench_graph import controller_params
+    from boom_roll_sim.controller_config import controller_params
     from boom_roll_sim.errors import SimError
 
     try:
