@@ -20,6 +20,7 @@ from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
 from boom_roll_bridge.errors import BridgeError
@@ -63,7 +64,9 @@ def main(args: Optional[Sequence[str]] = None) -> int:
         print(f'vehicle: refusing to start: {error}', file=sys.stderr)
         return 2
     context = Context()
-    rclpy.init(args=['vehicle', *ros_args], context=context)
+    # A private context gets no signal handlers by default: SIGINT and SIGTERM must stop us.
+    rclpy.init(args=['vehicle', *ros_args], context=context,
+               signal_handler_options=SignalHandlerOptions.ALL)
     executor = SingleThreadedExecutor(context=context)
     nodes: list[Any] = []
     bridge = None

@@ -14,6 +14,7 @@ from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
 
 from boom_roll_controller.errors import ControllerError
 from boom_roll_controller.params import SPECS, ControllerParams
@@ -57,7 +58,8 @@ def run_bench(style: str, opts: argparse.Namespace, bag: Optional[Path]) -> Any:
         raise SimError(str(error)) from error
     context = Context()
     domain = int(os.environ.get('ROS_DOMAIN_ID', '0'))
-    rclpy.init(context=context, domain_id=domain)
+    rclpy.init(context=context, domain_id=domain,
+               signal_handler_options=SignalHandlerOptions.ALL)
     executor = SingleThreadedExecutor(context=context)
     nodes: list[Node] = []
     buses: list[Any] = []
@@ -96,8 +98,9 @@ def run_bench(style: str, opts: argparse.Namespace, bag: Optional[Path]) -> Any:
         wall_start = time.monotonic()
         while context.ok() and not sim_node.finished:
             executor.spin_once(timeout_sec=0.1)
+        interrupted = not sim_node.finished  # SIGINT/SIGTERM shut the context down
         # The last command and status of the final period.
-        for _ in range(20):
+        for _ in range(20 if not interrupted else 0):
             executor.spin_once(timeout_sec=0.01)
         wall = time.monotonic() - wall_start
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -1,0 +1,73 @@
+"""The bench's node graph against the batch: same protocol, same numbers."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from boom_roll_sim.batch import Case, run_batch
+from boom_roll_sim.bench import build_parser
+from boom_roll_sim.controller_config import controller_params
+
+pytestmark = pytest.mark.slow
+
+KEYS = ('std_r2_height_m', 'std_boom_roll_rad', 'std_boom_roll_rate_rad_s',
+        'std_chassis_roll_rate_rad_s', 'trigger_duty_cycle', 'mean_current_a')
+
+
+def _graph(style: str, scenario: str, seconds: float, *extra: str, bag: Path | None = None):
+    from boom_roll_sim.bench_graph import run_bench
+
+    opts = build_parser().parse_args(['--scenario', scenario, '--style', style,
+                                      '--duration', str(seconds), *extra])
+    return run_bench(style, opts, bag)
+
+
+def _batch(style: str, scenario: str, seconds: float, overrides: tuple[str, ...] = ()):
+    params, _ = controller_params(style, None, list(overrides))
+    return run_batch([Case(scenario, params, seed=0, duration=seconds)])[0]
+
+
+@pytest.mark.parametrize('style,scenario', [('wing', 'wing_raise'), ('5', 'sine_3.5deg_4s')])
+def test_graph_run_equals_batch_run(style: str, scenario: str) -> None:
+    graph = _graph(style, scenario, 4.0)
+    batch = _batch(style, scenario, 4.0)
+    assert graph.metrics['trigger_duty_cycle'] > 0.05, 'the trigger never fired: vacuous check'
+    for key in KEYS:
+        assert graph.metrics[key] == pytest.approx(batch.metrics[key], rel=1e-9, abs=1e-12), key
+    # Sample for sample, not only in the aggregate.
+    # Stamps cross ROS as integer nanoseconds.
+    assert np.allclose(graph.series.boom_t, batch.series.boom_t, rtol=0, atol=1e-9)
+    assert np.allclose(graph.series.boom_roll, batch.series.boom_roll, rtol=0, atol=1e-12)
+
+
+def test_graph_through_can_matches_batch_to_can_resolution() -> None:
+    graph = _graph('wing', 'wing_raise', 4.0, '--through-can')
+    batch = _batch('wing', 'wing_raise', 4.0)
+    # The DBC quantises roll to 0.002 deg and heights to 1 mm: metrics agree to well under 1 %.
+    for key in ('std_r2_height_m', 'std_boom_roll_rad', 'std_boom_roll_rate_rad_s'):
+        assert graph.metrics[key] == pytest.approx(batch.metrics[key], rel=0.01), key
+    assert abs(graph.metrics['trigger_duty_cycle'] - batch.metrics['trigger_duty_cycle']) < 0.05
+
+
+def test_overrides_reach_the_controller() -> None:
+    long_hold = _graph('5', 'sine_3.5deg_4s', 4.0, '--set', 'hold_time=1.5')
+    short_hold = _graph('5', 'sine_3.5deg_4s', 4.0, '--set', 'hold_time=0.0', '--set',
+                        'ramp_time=0.0')
+    assert long_hold.metrics['trigger_duty_cycle'] > short_hold.metrics['trigger_duty_cycle']
+
+
+def test_bag_of_a_run_reads_back_to_the_same_metrics(tmp_path: Path) -> None:
+    from boom_roll_sim.metrics import study_metrics
+    from boom_roll_sim.report.bagio import read_bag
+
+    run = _graph('wing', 'wing_raise', 3.0, bag=tmp_path / 'bag')
+    bag = read_bag(tmp_path / 'bag')
+    assert bag.counts['/damper/command'] >= round(3.0 / 0.02)
+    assert bag.counts['/boom/state'] == round(3.0 / 0.01)
+    again = study_metrics(bag.series, (0.0, 3.0))
+    for key in ('std_r2_height_m', 'std_boom_roll_rad', 'trigger_duty_cycle'):
+        assert again[key] == pytest.approx(run.metrics[key], rel=1e-9), key
+    assert not math.isnan(again['std_r2_height_m'])
