@@ -29,7 +29,7 @@ bench: build
 	$(ROS_ENV) && install/boom_roll_sim/lib/boom_roll_sim/bench --compare constant,5 --bag runs/bench $(BENCH_ARGS)
 
 test: build
-	$(ROS_ENV) && python -m pytest tests $(PYTEST_ARGS)
+	$(ROS_ENV) && python -m pytest tests -n 2 --dist loadfile $(PYTEST_ARGS)
 
 build: install/.built
 

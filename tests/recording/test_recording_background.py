@@ -47,9 +47,10 @@ def test_messages_are_on_disk_within_a_checkpoint_period(tmp_path, storage):
     for i in range(500):
         assert writer.write(tid, i, _cdr(i))
     t0 = time.monotonic()
-    assert _wait(lambda: _on_disk(tmp_path / 'bag') == 500, 5.0)
+    # The checkpoint's files land on disk a moment before its count is booked: wait for both.
+    assert _wait(lambda: _on_disk(tmp_path / 'bag') == 500 and writer.stats.durable == 500, 5.0)
     took = time.monotonic() - t0
-    assert writer.stats.durable == 500 and writer.bag.is_open
+    assert writer.bag.is_open
     writer.close()
     assert writer.stats == writer.stats.__class__(500, 0, 500, 500, writer.stats.queue_high_water)
     assert took < 2.0, took
