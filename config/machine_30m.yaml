@@ -65,5 +65,5 @@ parameters:
   pot_extension_noise: {value: 0.0002, unit: m, source: estimated}
   pot_rates_differenced: {value: false, unit: '-', source: estimated (the bus carries no rates; NaN)}
   # --- automatic boom height control (production, used by the terrain passes) ---
-  height_control_deadband: {value: 0.1, unit: m, source: estimated}
-  height_control_gain: {value: 0.3, unit: 1/s, source: estimated (cylinder speed per metre of height error, valve limited)}
+  height_control_deadband: {value: 0.25, unit: m, source: calibrated (terrain passes, docs/model.md: the per-wing loop of this model limit-cycles the boom roll mode on ISO class E at 0.1 m / 0.3 1/s; the widest band and slowest gain that keep the boom roll rate within 10 % of no height control)}
+  height_control_gain: {value: 0.02, unit: 1/s, source: calibrated (see height_control_deadband; cylinder speed per metre of height error outside the band, valve limited)}

@@ -36,31 +36,37 @@ ramp:
   side: left
   boom_ground: level
   lead_in: 0.0             # m before the ramp's foot at t = 0
+# Terrain passes: ISO 8608 wheel tracks (terrain.iso8608_tracks), calibrated to the study's
+# field severity figures (DOMAIN.md; docs/model.md, terrain severity): filtered chassis roll
+# rate StDev medium 0.94, aggressive 1.04 deg/s; boom roll rate mild/medium 0.15/0.42.
+# boom_ground plane: the ground under the boom is the plane through the wheel tracks (the
+# field's lateral slope reaches the boom tips; 'mean' gives 15 % less StDev R2).
 terrain_mild:
   kind: terrain
   duration: 60.0
   metric_window: [0.0, 60.0]
   speed_kmh: 19.3
-  gd0: 4.0e-6              # m^3, Gd(0.1 /m): below ISO A (calibrated: mild < medium severity)
-  coherence_n: 0.08        # cycles/m
-  height_control: true
-  boom_ground: mean
+  gd0: 512.0e-6            # m^3, Gd(0.1 /m) at the ISO 8608 C/D class boundary (calibrated: mild/medium boom roll rate 0.15/0.42 of the field)
+  coherence_n: 0.08        # cycles/m, track coherence 0.5 at 12.5 m wavelength (estimated)
+  height_control: true     # the production machine runs it in the field
+  boom_ground: plane
 terrain_medium:
   kind: terrain
   duration: 60.0
   metric_window: [0.0, 60.0]
   speed_kmh: 19.3
-  gd0: 16.0e-6             # m^3, ISO A (calibrated to about 0.9-1 deg/s chassis roll rate StDev)
+  gd0: 4096.0e-6           # m^3, ISO 8608 class E geometric mean (calibrated: 0.94 deg/s field chassis roll rate StDev)
   coherence_n: 0.08
   height_control: true
-  boom_ground: mean
+  boom_ground: plane
 terrain_aggressive:
   kind: terrain
   duration: 60.0
   metric_window: [0.0, 60.0]
   speed_kmh: 19.3
-  gd0: 16.0e-6
+  gd0: 4096.0e-6           # m^3, as medium (the field: aggressive ~ medium, 1.04 vs 0.94 deg/s) ...
   coherence_n: 0.08
   height_control: true
-  boom_ground: mean
-  waterway: {distance: 150.0, width: 3.0, depth: 0.3, angle_deg: 45.0}
+  boom_ground: plane
+  # ... plus the diagonal waterway (DOMAIN.md, 45 deg); depth calibrated to the +10 % of the field
+  waterway: {distance: 150.0, width: 3.0, depth: 0.15, angle_deg: 45.0}
