@@ -45,7 +45,7 @@ parameters:
   cylinder_rest_extension: {value: 0.2, unit: m, source: estimated (wing level at this extension)}
   # --- sensors ---
   sensor_names: {value: [L2, L1, R1, R2], unit: '-', source: measured (DOMAIN.md naming)}
-  sensor_positions: {value: [14.0, 7.0, -7.0, -14.0], unit: m, source: estimated (outer sensors near the wing tips)}
+  sensor_positions: {value: [12.5, 7.0, -7.0, -12.5], unit: m, source: "calibrated (outer sensors 2.5 m in from the 15 m tips: the real wing raise gives StDev R2 / StDev boom roll = 115 mm / 0.53 deg = 12.4 m; docs/model.md)"}
   target_height: {value: 1.0, unit: m, source: measured (DOMAIN.md about 1 m)}
   ultrasonic_rate: {value: 20.0, unit: Hz, source: estimated (issue 3, about 20 Hz)}
   ultrasonic_latency: {value: 0.0, unit: s, source: estimated}
