@@ -38,12 +38,18 @@ class SeriesCollector(Node):
         from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, DamperCommand, SimTruth
 
         self.builder = SeriesBuilder()
+        self.last_command_stamp = -1.0
         types = {'/chassis/state': ChassisState, '/boom/state': BoomState,
                  '/boom/heights': BoomHeights, '/damper/command': DamperCommand,
                  '/sim/truth': SimTruth}
         for topic in SERIES_TOPICS:
             self.create_subscription(types[topic], topic,
-                                     lambda msg, topic=topic: self.builder.add(topic, msg), 1000)
+                                     lambda msg, topic=topic: self._on_msg(topic, msg), 1000)
+
+    def _on_msg(self, topic: str, msg: Any) -> None:
+        self.builder.add(topic, msg)
+        if topic == '/damper/command':
+            self.last_command_stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
 def run_bench(style: str, opts: argparse.Namespace, bag: Optional[Path]) -> Any:
@@ -99,9 +105,8 @@ def run_bench(style: str, opts: argparse.Namespace, bag: Optional[Path]) -> Any:
         while context.ok() and not sim_node.finished:
             executor.spin_once(timeout_sec=0.1)
         interrupted = not sim_node.finished  # SIGINT/SIGTERM shut the context down
-        # The last command and status of the final period.
-        for _ in range(20 if not interrupted else 0):
-            executor.spin_once(timeout_sec=0.01)
+        if not interrupted:
+            _drain_final_period(executor, nodes, collector, sim_node.sim.t)
         wall = time.monotonic() - wall_start
     except (KeyboardInterrupt, ExternalShutdownException):
         interrupted = True
@@ -126,6 +131,22 @@ def run_bench(style: str, opts: argparse.Namespace, bag: Optional[Path]) -> Any:
     return BenchRun(style=style, scenario=opts.scenario, bag=bag, metrics=metrics,
                     sim_seconds=sim_seconds, wall_seconds=wall, preset=preset,
                     series=series)
+
+
+def _drain_final_period(executor: SingleThreadedExecutor, nodes: list[Node],
+                        collector: 'SeriesCollector', t_end: float) -> None:
+    """The command of the last tick, and everything in flight, reach the collector and the
+    bag before the graph is torn down."""
+    from rclpy.duration import Duration
+
+    deadline = time.monotonic() + 2.0
+    while collector.last_command_stamp < t_end - 1e-9 and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.01)
+    for node in nodes:
+        for publisher in node.publishers:
+            publisher.wait_for_all_acked(Duration(seconds=1.0))
+    for _ in range(10):
+        executor.spin_once(timeout_sec=0.01)
 
 
 def _recorder(context: Context, bag: Path, storage: str) -> Any:
