@@ -12,7 +12,7 @@ from boom_roll_controller.params import ControllerParams as P
 from boom_roll_sim.batch import Case, run_batch
 
 NAMES = ('terrain_mild', 'terrain_medium', 'terrain_aggressive')
-SEEDS = (0, 1)  # terrain and noise realisations; the StDevs vary about 10 % between seeds
+SEEDS = (0, 1, 2, 3)  # terrain and noise realisations; the StDevs vary about 10 % between seeds
 DEG = math.pi / 180.0
 
 
