@@ -26,7 +26,14 @@ ROS_ENV := source $(VENV)/ros_env.sh
 .PHONY: bench test build setup clean distclean
 
 bench: build
-	$(ROS_ENV) && install/boom_roll_sim/lib/boom_roll_sim/bench --compare constant,5 --bag runs/bench $(BENCH_ARGS)
+	# Constant damping vs style 5 on the study's 3.5 deg / 4 s sinusoid, with the test machine's
+	# 10 Hz GPS and with the 100 Hz IMU the study recommends; bags and a Markdown report in runs/.
+	$(ROS_ENV) && B=install/boom_roll_sim/lib/boom_roll_sim && rm -rf runs/bench && \
+	  $$B/bench --compare constant,5 --bag runs/bench/gps $(BENCH_ARGS) && \
+	  $$B/bench --compare constant,5 --machine 30m_imu --bag runs/bench/imu $(BENCH_ARGS) && \
+	  $$B/report --format md --out runs/bench/report runs/bench/gps/gps_constant \
+	    runs/bench/gps/gps_5 runs/bench/imu/imu_constant runs/bench/imu/imu_5 && \
+	  echo "bench: bags in runs/bench/{gps,imu}, report runs/bench/report/report.md"
 
 test: build
 	$(ROS_ENV) && python -m pytest tests -n 2 --dist loadfile $(PYTEST_ARGS)

@@ -51,10 +51,11 @@ def build_parser() -> argparse.ArgumentParser:
                         metavar='NAME=VALUE', help='any controller parameter (repeatable)')
     parser.add_argument('--duration', type=float, help='s of sim time (default: the scenario)')
     parser.add_argument('--seed', type=int, default=0, help='noise/terrain seed (default 0)')
-    parser.add_argument('--machine', default='30m', help='30m, 36m or a machine YAML')
+    parser.add_argument('--machine', default='30m',
+                        help='30m (10 Hz GPS, default), 30m_imu (100 Hz IMU), 36m or a machine YAML')
     parser.add_argument('--bag', type=Path,
                         help='record the run to this bag directory (with --compare: a parent '
-                        'directory, one bag per style)')
+                        'directory DIR holding one bag DIR/<DIR name>_<style> per style)')
     parser.add_argument('--storage', default='mcap', choices=('mcap', 'sqlite3'))
     parser.add_argument('--through-can', action='store_true',
                         help='close the loop through the CAN bridge on a virtual bus')
@@ -76,7 +77,7 @@ def main(args: Optional[Sequence[str]] = None) -> int:
         for style in styles:
             bag = None
             if opts.bag is not None:
-                bag = opts.bag / f'style_{style}' if len(styles) > 1 else opts.bag
+                bag = opts.bag / f'{opts.bag.name}_{style}' if len(styles) > 1 else opts.bag
             runs.append(run_bench(style=style, opts=opts, bag=bag))
             if runs[-1].metrics.get('interrupted'):
                 break

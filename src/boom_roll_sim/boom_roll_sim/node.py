@@ -114,7 +114,9 @@ class SimNode(Node):
 
     def _declare_parameters(self) -> dict[str, Any]:
         specs: Sequence[tuple[str, Any, ParameterDescriptor]] = (
-            ('machine', '30m', _descriptor('machine: 30m, 36m or a machine YAML path')),
+            ('machine', '30m', _descriptor(
+                'machine: 30m (10 Hz GPS, the test machine), 30m_imu (100 Hz IMU), 36m, or a '
+                'machine YAML path')),
             ('scenario', 'wing_raise', _descriptor(
                 'scenario name: wing_raise, sine_<A>deg_<P>s, step_5deg, release_5deg, ramp, '
                 'terrain_mild|medium|aggressive, drive_file:<path>')),
@@ -302,7 +304,7 @@ def main(args: Optional[list[str]] = None) -> int:
     argv = sys.argv if args is None else args
     if '--help' in argv or '-h' in argv:
         print('usage: ros2 run boom_roll_sim sim [--ros-args -p scenario:=NAME -p seed:=N '
-              '-p duration:=S -p realtime:=true|false -p machine:=30m|36m ...]\n\n'
+              '-p duration:=S -p realtime:=true|false -p machine:=30m|30m_imu|36m ...]\n\n'
               'The 2D boom roll simulator node. Publishes /chassis/state, /boom/state, '
               '/boom/heights, /sim/truth, /clock; subscribes /damper/command.')
         return 0
