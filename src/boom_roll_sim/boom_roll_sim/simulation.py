@@ -22,7 +22,7 @@ from boom_roll_controller.samples import (BoomSample, ChassisSample, ChassisSour
 
 from .errors import SimulationError
 from .machine import MachineParams
-from .model import (IPHI, IPHID, ITH, ITHD, IVL, IVR, IXL, IXR, IZ, ICMR, N_STATE, Plant)
+from .model import (IPHI, IPHID, ITH, ITHD, IXL, IXR, ICMR, N_STATE, Plant)
 from .scenarios import Scenario
 from .sensors import NoiseBank, ground_under_boom, make_stream, range_limited
 
@@ -119,6 +119,10 @@ class Simulation:
         self._prev_pot: Optional[tuple[float, Any, Any, Any]] = None
         self._ground_now = (self._per_case(np.zeros(n_cases)),) * 2
         self._init_state()
+        # The ultrasonic sensors hang below the boom frame so that the level machine at rest
+        # reads the target height (the operator sets the boom there before a test; the model's
+        # pivot geometry alone would put the sensor line elsewhere).
+        self._sensor_drop = self._level_sensor_height() - m.target_height
 
     # --- helpers ----------------------------------------------------------------------------
 
@@ -327,10 +331,18 @@ class Simulation:
                     valid=valid[0] if self.scalar else valid,
                     target_height=m.target_height if self.scalar else np.full(self.n, m.target_height)))
 
+    def _level_sensor_height(self) -> float:
+        """Mean height of the sensor points with the chassis and boom level, wings flat."""
+        nominal = [0.0] * N_STATE
+        nominal[IXL] = nominal[IXR] = self.machine.cylinder_rest_extension
+        _, z = self.plant.boom_points(nominal, self._positions)
+        return float(np.mean(z))
+
     def _true_heights(self) -> F:
         y, z = self.plant.boom_points(self._X, self._positions)
         zl, zr = self._ground_now
-        return z - ground_under_boom(self.boom_ground, y, zl, zr, self.machine.track_width)
+        return (z - self._sensor_drop
+                - ground_under_boom(self.boom_ground, y, zl, zr, self.machine.track_width))
 
     def _height_control(self, meas: F) -> None:
         """Production boom height control: each wing's cylinder driven from its outer sensor,
