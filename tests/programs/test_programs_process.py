@@ -125,3 +125,23 @@ def test_sim_refuses_an_unknown_scenario_listing_known_ones(ros_subprocess_env) 
                           capture_output=True, text=True, timeout=60, env=ros_subprocess_env(7))
     assert done.returncode == 2
     assert 'nope' in done.stderr and 'wing_raise' in done.stderr
+
+
+def test_sim_refuses_an_out_of_range_parameter_naming_the_range(ros_subprocess_env) -> None:
+    done = subprocess.run([exe('boom_roll_sim', 'sim'), '--ros-args', '-p', 'step_period:=5.0'],
+                          capture_output=True, text=True, timeout=60, env=ros_subprocess_env(8))
+    assert done.returncode == 2
+    assert "'step_period'" in done.stderr and '[0.001, 1.0]' in done.stderr
+    assert 'Traceback' not in done.stderr
+
+
+def test_sim_takes_its_parameters_from_a_params_file(tmp_path: Path, ros_subprocess_env) -> None:
+    params = tmp_path / 'sim.yaml'
+    params.write_text('sim:\n  ros__parameters:\n    scenario: step_5deg\n    duration: 0.2\n'
+                      '    command_timeout: 0.1\n')
+    done = subprocess.run([exe('boom_roll_sim', 'sim'), '--ros-args', '--params-file',
+                           str(params)], capture_output=True, text=True, timeout=60,
+                          env=ros_subprocess_env(8))
+    assert done.returncode == 0, done.stderr[-3000:]
+    out = done.stderr + done.stdout
+    assert 'scenario step_5deg' in out and 'finished at t=0.20 s' in out

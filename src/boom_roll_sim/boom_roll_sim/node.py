@@ -22,13 +22,14 @@ from typing import Any, Callable, Optional, Sequence
 
 import rclpy
 from boom_roll_msgs.msg import ControllerStatus, DamperCommand, SimTruth
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rosgraph_msgs.msg import Clock
 
-from boom_roll_controller.samples import BoomSample, ChassisSample, HeightsSample
+from boom_roll_controller.ros_conversions import stamp_to_msg
 from boom_roll_sim.errors import SimError
 from boom_roll_sim.machine import load_machine
 from boom_roll_sim.scenarios import load_scenario
@@ -133,7 +134,12 @@ class SimNode(Node):
         )
         values: dict[str, Any] = {}
         for name, default, descriptor in specs:
-            values[name] = self.declare_parameter(name, default, descriptor).value
+            try:
+                values[name] = self.declare_parameter(name, default, descriptor).value
+            except (InvalidParameterValueException, InvalidParameterTypeException) as error:
+                allowed = _allowed(descriptor, default)
+                raise SimError(f'sim: refusing to start: parameter {name!r}: {error} '
+                               f'(allowed: {allowed})') from None
         return values
 
     def start(self) -> None:
@@ -273,12 +279,19 @@ class SimNode(Node):
             # the samples must sit in every subscriber's queue before time moves on, so the
             # controller's tick at t_k sees all samples stamped <= t_k.
             self._flush_samples()
-        self._clock_pub.publish(Clock(clock=_time_msg(t_end)))
+        self._clock_pub.publish(Clock(clock=stamp_to_msg(t_end)))
         if t_end >= self.duration - 1e-9:
             self.finished = True
             self._awaiting_stamp = None
             self.get_logger().info(
                 f'sim: finished at t={t_end:.2f} s ({self._missing_commands} missing commands)')
+
+
+def _allowed(descriptor: ParameterDescriptor, default: Any) -> str:
+    for ranges in (descriptor.floating_point_range, descriptor.integer_range):
+        if ranges:
+            return f'a {type(default).__name__} in [{ranges[0].from_value}, {ranges[0].to_value}]'
+    return f'a {type(default).__name__}'
 
 
 def _command_current(msg: DamperCommand) -> Optional[float]:
@@ -291,13 +304,6 @@ def _command_current(msg: DamperCommand) -> Optional[float]:
 
 def _stamp(msg: Any) -> float:
     return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-
-
-def _time_msg(t: float) -> Any:
-    from builtin_interfaces.msg import Time
-
-    nanoseconds = int(round(t * 1e9))
-    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
 
 
 def main(args: Optional[list[str]] = None) -> int:
