@@ -145,3 +145,30 @@ def test_sim_takes_its_parameters_from_a_params_file(tmp_path: Path, ros_subproc
     assert done.returncode == 0, done.stderr[-3000:]
     out = done.stderr + done.stdout
     assert 'scenario step_5deg' in out and 'finished at t=0.20 s' in out
+
+
+NODES_ALONE = [
+    ('boom_roll_controller', 'controller', []),
+    ('boom_roll_bridge', 'bridge', ['--ros-args', '-p', 'interface:=virtual', '-p',
+                                    'channel:=alone_test']),
+    ('boom_roll_sim', 'sim', ['--ros-args', '-p', 'duration:=600.0', '-p', 'realtime:=true']),
+    ('boom_roll_bridge', 'record', ['-o', '{tmp}/bag']),
+]
+
+
+@pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGINT], ids=['SIGTERM', 'SIGINT'])
+@pytest.mark.parametrize('package,name,args', NODES_ALONE, ids=[n for _, n, _ in NODES_ALONE])
+def test_each_node_alone_stops_cleanly_on_signal(tmp_path: Path, ros_subprocess_env, package: str,
+                                                 name: str, args: list[str], sig: int) -> None:
+    argv = [exe(package, name), *(a.format(tmp=tmp_path) for a in args)]
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env=ros_subprocess_env(9))
+    try:
+        time.sleep(2.5)  # up and running: nothing to observe from outside before that
+        assert proc.poll() is None, proc.stdout.read() if proc.stdout else ''
+    finally:
+        seconds = stop(proc, sig)
+    output = proc.stdout.read() if proc.stdout else ''
+    assert proc.returncode == 0, output[-3000:]
+    assert 'Traceback' not in output, output[-3000:]
+    assert seconds < 2.0, f'{name} took {seconds:.2f} s to stop'
