@@ -1,0 +1,60 @@
+"""The sim node's contract with whatever controller answers it (in-process, private context)."""
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import pytest
+from rclpy.parameter import Parameter
+
+
+def _run(ros_context: Any, spin: Any, current: float, seconds: float = 0.4) -> list[Any]:
+    """Lock-step the sim against a bare responder that answers every /clock with `current`."""
+    from boom_roll_msgs.msg import DamperCommand, SimTruth
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rosgraph_msgs.msg import Clock
+
+    from boom_roll_sim.node import SimNode
+
+    sim = SimNode(context=ros_context, autostart=False, parameter_overrides=[
+        Parameter('scenario', value='sine_3.5deg_4s'), Parameter('duration', value=seconds)])
+    responder = Node('responder', context=ros_context, start_parameter_services=False)
+    command_pub = responder.create_publisher(DamperCommand, '/damper/command', 10)
+
+    def answer(clock: Clock) -> None:
+        msg = DamperCommand(currents=[current] * 4)
+        msg.header.stamp = clock.clock
+        command_pub.publish(msg)
+
+    truths: list[Any] = []
+    responder.create_subscription(Clock, '/clock', answer, 10)
+    responder.create_subscription(SimTruth, '/sim/truth', truths.append, 100)
+    executor = SingleThreadedExecutor(context=ros_context)
+    for node in (sim, responder):
+        executor.add_node(node)
+    try:
+        assert spin(executor, lambda: sim.count_publishers('/damper/command') > 0
+                    and sim.count_subscribers('/clock') > 0, 10.0)
+        sim.start()
+        assert spin(executor, lambda: sim.finished, 30.0), 'the sim did not finish'
+        assert spin(executor, lambda: len(truths) >= round(seconds / 0.02), 5.0)
+    finally:
+        executor.shutdown()
+        sim.destroy_node()
+        responder.destroy_node()
+    return truths
+
+
+def test_a_nan_command_means_the_passive_damper(ros_context: Any, spin: Any) -> None:
+    truths = _run(ros_context, spin, float('nan'))
+    assert all(t.damper_current == 0.0 for t in truths)
+    assert all(math.isfinite(t.boom_roll) for t in truths)
+
+
+def test_an_answered_command_is_applied_from_the_next_period(ros_context: Any, spin: Any) -> None:
+    truths = _run(ros_context, spin, 1.5)
+    # The first period runs before any answer (0 A); every later one at the commanded current.
+    assert truths[0].damper_current == 0.0
+    assert truths[-1].damper_current == pytest.approx(1.5, abs=1e-9)
+    assert truths[-1].damping_rate == pytest.approx(93e3, rel=0.01)  # the MR table at 1.5 A
