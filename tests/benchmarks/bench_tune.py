@@ -2,7 +2,8 @@
 (default 1,000: the target is under 2 minutes), through the tuning Evaluator (chunked
 run_batch, no cache), beside a reference measured in the same run (one run_batch call of 50
 cases), and where the time goes (cProfile of one 250-case chunk: plant vs controller core vs
-recording and metrics). Prints numbers only."""
+recording and metrics). Times each chunk size given (default the tuning default and 250).
+Prints numbers only."""
 from __future__ import annotations
 
 import argparse
@@ -64,7 +65,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument('--cases', type=int, default=1000)
     ap.add_argument('--duration', type=float, default=30.0, help='s of simulated time per case')
-    ap.add_argument('--chunk', type=int, default=DEFAULT_CHUNK)
+    ap.add_argument('--chunks', default=f'{DEFAULT_CHUNK},250',
+                    help=f'comma-separated chunk sizes to time (default {DEFAULT_CHUNK},250)')
     ap.add_argument('--no-profile', action='store_true')
     ns = ap.parse_args()
 
@@ -76,15 +78,18 @@ def main() -> None:
           f'{50 / ref_wall:.1f} cases/s')
 
     cases = study_cases(ns.cases, ns.duration)
-    ev = Evaluator(chunk_size=ns.chunk)
-    t0 = time.perf_counter()
-    ev.metrics(cases)
-    wall = time.perf_counter() - t0
-    print(f'study: {ev.evaluated} cases x {ns.duration:g} s in chunks of {ns.chunk}: '
-          f'{wall:.1f} s, {ev.evaluated / wall:.1f} cases/s, {ev.evaluated * ns.duration / wall:.0f} '
-          f'sim-s/s (target 1,000 x 30 s in 120 s = 8.3 cases/s)')
+    chunks = [int(c) for c in ns.chunks.split(',') if c]
+    for chunk in chunks:
+        ev = Evaluator(chunk_size=chunk)
+        t0 = time.perf_counter()
+        ev.metrics(cases)
+        wall = time.perf_counter() - t0
+        print(f'study: {ev.evaluated} cases x {ns.duration:g} s in chunks of {chunk}: '
+              f'{wall:.1f} s, {ev.evaluated / wall:.1f} cases/s, '
+              f'{ev.evaluated * ns.duration / wall:.0f} sim-s/s '
+              '(target 1,000 x 30 s in 120 s = 8.3 cases/s)')
     if not ns.no_profile:
-        profile(cases[:ns.chunk])
+        profile(cases[:min(chunks)])
 
 
 if __name__ == '__main__':

@@ -99,3 +99,19 @@ def test_bad_sample_count_and_style_are_refused():
         latin_hypercube(space, 0, 0)
     with pytest.raises(SearchSpaceError, match=r"style '2' not in the search space: allowed 5"):
         space.setting('2', [0.5] * 5)
+
+
+@pytest.mark.parametrize('params,styles,expected', [
+    (ControllerParams(style='5', triggered_current=2.0, hold_time=0.5, ramp_time=0.5),
+     CHASSIS_STYLES, ('5', (123.0, 0.5, 0.5, 0.0, 0.0))),
+    (ControllerParams(style='5', triggered_current=2.0, hold_time=0.5), ('2', '3'), None),
+    (ControllerParams(style='5', triggered_current=2.0, hold_time=5.0), CHASSIS_STYLES, None),
+    (ControllerParams(style='5', triggered_current=2.0, filter='lowlag'), CHASSIS_STYLES, None),
+], ids=['study-style5', 'style-not-searched', 'hold-outside-box', 'other-param-differs'])
+def test_setting_of_a_known_params_set(params, styles, expected):
+    s = search_space(styles).setting_of(params)
+    if expected is None:
+        assert s is None
+    else:
+        assert (s.style, s.values) == (expected[0], pytest.approx(expected[1], abs=0.05))
+        assert s.params() == params

@@ -42,13 +42,17 @@ def test_unwritable_preset_path(tmp_path):
         write_preset(blocker / 'p.yaml', P(style='5'), [], [])
 
 
-def test_committed_tuned_preset_loads_and_is_a_searched_style():
+@pytest.mark.parametrize('name,machine', [('controller_tuned.yaml', '30m'),
+                                          ('controller_tuned_imu.yaml', '30m_imu')])
+def test_committed_tuned_preset_loads_and_is_a_searched_style(name, machine):
     from boom_roll_controller.params import CHASSIS_STYLES
     from boom_roll_sim.machine import config_dir
 
-    path = config_dir() / 'controller_tuned.yaml'
+    path = config_dir() / name
     if not path.is_file():
         pytest.skip(f'{path} not generated yet (tune --write-preset)')
     p = load_params_file(path)
     assert p.style in CHASSIS_STYLES
-    assert path.read_text().startswith('# Tuned by `tune ')
+    text = path.read_text()
+    assert text.startswith('# Tuned by `tune ')
+    assert f'machine {machine},' in text

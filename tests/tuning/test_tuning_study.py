@@ -12,7 +12,8 @@ from boom_roll_sim.batch import run_batch
 from boom_roll_sim.tuning.cache import CaseCache
 from boom_roll_sim.tuning.cli import main
 from boom_roll_sim.tuning.evaluate import Evaluator
-from boom_roll_sim.tuning.study import StudyConfig, run_study
+from boom_roll_sim.tuning.study import REFERENCES, StudyConfig, run_study
+from boom_roll_sim.tuning.suites import SUITES, get_suite
 
 pytestmark = pytest.mark.slow
 
@@ -44,7 +45,8 @@ def test_cli_writes_report_front_plot_and_a_preset_that_loads(cli_run):
     assert (d / 'out' / 'pareto.png').read_bytes()[:4] == b'\x89PNG'
     rows = list(csv.DictReader((d / 'out' / 'points.csv').open()))
     front = [r for r in rows if r['on_front'] == '1']
-    assert front and len(rows) >= 6 and {r['origin'] for r in rows} == {'sample', 'optimiser'}
+    assert front and len(rows) >= 6
+    assert {r['origin'] for r in rows} == {'sample', 'optimiser', 'study'}
     # No front point is dominated by any evaluated point.
     for f in front:
         hf, cf = float(f['height_ratio']), float(f['chassis_increase'])
@@ -100,3 +102,28 @@ def test_help_and_bad_arguments(capsys):
     with pytest.raises(SystemExit) as e:
         main(['--range', 'hold_time=1'])
     assert e.value.code == 2 and 'must be NAME=LO,HI' in capsys.readouterr().err
+
+
+@pytest.mark.parametrize('machine,match', [
+    ('40m', r"unknown machine '40m'.*known: \['30m', '30m_imu', '36m'\]"),
+    ('/nonexistent/m.yaml', r'/nonexistent/m.yaml'),
+])
+def test_bad_machine_fails_before_simulating(capsys, tmp_path, machine, match):
+    assert main(['--samples', '2', '--machine', machine, '--cache', str(tmp_path),
+                 '--no-progress']) == 2
+    assert re.search(match, capsys.readouterr().err)
+    assert len(CaseCache(tmp_path)) == 0
+
+
+def test_imu_machine_reaches_the_simulator_and_the_cache_key():
+    # Style 5 reads the chassis rate: from the 100 Hz IMU it triggers differently than from
+    # the 10 Hz GPS, so the same setting on the same item scores differently.
+    ev = Evaluator()
+    item = SUITES['quick'].tuning[0]
+    p = REFERENCES[next(iter(REFERENCES))]
+    gps, imu = (ev.metrics(get_suite('quick', m, 4.0).cases([item], p))[0]
+                for m in ('30m', '30m_imu'))
+    assert ev.evaluated == 2
+    assert gps['trigger_duty_cycle'] != imu['trigger_duty_cycle']
+    assert {c.machine for c in get_suite('full', '30m_imu').cases(SUITES['full'].heldout, p)} == \
+        {'30m_imu'}

@@ -17,6 +17,7 @@ from boom_roll_controller.errors import ControllerError
 from boom_roll_controller.params import CHASSIS_STYLES, load_params_file
 
 from ..errors import SimError
+from ..machine import config_dir, load_machine
 from .cache import CaseCache
 from .design import DIM_NAMES
 from .evaluate import DEFAULT_CHUNK, Evaluator
@@ -43,7 +44,10 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument('--seed', type=int, default=0, help='design seed (default 0)')
     ap.add_argument('--suite', choices=sorted(SUITES), default='full',
                     help='terrain suite (default full; quick for a first look)')
-    ap.add_argument('--machine', default='30m', help='machine name or file (default 30m)')
+    known = ', '.join(sorted(f.stem[len('machine_'):] for f in config_dir().glob('machine_*.yaml')))
+    ap.add_argument('--machine', default='30m',
+                    help=f'machine name ({known}) or machine file (default 30m: GPS roll 10 Hz; '
+                    '30m_imu: 100 Hz IMU)')
     ap.add_argument('--cache', default='tune_out/cache',
                     help='case cache directory (default tune_out/cache)')
     ap.add_argument('--no-cache', action='store_true', help='keep results in memory only')
@@ -51,7 +55,8 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument('--write-preset', metavar='PATH',
                     help='write the chosen setting as a controller params YAML here')
     ap.add_argument('--max-chassis-increase', type=float, default=5.0, metavar='PERCENT',
-                    help='constraint: mean chassis roll StDev increase over constant 0 A, %% '
+                    help='constraint: chassis roll StDev increase over constant 0 A (family-weighted '
+                    'geometric mean, wing raise left out), %% '
                     '(default 5)')
     ap.add_argument('--styles', default=','.join(CHASSIS_STYLES),
                     help=f'comma-separated styles to search (default {",".join(CHASSIS_STYLES)})')
@@ -81,6 +86,7 @@ def main(args: Optional[Sequence[str]] = None) -> int:
     cache: Optional[CaseCache] = None
     t0 = time.perf_counter()
     try:
+        load_machine(ns.machine)  # a bad name fails here, not after the first chunk
         cache = CaseCache(None if ns.no_cache else ns.cache)
         ev = Evaluator(cache, ns.chunk_size, progress=not ns.no_progress)
         result = run_study(config, ev)

@@ -127,6 +127,23 @@ class SearchSpace:
         """Unit coordinates of a setting."""
         return np.array([d.unit_coord(v) for d, v in zip(self.dims, s.values)])
 
+    def setting_of(self, p: ControllerParams) -> Optional[Setting]:
+        """The setting that `p` is (to the rounding of DECIMALS), or None if its style is not
+        searched, a value it reads lies outside the box, or it differs from the defaults in
+        anything else (then it is not a point of this space)."""
+        if p.style not in self.styles:
+            return None
+        values = []
+        for d in self.dims:
+            v = float(current_to_rate(p.triggered_current)) / 1e3 if d.name == RATE_DIM \
+                else float(getattr(p, d.name))
+            if d.name in USED_DIMS[p.style] and not (d.lo - 1e-9 <= v <= d.hi + 1e-9):
+                return None
+            values.append(min(max(v, d.lo), d.hi))
+        s = Setting(p.style, tuple(values))
+        rounded = p.replace(**{n: round(getattr(p, n), k) for n, k in DECIMALS.items()})
+        return s if s.params() == rounded else None
+
 
 def search_space(styles: Sequence[str] = CHASSIS_STYLES,
                  ranges: Optional[Mapping[str, tuple[float, float]]] = None) -> SearchSpace:

@@ -12,7 +12,10 @@ from ..batch import Case, RunResult, run_batch
 from .cache import CaseCache, case_key
 
 BatchFn = Callable[[Sequence[Case]], list[RunResult]]
-DEFAULT_CHUNK = 250  # cases per run_batch call: ~80 MB of recorded streams at 60 s runs
+# cases per run_batch call: one call of 1,000 x 30 s takes 12.5 s against 28 s in chunks of 250
+# (the per-tick overhead is shared); ~320 MB of recorded streams at 60 s runs, and an
+# interrupted run loses at most the chunk in flight.
+DEFAULT_CHUNK = 1000
 
 
 def _family(c: Case) -> str:

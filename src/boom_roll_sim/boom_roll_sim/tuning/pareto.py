@@ -56,8 +56,9 @@ def plot_front(path: Union[str, Path], points: npt.ArrayLike, front: Sequence[in
                    label='chosen (tuned preset)', zorder=5)
         ax.axvline(max_chassis_increase * 100, c='k', ls=':', lw=1,
                    label=f'chassis limit {max_chassis_increase * 100:g} %')
-        ax.set_xlabel('chassis roll StDev increase over constant 0 A (%, mean over the suite)')
-        ax.set_ylabel('boom height error: StDev R2 / constant 0 A (mean)')
+        ax.set_xlabel('chassis roll StDev increase over constant 0 A (%, family-weighted geometric '
+                      'mean)')
+        ax.set_ylabel('boom height error: StDev R2 / constant 0 A (family-weighted)')
         ax.set_title(title, fontsize=10)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7, loc='best')

@@ -11,7 +11,7 @@ from .design import DIM_NAMES, RATE_DIM, USED_DIMS
 from .errors import TuningError
 from .pareto import plot_front
 from .study import BASELINE_NAME, StudyResult
-from .suites import ItemScore, Scores
+from .suites import ItemScore, Scores, aggregate
 
 REPORT_FILE = 'tuning_report.md'
 PLOT_FILE = 'pareto.png'
@@ -23,6 +23,10 @@ def _height(s: ItemScore, base: bool = False) -> str:
     if s.item.height_metric.endswith('_rad'):
         return f'{math.degrees(v):.3f} deg'
     return f'{v * 1e3:.1f} mm'
+
+
+def _height_ratio(s: ItemScore) -> float:
+    return s.height_ratio
 
 
 def setting_cells(values: Mapping[str, float], style: str) -> list[str]:
@@ -61,9 +65,15 @@ def comparison_table(named: Mapping[str, Scores]) -> list[str]:
             s = named[n].items[k]
             row.append(f'{_height(s)} ({s.height_ratio:.2f}x) / {s.chassis_increase * 100:+.1f} %')
         rows.append(row)
-    rows.append(['**mean height ratio**', '1.00'] +
+    families = list(dict.fromkeys(i.item.family for i in first.items))
+    for fam in families:
+        idx = [k for k, i in enumerate(first.items) if i.item.family == fam]
+        rows.append([f'*{fam}: height ratio ({len(idx)} items, geometric mean)*', '1.00'] +
+                    [f'*{aggregate([named[n].items[k] for k in idx], _height_ratio):.3f}*'
+                     for n in names])
+    rows.append(['**height ratio (family-weighted geometric mean)**', '1.00'] +
                 [f'**{named[n].height_ratio:.3f}**' for n in names])
-    rows.append(['**mean chassis roll increase**', '0 %'] +
+    rows.append(['**chassis roll increase (same, no wing raise)**', '0 %'] +
                 [f'**{named[n].chassis_increase * 100:+.2f} %**' for n in names])
     return _table(head, rows)
 
@@ -77,8 +87,9 @@ def preset_comments(r: StudyResult, command: str) -> tuple[list[str], list[str]]
         f'(model version {model_version()}, suite {r.suite.name}, machine {r.suite.machine}, '
         f'seed {r.config.seed}). Regenerate with the same command; see docs/tuning.md.',
         f'{b.setting.label()}.',
-        f'Tuning suite: StDev R2 {b.scores.height_ratio:.3f} x constant 0 A (mean of per-scenario '
-        f'ratios), chassis roll {b.scores.chassis_increase * 100:+.2f} % (limit {lim:g} %).',
+        f'Tuning suite: StDev R2 {b.scores.height_ratio:.3f} x constant 0 A (family-weighted '
+        f'geometric mean of per-scenario ratios), chassis roll '
+        f'{b.scores.chassis_increase * 100:+.2f} % (limit {lim:g} %).',
     ]
     footer = ['Scores on the tuning suite (height metric, ratio to constant 0 A; chassis roll '
               'StDev change):']
@@ -123,9 +134,10 @@ def write_outputs(r: StudyResult, out: Union[str, Path], command: str,
              f'samples, styles {", ".join(r.config.styles)}, chassis limit {lim * 100:g} %.  ',
              f'Cases simulated this run: {r.evaluated}, taken from the cache: {r.reused}; '
              f'wall time {wall_s:.0f} s.', '',
-             'Objectives (means over the tuning items of per-item ratios to constant 0 A): '
-             'height = StDev R2 (ramp: StDev boom angle to ground); chassis = StDev chassis roll '
-             '(increase in %).', '',
+             'Objectives (family-weighted geometric means over the tuning items of per-item '
+             'ratios to constant 0 A; families: all sinusoids, ramp, wing raise, each terrain '
+             'class): height = StDev R2 (ramp: StDev boom angle to ground); chassis = StDev '
+             'chassis roll (increase in %; wing raise left out).', '',
              '## Chosen setting', '', f'{b.setting.label()} ({b.origin}); triggered_current '
              f'{b.params.triggered_current:.3f} A. Height ratio {b.scores.height_ratio:.3f}, '
              f'chassis {b.scores.chassis_increase * 100:+.2f} %.', '',

@@ -52,7 +52,8 @@ class StudyConfig:
 
 @dataclass(frozen=True)
 class Point:
-    """One evaluated setting: where it came from ('sample' or 'optimiser'), its scores."""
+    """One evaluated setting: where it came from ('sample', 'study' (one of REFERENCES) or
+    'optimiser'), its scores."""
 
     setting: Setting
     params: ControllerParams
@@ -111,6 +112,13 @@ def run_study(config: StudyConfig, evaluator: Optional[Evaluator] = None) -> Stu
     references.update(dict(zip(ref_names, scored[:len(ref_names)])))
     points = [Point(s, p, sc, 'sample') for s, p, sc in zip(settings, params,
                                                             scored[len(ref_names):])]
+    # The study's settings are candidates too (already scored): a Latin hypercube rarely lands
+    # on a corner such as dead band 0 and gate 0, and a tuned setting worse than a known one on
+    # its own suite would be no result. They can also be optimiser starts.
+    for n, sc in zip(ref_names, scored[:len(ref_names)]):
+        ref_setting = space.setting_of(REFERENCES[n])
+        if ref_setting is not None:
+            points.append(Point(ref_setting, REFERENCES[n], sc, 'study'))
 
     j = np.array([pt.scores.scalarised(limit) for pt in points])
     style = points[int(np.argmin(j))].setting.style
