@@ -58,3 +58,19 @@ def test_error_in_the_evaluation_reaches_the_caller():
     with pytest.raises(KeyboardInterrupt):
         minimise_batched(many, [np.array([0.2, 0.2, 0.2]), np.array([0.8, 0.8, 0.8])], 50)
     assert len(calls) == 3
+
+
+@pytest.mark.parametrize('objectives,origins,expected', [
+    ([0.9, 0.75119, 0.75120], ['sample', 'optimiser', 'study'], 2),   # tie: the study's
+    ([0.9, 0.70, 0.75], ['sample', 'optimiser', 'study'], 1),         # clearly better: tuned
+    ([0.9, 0.70, 0.75], ['sample', 'optimiser', 'sample'], 1),
+])
+def test_chosen_point_prefers_a_study_setting_only_on_a_tie(objectives, origins, expected):
+    from boom_roll_controller.params import ControllerParams
+    from boom_roll_sim.tuning.design import Setting
+    from boom_roll_sim.tuning.study import Point, choose
+    from boom_roll_sim.tuning.suites import Scores
+
+    pts = [Point(Setting('5', (0.0,) * 5), ControllerParams(style='5'), Scores(j, 0.0, ()), o)
+           for j, o in zip(objectives, origins)]
+    assert choose(pts, np.array(objectives)) == expected

@@ -24,14 +24,22 @@ from .pareto import pareto_front
 from .suites import Item, Scores, Suite, get_suite, score
 
 BASELINE_NAME = 'constant 0 A'
-# The study's own settings, the yardstick for the tuned one.
+# The study's own settings, the yardstick for the tuned one, and a stiff damper.
 REFERENCES: Mapping[str, ControllerParams] = {
     'study style 5 field (2.0 A, hold 0.5 s, ramp 0.1 s, dead band 0.5 deg/s)': ControllerParams(
         style='5', triggered_current=2.0, hold_time=0.5, ramp_time=0.1,
         chassis_rate_deadband=round(math.radians(0.5), 6)),
     'study style 5 (2.0 A, hold 0.5 s, ramp 0.5 s, no dead band)': ControllerParams(
         style='5', triggered_current=2.0, hold_time=0.5, ramp_time=0.5),
+    # Not a trigger: shows whether a trigger does more than a stiff damper would (with the GPS
+    # style 5 fires nearly all the time, docs/model.md). Not a candidate (style not searched).
+    'constant 2.0 A': ControllerParams(style='constant', default_current=2.0),
 }
+
+
+# Objective difference below which two settings count as equal: 0.1 % of height ratio, far
+# below the spread between terrain seeds (tens of %).
+TIE = 1e-3
 
 
 @dataclass(frozen=True)
@@ -93,6 +101,16 @@ def _score_many(ev: Evaluator, suite: Suite, items: Sequence[Item],
     return [score(items, r, rows[0]) for r in rows[1:]]
 
 
+def choose(points: Sequence[Point], objective: np.ndarray) -> int:
+    """Index of the chosen point: the lowest objective, except that a study setting within
+    TIE of it wins (on a plateau, e.g. a trigger that fires all the time whatever its hold, the
+    optimiser's last digit is no reason to replace the known setting)."""
+    best = int(np.argmin(objective))
+    ties = [i for i, pt in enumerate(points)
+            if pt.origin == 'study' and objective[i] <= objective[best] + TIE]
+    return min(ties, key=lambda i: objective[i]) if ties else best
+
+
 def run_study(config: StudyConfig, evaluator: Optional[Evaluator] = None) -> StudyResult:
     """Run the study of `config`; `evaluator` carries the cache and progress settings."""
     ev = evaluator or Evaluator()
@@ -152,7 +170,7 @@ def run_study(config: StudyConfig, evaluator: Optional[Evaluator] = None) -> Stu
                                                   for i in starts_idx], config.opt_evals)
 
     j_all = np.array([pt.scores.scalarised(limit) for pt in points])
-    chosen = int(np.argmin(j_all))
+    chosen = choose(points, j_all)
     obj = np.array([[pt.scores.height_ratio, pt.scores.chassis_increase] for pt in points])
     front = tuple(int(i) for i in pareto_front(obj))
 
