@@ -119,7 +119,10 @@ def test_graph_rows_carry_the_case_to_the_bench():
     assert all(r[2] == '30m_imu' and r[3] == 'wing' for r in rows)
     assert float(by_key['trigger_duty_cycle'][5]) > 10.0  # the trigger fired: not vacuous
     for r in rows:
-        assert r[5] == r[6] and float(r[7]) < 1e-9, r
+        if r[4] == 'damper commands':  # the node adds messages on state changes, never fewer
+            assert int(r[6]) >= int(r[5]) >= round(2.0 / 0.02), r
+        else:
+            assert r[5] == r[6] and float(r[7]) < 1e-9, r
 
 
 @pytest.mark.parametrize('scenario,seconds', [('wing_raise', None), ('terrain_medium', 20.0)])

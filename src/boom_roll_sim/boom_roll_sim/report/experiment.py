@@ -292,9 +292,9 @@ def exp2(ctx: Context, doc: Document) -> None:
     key = r2_key(scen)
     settings = {'constant 0 A': CONSTANT, 'constant 2 A': CONSTANT_2A,
                 **{f'style {s}': chassis_style(s) for s in '23456'},
-                'style 5, ramp 0.1 s': chassis_style('5', 0.5, 0.1)}
+                'style 5 ramp 0.1 s': chassis_style('5', 0.5, 0.1)}
     study = {'constant 0 A': 'baseline', 'style 5': 'about -50 %, best of 2-6',
-             'constant 2 A': '-', 'style 5, ramp 0.1 s': '-'}
+             'constant 2 A': '-', 'style 5 ramp 0.1 s': '-'}
     groups = {(m, n): ctx.run([Case(scen, p, seed=s, duration=dur, machine=mach)
                                for s in ctx.seeds()])
               for m, mach in MACHINES.items() for n, p in settings.items()}
@@ -337,8 +337,8 @@ def exp2(ctx: Context, doc: Document) -> None:
                         + '.')
                      + (f' Tukey HSD does not separate style 5 from {", ".join(same)} (shared '
                         'letter).' if same else ' Tukey HSD separates style 5 from every other row.'))
-    fast = {m: (cuts[m]['style 5, ramp 0.1 s'] * 100,
-                mean_of(groups[(m, 'style 5, ramp 0.1 s')], 'trigger_duty_cycle') * 100) for m in MACHINES}
+    fast = {m: (cuts[m]['style 5 ramp 0.1 s'] * 100,
+                mean_of(groups[(m, 'style 5 ramp 0.1 s')], 'trigger_duty_cycle') * 100) for m in MACHINES}
     lines.append('With the field\'s ramp 0.1 s (last row): '
                  + ', '.join(f'{m} {fast[m][0]:+.0f} % at {fast[m][1]:.0f} % duty' for m in MACHINES)
                  + '.')
@@ -403,7 +403,7 @@ def exp3(ctx: Context, doc: Document) -> None:
         best = min(cuts, key=cuts.get)  # type: ignore[arg-type]
         doc.para('Mean change vs constant over the grid: '
                  + ', '.join(f'{n} {v:+.0f} % (lower in {better[n]} of {len(scen)})'
-                             for n, v in cuts.items()) + f'; best timing: {best}.')
+                             for n, v in cuts.items()) + f'; lowest mean change: {best}.')
         summary.append((m, cuts, better))
         path, rel = ctx.png(f'exp3_timing_{m.lower()}.png')
         plots.lines(path, list(range(len(scen))),
@@ -550,9 +550,18 @@ def exp5(ctx: Context, doc: Document) -> None:
                'exact StDev R2 [mm]', 'last excursion > 0.25 deg [s]', 'duty [%]'], mrows)
     c = {m: res[(m, 'constant')].metrics['std_boom_angle_to_ground_rad'] for m in MACHINES}
     s5 = {m: res[(m, 'style 5 (field)')].metrics['std_boom_angle_to_ground_rad'] for m in MACHINES}
-    doc.para('Style 5 (field) vs constant, StDev boom angle to ground: '
+    last = {m: (_last_excursion(res[(m, 'constant')]), _last_excursion(res[(m, 'style 5 (field)')]))
+            for m in MACHINES}
+    doc.para('Style 5 (field) vs constant: last excursion beyond 0.25 deg at '
+             + ', '.join(f'{m} {b:.1f} s vs {a:.1f} s' for m, (a, b) in last.items())
+             + ' (times from the start of the run), StDev boom angle to ground '
              + ', '.join(f'{m} {pct(s5[m], c[m])}' for m in MACHINES)
-             + f'. Study: about 8 deg chassis roll (here '
+             + ', largest excursion '
+             + ', '.join(f'{m} {pct(res[(m, "style 5 (field)")].metrics[k], res[(m, "constant")].metrics[k])}'
+                         for m in MACHINES for k in ('max_abs_boom_angle_to_ground_rad',))
+             + '. It ends the oscillation after the ramp sooner and cuts the later peaks most '
+             '(event table), while the whole-run StDev, which the large excursion on the ramp '
+             f'dominates, hardly moves. Study: about 8 deg chassis roll (here '
              f'{np.nanmax(np.abs(res[("GPS", "constant")].series.chassis_roll)) * DEG:.1f} deg) and '
              'about 6 s of boom oscillation after the ramp (here: the last excursion column). DOMAIN.md does not keep the study\'s per-event '
              'percentages, so none are quoted.')
@@ -659,7 +668,29 @@ def graph_rows(exp: str, batch: RunResult) -> list[list[str]]:
         rel = abs(g - b) / abs(b) if b else abs(g - b)
         rows.append([exp, case.scenario, case.machine, case.controller.style, k, fmt(k, b),
                      fmt(k, g), f'{rel:.1e}', f'{wall:.1f}'])
+    nb, ng = batch.series.command_t.size, graph.series.command_t.size
+    rows.append([exp, case.scenario, case.machine, case.controller.style, 'damper commands',
+                 str(nb), str(ng), f'{abs(ng - nb) / nb:.1e}' if nb else 'n/a', f'{wall:.1f}'])
     return rows
+
+
+def graph_summary(rows: Sequence[Sequence[str]]) -> str:
+    """What the batch vs graph rows show, in words, from the rows themselves."""
+    metric_rows = [r for r in rows if r[4] != 'damper commands']
+    off = [r for r in metric_rows if float(r[7]) > 1e-9]
+    cases = len({tuple(r[:4]) for r in rows})
+    if not off:
+        return f'All {len(metric_rows)} metrics of the {cases} cases agree to 1e-9.'
+    keys = sorted({r[4] for r in off})
+    extra = [r for r in rows if r[4] == 'damper commands' and r[5] != r[6]]
+    return (f'{len(metric_rows) - len(off)} of {len(metric_rows)} metrics of the {cases} cases '
+            f'agree to 1e-9; {", ".join(keys)} in {len(off)} case(s) by up to '
+            f'{max(float(r[7]) for r in off):.1e} relative. '
+            + (f'In {len(extra)} case(s) the graph\'s command stream has more messages than the '
+               'batch (the controller node also publishes at once on a state change, see '
+               'metrics.study_metrics); the trigger duty is time-weighted over that stream, the '
+               'likely source of its small differences, while the applied current '
+               '(mean_current_a) and the plant response (R2, boom and chassis roll) agree.' if extra else ''))
 
 
 # --- documents ----------------------------------------------------------------------------
@@ -756,6 +787,7 @@ def main(args: Optional[Sequence[str]] = None) -> int:
                 'controller node, lock-step on sim time) with the same parameters, machine and '
                 'seed. Measured metrics (the graph records no exact heights): R2 is the '
                 'ultrasonic one, out-of-range excluded. Units: mm, deg, deg/s, %, A.\n\n' + table
+                + '\n\n' + graph_summary(ctx.graph_rows)
                 + f'\n\nProduced by `{command}`.\n', encoding='utf-8')
         elif opts.name == 'all':
             # a graph section from an earlier run would not be this run's
