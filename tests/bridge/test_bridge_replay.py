@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import time
 
-import can
 import pytest
 
 from boom_roll_bridge.errors import ReplayError

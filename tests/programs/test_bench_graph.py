@@ -38,6 +38,8 @@ def test_graph_run_equals_batch_run(style: str, scenario: str) -> None:
     for key in KEYS:
         assert graph.metrics[key] == pytest.approx(batch.metrics[key], rel=1e-9, abs=1e-12), key
     # Sample for sample, not only in the aggregate.
+    # One command per control tick, as in the batch (no extra at-once publishes on sim time).
+    assert len(graph.series.command_t) == len(batch.series.command_t)
     # Stamps cross ROS as integer nanoseconds.
     assert np.allclose(graph.series.boom_t, batch.series.boom_t, rtol=0, atol=1e-9)
     assert np.allclose(graph.series.boom_roll, batch.series.boom_roll, rtol=0, atol=1e-12)

@@ -25,6 +25,7 @@ from rosgraph_msgs.msg import Clock
 
 from boom_roll_bridge.errors import BridgeError
 from boom_roll_controller.errors import ControllerError
+from boom_roll_controller.ros_conversions import stamp_to_msg
 
 RECORD_DEFAULT_TOPICS = ()  # all topics of the graph
 SENSOR_TOPICS = ('/chassis/state', '/boom/state', '/boom/heights')
@@ -235,7 +236,7 @@ class ReplayLockstep(Node):
         for pub in self._bridge.sensor_publishers:
             pub.wait_for_all_acked(Duration(seconds=self._timeout))
         self._awaiting, self._since = t_k, time.monotonic()
-        self._clock_pub.publish(Clock(clock=_time_msg(t_k)))
+        self._clock_pub.publish(Clock(clock=stamp_to_msg(t_k)))
 
     def _on_status(self, msg: Any) -> None:
         stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
@@ -250,13 +251,6 @@ class ReplayLockstep(Node):
                                       f'within {self._timeout:g} s; going on',
                                       throttle_duration_sec=5.0)
             self._advance()
-
-
-def _time_msg(t: float) -> Any:
-    from builtin_interfaces.msg import Time
-
-    ns = int(round(t * 1e9))
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
 if __name__ == '__main__':

@@ -99,6 +99,10 @@ class ControllerNode(Node):
         self._last_key: Optional[tuple] = None
         self._last_diag_ns = -1
         self._errors = 0
+        # On sim time the clock moves only in /clock steps, so a command published at once on a
+        # sample cannot come sooner than the tick's; it would only give a lock-step driver (the
+        # bench, a replay) two commands for one stamp. Live, it cuts the latency of a change.
+        self._sim_time = bool(self.get_parameter('use_sim_time').value)
         self.create_timer(self._ctl.control_period, self._tick)
         self.get_logger().info(
             f'style {self._params.style!r}, {self._params.control_rate:g} Hz, '
@@ -129,7 +133,7 @@ class ControllerNode(Node):
     def _on_msg(self, msg: Any, convert: Any, feed: Any, publish_change: bool = True) -> None:
         try:
             feed(convert(msg))
-            if not publish_change:
+            if not publish_change or self._sim_time:
                 return
             out = self._ctl.peek(self._now())
         except Exception as e:  # a bad message never kills the node

@@ -9,10 +9,7 @@ on the same scenario and seed and prints them side by side.
 from __future__ import annotations
 
 import argparse
-import math
-import signal
 import sys
-import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Optional, Sequence

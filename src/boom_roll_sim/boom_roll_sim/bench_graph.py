@@ -164,7 +164,6 @@ def _through_can(context: Context, buses: list[Any]) -> tuple[dict[str, Any], No
     """A virtual CAN channel with the bridge on one end and the sim's encoder on the other."""
     import can
 
-    from boom_roll_bridge.codec import load_codec
     from boom_roll_bridge.node import BridgeNode
     from boom_roll_bridge.sim_can import SimCanEncoder, open_sim_bus
 

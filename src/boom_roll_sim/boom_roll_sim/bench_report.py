@@ -2,9 +2,8 @@
 from __future__ import annotations
 
 import math
-from typing import Any, Iterable, Mapping, Sequence, TextIO
-
 import sys
+from typing import Any, Iterable, Mapping, Sequence, TextIO
 
 # Metric key suffix -> (display suffix, factor). Longest suffix first.
 _UNITS = (
@@ -17,56 +16,48 @@ _UNITS = (
 )
 
 
-def display(key: str, value: float) -> tuple[str, str]:
-    """('std_r2_height', '115.2 mm') style label and value for an SI metric."""
+def display(key: str) -> tuple[str, str, float]:
+    """(label, unit, factor) to show an SI metric: 'std_r2_height_m' -> ('std_r2_height', 'mm', 1e3)."""
     if key.startswith('share_') or key.endswith('duty_cycle'):
-        return key.removesuffix('_m'), _fmt(value * 100.0, '%')
+        return key.removesuffix('_m'), '%', 100.0
     for suffix, unit, factor in _UNITS:
         if key.endswith(suffix):
-            label = key[: -len(suffix)]
-            return label, _fmt(value * factor, unit)
-    return key, _fmt(value, '')
+            return key[: -len(suffix)], unit, factor
+    return key, '', 1.0
 
 
-def _fmt(value: float, unit: str) -> str:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return str(value)
+def _fmt(value: float) -> str:
     if math.isnan(value):
         return 'n/a'
-    text = f'{value:.0f}' if float(value).is_integer() and unit == '' else f'{value:.3g}'
-    if abs(value) >= 100:
-        text = f'{value:.1f}'
-    return f'{text} {unit}'.strip()
+    if abs(value) >= 100 or float(value).is_integer():
+        return f'{value:.1f}' if abs(value) >= 100 else f'{value:.0f}'
+    return f'{value:.3g}'
 
 
 def metrics_table(columns: Sequence[tuple[str, Mapping[str, Any]]],
-                  keys: Iterable[str] | None = None, relative_to_first: bool = True) -> str:
-    """A text table: one row per metric, one column per run, and % change vs the first run."""
+                  keys: Iterable[str] | None = None) -> str:
+    """A text table: one row per metric, one column per run, then % change vs the first run."""
     if not columns:
         return '(no runs)'
-    all_keys = list(keys) if keys is not None else [
-        k for k, v in columns[0][1].items() if isinstance(v, (int, float))
-        and not isinstance(v, bool)]
+    if keys is None:
+        keys = [k for k, v in columns[0][1].items()
+                if isinstance(v, (int, float)) and not isinstance(v, bool)]
+    base_name = columns[0][0]
     header = ['metric'] + [name for name, _ in columns]
-    if relative_to_first and len(columns) > 1:
-        header += [f'{name} vs {columns[0][0]}' for name, _ in columns[1:]]
+    header += [f'{name} vs {base_name}' for name, _ in columns[1:]]
     rows = [header]
-    for key in all_keys:
-        label = display(key, 0.0)[0]
-        unit = display(key, 0.0)[1].split(' ')[-1] if ' ' in display(key, 0.0)[1] else ''
+    for key in keys:
+        label, unit, factor = display(key)
+        values = [float(metrics.get(key, math.nan)) for _, metrics in columns]
         row = [f'{label} [{unit}]' if unit else label]
-        values = [metrics.get(key, math.nan) for _, metrics in columns]
-        row += [display(key, float(v))[1].rsplit(' ', 1)[0] if unit else display(key, float(v))[1]
-                for v in values]
-        if relative_to_first and len(columns) > 1:
-            base = float(values[0])
-            for v in values[1:]:
-                row.append(f'{(float(v) - base) / base * 100:+.0f}%'
-                           if base and math.isfinite(base) and math.isfinite(float(v)) else '')
+        row += [_fmt(v * factor) for v in values]
+        base = values[0]
+        row += [f'{(v - base) / base * 100:+.0f}%' if base and math.isfinite(base)
+                and math.isfinite(v) else '' for v in values[1:]]
         rows.append(row)
     widths = [max(len(r[i]) for r in rows) for i in range(len(header))]
-    lines = ['  '.join(cell.rjust(w) if i else cell.ljust(w) for i, (cell, w) in
-                       enumerate(zip(row, widths))) for row in rows]
+    lines = ['  '.join(cell.rjust(w) if i else cell.ljust(w)
+                       for i, (cell, w) in enumerate(zip(row, widths))) for row in rows]
     lines.insert(1, '  '.join('-' * w for w in widths))
     return '\n'.join(lines)
 
@@ -81,12 +72,4 @@ def print_runs(runs: Sequence[Any], out: TextIO = sys.stdout) -> None:
         print(f'bench: style {run.style} on {run.scenario}: {run.sim_seconds:.1f} s sim in '
               f'{run.wall_seconds:.1f} s wall ({speed:.1f}x real time){bag}', file=out)
     print(file=out)
-    print(metrics_table([(f'style {r.style}', r.metrics) for r in runs], keys=HEADLINE_KEYS
-                        if all(k in runs[0].metrics for k in HEADLINE_KEYS) else None), file=out)
-
-
-HEADLINE_KEYS = (
-    'std_r2_height_m', 'std_l2_height_m', 'rms_r2_error_m', 'std_boom_roll_rad',
-    'std_boom_roll_rate_rad_s', 'std_boom_angle_to_ground_rad', 'std_chassis_roll_rad',
-    'std_chassis_roll_rate_rad_s', 'duty_cycle_share',
-)
+    print(metrics_table([(f'style {r.style}', r.metrics) for r in runs]), file=out)
