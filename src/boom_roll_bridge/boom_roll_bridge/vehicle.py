@@ -26,6 +26,7 @@ from rosgraph_msgs.msg import Clock
 from boom_roll_bridge.errors import BridgeError
 from boom_roll_controller.errors import ControllerError
 from boom_roll_controller.ros_conversions import stamp_to_msg
+from boom_roll_controller.spinning import spin_once
 
 RECORD_DEFAULT_TOPICS = ()  # all topics of the graph
 SENSOR_TOPICS = ('/chassis/state', '/boom/state', '/boom/heights')
@@ -105,8 +106,7 @@ def main(args: Optional[Sequence[str]] = None) -> int:
                 lockstep.start()
             else:
                 bridge.start_replay()
-        while context.ok():
-            executor.spin_once(timeout_sec=0.1)
+        while spin_once(executor, context):
             done = lockstep.finished if lockstep is not None else bridge.replay_finished
             if replaying and done:
                 _drain(executor, 0.5)

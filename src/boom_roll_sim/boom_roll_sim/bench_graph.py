@@ -18,6 +18,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from boom_roll_controller.errors import ControllerError
 from boom_roll_controller.params import SPECS, ControllerParams
+from boom_roll_controller.spinning import spin_once
 from boom_roll_sim.errors import SimError
 from boom_roll_sim.controller_config import controller_params
 from boom_roll_sim.metrics import study_metrics
@@ -102,8 +103,8 @@ def run_bench(style: str, opts: argparse.Namespace, bag: Optional[Path]) -> Any:
         _wait_for_graph(executor, sim_node, controller, expected_subscribers, recorder)
         sim_node.start()
         wall_start = time.monotonic()
-        while context.ok() and not sim_node.finished:
-            executor.spin_once(timeout_sec=0.1)
+        while not sim_node.finished and spin_once(executor, context):
+            pass
         interrupted = not sim_node.finished  # SIGINT/SIGTERM shut the context down
         if not interrupted:
             _drain_final_period(executor, nodes, collector, sim_node.sim.t)

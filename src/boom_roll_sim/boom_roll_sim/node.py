@@ -30,6 +30,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rosgraph_msgs.msg import Clock
 
 from boom_roll_controller.ros_conversions import stamp_to_msg
+from boom_roll_controller.spinning import spin_once
 from boom_roll_sim.errors import SimError
 from boom_roll_sim.machine import load_machine
 from boom_roll_sim.scenarios import load_scenario
@@ -320,8 +321,8 @@ def main(args: Optional[list[str]] = None) -> int:
     try:
         node = SimNode()
         executor.add_node(node)
-        while rclpy.ok() and not node.finished:
-            executor.spin_once(timeout_sec=0.1)
+        while not node.finished and spin_once(executor, node.context):
+            pass
         return 0
     except SimError as error:
         print(error, file=sys.stderr)

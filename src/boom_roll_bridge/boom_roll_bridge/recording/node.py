@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Callable
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -40,6 +41,8 @@ from rosbags.interfaces import (
     QosReliability,
     QosTime,
 )
+
+from boom_roll_controller.spinning import spin_once
 
 from .background import BackgroundWriter
 from .errors import RecordingError, TypeNotFoundError
@@ -438,7 +441,8 @@ def main(args: list[str] | None = None) -> int:
         while rclpy.ok() and node.error is None:
             if deadline is not None and time.monotonic() >= deadline:
                 break
-            executor.spin_once(timeout_sec=0.1)
+            if not spin_once(executor, node.context):
+                break
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RecordingError as err:
