@@ -19,7 +19,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
 from boom_roll_bridge.bus import BoundedQueueListener, ManagedBus, open_bus
@@ -38,6 +38,7 @@ from boom_roll_bridge.mapping import load_bridge_config
 from boom_roll_bridge.replay import ReplaySource, open_log_writer
 from boom_roll_controller import ros_conversions as conv
 from boom_roll_controller.samples import BoomSample, ChassisSample, HeightsSample
+from boom_roll_controller.spinning import spin_once
 from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, DamperCommand
 
 DRAIN_BATCH = 500  # frames per executor callback, so timers and subscriptions interleave
@@ -332,15 +333,19 @@ def main(args: Sequence[str] | None = None) -> int:
     _parser().parse_args(remove_ros_args(argv)[1:])
     rclpy.init(args=argv)
     node = None
+    executor = SingleThreadedExecutor()
     try:
         node = BridgeNode()
-        rclpy.spin(node)
+        executor.add_node(node)
+        while spin_once(executor, node.context):
+            pass
     except BridgeError as exc:  # bad mapping, DBC, log file: refuse to start, say why
         print(f'bridge: refusing to start: {exc}', file=sys.stderr)
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
