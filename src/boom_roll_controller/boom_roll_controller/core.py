@@ -390,8 +390,12 @@ class Controller:
                 okr = found & v[self._rows, ri0] & (hr >= lo) & (hr <= hi)
             good = code == _OK
             # Out of range (no echo) is missing data, never a height, and never fail-safe.
-            self._left_err = np.where(good & okl, hl - target, np.where(good, np.nan, self._left_err))
-            self._right_err = np.where(good & okr, hr - target, np.where(good, np.nan, self._right_err))
+            # (np.where evaluates both branches: inf - inf of a rejected sample is discarded.)
+            with np.errstate(invalid='ignore'):
+                self._left_err = np.where(good & okl, hl - target,
+                                          np.where(good, np.nan, self._left_err))
+                self._right_err = np.where(good & okr, hr - target,
+                                           np.where(good, np.nan, self._right_err))
         good = self._accept(_HE, stamp, code)
         self.messages_rejected += ~good
 
