@@ -25,7 +25,7 @@ from rosgraph_msgs.msg import Clock
 
 from boom_roll_bridge.errors import BridgeError
 from boom_roll_controller.errors import ControllerError
-from boom_roll_controller.ros_conversions import stamp_to_msg
+from boom_roll_controller.ros_conversions import params_to_ros, stamp_to_msg
 from boom_roll_controller.spinning import spin_once
 
 RECORD_DEFAULT_TOPICS = ()  # all topics of the graph
@@ -61,7 +61,7 @@ def main(args: Optional[Sequence[str]] = None) -> int:
     ros_args = argv[argv.index('--ros-args'):] if '--ros-args' in argv else []
     opts = build_parser().parse_args(argv[:len(argv) - len(ros_args)])
     try:
-        params = _controller_parameters(opts)
+        params = _controller_params(opts)
     except ControllerError as error:
         print(f'vehicle: refusing to start: {error}', file=sys.stderr)
         return 2
@@ -82,13 +82,13 @@ def main(args: Optional[Sequence[str]] = None) -> int:
         bridge = BridgeNode(context=context, parameter_overrides=_bridge_parameters(opts),
                             autostart_replay=False)
         nodes.append(bridge)
-        controller = ControllerNode(context=context, parameter_overrides=[*sim_time, *params])
+        controller = ControllerNode(context=context,
+                                    parameter_overrides=[*sim_time, *params_to_ros(params)])
         nodes.append(controller)
         recorder = None
         lockstep = None
         if replaying and opts.replay_rate == 0:
-            period = 1.0 / float(next(p.value for p in params if p.name == 'control_rate'))
-            lockstep = ReplayLockstep(bridge, opts.replay, period, context=context)
+            lockstep = ReplayLockstep(bridge, opts.replay, params.control_period, context=context)
             nodes.append(lockstep)
         elif replaying:
             nodes.append(ReplayClock(context=context))
@@ -124,15 +124,11 @@ def main(args: Optional[Sequence[str]] = None) -> int:
     return code
 
 
-def _controller_parameters(opts: argparse.Namespace) -> list[Any]:
-    import dataclasses
-
-    from boom_roll_controller.params import SPECS, load_params_file, parse_assignments
+def _controller_params(opts: argparse.Namespace) -> Any:
+    from boom_roll_controller.params import load_params_file, parse_assignments
 
     path = opts.params or _share_file('boom_roll_controller', 'controller_constant.yaml')
-    overrides = parse_assignments(opts.overrides)
-    values = dataclasses.asdict(load_params_file(path, overrides))
-    return [Parameter(name, value=values[name]) for name in SPECS if name in values]
+    return load_params_file(path, parse_assignments(opts.overrides))
 
 
 def _bridge_parameters(opts: argparse.Namespace) -> list[Any]:

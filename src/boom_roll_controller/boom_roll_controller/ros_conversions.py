@@ -5,17 +5,20 @@ with these too. Stamps are float seconds on the message's clock (header.stamp).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any, Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Time
+from rclpy.parameter import Parameter
 
 from boom_roll_msgs.msg import (BoomHeights, BoomState, ChassisState, ControllerStatus,
                                 DamperCommand)
 
 from .core import ControlOutput
 from .errors import ControllerError
+from .params import PARAMETERS, ControllerParams
 from .samples import (BoomSample, ChassisSample, ChassisSource, DamperCommandSample, DamperMode,
                       HeightsSample)
 
@@ -142,3 +145,10 @@ def status_msg(out: ControlOutput, style: str, i: int = 0, frame_id: str = '') -
         trigger_count=u32(out.trigger_count), failsafe_count=u32(out.failsafe_count),
         messages_received=u32(out.messages_received), messages_rejected=u32(out.messages_rejected))
     return _header(msg, out.stamp, frame_id)
+
+
+def params_to_ros(params: ControllerParams) -> list[Parameter]:
+    """ControllerParams -> the controller node's ROS parameters (parameter_overrides)."""
+    values = dataclasses.asdict(params)
+    return [Parameter(spec.name, value=values[spec.name]) for spec in PARAMETERS
+            if spec.name in values]

@@ -3,7 +3,6 @@ executor in a private context, run to the end of the scenario or to SIGINT/SIGTE
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import os
 import time
 from pathlib import Path
@@ -17,7 +16,7 @@ from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
 from boom_roll_controller.errors import ControllerError
-from boom_roll_controller.params import SPECS, ControllerParams
+from boom_roll_controller.ros_conversions import params_to_ros
 from boom_roll_controller.spinning import spin_once
 from boom_roll_sim.errors import SimError
 from boom_roll_sim.controller_config import controller_params
@@ -25,11 +24,6 @@ from boom_roll_sim.metrics import study_metrics
 
 START_TIMEOUT_S = 20.0  # wall time for the graph's endpoints to find each other
 from boom_roll_sim.series_io import SERIES_TOPICS, SeriesBuilder
-
-def as_ros_parameters(params: ControllerParams) -> list[Parameter]:
-    fields = dataclasses.asdict(params)
-    return [Parameter(name, value=fields[name]) for name in SPECS if name in fields]
-
 
 class SeriesCollector(Node):
     """Keeps what the metrics need from the run's topics, in memory."""
@@ -76,7 +70,7 @@ def run_bench(style: str, opts: argparse.Namespace, bag: Optional[Path]) -> Any:
     sim_node: Optional[SimNode] = None
     try:
         controller = ControllerNode(context=context, parameter_overrides=[
-            Parameter('use_sim_time', value=True), *as_ros_parameters(params)])
+            Parameter('use_sim_time', value=True), *params_to_ros(params)])
         nodes.append(controller)
         sim_kwargs: dict[str, Any] = {}
         expected_subscribers = 2  # controller + collector
@@ -113,11 +107,9 @@ def run_bench(style: str, opts: argparse.Namespace, bag: Optional[Path]) -> Any:
         interrupted = True
         wall = time.monotonic() - started
     finally:
-        if recorder is not None:
-            recorder.close()
         executor.shutdown(timeout_sec=1.0)
         for node in reversed(nodes):
-            node.destroy_node()
+            node.destroy_node()  # the recorder closes its bag here
         for bus in buses:
             bus.shutdown()
         rclpy.try_shutdown(context=context)

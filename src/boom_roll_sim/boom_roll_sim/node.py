@@ -202,8 +202,7 @@ class SimNode(Node):
         self._answered()
 
     def _answered(self) -> None:
-        if self._answer_current is not None and self._command_source is None:
-            self._current = self._answer_current
+        current = self._answer_current
         if self._command_source is not None:
             # Through CAN: the command frame the bridge sent is the one that counts.
             current = self._command_source(self._answer_current)
@@ -212,19 +211,18 @@ class SimNode(Node):
                     self._pending_can = True
                     self._can_poll.reset()
                 return
-            self._current = current
-        if self._pending_can:
-            self._can_poll.cancel()
+        self._next_period(PASSIVE_CURRENT_A if current is None else current)
+
+    def _next_period(self, current: float) -> None:
+        self._can_poll.cancel()
         self._pending_can = False
+        self._current = current
         self._awaiting_stamp = None
         self._answer_current = None
         self._advance_one_period()
 
     def _on_watchdog(self) -> None:
         if self.finished:
-            return
-        if self._pending_can:
-            self._answered()
             return
         now = time.monotonic()
         controller_present = self.count_publishers('/damper/command') > 0
@@ -242,10 +240,7 @@ class SimNode(Node):
                 + ('(no controller on the graph)' if not controller_present else
                    f'within {self.command_timeout:.2f} s') + ': 0 A',
                 throttle_duration_sec=5.0)
-            self._current = PASSIVE_CURRENT_A
-            self._awaiting_stamp = None
-            self._answer_current = None
-            self._advance_one_period()
+            self._next_period(PASSIVE_CURRENT_A)
 
     def _publisher_flush(self) -> None:
         if not self._publisher.flush(self.command_timeout):
