@@ -27,6 +27,29 @@ def wait_for(condition: Callable[[], bool], timeout_s: float) -> bool:
     return True
 
 
+def start(argv: list[str], log: Path, env: dict[str, str]) -> subprocess.Popen:
+    """The program with stdout and stderr (where ROS logs go) in `log`."""
+    with log.open('w') as out:
+        return subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT, env=env)
+
+
+def logged(log: Path, marker: str, timeout_s: float = 30.0) -> bool:
+    return wait_for(lambda: marker in log.read_text(errors='replace'), timeout_s)
+
+
+def recorded(bag_dir: Path, topic: str, count: int, timeout_s: float = 30.0) -> bool:
+    """The bag (complete at every checkpoint) holds more than `count` messages on `topic`."""
+    from boom_roll_sim.report.bagio import read_bag
+
+    def enough() -> bool:
+        try:
+            return read_bag(bag_dir).counts.get(topic, 0) > count
+        except Exception:  # caught between checkpoints or before the first: look again
+            return False
+
+    return wait_for(enough, timeout_s)
+
+
 def stop(proc: subprocess.Popen, sig: int) -> float:
     """Send `sig`; the seconds until the process exited."""
     started = time.monotonic()
@@ -66,17 +89,14 @@ def test_bench_stops_on_signal_with_a_complete_bag(tmp_path: Path, ros_subproces
                                                    sig: int) -> None:
     from boom_roll_sim.report.bagio import read_bag
 
-    bag_dir = tmp_path / 'bag'
-    proc = subprocess.Popen([exe('boom_roll_sim', 'bench'), '--scenario', 'sine_3.5deg_4s',
-                             '--duration', '600', '--realtime', '--bag', str(bag_dir)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=ros_subprocess_env(4))
+    bag_dir, log = tmp_path / 'bag', tmp_path / 'bench.log'
+    proc = start([exe('boom_roll_sim', 'bench'), '--scenario', 'sine_3.5deg_4s', '--duration',
+                  '600', '--realtime', '--bag', str(bag_dir)], log, ros_subprocess_env(4))
     try:
-        assert wait_for(lambda: any(bag_dir.glob('*.mcap')) and time.sleep(1.5) is None, 60)
+        assert recorded(bag_dir, '/boom/state', 50, 60), log.read_text()[-3000:]
     finally:
         seconds = stop(proc, sig)
-    out, err = proc.communicate()
-    assert proc.returncode == 0, err[-3000:]
+    assert proc.returncode == 0, log.read_text()[-3000:]
     assert seconds < 2.0, f'took {seconds:.2f} s to stop'
     bag = read_bag(bag_dir)
     assert bag.counts.get('/boom/state', 0) > 50
@@ -99,16 +119,16 @@ def test_vehicle_replays_a_can_log_as_fast_as_possible(tmp_path: Path, sim_can_l
     assert metrics['trigger_duty_cycle'] > 0.2
 
 
-def test_vehicle_on_a_live_virtual_bus_stops_on_sigint(ros_subprocess_env) -> None:
-    proc = subprocess.Popen([exe('boom_roll_bridge', 'vehicle'), '--interface', 'virtual',
-                             '--channel', 'vehicle_test'], stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, env=ros_subprocess_env(6))
+def test_vehicle_on_a_live_virtual_bus_stops_on_sigint(tmp_path: Path, ros_subprocess_env) -> None:
+    log = tmp_path / 'vehicle.log'
+    proc = start([exe('boom_roll_bridge', 'vehicle'), '--interface', 'virtual', '--channel',
+                  'vehicle_test'], log, ros_subprocess_env(6))
     try:
-        time.sleep(3.0)  # nothing to wait on from outside: give it time to come up
-        assert proc.poll() is None, proc.stdout.read() if proc.stdout else ''
+        assert logged(log, '[controller]: style'), log.read_text()[-3000:]
+        assert proc.poll() is None, log.read_text()[-3000:]
     finally:
         seconds = stop(proc, signal.SIGINT)
-    assert proc.returncode == 0
+    assert proc.returncode == 0, log.read_text()[-3000:]
     assert seconds < 2.0, f'took {seconds:.2f} s to stop'
 
 
@@ -147,28 +167,31 @@ def test_sim_takes_its_parameters_from_a_params_file(tmp_path: Path, ros_subproc
     assert 'scenario step_5deg' in out and 'finished at t=0.20 s' in out
 
 
+# (package, executable, arguments, what it logs once it is up)
 NODES_ALONE = [
-    ('boom_roll_controller', 'controller', []),
+    ('boom_roll_controller', 'controller', [], '[controller]: style'),
     ('boom_roll_bridge', 'bridge', ['--ros-args', '-p', 'interface:=virtual', '-p',
-                                    'channel:=alone_test']),
-    ('boom_roll_sim', 'sim', ['--ros-args', '-p', 'duration:=600.0', '-p', 'realtime:=true']),
-    ('boom_roll_bridge', 'record', ['-o', '{tmp}/bag']),
+                                    'channel:=alone_test'], '[bridge]: bridge:'),
+    ('boom_roll_sim', 'sim', ['--ros-args', '-p', 'duration:=600.0', '-p', 'realtime:=true'],
+     'sim: machine'),
+    ('boom_roll_bridge', 'record', ['-o', '{tmp}/bag'], 'recording to'),
 ]
 
 
 @pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGINT], ids=['SIGTERM', 'SIGINT'])
-@pytest.mark.parametrize('package,name,args', NODES_ALONE, ids=[n for _, n, _ in NODES_ALONE])
+@pytest.mark.parametrize('package,name,args,up', NODES_ALONE, ids=[n[1] for n in NODES_ALONE])
 def test_each_node_alone_stops_cleanly_on_signal(tmp_path: Path, ros_subprocess_env, package: str,
-                                                 name: str, args: list[str], sig: int) -> None:
-    argv = [exe(package, name), *(a.format(tmp=tmp_path) for a in args)]
-    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            env=ros_subprocess_env(9))
+                                                 name: str, args: list[str], up: str,
+                                                 sig: int) -> None:
+    log = tmp_path / f'{name}.log'
+    proc = start([exe(package, name), *(a.format(tmp=tmp_path) for a in args)], log,
+                 ros_subprocess_env(9))
     try:
-        time.sleep(2.5)  # up and running: nothing to observe from outside before that
-        assert proc.poll() is None, proc.stdout.read() if proc.stdout else ''
+        assert logged(log, up), log.read_text()[-3000:]
+        assert proc.poll() is None, log.read_text()[-3000:]
     finally:
         seconds = stop(proc, sig)
-    output = proc.stdout.read() if proc.stdout else ''
+    output = log.read_text()
     assert proc.returncode == 0, output[-3000:]
     assert 'Traceback' not in output, output[-3000:]
     assert seconds < 2.0, f'{name} took {seconds:.2f} s to stop'
