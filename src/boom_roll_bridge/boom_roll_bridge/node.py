@@ -19,8 +19,9 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from boom_roll_bridge.bus import BoundedQueueListener, ManagedBus, open_bus
 from boom_roll_bridge.codec import Codec
@@ -38,7 +39,7 @@ from boom_roll_bridge.mapping import load_bridge_config
 from boom_roll_bridge.replay import ReplaySource, open_log_writer
 from boom_roll_controller import ros_conversions as conv
 from boom_roll_controller.samples import BoomSample, ChassisSample, HeightsSample
-from boom_roll_controller.spinning import spin_once
+from boom_roll_controller.spinning import spin_once, stop_on_signals
 from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, DamperCommand
 
 DRAIN_BATCH = 500  # frames per executor callback, so timers and subscriptions interleave
@@ -331,7 +332,12 @@ def main(args: Sequence[str] | None = None) -> int:
     from rclpy.utilities import remove_ros_args
 
     _parser().parse_args(remove_ros_args(argv)[1:])
-    rclpy.init(args=argv)
+    with stop_on_signals():
+        return _run(argv)
+
+
+def _run(argv: list[str]) -> int:
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     executor = SingleThreadedExecutor()
     try:
@@ -342,15 +348,12 @@ def main(args: Sequence[str] | None = None) -> int:
     except BridgeError as exc:  # bad mapping, DBC, log file: refuse to start, say why
         print(f'bridge: refusing to start: {exc}', file=sys.stderr)
         return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
     finally:
         executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
-
 
 if __name__ == '__main__':
     sys.exit(main())

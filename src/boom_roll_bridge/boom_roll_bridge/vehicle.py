@@ -17,7 +17,7 @@ from typing import Any, Optional, Sequence
 import rclpy
 from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState
 from rclpy.context import Context
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
@@ -26,7 +26,7 @@ from rosgraph_msgs.msg import Clock
 from boom_roll_bridge.errors import BridgeError
 from boom_roll_controller.errors import ControllerError
 from boom_roll_controller.ros_conversions import params_to_ros, stamp_to_msg
-from boom_roll_controller.spinning import spin_once
+from boom_roll_controller.spinning import Interrupted, spin_once, spin_or_raise, stop_on_signals
 
 RECORD_DEFAULT_TOPICS = ()  # all topics of the graph
 SENSOR_TOPICS = ('/chassis/state', '/boom/state', '/boom/heights')
@@ -65,13 +65,16 @@ def main(args: Optional[Sequence[str]] = None) -> int:
     except ControllerError as error:
         print(f'vehicle: refusing to start: {error}', file=sys.stderr)
         return 2
+    with stop_on_signals():
+        return _run(opts, params, ros_args)
+
+
+def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
     context = Context()
-    # A private context gets no signal handlers by default: SIGINT and SIGTERM must stop us.
     rclpy.init(args=['vehicle', *ros_args], context=context,
-               signal_handler_options=SignalHandlerOptions.ALL)
+               signal_handler_options=SignalHandlerOptions.NO)
     executor = SingleThreadedExecutor(context=context)
     nodes: list[Any] = []
-    bridge = None
     code = 0
     try:
         from boom_roll_bridge.node import BridgeNode
@@ -101,7 +104,7 @@ def main(args: Optional[Sequence[str]] = None) -> int:
         for node in nodes:
             executor.add_node(node)
         if replaying:
-            _wait_until_connected(executor, bridge, recorder, lockstep is None)
+            _wait_until_connected(executor, context, bridge, recorder, lockstep is None)
             if lockstep is not None:
                 lockstep.start()
             else:
@@ -109,12 +112,12 @@ def main(args: Optional[Sequence[str]] = None) -> int:
         while spin_once(executor, context):
             done = lockstep.finished if lockstep is not None else bridge.replay_finished
             if replaying and done:
-                _drain(executor, 0.5)
+                _drain(executor, context, 0.5)
                 break
     except (BridgeError, ControllerError) as error:
         print(f'vehicle: refusing to start: {error}', file=sys.stderr)
         code = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except Interrupted:
         pass
     finally:
         executor.shutdown(timeout_sec=1.0)
@@ -149,8 +152,8 @@ def _share_file(package: str, name: str) -> Path:
     return Path(get_package_share_directory(package)) / 'config' / name
 
 
-def _wait_until_connected(executor: Any, bridge: Any, recorder: Any, clock_listens: bool,
-                          timeout_s: float = 20.0) -> None:
+def _wait_until_connected(executor: Any, context: Context, bridge: Any, recorder: Any,
+                          clock_listens: bool, timeout_s: float = 20.0) -> None:
     """Before a replay: the controller (and the recorder) hear every sensor topic."""
     wanted = 1 + clock_listens + (recorder is not None)  # controller, replay clock, recorder
     deadline = time.monotonic() + timeout_s
@@ -159,15 +162,15 @@ def _wait_until_connected(executor: Any, bridge: Any, recorder: Any, clock_liste
         recorded = recorder is None or {*SENSOR_TOPICS, '/clock'} <= set(recorder.recorded_topics)
         if heard and recorded:
             return
-        executor.spin_once(timeout_sec=0.05)
+        spin_or_raise(executor, context, 0.05)
     raise BridgeError(f'replay: the graph did not connect within {timeout_s:.0f} s')
 
 
-def _drain(executor: Any, seconds: float) -> None:
+def _drain(executor: Any, context: Context, seconds: float) -> None:
     """Let the last commands and their recording through before stopping."""
     deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.02)
+    while time.monotonic() < deadline and spin_once(executor, context, 0.02):
+        pass
 
 
 class ReplayClock(Node):

@@ -13,10 +13,11 @@ from typing import Any, Optional, Sequence
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType, SetParametersResult
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, ControllerStatus, DamperCommand
 
@@ -25,6 +26,7 @@ from .core import Controller, ControlOutput
 from .errors import ParameterError
 from .params import PARAMETERS, ROS_OWN_PARAMETERS, ParamSpec, check_value, params_from_mapping
 from .samples import DamperMode
+from .spinning import spin_once, stop_on_signals
 
 NODE_NAME = 'controller'
 USAGE = """usage: controller [--help] [--ros-args --params-file FILE -p NAME:=VALUE ...]
@@ -228,32 +230,33 @@ def main(args: Optional[list[str]] = None) -> int:
     if user_args:
         sys.stderr.write(f'controller: unknown arguments {user_args}\n' + usage())
         return 2
+    with stop_on_signals():
+        return _run(argv)
+
+
+def _run(argv: list[str]) -> int:
     try:
-        rclpy.init(args=['controller'] + argv)
+        rclpy.init(args=['controller'] + argv, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as e:  # a broken --params-file or bad --ros-args
         sys.stderr.write(f'controller: cannot start ROS: {e}\n')
         return 2
     node = None
-    executor = None
+    executor = SingleThreadedExecutor()
     code = 0
     try:
         node = ControllerNode()
-        executor = SingleThreadedExecutor()
         executor.add_node(node)
-        executor.spin()
+        while spin_once(executor, node.context):
+            pass
     except ParameterError as e:
         sys.stderr.write(f'controller: refusing to start: {e}\n')
         code = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
     finally:
-        if executor is not None:
-            executor.shutdown()
+        executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
     return code
-
 
 if __name__ == '__main__':
     sys.exit(main())

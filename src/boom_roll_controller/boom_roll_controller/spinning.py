@@ -1,17 +1,81 @@
-"""One executor cycle that ends quietly when SIGINT/SIGTERM shut the context down.
+"""Spin loops that stop on SIGINT/SIGTERM and tear ROS down on the program's own thread.
 
-The signal can land while a callback is publishing: rclpy then raises from inside the
-callback ("publisher's context is invalid"). That is a clean stop, not a crash.
+rclpy's own signal handlers (``SignalHandlerOptions.ALL``, the default for the default
+context) shut the context down on rclpy's signal thread while the main thread may still be in
+``rcl_wait``, publishing, or destroying nodes. That teardown is not safe against concurrent
+use (ros2/rclpy#1352), and a vehicle run in CI died of SIGSEGV on Ctrl-C. So our programs
+init ROS with ``SignalHandlerOptions.NO`` inside ``stop_on_signals()``: a signal only sets a
+flag, the spin loop ends within one spin timeout, and the program then destroys its nodes,
+closes its bag and shuts the context down itself, in that order, on one thread. A second
+signal while that teardown runs raises KeyboardInterrupt, for a user who means it.
 """
 from __future__ import annotations
 
-from typing import Any
+import contextlib
+import signal
+import threading
+from typing import Any, Iterator, Optional
 
 from rclpy.executors import ExternalShutdownException
 
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+_requested: Optional[int] = None  # the signal number that asked us to stop
+_depth = 0  # nesting of stop_on_signals blocks
+
+
+class Interrupted(Exception):
+    """A stop signal arrived while the program waited for something (the graph, a drain)."""
+
+
+def stop_requested() -> bool:
+    return _requested is not None
+
+
+def _on_signal(signum: int, _frame: Any) -> None:
+    global _requested
+    if _requested is not None:
+        raise KeyboardInterrupt
+    _requested = signum
+
+
+@contextlib.contextmanager
+def stop_on_signals() -> Iterator[None]:
+    """SIGINT and SIGTERM request a stop (see the module note) for the duration of the block.
+
+    Nested blocks share the outer one's flag (a bench of several runs stops them all). Off the
+    main thread (a test calling a program's main) Python cannot take signals, and the block
+    only manages the flag."""
+    global _requested, _depth
+    if _depth:
+        _depth += 1
+        try:
+            yield
+        finally:
+            _depth -= 1
+        return
+    _requested = None
+    previous = {}
+    if threading.current_thread() is threading.main_thread():
+        previous = {signum: signal.signal(signum, _on_signal) for signum in STOP_SIGNALS}
+    _depth = 1
+    try:
+        yield
+    finally:
+        _depth = 0
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+        _requested = None  # later loops in this process (tests) start unstopped
+
 
 def spin_once(executor: Any, context: Any, timeout_sec: float = 0.1) -> bool:
-    """Run one cycle; False once `context` is shut down (the program should stop)."""
+    """Run one cycle; False once a stop was requested or `context` is shut down.
+
+    A context shut down from elsewhere (another owner, rclpy's handlers where a caller kept
+    them) can make a callback raise mid-publish ("publisher's context is invalid"): that is a
+    clean stop, not a crash."""
+    if stop_requested():
+        return False
     try:
         executor.spin_once(timeout_sec=timeout_sec)
     except ExternalShutdownException:
@@ -20,4 +84,10 @@ def spin_once(executor: Any, context: Any, timeout_sec: float = 0.1) -> bool:
         if context.ok():
             raise
         return False
-    return context.ok()
+    return context.ok() and not stop_requested()
+
+
+def spin_or_raise(executor: Any, context: Any, timeout_sec: float) -> None:
+    """One cycle of a wait loop; raises Interrupted when the program should stop instead."""
+    if not spin_once(executor, context, timeout_sec):
+        raise Interrupted('stopped by a signal or a shutdown while waiting')

@@ -67,17 +67,19 @@ def main(args: Optional[Sequence[str]] = None) -> int:
     for style in styles:
         if style not in STYLES:
             parser.error(f'--compare: unknown style {style!r}; choose from {", ".join(STYLES)}')
+    from boom_roll_controller.spinning import stop_on_signals, stop_requested
     from boom_roll_sim.bench_graph import run_bench
 
     runs: list[BenchRun] = []
     try:
-        for style in styles:
-            bag = None
-            if opts.bag is not None:
-                bag = opts.bag / f'{opts.bag.name}_{style}' if len(styles) > 1 else opts.bag
-            runs.append(run_bench(style=style, opts=opts, bag=bag))
-            if runs[-1].metrics.get('interrupted'):
-                break
+        with stop_on_signals():  # one stop flag for all the runs: a signal ends the bench
+            for style in styles:
+                bag = None
+                if opts.bag is not None:
+                    bag = opts.bag / f'{opts.bag.name}_{style}' if len(styles) > 1 else opts.bag
+                runs.append(run_bench(style=style, opts=opts, bag=bag))
+                if runs[-1].metrics.get('interrupted') or stop_requested():
+                    break
     except SimError as error:
         print(f'bench: {error}', file=sys.stderr)
         return 2

@@ -10,14 +10,14 @@ from typing import Any, Optional
 
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
 from boom_roll_controller.errors import ControllerError
 from boom_roll_controller.ros_conversions import params_to_ros
-from boom_roll_controller.spinning import spin_once
+from boom_roll_controller.spinning import Interrupted, spin_once, spin_or_raise, stop_on_signals
 from boom_roll_sim.errors import SimError
 from boom_roll_sim.controller_config import controller_params
 from boom_roll_sim.metrics import study_metrics
@@ -48,7 +48,12 @@ class SeriesCollector(Node):
 
 
 def run_bench(style: str, opts: argparse.Namespace, bag: Optional[Path]) -> Any:
-    """One bench run; returns a bench.BenchRun."""
+    """One bench run; returns a bench.BenchRun (metrics['interrupted'] after SIGINT/SIGTERM)."""
+    with stop_on_signals():
+        return _run_bench(style, opts, bag)
+
+
+def _run_bench(style: str, opts: argparse.Namespace, bag: Optional[Path]) -> Any:
     from boom_roll_controller.node import ControllerNode
     from boom_roll_sim.bench import BenchRun
     from boom_roll_sim.node import SimNode
@@ -60,7 +65,7 @@ def run_bench(style: str, opts: argparse.Namespace, bag: Optional[Path]) -> Any:
     context = Context()
     domain = int(os.environ.get('ROS_DOMAIN_ID', '0'))
     rclpy.init(context=context, domain_id=domain,
-               signal_handler_options=SignalHandlerOptions.ALL)
+               signal_handler_options=SignalHandlerOptions.NO)
     executor = SingleThreadedExecutor(context=context)
     nodes: list[Node] = []
     buses: list[Any] = []
@@ -94,16 +99,16 @@ def run_bench(style: str, opts: argparse.Namespace, bag: Optional[Path]) -> Any:
         nodes.append(sim_node)
         for node in nodes:
             executor.add_node(node)
-        _wait_for_graph(executor, sim_node, controller, expected_subscribers, recorder)
+        _wait_for_graph(executor, context, sim_node, controller, expected_subscribers, recorder)
         sim_node.start()
         wall_start = time.monotonic()
         while not sim_node.finished and spin_once(executor, context):
             pass
-        interrupted = not sim_node.finished  # SIGINT/SIGTERM shut the context down
+        interrupted = not sim_node.finished  # SIGINT/SIGTERM
         if not interrupted:
-            _drain_final_period(executor, nodes, collector, sim_node.sim.t)
+            _drain_final_period(executor, context, nodes, collector, sim_node.sim.t)
         wall = time.monotonic() - wall_start
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except Interrupted:
         interrupted = True
         wall = time.monotonic() - started
     finally:
@@ -126,7 +131,7 @@ def run_bench(style: str, opts: argparse.Namespace, bag: Optional[Path]) -> Any:
                     series=series)
 
 
-def _drain_final_period(executor: SingleThreadedExecutor, nodes: list[Node],
+def _drain_final_period(executor: SingleThreadedExecutor, context: Context, nodes: list[Node],
                         collector: 'SeriesCollector', t_end: float) -> None:
     """The command of the last tick, and everything in flight, reach the collector and the
     bag before the graph is torn down."""
@@ -134,12 +139,12 @@ def _drain_final_period(executor: SingleThreadedExecutor, nodes: list[Node],
 
     deadline = time.monotonic() + 2.0
     while collector.last_command_stamp < t_end - 1e-9 and time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.01)
+        spin_or_raise(executor, context, 0.01)
     for node in nodes:
         for publisher in node.publishers:
             publisher.wait_for_all_acked(Duration(seconds=1.0))
     for _ in range(10):
-        executor.spin_once(timeout_sec=0.01)
+        spin_or_raise(executor, context, 0.01)
 
 
 def _recorder(context: Context, bag: Path, storage: str) -> Any:
@@ -197,8 +202,8 @@ def _through_can(context: Context, buses: list[Any]) -> tuple[dict[str, Any], No
             'count_forwarded': True, 'flush_forwarded': flush_forwarded}, bridge
 
 
-def _wait_for_graph(executor: SingleThreadedExecutor, sim_node: Any, controller: Node,
-                    expected_subscribers: int, recorder: Any) -> None:
+def _wait_for_graph(executor: SingleThreadedExecutor, context: Context, sim_node: Any,
+                    controller: Node, expected_subscribers: int, recorder: Any) -> None:
     """Every endpoint matched before the first sample, so nothing of the run is lost."""
     deadline = time.monotonic() + START_TIMEOUT_S
 
@@ -216,4 +221,4 @@ def _wait_for_graph(executor: SingleThreadedExecutor, sim_node: Any, controller:
     while not ready():
         if time.monotonic() > deadline:
             raise SimError(f'bench: the graph did not connect within {START_TIMEOUT_S:.0f} s')
-        executor.spin_once(timeout_sec=0.05)
+        spin_or_raise(executor, context, 0.05)

@@ -23,14 +23,15 @@ from typing import Any, Callable, Optional, Sequence
 import rclpy
 from boom_roll_msgs.msg import ControllerStatus, DamperCommand, SimTruth
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rosgraph_msgs.msg import Clock
 
 from boom_roll_controller.ros_conversions import stamp_to_msg
-from boom_roll_controller.spinning import spin_once
+from boom_roll_controller.spinning import spin_once, stop_on_signals
 from boom_roll_sim.errors import SimError
 from boom_roll_sim.machine import load_machine
 from boom_roll_sim.scenarios import load_scenario
@@ -310,7 +311,12 @@ def main(args: Optional[list[str]] = None) -> int:
               'The 2D boom roll simulator node. Publishes /chassis/state, /boom/state, '
               '/boom/heights, /sim/truth, /clock; subscribes /damper/command.')
         return 0
-    rclpy.init(args=argv)
+    with stop_on_signals():
+        return _run(argv)
+
+
+def _run(argv: list[str]) -> int:
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node: Optional[SimNode] = None
     executor = SingleThreadedExecutor()
     try:
@@ -322,14 +328,11 @@ def main(args: Optional[list[str]] = None) -> int:
     except SimError as error:
         print(error, file=sys.stderr)
         return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
     finally:
         executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-
 
 if __name__ == '__main__':
     sys.exit(main())

@@ -21,11 +21,12 @@ from typing import TYPE_CHECKING, Callable
 
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import (
     DurabilityPolicy,
     HistoryPolicy,
@@ -42,7 +43,7 @@ from rosbags.interfaces import (
     QosTime,
 )
 
-from boom_roll_controller.spinning import spin_once
+from boom_roll_controller.spinning import spin_once, stop_on_signals
 
 from .background import BackgroundWriter
 from .errors import RecordingError, TypeNotFoundError
@@ -429,7 +430,12 @@ def main(args: list[str] | None = None) -> int:
     except ValueError as err:
         parser.error(str(err))
 
-    rclpy.init(args=argv)
+    with stop_on_signals():
+        return _run(argv, config, ns)
+
+
+def _run(argv: list[str], config: RecorderConfig, ns: argparse.Namespace) -> int:
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node: RecorderNode | None = None
     executor = SingleThreadedExecutor()
     code = 0
@@ -438,13 +444,11 @@ def main(args: list[str] | None = None) -> int:
         node = RecorderNode(config, parameter_overrides=overrides)
         executor.add_node(node)
         deadline = None if ns.max_duration is None else time.monotonic() + ns.max_duration
-        while rclpy.ok() and node.error is None:
+        while node.error is None:
             if deadline is not None and time.monotonic() >= deadline:
                 break
             if not spin_once(executor, node.context):
                 break
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
     except RecordingError as err:
         print(f'record: {err}', file=sys.stderr)
         code = 1
