@@ -167,6 +167,18 @@ def test_sim_takes_its_parameters_from_a_params_file(tmp_path: Path, ros_subproc
     assert 'scenario step_5deg' in out and 'finished at t=0.20 s' in out
 
 
+
+@pytest.mark.parametrize('package, name', [('boom_roll_sim', 'sim'),
+                                           ('boom_roll_bridge', 'bridge')])
+def test_a_broken_params_file_is_refused_without_a_traceback(
+        package: str, name: str, tmp_path: Path, ros_subprocess_env) -> None:
+    done = subprocess.run([exe(package, name), '--ros-args', '--params-file',
+                           str(tmp_path / 'missing.yaml')], capture_output=True, text=True,
+                          timeout=60, env=ros_subprocess_env(9))
+    assert done.returncode == 2
+    assert f'{name}: cannot start ROS' in done.stderr and 'missing.yaml' in done.stderr
+    assert 'Traceback' not in done.stderr
+
 # (package, executable, arguments, what it logs once it is up)
 NODES_ALONE = [
     ('boom_roll_controller', 'controller', [], '[controller]: style'),

@@ -15,13 +15,10 @@ from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import can
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 
 from boom_roll_bridge.bus import BoundedQueueListener, ManagedBus, open_bus
 from boom_roll_bridge.codec import Codec
@@ -39,7 +36,7 @@ from boom_roll_bridge.mapping import load_bridge_config
 from boom_roll_bridge.replay import ReplaySource, open_log_writer
 from boom_roll_controller import ros_conversions as conv
 from boom_roll_controller.samples import BoomSample, ChassisSample, HeightsSample
-from boom_roll_controller.spinning import spin_once, stop_on_signals
+from boom_roll_controller.spinning import run_node
 from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, DamperCommand
 
 DRAIN_BATCH = 500  # frames per executor callback, so timers and subscriptions interleave
@@ -331,29 +328,15 @@ def main(args: Sequence[str] | None = None) -> int:
     argv = list(sys.argv if args is None else args)
     from rclpy.utilities import remove_ros_args
 
-    _parser().parse_args(remove_ros_args(argv)[1:])
-    with stop_on_signals():
-        return _run(argv)
-
-
-def _run(argv: list[str]) -> int:
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    node = None
-    executor = SingleThreadedExecutor()
     try:
-        node = BridgeNode()
-        executor.add_node(node)
-        while spin_once(executor, node.context):
-            pass
-    except BridgeError as exc:  # bad mapping, DBC, log file: refuse to start, say why
-        print(f'bridge: refusing to start: {exc}', file=sys.stderr)
+        user_args = remove_ros_args(argv)[1:]
+    except Exception as error:  # a broken --params-file or bad --ros-args
+        print(f'bridge: cannot start ROS: {error}', file=sys.stderr)
         return 2
-    finally:
-        executor.shutdown()
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    _parser().parse_args(user_args)
+    # BridgeError: a bad mapping, DBC or log file
+    return run_node('bridge', argv, BridgeNode, (BridgeError,))
+
 
 if __name__ == '__main__':
     sys.exit(main())

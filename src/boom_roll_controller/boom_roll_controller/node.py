@@ -10,14 +10,11 @@ from __future__ import annotations
 import sys
 from typing import Any, Optional, Sequence
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType, SetParametersResult
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 
 from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, ControllerStatus, DamperCommand
 
@@ -26,7 +23,7 @@ from .core import Controller, ControlOutput
 from .errors import ParameterError
 from .params import PARAMETERS, ROS_OWN_PARAMETERS, ParamSpec, check_value, params_from_mapping
 from .samples import DamperMode
-from .spinning import spin_once, stop_on_signals
+from .spinning import run_node
 
 NODE_NAME = 'controller'
 USAGE = """usage: controller [--help] [--ros-args --params-file FILE -p NAME:=VALUE ...]
@@ -230,33 +227,8 @@ def main(args: Optional[list[str]] = None) -> int:
     if user_args:
         sys.stderr.write(f'controller: unknown arguments {user_args}\n' + usage())
         return 2
-    with stop_on_signals():
-        return _run(argv)
+    return run_node('controller', ['controller', *argv], ControllerNode, (ParameterError,))
 
-
-def _run(argv: list[str]) -> int:
-    try:
-        rclpy.init(args=['controller'] + argv, signal_handler_options=SignalHandlerOptions.NO)
-    except Exception as e:  # a broken --params-file or bad --ros-args
-        sys.stderr.write(f'controller: cannot start ROS: {e}\n')
-        return 2
-    node = None
-    executor = SingleThreadedExecutor()
-    code = 0
-    try:
-        node = ControllerNode()
-        executor.add_node(node)
-        while spin_once(executor, node.context):
-            pass
-    except ParameterError as e:
-        sys.stderr.write(f'controller: refusing to start: {e}\n')
-        code = 2
-    finally:
-        executor.shutdown()
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
 
 if __name__ == '__main__':
     sys.exit(main())

@@ -13,10 +13,13 @@ from __future__ import annotations
 
 import contextlib
 import signal
+import sys
 import threading
-from typing import Any, Iterator, Optional
+from typing import Any, Callable, Iterator, Optional, Sequence
 
-from rclpy.executors import ExternalShutdownException
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
@@ -91,3 +94,36 @@ def spin_or_raise(executor: Any, context: Any, timeout_sec: float) -> None:
     """One cycle of a wait loop; raises Interrupted when the program should stop instead."""
     if not spin_once(executor, context, timeout_sec):
         raise Interrupted('stopped by a signal or a shutdown while waiting')
+
+
+def run_node(prog: str, ros_argv: Sequence[str], make_node: Callable[[], Any],
+             refusals: tuple[type[Exception], ...],
+             done: Callable[[Any], bool] = lambda node: False) -> int:
+    """The life of a one-node program (bridge, controller, sim): ROS up without rclpy's signal
+    handlers, the node, spin until `done(node)` or a stop signal, then teardown in order.
+
+    Returns 0, or 2 when ROS or the node refuses to start (a broken --params-file or
+    --ros-args, or one of `refusals` from the node); the reason goes to stderr as
+    `prog: ...`, never as a traceback."""
+    with stop_on_signals():
+        try:
+            rclpy.init(args=list(ros_argv), signal_handler_options=SignalHandlerOptions.NO)
+        except Exception as error:
+            print(f'{prog}: cannot start ROS: {error}', file=sys.stderr)
+            return 2
+        node = None
+        executor = SingleThreadedExecutor()
+        try:
+            node = make_node()
+            executor.add_node(node)
+            while not done(node) and spin_once(executor, node.context):
+                pass
+        except refusals as error:
+            print(f'{prog}: refusing to start: {error}', file=sys.stderr)
+            return 2
+        finally:
+            executor.shutdown()
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
+    return 0

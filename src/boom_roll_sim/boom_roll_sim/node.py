@@ -20,18 +20,15 @@ import sys
 import time
 from typing import Any, Callable, Optional, Sequence
 
-import rclpy
 from boom_roll_msgs.msg import ControllerStatus, DamperCommand, SimTruth
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.signals import SignalHandlerOptions
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rosgraph_msgs.msg import Clock
 
 from boom_roll_controller.ros_conversions import stamp_to_msg
-from boom_roll_controller.spinning import spin_once, stop_on_signals
+from boom_roll_controller.spinning import run_node
 from boom_roll_sim.errors import SimError
 from boom_roll_sim.machine import load_machine
 from boom_roll_sim.scenarios import load_scenario
@@ -71,7 +68,7 @@ class SimNode(Node):
             scenario = load_scenario(p['scenario'], machine)
             self.sim = Simulation(machine, scenario, seed=p['seed'])
         except (SimError, OSError, ValueError) as error:
-            raise SimError(f'sim: cannot start: {error}') from error
+            raise SimError(str(error)) from error
         self.duration = p['duration'] if p['duration'] > 0 else float(scenario.duration)
         self.metric_window = (float(scenario.metric_window[0]),
                               min(float(scenario.metric_window[1]), self.duration))
@@ -140,7 +137,7 @@ class SimNode(Node):
                 values[name] = self.declare_parameter(name, default, descriptor).value
             except (InvalidParameterValueException, InvalidParameterTypeException) as error:
                 allowed = _allowed(descriptor, default)
-                raise SimError(f'sim: refusing to start: parameter {name!r}: {error} '
+                raise SimError(f'parameter {name!r}: {error} '
                                f'(allowed: {allowed})') from None
         return values
 
@@ -311,28 +308,8 @@ def main(args: Optional[list[str]] = None) -> int:
               'The 2D boom roll simulator node. Publishes /chassis/state, /boom/state, '
               '/boom/heights, /sim/truth, /clock; subscribes /damper/command.')
         return 0
-    with stop_on_signals():
-        return _run(argv)
+    return run_node('sim', argv, SimNode, (SimError,), done=lambda node: node.finished)
 
-
-def _run(argv: list[str]) -> int:
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    node: Optional[SimNode] = None
-    executor = SingleThreadedExecutor()
-    try:
-        node = SimNode()
-        executor.add_node(node)
-        while not node.finished and spin_once(executor, node.context):
-            pass
-        return 0
-    except SimError as error:
-        print(error, file=sys.stderr)
-        return 2
-    finally:
-        executor.shutdown()
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
 
 if __name__ == '__main__':
     sys.exit(main())
