@@ -75,6 +75,20 @@ def bare_publisher_rate(context, seconds: float = 3.0) -> float:
     return rate
 
 
+def spin_beside(ex, seconds: float, machine: Callable[[threading.Event], None]) -> float:
+    """Spin `ex` for `seconds` while `machine(stop)` plays the other end of the bus on its own
+    thread until `stop` is set; returns the monotonic time the spinning began."""
+    stop = threading.Event()
+    thread = threading.Thread(target=machine, args=(stop,), daemon=True)
+    t0 = time.monotonic()
+    thread.start()
+    while time.monotonic() - t0 < seconds:
+        ex.spin_once(timeout_sec=0.01)
+    stop.set()
+    thread.join()
+    return t0
+
+
 def throughput(context, duration: float, rate: float) -> None:
     channel = 'bench-throughput'
     codec = load_codec(BRIDGE_YAML)
@@ -86,9 +100,8 @@ def throughput(context, duration: float, rate: float) -> None:
     frame = codec.encode_samples(ChassisSample(0.0, 0.01, 0.0, 0.0, 0.0, 1.0, ChassisSource.GPS,
                                                True))[-1]
     sent = [0]
-    stop = threading.Event()
 
-    def send() -> None:
+    def send(stop: threading.Event) -> None:
         start = time.monotonic()
         while not stop.is_set():
             due = int((time.monotonic() - start) * rate)
@@ -97,13 +110,7 @@ def throughput(context, duration: float, rate: float) -> None:
                 sent[0] += 1
             time.sleep(0.001)
 
-    thread = threading.Thread(target=send, daemon=True)
-    t0 = time.monotonic()
-    thread.start()
-    while time.monotonic() - t0 < duration:
-        ex.spin_once(timeout_sec=0.01)
-    stop.set()
-    thread.join()
+    t0 = spin_beside(ex, duration, send)
     drain_deadline = time.monotonic() + 5.0
     while node.codec.stats.decoded < sent[0] and time.monotonic() < drain_deadline:
         ex.spin_once(timeout_sec=0.01)
@@ -140,9 +147,8 @@ def latency_bridge_only(context, seconds: float) -> None:
         ex.spin_once(timeout_sec=0.05)
     sender = can.Bus(interface='virtual', channel=channel)
     sent_at: dict[int, float] = {}
-    stop = threading.Event()
 
-    def send() -> None:  # 100 Hz boom frames
+    def send(stop: threading.Event) -> None:  # 100 Hz boom frames
         k, start = 0, time.monotonic()
         while not stop.is_set():
             for f in codec.encode_samples(BoomSample(0.0, 0.001 * (k % 50), math.nan,
@@ -154,13 +160,7 @@ def latency_bridge_only(context, seconds: float) -> None:
             k += 1
             stop.wait(max(0.0, start + k * 0.01 - time.monotonic()))
 
-    thread = threading.Thread(target=send, daemon=True)
-    thread.start()
-    t0 = time.monotonic()
-    while time.monotonic() - t0 < seconds:
-        ex.spin_once(timeout_sec=0.01)
-    stop.set()
-    thread.join()
+    spin_beside(ex, seconds, send)
     end = time.monotonic() + 1.0
     while len(arrivals) < len(sent_at) and time.monotonic() < end:
         ex.spin_once(timeout_sec=0.01)
@@ -188,9 +188,8 @@ def closed_loop(ex, sim_bus: can.BusABC, seconds: float,
     period k sends frames_for(k, wall time), reports when the boom sample's completing frame
     went out, and hands every damper command frame it receives (decoded, with its arrival)."""
     codec = load_codec(BRIDGE_YAML)
-    stop = threading.Event()
 
-    def io() -> None:
+    def io(stop: threading.Event) -> None:
         k, start = 0, time.monotonic()
         while not stop.is_set():
             for frame in frames_for(k, time.time()):
@@ -204,13 +203,7 @@ def closed_loop(ex, sim_bus: can.BusABC, seconds: float,
                 if command is not None:
                     on_command(command, time.monotonic())
 
-    thread = threading.Thread(target=io, daemon=True)
-    thread.start()
-    t0 = time.monotonic()
-    while time.monotonic() - t0 < seconds:
-        ex.spin_once(timeout_sec=0.01)
-    stop.set()
-    thread.join()
+    spin_beside(ex, seconds, io)
 
 
 def bridge_and_controller(context, channel: str, *controller_parameters: Parameter):
