@@ -1,6 +1,7 @@
 """The installed ``record`` program as a user runs it: help, SIGTERM, SIGKILL, bad paths."""
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -74,13 +75,34 @@ class _Publisher:
         self.rclpy.try_shutdown(context=self.context)
 
 
-def _start_record(env: dict[str, str], bag: Path, storage: StorageFormat, tmp_path: Path):
-    log = (tmp_path / 'record.log').open('w')
-    proc = subprocess.Popen(
-        [str(RECORD), '-o', str(bag), '--storage', storage.value, '/seq'],
-        env=env, stdout=log, stderr=subprocess.STDOUT,
-    )
-    return proc, tmp_path / 'record.log'
+@contextlib.contextmanager
+def _recording(env: dict[str, str], tmp_path: Path, storage: StorageFormat):
+    """`record` of /seq into tmp_path/bag, with a publisher matched to it and the first 100
+    messages already checkpointed on disk; yields (process, bag, publisher, log)."""
+    bag, log = tmp_path / 'bag', tmp_path / 'record.log'
+    with log.open('w') as out:
+        proc = subprocess.Popen(
+            [str(RECORD), '-o', str(bag), '--storage', storage.value, '/seq'],
+            env=env, stdout=out, stderr=subprocess.STDOUT,
+        )
+    publisher = _Publisher(int(env['ROS_DOMAIN_ID']))
+    try:
+        assert publisher.wait_matched(30.0), log.read_text()
+        # Live checkpoints: the bag opens and fills while recording.
+        _wait_on_disk(bag, 100, 20.0, publisher)
+        yield proc, bag, publisher, log
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        publisher.close()
+
+
+def _first_of_consecutive(values: list[float] | None) -> int:
+    """The first /seq value of a bag whose values follow one another with no gap."""
+    assert values is not None
+    first = int(values[0])
+    assert values == [float(v) for v in range(first, first + len(values))]  # no gap
+    return first
 
 
 def _wait_on_disk(bag: Path, count: int, timeout_s: float, publisher: _Publisher) -> list[float]:
@@ -112,28 +134,15 @@ def test_unwritable_output_fails_at_start_naming_it(ros_subprocess_env, tmp_path
 
 @pytest.mark.parametrize('storage', list(StorageFormat))
 def test_sigterm_closes_a_complete_bag(ros_subprocess_env, tmp_path, storage):
-    env = ros_subprocess_env(2)
-    bag = tmp_path / 'bag'
-    proc, log = _start_record(env, bag, storage, tmp_path)
-    publisher = _Publisher(int(env['ROS_DOMAIN_ID']))
-    try:
-        assert publisher.wait_matched(30.0), log.read_text()
-        # Live checkpoints: the bag opens and fills while recording.
-        _wait_on_disk(bag, 100, 20.0, publisher)
+    with _recording(ros_subprocess_env(2), tmp_path, storage) as (proc, bag, publisher, log):
         publisher.publish_for(0.5)
         proc.send_signal(signal.SIGTERM)
         t_signal = time.monotonic()
         publisher.publish_for(0.2)  # still publishing while it shuts down
         assert proc.wait(timeout=10) == 0, log.read_text()
         shutdown_s = time.monotonic() - t_signal
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-        publisher.close()
     values = _values_on_disk(bag)
-    assert values is not None
-    first = int(values[0])
-    assert values == [float(v) for v in range(first, first + len(values))]  # no gap
+    first = _first_of_consecutive(values)
     sent_before_signal = sum(1 for t in publisher.sent if t < t_signal - 0.2)
     assert first + len(values) >= sent_before_signal
     with Reader(bag) as reader:
@@ -149,25 +158,14 @@ def test_sigterm_closes_a_complete_bag(ros_subprocess_env, tmp_path, storage):
 
 @pytest.mark.parametrize('storage', list(StorageFormat))
 def test_sigkill_loses_at_most_the_last_second(ros_subprocess_env, tmp_path, storage):
-    env = ros_subprocess_env(3)
-    bag = tmp_path / 'bag'
-    proc, log = _start_record(env, bag, storage, tmp_path)
-    publisher = _Publisher(int(env['ROS_DOMAIN_ID']))
-    try:
-        assert publisher.wait_matched(30.0), log.read_text()
-        _wait_on_disk(bag, 100, 20.0, publisher)
+    with _recording(ros_subprocess_env(3), tmp_path, storage) as (proc, bag, publisher, _):
         publisher.publish_for(1.5)
         os.kill(proc.pid, signal.SIGKILL)
         t_kill = time.monotonic()
         assert proc.wait(timeout=10) == -signal.SIGKILL
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-        publisher.close()
     values = _values_on_disk(bag)  # opens as it is, no repair
     assert values is not None, sorted(p.name for p in bag.iterdir())
-    first = int(values[0])
-    assert values == [float(v) for v in range(first, first + len(values))]
+    first = _first_of_consecutive(values)
     due = sum(1 for t in publisher.sent if t < t_kill - 1.0)
     assert first + len(values) >= due, (first, len(values), due, len(publisher.sent))
     lost = [t_kill - t for t in publisher.sent[first + len(values):] if t < t_kill]
