@@ -28,12 +28,17 @@ class Context:
         return self._ok
 
 
+def run_bytecode_until(condition, timeout_s: float = 5.0) -> None:
+    """Keep this thread in Python code (where signal handlers run) until `condition()`."""
+    deadline = time.monotonic() + timeout_s
+    while not condition() and time.monotonic() < deadline:
+        pass
+
+
 def deliver(signum: int) -> None:
     """Send `signum` to this process and let Python run its handler."""
     os.kill(os.getpid(), signum)
-    deadline = time.monotonic() + 5.0
-    while not stop_requested() and time.monotonic() < deadline:
-        time.sleep(0.001)
+    run_bytecode_until(stop_requested)
 
 
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
@@ -63,7 +68,7 @@ def test_a_second_signal_during_teardown_interrupts_it() -> None:
         with stop_on_signals():
             deliver(signal.SIGINT)
             os.kill(os.getpid(), signal.SIGINT)
-            time.sleep(1.0)  # the handler raises here
+            run_bytecode_until(lambda: False)  # the handler raises in here
     assert not stop_requested()
 
 
