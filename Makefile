@@ -28,10 +28,10 @@ ROS_ENV := source $(VENV)/ros_env.sh
 bench: build
 	# Constant damping vs style 5 on the study's 3.5 deg / 4 s sinusoid, with the test machine's
 	# 10 Hz GPS and with the 100 Hz IMU the study recommends; bags and a Markdown report in runs/.
-	$(ROS_ENV) && B=install/boom_roll_sim/lib/boom_roll_sim && rm -rf runs/bench && \
+	$(ROS_ENV) && B=install/boom_roll_bringup/lib/boom_roll_bringup && S=install/boom_roll_study/lib/boom_roll_study && rm -rf runs/bench && \
 	  $$B/bench --compare constant,5 --bag runs/bench/gps $(BENCH_ARGS) && \
 	  $$B/bench --compare constant,5 --machine 30m_imu --bag runs/bench/imu $(BENCH_ARGS) && \
-	  $$B/report --format md --out runs/bench/report runs/bench/gps/gps_constant \
+	  $$S/report --format md --out runs/bench/report runs/bench/gps/gps_constant \
 	    runs/bench/gps/gps_5 runs/bench/imu/imu_constant runs/bench/imu/imu_5 && \
 	  echo "bench: bags in runs/bench/{gps,imu}, report runs/bench/report/report.md"
 

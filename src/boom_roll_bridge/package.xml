@@ -2,23 +2,19 @@
 <?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
 <package format="3">
   <name>boom_roll_bridge</name>
-  <version>0.1.0</version>
-  <description>The I/O edge of boom_roll: CAN bridge (python-can, cantools DBC), the vehicle program and the rosbag2 recorder (rosbags).</description>
+  <version>0.2.0</version>
+  <description>The CAN edge of boom_roll: codec (cantools DBC), bus (python-can), log replay, the bridge node and the virtual damper ECU the simulator talks to.</description>
   <maintainer email="boom-roll@example.com">boom_roll developers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
-  <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
-  <exec_depend>boom_roll_msgs</exec_depend>
-  <exec_depend>boom_roll_controller</exec_depend>
-  <exec_depend>ament_index_python</exec_depend>
-  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>boom_roll_msgs</exec_depend>
+  <exec_depend>boom_roll_common</exec_depend>
   <exec_depend>python3-can</exec_depend>
+  <exec_depend>python3-cantools-pip</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <!-- cantools, rosbags and mcap come from pip on an apt-installed ROS (see README). -->
   <exec_depend>python3-yaml</exec_depend>
 
   <export>

@@ -8,31 +8,28 @@ here = os.path.dirname(os.path.abspath(__file__))
 # The workspace keeps one config/ for all packages; each installs the files it reads.
 config_files = sorted(
     os.path.relpath(path, here)
-    for pattern in ('*.dbc', 'bridge*.yaml', 'fastdds_localhost.xml',)
+    for pattern in ('*.dbc', 'bridge*.yaml', )
     for path in glob(os.path.join(here, '..', '..', 'config', pattern))
 )
 
 setup(
     name=package_name,
-    version='0.1.0',
+    version='0.2.0',
     packages=find_packages(exclude=['test']),
     package_data={package_name: ['py.typed']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/config', config_files),
-    ],
+    ] + ([('share/' + package_name + '/config', config_files)] if config_files else []),
     install_requires=['setuptools'],
     zip_safe=False,
     maintainer='boom_roll developers',
     maintainer_email='boom-roll@example.com',
-    description='The I/O edge of boom_roll: CAN bridge (python-can, cantools DBC), the vehicle program and the rosbag2 recorder (rosbags).',
+    description='The CAN edge of boom_roll: codec (cantools DBC), bus (python-can), log replay, the bridge node and the virtual damper ECU the simulator talks to.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
             'bridge = boom_roll_bridge.node:main',
-            'vehicle = boom_roll_bridge.vehicle:main',
-            'record = boom_roll_bridge.recording.node:main',
         ],
     },
 )

@@ -8,25 +8,24 @@ here = os.path.dirname(os.path.abspath(__file__))
 # The workspace keeps one config/ for all packages; each installs the files it reads.
 config_files = sorted(
     os.path.relpath(path, here)
-    for pattern in ('controller*.yaml',)
+    for pattern in ('controller*.yaml', )
     for path in glob(os.path.join(here, '..', '..', 'config', pattern))
 )
 
 setup(
     name=package_name,
-    version='0.1.0',
+    version='0.2.0',
     packages=find_packages(exclude=['test']),
     package_data={package_name: ['py.typed']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/config', config_files),
-    ],
+    ] + ([('share/' + package_name + '/config', config_files)] if config_files else []),
     install_requires=['setuptools'],
     zip_safe=False,
     maintainer='boom_roll developers',
     maintainer_email='boom-roll@example.com',
-    description='Triggered semi-active MR damper control of spray boom roll: trigger core (styles 1-6, wing, skyhook, terrain gate) and the controller node.',
+    description='Triggered semi-active MR damper control of spray boom roll: trigger core (styles 1-6, wing, skyhook, terrain gate), its presets and the controller node.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -2,25 +2,19 @@
 <?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
 <package format="3">
   <name>boom_roll_sim</name>
-  <version>0.1.0</version>
-  <description>The 2D (roll plane) suspended-boom simulator: plant model, scenarios, batch runs, sim node, bench and the study reports.</description>
+  <version>0.2.0</version>
+  <description>The 2D (roll plane) suspended-boom simulator: plant model, scenarios, terrain, sensors, batch runs and the sim node.</description>
   <maintainer email="boom-roll@example.com">boom_roll developers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>ament_index_python</exec_depend>
-  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>boom_roll_msgs</exec_depend>
+  <exec_depend>boom_roll_common</exec_depend>
   <exec_depend>boom_roll_controller</exec_depend>
-  <exec_depend>boom_roll_bridge</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-tqdm</exec_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -8,36 +8,29 @@ here = os.path.dirname(os.path.abspath(__file__))
 # The workspace keeps one config/ for all packages; each installs the files it reads.
 config_files = sorted(
     os.path.relpath(path, here)
-    for pattern in ('machine_*.yaml', 'scenarios.yaml', 'sim*.yaml',)
+    for pattern in ('machine_*.yaml', 'scenarios.yaml', )
     for path in glob(os.path.join(here, '..', '..', 'config', pattern))
 )
 
 setup(
     name=package_name,
-    version='0.1.0',
+    version='0.2.0',
     packages=find_packages(exclude=['test']),
     package_data={package_name: ['py.typed']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/config', config_files),
-    ],
+    ] + ([('share/' + package_name + '/config', config_files)] if config_files else []),
     install_requires=['setuptools'],
     zip_safe=False,
     maintainer='boom_roll developers',
     maintainer_email='boom-roll@example.com',
-    description='The 2D (roll plane) suspended-boom simulator: plant model, scenarios, batch runs, sim node, bench and the study reports.',
+    description='The 2D (roll plane) suspended-boom simulator: plant model, scenarios, terrain, sensors, batch runs and the sim node.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
             'sim = boom_roll_sim.node:main',
             'sim_batch = boom_roll_sim.batch_cli:main',
-            'bench = boom_roll_sim.bench:main',
-            'report = boom_roll_sim.report.cli:main',
-            'stationary-test = boom_roll_sim.report.stationary:main',
-            'validate = boom_roll_sim.report.validate:main',
-            'experiment = boom_roll_sim.report.experiment:main',
-            'tune = boom_roll_sim.tuning.cli:main',
         ],
     },
 )

@@ -36,7 +36,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 
 from boom_roll_bridge.codec import load_codec  # noqa: E402
 from boom_roll_bridge.node import BridgeNode  # noqa: E402
-from boom_roll_controller.samples import BoomSample, ChassisSample, ChassisSource  # noqa: E402
+from boom_roll_common.samples import BoomSample, ChassisSample, ChassisSource  # noqa: E402
 from boom_roll_msgs.msg import BoomState, ChassisState  # noqa: E402
 
 BRIDGE_YAML = str(REPO / 'config' / 'bridge.yaml')

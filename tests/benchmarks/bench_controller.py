@@ -37,7 +37,7 @@ def line(name: str, xs: list[float], unit: str = 'us', scale: float = 1e6) -> st
 
 
 def bench_core(iterations: int) -> None:
-    from boom_roll_controller import synthetic as syn
+    from support import synthetic as syn
     from boom_roll_controller.core import Controller
     from boom_roll_controller.params import STYLES, ControllerParams
 
@@ -98,8 +98,8 @@ def bench_ros(seconds: float) -> None:
     from rclpy.node import Node
     from rclpy.parameter import Parameter
 
-    from boom_roll_controller import ros_conversions as conv
-    from boom_roll_controller import synthetic as syn
+    from boom_roll_common import conversions as conv
+    from support import synthetic as syn
     from boom_roll_controller.node import ControllerNode
     from boom_roll_msgs.msg import BoomState, ChassisState, ControllerStatus, DamperCommand
 

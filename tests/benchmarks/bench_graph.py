@@ -16,9 +16,9 @@ os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(REPO / 'config' / 'f
 os.environ.setdefault('ROS_DOMAIN_ID', '78')
 
 from boom_roll_sim.batch import Case, run_batch  # noqa: E402
-from boom_roll_sim.bench import DEFAULT_SCENARIO, build_parser  # noqa: E402
-from boom_roll_sim.bench_graph import run_bench  # noqa: E402
-from boom_roll_sim.controller_config import controller_params  # noqa: E402
+from boom_roll_bringup.bench_cli import DEFAULT_SCENARIO, build_parser  # noqa: E402
+from boom_roll_bringup.bench_graph import run_bench  # noqa: E402
+from boom_roll_controller.presets import controller_params  # noqa: E402
 
 
 def main() -> None:

@@ -67,7 +67,7 @@ def _run(receiver: str, rate: float, count: int, domain: int, workdir: Path) -> 
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-    from boom_roll_bridge.recording.node import RecorderConfig, RecorderNode
+    from boom_roll_recorder.node import RecorderConfig, RecorderNode
 
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
     env.pop('_ROS_WHEELS_BOOTSTRAP_COMPLETE', None)

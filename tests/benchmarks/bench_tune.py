@@ -12,8 +12,8 @@ import pstats
 import time
 
 from boom_roll_sim.batch import Case, run_batch
-from boom_roll_sim.tuning.design import latin_hypercube, search_space
-from boom_roll_sim.tuning.evaluate import DEFAULT_CHUNK, Evaluator
+from boom_roll_study.tuning.design import latin_hypercube, search_space
+from boom_roll_study.tuning.evaluate import DEFAULT_CHUNK, Evaluator
 
 SINES = [f'sine_{a}deg_{p}s' for a in ('1.0', '2.0', '3.5') for p in ('2', '4')]
 # (label, module path fragment, function name): cumulative times read from the profile.

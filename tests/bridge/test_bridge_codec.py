@@ -9,7 +9,7 @@ import pytest
 
 from boom_roll_bridge.codec import crc8_sae_j1850, j1939_key
 from boom_roll_bridge.errors import BridgeError
-from boom_roll_controller.samples import (
+from boom_roll_common.samples import (
     BoomSample,
     ChassisSample,
     ChassisSource,

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from boom_roll_bridge.command import CommandScheduler
-from boom_roll_controller.samples import DamperCommandSample, DamperMode
+from boom_roll_common.samples import DamperCommandSample, DamperMode
 
 
 def cmd(a: float) -> DamperCommandSample:

@@ -12,7 +12,7 @@ import yaml
 from boom_roll_bridge.codec import Codec
 from boom_roll_bridge.errors import BridgeConfigError
 from boom_roll_bridge.mapping import load_bridge_config
-from boom_roll_controller.samples import ChassisSource
+from boom_roll_common.samples import ChassisSource
 
 REPO = Path(__file__).resolve().parents[2]
 FILES = Path(__file__).resolve().parent / 'files'
@@ -126,7 +126,7 @@ def test_another_sprayer_is_configuration_only():
 
 
 def codec_command():
-    from boom_roll_controller.samples import DamperCommandSample, DamperMode
+    from boom_roll_common.samples import DamperCommandSample, DamperMode
 
     return DamperCommandSample(stamp=0.0, currents=np.array([3.0, 1.0, 0.0, 0.5]),
                                damping_rate=0.0, mode=DamperMode.DEFAULT, trigger='')

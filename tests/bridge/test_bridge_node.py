@@ -10,7 +10,7 @@ import can
 import numpy as np
 import pytest
 
-from boom_roll_controller.samples import (
+from boom_roll_common.samples import (
     BoomSample,
     ChassisSample,
     ChassisSource,
@@ -79,7 +79,7 @@ def harness(ros_context, channel):
 
 @pytest.fixture
 def sim(channel, sim_codec):
-    from boom_roll_bridge.sim_can import SimCanEncoder, open_sim_bus
+    from boom_roll_bridge.damper_ecu import SimCanEncoder, open_sim_bus
 
     bus = open_sim_bus(channel, sim_codec)
     yield SimCanEncoder(bus, sim_codec)

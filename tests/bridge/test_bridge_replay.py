@@ -13,7 +13,7 @@ T0 = 1_700_000_000.0
 
 def recorded(sim_codec, n: int = 20):
     """n slope frames 10 ms apart, as a GPS-less test log (extended IDs, 8 bytes)."""
-    from boom_roll_controller.samples import ChassisSample, ChassisSource
+    from boom_roll_common.samples import ChassisSample, ChassisSource
 
     frames = []
     for i in range(n):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from boom_roll_controller import synthetic as syn
+from support import synthetic as syn
 from boom_roll_controller.core import Controller
 from boom_roll_controller.errors import InputShapeError, ParameterError
 from boom_roll_controller.params import STYLES, ControllerParams

@@ -9,10 +9,10 @@ from typing import Callable
 import numpy as np
 import pytest
 
-from boom_roll_controller import synthetic as syn
+from support import synthetic as syn
 from boom_roll_controller.core import Controller
 from boom_roll_controller.params import ControllerParams
-from boom_roll_controller.samples import DamperMode
+from boom_roll_common.samples import DamperMode
 
 NAN, INF = math.nan, math.inf
 DT = 0.02

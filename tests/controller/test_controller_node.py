@@ -16,11 +16,11 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
-from boom_roll_controller import ros_conversions as conv  # noqa: E402
-from boom_roll_controller import synthetic as syn  # noqa: E402
+from boom_roll_common import conversions as conv  # noqa: E402
+from support import synthetic as syn  # noqa: E402
 from boom_roll_controller.errors import ParameterError  # noqa: E402
 from boom_roll_controller.node import ControllerNode  # noqa: E402
-from boom_roll_controller.samples import DamperMode  # noqa: E402
+from boom_roll_common.samples import DamperMode  # noqa: E402
 from boom_roll_msgs.msg import (BoomHeights, BoomState, ChassisState, ControllerStatus,  # noqa: E402
                                 DamperCommand)
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402

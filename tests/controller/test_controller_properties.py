@@ -9,7 +9,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from boom_roll_controller import synthetic as syn
+from support import synthetic as syn
 from boom_roll_controller.core import Controller
 from boom_roll_controller.params import STYLES, ControllerParams
 

@@ -6,11 +6,11 @@ import math
 import numpy as np
 import pytest
 
-from boom_roll_controller import synthetic as syn
+from support import synthetic as syn
 from boom_roll_controller.core import Controller
-from boom_roll_controller.damper import current_to_rate
+from boom_roll_common.damper import current_to_rate
 from boom_roll_controller.params import ControllerParams
-from boom_roll_controller.samples import DamperMode
+from boom_roll_common.samples import DamperMode
 from boom_roll_controller.state_machine import TriggerStateMachine
 
 FIRE = dict(cr=0.05, br=0.02)    # style 5 event: |0.07| > |0.05|

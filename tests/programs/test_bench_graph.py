@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from boom_roll_sim.batch import Case, run_batch
-from boom_roll_sim.bench import build_parser
-from boom_roll_sim.controller_config import controller_params
+from boom_roll_bringup.bench_cli import build_parser
+from boom_roll_controller.presets import controller_params
 
 pytestmark = pytest.mark.slow
 
@@ -18,7 +18,7 @@ KEYS = ('std_r2_height_m', 'std_boom_roll_rad', 'std_boom_roll_rate_rad_s',
 
 
 def _graph(style: str, scenario: str, seconds: float, *extra: str, bag: Path | None = None):
-    from boom_roll_sim.bench_graph import run_bench
+    from boom_roll_bringup.bench_graph import run_bench
 
     opts = build_parser().parse_args(['--scenario', scenario, '--style', style,
                                       '--duration', str(seconds), *extra])
@@ -63,7 +63,7 @@ def test_overrides_reach_the_controller() -> None:
 
 def test_bag_of_a_run_reads_back_to_the_same_metrics(tmp_path: Path) -> None:
     from boom_roll_sim.metrics import study_metrics
-    from boom_roll_sim.report.bagio import read_bag
+    from boom_roll_study.report.bagio import read_bag
 
     run = _graph('wing', 'wing_raise', 3.0, bag=tmp_path / 'bag')
     bag = read_bag(tmp_path / 'bag')

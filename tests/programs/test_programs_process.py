@@ -39,7 +39,7 @@ def logged(log: Path, marker: str, timeout_s: float = 30.0) -> bool:
 
 def recorded(bag_dir: Path, topic: str, count: int, timeout_s: float = 30.0) -> bool:
     """The bag (complete at every checkpoint) holds more than `count` messages on `topic`."""
-    from boom_roll_sim.report.bagio import read_bag
+    from boom_roll_study.report.bagio import read_bag
 
     def enough() -> bool:
         try:
@@ -64,9 +64,9 @@ def stop(proc: subprocess.Popen, sig: int) -> float:
 
 
 def test_bench_runs_records_and_prints_metrics(tmp_path: Path, ros_subprocess_env) -> None:
-    from boom_roll_sim.report.bagio import read_bag
+    from boom_roll_study.report.bagio import read_bag
 
-    done = subprocess.run([exe('boom_roll_sim', 'bench'), '--scenario', 'wing_raise', '--style',
+    done = subprocess.run([exe('boom_roll_bringup', 'bench'), '--scenario', 'wing_raise', '--style',
                            'wing', '--duration', '2', '--bag', str(tmp_path / 'bag')],
                           capture_output=True, text=True, timeout=120, env=ros_subprocess_env(3))
     assert done.returncode == 0, done.stderr[-3000:]
@@ -77,7 +77,7 @@ def test_bench_runs_records_and_prints_metrics(tmp_path: Path, ros_subprocess_en
 
 
 def test_bench_refuses_a_bad_parameter_naming_it(ros_subprocess_env) -> None:
-    done = subprocess.run([exe('boom_roll_sim', 'bench'), '--duration', '1', '--set',
+    done = subprocess.run([exe('boom_roll_bringup', 'bench'), '--duration', '1', '--set',
                            'hold_time=-3'], capture_output=True, text=True, timeout=60,
                           env=ros_subprocess_env(3))
     assert done.returncode == 2
@@ -87,10 +87,10 @@ def test_bench_refuses_a_bad_parameter_naming_it(ros_subprocess_env) -> None:
 @pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGINT], ids=['SIGTERM', 'SIGINT'])
 def test_bench_stops_on_signal_with_a_complete_bag(tmp_path: Path, ros_subprocess_env,
                                                    sig: int) -> None:
-    from boom_roll_sim.report.bagio import read_bag
+    from boom_roll_study.report.bagio import read_bag
 
     bag_dir, log = tmp_path / 'bag', tmp_path / 'bench.log'
-    proc = start([exe('boom_roll_sim', 'bench'), '--scenario', 'sine_3.5deg_4s', '--duration',
+    proc = start([exe('boom_roll_bringup', 'bench'), '--scenario', 'sine_3.5deg_4s', '--duration',
                   '600', '--realtime', '--bag', str(bag_dir)], log, ros_subprocess_env(4))
     try:
         assert recorded(bag_dir, '/boom/state', 50, 60), log.read_text()[-3000:]
@@ -105,9 +105,9 @@ def test_bench_stops_on_signal_with_a_complete_bag(tmp_path: Path, ros_subproces
 def test_vehicle_replays_a_can_log_as_fast_as_possible(tmp_path: Path, sim_can_log: Path,
                                                         ros_subprocess_env) -> None:
     from boom_roll_sim.metrics import study_metrics
-    from boom_roll_sim.report.bagio import read_bag
+    from boom_roll_study.report.bagio import read_bag
 
-    done = subprocess.run([exe('boom_roll_bridge', 'vehicle'), '--replay', str(sim_can_log),
+    done = subprocess.run([exe('boom_roll_bringup', 'vehicle'), '--replay', str(sim_can_log),
                            '--replay-rate', '0', '--set', 'style=wing', '--bag',
                            str(tmp_path / 'bag')], capture_output=True, text=True, timeout=120,
                           env=ros_subprocess_env(5))
@@ -121,7 +121,7 @@ def test_vehicle_replays_a_can_log_as_fast_as_possible(tmp_path: Path, sim_can_l
 
 def test_vehicle_on_a_live_virtual_bus_stops_on_sigint(tmp_path: Path, ros_subprocess_env) -> None:
     log = tmp_path / 'vehicle.log'
-    proc = start([exe('boom_roll_bridge', 'vehicle'), '--interface', 'virtual', '--channel',
+    proc = start([exe('boom_roll_bringup', 'vehicle'), '--interface', 'virtual', '--channel',
                   'vehicle_test'], log, ros_subprocess_env(6))
     try:
         assert logged(log, '[controller]: style'), log.read_text()[-3000:]
@@ -186,7 +186,7 @@ NODES_ALONE = [
                                     'channel:=alone_test'], '[bridge]: bridge:'),
     ('boom_roll_sim', 'sim', ['--ros-args', '-p', 'duration:=600.0', '-p', 'realtime:=true'],
      'sim: machine'),
-    ('boom_roll_bridge', 'record', ['-o', '{tmp}/bag'], 'recording to'),
+    ('boom_roll_recorder', 'record', ['-o', '{tmp}/bag'], 'recording to'),
 ]
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from boom_roll_controller.damper import current_to_rate, rate_to_current
+from boom_roll_common.damper import current_to_rate, rate_to_current
 from boom_roll_controller.params import ControllerParams as P
 from boom_roll_sim.batch import Case, run_batch
 from boom_roll_sim.machine import load_machine

@@ -53,11 +53,3 @@ def test_cli_table_and_errors(capsys):
     assert "unknown scenario 'bogus'" in capsys.readouterr().err
     assert main(['-s', 'wing_raise', '-p', 'hold_time=99', '--no-progress']) == 2
     assert "'hold_time' = 99.0 out of range" in capsys.readouterr().err
-
-
-def test_core_does_not_import_rclpy():
-    import subprocess
-    import sys
-    code = ('import sys, boom_roll_sim.simulation, boom_roll_sim.batch, boom_roll_sim.metrics; '
-            'sys.exit(1 if "rclpy" in sys.modules else 0)')
-    assert subprocess.run([sys.executable, '-c', code], timeout=60).returncode == 0

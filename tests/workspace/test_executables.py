@@ -12,16 +12,16 @@ import pytest
 EXECUTABLES = [
     ('boom_roll_controller', 'controller'),
     ('boom_roll_bridge', 'bridge'),
-    ('boom_roll_bridge', 'vehicle'),
-    ('boom_roll_bridge', 'record'),
+    ('boom_roll_bringup', 'vehicle'),
+    ('boom_roll_recorder', 'record'),
     ('boom_roll_sim', 'sim'),
     ('boom_roll_sim', 'sim_batch'),
-    ('boom_roll_sim', 'bench'),
-    ('boom_roll_sim', 'report'),
-    ('boom_roll_sim', 'stationary-test'),
-    ('boom_roll_sim', 'validate'),
-    ('boom_roll_sim', 'experiment'),
-    ('boom_roll_sim', 'tune'),
+    ('boom_roll_bringup', 'bench'),
+    ('boom_roll_study', 'report'),
+    ('boom_roll_study', 'stationary-test'),
+    ('boom_roll_study', 'validate'),
+    ('boom_roll_study', 'experiment'),
+    ('boom_roll_study', 'tune'),
 ]
 
 

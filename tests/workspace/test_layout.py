@@ -7,7 +7,8 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
-PACKAGES = ['boom_roll_msgs', 'boom_roll_bridge', 'boom_roll_controller', 'boom_roll_sim']
+PACKAGES = ['boom_roll_msgs', 'boom_roll_common', 'boom_roll_controller', 'boom_roll_bridge', 'boom_roll_sim',
+            'boom_roll_recorder', 'boom_roll_bringup', 'boom_roll_study']
 PYTHON_PACKAGES = PACKAGES[1:]
 
 

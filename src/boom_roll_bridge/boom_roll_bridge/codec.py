@@ -17,7 +17,7 @@ import numpy as np
 
 from boom_roll_bridge.errors import BridgeError
 from boom_roll_bridge.mapping import BridgeConfig, SampleSpec, SignalRef
-from boom_roll_controller.samples import (
+from boom_roll_common.samples import (
     BoomSample,
     ChassisSample,
     DamperCommandSample,

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from boom_roll_controller.samples import DamperCommandSample, DamperMode
+from boom_roll_common.samples import DamperCommandSample, DamperMode
 
 N_DAMPERS = 4
 

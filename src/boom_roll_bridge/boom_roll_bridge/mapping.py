@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any, Mapping
 import yaml
 
 from boom_roll_bridge.errors import BridgeConfigError
-from boom_roll_controller.samples import ChassisSource
+from boom_roll_common.samples import ChassisSource
 
 if TYPE_CHECKING:
     import cantools.database

@@ -34,9 +34,10 @@ from boom_roll_bridge.diagnostics import (
 from boom_roll_bridge.errors import BridgeConfigError, BridgeError
 from boom_roll_bridge.mapping import load_bridge_config
 from boom_roll_bridge.replay import ReplaySource, open_log_writer
-from boom_roll_controller import ros_conversions as conv
-from boom_roll_controller.samples import BoomSample, ChassisSample, HeightsSample
-from boom_roll_controller.spinning import run_node
+from boom_roll_common import conversions as conv
+from boom_roll_common.config_files import ConfigNotFoundError, config_file
+from boom_roll_common.samples import BoomSample, ChassisSample, HeightsSample
+from boom_roll_common.program import run_node
 from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, DamperCommand
 
 DRAIN_BATCH = 500  # frames per executor callback, so timers and subscriptions interleave
@@ -44,12 +45,10 @@ LOG_THROTTLE_S = 5.0
 
 
 def default_config_file() -> str:
-    """share/boom_roll_bridge/config/bridge.yaml of the installed package."""
-    from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
-
+    """bridge.yaml of the bridge package (boom_roll_common.config_files precedence), or ''."""
     try:
-        return str(Path(get_package_share_directory('boom_roll_bridge')) / 'config' / 'bridge.yaml')
-    except PackageNotFoundError:
+        return str(config_file('boom_roll_bridge', 'bridge.yaml'))
+    except ConfigNotFoundError:
         return ''
 
 

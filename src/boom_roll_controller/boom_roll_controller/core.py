@@ -16,14 +16,14 @@ import numpy as np
 import numpy.typing as npt
 
 from . import triggers as tr
-from .damper import CURRENT_MAX_A, CURRENT_MIN_A, current_to_rate, rate_to_current
+from boom_roll_common.damper import CURRENT_MAX_A, CURRENT_MIN_A, current_to_rate, rate_to_current
 from .errors import InputShapeError, ParameterError
 from .filters import FILTER_SPECS, AngleRateFilter, History, RollingStd
 from .inputs import (BOOM_RATE_MAX, BOOM_ROLL_MAX, CHASSIS_RATE_MAX, CHASSIS_ROLL_MAX,
                      CYLINDER_EXTENSION_RANGE, CYLINDER_RATE_MAX, HEIGHT_RANGE, Health, Input,
                      reason_key, reason_texts)
 from .params import STYLES, ControllerParams
-from .samples import (BoomSample, ChassisSample, DamperCommandSample, DamperMode,
+from boom_roll_common.samples import (BoomSample, ChassisSample, DamperCommandSample, DamperMode,
                       HeightsSample)
 from .state_machine import TriggerStateMachine
 

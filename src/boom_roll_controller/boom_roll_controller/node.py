@@ -18,12 +18,13 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, ControllerStatus, DamperCommand
 
-from . import ros_conversions as conv
+from boom_roll_common import conversions as conv
+from boom_roll_controller.ros_conversions import status_msg
 from .core import Controller, ControlOutput
 from .errors import ParameterError
 from .params import PARAMETERS, ROS_OWN_PARAMETERS, ParamSpec, check_value, params_from_mapping
-from .samples import DamperMode
-from .spinning import run_node
+from boom_roll_common.samples import DamperMode
+from boom_roll_common.program import run_node
 
 NODE_NAME = 'controller'
 USAGE = """usage: controller [--help] [--ros-args --params-file FILE -p NAME:=VALUE ...]
@@ -184,7 +185,7 @@ class ControllerNode(Node):
 
     def _publish(self, out: ControlOutput) -> None:
         self._pub_cmd.publish(conv.command_to_msg(out.command(0)))
-        self._pub_status.publish(conv.status_msg(out, self._params.style))
+        self._pub_status.publish(status_msg(out, self._params.style))
         key = self._key(out)
         now_ns = self.get_clock().now().nanoseconds
         if key[:4] != (self._last_key or (None,) * 4)[:4] or now_ns - self._last_diag_ns >= _DIAG_PERIOD_S * 1e9 \

@@ -10,7 +10,7 @@ from typing import Any, Mapping, Optional, Sequence, Union
 
 import yaml
 
-from .damper import RATE_MAX_NS_M, RATE_MIN_NS_M, current_to_rate
+from boom_roll_common.damper import RATE_MAX_NS_M, RATE_MIN_NS_M, current_to_rate
 from .errors import ParameterError
 
 STYLES = ('constant', 'wing', '2', '3', '4', '5', '6', 'skyhook')

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from .samples import DamperMode
+from boom_roll_common.samples import DamperMode
 
 _TRIGGERED, _HOLD, _RAMP, _DEFAULT = (int(DamperMode.TRIGGERED), int(DamperMode.HOLD),
                                       int(DamperMode.RAMP), int(DamperMode.DEFAULT))

@@ -11,7 +11,7 @@ import numpy as np
 
 from boom_roll_controller.core import Controller
 from boom_roll_controller.params import ControllerParams
-from boom_roll_controller.samples import BoomSample, ChassisSample, HeightsSample
+from boom_roll_common.samples import BoomSample, ChassisSample, HeightsSample
 
 from .errors import SimulationError
 from .machine import MachineParams, load_machine

@@ -10,31 +10,19 @@ from typing import Any, Union
 
 import yaml
 
+from boom_roll_common.config_files import ConfigNotFoundError, config_file
+
 from .errors import MachineError
 
 SOURCES = ('measured', 'estimated', 'calibrated', 'derived')
 
 
 def config_dir() -> Path:
-    """The directory with machine_*.yaml and scenarios.yaml: the installed share dir, else the
-    source tree's config/ (so the core works without a colcon install)."""
-    here = Path(__file__).resolve()
-    for parent in here.parents:
-        candidate = parent / 'config'
-        if (candidate / 'machine_30m.yaml').is_file() and (parent / 'src').is_dir():
-            return candidate
+    """The directory with machine_*.yaml and scenarios.yaml (boom_roll_common.config_files)."""
     try:
-        from ament_index_python.packages import get_package_share_directory
-        share = Path(get_package_share_directory('boom_roll_sim')) / 'config'
-        if (share / 'machine_30m.yaml').is_file():
-            return share
-    except Exception:  # noqa: BLE001 - no ament index (plain checkout): fall through
-        pass
-    env = os.environ.get('BOOM_ROLL_CONFIG')
-    if env:
-        return Path(env)
-    raise MachineError('cannot find config/machine_30m.yaml in the source tree or the '
-                       'boom_roll_sim share directory; set BOOM_ROLL_CONFIG')
+        return config_file('boom_roll_sim', 'machine_30m.yaml').parent
+    except ConfigNotFoundError as error:
+        raise MachineError(str(error)) from error
 
 
 def _p(unit: str, lo: float = -math.inf, hi: float = math.inf) -> Any:

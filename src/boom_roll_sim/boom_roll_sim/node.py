@@ -27,8 +27,9 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rosgraph_msgs.msg import Clock
 
-from boom_roll_controller.ros_conversions import stamp_to_msg
-from boom_roll_controller.spinning import run_node
+from boom_roll_common.conversions import stamp_to_msg
+from boom_roll_common.program import run_node
+from boom_roll_common.stamps import header_seconds
 from boom_roll_sim.errors import SimError
 from boom_roll_sim.machine import load_machine
 from boom_roll_sim.scenarios import load_scenario
@@ -297,7 +298,7 @@ def _command_current(msg: DamperCommand) -> Optional[float]:
 
 
 def _stamp(msg: Any) -> float:
-    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+    return header_seconds(msg)
 
 
 def main(args: Optional[list[str]] = None) -> int:

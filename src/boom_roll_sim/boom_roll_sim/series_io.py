@@ -10,6 +10,7 @@ from typing import Any, Iterable, Optional
 
 import numpy as np
 
+from boom_roll_common.stamps import header_seconds
 from boom_roll_sim.metrics import RunSeries
 
 SERIES_TOPICS = ('/chassis/state', '/boom/state', '/boom/heights', '/damper/command',
@@ -18,8 +19,7 @@ NAN = float('nan')
 
 
 def stamp_seconds(msg: Any) -> float:
-    stamp = msg.header.stamp
-    return float(stamp.sec) + float(stamp.nanosec) * 1e-9
+    return header_seconds(msg)
 
 
 class SeriesBuilder:

@@ -6,9 +6,9 @@ from typing import Any, Callable, Optional
 from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, SimTruth
 from rclpy.node import Node
 
-from boom_roll_controller.ros_conversions import (boom_to_msg, chassis_to_msg, heights_to_msg,
+from boom_roll_common.conversions import (boom_to_msg, chassis_to_msg, heights_to_msg,
                                                   stamp_to_msg)
-from boom_roll_controller.samples import BoomSample, ChassisSample, HeightsSample
+from boom_roll_common.samples import BoomSample, ChassisSample, HeightsSample
 
 SENSOR_QOS_DEPTH = 50  # a lock-step period at 100 Hz pots and IMU carries two samples each
 

@@ -16,8 +16,8 @@ from typing import Any, Optional, Sequence, Union
 import numpy as np
 import numpy.typing as npt
 
-from boom_roll_controller.damper import CURRENT_MAX_A, current_to_rate
-from boom_roll_controller.samples import (BoomSample, ChassisSample, ChassisSource,
+from boom_roll_common.damper import CURRENT_MAX_A, current_to_rate
+from boom_roll_common.samples import (BoomSample, ChassisSample, ChassisSource,
                                           HeightsSample, SensorSample)
 
 from .errors import SimulationError

@@ -1,0 +1,255 @@
+"""`vehicle`: CAN bridge + controller (+ recorder) in one process, on one executor.
+
+What runs on the vehicle computer (`ros2 run boom_roll_bridge vehicle`). With
+`--replay FILE` a CAN log stands in for the bus: the frames' own timestamps become the
+graph's clock (/clock, use_sim_time), so the controller judges staleness and timing on the
+recorded time line exactly as it did live, at recorded speed or as fast as possible, and the
+program ends when the log does. SIGINT and SIGTERM stop it cleanly; the bag is closed.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any, Optional, Sequence
+
+import rclpy
+from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
+from rosgraph_msgs.msg import Clock
+
+from boom_roll_bridge.errors import BridgeError
+from boom_roll_recorder.errors import RecordingError
+from boom_roll_controller.errors import ControllerError
+from boom_roll_common.config_files import config_file
+from boom_roll_common.conversions import stamp_to_msg
+from boom_roll_common.stamps import header_seconds, stamp_ns
+from boom_roll_controller.ros_conversions import params_to_ros
+from boom_roll_common.program import Interrupted, spin_once, spin_or_raise, stop_on_signals
+
+RECORD_DEFAULT_TOPICS = ()  # all topics of the graph
+SENSOR_TOPICS = ('/chassis/state', '/boom/state', '/boom/heights')
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog='vehicle', description='CAN bridge + boom roll controller (+ rosbag2 recorder) '
+        'in one process: the program for the vehicle computer.')
+    parser.add_argument('--params', type=Path,
+                        help='controller params YAML (default: the production constant preset '
+                        'share/boom_roll_controller/config/controller_constant.yaml)')
+    parser.add_argument('--set', dest='overrides', action='append', default=[],
+                        metavar='NAME=VALUE', help='a controller parameter (repeatable)')
+    parser.add_argument('--bridge-config', type=Path,
+                        help='bridge mapping YAML (default: share/boom_roll_bridge/config/bridge.yaml)')
+    parser.add_argument('--interface', help='python-can interface (default: the mapping file\'s)')
+    parser.add_argument('--channel', help='CAN channel, e.g. can0 (default: the mapping file\'s)')
+    parser.add_argument('--replay', type=Path, metavar='FILE',
+                        help='feed a CAN log (.asc .blf .log .trc) instead of a live bus')
+    parser.add_argument('--replay-rate', type=float, default=1.0,
+                        help='1.0 recorded timing (default), 2.0 twice as fast, 0 as fast as possible')
+    parser.add_argument('--bag', type=Path, help='record every topic to this bag directory')
+    parser.add_argument('--storage', default='mcap', choices=('mcap', 'sqlite3'))
+    parser.add_argument('--log-file', type=Path,
+                        help='also write all CAN traffic to this log file (.asc .blf .log .trc)')
+    return parser
+
+
+def main(args: Optional[Sequence[str]] = None) -> int:
+    argv = list(sys.argv[1:] if args is None else args)
+    ros_args = argv[argv.index('--ros-args'):] if '--ros-args' in argv else []
+    opts = build_parser().parse_args(argv[:len(argv) - len(ros_args)])
+    try:
+        params = _controller_params(opts)
+    except ControllerError as error:
+        print(f'vehicle: refusing to start: {error}', file=sys.stderr)
+        return 2
+    with stop_on_signals():
+        return _run(opts, params, ros_args)
+
+
+def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
+    context = Context()
+    rclpy.init(args=['vehicle', *ros_args], context=context,
+               signal_handler_options=SignalHandlerOptions.NO)
+    executor = SingleThreadedExecutor(context=context)
+    nodes: list[Any] = []
+    code = 0
+    try:
+        from boom_roll_bridge.node import BridgeNode
+        from boom_roll_controller.node import ControllerNode
+
+        replaying = opts.replay is not None
+        sim_time = [Parameter('use_sim_time', value=True)] if replaying else []
+        bridge = BridgeNode(context=context, parameter_overrides=_bridge_parameters(opts),
+                            autostart_replay=False)
+        nodes.append(bridge)
+        controller = ControllerNode(context=context,
+                                    parameter_overrides=[*sim_time, *params_to_ros(params)])
+        nodes.append(controller)
+        recorder = None
+        lockstep = None
+        if replaying and opts.replay_rate == 0:
+            lockstep = ReplayLockstep(bridge, opts.replay, params.control_period, context=context)
+            nodes.append(lockstep)
+        elif replaying:
+            nodes.append(ReplayClock(context=context))
+        if opts.bag is not None:
+            from boom_roll_recorder.node import RecorderConfig, RecorderNode
+
+            recorder = RecorderNode(RecorderConfig(output=opts.bag, storage=opts.storage),
+                                    context=context, parameter_overrides=sim_time)
+            nodes.append(recorder)
+        for node in nodes:
+            executor.add_node(node)
+        if replaying:
+            _wait_until_connected(executor, context, bridge, recorder, lockstep is None)
+            if lockstep is not None:
+                lockstep.start()
+            else:
+                bridge.start_replay()
+        while spin_once(executor, context):
+            done = lockstep.finished if lockstep is not None else bridge.replay_finished
+            if replaying and done:
+                _drain(executor, context, 0.5)
+                break
+    except (BridgeError, ControllerError, RecordingError) as error:
+        print(f'vehicle: refusing to start: {error}', file=sys.stderr)
+        code = 2
+    except Interrupted:
+        pass
+    finally:
+        executor.shutdown(timeout_sec=1.0)
+        for node in reversed(nodes):
+            node.destroy_node()  # the recorder closes its bag here
+        rclpy.try_shutdown(context=context)
+    return code
+
+
+def _controller_params(opts: argparse.Namespace) -> Any:
+    from boom_roll_controller.params import load_params_file, parse_assignments
+
+    path = opts.params or config_file('boom_roll_controller', 'controller_constant.yaml')
+    return load_params_file(path, parse_assignments(opts.overrides))
+
+
+def _bridge_parameters(opts: argparse.Namespace) -> list[Any]:
+    params = []
+    for name, value in (('config_file', opts.bridge_config), ('interface', opts.interface),
+                        ('channel', opts.channel), ('replay_file', opts.replay),
+                        ('log_file', opts.log_file)):
+        if value is not None:
+            params.append(Parameter(name, value=str(value)))
+    if opts.replay is not None:
+        params.append(Parameter('replay_rate', value=float(opts.replay_rate)))
+    return params
+
+
+
+def _wait_until_connected(executor: Any, context: Context, bridge: Any, recorder: Any,
+                          clock_listens: bool, timeout_s: float = 20.0) -> None:
+    """Before a replay: the controller (and the recorder) hear every sensor topic."""
+    wanted = 1 + clock_listens + (recorder is not None)  # controller, replay clock, recorder
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        heard = all(bridge.count_subscribers(topic) >= wanted for topic in SENSOR_TOPICS)
+        recorded = recorder is None or {*SENSOR_TOPICS, '/clock'} <= set(recorder.recorded_topics)
+        if heard and recorded:
+            return
+        spin_or_raise(executor, context, 0.05)
+    raise BridgeError(f'replay: the graph did not connect within {timeout_s:.0f} s')
+
+
+def _drain(executor: Any, context: Context, seconds: float) -> None:
+    """Let the last commands and their recording through before stopping."""
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline and spin_once(executor, context, 0.02):
+        pass
+
+
+class ReplayClock(Node):
+    """/clock from the newest sensor stamp the bridge published: the log's own time line."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('replay_clock', **kwargs)
+        self._pub = self.create_publisher(Clock, '/clock', 10)
+        self._latest = -1
+        for msg_type, topic in zip((ChassisState, BoomState, BoomHeights), SENSOR_TOPICS):
+            self.create_subscription(msg_type, topic, self._on_sample, 100)
+
+    def _on_sample(self, msg: Any) -> None:
+        stamp = stamp_ns(msg.header.stamp)
+        if stamp > self._latest:
+            self._latest = stamp
+            self._pub.publish(Clock(clock=msg.header.stamp))
+
+
+class ReplayLockstep(Node):
+    """A log as fast as possible, with the result it gives at recorded timing.
+
+    Per control period of log time: the period's frames go through the bridge, /clock moves
+    to the period's end, and the next period starts once the controller's status shows it
+    ticked there having consumed every sample (the simulator's lock-step, on a log)."""
+
+    def __init__(self, bridge: Any, path: Path, period_s: float, answer_timeout_s: float = 2.0,
+                 **kwargs: Any) -> None:
+        super().__init__('replay_lockstep', **kwargs)
+        from boom_roll_bridge.replay import read_log
+        from boom_roll_msgs.msg import ControllerStatus
+
+        self._bridge, self._period = bridge, period_s
+        self._frames = read_log(path)
+        self._next: Any = next(self._frames, None)
+        self._t0 = self._next.timestamp if self._next is not None else 0.0
+        self._k = 0
+        self._awaiting: Optional[float] = None
+        self._since = 0.0
+        self._timeout = answer_timeout_s
+        self.finished = self._next is None
+        self.unanswered = 0
+        self._clock_pub = self.create_publisher(Clock, '/clock', 10)
+        self.create_subscription(ControllerStatus, '/controller/status', self._on_status, 10)
+        self._watchdog = self.create_timer(0.05, self._on_watchdog)
+
+    def start(self) -> None:
+        self._advance()
+
+    def _advance(self) -> None:
+        self._awaiting = None
+        if self._next is None:
+            self.finished = True
+            return
+        self._k += 1
+        t_k = self._t0 + self._k * self._period
+        while self._next is not None and self._next.timestamp <= t_k + 1e-9:
+            self._bridge.feed(self._next)
+            self._next = next(self._frames, None)
+        from rclpy.duration import Duration
+
+        for pub in self._bridge.sensor_publishers:
+            pub.wait_for_all_acked(Duration(seconds=self._timeout))
+        self._awaiting, self._since = t_k, time.monotonic()
+        self._clock_pub.publish(Clock(clock=stamp_to_msg(t_k)))
+
+    def _on_status(self, msg: Any) -> None:
+        stamp = header_seconds(msg)
+        if (self._awaiting is not None and stamp + 1e-6 >= self._awaiting
+                and msg.messages_received >= self._bridge.published):
+            self._advance()
+
+    def _on_watchdog(self) -> None:
+        if self._awaiting is not None and time.monotonic() - self._since > self._timeout:
+            self.unanswered += 1
+            self.get_logger().warning(f'replay: no controller status for t={self._awaiting:.3f} s '
+                                      f'within {self._timeout:g} s; going on',
+                                      throttle_duration_sec=5.0)
+            self._advance()
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,24 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>boom_roll_bringup</name>
+  <version>0.2.0</version>
+  <description>The compositions a user runs: vehicle (bridge + controller + recorder) and bench (simulator + controller + recorder, optionally through CAN), on plain rclpy executors.</description>
+  <maintainer email="boom-roll@example.com">boom_roll developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>boom_roll_msgs</exec_depend>
+  <exec_depend>boom_roll_common</exec_depend>
+  <exec_depend>boom_roll_controller</exec_depend>
+  <exec_depend>boom_roll_bridge</exec_depend>
+  <exec_depend>boom_roll_sim</exec_depend>
+  <exec_depend>boom_roll_recorder</exec_depend>
+  <exec_depend>python3-can</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,39 @@
+"""Controller parameters for sim runs: a style's preset, a params file, --set overrides.
+
+No rclpy here: the bench, the reports and the batch tools share it.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+from boom_roll_controller.params import ControllerParams, load_params_file, parse_assignments
+from boom_roll_common.config_files import ConfigNotFoundError
+from boom_roll_common.config_files import config_file as shared_config_file
+from boom_roll_controller.errors import ParameterError
+
+# The preset each style starts from; styles without their own take the study's chassis
+# trigger settings of the style 5 field preset with the style replaced.
+STYLE_PRESETS = {'constant': 'controller_constant.yaml', 'wing': 'controller_wing.yaml',
+                 '5': 'controller_style5_field.yaml', 'skyhook': 'controller_skyhook.yaml'}
+CHASSIS_PRESET = 'controller_style5_field.yaml'
+
+
+def config_file(name: str) -> Path:
+    """A controller preset file (boom_roll_common.config_files precedence)."""
+    try:
+        return shared_config_file('boom_roll_controller', name)
+    except ConfigNotFoundError as error:
+        raise ParameterError(str(error)) from error
+
+
+def controller_params(style: str, params_file: Optional[Path],
+                      overrides: list[str]) -> tuple[ControllerParams, Path]:
+    """The controller parameters of a bench run, validated (ParameterError names the field)."""
+    values = parse_assignments(overrides)
+    if params_file is not None:
+        path = params_file
+    else:
+        path = config_file(STYLE_PRESETS.get(style, CHASSIS_PRESET))
+        values = {'style': style, **values}
+    return load_params_file(path, values), path

@@ -1,0 +1,139 @@
+"""Repair a bag whose writer died in the middle of a checkpoint (no rclpy here).
+
+MCAP: the recorder checkpoints by truncating the old summary and writing chunk + new
+summary + footer in one write, so the only damage a crash can do is a file that ends
+without a complete footer. Everything up to the last complete chunk is still there; this
+copies it into a fresh bag of the same name and keeps the damaged file beside it
+(``*.mcap.damaged``).
+
+sqlite3: a crash inside a commit leaves a hot rollback journal, which rosbags' read-only
+``immutable`` reader ignores; opening the database once normally lets sqlite roll it back.
+"""
+from __future__ import annotations
+
+import shutil
+import sqlite3
+import struct
+from contextlib import suppress
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from mcap.exceptions import McapError
+from mcap.records import Channel, Message, Schema
+from mcap.stream_reader import StreamReader
+from rosbags.rosbag2 import Reader, ReaderError
+from rosbags.rosbag2.metadata import parse_qos
+from ruamel.yaml import YAML
+
+from boom_roll_recorder.errors import BagRecoverError, RecordingError
+from boom_roll_recorder.typestore import MessageTypes, TypeDefinition
+from boom_roll_recorder.writer import BagWriter, StorageFormat
+
+if TYPE_CHECKING:
+    from collections.abc import Iterator
+
+
+def _bag_opens(path: Path) -> int | None:
+    try:
+        with Reader(path) as reader:
+            return reader.message_count
+    except (ReaderError, OSError, KeyError, ValueError):
+        return None
+
+
+def _recorded_hashes(path: Path) -> dict[str, str]:
+    """type -> RIHS01 hash from the bag's last metadata.yaml, where one survived."""
+    try:
+        info = YAML(typ='safe').load((path / 'metadata.yaml').read_text())
+        return {
+            t['topic_metadata']['type']: t['topic_metadata']['type_description_hash']
+            for t in info['rosbag2_bagfile_information']['topics_with_message_count']
+        }
+    except (OSError, KeyError, TypeError, ValueError, AttributeError):
+        return {}
+
+
+def _complete_records(mcap_path: Path) -> Iterator[object]:
+    """Records of `mcap_path` up to the first incomplete one."""
+    with mcap_path.open('rb') as stream:
+        try:
+            yield from StreamReader(stream).records
+        except (McapError, EOFError, ValueError, struct.error):
+            return
+
+
+def _recover_sqlite(path: Path, database: Path) -> int:
+    try:
+        conn = sqlite3.connect(database)  # rolls a hot journal back on first read
+        try:
+            check = conn.execute('PRAGMA quick_check').fetchall()
+        finally:
+            conn.close()
+    except sqlite3.Error as err:
+        raise BagRecoverError(f'bag {path}: {database} cannot be repaired: {err}') from err
+    if check != [('ok',)]:
+        raise BagRecoverError(f'bag {path}: {database} is damaged: {check[:3]}')
+    if (count := _bag_opens(path)) is None:
+        raise BagRecoverError(f'bag {path}: {database} is consistent but the bag does not open')
+    return count
+
+
+def recover_bag(path: Path | str) -> int:
+    """Make the MCAP bag at `path` readable again; returns its message count.
+
+    A bag that already opens with rosbags' Reader is left untouched.
+    """
+    path = Path(path)
+    if (count := _bag_opens(path)) is not None:
+        return count
+    databases = sorted(path.glob('*.db3'))
+    if len(databases) == 1:
+        return _recover_sqlite(path, databases[0])
+    mcaps = sorted(path.glob('*.mcap'))
+    if not path.is_dir() or len(mcaps) != 1:
+        raise BagRecoverError(
+            f'bag {path}: does not open and is not a directory with one .mcap file '
+            f'(found {len(mcaps)}); nor with one .db3 file'
+        )
+    source = mcaps[0]
+    damaged = source.with_name(source.name + '.damaged')
+    if damaged.exists():
+        raise BagRecoverError(f'bag {path}: {damaged} exists already from an earlier attempt')
+    hashes = _recorded_hashes(path)
+    types: MessageTypes | None = None
+    work = path.parent / f'.{path.name}.recovering'
+    shutil.rmtree(work, ignore_errors=True)
+    writer = BagWriter(work / path.name, storage=StorageFormat.MCAP, min_free_bytes=0)
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    topic_ids: dict[int, int] = {}
+    try:
+        writer.open()
+        for record in _complete_records(source):
+            if isinstance(record, Schema):
+                schemas[record.id] = record
+            elif isinstance(record, Channel):
+                channels[record.id] = record
+            elif isinstance(record, Message):
+                if record.channel_id not in topic_ids:
+                    channel = channels[record.channel_id]
+                    schema = schemas[channel.schema_id]
+                    if (rihs01 := hashes.get(schema.name)) is None:
+                        types = types or MessageTypes(())
+                        rihs01 = types.definition(schema.name).rihs01
+                    definition = TypeDefinition(schema.name, schema.data.decode(), rihs01, False)
+                    qos = parse_qos(channel.metadata.get('offered_qos_profiles', ''))
+                    topic_ids[record.channel_id] = writer.add_topic(channel.topic, definition, qos)
+                writer.write(topic_ids[record.channel_id], record.log_time, record.data)
+        writer.close()
+        source.rename(damaged)
+        recovered = f'{path.name}.mcap'  # BagWriter names the file after the directory
+        shutil.move(str(work / path.name / recovered), path / recovered)
+        shutil.move(str(work / path.name / 'metadata.yaml'), path / 'metadata.yaml')
+    except (OSError, KeyError, RecordingError) as err:
+        with suppress(Exception):
+            writer.close()
+        raise BagRecoverError(f'bag {path}: recovery failed: {err!r}') from err
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    return writer.durable_count

@@ -1,0 +1,98 @@
+"""The package layering, in one table: who may import whom, and which modules are pure.
+
+A package may import only the packages below it (boom_roll_msgs is an interface, open to
+all); a pure core module never loads rclpy, its message bindings or a package outside its
+layer, not even transitively. Replaces the per-package purity tests.
+"""
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+SRC = Path(__file__).resolve().parents[2] / 'src'
+
+MAY_IMPORT: dict[str, frozenset[str]] = {
+    'boom_roll_common': frozenset(),
+    'boom_roll_controller': frozenset({'boom_roll_common'}),
+    'boom_roll_bridge': frozenset({'boom_roll_common'}),
+    'boom_roll_sim': frozenset({'boom_roll_common', 'boom_roll_controller'}),
+    'boom_roll_recorder': frozenset({'boom_roll_common'}),
+    'boom_roll_bringup': frozenset({'boom_roll_common', 'boom_roll_controller', 'boom_roll_bridge',
+                                    'boom_roll_sim', 'boom_roll_recorder'}),
+    'boom_roll_study': frozenset({'boom_roll_common', 'boom_roll_controller', 'boom_roll_sim',
+                                  'boom_roll_recorder', 'boom_roll_bringup'}),
+}
+
+ROS = frozenset({'rclpy', 'rosidl_runtime_py', 'rpyutils', 'boom_roll_msgs'})
+# module -> top-level modules it must never load (ROS, plus CAN outside the bridge)
+PURE: dict[str, frozenset[str]] = {
+    **{f'boom_roll_common.{m}': ROS | {'can'} for m in ('samples', 'damper', 'stamps', 'config_files')},
+    **{f'boom_roll_controller.{m}': ROS | {'can'} for m in (
+        'errors', 'params', 'filters', 'triggers', 'state_machine', 'inputs', 'core', 'presets')},
+    **{f'boom_roll_bridge.{m}': ROS for m in (
+        'codec', 'mapping', 'bus', 'replay', 'damper_ecu', 'command', 'diagnostics', 'errors')},
+    **{f'boom_roll_sim.{m}': ROS | {'can'} for m in (
+        'simulation', 'batch', 'batch_cli', 'metrics', 'model', 'machine', 'scenarios', 'terrain',
+        'sensors', 'series_io', 'errors')},
+    **{f'boom_roll_recorder.{m}': ROS for m in ('typestore', 'writer', 'background', 'recover')},
+}
+
+
+def _imported_packages(path: Path) -> set[str]:
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            found |= {alias.name.split('.')[0] for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            found.add(node.module.split('.')[0])
+    return {name for name in found if name.startswith('boom_roll_') and name != 'boom_roll_msgs'}
+
+
+def test_the_table_names_every_python_package() -> None:
+    on_disk = {p.parent.name for p in SRC.glob('*/setup.py')}
+    assert on_disk == set(MAY_IMPORT)
+
+
+@pytest.mark.parametrize('package', sorted(MAY_IMPORT))
+def test_package_imports_only_the_layers_below(package: str) -> None:
+    allowed = MAY_IMPORT[package] | {package}
+    offences = {str(path.relative_to(SRC)): sorted(_imported_packages(path) - allowed)
+                for path in (SRC / package / package).rglob('*.py')}
+    assert {k: v for k, v in offences.items() if v} == {}
+
+
+def test_the_layers_have_no_cycle() -> None:
+    done: set[str] = set()
+
+    def visit(package: str, stack: tuple[str, ...]) -> None:
+        assert package not in stack, ' -> '.join((*stack, package))
+        if package not in done:
+            for dep in MAY_IMPORT[package]:
+                visit(dep, (*stack, package))
+            done.add(package)
+
+    for package in MAY_IMPORT:
+        visit(package, ())
+
+
+@pytest.mark.parametrize('module', sorted(PURE))
+def test_pure_core_loads_no_ros_and_stays_in_its_layer(module: str) -> None:
+    package = module.split('.')[0]
+    outside = sorted(set(MAY_IMPORT) - MAY_IMPORT[package] - {package})
+    banned = sorted(PURE[module] | set(outside))
+    code = (f'import sys, {module}; '
+            f'bad = sorted({{m.split(".")[0] for m in sys.modules}} & set({banned!r})); '
+            'print(bad); sys.exit(1 if bad else 0)')
+    proc = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, f'{module} loads {proc.stdout}{proc.stderr}'
+
+
+def test_the_purity_check_would_see_rclpy() -> None:
+    code = "import sys, boom_roll_controller.node; print('rclpy' in sys.modules)"
+    proc = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == 'True'
