@@ -46,11 +46,9 @@ def test_unwritable_preset_path(tmp_path):
                                           ('controller_tuned_imu.yaml', '30m_imu')])
 def test_committed_tuned_preset_loads_and_is_a_searched_style(name, machine):
     from boom_roll_controller.params import CHASSIS_STYLES
-    from boom_roll_sim.machine import config_dir
+    from boom_roll_controller.presets import config_file
 
-    path = config_dir() / name
-    if not path.is_file():
-        pytest.skip(f'{path} not generated yet (tune --write-preset)')
+    path = config_file(name)
     p = load_params_file(path)
     assert p.style in CHASSIS_STYLES
     text = path.read_text()
