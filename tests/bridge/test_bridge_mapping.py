@@ -98,6 +98,13 @@ def test_malformed_mapping_refused_naming_file_message_signal(tmp_path, edit, ma
         load_bridge_config(path)
 
 
+def test_non_utf8_mapping_refused(tmp_path):
+    path = tmp_path / 'binary.yaml'
+    path.write_bytes(b'\x89PNG\r\n')
+    with pytest.raises(BridgeConfigError, match=r'binary\.yaml: not a UTF-8 text file \(byte 0\)'):
+        load_bridge_config(path)
+
+
 def test_malformed_yaml_refused(tmp_path):
     path = tmp_path / 'broken.yaml'
     path.write_text('chassis: [unclosed\n')

@@ -116,6 +116,13 @@ def test_load_params_file_errors_name_file_and_parameter(tmp_path: Path, text: s
         load_params_file(_write(tmp_path, text))
 
 
+def test_load_params_file_not_utf8(tmp_path: Path) -> None:
+    path = tmp_path / 'latin1.yaml'
+    path.write_bytes(b'controller:\n  ros__parameters:\n    style: \'5\'  # \xb0/s\n')
+    with pytest.raises(ParameterError, match=r'latin1.yaml: not a UTF-8 text file \(byte 49\)'):
+        load_params_file(path)
+
+
 def test_load_params_file_missing(tmp_path: Path) -> None:
     with pytest.raises(ParameterError, match=r'nope.yaml: cannot read parameter file'):
         load_params_file(tmp_path / 'nope.yaml')

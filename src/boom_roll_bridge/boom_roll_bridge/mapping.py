@@ -343,9 +343,12 @@ def load_bridge_config(path: str | Path, dbc_path: str | Path | None = None) -> 
     """
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yaml.safe_load(path.read_text(encoding='utf-8'))
     except OSError as exc:
         raise BridgeConfigError(f'{path}: cannot read mapping file: {exc}') from exc
+    except UnicodeDecodeError as exc:
+        raise BridgeConfigError(f'{path}: not a UTF-8 text file (byte {exc.start}): a YAML '
+                                'mapping file is expected') from exc
     except yaml.YAMLError as exc:
         raise BridgeConfigError(f'{path}: malformed YAML: {exc}') from exc
     r = _Reader(path, data, '')

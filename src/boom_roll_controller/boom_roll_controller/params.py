@@ -273,9 +273,12 @@ def load_params_file(path: Union[str, Path], overrides: Optional[Mapping[str, An
     """
     path = Path(path)
     try:
-        doc = yaml.safe_load(path.read_text())
+        doc = yaml.safe_load(path.read_text(encoding='utf-8'))
     except OSError as e:
         raise ParameterError(f'{path}: cannot read parameter file: {e.strerror}') from None
+    except UnicodeDecodeError as e:
+        raise ParameterError(f'{path}: not a UTF-8 text file (byte {e.start}): a YAML parameter '
+                             'file is expected') from None
     except yaml.YAMLError as e:
         raise ParameterError(f'{path}: not valid YAML: {e}') from None
     if not isinstance(doc, dict):
