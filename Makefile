@@ -23,7 +23,7 @@ BENCH_ARGS ?=
 # Everything that runs ROS code: the venv's ROS, our install tree, DDS kept on loopback.
 ROS_ENV := source $(VENV)/ros_env.sh
 
-.PHONY: bench test build setup clean distclean
+.PHONY: bench test lint build setup clean distclean
 
 bench: build
 	# Constant damping vs style 5 on the study's 3.5 deg / 4 s sinusoid, with the test machine's
@@ -37,6 +37,11 @@ bench: build
 
 test: build
 	$(ROS_ENV) && python -m pytest tests -n 2 --dist loadfile $(PYTEST_ARGS)
+
+# The lint and type gate (pyproject.toml): ruff on everything, mypy strict on the pure cores.
+lint: setup
+	$(VENV)/bin/ruff check src tests
+	$(VENV)/bin/mypy
 
 build: install/.built
 

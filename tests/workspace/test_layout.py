@@ -18,7 +18,7 @@ def test_top_level_is_exactly_the_workspace() -> None:
     tracked = subprocess.run(['git', 'ls-files'], cwd=REPO, capture_output=True, text=True,
                              check=True).stdout.split()
     top = {path.split('/')[0] for path in tracked}
-    assert top <= {'src', 'config', 'tests', 'docs', 'README.md', 'Makefile', '.ci',
+    assert top <= {'src', 'config', 'tests', 'docs', 'README.md', 'Makefile', '.ci', 'pyproject.toml',
                    '.gitignore', 'requirements.lock'}, top
     assert {'src', 'config', 'tests', 'README.md'} <= top
     assert sorted(p.name for p in (REPO / 'src').iterdir()) == sorted(PACKAGES)
