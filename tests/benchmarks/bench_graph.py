@@ -15,10 +15,9 @@ REPO = Path(__file__).resolve().parents[2]
 os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(REPO / 'config' / 'fastdds_localhost.xml'))
 os.environ.setdefault('ROS_DOMAIN_ID', '78')
 
-from boom_roll_sim.batch import Case, run_batch  # noqa: E402
-from boom_roll_bringup.bench_cli import DEFAULT_SCENARIO, build_parser  # noqa: E402
-from boom_roll_bringup.bench_graph import run_bench  # noqa: E402
+from boom_roll_bringup.bench import DEFAULT_SCENARIO, BenchConfig, run_bench  # noqa: E402
 from boom_roll_controller.presets import controller_params  # noqa: E402
+from boom_roll_sim.batch import Case, run_batch  # noqa: E402
 
 
 def main() -> None:
@@ -36,11 +35,10 @@ def main() -> None:
         wall = time.perf_counter() - started
         print(f'  batch (reference)   {wall:6.2f} s wall  {args.duration / wall:6.1f}x real time  '
               f'StDev R2 {batch.metrics["std_r2_height_m"] * 1e3:.1f} mm')
-        for extra in ([], ['--through-can']):
-            opts = build_parser().parse_args(['--style', args.style, '--duration',
-                                              str(args.duration), *extra])
-            run = run_bench(args.style, opts, None)
-            label = 'bench --through-can' if extra else 'bench (direct)'
+        for through_can in (False, True):
+            run = run_bench(BenchConfig(style=args.style, duration=args.duration,
+                                        through_can=through_can))
+            label = 'bench --through-can' if through_can else 'bench (direct)'
             print(f'  {label:19s} {run.wall_seconds:6.2f} s wall  '
                   f'{run.sim_seconds / run.wall_seconds:6.1f}x real time  '
                   f'StDev R2 {run.metrics["std_r2_height_m"] * 1e3:.1f} mm  '

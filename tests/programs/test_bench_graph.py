@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from boom_roll_sim.batch import Case, run_batch
-from boom_roll_bringup.bench_cli import build_parser
+from boom_roll_bringup.bench import BenchConfig, run_bench
 from boom_roll_controller.presets import controller_params
+from boom_roll_sim.batch import Case, run_batch
 
 pytestmark = pytest.mark.slow
 
@@ -17,12 +17,9 @@ KEYS = ('std_r2_height_m', 'std_boom_roll_rad', 'std_boom_roll_rate_rad_s',
         'std_chassis_roll_rate_rad_s', 'trigger_duty_cycle', 'mean_current_a')
 
 
-def _graph(style: str, scenario: str, seconds: float, *extra: str, bag: Path | None = None):
-    from boom_roll_bringup.bench_graph import run_bench
-
-    opts = build_parser().parse_args(['--scenario', scenario, '--style', style,
-                                      '--duration', str(seconds), *extra])
-    return run_bench(style, opts, bag)
+def _graph(style: str, scenario: str, seconds: float, bag: Path | None = None, **config):
+    return run_bench(BenchConfig(scenario=scenario, style=style, duration=seconds, bag=bag,
+                                 **config))
 
 
 def _batch(style: str, scenario: str, seconds: float, overrides: tuple[str, ...] = ()):
@@ -46,7 +43,7 @@ def test_graph_run_equals_batch_run(style: str, scenario: str) -> None:
 
 
 def test_graph_through_can_matches_batch_to_can_resolution() -> None:
-    graph = _graph('wing', 'wing_raise', 4.0, '--through-can')
+    graph = _graph('wing', 'wing_raise', 4.0, through_can=True)
     batch = _batch('wing', 'wing_raise', 4.0)
     # The DBC quantises roll to 0.002 deg and heights to 1 mm: metrics agree to well under 1 %.
     for key in ('std_r2_height_m', 'std_boom_roll_rad', 'std_boom_roll_rate_rad_s'):
@@ -55,9 +52,8 @@ def test_graph_through_can_matches_batch_to_can_resolution() -> None:
 
 
 def test_overrides_reach_the_controller() -> None:
-    long_hold = _graph('5', 'sine_3.5deg_4s', 4.0, '--set', 'hold_time=1.5')
-    short_hold = _graph('5', 'sine_3.5deg_4s', 4.0, '--set', 'hold_time=0.0', '--set',
-                        'ramp_time=0.0')
+    long_hold = _graph('5', 'sine_3.5deg_4s', 4.0, overrides=('hold_time=1.5',))
+    short_hold = _graph('5', 'sine_3.5deg_4s', 4.0, overrides=('hold_time=0.0', 'ramp_time=0.0'))
     assert long_hold.metrics['trigger_duty_cycle'] > short_hold.metrics['trigger_duty_cycle']
 
 

@@ -9,27 +9,24 @@ on the same scenario and seed and prints them side by side.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
-from dataclasses import dataclass
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Optional, Sequence
 
+from boom_roll_bringup.bench import (
+    DEFAULT_SCENARIO,
+    DEFAULT_STYLE,
+    STORAGES,
+    BenchConfig,
+    BenchConfigError,
+    BenchResult,
+    run_bench,
+)
+from boom_roll_bringup.bench_report import print_runs
+from boom_roll_common.program import stop_on_signals, stop_requested
+from boom_roll_controller.params import STYLES
 from boom_roll_sim.errors import SimError
-
-STYLES = ('constant', 'wing', '2', '3', '4', '5', '6', 'skyhook')
-DEFAULT_SCENARIO = 'sine_3.5deg_4s'
-
-
-@dataclass(frozen=True)
-class BenchRun:
-    style: str
-    scenario: str
-    bag: Optional[Path]
-    metrics: dict[str, float]
-    sim_seconds: float
-    wall_seconds: float
-    preset: Optional[Path] = None
-    series: Any = None  # metrics.RunSeries of the run's topics
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -38,8 +35,8 @@ def build_parser() -> argparse.ArgumentParser:
         'and print the metrics of the run.')
     parser.add_argument('--scenario', default=DEFAULT_SCENARIO,
                         help=f'scenario name (default {DEFAULT_SCENARIO}); see sim_batch --list')
-    parser.add_argument('--style', default='5', choices=STYLES,
-                        help='controller style; picks its preset from config/ (default 5)')
+    parser.add_argument('--style', default=DEFAULT_STYLE, choices=STYLES,
+                        help=f'controller style; picks its preset from config/ (default {DEFAULT_STYLE})')
     parser.add_argument('--compare', metavar='STYLE,STYLE',
                         help='run each of these styles in turn and print them side by side')
     parser.add_argument('--params', type=Path,
@@ -53,38 +50,45 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--bag', type=Path,
                         help='record the run to this bag directory (with --compare: a parent '
                         'directory DIR holding one bag DIR/<DIR name>_<style> per style)')
-    parser.add_argument('--storage', default='mcap', choices=('mcap', 'sqlite3'))
+    parser.add_argument('--storage', default='mcap', choices=STORAGES)
     parser.add_argument('--through-can', action='store_true',
                         help='close the loop through the CAN bridge on a virtual bus')
     parser.add_argument('--realtime', action='store_true', help='run against the wall clock')
     return parser
 
 
-def main(args: Optional[Sequence[str]] = None) -> int:
+def configs_from_args(opts: argparse.Namespace) -> list[BenchConfig]:
+    """The bench runs the options ask for: one, or one per --compare style (BenchConfigError
+    names the field)."""
+    styles = [s.strip() for s in opts.compare.split(',')] if opts.compare else [opts.style]
+    base = BenchConfig(scenario=opts.scenario, style=styles[0], params_file=opts.params,
+                       overrides=tuple(opts.overrides), machine=opts.machine, seed=opts.seed,
+                       duration=opts.duration, bag=opts.bag, storage=opts.storage,
+                       through_can=opts.through_can, realtime=opts.realtime)
+    if len(styles) == 1:
+        return [base]
+    return [dataclasses.replace(base, style=style, bag=None if opts.bag is None
+                                else opts.bag / f'{opts.bag.name}_{style}')
+            for style in styles]
+
+
+def main(args: Sequence[str] | None = None) -> int:
     parser = build_parser()
     opts = parser.parse_args(sys.argv[1:] if args is None else args)
-    styles = [s.strip() for s in opts.compare.split(',')] if opts.compare else [opts.style]
-    for style in styles:
-        if style not in STYLES:
-            parser.error(f'--compare: unknown style {style!r}; choose from {", ".join(STYLES)}')
-    from boom_roll_common.program import stop_on_signals, stop_requested
-    from boom_roll_bringup.bench_graph import run_bench
-
-    runs: list[BenchRun] = []
+    try:
+        configs = configs_from_args(opts)
+    except BenchConfigError as error:
+        parser.error(str(error))
+    runs: list[BenchResult] = []
     try:
         with stop_on_signals():  # one stop flag for all the runs: a signal ends the bench
-            for style in styles:
-                bag = None
-                if opts.bag is not None:
-                    bag = opts.bag / f'{opts.bag.name}_{style}' if len(styles) > 1 else opts.bag
-                runs.append(run_bench(style=style, opts=opts, bag=bag))
-                if runs[-1].metrics.get('interrupted') or stop_requested():
+            for config in configs:
+                runs.append(run_bench(config))
+                if runs[-1].interrupted or stop_requested():
                     break
     except SimError as error:
         print(f'bench: {error}', file=sys.stderr)
         return 2
-    from boom_roll_bringup.bench_report import print_runs
-
     print_runs(runs)
     return 0
 

@@ -1,12 +1,15 @@
 """The bench graph: sim + controller (+ bridge over a virtual CAN bus) (+ recorder) on one
-executor in a private context, run to the end of the scenario or to SIGINT/SIGTERM."""
+executor in a private context, run to the end of the scenario or to SIGINT/SIGTERM.
+
+The library entry is boom_roll_bringup.bench.run_bench; this module takes its config (any
+object with the fields of `GraphSettings`) and the resolved controller parameters.
+"""
 from __future__ import annotations
 
-import argparse
 import os
 import time
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any, NamedTuple, Protocol
 
 import rclpy
 from rclpy.context import Context
@@ -15,16 +18,48 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
-from boom_roll_controller.errors import ControllerError
-from boom_roll_common.stamps import header_seconds
-from boom_roll_controller.ros_conversions import params_to_ros
 from boom_roll_common.program import Interrupted, spin_once, spin_or_raise, stop_on_signals
+from boom_roll_common.stamps import header_seconds
+from boom_roll_controller.params import ControllerParams
+from boom_roll_controller.ros_conversions import params_to_ros
 from boom_roll_sim.errors import SimError
-from boom_roll_controller.presets import controller_params
-from boom_roll_sim.metrics import study_metrics
+from boom_roll_sim.metrics import RunSeries, study_metrics
+from boom_roll_sim.series_io import SERIES_TOPICS, SeriesBuilder
 
 START_TIMEOUT_S = 20.0  # wall time for the graph's endpoints to find each other
-from boom_roll_sim.series_io import SERIES_TOPICS, SeriesBuilder
+
+
+class GraphSettings(Protocol):
+    """What the graph reads of a bench.BenchConfig (a Protocol, so this module need not
+    import bench, which imports it)."""
+
+    @property
+    def scenario(self) -> str: ...
+    @property
+    def machine(self) -> str: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def duration(self) -> float | None: ...
+    @property
+    def bag(self) -> Path | None: ...
+    @property
+    def storage(self) -> str: ...
+    @property
+    def through_can(self) -> bool: ...
+    @property
+    def realtime(self) -> bool: ...
+
+
+class GraphRun(NamedTuple):
+    """The raw outcome of one graph run (bench.run_bench makes a BenchResult of it)."""
+
+    metrics: dict[str, float]
+    series: RunSeries | None
+    sim_seconds: float
+    wall_seconds: float
+    interrupted: bool
+
 
 class SeriesCollector(Node):
     """Keeps what the metrics need from the run's topics, in memory."""
@@ -48,21 +83,16 @@ class SeriesCollector(Node):
             self.last_command_stamp = header_seconds(msg)
 
 
-def run_bench(style: str, opts: argparse.Namespace, bag: Optional[Path]) -> Any:
-    """One bench run; returns a bench.BenchRun (metrics['interrupted'] after SIGINT/SIGTERM)."""
+def run_graph(config: GraphSettings, params: ControllerParams) -> GraphRun:
+    """One run of the graph with the controller on `params`; interrupted after SIGINT/SIGTERM."""
     with stop_on_signals():
-        return _run_bench(style, opts, bag)
+        return _run_graph(config, params)
 
 
-def _run_bench(style: str, opts: argparse.Namespace, bag: Optional[Path]) -> Any:
+def _run_graph(config: GraphSettings, params: ControllerParams) -> GraphRun:
     from boom_roll_controller.node import ControllerNode
-    from boom_roll_bringup.bench_cli import BenchRun
     from boom_roll_sim.node import SimNode
 
-    try:
-        params, preset = controller_params(style, opts.params, opts.overrides)
-    except ControllerError as error:
-        raise SimError(str(error)) from error
     context = Context()
     domain = int(os.environ.get('ROS_DOMAIN_ID', '0'))
     rclpy.init(context=context, domain_id=domain,
@@ -73,28 +103,28 @@ def _run_bench(style: str, opts: argparse.Namespace, bag: Optional[Path]) -> Any
     recorder = None
     interrupted = False
     started = time.monotonic()
-    sim_node: Optional[SimNode] = None
+    sim_node: SimNode | None = None
     try:
         controller = ControllerNode(context=context, parameter_overrides=[
             Parameter('use_sim_time', value=True), *params_to_ros(params)])
         nodes.append(controller)
         sim_kwargs: dict[str, Any] = {}
         expected_subscribers = 2  # controller + collector
-        if opts.through_can:
+        if config.through_can:
             sim_kwargs, bridge = _through_can(context, buses)
             nodes.append(bridge)
         collector = SeriesCollector(context=context)
         nodes.append(collector)
-        if bag is not None:
-            recorder = _recorder(context, bag, opts.storage)
+        if config.bag is not None:
+            recorder = _recorder(context, config.bag, config.storage)
             nodes.append(recorder)
             expected_subscribers += 1
         sim_parameters = [
-            Parameter('scenario', value=opts.scenario), Parameter('seed', value=int(opts.seed)),
-            Parameter('machine', value=str(opts.machine)),
-            Parameter('duration', value=float(opts.duration or 0.0)),
+            Parameter('scenario', value=config.scenario), Parameter('seed', value=int(config.seed)),
+            Parameter('machine', value=str(config.machine)),
+            Parameter('duration', value=float(config.duration or 0.0)),
             Parameter('step_period', value=float(params.control_period)),
-            Parameter('realtime', value=bool(opts.realtime))]
+            Parameter('realtime', value=bool(config.realtime))]
         sim_node = SimNode(context=context, parameter_overrides=sim_parameters, autostart=False,
                            **sim_kwargs)
         nodes.append(sim_node)
@@ -125,15 +155,12 @@ def _run_bench(style: str, opts: argparse.Namespace, bag: Optional[Path]) -> Any
     if sim_node is not None and not collector.builder.empty:
         series = collector.builder.series()
         metrics = study_metrics(series, sim_node.metric_window)
-    if interrupted:
-        metrics['interrupted'] = 1.0
-    return BenchRun(style=style, scenario=opts.scenario, bag=bag, metrics=metrics,
-                    sim_seconds=sim_seconds, wall_seconds=wall, preset=preset,
-                    series=series)
+    return GraphRun(metrics=metrics, series=series, sim_seconds=sim_seconds, wall_seconds=wall,
+                    interrupted=interrupted)
 
 
 def _drain_final_period(executor: SingleThreadedExecutor, context: Context, nodes: list[Node],
-                        collector: 'SeriesCollector', t_end: float) -> None:
+                        collector: SeriesCollector, t_end: float) -> None:
     """The command of the last tick, and everything in flight, reach the collector and the
     bag before the graph is torn down."""
     from rclpy.duration import Duration
@@ -160,47 +187,23 @@ def _recorder(context: Context, bag: Path, storage: str) -> Any:
 
 
 def _through_can(context: Context, buses: list[Any]) -> tuple[dict[str, Any], Node]:
-    """A virtual CAN channel with the bridge on one end and the sim's encoder on the other."""
+    """A virtual CAN channel with the bridge on one end and the virtual damper ECU on the
+    other; returns the SimNode keyword arguments for it (its transport) and the bridge."""
     import can
 
+    from boom_roll_bridge.damper_ecu import CanTransport, DamperEcu, EcuCodec, open_ecu_bus
     from boom_roll_bridge.node import BridgeNode
-    from boom_roll_bridge.damper_ecu import SimCanEncoder, open_sim_bus
 
     channel = f'boom_roll_bench_{os.getpid()}_{time.monotonic_ns()}'
     bridge_bus = can.Bus(interface='virtual', channel=channel, preserve_timestamps=True)
     buses.append(bridge_bus)
     bridge = BridgeNode(context=context, bus=bridge_bus)
-    sim_bus = open_sim_bus(channel, bridge.codec)
-    buses.append(sim_bus)
-    encoder = SimCanEncoder(sim_bus, bridge.codec)
-
-    received: list[float] = []
-
-    def latest_command(expected: Optional[float]) -> Optional[float]:
-        """The current of the newest command frame, once it carries the controller's answer
-        (1 mA resolution on the bus); None: not on the bus yet."""
-        while True:
-            command = encoder.poll_command(0.0)
-            if command is None:
-                break
-            received.append(float(sum(command.currents) / len(command.currents)))
-        if not received:
-            return None
-        if expected is not None and abs(received[-1] - expected) > 1.5e-3:
-            return None
-        return received[-1]
-
-    from boom_roll_sim.sim_publishing import flush_publishers
-
-    # The bridge's sensor publishers, so the sim can wait until the controller has them.
-    bridge_publishers = [p for p in bridge.publishers if p.topic_name in
-                         ('/chassis/state', '/boom/state', '/boom/heights')]
-
-    def flush_forwarded() -> None:
-        flush_publishers(bridge_publishers, 2.0)
-
-    return {'sample_sink': encoder.send, 'command_source': latest_command,
-            'count_forwarded': True, 'flush_forwarded': flush_forwarded}, bridge
+    ecu_codec = EcuCodec(bridge.codec)
+    ecu_bus = open_ecu_bus(channel, ecu_codec)
+    buses.append(ecu_bus)
+    transport = CanTransport(DamperEcu(ecu_bus, ecu_codec), lambda: bridge.published,
+                             bridge.sensor_publishers)
+    return {'transport': transport}, bridge
 
 
 def _wait_for_graph(executor: SingleThreadedExecutor, context: Context, sim_node: Any,

@@ -645,22 +645,14 @@ def graph_rows(exp: str, batch: RunResult) -> list[list[str]]:
     """Run the batch result's case through the bench's node graph (sim node + controller node,
     lock-step on sim time) and compare the measured metrics: rows of the batch vs graph table.
     The graph records no exact heights, so the compared R2 is the measured one."""
-    from boom_roll_bringup.bench_cli import build_parser
-    from boom_roll_bringup.bench_graph import run_bench
-
-    from boom_roll_study.report.settings import as_overrides
+    from boom_roll_bringup.bench import BenchConfig, run_bench
 
     case = batch.case
-    argv = ['--scenario', case.scenario, '--style', case.controller.style, '--seed', str(case.seed),
-            '--machine', case.machine]
-    if case.duration is not None:
-        argv += ['--duration', repr(float(case.duration))]
-    for o in as_overrides(case.controller):
-        if not o.startswith(('style=', 'filter=')):  # style by --style; filter is read-only
-            argv += ['--set', o]
-    opts = build_parser().parse_args(argv)
+    config = BenchConfig(scenario=case.scenario, style=case.controller.style,
+                         params=case.controller, seed=case.seed, machine=case.machine,
+                         duration=case.duration)
     started = time.monotonic()
-    graph = run_bench(case.controller.style, opts, None)
+    graph = run_bench(config)
     wall = time.monotonic() - started
     rows = []
     for k in GRAPH_KEYS:
@@ -783,7 +775,7 @@ def main(args: Optional[Sequence[str]] = None) -> int:
             print(table)
             (ctx.results_dir / 'expgraph.md').write_text(
                 '## Batch simulator vs the full node graph\n\nOne case per experiment run '
-                'again through the bench (`boom_roll_bringup.bench_graph.run_bench`: sim node, '
+                'again through the bench (`boom_roll_bringup.bench.run_bench`: sim node, '
                 'controller node, lock-step on sim time) with the same parameters, machine and '
                 'seed. Measured metrics (the graph records no exact heights): R2 is the '
                 'ultrasonic one, out-of-range excluded. Units: mm, deg, deg/s, %, A.\n\n' + table

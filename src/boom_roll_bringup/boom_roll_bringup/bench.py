@@ -1,0 +1,132 @@
+"""The bench as a library: a `BenchConfig` in, one lock-step run of the node graph, a
+`BenchResult` out.
+
+    result = run_bench(BenchConfig(scenario='wing_raise', style='wing', duration=4.0))
+
+The graph itself (sim + controller (+ bridge on a virtual CAN bus) (+ recorder) on one
+executor in a private context) is in bench_graph; the `bench` command (bench_cli) only turns
+argv into configs and prints the results (bench_report). Building a config loads no ROS.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from boom_roll_controller.errors import ControllerError
+from boom_roll_controller.params import STYLES, ControllerParams, parse_assignments
+from boom_roll_controller.presets import controller_params
+from boom_roll_sim.errors import SimError
+
+DEFAULT_SCENARIO = 'sine_3.5deg_4s'
+DEFAULT_STYLE = '5'
+STORAGES = ('mcap', 'sqlite3')
+
+
+class BenchConfigError(ValueError):
+    """A BenchConfig field with a value it cannot take; the message names the field."""
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """One bench run.
+
+    The controller's parameters are `params` as given, or else the `style`'s preset from
+    config/ (or `params_file`) with `overrides` (`NAME=VALUE`, as `bench --set`) on top.
+    """
+
+    scenario: str = DEFAULT_SCENARIO
+    style: str = DEFAULT_STYLE
+    params: ControllerParams | None = None
+    params_file: Path | None = None
+    overrides: tuple[str, ...] = ()
+    machine: str = '30m'  # a machine name (30m, 30m_imu, 36m) or a machine YAML path
+    seed: int = 0  # noise/terrain seed
+    duration: float | None = None  # s of sim time; None: the scenario's own
+    bag: Path | None = None  # record the run to this bag directory
+    storage: str = 'mcap'
+    through_can: bool = False  # close the loop through the bridge on a virtual CAN bus
+    realtime: bool = False  # pace sim time by the wall clock instead of lock-step
+
+    def __post_init__(self) -> None:
+        _check(isinstance(self.scenario, str) and bool(self.scenario), 'scenario', self.scenario,
+               'a scenario name (see sim_batch --list)')
+        _check(self.style in STYLES, 'style', self.style, 'one of ' + ', '.join(STYLES))
+        _check(self.params is None or isinstance(self.params, ControllerParams), 'params',
+               self.params, 'a ControllerParams or None')
+        if self.params is not None:
+            _check(self.params_file is None and not self.overrides, 'params', self.params,
+                   'given alone: not with params_file or overrides')
+            _check(self.params.style == self.style, 'style', self.style,
+                   f'the style of params ({self.params.style!r})')
+        _check(self.params_file is None or isinstance(self.params_file, Path), 'params_file',
+               self.params_file, 'a Path or None')
+        _check(isinstance(self.overrides, tuple) and all(isinstance(o, str) for o in self.overrides),
+               'overrides', self.overrides, 'a tuple of NAME=VALUE strings')
+        try:
+            parse_assignments(self.overrides, 'BenchConfig.overrides')
+        except ControllerError as error:
+            raise BenchConfigError(str(error)) from None
+        _check(isinstance(self.machine, str) and bool(self.machine), 'machine', self.machine,
+               'a machine name (30m, 30m_imu, 36m) or a machine YAML path')
+        _check(isinstance(self.seed, int) and not isinstance(self.seed, bool) and self.seed >= 0,
+               'seed', self.seed, 'an int >= 0')
+        _check(self.duration is None or (isinstance(self.duration, (int, float))
+                                         and not isinstance(self.duration, bool)
+                                         and math.isfinite(self.duration) and self.duration > 0),
+               'duration', self.duration, 'None (the scenario\'s) or a finite number of s > 0')
+        _check(self.bag is None or isinstance(self.bag, Path), 'bag', self.bag, 'a Path or None')
+        _check(self.storage in STORAGES, 'storage', self.storage, 'one of ' + ', '.join(STORAGES))
+        for name in ('through_can', 'realtime'):
+            _check(isinstance(getattr(self, name), bool), name, getattr(self, name), 'True or False')
+
+    def controller_params(self) -> tuple[ControllerParams, Path | None]:
+        """(the controller's parameters, the file they came from; None for `params`).
+        ParameterError (a ControllerError) names the parameter or the file."""
+        if self.params is not None:
+            return self.params, None
+        return controller_params(self.style, self.params_file, list(self.overrides))
+
+
+def _check(ok: bool, name: str, value: Any, rule: str) -> None:
+    if not ok:
+        raise BenchConfigError(f'BenchConfig.{name} = {value!r}: must be {rule}')
+
+
+@dataclass(frozen=True)
+class BenchResult:
+    """What one bench run gave: the study's metrics (SI keys, metrics['interrupted'] = 1.0
+    after SIGINT/SIGTERM), sim and wall time (s), and the topics' series."""
+
+    style: str
+    scenario: str
+    bag: Path | None
+    metrics: dict[str, float]
+    sim_seconds: float
+    wall_seconds: float
+    preset: Path | None = None  # the params file the controller's parameters came from
+    series: Any = field(default=None, repr=False)  # boom_roll_sim.metrics.RunSeries
+
+    @property
+    def interrupted(self) -> bool:
+        return bool(self.metrics.get('interrupted'))
+
+
+def run_bench(config: BenchConfig) -> BenchResult:
+    """One bench run of `config`, to the end of its scenario or to SIGINT/SIGTERM.
+    SimError: the controller's parameters, the scenario, the machine or the bag were refused,
+    or the graph did not connect."""
+    try:
+        params, preset = config.controller_params()
+    except ControllerError as error:
+        raise SimError(str(error)) from error
+    from boom_roll_bringup.bench_graph import run_graph  # rclpy: only when a run starts
+
+    run = run_graph(config, params)
+    metrics = dict(run.metrics)
+    if run.interrupted:
+        metrics['interrupted'] = 1.0
+    return BenchResult(style=params.style, scenario=config.scenario, bag=config.bag,
+                       metrics=metrics, sim_seconds=run.sim_seconds,
+                       wall_seconds=run.wall_seconds, preset=preset, series=run.series)
