@@ -1,37 +1,18 @@
-"""Human-facing tables of run metrics: SI in, millimetres and degrees out."""
+"""Human-facing tables of bench runs: SI in, the units of boom_roll_sim.metrics out."""
 from __future__ import annotations
 
 import math
 import sys
-from typing import Any, Iterable, Mapping, Sequence, TextIO
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any, TextIO
 
-# Metric key suffix -> (display suffix, factor). Longest suffix first.
-_UNITS = (
-    ('_rad_s', 'deg/s', 180.0 / math.pi),
-    ('_rad', 'deg', 180.0 / math.pi),
-    ('_m', 'mm', 1000.0),
-    ('_s', 's', 1.0),
-    ('_share', '%', 100.0),
-    ('_pct', '%', 1.0),
-)
+from boom_roll_sim.metrics import format_metric, metric_spec
 
 
-def display(key: str) -> tuple[str, str, float]:
-    """(label, unit, factor) to show an SI metric: 'std_r2_height_m' -> ('std_r2_height', 'mm', 1e3)."""
-    if key.startswith('share_') or key.endswith('duty_cycle'):
-        return key.removesuffix('_m'), '%', 100.0
-    for suffix, unit, factor in _UNITS:
-        if key.endswith(suffix):
-            return key[: -len(suffix)], unit, factor
-    return key, '', 1.0
-
-
-def _fmt(value: float) -> str:
-    if math.isnan(value):
-        return 'n/a'
-    if abs(value) >= 100 or float(value).is_integer():
-        return f'{value:.1f}' if abs(value) >= 100 else f'{value:.0f}'
-    return f'{value:.3g}'
+def display(key: str) -> str:
+    """A metric's row label: 'std_r2_height_m' -> 'std_r2_height [mm]' (boom_roll_sim.metrics)."""
+    spec = metric_spec(key)
+    return f'{spec.name} [{spec.unit}]' if spec.unit else spec.name
 
 
 def metrics_table(columns: Sequence[tuple[str, Mapping[str, Any]]],
@@ -47,17 +28,15 @@ def metrics_table(columns: Sequence[tuple[str, Mapping[str, Any]]],
     header += [f'{name} vs {base_name}' for name, _ in columns[1:]]
     rows = [header]
     for key in keys:
-        label, unit, factor = display(key)
         values = [float(metrics.get(key, math.nan)) for _, metrics in columns]
-        row = [f'{label} [{unit}]' if unit else label]
-        row += [_fmt(v * factor) for v in values]
+        row = [display(key)] + [format_metric(key, v) for v in values]
         base = values[0]
         row += [f'{(v - base) / base * 100:+.0f}%' if base and math.isfinite(base)
                 and math.isfinite(v) else '' for v in values[1:]]
         rows.append(row)
     widths = [max(len(r[i]) for r in rows) for i in range(len(header))]
     lines = ['  '.join(cell.rjust(w) if i else cell.ljust(w)
-                       for i, (cell, w) in enumerate(zip(row, widths))) for row in rows]
+                       for i, (cell, w) in enumerate(zip(row, widths, strict=True))) for row in rows]
     lines.insert(1, '  '.join('-' * w for w in widths))
     return '\n'.join(lines)
 

@@ -3,20 +3,19 @@ from __future__ import annotations
 
 import argparse
 import itertools
-import math
 import sys
-from typing import Optional, Sequence
+from collections.abc import Sequence
 
 from boom_roll_controller.errors import ControllerError
 from boom_roll_controller.params import ControllerParams, check_value
 
 from .batch import Case, run_batch
 from .errors import SimError
+from .metrics import format_metric, metric_spec
 
-COLUMNS = (('std_r2_height_m', 'R2 mm', 1e3), ('std_boom_roll_rad', 'roll deg', 180 / math.pi),
-           ('std_boom_roll_rate_rad_s', 'rate deg/s', 180 / math.pi),
-           ('std_chassis_roll_rate_rad_s', 'chassis deg/s', 180 / math.pi),
-           ('rms_height_error_m', 'rms err mm', 1e3), ('trigger_duty_cycle', 'duty', 1.0))
+# The table's metric columns; names, units and formats: metrics.METRICS.
+COLUMNS = ('std_r2_height_m', 'std_boom_roll_rad', 'std_boom_roll_rate_rad_s',
+           'std_chassis_roll_rate_rad_s', 'rms_height_error_m', 'trigger_duty_cycle')
 
 
 def _grid(items: Sequence[str]) -> list[dict[str, object]]:
@@ -44,7 +43,7 @@ def _grid(items: Sequence[str]) -> list[dict[str, object]]:
     return [dict(c) for c in itertools.product(*axes)] if axes else [{}]
 
 
-def main(args: Optional[Sequence[str]] = None) -> int:
+def main(args: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='sim_batch', description=__doc__)
     ap.add_argument('--scenario', '-s', action='append', required=True,
                     help='scenario name (repeat): wing_raise, sine_<A>deg_<P>s, step_5deg, ...')
@@ -64,14 +63,15 @@ def main(args: Optional[Sequence[str]] = None) -> int:
     except (SimError, ControllerError, TypeError) as e:
         print(f'sim_batch: {e}', file=sys.stderr)
         return 2
-    head = ['scenario', 'params', 'seed'] + [c[1] for c in COLUMNS]
+    specs = [metric_spec(k) for k in COLUMNS]
+    head = ['scenario', 'params', 'seed'] + [f'{s.name} [{s.unit}]' for s in specs]
     rows = [[r.case.scenario, ' '.join(f'{k}={v}' for k, v in g.items()) or 'defaults',
-             str(r.case.seed)] + [f'{r.metrics[k] * f:.3f}' for k, _, f in COLUMNS]
+             str(r.case.seed)] + [format_metric(k, r.metrics[k]) for k in COLUMNS]
             for r, g in zip(results, [g for _ in ns.scenario for g in grid
-                                      for _ in (ns.seed or [0])])]
-    widths = [max(len(x) for x in col) for col in zip(head, *rows)]
+                                      for _ in (ns.seed or [0])], strict=True)]
+    widths = [max(len(x) for x in col) for col in zip(head, *rows, strict=True)]
     for row in [head] + rows:
-        print('  '.join(x.ljust(w) for x, w in zip(row, widths)))
+        print('  '.join(x.ljust(w) for x, w in zip(row, widths, strict=True)))
     return 0
 
 

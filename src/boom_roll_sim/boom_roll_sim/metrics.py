@@ -153,3 +153,73 @@ def settling_time(t: F, x: F, t_start: float, fraction: float = 0.1) -> float:
         return 0.0
     last = outside[-1]
     return float(tt[min(last + 1, tt.size - 1)] - t_start) if last + 1 < tt.size else float('nan')
+
+
+# --- the one table of metric names, units and display formats ------------------------------
+# Every tool that shows a metric (bench, sim_batch, the report and the experiments) takes its
+# name, unit, factor and digits from here. Keys are SI (m, rad, rad/s, A, fractions); a few
+# (peak_events, trigger_events, height_dropouts, interrupted) are added by the report or the
+# bench on top of study_metrics.
+
+_DEG = 180.0 / np.pi
+
+
+@dataclass(frozen=True)
+class MetricSpec:
+    """How one metric is shown: `name` in terminal tables (with `[unit]`), `label` in documents,
+    the SI value times `factor` in `unit` with `digits` decimals."""
+
+    key: str
+    name: str
+    label: str
+    unit: str
+    factor: float
+    digits: int
+
+
+METRICS: tuple[MetricSpec, ...] = (
+    MetricSpec('std_r2_height_m', 'std_r2_height', 'StDev R2 height', 'mm', 1e3, 1),
+    MetricSpec('std_l2_height_m', 'std_l2_height', 'StDev L2 height', 'mm', 1e3, 1),
+    MetricSpec('std_boom_roll_rad', 'std_boom_roll', 'StDev boom roll', 'deg', _DEG, 3),
+    MetricSpec('std_boom_roll_rate_rad_s', 'std_boom_roll_rate', 'StDev boom roll rate', 'deg/s',
+               _DEG, 3),
+    MetricSpec('std_chassis_roll_rad', 'std_chassis_roll', 'StDev chassis roll', 'deg', _DEG, 3),
+    MetricSpec('std_chassis_roll_rate_rad_s', 'std_chassis_roll_rate', 'StDev chassis roll rate',
+               'deg/s', _DEG, 3),
+    MetricSpec('std_boom_angle_to_ground_rad', 'std_boom_angle_to_ground',
+               'StDev boom angle to ground', 'deg', _DEG, 3),
+    MetricSpec('max_abs_boom_angle_to_ground_rad', 'max_abs_boom_angle_to_ground',
+               'Max abs boom angle to ground', 'deg', _DEG, 3),
+    MetricSpec('rms_height_error_m', 'rms_height_error', 'RMS height error (L2, R2)', 'mm', 1e3, 1),
+    MetricSpec('share_within_0_10_m', 'share_within_0_10', 'Time within +-10 cm', '%', 100.0, 1),
+    MetricSpec('share_within_0_25_m', 'share_within_0_25', 'Time within +-25 cm', '%', 100.0, 1),
+    MetricSpec('trigger_duty_cycle', 'trigger_duty_cycle', 'Trigger duty cycle', '%', 100.0, 1),
+    MetricSpec('mean_current_a', 'mean_current', 'Mean damper current', 'A', 1.0, 3),
+    MetricSpec('peak_events', 'peak_events', 'Boom peaks > 0.25 deg', 'count', 1.0, 0),
+    MetricSpec('trigger_events', 'trigger_events', 'Trigger events', 'count', 1.0, 0),
+    MetricSpec('r2_dropouts', 'r2_dropouts', 'R2 dropouts (excluded)', 'samples', 1.0, 0),
+    MetricSpec('l2_dropouts', 'l2_dropouts', 'L2 dropouts (excluded)', 'samples', 1.0, 0),
+    MetricSpec('height_dropouts', 'height_dropouts', 'All ultrasonic dropouts', 'samples', 1.0, 0),
+    MetricSpec('std_boom_rate_to_ground_rad_s', 'std_boom_rate_to_ground',
+               'StDev boom rate to ground', 'deg/s', _DEG, 3),
+    MetricSpec('truth_std_boom_angle_to_ground_rad', 'truth_std_boom_angle_to_ground',
+               'StDev boom angle to ground (model truth)', 'deg', _DEG, 3),
+    MetricSpec('interrupted', 'interrupted', 'Interrupted by a signal (1: yes)', '', 1.0, 0),
+)
+METRIC_SPECS: dict[str, MetricSpec] = {m.key: m for m in METRICS}
+
+
+def metric_spec(key: str) -> MetricSpec:
+    """The spec of `key`; a key outside the table is shown as it is, 3 decimals, no unit."""
+    return METRIC_SPECS.get(key) or MetricSpec(key, key, key, '', 1.0, 3)
+
+
+def format_metric(key: str, value: float | None, digits: int | None = None) -> str:
+    """`value` (SI, as in the metrics dict) in the display unit of `key`, without the unit;
+    'n/a' for NaN or no number."""
+    if value is None or isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
+        return 'n/a'
+    if np.isnan(value):
+        return 'n/a'
+    spec = metric_spec(key)
+    return f'{value * spec.factor:.{spec.digits if digits is None else digits}f}'

@@ -1,45 +1,21 @@
-"""The report's metrics in human units (mm, deg, %), and plain-text / Markdown tables."""
+"""The report's metrics in human units (names, units and formats: boom_roll_sim.metrics), and
+plain-text / Markdown / HTML tables."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
-DEG = 180.0 / math.pi
+from boom_roll_sim.metrics import METRIC_SPECS as SPECS
+from boom_roll_sim.metrics import MetricSpec, format_metric
 
-
-@dataclass(frozen=True)
-class MetricSpec:
-    """One reported metric: its key in the metrics dict (SI), label, display unit, factor."""
-
-    key: str
-    label: str
-    unit: str
-    factor: float
-    digits: int = 1
-
-
-METRICS: tuple[MetricSpec, ...] = (
-    MetricSpec('std_r2_height_m', 'StDev R2 height', 'mm', 1e3, 1),
-    MetricSpec('std_l2_height_m', 'StDev L2 height', 'mm', 1e3, 1),
-    MetricSpec('std_boom_roll_rad', 'StDev boom roll', 'deg', DEG, 3),
-    MetricSpec('std_boom_roll_rate_rad_s', 'StDev boom roll rate', 'deg/s', DEG, 3),
-    MetricSpec('std_chassis_roll_rad', 'StDev chassis roll', 'deg', DEG, 3),
-    MetricSpec('std_chassis_roll_rate_rad_s', 'StDev chassis roll rate', 'deg/s', DEG, 3),
-    MetricSpec('std_boom_angle_to_ground_rad', 'StDev boom angle to ground', 'deg', DEG, 3),
-    MetricSpec('max_abs_boom_angle_to_ground_rad', 'Max abs boom angle to ground', 'deg', DEG, 3),
-    MetricSpec('rms_height_error_m', 'RMS height error (L2, R2)', 'mm', 1e3, 1),
-    MetricSpec('share_within_0_10_m', 'Time within +-10 cm', '%', 100.0, 1),
-    MetricSpec('share_within_0_25_m', 'Time within +-25 cm', '%', 100.0, 1),
-    MetricSpec('trigger_duty_cycle', 'Trigger duty cycle', '%', 100.0, 1),
-    MetricSpec('mean_current_a', 'Mean damper current', 'A', 1.0, 3),
-    MetricSpec('peak_events', 'Boom peaks > 0.25 deg', 'count', 1.0, 0),
-    MetricSpec('trigger_events', 'Trigger events', 'count', 1.0, 0),
-    MetricSpec('r2_dropouts', 'R2 dropouts (excluded)', 'samples', 1.0, 0),
-    MetricSpec('l2_dropouts', 'L2 dropouts (excluded)', 'samples', 1.0, 0),
-    MetricSpec('height_dropouts', 'All ultrasonic dropouts', 'samples', 1.0, 0),
-)
-SPECS = {m.key: m for m in METRICS}
+# The report's rows, in this order; names, units and formats: boom_roll_sim.metrics.METRICS.
+REPORT_KEYS = ('std_r2_height_m', 'std_l2_height_m', 'std_boom_roll_rad',
+               'std_boom_roll_rate_rad_s', 'std_chassis_roll_rad', 'std_chassis_roll_rate_rad_s',
+               'std_boom_angle_to_ground_rad', 'max_abs_boom_angle_to_ground_rad',
+               'rms_height_error_m', 'share_within_0_10_m', 'share_within_0_25_m',
+               'trigger_duty_cycle', 'mean_current_a', 'peak_events', 'trigger_events',
+               'r2_dropouts', 'l2_dropouts', 'height_dropouts')
+METRICS: tuple[MetricSpec, ...] = tuple(SPECS[k] for k in REPORT_KEYS)
 # The metrics compared between groups (the study's table columns and the height metrics).
 GROUP_METRICS = ('std_r2_height_m', 'std_l2_height_m', 'std_boom_roll_rad',
                  'std_boom_roll_rate_rad_s', 'std_chassis_roll_rate_rad_s',
@@ -49,16 +25,14 @@ GROUP_METRICS = ('std_r2_height_m', 'std_l2_height_m', 'std_boom_roll_rad',
 
 def fmt(key: str, value: float, digits: int | None = None) -> str:
     """`value` (SI, as in the metrics dict) in the display unit of `key`, without the unit."""
-    spec = SPECS.get(key, MetricSpec(key, key, '', 1.0, 3))
-    if value is None or not isinstance(value, (int, float)) or math.isnan(value):
-        return 'n/a'
-    d = spec.digits if digits is None else digits
-    return f'{value * spec.factor:.{d}f}'
+    return format_metric(key, value, digits)
 
 
 def label(key: str) -> str:
     spec = SPECS.get(key)
-    return f'{spec.label} [{spec.unit}]' if spec else key
+    if spec is None:
+        return key
+    return f'{spec.label} [{spec.unit}]' if spec.unit else spec.label
 
 
 def text_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
@@ -66,7 +40,7 @@ def text_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     cells = [list(header)] + [list(r) for r in rows]
     widths = [max(len(str(r[i])) for r in cells) for i in range(len(header))]
     lines = ['  '.join(str(c).ljust(w) if i == 0 else str(c).rjust(w)
-                       for i, (c, w) in enumerate(zip(r, widths))) for r in cells]
+                       for i, (c, w) in enumerate(zip(r, widths, strict=False))) for r in cells]
     lines.insert(1, '  '.join('-' * w for w in widths))
     return '\n'.join(lines)
 
