@@ -34,7 +34,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
-from boom_roll_bridge.codec import load_codec  # noqa: E402
+from boom_roll_bridge.damper_ecu import load_ecu_codec  # noqa: E402
 from boom_roll_bridge.node import BridgeNode  # noqa: E402
 from boom_roll_common.samples import BoomSample, ChassisSample, ChassisSource  # noqa: E402
 from boom_roll_msgs.msg import BoomState, ChassisState  # noqa: E402
@@ -91,7 +91,7 @@ def spin_beside(ex, seconds: float, machine: Callable[[threading.Event], None]) 
 
 def throughput(context, duration: float, rate: float) -> None:
     channel = 'bench-throughput'
-    codec = load_codec(BRIDGE_YAML)
+    codec = load_ecu_codec(BRIDGE_YAML)
     node = bridge(context, channel)
     ex = SingleThreadedExecutor(context=context)
     ex.add_node(node)
@@ -133,7 +133,7 @@ def percentiles(values: list[float]) -> str:
 
 def latency_bridge_only(context, seconds: float) -> None:
     channel = 'bench-latency-bridge'
-    codec = load_codec(BRIDGE_YAML)
+    codec = load_ecu_codec(BRIDGE_YAML)
     node = bridge(context, channel)
     probe = Node('probe', context=context, start_parameter_services=False)
     arrivals: dict[int, float] = {}  # frame number (carried in the left cylinder) -> arrival
@@ -187,7 +187,7 @@ def closed_loop(ex, sim_bus: can.BusABC, seconds: float,
     """Spin `ex` for `seconds` while a thread plays the machine's side of the bus at 100 Hz:
     period k sends frames_for(k, wall time), reports when the boom sample's completing frame
     went out, and hands every damper command frame it receives (decoded, with its arrival)."""
-    codec = load_codec(BRIDGE_YAML)
+    codec = load_ecu_codec(BRIDGE_YAML)
 
     def io(stop: threading.Event) -> None:
         k, start = 0, time.monotonic()
@@ -217,7 +217,7 @@ def bridge_and_controller(context, channel: str, *controller_parameters: Paramet
     ex.add_node(node)
     ex.add_node(ctl)
     sim_bus = can.Bus(interface='virtual', channel=channel,
-                      can_filters=load_codec(BRIDGE_YAML).command_filters())
+                      can_filters=load_ecu_codec(BRIDGE_YAML).command_filters())
     deadline = time.monotonic() + 5.0
     while node._pub_boom.get_subscription_count() < 1 and time.monotonic() < deadline:
         ex.spin_once(timeout_sec=0.05)
@@ -229,7 +229,7 @@ def latency_through_controller(context, seconds: float) -> None:
     with the controller's 50 Hz tick that includes the wait for its next tick unless the
     sample changes the command."""
     ex, nodes, sim_bus = bridge_and_controller(context, 'bench-latency-loop')
-    sim_codec = load_codec(BRIDGE_YAML)
+    sim_codec = load_ecu_codec(BRIDGE_YAML)
 
     def frames_for(k: int, t: float) -> list[can.Message]:
         frames = sim_codec.encode_samples(BoomSample(t, 0.001 * (k % 50), math.nan, 0.3,
@@ -267,7 +267,7 @@ def latency_of_a_change(context, seconds: float) -> None:
     ex, nodes, sim_bus = bridge_and_controller(
         context, 'bench-latency-change', Parameter('style', value='wing'),
         Parameter('wing_hold_time', value=0.0), Parameter('wing_ramp_time', value=0.0))
-    sim_codec = load_codec(BRIDGE_YAML)
+    sim_codec = load_ecu_codec(BRIDGE_YAML)
 
     def is_step(k: int) -> bool:
         return k >= 100 and k % 20 == 0  # after a settling second, every 0.2 s

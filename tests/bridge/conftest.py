@@ -42,6 +42,6 @@ def codec():  # the bridge side
 
 @pytest.fixture
 def sim_codec():  # the simulator / damper ECU side, its own counters
-    from boom_roll_bridge.codec import load_codec
+    from boom_roll_bridge.damper_ecu import load_ecu_codec
 
-    return load_codec(str(BRIDGE_YAML))
+    return load_ecu_codec(str(BRIDGE_YAML))

@@ -79,10 +79,10 @@ def harness(ros_context, channel):
 
 @pytest.fixture
 def sim(channel, sim_codec):
-    from boom_roll_bridge.damper_ecu import SimCanEncoder, open_sim_bus
+    from boom_roll_bridge.damper_ecu import DamperEcu, open_ecu_bus
 
-    bus = open_sim_bus(channel, sim_codec)
-    yield SimCanEncoder(bus, sim_codec)
+    bus = open_ecu_bus(channel, sim_codec)
+    yield DamperEcu(bus, sim_codec)
     bus.shutdown()
 
 

@@ -12,12 +12,12 @@ def write_sim_can_log(path: Path, scenario: str = 'wing_raise', seconds: float =
     import can
     from ament_index_python.packages import get_package_share_directory
 
-    from boom_roll_bridge.codec import load_codec
+    from boom_roll_bridge.damper_ecu import load_ecu_codec
     from boom_roll_sim.machine import load_machine
     from boom_roll_sim.scenarios import load_scenario
     from boom_roll_sim.simulation import Simulation
 
-    codec = load_codec(str(Path(get_package_share_directory('boom_roll_bridge')) / 'config'
+    codec = load_ecu_codec(str(Path(get_package_share_directory('boom_roll_bridge')) / 'config'
                            / 'bridge.yaml'))
     machine = load_machine('30m')
     sim = Simulation(machine, load_scenario(scenario, machine), seed=0)

@@ -1,27 +1,28 @@
 """CAN frames <-> sample values through the DBC and the mapping file. No rclpy here.
 
-Bridge side: ``decode(frame)`` turns sensor frames into ChassisSample / BoomSample /
-HeightsSample (a sample is completed by its ``publish_on`` message, with the latest values of
-the other messages), ``encode_command`` turns a DamperCommandSample into the command frame.
-Sim side: ``encode_samples`` and ``decode_command`` do the reverse, so a bench can close the loop
-through CAN. All bit packing is cantools'; values are SI in samples, DBC units on the wire.
+``decode(frame)`` turns sensor frames into ChassisSample / BoomSample / HeightsSample (a sample
+is completed by its ``publish_on`` message, with the latest values of the other messages),
+``encode_command`` turns a DamperCommandSample into the command frame. The other end of the
+bus (sensor frames out, command frames checked in) is ``damper_ecu``. All bit packing is
+cantools'; values are SI in samples, DBC units on the wire.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
-from typing import Any, Sequence
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
 
 import can
 import numpy as np
+from cantools.database import DecodeError
 
 from boom_roll_bridge.errors import BridgeError
-from boom_roll_bridge.mapping import BridgeConfig, SampleSpec, SignalRef
+from boom_roll_bridge.mapping import BridgeConfig, SignalRef
 from boom_roll_common.samples import (
     BoomSample,
     ChassisSample,
     DamperCommandSample,
-    DamperMode,
     HeightsSample,
     SensorSample,
 )
@@ -78,16 +79,10 @@ class DecodeStats:
     ignored: int = 0  # remote/error frames, or DBC messages the mapping does not use
     samples: int = 0  # samples completed (ChassisSample, BoomSample, HeightsSample)
     special_values: int = 0  # signal raws that were not-available/error/out-of-range codes
-    commands_rejected_checksum: int = 0  # decode_command: checksum failed
-    commands_rejected_counter: int = 0  # decode_command: counter did not change
-    command_counter_gaps: int = 0  # decode_command: counter skipped (frames lost), accepted
-
-    def snapshot(self) -> DecodeStats:
-        return DecodeStats(**{f.name: getattr(self, f.name) for f in fields(self)})
 
 
 @dataclass(frozen=True)
-class _SignalCodec:
+class SignalCodec:
     """One mapped signal, precomputed for the per-frame path."""
 
     name: str
@@ -110,9 +105,9 @@ def _special_raw(sig: Any, names: Sequence[str]) -> int:
     return (1 << sig.length) - 1  # J1939 not available: all ones
 
 
-def _signal_codec(sig: Any, ref: SignalRef) -> _SignalCodec:
+def _signal_codec(sig: Any, ref: SignalRef) -> SignalCodec:
     na = _special_raw(sig, ('notavailable',))
-    return _SignalCodec(
+    return SignalCodec(
         name=sig.name, scale=float(sig.scale), offset=float(sig.offset),
         minimum=-math.inf if sig.minimum is None else float(sig.minimum),
         maximum=math.inf if sig.maximum is None else float(sig.maximum),
@@ -123,15 +118,17 @@ def _signal_codec(sig: Any, ref: SignalRef) -> _SignalCodec:
     )
 
 
-class _MessageCodec:
+class MessageCodec:
+    """One DBC message with its mapped signals."""
+
     def __init__(self, message: Any) -> None:
         self.message = message
         self.name: str = message.name
         self.length: int = message.length
-        self.signals: dict[str, _SignalCodec] = {}  # mapped signals only
+        self.signals: dict[str, SignalCodec] = {}  # mapped signals only
         self.completes: list[str] = []  # sample kinds this message publishes
 
-    def value(self, sc: _SignalCodec, raw: int | float) -> float:
+    def value(self, sc: SignalCodec, raw: int | float) -> float:
         """SI value of a raw signal, NaN for a special code or a raw outside the DBC range."""
         if raw in sc.specials:
             return NAN
@@ -140,7 +137,7 @@ class _MessageCodec:
             return NAN
         return scaled * sc.to_si
 
-    def raw(self, sc: _SignalCodec, value_si: float, code: str = 'not_available') -> int:
+    def raw(self, sc: SignalCodec, value_si: float, code: str = 'not_available') -> int:
         if not math.isfinite(value_si):
             return {'error': sc.raw_error, 'out_of_range': sc.raw_out_of_range}.get(
                 code, sc.raw_not_available)
@@ -158,11 +155,11 @@ class Codec:
     def __init__(self, config: BridgeConfig, db: Any) -> None:
         self.config = config
         self.stats = DecodeStats()
-        self._exact: dict[tuple[int, bool], _MessageCodec] = {}
-        self._by_key: dict[int, _MessageCodec] = {}
-        self._by_name: dict[str, _MessageCodec] = {}
+        self._exact: dict[tuple[int, bool], MessageCodec] = {}
+        self._by_key: dict[int, MessageCodec] = {}
+        self._by_name: dict[str, MessageCodec] = {}
         for message in db.messages:
-            mc = _MessageCodec(message)
+            mc = MessageCodec(message)
             self._by_name[mc.name] = mc
             self._exact[(message.frame_id, bool(message.is_extended_frame))] = mc
             if message.is_extended_frame and config.match_j1939_by_pgn:
@@ -186,16 +183,38 @@ class Codec:
         self._cmd_counter_modulo = 1 << self._cmd.message.get_signal_by_name(
             cmd.counter_signal).length
         self._tx_counter = 0
-        self._rx_counter: int | None = None
         self._latest: dict[tuple[str, str], tuple[float, float]] = {}
 
     def _add_signal(self, ref: SignalRef) -> None:
         mc = self._by_name[ref.message]
         mc.signals[ref.signal] = _signal_codec(mc.message.get_signal_by_name(ref.signal), ref)
 
+    # --- the DBC tables (the damper ECU's end of the bus uses them too) ---------------
+
+    def message(self, name: str) -> MessageCodec:
+        """The mapped DBC message `name` (KeyError if the DBC has none)."""
+        return self._by_name[name]
+
+    @property
+    def command_message(self) -> MessageCodec:
+        return self._cmd
+
+    @property
+    def command_counter_modulo(self) -> int:
+        return self._cmd_counter_modulo
+
+    @property
+    def command_checksum_byte(self) -> int:
+        return self._cmd_checksum_byte
+
+    def command_checksum(self, data: bytes | bytearray) -> int:
+        """The checksum of a command payload (every byte but the checksum's own)."""
+        i = self._cmd_checksum_byte
+        return self._cmd_checksum(bytes(data[:i]) + bytes(data[i + 1:]))
+
     # --- identifiers -----------------------------------------------------------------
 
-    def lookup(self, arbitration_id: int, is_extended: bool) -> _MessageCodec | None:
+    def lookup(self, arbitration_id: int, is_extended: bool) -> MessageCodec | None:
         mc = self._exact.get((arbitration_id, is_extended))
         if mc is None and is_extended:
             mc = self._by_key.get(j1939_key(arbitration_id))
@@ -206,7 +225,8 @@ class Codec:
         """(arbitration id, is_extended) of the command frame: the only frame the bridge sends."""
         return self._cmd.message.frame_id, bool(self._cmd.message.is_extended_frame)
 
-    def _filter(self, mc: _MessageCodec) -> dict[str, Any]:
+    def frame_filter(self, mc: MessageCodec) -> dict[str, Any]:
+        """python-can ``can_filters`` entry for one message (J1939 by PGN if so mapped)."""
         message = mc.message
         if message.is_extended_frame and self.config.match_j1939_by_pgn:
             return {'can_id': j1939_key(message.frame_id), 'can_mask': J1939_KEY_MASK,
@@ -217,12 +237,8 @@ class Codec:
 
     def receive_filters(self) -> list[dict[str, Any]]:
         """python-can ``can_filters`` for the sensor messages the mapping uses."""
-        return [self._filter(mc) for mc in self._by_name.values()
+        return [self.frame_filter(mc) for mc in self._by_name.values()
                 if mc.signals and mc is not self._cmd]
-
-    def command_filters(self) -> list[dict[str, Any]]:
-        """python-can ``can_filters`` for the command frame (the sim/damper side)."""
-        return [self._filter(self._cmd)]
 
     # --- bridge side: sensor frames -> samples ------------------------------------------
 
@@ -253,7 +269,7 @@ class Codec:
             return []
         try:
             raws = mc.message.decode(bytes(frame.data), decode_choices=False, scaling=False)
-        except Exception:  # cantools raises DecodeError and others for odd payloads
+        except DecodeError:  # e.g. an unknown multiplexer value
             self.stats.undecodable += 1
             return []
         self.stats.decoded += 1
@@ -300,15 +316,6 @@ class Codec:
 
     # --- bridge side: command -> frame ------------------------------------------------------
 
-    def _frame(self, mc: _MessageCodec, raws: dict[str, int], timestamp: float) -> can.Message:
-        data = mc.message.encode(raws, scaling=False, padding=True, strict=False)
-        return can.Message(arbitration_id=mc.message.frame_id, data=data,
-                           is_extended_id=bool(mc.message.is_extended_frame), timestamp=timestamp)
-
-    def _checksum(self, data: bytes | bytearray) -> int:
-        i = self._cmd_checksum_byte
-        return self._cmd_checksum(bytes(data[:i]) + bytes(data[i + 1:]))
-
     def encode_command(self, command: DamperCommandSample,
                        timestamp: float | None = None) -> can.Message:
         """The command frame: currents clamped to [0, max_current_a] (NaN -> 0 A, the passive
@@ -324,7 +331,7 @@ class Codec:
         currents = np.clip(np.nan_to_num(currents, nan=0.0), 0.0, spec.max_current_a)
         mc = self._cmd
         raws: dict[str, int] = {}
-        for ref, amps in zip(spec.currents, currents):
+        for ref, amps in zip(spec.currents, currents, strict=True):
             raws[ref.signal] = mc.raw(mc.signals[ref.signal], float(amps))
         mode_sig = mc.message.get_signal_by_name(spec.mode_signal)
         raws[spec.mode_signal] = min(max(int(np.asarray(command.mode).item()), 0),
@@ -332,106 +339,16 @@ class Codec:
         raws[spec.counter_signal] = self._tx_counter
         raws[spec.checksum_signal] = 0
         self._tx_counter = (self._tx_counter + 1) % self._cmd_counter_modulo
-        frame = self._frame(mc, raws, command.stamp if timestamp is None else timestamp)
-        frame.data[self._cmd_checksum_byte] = self._checksum(frame.data)
+        frame = build_frame(mc, raws, command.stamp if timestamp is None else timestamp)
+        frame.data[self._cmd_checksum_byte] = self.command_checksum(frame.data)
         return frame
 
-    # --- sim side: samples -> frames, command frame -> command ---------------------------------
 
-    def encode_samples(self, sample: SensorSample) -> list[can.Message]:
-        """The frames that carry one sample (one case), the completing message last.
-
-        NaN values and fields whose flag is false go out as J1939 not-available / error raws
-        (heights as the out-of-range code); unmapped signals as not available.
-        """
-        stamp = float(sample.stamp)
-        if isinstance(sample, HeightsSample):
-            spec_h = self.config.heights
-            if spec_h is None:
-                return []
-            heights = np.asarray(sample.heights, dtype=np.float64)
-            if heights.ndim != 1:
-                raise BridgeError(f'encode_samples: heights must be one case (n_sensors,), got '
-                                  f'shape {heights.shape}')
-            by_name = {n: (float(h), bool(v)) for n, h, v in
-                       zip(sample.names, heights, np.asarray(sample.valid))}
-            values = {}
-            for s in spec_h.sensors:
-                h, ok = by_name.get(s.name, (NAN, False))
-                values[(s.ref.message, s.ref.signal)] = (h if ok else NAN, 'out_of_range')
-            return self._frames(values, spec_h.publish_on, stamp)
-        spec: SampleSpec | None
-        if isinstance(sample, ChassisSample):
-            spec, flag_values = self.config.chassis, {'valid': sample.valid}
-        elif isinstance(sample, BoomSample):
-            spec = self.config.boom
-            flag_values = {'roll_valid': sample.roll_valid,
-                           'cylinders_valid': sample.cylinders_valid}
-        else:
-            raise BridgeError(f'encode_samples: not a sensor sample: {type(sample).__name__}')
-        if spec is None:
-            return []
-        bad = {f for flag, names in spec.flags.items() if not bool(np.all(flag_values[flag]))
-               for f in names}
-        values = {}
-        for name, ref in spec.fields.items():
-            value = np.asarray(getattr(sample, name), dtype=np.float64)
-            if value.ndim != 0:
-                raise BridgeError(f'encode_samples: {name} must be one case (a float), got shape '
-                                  f'{value.shape}')
-            values[(ref.message, ref.signal)] = (NAN, 'error') if name in bad else (
-                float(value), 'not_available')
-        return self._frames(values, spec.publish_on, stamp)
-
-    def _frames(self, values: dict[tuple[str, str], tuple[float, str]], last: str,
-                stamp: float) -> list[can.Message]:
-        names = sorted({m for m, _ in values}, key=lambda m: m == last)
-        frames = []
-        for name in names:
-            mc = self._by_name[name]
-            raws = {s.name: (1 << s.length) - 1 for s in mc.message.signals}
-            for sig_name, sc in mc.signals.items():
-                if (name, sig_name) in values:
-                    value, code = values[(name, sig_name)]
-                    raws[sig_name] = mc.raw(sc, value, code)
-            frames.append(self._frame(mc, raws, stamp))
-        return frames
-
-    def decode_command(self, frame: can.Message) -> DamperCommandSample | None:
-        """The command a frame carries, as a damper ECU checks it: None (counted) unless the
-        identifier and length are right, the checksum verifies and the counter changed."""
-        mc = self.lookup(frame.arbitration_id, frame.is_extended_id)
-        if mc is not self._cmd or frame.is_error_frame or frame.is_remote_frame:
-            self.stats.unknown_id += 1
-            return None
-        if len(frame.data) != mc.length:
-            self.stats.wrong_length += 1
-            return None
-        spec = self.config.command
-        if self._checksum(frame.data) != frame.data[self._cmd_checksum_byte]:
-            self.stats.commands_rejected_checksum += 1
-            return None
-        try:
-            raws = mc.message.decode(bytes(frame.data), decode_choices=False, scaling=False)
-        except Exception:
-            self.stats.undecodable += 1
-            return None
-        counter = int(raws[spec.counter_signal])
-        if self._rx_counter is not None:
-            if counter == self._rx_counter:
-                self.stats.commands_rejected_counter += 1
-                return None
-            if counter != (self._rx_counter + 1) % self._cmd_counter_modulo:
-                self.stats.command_counter_gaps += 1
-        self._rx_counter = counter
-        self.stats.decoded += 1
-        currents = np.array([mc.value(mc.signals[r.signal], raws[r.signal])
-                             for r in spec.currents])
-        mode_raw = int(raws[spec.mode_signal])
-        mode = DamperMode(mode_raw) if mode_raw in DamperMode._value2member_map_ else DamperMode.FAILSAFE
-        return DamperCommandSample(stamp=float(frame.timestamp),
-                                   currents=np.nan_to_num(currents, nan=0.0),
-                                   damping_rate=NAN, mode=mode, trigger='')
+def build_frame(mc: MessageCodec, raws: dict[str, int], timestamp: float) -> can.Message:
+    """A frame of message `mc` from raw signal values (unlisted signals: padding)."""
+    data = mc.message.encode(raws, scaling=False, padding=True, strict=False)
+    return can.Message(arbitration_id=mc.message.frame_id, data=data,
+                       is_extended_id=bool(mc.message.is_extended_frame), timestamp=timestamp)
 
 
 def load_codec(config_path: str, dbc_path: str | None = None) -> Codec:

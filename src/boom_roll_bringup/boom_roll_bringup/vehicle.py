@@ -11,11 +11,11 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Optional, Sequence
+from typing import Any
 
 import rclpy
-from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -24,15 +24,16 @@ from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
 from boom_roll_bridge.errors import BridgeError
-from boom_roll_recorder.errors import RecordingError
-from boom_roll_controller.errors import ControllerError
 from boom_roll_common.config_files import config_file
-from boom_roll_common.conversions import stamp_to_msg
-from boom_roll_common.stamps import header_seconds, stamp_ns
-from boom_roll_controller.ros_conversions import params_to_ros
+from boom_roll_common.lockstep import LockstepDriver
+from boom_roll_common.lockstep_node import LockstepEdge
 from boom_roll_common.program import Interrupted, spin_once, spin_or_raise, stop_on_signals
+from boom_roll_common.stamps import seconds_to_ns, stamp_ns
+from boom_roll_controller.errors import ControllerError
+from boom_roll_controller.ros_conversions import params_to_ros
+from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState
+from boom_roll_recorder.errors import RecordingError
 
-RECORD_DEFAULT_TOPICS = ()  # all topics of the graph
 SENSOR_TOPICS = ('/chassis/state', '/boom/state', '/boom/heights')
 
 
@@ -60,7 +61,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(args: Optional[Sequence[str]] = None) -> int:
+def main(args: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if args is None else args)
     ros_args = argv[argv.index('--ros-args'):] if '--ros-args' in argv else []
     opts = build_parser().parse_args(argv[:len(argv) - len(ros_args)])
@@ -179,7 +180,7 @@ class ReplayClock(Node):
         super().__init__('replay_clock', **kwargs)
         self._pub = self.create_publisher(Clock, '/clock', 10)
         self._latest = -1
-        for msg_type, topic in zip((ChassisState, BoomState, BoomHeights), SENSOR_TOPICS):
+        for msg_type, topic in zip((ChassisState, BoomState, BoomHeights), SENSOR_TOPICS, strict=True):
             self.create_subscription(msg_type, topic, self._on_sample, 100)
 
     def _on_sample(self, msg: Any) -> None:
@@ -194,61 +195,38 @@ class ReplayLockstep(Node):
 
     Per control period of log time: the period's frames go through the bridge, /clock moves
     to the period's end, and the next period starts once the controller's status shows it
-    ticked there having consumed every sample (the simulator's lock-step, on a log)."""
+    ticked there having consumed every sample (the simulator's lock-step, on a log). The
+    periods count in integer ns from the first frame (`driver`: ticks and misses)."""
 
     def __init__(self, bridge: Any, path: Path, period_s: float, answer_timeout_s: float = 2.0,
                  **kwargs: Any) -> None:
         super().__init__('replay_lockstep', **kwargs)
         from boom_roll_bridge.replay import read_log
-        from boom_roll_msgs.msg import ControllerStatus
 
-        self._bridge, self._period = bridge, period_s
+        self._bridge = bridge
         self._frames = read_log(path)
         self._next: Any = next(self._frames, None)
-        self._t0 = self._next.timestamp if self._next is not None else 0.0
-        self._k = 0
-        self._awaiting: Optional[float] = None
-        self._since = 0.0
-        self._timeout = answer_timeout_s
+        origin = seconds_to_ns(self._next.timestamp) if self._next is not None else 0
+        self.driver = LockstepDriver(seconds_to_ns(period_s), origin,
+                                     answer_timeout_s=answer_timeout_s)
         self.finished = self._next is None
-        self.unanswered = 0
-        self._clock_pub = self.create_publisher(Clock, '/clock', 10)
-        self.create_subscription(ControllerStatus, '/controller/status', self._on_status, 10)
-        self._watchdog = self.create_timer(0.05, self._on_watchdog)
+        self._edge = LockstepEdge(self, self.driver, published=lambda: bridge.published,
+                                  on_answer=lambda _current: self._advance(),
+                                  on_miss=self._advance)
 
     def start(self) -> None:
         self._advance()
 
     def _advance(self) -> None:
-        self._awaiting = None
+        self.driver.stop_waiting()
         if self._next is None:
             self.finished = True
             return
-        self._k += 1
-        t_k = self._t0 + self._k * self._period
-        while self._next is not None and self._next.timestamp <= t_k + 1e-9:
+        t_k = self.driver.advance()
+        while self._next is not None and seconds_to_ns(self._next.timestamp) <= t_k:
             self._bridge.feed(self._next)
             self._next = next(self._frames, None)
-        from rclpy.duration import Duration
-
-        for pub in self._bridge.sensor_publishers:
-            pub.wait_for_all_acked(Duration(seconds=self._timeout))
-        self._awaiting, self._since = t_k, time.monotonic()
-        self._clock_pub.publish(Clock(clock=stamp_to_msg(t_k)))
-
-    def _on_status(self, msg: Any) -> None:
-        stamp = header_seconds(msg)
-        if (self._awaiting is not None and stamp + 1e-6 >= self._awaiting
-                and msg.messages_received >= self._bridge.published):
-            self._advance()
-
-    def _on_watchdog(self) -> None:
-        if self._awaiting is not None and time.monotonic() - self._since > self._timeout:
-            self.unanswered += 1
-            self.get_logger().warning(f'replay: no controller status for t={self._awaiting:.3f} s '
-                                      f'within {self._timeout:g} s; going on',
-                                      throttle_duration_sec=5.0)
-            self._advance()
+        self._edge.publish_clock(t_k, self._bridge.sensor_publishers)
 
 
 if __name__ == '__main__':

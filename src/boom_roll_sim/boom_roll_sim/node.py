@@ -5,8 +5,9 @@ time, latency inside the values, as on the bus), /sim/truth and /clock; takes th
 current from /damper/command. Two ways to run:
 
 * lock-step (default): per control period the sim integrates to t_k, publishes the samples
-  due in (t_{k-1}, t_k], then /clock = t_k, and integrates further only once a command
-  stamped >= t_k has come back. A run gives the same numbers whatever the machine's load.
+  due in (t_{k-1}, t_k], then /clock = t_k, and integrates further only once the controller
+  has answered for t_k (boom_roll_common.lockstep). A run gives the same numbers whatever the
+  machine's load.
 * real time (`realtime:=true`): a wall-clock timer advances the plant; the latest command
   applies.
 
@@ -18,28 +19,29 @@ from __future__ import annotations
 import math
 import sys
 import time
-from typing import Any, Callable, Optional, Sequence
+from collections.abc import Sequence
+from typing import Any
 
-from boom_roll_msgs.msg import ControllerStatus, DamperCommand, SimTruth
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rosgraph_msgs.msg import Clock
 
-from boom_roll_common.conversions import stamp_to_msg
+from boom_roll_common.lockstep import LockstepDriver
+from boom_roll_common.lockstep_node import LockstepEdge
 from boom_roll_common.program import run_node
-from boom_roll_common.stamps import header_seconds
+from boom_roll_common.stamps import ns_to_seconds, seconds_to_ns, stamp_ns
+from boom_roll_msgs.msg import DamperCommand, SimTruth
 from boom_roll_sim.errors import SimError
 from boom_roll_sim.machine import load_machine
 from boom_roll_sim.scenarios import load_scenario
+from boom_roll_sim.sim_publishing import SampleTransport, TopicTransport, truth_message
 from boom_roll_sim.simulation import Simulation
-from boom_roll_sim.sim_publishing import SamplePublisher, truth_message
 
 PASSIVE_CURRENT_A = 0.0
 
 
-def _descriptor(description: str, *, low: Optional[float] = None, high: Optional[float] = None,
+def _descriptor(description: str, *, low: float | None = None, high: float | None = None,
                 integer: bool = False, read_only: bool = True) -> ParameterDescriptor:
     descriptor = ParameterDescriptor(description=description, read_only=read_only)
     if low is not None and high is not None:
@@ -51,17 +53,13 @@ def _descriptor(description: str, *, low: Optional[float] = None, high: Optional
 
 
 class SimNode(Node):
-    """The simulated sprayer. `sample_sink` replaces topic publishing (bench --through-can)."""
+    """The simulated sprayer, on the sensor topics (default) or on another `transport`."""
 
-    def __init__(self, *, sample_sink: Optional[Callable[[Any], None]] = None,
-                 command_source: Optional[Callable[[Optional[float]], Optional[float]]] = None,
-                 count_forwarded: bool = False, autostart: bool = True,
-                 flush_forwarded: Optional[Callable[[], None]] = None,
+    def __init__(self, *, transport: SampleTransport | None = None, autostart: bool = True,
                  **kwargs: Any) -> None:
-        """`sample_sink`/`command_source`: the CAN encoder's send and command poll (bench
-        --through-can); `count_forwarded`: hold /clock until the bridge has republished every
-        sample of the period, so the controller's tick sees them all (deterministic through
-        CAN too); `autostart=False`: wait for start() (the bench first connects the graph)."""
+        """`transport`: where the samples go and the current comes from (bench --through-can:
+        boom_roll_bridge.damper_ecu.CanTransport); `autostart=False`: wait for start() (the
+        bench first connects the graph)."""
         super().__init__('sim', **kwargs)
         p = self._declare_parameters()
         try:
@@ -77,37 +75,32 @@ class SimNode(Node):
         self.command_timeout = p['command_timeout']
         self.lockstep = not p['realtime']
         self.finished = False
+        self.transport: SampleTransport = transport if transport is not None else TopicTransport(self)
+        period_ns = seconds_to_ns(self.step_period)
+        self.driver = LockstepDriver(period_ns, round(self.sim.t / self.step_period) * period_ns,
+                                     seconds_to_ns(self.duration), self.command_timeout)
         self._current = PASSIVE_CURRENT_A
-        self._waiting_since = 0.0
-        self._awaiting_stamp: Optional[float] = None
-        self._missing_commands = 0
-        self._command_source = command_source
-        self._pending_can = False
-        self._answer_current: Optional[float] = None
         self._started = False
         self._autostart = autostart
         self._created = time.monotonic()
-        self._count_forwarded = count_forwarded
-        self._flush_samples = flush_forwarded or self._publisher_flush
-        self._forwarded = 0
-        self._pending_clock: Optional[float] = None
-        if count_forwarded:
-            self._count_forwarded_samples()
-        # Through CAN the command frame may trail the /damper/command that acknowledged the
-        # period by one executor cycle: poll the bus briefly then, not every 50 ms.
-        self._can_poll = self.create_timer(0.001, self._answered)
-        self._can_poll.cancel()
-        self._publisher = SamplePublisher(self, sample_sink)
+        self._clock_due: int | None = None  # a tick whose /clock waits for the transport
+        self._answer: float | None = None  # an answer whose current the transport lacks yet
         self._truth_pub = self.create_publisher(SimTruth, '/sim/truth', 10)
-        self._clock_pub = self.create_publisher(Clock, '/clock', 10)
+        self._edge = LockstepEdge(self, self.driver, published=lambda: self.transport.published,
+                                  on_answer=self._take_answer, on_miss=self._on_miss,
+                                  controller_present=self._controller_present)
+        # Through CAN the samples reach the topics, and the command frame the bus, an executor
+        # cycle or two after the sim handed them over: look again every 1 ms then.
+        self._poll = self.create_timer(0.001, self._on_poll)
+        self._poll.cancel()
         self.create_subscription(DamperCommand, '/damper/command', self._on_command,
                                  QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
-        self.create_subscription(ControllerStatus, '/controller/status', self._on_status, 10)
-        if self.lockstep:
-            # Wall-clock watchdog: starts the run and covers a controller that never answers.
-            self._watchdog = self.create_timer(0.05, self._on_watchdog)
-        else:
+        if not self.lockstep:
             self._realtime_timer = self.create_timer(self.step_period, self._on_realtime_tick)
+        elif autostart:
+            # Standalone (`ros2 run`): start once a controller is there, or alone after the
+            # timeout; the bench starts the run itself once the whole graph is connected.
+            self._start_timer = self.create_timer(0.05, self._on_start_timer)
         self.get_logger().info(
             f'sim: machine {p["machine"]}, scenario {p["scenario"]}, seed {p["seed"]}, '
             f'{self.duration:.1f} s, {"lock-step" if self.lockstep else "real time"}, '
@@ -151,23 +144,21 @@ class SimNode(Node):
             self._advance_one_period()
 
     def graph_ready(self, subscribers: int) -> bool:
-        """Each sensor topic has `subscribers` subscriptions (direct) and a command publisher."""
-        counts = self._publisher.subscriber_counts()
-        if any(count < subscribers for count in counts):
+        """Each sensor topic has `subscribers` subscriptions and there is a command publisher."""
+        if any(pub.get_subscription_count() < subscribers
+               for pub in self.transport.acked_publishers):
             return False
-        return self.count_publishers('/damper/command') >= 1
+        return self._controller_present()
 
-    def _count_forwarded_samples(self) -> None:
-        from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState
+    def _controller_present(self) -> bool:
+        return self.count_publishers('/damper/command') > 0
 
-        for msg_type, topic in ((ChassisState, '/chassis/state'), (BoomState, '/boom/state'),
-                                (BoomHeights, '/boom/heights')):
-            self.create_subscription(msg_type, topic, self._on_forwarded, 1000)
-
-    def _on_forwarded(self, _msg: Any) -> None:
-        self._forwarded += 1
-        if self._pending_clock is not None and self._forwarded >= self._publisher.published:
-            self._publish_clock(self._pending_clock)
+    def _on_start_timer(self) -> None:
+        if not self._started and (self._controller_present()
+                                  or time.monotonic() - self._created > self.command_timeout):
+            self.start()
+        if self._started:
+            self._start_timer.cancel()
 
     # -- lock-step -----------------------------------------------------------------------
     def _on_command(self, msg: DamperCommand) -> None:
@@ -177,75 +168,39 @@ class SimNode(Node):
                                       throttle_duration_sec=5.0)
             current = PASSIVE_CURRENT_A
         if not self.lockstep:
-            if self._command_source is None:
-                self._current = current
+            applied = self.transport.command(current)
+            if applied is not None:
+                self._current = applied
             return
-        if self._awaiting_stamp is None or _stamp(msg) + 1e-9 < self._awaiting_stamp:
-            return
-        if self.count_publishers('/controller/status') == 0:
+        if (self.driver.answers(stamp_ns(msg.header.stamp), 0, 0)
+                and self.count_publishers('/controller/status') == 0):
             # A controller without our status topic: its command is the answer.
-            self._answer_current = current
-            self._answered()
+            self._take_answer(current)
 
-    def _on_status(self, msg: ControllerStatus) -> None:
-        # The answer to a period is the first status stamped >= t_k that has consumed every
-        # sample published so far: the controller may publish at once when a sample changes
-        # its command, before the rest of the period's samples are in. The status carries the
-        # current itself, so no ordering between /damper/command and the status matters.
-        if (not self.lockstep or self._awaiting_stamp is None
-                or _stamp(msg) + 1e-9 < self._awaiting_stamp
-                or msg.messages_received < self._publisher.published):
+    def _take_answer(self, answer: float) -> None:
+        current = self.transport.command(answer)
+        if current is None:  # through CAN: the command frame is not on the bus yet
+            self._answer = answer
+            self._poll.reset()
             return
-        current = float(msg.current)
-        self._answer_current = current if math.isfinite(current) else PASSIVE_CURRENT_A
-        self._answered()
+        self._answer = None
+        self._next_period(current)
 
-    def _answered(self) -> None:
-        current = self._answer_current
-        if self._command_source is not None:
-            # Through CAN: the command frame the bridge sent is the one that counts.
-            current = self._command_source(self._answer_current)
-            if current is None:
-                if not self._pending_can:
-                    self._pending_can = True
-                    self._can_poll.reset()
-                return
-        self._next_period(PASSIVE_CURRENT_A if current is None else current)
+    def _on_miss(self) -> None:  # the edge has logged it
+        self._answer = None
+        self._next_period(PASSIVE_CURRENT_A)
+
+    def _on_poll(self) -> None:
+        if self._clock_due is not None and self.transport.delivered():
+            self._publish_clock(self._clock_due)
+        if self._answer is not None and self.driver.awaiting_ns is not None:
+            self._take_answer(self._answer)
+        if self._clock_due is None and self._answer is None:
+            self._poll.cancel()
 
     def _next_period(self, current: float) -> None:
-        self._can_poll.cancel()
-        self._pending_can = False
         self._current = current
-        self._awaiting_stamp = None
-        self._answer_current = None
         self._advance_one_period()
-
-    def _on_watchdog(self) -> None:
-        if self.finished:
-            return
-        now = time.monotonic()
-        controller_present = self.count_publishers('/damper/command') > 0
-        if self._awaiting_stamp is None:
-            # Standalone (`ros2 run`): start once a controller is there, or alone after the
-            # timeout; the bench starts the run itself once the whole graph is connected.
-            if self._autostart and not self._started and (controller_present or now - self._created
-                                      > self.command_timeout):
-                self.start()
-            return
-        if not controller_present or now - self._waiting_since > self.command_timeout:
-            self._missing_commands += 1
-            self.get_logger().warning(
-                f'sim: no /damper/command for t={self._awaiting_stamp:.3f} s '
-                + ('(no controller on the graph)' if not controller_present else
-                   f'within {self.command_timeout:.2f} s') + ': 0 A',
-                throttle_duration_sec=5.0)
-            self._next_period(PASSIVE_CURRENT_A)
-
-    def _publisher_flush(self) -> None:
-        if not self._publisher.flush(self.command_timeout):
-            self.get_logger().warning('sim: sensor samples not acknowledged by every subscriber '
-                                      f'within {self.command_timeout:.2f} s',
-                                      throttle_duration_sec=5.0)
 
     def _on_realtime_tick(self) -> None:
         if self._started or self._autostart:
@@ -255,31 +210,29 @@ class SimNode(Node):
     def _advance_one_period(self) -> None:
         if self.finished:
             return
-        t_end = round((self.sim.t + self.step_period) / self.step_period) * self.step_period
+        t_ns = self.driver.advance()
+        if not self.lockstep:
+            self.driver.stop_waiting()
+        t_end = ns_to_seconds(t_ns)
         for sample in self.sim.advance(t_end, self._current):
-            self._publisher.publish(sample)
+            self.transport.publish(sample)
         self._truth_pub.publish(truth_message(self.sim.truth(), t_end))
-        if self.lockstep:
-            self._awaiting_stamp = t_end
-            self._waiting_since = time.monotonic()
-        if self._count_forwarded and self._forwarded < self._publisher.published:
-            self._pending_clock = t_end  # /clock once the bridge has forwarded the samples
+        if self.transport.delivered():
+            self._publish_clock(t_ns)
         else:
-            self._publish_clock(t_end)
+            self._clock_due = t_ns  # /clock once the bridge has republished the samples
+            self._poll.reset()
 
-    def _publish_clock(self, t_end: float) -> None:
-        self._pending_clock = None
-        if self.lockstep:
-            # Sensor topics and /clock are separate DDS topics with no order between them:
-            # the samples must sit in every subscriber's queue before time moves on, so the
-            # controller's tick at t_k sees all samples stamped <= t_k.
-            self._flush_samples()
-        self._clock_pub.publish(Clock(clock=stamp_to_msg(t_end)))
-        if t_end >= self.duration - 1e-9:
+    def _publish_clock(self, t_ns: int) -> None:
+        self._clock_due = None
+        # In lock-step the samples must sit in every subscriber's queue before time moves on,
+        # so the controller's tick at t_k sees all samples stamped <= t_k.
+        self._edge.publish_clock(t_ns, self.transport.acked_publishers if self.lockstep else ())
+        if self.driver.finished:
             self.finished = True
-            self._awaiting_stamp = None
-            self.get_logger().info(
-                f'sim: finished at t={t_end:.2f} s ({self._missing_commands} missing commands)')
+            self.driver.stop_waiting()
+            self.get_logger().info(f'sim: finished at t={ns_to_seconds(t_ns):.2f} s '
+                                   f'({self.driver.misses} missing commands)')
 
 
 def _allowed(descriptor: ParameterDescriptor, default: Any) -> str:
@@ -289,7 +242,7 @@ def _allowed(descriptor: ParameterDescriptor, default: Any) -> str:
     return f'a {type(default).__name__}'
 
 
-def _command_current(msg: DamperCommand) -> Optional[float]:
+def _command_current(msg: DamperCommand) -> float | None:
     currents = [float(c) for c in msg.currents]
     if not currents or not all(math.isfinite(c) for c in currents):
         return None
@@ -297,11 +250,7 @@ def _command_current(msg: DamperCommand) -> Optional[float]:
     return sum(currents) / len(currents)
 
 
-def _stamp(msg: Any) -> float:
-    return header_seconds(msg)
-
-
-def main(args: Optional[list[str]] = None) -> int:
+def main(args: list[str] | None = None) -> int:
     argv = sys.argv if args is None else args
     if '--help' in argv or '-h' in argv:
         print('usage: ros2 run boom_roll_sim sim [--ros-args -p scenario:=NAME -p seed:=N '

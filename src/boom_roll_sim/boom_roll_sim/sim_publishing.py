@@ -1,59 +1,65 @@
-"""Sim samples -> the sensor topics, exactly as the CAN bridge publishes them."""
+"""Sim samples -> the sensor topics, exactly as the CAN bridge publishes them; /sim/truth."""
 from __future__ import annotations
 
-from typing import Any, Callable, Optional
+from collections.abc import Sequence
+from typing import Any, Protocol
 
-from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, SimTruth
 from rclpy.node import Node
 
-from boom_roll_common.conversions import (boom_to_msg, chassis_to_msg, heights_to_msg,
-                                                  stamp_to_msg)
-from boom_roll_common.samples import BoomSample, ChassisSample, HeightsSample
+from boom_roll_common.conversions import boom_to_msg, chassis_to_msg, heights_to_msg, stamp_to_msg
+from boom_roll_common.samples import BoomSample, ChassisSample, HeightsSample, SensorSample
+from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, SimTruth
 
 SENSOR_QOS_DEPTH = 50  # a lock-step period at 100 Hz pots and IMU carries two samples each
 
 
-class SamplePublisher:
-    """Publishes each sample on its topic, or hands it to `sink` (the CAN encoder) instead."""
+class SampleTransport(Protocol):
+    """How the sim node's sensor samples leave it and its damper current comes back.
 
-    def __init__(self, node: Node, sink: Optional[Callable[[Any], Any]] = None) -> None:
-        self._sink = sink
-        if sink is None:
-            self._publishers = {
-                ChassisSample: (node.create_publisher(ChassisState, '/chassis/state',
-                                                      SENSOR_QOS_DEPTH), chassis_to_msg),
-                BoomSample: (node.create_publisher(BoomState, '/boom/state', SENSOR_QOS_DEPTH),
-                             boom_to_msg),
-                HeightsSample: (node.create_publisher(BoomHeights, '/boom/heights',
-                                                      SENSOR_QOS_DEPTH), heights_to_msg),
-            }
+    Topics (`TopicTransport`, the default) or CAN through the bridge
+    (`boom_roll_bridge.damper_ecu.CanTransport`, bench --through-can).
+    """
+
+    published: int  # samples handed over so far
+    acked_publishers: Sequence[Any]  # whose subscribers must have the samples before /clock
+
+    def publish(self, sample: SensorSample) -> None: ...
+
+    def delivered(self) -> bool:
+        """Every sample handed over is out on the sensor topics."""
+        ...
+
+    def command(self, answer: float | None) -> float | None:
+        """The current (A) to apply, given the controller's `answer` (None: none known);
+        None: not here yet (poll again)."""
+        ...
+
+
+class TopicTransport:
+    """Each sample straight onto its topic; the current is the controller's answer."""
+
+    def __init__(self, node: Node) -> None:
+        self._publishers = {
+            ChassisSample: (node.create_publisher(ChassisState, '/chassis/state',
+                                                  SENSOR_QOS_DEPTH), chassis_to_msg),
+            BoomSample: (node.create_publisher(BoomState, '/boom/state', SENSOR_QOS_DEPTH),
+                         boom_to_msg),
+            HeightsSample: (node.create_publisher(BoomHeights, '/boom/heights',
+                                                  SENSOR_QOS_DEPTH), heights_to_msg),
+        }
+        self.acked_publishers = [pub for pub, _ in self._publishers.values()]
         self.published = 0
 
-    def publish(self, sample: Any) -> None:
-        if self._sink is not None:
-            self._sink(sample)
-        else:
-            publisher, to_msg = self._publishers[type(sample)]
-            publisher.publish(to_msg(sample))
+    def publish(self, sample: SensorSample) -> None:
+        publisher, to_msg = self._publishers[type(sample)]
+        publisher.publish(to_msg(sample))
         self.published += 1
 
-    def flush(self, timeout_s: float) -> bool:
-        """Wait until every reliable subscriber acknowledged what was published."""
-        if self._sink is not None:
-            return True
-        return flush_publishers([pub for pub, _ in self._publishers.values()], timeout_s)
+    def delivered(self) -> bool:
+        return True
 
-    def subscriber_counts(self) -> list[int]:
-        if self._sink is not None:
-            return []
-        return [pub.get_subscription_count() for pub, _ in self._publishers.values()]
-
-
-def flush_publishers(publishers: list[Any], timeout_s: float) -> bool:
-    from rclpy.duration import Duration
-
-    timeout = Duration(nanoseconds=int(timeout_s * 1e9))
-    return all(pub.wait_for_all_acked(timeout) for pub in publishers)
+    def command(self, answer: float | None) -> float | None:
+        return answer
 
 
 def truth_message(truth: Any, stamp: float) -> SimTruth:

@@ -1,0 +1,89 @@
+"""The driver side of the lock-step protocol (docs/architecture.md), without ROS.
+
+A driver (the sim node, the vehicle's replay of a log) moves time one control period at a
+time: t_k = origin + k * period, in integer nanoseconds, so the ticks sit exactly on the
+controller timer's grid whatever the origin (float seconds near 1.7e9 s carry only ~0.2 us,
+and a /clock 1 ns short of the grid gives no tick). After each step it waits for the
+controller's answer for t_k, with a wall-clock timeout for a controller that never answers.
+The ROS edge (/clock, /controller/status, the watchdog timer) is `lockstep_node`.
+"""
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+from boom_roll_common.stamps import seconds_to_ns
+
+# The controller stamps its status through float seconds: near 1.7e9 s that is up to ~0.2 us
+# off the /clock it ticked at. Far below any control period.
+STAMP_TOLERANCE_NS = 1_000
+
+
+class LockstepDriver:
+    """Ticks, answers and misses of one lock-step run (times in integer ns).
+
+    `period_ns`: the control period; `origin_ns`: t_0 (the first tick is t_1);
+    `end_ns`: the run is over once a tick reaches it (None: the caller says when);
+    `answer_timeout_s`: wall seconds to wait for an answer; `monotonic`: the wall clock.
+    """
+
+    def __init__(self, period_ns: int, origin_ns: int = 0, end_ns: int | None = None,
+                 answer_timeout_s: float = 2.0,
+                 monotonic: Callable[[], float] = time.monotonic) -> None:
+        if period_ns <= 0:
+            raise ValueError(f'lock-step period {period_ns} ns must be > 0')
+        if not answer_timeout_s > 0.0:
+            raise ValueError(f'lock-step answer timeout {answer_timeout_s!r} s must be > 0')
+        self.period_ns, self.origin_ns, self.end_ns = int(period_ns), int(origin_ns), end_ns
+        self.answer_timeout_s = answer_timeout_s
+        self._monotonic = monotonic
+        self.ticks = 0  # periods advanced (/clock steps)
+        self.misses = 0  # periods that ended on the timeout instead of an answer
+        self.awaiting_ns: int | None = None  # the tick waiting for its answer
+        self._since = 0.0
+
+    @classmethod
+    def from_seconds(cls, period_s: float, origin_s: float = 0.0,
+                     end_s: float | None = None, **kwargs: object) -> LockstepDriver:
+        """The same from float seconds (converted once, to the nearest ns)."""
+        return cls(seconds_to_ns(period_s), seconds_to_ns(origin_s),
+                   None if end_s is None else seconds_to_ns(end_s), **kwargs)  # type: ignore[arg-type]
+
+    @property
+    def now_ns(self) -> int:
+        """The latest tick (t_0 before the first)."""
+        return self.origin_ns + self.ticks * self.period_ns
+
+    @property
+    def finished(self) -> bool:
+        return self.end_ns is not None and self.now_ns >= self.end_ns
+
+    def advance(self) -> int:
+        """Step to the next tick and start waiting for its answer; returns t_k (ns)."""
+        self.ticks += 1
+        self.awaiting_ns = self.now_ns
+        self._since = self._monotonic()
+        return self.awaiting_ns
+
+    def answers(self, stamp_ns: int, consumed: int, published: int) -> bool:
+        """A controller status stamped `stamp_ns` that has taken `consumed` of the `published`
+        samples answers the awaited tick: it ticked there having seen every sample."""
+        return (self.awaiting_ns is not None
+                and stamp_ns + STAMP_TOLERANCE_NS >= self.awaiting_ns and consumed >= published)
+
+    def stop_waiting(self) -> None:
+        """The answer is in (or the run is over): nothing is awaited until the next advance."""
+        self.awaiting_ns = None
+
+    def overdue(self) -> bool:
+        """No answer within the timeout; counts the miss (the caller goes on without one)."""
+        if self.awaiting_ns is None or self._monotonic() - self._since <= self.answer_timeout_s:
+            return False
+        self.miss()
+        return True
+
+    def miss(self) -> None:
+        """Give up on the awaited tick (timeout, or no controller on the graph)."""
+        if self.awaiting_ns is not None:
+            self.misses += 1
+            self.awaiting_ns = None
