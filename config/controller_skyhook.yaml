@@ -1,6 +1,6 @@
 # Beyond the study: continuous clipped semi-active skyhook on boom rate to ground, between the
 # default (5 kN*s/m) and triggered (123 kN*s/m) rates.
-controller:
+/**/controller:
   ros__parameters:
     style: 'skyhook'              # trigger style (string): skyhook law
     skyhook_mode: 'continuous'    # law (string): continuous clipped (or onoff)

@@ -1,6 +1,6 @@
 # Chassis trigger style 5, field version: 123 kN*s/m (2.0 A) while the boom rolls faster to
 # ground than the chassis, with the 0.5 deg/s dead band on the chassis roll rate.
-controller:
+/**/controller:
   ros__parameters:
     style: '5'                    # trigger style (string): study style 5
     default_current: 0.0          # A per damper (5 kN*s/m)

@@ -2,7 +2,7 @@
 # (model version fae4939e44e3247d, suite full, machine 30m, seed 0). Regenerate with the same command; see docs/tuning.md.
 # style 5, 123 kN*s/m, hold 0.50 s, ramp 0.50 s, dead band 0.00 deg/s, gate 0.00 deg/s.
 # Tuning suite: StDev R2 0.751 x constant 0 A (family-weighted geometric mean of per-scenario ratios), chassis roll +0.07 % (limit 5 %).
-controller:
+/**/controller:
   ros__parameters:
     style: '5'                    # trigger style (string)
     default_current: 0.0          # A per damper (5 kN*s/m) otherwise; also the fail-safe

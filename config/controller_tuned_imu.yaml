@@ -2,7 +2,7 @@
 # (model version fae4939e44e3247d, suite full, machine 30m_imu, seed 0). Regenerate with the same command; see docs/tuning.md.
 # style 5, 122 kN*s/m, hold 0.87 s, ramp 0.68 s, dead band 0.00 deg/s, gate 0.00 deg/s.
 # Tuning suite: StDev R2 0.751 x constant 0 A (family-weighted geometric mean of per-scenario ratios), chassis roll +0.06 % (limit 5 %).
-controller:
+/**/controller:
   ros__parameters:
     style: '5'                    # trigger style (string)
     default_current: 0.0          # A per damper (5 kN*s/m) otherwise; also the fail-safe

@@ -1,6 +1,6 @@
 # Wing trigger alone, as in the study: 64 kN*s/m (1.0 A) while a wing cylinder moves,
 # hold 0.5 s, ramp 0.5 s back to the default.
-controller:
+/**/controller:
   ros__parameters:
     style: 'wing'                 # trigger style (string): wing trigger alone
     default_current: 0.0          # A per damper (5 kN*s/m)

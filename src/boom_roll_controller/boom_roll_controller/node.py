@@ -1,41 +1,78 @@
 """ControllerNode: the ROS edge of the controller core.
 
 Sensor topics in (header stamps are the sample times), one Controller.step per control tick
-on the node clock (sim time with use_sim_time), /damper/command and /controller/status out
+on the node clock (sim time with use_sim_time), damper/command and controller/status out
 each tick, plus at once when a sample changes the command (a peek that leaves the periodic
 tick sequence untouched), /diagnostics at 1 Hz or on a change.
+
+Topic names are relative (a namespace, `-r __ns:=/sprayer1`, moves them; /diagnostics and
+/clock stay absolute). Sensor subscriptions are best effort, so reliable and best-effort
+(`qos_profile_sensor_data`) publishers both reach them; `qos_overrides.*` parameters apply.
+A params file passed on the command line must hold an entry for this node's fully qualified
+name (`/**/controller:` fits any namespace): a file that does not is refused, never ignored.
 """
 from __future__ import annotations
 
 import sys
-from typing import Any, Optional, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, ReliabilityPolicy
-
-from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, ControllerStatus, DamperCommand
 
 from boom_roll_common import conversions as conv
+from boom_roll_common.program import run_node
+from boom_roll_common.ros_qos import (
+    SENSOR_SUB_QOS,
+    QosOverrideError,
+    check_frame_id,
+    check_qos_overrides,
+    frame_descriptor,
+    publisher,
+    subscription,
+)
+from boom_roll_common.samples import DamperMode
 from boom_roll_controller.ros_conversions import status_msg
+from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, ControllerStatus, DamperCommand
+
 from .core import Controller, ControlOutput
 from .errors import ParameterError
-from .params import PARAMETERS, ROS_OWN_PARAMETERS, ParamSpec, check_value, params_from_mapping
-from boom_roll_common.samples import DamperMode
-from boom_roll_common.program import run_node
+from .params import PARAMETERS, ROS_OWN_PARAMETERS, ParamSpec, check_value, entries_for_node, params_from_mapping
 
 NODE_NAME = 'controller'
-USAGE = """usage: controller [--help] [--ros-args --params-file FILE -p NAME:=VALUE ...]
+USAGE = """usage: controller [--help] [--ros-args --params-file FILE -p NAME:=VALUE -r __ns:=/NS ...]
 
-Boom roll MR damper controller. Subscribes /chassis/state, /boom/state, /boom/heights;
-publishes /damper/command and /controller/status at control_rate, /diagnostics at 1 Hz.
-Presets: share/boom_roll_controller/config/controller_*.yaml. Parameters:
+Boom roll MR damper controller. Subscribes chassis/state, boom/state, boom/heights (relative
+names, best effort); publishes damper/command and controller/status at control_rate,
+/diagnostics at 1 Hz. Presets: share/boom_roll_controller/config/controller_*.yaml, keyed
+/**/controller (any namespace). QoS: qos_overrides.<topic>.<publisher|subscription>.<history|
+depth|reliability>. Parameters:
 """
 _ROS_TYPES = {bool: ParameterType.PARAMETER_BOOL, float: ParameterType.PARAMETER_DOUBLE,
               str: ParameterType.PARAMETER_STRING}
 _DIAG_PERIOD_S = 1.0
+# Node parameters beyond the controller core's: REP 105 frames of what the node publishes.
+FRAME_PARAMETERS = {
+    'command_frame_id': ('boom_link', 'header.frame_id of damper/command and controller/status'),
+}
+
+
+def params_files(argv: Sequence[str]) -> list[str]:
+    """The `--params-file FILE` arguments inside `--ros-args ... [--]` blocks of argv."""
+    files, in_ros, i = [], False, 0
+    while i < len(argv):
+        arg = argv[i]
+        if arg == '--ros-args':
+            in_ros = True
+        elif arg == '--':
+            in_ros = False
+        elif in_ros and arg == '--params-file' and i + 1 < len(argv):
+            files.append(argv[i + 1])
+            i += 1
+        i += 1
+    return files
 
 
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
@@ -53,16 +90,23 @@ def descriptor(spec: ParamSpec) -> ParameterDescriptor:
 def usage() -> str:
     lines = [f'  {s.name} ({s.type.__name__}, default {s.default!r}, {s.allowed()}'
              f'{", read-only" if s.read_only else ""}): {s.description}' for s in PARAMETERS]
+    lines += [f'  {name} (str, default {default!r}, read-only): {text}'
+              for name, (default, text) in FRAME_PARAMETERS.items()]
     return USAGE + '\n'.join(lines) + '\n'
 
 
 class ControllerNode(Node):
-    """The `controller` node. Raises ParameterError (naming parameter and range) on bad parameters."""
+    """The `controller` node. Raises ParameterError (naming parameter and range) on bad parameters.
 
-    def __init__(self, **kwargs: Any) -> None:
+    ``params_files``: the --params-file paths of the process's global ROS arguments (rclpy
+    does not expose them; main() passes them); those of ``cli_args`` are found here. Each must
+    have an entry for this node, so a preset is never silently replaced by the defaults."""
+
+    def __init__(self, *, params_files: Sequence[str] = (), **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
         overrides = {p.name: p.value for p in getattr(self, '_parameter_overrides', {}).values()}
-        known = {s.name for s in PARAMETERS} | set(ROS_OWN_PARAMETERS)
+        self._source = self._check_params_files([*params_files, *_cli_params_files(kwargs)], kwargs)
+        known = {s.name for s in PARAMETERS} | set(ROS_OWN_PARAMETERS) | set(FRAME_PARAMETERS)
         unknown = sorted(n for n in overrides if n not in known and not n.startswith('qos_overrides.'))
         if unknown:  # rclpy would ignore them silently; a typo in a preset must not pass
             raise ParameterError(f'unknown parameter {unknown[0]!r}; known: {", ".join(s.name for s in PARAMETERS)}')
@@ -79,24 +123,36 @@ class ControllerNode(Node):
             except Exception as e:  # rclpy's own range/type checks, should ours have missed a case
                 raise ParameterError(f'parameter {spec.name!r}: {e} (allowed {spec.allowed()})') from None
         self._params = params_from_mapping(values, 'parameters')
+        frames = {}
+        for name, (default, text) in FRAME_PARAMETERS.items():
+            try:
+                frames[name] = check_frame_id(name, overrides.get(name, default))
+            except ValueError as e:
+                raise ParameterError(str(e)) from None
+            self.declare_parameter(name, frames[name], frame_descriptor(text))
+        self._frame_id = frames['command_frame_id']
         self._ctl = Controller(self._params)
+
+        self._inputs = []
+        try:
+            self._pub_cmd = publisher(self, DamperCommand, 'damper/command', 10)
+            self._pub_status = publisher(self, ControllerStatus, 'controller/status', 10)
+            self._pub_diag = publisher(self, DiagnosticArray, '/diagnostics', 10)
+            for msg_type, topic, convert, feed in (
+                    (ChassisState, 'chassis/state', conv.chassis_from_msg, self._ctl.on_chassis),
+                    (BoomState, 'boom/state', conv.boom_from_msg, self._ctl.on_boom),
+                    (BoomHeights, 'boom/heights', conv.heights_from_msg, self._ctl.on_heights)):
+                sub = subscription(self, msg_type, topic,
+                                   lambda m, c=convert, f=feed: self._on_msg(m, c, f), SENSOR_SUB_QOS)
+                self._inputs.append((sub, convert, feed))
+            check_qos_overrides(self, overrides)
+        except QosOverrideError as e:
+            raise ParameterError(str(e)) from None
+        # After the QoS parameters are declared: their declaration is not a change to apply.
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self._pending = self._params
-
-        qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
-        self._pub_cmd = self.create_publisher(DamperCommand, '/damper/command', 10)
-        self._pub_status = self.create_publisher(ControllerStatus, '/controller/status', 10)
-        self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self._inputs = []
-        for msg_type, topic, convert, feed in (
-                (ChassisState, '/chassis/state', conv.chassis_from_msg, self._ctl.on_chassis),
-                (BoomState, '/boom/state', conv.boom_from_msg, self._ctl.on_boom),
-                (BoomHeights, '/boom/heights', conv.heights_from_msg, self._ctl.on_heights)):
-            sub = self.create_subscription(
-                msg_type, topic, lambda m, c=convert, f=feed: self._on_msg(m, c, f), qos)
-            self._inputs.append((sub, convert, feed))
-        self._last_key: Optional[tuple] = None
+        self._last_key: tuple | None = None
         self._last_diag_ns = -1
         self._errors = 0
         # On sim time the clock moves only in /clock steps, so a command published at once on a
@@ -104,9 +160,29 @@ class ControllerNode(Node):
         # bench, a replay) two commands for one stamp. Live, it cuts the latency of a change.
         self._sim_time = bool(self.get_parameter('use_sim_time').value)
         self.create_timer(self._ctl.control_period, self._tick)
+        p = self._params
         self.get_logger().info(
-            f'style {self._params.style!r}, {self._params.control_rate:g} Hz, '
-            f'default {self._params.default_current:g} A, triggered {self._params.triggered_current:g} A')
+            f'{self.get_fully_qualified_name()}: style {p.style!r}, {p.control_rate:g} Hz, '
+            f'default {p.default_current:g} A ({p.default_rate / 1e3:g} kN*s/m), '
+            f'triggered {p.triggered_current:g} A ({p.triggered_rate / 1e3:g} kN*s/m), '
+            f'hold {p.hold_time:g} s, ramp {p.ramp_time:g} s; from {self._source}')
+
+    def _check_params_files(self, files: Sequence[str], kwargs: dict[str, Any]) -> str:
+        """Refuse a params file with no entry for this node; return where the values came from."""
+        fqn = self.get_fully_qualified_name()
+        sources = []
+        for path in files:
+            keys, every_key = entries_for_node(path, fqn)
+            if not keys:
+                found = ', '.join(map(repr, every_key)) or 'none'
+                raise ParameterError(
+                    f'params file {path}: no entry for node {fqn} (keys: {found}); key it '
+                    f"'/**/{NODE_NAME}:' (any namespace) or '{fqn}:'")
+            sources.append(f'{path} (entry {", ".join(map(repr, keys))})')
+        given = [p.name for p in kwargs.get('parameter_overrides') or ()]
+        if given:
+            sources.append('overrides ' + ', '.join(given))
+        return '; '.join(sources) or 'defaults (no params file, no overrides)'
 
     @property
     def controller(self) -> Controller:
@@ -184,8 +260,8 @@ class ControllerNode(Node):
                 round(float(out.current[0]), 6))
 
     def _publish(self, out: ControlOutput) -> None:
-        self._pub_cmd.publish(conv.command_to_msg(out.command(0)))
-        self._pub_status.publish(status_msg(out, self._params.style))
+        self._pub_cmd.publish(conv.command_to_msg(out.command(0), self._frame_id))
+        self._pub_status.publish(status_msg(out, self._params.style, frame_id=self._frame_id))
         key = self._key(out)
         now_ns = self.get_clock().now().nanoseconds
         if key[:4] != (self._last_key or (None,) * 4)[:4] or now_ns - self._last_diag_ns >= _DIAG_PERIOD_S * 1e9 \
@@ -198,7 +274,7 @@ class ControllerNode(Node):
         fs = bool(out.failsafe[0])
         st = DiagnosticStatus(
             level=DiagnosticStatus.WARN if fs else DiagnosticStatus.OK,
-            name=f'{self.get_name()}: boom roll damper control', hardware_id='mr_dampers',
+            name=f'{self.get_fully_qualified_name().lstrip("/")}: boom roll damper control', hardware_id='mr_dampers',
             message=('fail-safe: ' + out.failsafe_reason[0]) if fs else
             f'{DamperMode(int(out.mode[0])).name.lower()} {float(out.current[0]):.2f} A')
         vals = {
@@ -219,7 +295,7 @@ class ControllerNode(Node):
         return arr
 
 
-def main(args: Optional[list[str]] = None) -> int:
+def main(args: list[str] | None = None) -> int:
     argv = sys.argv[1:] if args is None else list(args)
     user_args = argv[:argv.index('--ros-args')] if '--ros-args' in argv else argv
     if '-h' in user_args or '--help' in user_args:
@@ -228,7 +304,13 @@ def main(args: Optional[list[str]] = None) -> int:
     if user_args:
         sys.stderr.write(f'controller: unknown arguments {user_args}\n' + usage())
         return 2
-    return run_node('controller', ['controller', *argv], ControllerNode, (ParameterError,))
+    files = params_files(argv)
+    return run_node('controller', ['controller', *argv], lambda: ControllerNode(params_files=files),
+                    (ParameterError,))
+
+
+def _cli_params_files(kwargs: dict[str, Any]) -> list[str]:
+    return params_files(kwargs.get('cli_args') or [])
 
 
 if __name__ == '__main__':

@@ -4,13 +4,16 @@ the loader for ROS params YAML files (config/controller*.yaml)."""
 from __future__ import annotations
 
 import math
+import re
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any, Mapping, Optional, Sequence, Union
+from typing import Any
 
 import yaml
 
 from boom_roll_common.damper import RATE_MAX_NS_M, RATE_MIN_NS_M, current_to_rate
+
 from .errors import ParameterError
 
 STYLES = ('constant', 'wing', '2', '3', '4', '5', '6', 'skyhook')
@@ -28,8 +31,8 @@ class ParamSpec:
     name: str
     type: type
     default: Any
-    min: Optional[float] = None
-    max: Optional[float] = None
+    min: float | None = None
+    max: float | None = None
     unit: str = ''
     description: str = ''
     choices: tuple[str, ...] = ()
@@ -232,7 +235,7 @@ class ControllerParams:
         """s."""
         return 1.0 / self.control_rate
 
-    def replace(self, **changes: Any) -> 'ControllerParams':
+    def replace(self, **changes: Any) -> ControllerParams:
         """A copy with `changes` applied, validated."""
         values = {f.name: getattr(self, f.name) for f in fields(self)}
         for name in changes:
@@ -264,14 +267,23 @@ def _node_matches(key: Any, node_name: str) -> bool:
     return key == '/**' or key.lstrip('/').split('/')[-1] == node_name
 
 
-def load_params_file(path: Union[str, Path], overrides: Optional[Mapping[str, Any]] = None,
-                     node_name: str = 'controller') -> ControllerParams:
-    """ControllerParams from a ROS params YAML file (`controller:` or `/**:` then
-    `ros__parameters:`), with `overrides` applied on top. Wildcard `/**` entries apply first.
+def key_matches_node(key: Any, fqn: str) -> bool:
+    """True when a ROS params-file key applies to the node with fully qualified name `fqn`
+    (`/sprayer1/controller`), as rcl matches them: a key without a leading `/` is rooted
+    (`controller` is `/controller` only), `*` is one name token, `/**` any number of them
+    (`/**/controller` is a controller in any namespace, `/**` every node)."""
+    if not isinstance(key, str) or not key:
+        return False
+    pattern = ''
+    for token in key.strip('/').split('/'):
+        if token == '**':
+            pattern += '(?:/[^/]+)*'
+        else:
+            pattern += '/' + '[^/]*'.join(re.escape(part) for part in token.split('*'))
+    return re.fullmatch(pattern, fqn) is not None
 
-    Raises ParameterError naming the file and the parameter.
-    """
-    path = Path(path)
+
+def _read_params_doc(path: Path, node_name: str) -> dict[Any, Any]:
     try:
         doc = yaml.safe_load(path.read_text(encoding='utf-8'))
     except OSError as e:
@@ -283,6 +295,26 @@ def load_params_file(path: Union[str, Path], overrides: Optional[Mapping[str, An
         raise ParameterError(f'{path}: not valid YAML: {e}') from None
     if not isinstance(doc, dict):
         raise ParameterError(f'{path}: expected a mapping with a {node_name!r} or "/**" key')
+    return doc
+
+
+def entries_for_node(path: str | Path, fqn: str) -> tuple[list[str], list[str]]:
+    """(the keys of a ROS params file that apply to node `fqn` (see key_matches_node), all its
+    keys), in file order. Raises ParameterError naming the file when it cannot be read."""
+    doc = _read_params_doc(Path(path), fqn.rsplit('/', 1)[-1])
+    return [k for k in doc if key_matches_node(k, fqn)], [str(k) for k in doc]
+
+
+def load_params_file(path: str | Path, overrides: Mapping[str, Any] | None = None,
+                     node_name: str = 'controller') -> ControllerParams:
+    """ControllerParams from a ROS params YAML file (`/**/controller:`, `controller:`,
+    `/<ns>/controller:` or `/**:` then `ros__parameters:`), with `overrides` applied on top.
+    Wildcard `/**` entries apply first; the namespace of a key is not checked here.
+
+    Raises ParameterError naming the file and the parameter.
+    """
+    path = Path(path)
+    doc = _read_params_doc(path, node_name)
     values: dict[str, Any] = {}
     keys = sorted((k for k in doc if _node_matches(k, node_name)), key=lambda k: k != '/**')
     if not keys:
