@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import queue
 import sys
 import time
-from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import can
@@ -189,7 +189,7 @@ class BridgeNode(Node):
         while self._replay is not None and not self._replay.stopping:
             try:
                 q.put(frame, timeout=0.1)
-            except Exception:
+            except queue.Full:  # look at stopping again, then retry
                 continue
             self._listener.received += 1
             self._wake.trigger()
