@@ -4,7 +4,11 @@ from glob import glob
 from setuptools import find_packages, setup
 
 package_name = 'boom_roll_study'
+here = os.path.dirname(os.path.abspath(__file__))
 config_files: list = []
+# The experiments' fixed text (boom_roll_study.experiments.common.text) lives in docs/.
+docs_files = sorted(os.path.relpath(path, here)
+                    for path in glob(os.path.join(here, '..', '..', 'docs', 'experiments.md')))
 
 setup(
     name=package_name,
@@ -14,19 +18,21 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-    ] + ([('share/' + package_name + '/config', config_files)] if config_files else []),
+    ] + ([('share/' + package_name + '/config', config_files)] if config_files else [])
+      + ([('share/' + package_name + '/docs', docs_files)] if docs_files else []),
     install_requires=['setuptools'],
     zip_safe=False,
     maintainer='boom_roll developers',
     maintainer_email='boom-roll@example.com',
-    description="The study's tools: bag reports with statistics and plots, the simulation experiments, tuning, model validation and the stationary wing-raise test.",
+    description=("The study's tools: bag reports with statistics and plots, the simulation "
+                 'experiments, tuning, model validation and the stationary wing-raise test.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
             'report = boom_roll_study.report.cli:main',
             'stationary-test = boom_roll_study.stationary:main',
             'validate = boom_roll_study.validate:main',
-            'experiment = boom_roll_study.experiments:main',
+            'experiment = boom_roll_study.experiments.cli:main',
             'tune = boom_roll_study.tuning.cli:main',
         ],
     },

@@ -7,8 +7,8 @@ import re
 
 import pytest
 
+from boom_roll_study.experiments.cli import NAMES, experiment_id, main
 from boom_roll_study.report.errors import ReportError
-from boom_roll_study.experiments import NAMES, experiment_id, main
 
 
 @pytest.mark.parametrize('name,ids', [('1', ['1']), ('timing', ['3']), ('skyhook', ['6']),
@@ -63,7 +63,7 @@ def test_ramp_events_quick(tmp_path):
                                             ('release_5deg', True), ('wing_raise', False),
                                             ('terrain_medium', False)])
 def test_r2_source_per_scenario(scenario, exact):
-    from boom_roll_study.experiments import EXACT_R2, MEASURED_R2, r2_key, uses_exact_r2
+    from boom_roll_study.experiments.common import EXACT_R2, MEASURED_R2, r2_key, uses_exact_r2
 
     assert uses_exact_r2(scenario) is exact
     assert r2_key(scenario) == (EXACT_R2 if exact else MEASURED_R2)
@@ -74,7 +74,7 @@ def test_exact_r2_is_what_the_dropouts_hide():
     # smaller than that of the exact height, which is why the experiments report the exact one.
     from boom_roll_controller.params import ControllerParams
     from boom_roll_sim.batch import Case, run_batch
-    from boom_roll_study.experiments import exact_std_r2
+    from boom_roll_study.experiments.common import exact_std_r2
 
     sine, wing = run_batch([Case('sine_3.5deg_4s', ControllerParams(), duration=10.0),
                             Case('wing_raise', ControllerParams())], truth=True)
@@ -90,7 +90,7 @@ def test_exact_r2_is_what_the_dropouts_hide():
 def test_styles_quick_has_both_machines_and_the_exact_r2_of_a_direct_run(tmp_path):
     from boom_roll_controller.params import ControllerParams
     from boom_roll_sim.batch import Case, run_batch
-    from boom_roll_study.experiments import exact_std_r2
+    from boom_roll_study.experiments.common import exact_std_r2
 
     assert main(['styles', '--quick', '--docs', str(tmp_path), '--no-progress']) == 0
     exp2 = (tmp_path / 'results' / 'exp2.md').read_text()
@@ -111,7 +111,8 @@ def test_graph_rows_carry_the_case_to_the_bench():
     # The batch case's machine, seed and every controller field reach the node graph: the
     # graph run of a short wing-trigger case equals the batch run.
     from boom_roll_sim.batch import Case, run_batch
-    from boom_roll_study.experiments import graph_rows, wing_rate
+    from boom_roll_study.experiments.common import wing_rate
+    from boom_roll_study.experiments.graph import graph_rows
 
     case = Case('wing_raise', wing_rate(88.0)[0], seed=1, duration=2.0, machine='30m_imu')
     rows = graph_rows('1', run_batch([case])[0])
@@ -131,7 +132,7 @@ def test_measured_r2_scenarios_keep_r2_in_range(scenario, seconds):
     # at the softest and the stiffest damper, so nothing is hidden by dropouts.
     from boom_roll_controller.params import ControllerParams
     from boom_roll_sim.batch import Case, run_batch
-    from boom_roll_study.experiments import uses_exact_r2
+    from boom_roll_study.experiments.common import uses_exact_r2
 
     assert not uses_exact_r2(scenario)
     runs = run_batch([Case(scenario, ControllerParams(default_current=c), seed=s, duration=seconds)
