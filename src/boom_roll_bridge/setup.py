@@ -30,6 +30,7 @@ setup(
     entry_points={
         'console_scripts': [
             'bridge = boom_roll_bridge.node:main',
+            'imu_adapter = boom_roll_bridge.imu_adapter:main',
         ],
     },
 )
