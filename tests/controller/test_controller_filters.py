@@ -71,8 +71,10 @@ def test_rolling_std_matches_numpy(window: int) -> None:
     x = rng.normal(size=(3, 200))
     ok = rng.random(size=(3, 200)) > 0.2
     rs = RollingStd([window, window + 3, 10])
+    st = rs.initial()
     for k in range(200):
-        got = rs.push(x[:, k], ok[:, k])
+        got, st = rs.advance(st, x[:, k], ok[:, k])
+        rs.store(st)
         for c, L in enumerate([window, window + 3, 10]):
             lo = max(0, k + 1 - L)
             vals = x[c, lo:k + 1][ok[c, lo:k + 1]]

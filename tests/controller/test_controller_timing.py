@@ -6,12 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from support import synthetic as syn
-from boom_roll_controller.core import Controller
 from boom_roll_common.damper import current_to_rate
-from boom_roll_controller.params import ControllerParams
 from boom_roll_common.samples import DamperMode
+from boom_roll_controller.core import Controller
+from boom_roll_controller.params import ControllerParams
 from boom_roll_controller.state_machine import TriggerStateMachine
+from support import synthetic as syn
 
 FIRE = dict(cr=0.05, br=0.02)    # style 5 event: |0.07| > |0.05|
 QUIET = dict(cr=0.05, br=-0.02)  # |0.03| < |0.05|
@@ -50,7 +50,8 @@ def test_hold_then_linear_ramp_within_one_period(hold: float, ramp: float, contr
     t_default = t[(mode == DamperMode.DEFAULT) & (t > t_off)][0]
     assert t_default - t_off == pytest.approx(hold + ramp, abs=period + 1e-9)
     if hold > 0:
-        assert held[0] == pytest.approx(t_off) and held[-1] + period - t_off == pytest.approx(hold, abs=period + 1e-9)
+        assert held[0] == pytest.approx(t_off)
+        assert held[-1] + period - t_off == pytest.approx(hold, abs=period + 1e-9)
         assert np.all(rate[mode == DamperMode.HOLD] == pytest.approx(123e3))
     else:
         assert held.size == 0
@@ -85,9 +86,14 @@ def test_retrigger_during_hold_or_ramp_returns_to_triggered(gap_ticks: int, phas
 def test_state_machine_directly() -> None:
     sm = TriggerStateMachine(np.array([5e3]), np.array([123e3]), np.array([0.1]), np.array([0.1]))
     seq = [True, True, False, False, False, False, False, False]
-    got = [sm.step(k * 0.05, np.array([e])) for k, e in enumerate(seq)]
+    st = sm.initial()
+    got = []
+    for k, e in enumerate(seq):
+        rate, mode, st = sm.step(st, k * 0.05, np.array([e]))
+        got.append((rate, mode))
     modes = [int(m[0]) for _, m in got]
-    assert modes == [DamperMode.TRIGGERED] * 2 + [DamperMode.HOLD] * 2 + [DamperMode.RAMP] * 2 + [DamperMode.DEFAULT] * 2
+    assert modes == ([DamperMode.TRIGGERED] * 2 + [DamperMode.HOLD] * 2 + [DamperMode.RAMP] * 2
+                     + [DamperMode.DEFAULT] * 2)
     rates = [float(r[0]) for r, _ in got]
     assert rates[4] == pytest.approx(123e3) and rates[5] == pytest.approx(64e3)
 

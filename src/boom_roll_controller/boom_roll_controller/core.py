@@ -9,27 +9,38 @@ and the state machines run at `step(now)`, which uses every sample passed in bef
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence, Union
+from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
 
-from . import triggers as tr
 from boom_roll_common.damper import CURRENT_MAX_A, CURRENT_MIN_A, current_to_rate, rate_to_current
+from boom_roll_common.samples import BoomSample, ChassisSample, DamperCommandSample, DamperMode, HeightsSample
+
+from . import triggers as tr
 from .errors import InputShapeError, ParameterError
-from .filters import FILTER_SPECS, AngleRateFilter, History, RollingStd
-from .inputs import (BOOM_RATE_MAX, BOOM_ROLL_MAX, CHASSIS_RATE_MAX, CHASSIS_ROLL_MAX,
-                     CYLINDER_EXTENSION_RANGE, CYLINDER_RATE_MAX, HEIGHT_RANGE, Health, Input,
-                     reason_key, reason_texts)
+from .filters import FILTER_SPECS, AngleRateFilter, History, RollingStd, WindowState
+from .inputs import (
+    BOOM_RATE_MAX,
+    BOOM_ROLL_MAX,
+    CHASSIS_RATE_MAX,
+    CHASSIS_ROLL_MAX,
+    CYLINDER_EXTENSION_RANGE,
+    CYLINDER_RATE_MAX,
+    HEIGHT_RANGE,
+    Health,
+    Input,
+    reason_key,
+    reason_texts,
+)
 from .params import STYLES, ControllerParams
-from boom_roll_common.samples import (BoomSample, ChassisSample, DamperCommandSample, DamperMode,
-                      HeightsSample)
-from .state_machine import TriggerStateMachine
+from .state_machine import MachineState, TriggerStateMachine
 
 F = npt.NDArray[np.float64]
 B = npt.NDArray[np.bool_]
-I = npt.NDArray[np.int64]
+Ints = npt.NDArray[np.int64]
 
 STYLE_INDEX = {name: i for i, name in enumerate(STYLES)}  # constant 0, wing 1, '2'..'6', skyhook 7
 _S_WING, _S_SKYHOOK, _S6 = STYLE_INDEX['wing'], STYLE_INDEX['skyhook'], STYLE_INDEX['6']
@@ -39,11 +50,14 @@ TRIGGER_NAMES = np.array(['', 'wing', 'style2', 'style3', 'style4', 'style5', 's
 _TRIG_WING = 1
 # Plain ints in the hot path: Enum attribute access costs more than the numpy work on one case.
 _OK = int(Health.OK)
-_M_DEFAULT, _M_TRIGGERED, _M_FAILSAFE = int(DamperMode.DEFAULT), int(DamperMode.TRIGGERED), int(DamperMode.FAILSAFE)
+_M_DEFAULT, _M_TRIGGERED, _M_FAILSAFE = (int(DamperMode.DEFAULT), int(DamperMode.TRIGGERED),
+                                        int(DamperMode.FAILSAFE))
 _STALE, _NO_SAMPLE, _AHEAD = int(Health.STALE), int(Health.NO_SAMPLE), int(Health.AHEAD)
 _FLAGGED, _NOT_FINITE, _OUT_OF_RANGE = int(Health.FLAGGED), int(Health.NOT_FINITE), int(Health.OUT_OF_RANGE)
-_BACKWARDS, _BAD_SHAPE, _MISSING_SENSOR = int(Health.BACKWARDS), int(Health.BAD_SHAPE), int(Health.MISSING_SENSOR)
+_BACKWARDS, _BAD_SHAPE, _MISSING_SENSOR = (int(Health.BACKWARDS), int(Health.BAD_SHAPE),
+                                          int(Health.MISSING_SENSOR))
 _CH, _BR, _CY, _HE = int(Input.CHASSIS), int(Input.BOOM_ROLL), int(Input.CYLINDERS), int(Input.HEIGHTS)
+_CH_ONLY, _BOOM_INPUTS, _HE_ONLY = (_CH,), (_BR, _CY), (_HE,)
 
 
 @dataclass(frozen=True)
@@ -54,7 +68,7 @@ class ControlOutput:
     stamp: float
     current: F
     damping_rate: F
-    mode: I  # DamperMode values
+    mode: Ints  # DamperMode values
     failsafe: B
     terrain_severity: F
     gate_open: B
@@ -63,10 +77,10 @@ class ControlOutput:
     duty_cycle: F
     trigger: tuple[str, ...]
     failsafe_reason: tuple[str, ...]
-    trigger_count: I
-    failsafe_count: I
-    messages_received: I
-    messages_rejected: I
+    trigger_count: Ints
+    failsafe_count: Ints
+    messages_received: Ints
+    messages_rejected: Ints
 
     @property
     def n_cases(self) -> int:
@@ -86,40 +100,64 @@ class ControlOutput:
             damping_rate=self.damping_rate.copy(), mode=self.mode.copy(), trigger=self.trigger)
 
 
-class _InputState:
-    """Arrival bookkeeping of one input: last stamp seen, last good stamp, health of the latest sample."""
+_N_INPUTS = len(Input)
 
-    def __init__(self, n: int) -> None:
-        self.last_stamp = -np.inf  # one float: all cases sample at the same instants
-        self.last_good = np.full(n, -np.inf)
-        self.code = np.full(n, _NO_SAMPLE, dtype=np.int64)
-        self.period = math.nan  # s, smoothed sample interval (lag matching), NaN until known
 
-    def observe_period(self, dt: float) -> None:
-        if dt > 1.0:  # an outage, not the sensor's rate
-            return
-        self.period = dt if math.isnan(self.period) else 0.9 * self.period + 0.1 * dt
+class Arrival(NamedTuple):
+    """Arrival bookkeeping of every input: what the samples leave for the tick, and what a tick
+    changes of it (AHEAD, and a clock that went back). Tuples in `Input` order, so a sample
+    replaces its own input's arrays and copies nothing else."""
 
-    def health(self, now: float, stale_timeout: F) -> I:
-        age = now - self.last_good
-        ok = self.code == _OK
-        # A stamp far ahead of the clock would look fresh until the clock caught up, hiding a
-        # dead sensor: invalid, and it stays so until a new sample replaces it.
-        ahead = ok & (-age > stale_timeout)
-        if ahead.any():
-            self.code = np.where(ahead, _AHEAD, self.code)
-            ok = ok & ~ahead
-        stale = age > stale_timeout  # also true while never received (-inf)
-        if not (ok & stale).any():
-            return self.code
-        never = np.isneginf(self.last_good)
-        return np.where(ok & stale, np.where(never, _NO_SAMPLE, _STALE), self.code)
+    last_stamp: tuple[float, ...]  # s, last stamp seen (all cases sample at the same instants)
+    last_good: tuple[F, ...]  # per input (n,), s, stamp of the last valid sample, -inf = none
+    code: tuple[Ints, ...]  # per input (n,), Health of the latest sample
+
+
+class TickState(NamedTuple):
+    """Everything a control tick reads and changes, as one value (arrays (n_cases,) unless
+    noted). Never changed in place: `Controller.step` replaces it with the state its tick
+    computed, `peek` computes the same and drops it; the sample methods replace `arrival`.
+    The filters are not in it: only samples move them, a tick reads them."""
+
+    arrival: Arrival
+    ticks: int
+    last_now: float  # s, `now` of the last tick
+    last_dir: npt.NDArray[np.int8]  # style 2: the last chassis direction outside the deadband
+    chassis: MachineState
+    wing: MachineState
+    severity: WindowState
+    prev_mode: Ints  # DamperMode of the last tick
+    prev_failsafe: B
+    raised_ticks: Ints  # ticks above the default rate (duty cycle)
+    trigger_count: Ints
+    failsafe_count: Ints
+
+
+def _health(a: Arrival, now: float, stale_timeout: F) -> tuple[Ints, Ints | None]:
+    """Health of every input at `now` (n_inputs, n), and the arrival codes with AHEAD marked
+    if a tick finds a sample ahead (else None)."""
+    last_good = np.stack(a.last_good)
+    age = now - last_good
+    code = np.stack(a.code)
+    ok = code == _OK
+    # A stamp far ahead of the clock would look fresh until the clock caught up, hiding a
+    # dead sensor: invalid, and it stays so until a new sample replaces it.
+    ahead = ok & (-age > stale_timeout)
+    ahead_code = None
+    if ahead.any():
+        code = ahead_code = np.where(ahead, _AHEAD, code)
+        ok = ok & ~ahead
+    stale = ok & (age > stale_timeout)  # also true while never received (-inf)
+    if not stale.any():
+        return code, ahead_code
+    never = np.isneginf(last_good)
+    return np.where(stale, np.where(never, _NO_SAMPLE, _STALE), code), ahead_code
 
 
 class Controller:
     """Triggered semi-active damping for one or many cases (see module docstring)."""
 
-    def __init__(self, params: Union[ControllerParams, Sequence[ControllerParams]]) -> None:
+    def __init__(self, params: ControllerParams | Sequence[ControllerParams]) -> None:
         plist = [params] if isinstance(params, ControllerParams) else list(params)
         if not plist or not all(isinstance(p, ControllerParams) for p in plist):
             raise ParameterError('Controller needs a ControllerParams or a non-empty sequence of them')
@@ -130,26 +168,42 @@ class Controller:
         self.n_cases = len(plist)
         n = self.n_cases
         self._rows = np.arange(n)
-        self._inputs = [_InputState(n) for _ in Input]
-        self._heights_map: dict[tuple[str, ...], tuple[I, I, B]] = {}
+        # Sample-side state: only the on_* methods change it.
+        self._period = [math.nan] * _N_INPUTS  # s, smoothed sample interval (lag matching)
+        self._heights_map: dict[tuple[str, ...], tuple[Ints, Ints, B]] = {}
         self._left_err = np.full(n, np.nan)
         self._right_err = np.full(n, np.nan)
-        self._last_dir = np.zeros(n, dtype=np.int8)
         self._chassis_measured = np.zeros(n, dtype=bool)
         self._boom_measured = np.zeros(n, dtype=bool)
         self._boom_hist = History(n, 256)
-        self._ticks = 0
-        self._last_now = -np.inf
-        self._raised_ticks = np.zeros(n, dtype=np.int64)
-        self._prev_mode = np.full(n, _M_DEFAULT, dtype=np.int64)
-        self._prev_failsafe = np.zeros(n, dtype=bool)
-        self.trigger_count = np.zeros(n, dtype=np.int64)
-        self.failsafe_count = np.zeros(n, dtype=np.int64)
         self.messages_received = np.zeros(n, dtype=np.int64)
         self.messages_rejected = np.zeros(n, dtype=np.int64)
         self._filters_key: tuple[str, ...] = ()
         self._window_key: tuple[float, ...] = ()
         self.set_params(plist)
+        zi = np.zeros(n, dtype=np.int64)
+        self._state = TickState(
+            arrival=Arrival((-math.inf,) * _N_INPUTS, (np.full(n, -np.inf),) * _N_INPUTS,
+                            (np.full(n, _NO_SAMPLE, dtype=np.int64),) * _N_INPUTS),
+            ticks=0, last_now=-math.inf, last_dir=np.zeros(n, dtype=np.int8),
+            chassis=self._sm_chassis.initial(), wing=self._sm_wing.initial(),
+            severity=self._severity.initial(), prev_mode=np.full(n, _M_DEFAULT, dtype=np.int64),
+            prev_failsafe=np.zeros(n, dtype=bool), raised_ticks=zi, trigger_count=zi, failsafe_count=zi)
+
+    @property
+    def state(self) -> TickState:
+        """The tick state after the last step and the samples since (read it, never change it)."""
+        return self._state
+
+    @property
+    def trigger_count(self) -> Ints:
+        """Per case: ticks that went to triggered from default or fail-safe."""
+        return self._state.trigger_count
+
+    @property
+    def failsafe_count(self) -> Ints:
+        """Per case: ticks that entered fail-safe."""
+        return self._state.failsafe_count
 
     # ----------------------------------------------------------------- parameters
     @property
@@ -161,7 +215,7 @@ class Controller:
         """s, 1 / control_rate."""
         return self._params[0].control_period
 
-    def set_params(self, params: Union[ControllerParams, Sequence[ControllerParams]]) -> None:
+    def set_params(self, params: ControllerParams | Sequence[ControllerParams]) -> None:
         """Apply new parameters, keeping filter and trigger state where they still apply.
 
         A change of `filter` restarts the filters, of `severity_window` the severity estimate.
@@ -202,8 +256,10 @@ class Controller:
         self._any_wing = bool(self._uses_wing.any())
         self._no_reasons = ('',) * self.n_cases
         if hasattr(self, '_sm_chassis'):
-            self._sm_chassis.set_rates(self._default_rate, self._trig_rate, arr('hold_time'), arr('ramp_time'))
-            self._sm_wing.set_rates(self._default_rate, self._wing_rate, arr('wing_hold_time'), arr('wing_ramp_time'))
+            self._sm_chassis.set_rates(self._default_rate, self._trig_rate, arr('hold_time'),
+                                       arr('ramp_time'))
+            self._sm_wing.set_rates(self._default_rate, self._wing_rate, arr('wing_hold_time'),
+                                    arr('wing_ramp_time'))
         else:
             self._sm_chassis = TriggerStateMachine(self._default_rate, self._trig_rate,
                                                    arr('hold_time'), arr('ramp_time'))
@@ -230,6 +286,8 @@ class Controller:
             ticks = np.round(np.array(window_key) * plist[0].control_rate).astype(np.int64)
             self._severity = RollingStd(ticks)
             self._window_key = window_key
+            if hasattr(self, '_state'):
+                self._state = self._state._replace(severity=self._severity.initial())
         self._heights_map.clear()
 
     # ----------------------------------------------------------------- samples
@@ -249,40 +307,53 @@ class Controller:
             raise InputShapeError(f'{what}: shape {a.shape}, expected () or ({self.n_cases},)')
         return a
 
-    def _arrive(self, inputs: Sequence[Input], stamp: Any) -> tuple[float, bool, bool]:
-        """Stamp bookkeeping shared by the inputs of one message: (stamp, ok, newer)."""
+    def _arrive(self, inputs: Sequence[int], stamp: Any) -> tuple[float, bool, bool]:
+        """Stamp bookkeeping shared by the inputs of one message: (stamp, ok, newer).
+        A rejected stamp (not finite, backwards) marks the inputs here; an accepted one is
+        recorded by `_accept`."""
         stamp = float(stamp)
-        st = self._inputs[inputs[0]]
-        if not np.isfinite(stamp):
+        a = self._state.arrival
+        last = a.last_stamp[inputs[0]]
+        if not math.isfinite(stamp) or stamp < last:
+            last_stamp, last_good = a.last_stamp, a.last_good
+            if math.isfinite(stamp):
+                # Time went back (a replay loop, a sim restart): this sample is rejected and
+                # the inputs restart from it, so the next newer sample is accepted again.
+                mark = np.full(self.n_cases, _BACKWARDS, dtype=np.int64)
+                never = np.full(self.n_cases, -np.inf)
+                last_good = tuple(never if i in inputs else g for i, g in enumerate(last_good))
+                last_stamp = tuple(stamp if i in inputs else t for i, t in enumerate(last_stamp))
+            else:
+                mark = np.full(self.n_cases, _NOT_FINITE, dtype=np.int64)
+            code = tuple(mark if i in inputs else c for i, c in enumerate(a.code))
+            self._state = self._state._replace(arrival=Arrival(last_stamp, last_good, code))
             return stamp, False, False
-        if stamp < st.last_stamp:
-            # Time went back (a replay loop, a sim restart): this sample is rejected and the
-            # inputs restart from it, so the next newer sample is accepted again.
-            for inp in inputs:
-                s = self._inputs[inp]
-                s.last_stamp = stamp
-                s.last_good[:] = -np.inf
-                s.code[:] = _BACKWARDS
-            return stamp, False, False
-        newer = stamp > st.last_stamp
-        if newer and np.isfinite(st.last_stamp):
-            st.observe_period(stamp - st.last_stamp)
-        for inp in inputs:
-            self._inputs[inp].last_stamp = stamp
+        newer = stamp > last
+        if newer and math.isfinite(last):
+            self._observe_period(inputs[0], stamp - last)
         return stamp, True, newer
 
+    def _observe_period(self, inp: int, dt: float) -> None:
+        if dt > 1.0:  # an outage, not the sensor's rate
+            return
+        p = self._period[inp]
+        self._period[inp] = dt if math.isnan(p) else 0.9 * p + 0.1 * dt
+
     @staticmethod
-    def _code(flag_ok: B, finite: B, in_range: B) -> I:
+    def _code(flag_ok: B, finite: B, in_range: B) -> Ints:
         return np.where(~flag_ok, _FLAGGED,
                         np.where(~finite, _NOT_FINITE,
                                  np.where(~in_range, _OUT_OF_RANGE, _OK)))
 
-    def _accept(self, inp: Input, stamp: float, code: I) -> B:
-        st = self._inputs[inp]
-        good = code == _OK
-        st.code = code
-        st.last_good = np.where(good, stamp, st.last_good)
-        return good
+    def _accept(self, inputs: Sequence[int], stamp: float, codes: Sequence[Ints]) -> None:
+        """Record an accepted stamp and its inputs' health codes (arrays (n,))."""
+        a = self._state.arrival
+        code, last_good, last_stamp = list(a.code), list(a.last_good), list(a.last_stamp)
+        for inp, c in zip(inputs, codes, strict=True):
+            code[inp] = c
+            last_good[inp] = np.where(c == _OK, stamp, last_good[inp])
+            last_stamp[inp] = stamp
+        self._state = self._state._replace(arrival=Arrival(tuple(last_stamp), tuple(last_good), tuple(code)))
 
     def on_chassis(self, s: ChassisSample) -> None:
         """Take a chassis sample (roll rad, roll_rate rad/s or NaN = differentiate roll)."""
@@ -290,17 +361,16 @@ class Controller:
         roll = self._vec(s.roll, 'ChassisSample.roll')
         rate = self._vec(s.roll_rate, 'ChassisSample.roll_rate')
         valid = self._flag(s.valid, 'ChassisSample.valid')
-        stamp, ok, newer = self._arrive([_CH], s.stamp)
+        stamp, ok, newer = self._arrive(_CH_ONLY, s.stamp)
         if not ok:
             self.messages_rejected += 1
-            if not np.isfinite(stamp):
-                self._inputs[_CH].code[:] = _NOT_FINITE
             return
         with np.errstate(invalid='ignore'):
             finite = np.isfinite(roll) & ~np.isinf(rate)
             in_range = (np.abs(roll) <= CHASSIS_ROLL_MAX) & ~(np.abs(rate) > CHASSIS_RATE_MAX)
         code = self._code(valid, finite, in_range)
-        good = self._accept(_CH, stamp, code)
+        self._accept(_CH_ONLY, stamp, (code,))
+        good = code == _OK
         self.messages_rejected += ~good
         if newer:
             self._f_chassis.update(stamp, roll, rate, good, self._stale)
@@ -317,12 +387,9 @@ class Controller:
         rv = self._vec(s.right_cylinder_rate, 'BoomSample.right_cylinder_rate')
         roll_valid = self._flag(s.roll_valid, 'BoomSample.roll_valid')
         cyl_valid = self._flag(s.cylinders_valid, 'BoomSample.cylinders_valid')
-        stamp, ok, newer = self._arrive([_BR, _CY], s.stamp)
+        stamp, ok, newer = self._arrive(_BOOM_INPUTS, s.stamp)
         if not ok:
             self.messages_rejected += 1
-            if not np.isfinite(stamp):
-                self._inputs[_BR].code[:] = _NOT_FINITE
-                self._inputs[_CY].code[:] = _NOT_FINITE
             return
         lo, hi = CYLINDER_EXTENSION_RANGE
         with np.errstate(invalid='ignore'):
@@ -333,8 +400,8 @@ class Controller:
                 np.isfinite(lx) & np.isfinite(rx) & ~np.isinf(lv) & ~np.isinf(rv),
                 (lx >= lo) & (lx <= hi) & (rx >= lo) & (rx <= hi)
                 & ~(np.abs(lv) > CYLINDER_RATE_MAX) & ~(np.abs(rv) > CYLINDER_RATE_MAX))
-        roll_good = self._accept(_BR, stamp, roll_code)
-        cyl_good = self._accept(_CY, stamp, cyl_code)
+        self._accept(_BOOM_INPUTS, stamp, (roll_code, cyl_code))
+        roll_good, cyl_good = roll_code == _OK, cyl_code == _OK
         # A machine without string pots sends cylinders_valid false: only count it if used.
         self.messages_rejected += ~roll_good | (~cyl_good & self._uses_wing)
         if newer:
@@ -344,7 +411,7 @@ class Controller:
             self._boom_measured = np.where(roll_good, np.isfinite(rate), self._boom_measured)
             self._boom_hist.push(stamp, self._f_boom.angle, self._f_boom.rate)
 
-    def _sensor_index(self, names: tuple[str, ...]) -> tuple[I, I, B]:
+    def _sensor_index(self, names: tuple[str, ...]) -> tuple[Ints, Ints, B]:
         cached = self._heights_map.get(names)
         if cached is None:
             # Once per distinct names tuple, so the loop over cases is not in the hot path.
@@ -359,11 +426,9 @@ class Controller:
         """Take boom heights (m, NaN = out of range): heights (k,) or (n_cases, k)."""
         self.messages_received += 1
         n = self.n_cases
-        stamp, ok, _ = self._arrive([_HE], s.stamp)
+        stamp, ok, _ = self._arrive(_HE_ONLY, s.stamp)
         if not ok:
             self.messages_rejected += 1
-            if not np.isfinite(stamp):
-                self._inputs[_HE].code[:] = _NOT_FINITE
             return
         names = tuple(s.names)
         k = len(names)
@@ -396,31 +461,20 @@ class Controller:
                                           np.where(good, np.nan, self._left_err))
                 self._right_err = np.where(good & okr, hr - target,
                                            np.where(good, np.nan, self._right_err))
-        good = self._accept(_HE, stamp, code)
-        self.messages_rejected += ~good
+        self._accept(_HE_ONLY, stamp, (code,))
+        self.messages_rejected += code != _OK
 
     # ----------------------------------------------------------------- control tick
-    def _tick_state(self) -> list[tuple[Any, str, Any]]:
-        """Everything step() changes, copied (for peek)."""
-        objs: list[tuple[Any, tuple[str, ...]]] = [
-            (self, ('_ticks', '_raised_ticks', '_prev_mode', '_prev_failsafe', '_last_dir',
-                    'trigger_count', 'failsafe_count', '_last_now')),
-            *((st, ('code', 'last_good', 'last_stamp')) for st in self._inputs),
-            (self._sm_chassis, ('t_off', 'active')), (self._sm_wing, ('t_off', 'active')),
-            (self._severity, ('buf', 'ok', 'pos', 's1', 's2', 'cnt')),
-        ]
-        return [(o, a, np.copy(getattr(o, a))) for o, names in objs for a in names]
-
-    def _boom_aligned(self) -> tuple[F, F]:
+    def _boom_aligned(self, t_ch: float) -> tuple[F, F]:
         """Filtered boom (angle, rate), delayed where lag_match is on so that they refer to the
-        instant the latest chassis values stand for: a boom rate 45 ms old added to a chassis
-        rate 0.45 s old is not a boom rate to ground."""
+        instant the latest chassis values (stamped t_ch, s) stand for: a boom rate 45 ms old
+        added to a chassis rate 0.45 s old is not a boom rate to ground."""
         angle, rate = self._f_boom.angle, self._f_boom.rate
-        tc, tb = self._inputs[_CH].period, self._inputs[_BR].period
+        tc, tb = self._period[_CH], self._period[_BR]
         if not self._any_lag_match or math.isnan(tc) or math.isnan(tb) or self._boom_hist.count < 2:
             return angle, rate
-        t_ch = self._inputs[_CH].last_stamp
-        lag_c_rate = np.where(self._chassis_measured, self._lag_rate_meas, self._lag_rate_diff) * tc + self._latency
+        lag_c_rate = (np.where(self._chassis_measured, self._lag_rate_meas, self._lag_rate_diff) * tc
+                      + self._latency)
         lag_b_rate = np.where(self._boom_measured, self._lag_rate_meas, self._lag_rate_diff) * tb
         lag_c_angle = self._lag_angle * tc + self._latency
         lag_b_angle = self._lag_angle * tb
@@ -430,38 +484,40 @@ class Controller:
         return np.where(self._lag_match, a_d, angle), np.where(self._lag_match, r_d, rate)
 
     def peek(self, now: float) -> ControlOutput:
-        """What step(now) would output, without advancing any tick state.
+        """What step(now) would output, computed from the current state, which it leaves as is.
 
         For a node that publishes at once when a sample changes the command, between its
         periodic ticks, without disturbing the periodic sequence (node and batch stay equal).
         """
-        saved = self._tick_state()
-        try:
-            return self.step(now)
-        finally:
-            for obj, attr, value in saved:
-                setattr(obj, attr, value if np.ndim(value) else value.item())
+        return self._tick(float(now), self._state)[0]
 
     def step(self, now: float) -> ControlOutput:
         """One control tick at `now` (s): the command from every sample passed in so far."""
-        now = float(now)
-        if now < self._last_now:
+        out, state = self._tick(float(now), self._state)
+        self._severity.store(state.severity)
+        self._state = state
+        return out
+
+    def _tick(self, now: float, st: TickState) -> tuple[ControlOutput, TickState]:
+        """The tick at `now` from state `st`: (its output, the state after it). Changes nothing."""
+        arrival = st.arrival
+        n = self.n_cases
+        if now < st.last_now:
             # The clock went back (sim restart, bag loop): nothing received so far is known to
             # be fresh any more; inputs count as not received until new samples arrive, and
             # the first of those is not "backwards".
-            for st in self._inputs:
-                st.last_good[:] = -np.inf
-                st.last_stamp = -np.inf
-        self._last_now = now
-        self._ticks += 1
-        n = self.n_cases
-        health = np.stack([st.health(now, self._stale) for st in self._inputs])
+            never = np.full(n, -np.inf)
+            arrival = Arrival((-math.inf,) * _N_INPUTS, (never,) * _N_INPUTS, arrival.code)
+        ticks = st.ticks + 1
+        health, ahead_code = _health(arrival, now, self._stale)
+        if ahead_code is not None:
+            arrival = Arrival(arrival.last_stamp, arrival.last_good, tuple(ahead_code))
         usable = health == _OK
         failing = self._need & ~usable
         failsafe = failing.any(axis=0)
 
         cr = np.where(usable[_CH], self._f_chassis.rate, np.nan)
-        b_angle, b_rate = self._boom_aligned()
+        b_angle, b_rate = self._boom_aligned(arrival.last_stamp[_CH])
         br = np.where(usable[_BR], b_rate, np.nan)
         bg = cr + br
         db = self._deadband
@@ -470,10 +526,11 @@ class Controller:
         # Each style's event for all cases, then each case takes its own style's (only the
         # styles some case runs are computed).
         chassis_event = np.zeros(n, dtype=bool)
+        last_dir = st.last_dir
         if STYLE_INDEX['2'] in present:
             direction = tr.chassis_direction(cr, db)
-            e = tr.style2_event(direction, self._last_dir)
-            self._last_dir = np.where(failsafe, 0, np.where(direction != 0, direction, self._last_dir)).astype(np.int8)
+            e = tr.style2_event(direction, last_dir)
+            last_dir = np.where(failsafe, 0, np.where(direction != 0, direction, last_dir)).astype(np.int8)
             chassis_event |= e & (self._style == STYLE_INDEX['2'])
         if STYLE_INDEX['3'] in present:
             chassis_event |= tr.style3_event(cr, br, db) & (self._style == STYLE_INDEX['3'])
@@ -489,28 +546,28 @@ class Controller:
                                 np.where(hmask, self._right_err, np.nan), db)
             chassis_event |= e & (self._style == _S6)
 
-        severity = self._severity.push(cr, np.isfinite(cr))
+        severity, sev_state = self._severity.advance(st.severity, cr, np.isfinite(cr))
         gate_open = (self._gate <= 0.0) | (severity > self._gate)
         chassis_event &= gate_open & ~failsafe
 
-        self._sm_chassis.reset(failsafe)
-        rate_c, mode_c = self._sm_chassis.step(now, chassis_event)
+        rate_c, mode_c, chassis_sm = self._sm_chassis.step(st.chassis, now, chassis_event, failsafe)
         if _S_SKYHOOK in present:
             # The damper's force acts on the relative rate of now: the law takes the freshest
             # one, while the rate to ground is the (lag-matched) best estimate.
             br_now = np.where(usable[_BR], self._f_boom.rate, np.nan)
-            sky = tr.skyhook_rate(bg, br_now, self._default_rate, self._trig_rate, self._sky_gain, self._sky_onoff)
+            sky = tr.skyhook_rate(bg, br_now, self._default_rate, self._trig_rate, self._sky_gain,
+                                  self._sky_onoff)
             sky_on = self._is_skyhook & gate_open & ~failsafe & (sky > self._default_rate)
             rate_c = np.where(self._is_skyhook, np.where(sky_on, sky, self._default_rate), rate_c)
             mode_c = np.where(self._is_skyhook, np.where(sky_on, _M_TRIGGERED, _M_DEFAULT), mode_c)
 
+        wing_sm = st.wing
         if self._any_wing:
             usable_cyl = usable[_CY]
             wing_ev = self._uses_wing & ~failsafe & tr.wing_event(
                 np.where(usable_cyl, self._f_left.rate, np.nan),
                 np.where(usable_cyl, self._f_right.rate, np.nan), self._wing_thr)
-            self._sm_wing.reset(failsafe)
-            rate_w, mode_w = self._sm_wing.step(now, wing_ev)
+            rate_w, mode_w, wing_sm = self._sm_wing.step(wing_sm, now, wing_ev, failsafe)
             wing_wins = rate_w > rate_c
             rate = np.where(wing_wins, rate_w, rate_c)
             mode = np.where(wing_wins, mode_w, mode_c)
@@ -519,7 +576,7 @@ class Controller:
             rate, mode, trig_code = rate_c, mode_c, self._style
         raised = (mode != _M_DEFAULT) & ~failsafe
         rate = np.where(raised, rate, self._default_rate)
-        mode = np.where(failsafe, _M_FAILSAFE, mode)
+        mode = np.where(failsafe, _M_FAILSAFE, mode).astype(np.int64)
         current = np.where(raised, rate_to_current(rate), self._default_current)
         # Belt and braces: whatever happened above, a damper only ever sees a finite 0-2 A.
         if not np.all(np.isfinite(current)):
@@ -528,12 +585,13 @@ class Controller:
         current = np.clip(current, CURRENT_MIN_A, CURRENT_MAX_A)
         trig_code = np.where(raised, trig_code, 0)
 
-        prev = self._prev_mode
-        self.trigger_count += ((prev == _M_DEFAULT) | (prev == _M_FAILSAFE)) & (mode == _M_TRIGGERED)
-        self.failsafe_count += failsafe & ~self._prev_failsafe
-        self._prev_mode = mode
-        self._prev_failsafe = failsafe
-        self._raised_ticks += raised
+        prev = st.prev_mode
+        rising = ((prev == _M_DEFAULT) | (prev == _M_FAILSAFE)) & (mode == _M_TRIGGERED)
+        trigger_count = st.trigger_count + rising
+        failsafe_count = st.failsafe_count + (failsafe & ~st.prev_failsafe)
+        raised_ticks = st.raised_ticks + raised
+        new = TickState(arrival, ticks, now, last_dir, chassis_sm, wing_sm, sev_state, mode, failsafe,
+                        raised_ticks, trigger_count, failsafe_count)
 
         if n == 1:
             trigger: tuple[str, ...] = (TRIGGER_NAMES[trig_code[0]],)
@@ -541,12 +599,13 @@ class Controller:
         else:
             trigger = tuple(TRIGGER_NAMES[trig_code])
             reason = reason_texts(reason_key(health, failing)) if failsafe.any() else self._no_reasons
-        return ControlOutput(
-            stamp=now, current=current, damping_rate=rate, mode=mode.astype(np.int64),
+        out = ControlOutput(
+            stamp=now, current=current, damping_rate=rate, mode=mode,
             failsafe=failsafe, terrain_severity=severity, gate_open=gate_open,
             chassis_rate_filtered=cr, boom_rate_to_ground_filtered=bg,
-            duty_cycle=self._raised_ticks / self._ticks,
+            duty_cycle=raised_ticks / ticks,
             trigger=trigger, failsafe_reason=reason,
-            trigger_count=self.trigger_count.copy(), failsafe_count=self.failsafe_count.copy(),
+            trigger_count=trigger_count.copy(), failsafe_count=failsafe_count.copy(),
             messages_received=self.messages_received.copy(),
             messages_rejected=self.messages_rejected.copy())
+        return out, new

@@ -14,6 +14,7 @@ difference, so only the rate average's lag remains.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -125,55 +126,82 @@ class AngleRateFilter:
         self.last_stamp = np.where(mask, -np.inf, self.last_stamp)
 
 
+class WindowState(NamedTuple):
+    """The state of a RollingStd after a tick. The sums are per case (n,); `buf`/`ok` are the
+    ring of per-tick values (n, width), storage shared by successive states: `advance` only
+    reads it, `RollingStd.store` writes the newest column (`col`, `col_ok`) at column pos - 1."""
+
+    buf: F
+    ok: B
+    pos: int  # the column the next tick goes to
+    s1: F
+    s2: F
+    cnt: F
+    col: F
+    col_ok: B
+
+
 class RollingStd:
     """Rolling sample StDev (N-1) over the last `window` ticks, per case, of a per-tick value.
 
     Ticks where the value is invalid are left out of the statistics. Running sums keep a tick
-    O(n); they are recomputed from the buffer once per wrap to stop round-off drift.
+    O(n); they are recomputed from the buffer once per wrap to stop round-off drift. The
+    state is a `WindowState` value: `advance` computes the next one without writing anything,
+    `store` commits it (writes its column), so a tick can be evaluated and dropped.
     """
 
     def __init__(self, window_ticks: npt.ArrayLike) -> None:
         self.L = np.maximum(np.asarray(window_ticks, dtype=np.int64), 2)
         self.n = self.L.shape[0]
         self.width = int(self.L.max())
-        self.buf = np.zeros((self.n, self.width))
-        self.ok = np.zeros((self.n, self.width), dtype=bool)
-        self.pos = 0
-        self.s1 = np.zeros(self.n)
-        self.s2 = np.zeros(self.n)
-        self.cnt = np.zeros(self.n)
         self._rows = np.arange(self.n)
+        self._in_win = np.arange(self.width)[None, :] < self.L[:, None]
 
-    def push(self, value: F, ok: B) -> F:
-        """Add one tick; returns the StDev (rad/s), 0 until two valid ticks are in the window."""
+    def initial(self) -> WindowState:
+        """An empty window."""
+        z = np.zeros(self.n)
+        return WindowState(np.zeros((self.n, self.width)), np.zeros((self.n, self.width), dtype=bool),
+                           0, z, z, z, z, np.zeros(self.n, dtype=bool))
+
+    def advance(self, st: WindowState, value: F, ok: B) -> tuple[F, WindowState]:
+        """Add one tick to a stored state `st`; returns (StDev (rad/s), 0 until two valid
+        ticks are in the window; the state after the tick, not yet stored)."""
         v = np.where(ok, value, 0.0)
-        old_idx = (self.pos - self.L) % self.width
-        old_v = self.buf[self._rows, old_idx]
-        old_ok = self.ok[self._rows, old_idx]
-        # Column `pos - L` leaves the window of a case with window L (zeros before filled).
-        self.s1 += v - np.where(old_ok, old_v, 0.0)
-        self.s2 += v * v - np.where(old_ok, old_v * old_v, 0.0)
-        self.cnt += ok.astype(np.float64) - old_ok.astype(np.float64)
-        self.buf[:, self.pos] = v
-        self.ok[:, self.pos] = ok
-        self.pos = (self.pos + 1) % self.width
-        if self.pos == 0:
-            self._recompute()
-        return self.value()
+        pos = st.pos
+        old_idx = (pos - self.L) % self.width
+        # Column `pos - L` leaves the window of a case with window L (zeros before filled);
+        # L >= 2, so it is never the column of `st` itself, which may not be stored yet.
+        old_v = st.buf[self._rows, old_idx]
+        old_ok = st.ok[self._rows, old_idx]
+        s1 = st.s1 + (v - np.where(old_ok, old_v, 0.0))
+        s2 = st.s2 + (v * v - np.where(old_ok, old_v * old_v, 0.0))
+        cnt = st.cnt + (ok.astype(np.float64) - old_ok.astype(np.float64))
+        nxt = (pos + 1) % self.width
+        if nxt == 0:
+            s1, s2, cnt = self._recompute(st, pos, v, ok)
+        return self._value(s1, s2, cnt), WindowState(st.buf, st.ok, nxt, s1, s2, cnt, v, ok)
 
-    def _recompute(self) -> None:
-        idx = (self.pos - 1 - np.arange(self.width)) % self.width  # newest first
-        in_win = np.arange(self.width)[None, :] < self.L[:, None]
-        vals = self.buf[:, idx]
-        oks = self.ok[:, idx] & in_win
-        self.s1 = np.where(oks, vals, 0.0).sum(axis=1)
-        self.s2 = np.where(oks, vals * vals, 0.0).sum(axis=1)
-        self.cnt = oks.sum(axis=1).astype(np.float64)
+    @staticmethod
+    def store(st: WindowState) -> None:
+        """Commit `st`: write its tick's column into the ring."""
+        col = (st.pos - 1) % st.buf.shape[1]
+        st.buf[:, col] = st.col
+        st.ok[:, col] = st.col_ok
 
-    def value(self) -> F:
-        c = self.cnt
+    def _recompute(self, st: WindowState, pos: int, v: F, ok: B) -> tuple[F, F, F]:
+        idx = (pos - np.arange(self.width)) % self.width  # newest (the new tick) first
+        vals = st.buf[:, idx]
+        oks = st.ok[:, idx]
+        vals[:, 0] = v
+        oks[:, 0] = ok
+        oks = oks & self._in_win  # a new (C-order) array: the sums' rounding depends on the layout
+        return (np.where(oks, vals, 0.0).sum(axis=1), np.where(oks, vals * vals, 0.0).sum(axis=1),
+                oks.sum(axis=1).astype(np.float64))
+
+    @staticmethod
+    def _value(s1: F, s2: F, c: F) -> F:
         with np.errstate(invalid='ignore', divide='ignore'):
-            var = (self.s2 - self.s1 * self.s1 / c) / (c - 1.0)
+            var = (s2 - s1 * s1 / c) / (c - 1.0)
         return np.where(c >= 2, np.sqrt(np.maximum(var, 0.0)), 0.0)
 
 

@@ -1,7 +1,13 @@
 """The trigger state machine, vectorised over cases: default -> triggered while the event
 lasts -> hold -> linear ramp of the damping rate -> default; an event during hold or ramp
-goes straight back to triggered."""
+goes straight back to triggered.
+
+The machine holds only its rates and times; its state is a `MachineState` value that `step`
+takes and returns, so a caller can evaluate a tick without committing it (Controller.peek).
+"""
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -12,6 +18,14 @@ _TRIGGERED, _HOLD, _RAMP, _DEFAULT = (int(DamperMode.TRIGGERED), int(DamperMode.
                                       int(DamperMode.RAMP), int(DamperMode.DEFAULT))
 F = npt.NDArray[np.float64]
 B = npt.NDArray[np.bool_]
+Ints = npt.NDArray[np.int64]
+
+
+class MachineState(NamedTuple):
+    """Per-case timing state, arrays (n,); never changed in place."""
+
+    t_off: F  # s, the first tick without the event after it fired; NaN = not raised
+    active: B  # the event was on at the last tick
 
 
 class TriggerStateMachine:
@@ -19,10 +33,6 @@ class TriggerStateMachine:
 
     def __init__(self, default_rate: F, triggered_rate: F, hold_time: F, ramp_time: F) -> None:
         self.set_rates(default_rate, triggered_rate, hold_time, ramp_time)
-        n = self.default_rate.shape[0]
-        # Time of the first tick without the event after it fired; NaN = not raised.
-        self.t_off = np.full(n, np.nan)
-        self.active = np.zeros(n, dtype=bool)  # event on at the last tick
 
     def set_rates(self, default_rate: F, triggered_rate: F, hold_time: F, ramp_time: F) -> None:
         self.default_rate = np.asarray(default_rate, dtype=np.float64)
@@ -30,12 +40,22 @@ class TriggerStateMachine:
         self.hold_time = np.asarray(hold_time, dtype=np.float64)
         self.ramp_time = np.asarray(ramp_time, dtype=np.float64)
 
-    def step(self, now: float, event: B) -> tuple[F, npt.NDArray[np.int64]]:
-        """Advance to tick `now` with this tick's events; returns (rate N*s/m, DamperMode)."""
-        ending = self.active & ~event
-        self.t_off = np.where(event, np.nan, np.where(ending, now, self.t_off))
-        self.active = event.copy()
-        elapsed = now - self.t_off  # NaN where never raised or still triggered
+    def initial(self) -> MachineState:
+        """Every case idle at the default rate."""
+        n = self.default_rate.shape[0]
+        return MachineState(np.full(n, np.nan), np.zeros(n, dtype=bool))
+
+    def step(self, st: MachineState, now: float, event: B,
+             reset: B | None = None) -> tuple[F, Ints, MachineState]:
+        """Tick `now` with this tick's events, from state `st` (the cases in `reset` first drop
+        to default: fail-safe); returns (rate N*s/m, DamperMode, the state after the tick)."""
+        t_off, active = st
+        if reset is not None:
+            t_off = np.where(reset, np.nan, t_off)
+            active = active & ~reset
+        ending = active & ~event
+        t_off = np.where(event, np.nan, np.where(ending, now, t_off))
+        elapsed = now - t_off  # NaN where never raised or still triggered
         in_hold = elapsed < self.hold_time
         ramp_left = self.hold_time + self.ramp_time - elapsed
         in_ramp = ~in_hold & (ramp_left > 0.0)
@@ -47,10 +67,4 @@ class TriggerStateMachine:
         mode = np.where(event, _TRIGGERED, np.where(in_hold, _HOLD, np.where(in_ramp, _RAMP, _DEFAULT)))
         # Once the ramp is over the case is idle again.
         done = ~event & ~in_hold & ~in_ramp
-        self.t_off = np.where(done, np.nan, self.t_off)
-        return rate, mode.astype(np.int64)
-
-    def reset(self, mask: B) -> None:
-        """Drop the cases in `mask` to default (fail-safe)."""
-        self.t_off = np.where(mask, np.nan, self.t_off)
-        self.active = self.active & ~mask
+        return rate, mode.astype(np.int64), MachineState(np.where(done, np.nan, t_off), event.copy())
