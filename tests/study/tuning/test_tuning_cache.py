@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from types import SimpleNamespace
 
 import pytest
@@ -9,7 +11,14 @@ import pytest
 from boom_roll_controller.params import ControllerParams as P
 from boom_roll_sim.batch import Case
 from boom_roll_study.tuning import cache as cache_mod
-from boom_roll_study.tuning.cache import CACHE_FILE, CaseCache, case_key, model_version
+from boom_roll_study.tuning.cache import (
+    CACHE_FILE,
+    MODEL_PACKAGES,
+    CaseCache,
+    case_key,
+    model_modules,
+    model_version,
+)
 from boom_roll_study.tuning.errors import CacheError
 from boom_roll_study.tuning.evaluate import Evaluator
 
@@ -33,6 +42,39 @@ def test_key_is_stable_and_follows_the_model_version(monkeypatch):
     before = case_key(BASE)
     monkeypatch.setattr(cache_mod, 'model_version', lambda: 'a-changed-model')
     assert case_key(BASE) != before
+
+
+# What a batch simulation really loads, in a fresh interpreter: every module of the sim,
+# controller and common packages it imports must be in the model hash.
+_LOADED = """
+import sys
+from boom_roll_controller.params import ControllerParams
+from boom_roll_sim.batch import Case, run_batch
+run_batch([Case('sine_3.5deg_4s', ControllerParams(style=s, wing_trigger=True, lag_match=True),
+                duration=0.5) for s in ('5', '6', 'skyhook')])
+print('rclpy' in sys.modules)
+print(' '.join(sorted(m for m in sys.modules if m.split('.')[0] in {packages!r})))
+"""
+
+
+def test_every_module_the_batch_simulation_loads_is_in_the_model_hash():
+    out = subprocess.run([sys.executable, '-c', _LOADED.format(packages=set(MODEL_PACKAGES))],
+                         capture_output=True, text=True, timeout=120, check=True).stdout.splitlines()
+    assert out[0] == 'False'  # no ROS edge on the way: they stay out of the hash
+    loaded = set(out[1].split())
+    assert {'boom_roll_controller.core', 'boom_roll_common.damper', 'boom_roll_sim.model'} <= loaded
+    assert loaded - set(model_modules()) == set()
+
+
+def test_a_model_module_that_does_not_exist_fails_loudly(monkeypatch):
+    monkeypatch.setattr(cache_mod, 'MODEL_ROOTS', ('boom_roll_sim.batch', 'boom_roll_controller.damper'))
+    model_modules.cache_clear()
+    try:
+        with pytest.raises(CacheError, match=r"model module 'boom_roll_controller.damper' has no source"):
+            model_modules()
+    finally:
+        monkeypatch.undo()
+        model_modules.cache_clear()
 
 
 def test_cache_round_trip_on_disk(tmp_path):

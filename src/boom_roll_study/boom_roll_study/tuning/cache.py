@@ -3,52 +3,113 @@
 One JSON-lines file: every line is {"key": ..., "case": ..., "metrics": ...}. Lines are appended
 and flushed after each batch chunk; a line cut off by a kill is skipped on reading. The key is
 a SHA-256 over the scenario, every controller parameter, seed, the machine's parameter values,
-duration and the model version (a hash of the simulator and controller core sources and
+duration and the model version (a hash of the sources of the batch simulator, the controller
+core and every module of the sim, controller and common packages they import, and
 config/scenarios.yaml), so a change to the model or the machine file misses the cache instead
 of returning stale numbers.
 """
 from __future__ import annotations
 
+import ast
 import functools
 import hashlib
 import importlib.util
 import json
 import os
+from collections.abc import Iterable, Mapping
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Optional, Union
+from typing import Any
 
 from boom_roll_sim.batch import Case
 from boom_roll_sim.machine import config_dir, load_machine
 from boom_roll_study.tuning.errors import CacheError
 
 CACHE_FILE = 'cases.jsonl'
-# The modules whose code decides a case's numbers. The ROS edges, reports and this package
-# are left out on purpose: editing them must not throw the cache away.
-MODEL_MODULES = tuple(f'boom_roll_sim.{m}' for m in (
-    'batch', 'errors', 'machine', 'metrics', 'model', 'scenarios', 'sensors', 'simulation',
-    'terrain')) + tuple(f'boom_roll_controller.{m}' for m in (
-        'core', 'damper', 'errors', 'filters', 'inputs', 'params', 'samples', 'state_machine',
-        'triggers'))
+# The code that decides a case's numbers: the batch simulator and the controller core, and
+# every module of these packages they import, found by reading their imports (not a list kept
+# by hand, which silently stops covering a module when it moves). The ROS edges, reports and
+# this package are not imported by them, so editing those does not throw the cache away.
+MODEL_ROOTS = ('boom_roll_sim.batch', 'boom_roll_controller.core')
+MODEL_PACKAGES = ('boom_roll_sim', 'boom_roll_controller', 'boom_roll_common')
 
 
-@functools.lru_cache(maxsize=None)
-def model_version() -> str:
-    """16 hex digits of SHA-256 over the MODEL_MODULES sources and config/scenarios.yaml."""
-    h = hashlib.sha256()
-    for name in MODEL_MODULES:
+def _source(name: str) -> Path:
+    """The source file of module `name`; CacheError if it cannot be found."""
+    try:
         spec = importlib.util.find_spec(name)
-        origin = spec.origin if spec is not None else None
+    except (ImportError, ValueError) as e:
+        raise CacheError(f'model module {name!r} cannot be found: {e}') from None
+    if spec is None or not spec.origin or not os.path.isfile(spec.origin):
+        raise CacheError(f'model module {name!r} has no source file to hash')
+    return Path(spec.origin)
+
+
+def _is_module(name: str) -> bool:
+    """Whether `name` (a.b.c) is a module, not a name defined in module a.b."""
+    parent = importlib.util.find_spec(name.rpartition('.')[0])
+    if parent is None or parent.submodule_search_locations is None:
+        return False  # a.b is a plain module: c is a name in it
+    return importlib.util.find_spec(name) is not None
+
+
+def _imports(name: str, path: Path) -> set[str]:
+    """The modules of MODEL_PACKAGES that module `name` imports anywhere in its source (also
+    inside functions), with their parent packages."""
+    package = name if path.name == '__init__.py' else name.rpartition('.')[0]
+    out: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_bytes(), str(path))):
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = '.'.join(package.split('.')[:len(package.split('.')) - node.level + 1])
+                base = f'{base}.{node.module}' if node.module else base
+            else:
+                base = node.module or ''
+            if base.split('.')[0] not in MODEL_PACKAGES:
+                continue
+            # `from pkg import mod` imports a module, `from mod import name` a name.
+            targets = [base] + [f'{base}.{a.name}' for a in node.names if _is_module(f'{base}.{a.name}')]
+        else:
+            continue
+        for t in targets:
+            parts = t.split('.')
+            if parts[0] in MODEL_PACKAGES:
+                out.update('.'.join(parts[:k]) for k in range(1, len(parts) + 1))
+    return out
+
+
+@functools.cache
+def model_modules() -> tuple[str, ...]:
+    """The MODEL_ROOTS and every module of MODEL_PACKAGES they import, directly or through
+    each other, sorted. CacheError names a module that cannot be found."""
+    found: set[str] = set()
+    todo = [m for root in MODEL_ROOTS
+            for m in ('.'.join(root.split('.')[:k]) for k in range(1, root.count('.') + 2))]
+    while todo:
+        name = todo.pop()
+        if name in found:
+            continue
+        found.add(name)
+        todo.extend(_imports(name, _source(name)) - found)
+    return tuple(sorted(found))
+
+
+@functools.cache
+def model_version() -> str:
+    """16 hex digits of SHA-256 over the model_modules() sources and config/scenarios.yaml."""
+    h = hashlib.sha256()
+    for name in model_modules():
         h.update(name.encode())
-        if origin and os.path.isfile(origin):
-            h.update(Path(origin).read_bytes())
+        h.update(_source(name).read_bytes())
     scenarios = config_dir() / 'scenarios.yaml'
     if scenarios.is_file():
         h.update(scenarios.read_bytes())
     return h.hexdigest()[:16]
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _machine_digest(machine: str) -> str:
     return hashlib.sha256(repr(load_machine(machine)).encode()).hexdigest()[:16]
 
@@ -77,9 +138,9 @@ class CaseCache:
     """Metrics by case key, loaded from and appended to `directory`/cases.jsonl
     (directory None: in memory only)."""
 
-    def __init__(self, directory: Optional[Union[str, Path]] = None) -> None:
+    def __init__(self, directory: str | Path | None = None) -> None:
         self._data: dict[str, dict[str, float]] = {}
-        self.path: Optional[Path] = None
+        self.path: Path | None = None
         self.skipped_lines = 0
         self._open_line = False
         if directory is None:
@@ -112,7 +173,7 @@ class CaseCache:
     def __len__(self) -> int:
         return len(self._data)
 
-    def get(self, key: str) -> Optional[dict[str, float]]:
+    def get(self, key: str) -> dict[str, float] | None:
         return self._data.get(key)
 
     def put_many(self, rows: Iterable[tuple[str, Case, Mapping[str, float]]]) -> None:
