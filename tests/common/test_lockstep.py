@@ -28,7 +28,7 @@ def test_ticks_are_exact_periods_from_the_origin_however_large(origin_s: float) 
 
 
 def test_a_run_with_an_end_finishes_on_the_tick_that_reaches_it() -> None:
-    driver = LockstepDriver.from_seconds(0.02, end_s=0.1)
+    driver = LockstepDriver(PERIOD_NS, end_ns=seconds_to_ns(0.1))
     ticks = []
     while not driver.finished:
         ticks.append(driver.advance())

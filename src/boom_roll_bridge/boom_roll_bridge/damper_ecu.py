@@ -188,7 +188,6 @@ class DamperEcu:
     def __init__(self, bus: can.BusABC, codec: EcuCodec,
                  clock: Callable[[], float] = time.monotonic) -> None:
         self.bus, self.codec, self._clock = bus, codec, clock
-        self.frames_sent = 0
         self.send_failures = 0
 
     def send(self, sample: SensorSample) -> int:
@@ -201,7 +200,6 @@ class DamperEcu:
                 self.send_failures += 1
                 continue
             sent += 1
-        self.frames_sent += sent
         return sent
 
     def poll_command(self, timeout: float) -> DamperCommandSample | None:

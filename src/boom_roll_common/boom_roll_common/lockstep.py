@@ -12,8 +12,6 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
-from boom_roll_common.stamps import seconds_to_ns
-
 # The controller stamps its status through float seconds: near 1.7e9 s that is up to ~0.2 us
 # off the /clock it ticked at. Far below any control period.
 STAMP_TOLERANCE_NS = 1_000
@@ -41,13 +39,6 @@ class LockstepDriver:
         self.misses = 0  # periods that ended on the timeout instead of an answer
         self.awaiting_ns: int | None = None  # the tick waiting for its answer
         self._since = 0.0
-
-    @classmethod
-    def from_seconds(cls, period_s: float, origin_s: float = 0.0,
-                     end_s: float | None = None, **kwargs: object) -> LockstepDriver:
-        """The same from float seconds (converted once, to the nearest ns)."""
-        return cls(seconds_to_ns(period_s), seconds_to_ns(origin_s),
-                   None if end_s is None else seconds_to_ns(end_s), **kwargs)  # type: ignore[arg-type]
 
     @property
     def now_ns(self) -> int:

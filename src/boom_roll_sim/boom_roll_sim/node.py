@@ -96,7 +96,7 @@ class SimNode(Node):
         self.create_subscription(DamperCommand, '/damper/command', self._on_command,
                                  QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
         if not self.lockstep:
-            self._realtime_timer = self.create_timer(self.step_period, self._on_realtime_tick)
+            self.create_timer(self.step_period, self._on_realtime_tick)
         elif autostart:
             # Standalone (`ros2 run`): start once a controller is there, or alone after the
             # timeout; the bench starts the run itself once the whole graph is connected.
