@@ -1,5 +1,12 @@
-"""The `bridge` node: CAN frames -> /chassis/state, /boom/state, /boom/heights;
-/damper/command -> the damper command frame (the only frame it ever transmits).
+"""The `bridge` node: CAN frames -> chassis/state, boom/state, boom/heights (and, on request,
+one sensor_msgs/Range per ultrasonic sensor on boom/range/<name>); damper/command -> the damper
+command frame (the only frame it ever transmits).
+
+Topic names are relative, so `-r __ns:=/sprayer1` moves them; /diagnostics stays absolute.
+The command subscription keeps only the latest command (depth 1: an actuator wants the newest
+value, not a backlog), and a command stamped longer ago than the command timeout is dropped
+(counted) rather than sent: with none fresh the scheduler falls back to 0 A. `qos_overrides.*`
+parameters apply to every publisher and subscription.
 
 Frames arrive on python-can's Notifier thread (or a replay thread), wait in a bounded queue
 and are decoded and published on the executor thread, woken by a guard condition. A composer
@@ -12,13 +19,16 @@ import dataclasses
 import queue
 import sys
 import time
-from typing import Any, Callable, Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import can
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Range
 
 from boom_roll_bridge.bus import BoundedQueueListener, ManagedBus, open_bus
 from boom_roll_bridge.codec import Codec
@@ -36,10 +46,15 @@ from boom_roll_bridge.mapping import load_bridge_config
 from boom_roll_bridge.replay import ReplaySource, open_log_writer
 from boom_roll_common import conversions as conv
 from boom_roll_common.config_files import ConfigNotFoundError, config_file
-from boom_roll_common.samples import BoomSample, ChassisSample, HeightsSample
 from boom_roll_common.program import run_node
+from boom_roll_common.ros_qos import QosOverrideError, check_frame_id, check_qos_overrides, publisher, subscription
+from boom_roll_common.samples import BoomSample, ChassisSample, HeightsSample
 from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, DamperCommand
 
+# A stamp this far from the bridge's clock is on another clock (a sim-time controller beside a
+# wall-clock bridge, as in the bench): its age cannot be judged, so it is not checked.
+CLOCK_MISMATCH_S = 3600.0
+COMMAND_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 DRAIN_BATCH = 500  # frames per executor callback, so timers and subscriptions interleave
 LOG_THROTTLE_S = 5.0
 
@@ -80,8 +95,49 @@ PARAMETERS: dict[str, tuple[Any, Callable[[], ParameterDescriptor]]] = {
     'command_rate': (0.0, lambda: _float(
         'Hz, command frame rate; 0: the mapping file\'s (50 Hz)', 0.0, 1000.0)),
     'command_timeout': (0.0, lambda: _float(
-        's without /damper/command before 0 A is sent; 0: the mapping file\'s (0.2 s)', 0.0, 10.0)),
+        's without a fresh damper/command before 0 A is sent, and the oldest command stamp '
+        'forwarded; 0: the mapping file\'s (0.2 s)', 0.0, 10.0)),
+    'chassis_frame_id': ('base_link', lambda: _string('header.frame_id of chassis/state (REP 105)')),
+    'boom_frame_id': ('boom_link', lambda: _string('header.frame_id of boom/state and boom/heights')),
+    'publish_range': (False, lambda: ParameterDescriptor(
+        description='also publish sensor_msgs/Range per ultrasonic sensor on boom/range/<name> '
+                    '(frame <name>_link), for RViz/Foxglove', read_only=True)),
+    'range_field_of_view': (0.35, lambda: _float(
+        'rad, Range.field_of_view of the ultrasonic sensors', 0.0, 3.14159)),
 }
+_FRAME_PARAMETERS = ('chassis_frame_id', 'boom_frame_id')
+
+
+def allowed(name: str) -> str:
+    """A parameter's allowed values in words, for the one-line refusal."""
+    default, make = PARAMETERS[name]
+    d = make()
+    if d.floating_point_range:
+        r = d.floating_point_range[0]
+        return f'a number in [{r.from_value:g}, {r.to_value:g}]'
+    if d.integer_range:
+        r = d.integer_range[0]
+        return f'an integer in [{r.from_value}, {r.to_value}]'
+    if isinstance(default, bool):
+        return 'true or false'
+    return 'a string'
+
+
+def _declare(node: Node, name: str) -> Any:
+    default, make = PARAMETERS[name]
+    try:
+        value = node.declare_parameter(name, default, make()).value
+    except Exception as error:  # rclpy's type/range refusal: one line, no traceback
+        given = getattr(node, '_parameter_overrides', {}).get(name)
+        shown = f' = {given.value!r}' if given is not None else ''
+        raise BridgeConfigError(f'parameter {name!r}{shown} invalid: allowed {allowed(name)} '
+                                f'({type(error).__name__})') from None
+    if name in _FRAME_PARAMETERS:
+        try:
+            check_frame_id(name, value)
+        except ValueError as error:
+            raise BridgeConfigError(str(error)) from None
+    return value
 
 
 class BridgeNode(Node):
@@ -96,8 +152,7 @@ class BridgeNode(Node):
         """``autostart_replay=False``: a replay waits for start_replay(), so a composer can
         first let its other nodes connect (nothing of a fast replay is published unheard)."""
         super().__init__(node_name, **kwargs)
-        p = {name: self.declare_parameter(name, default, make()).value
-             for name, (default, make) in PARAMETERS.items()}
+        p = {name: _declare(self, name) for name in PARAMETERS}
         config_file = p['config_file'] or default_config_file()
         if not config_file:
             raise BridgeConfigError('parameter config_file: empty and package boom_roll_bridge '
@@ -117,12 +172,23 @@ class BridgeNode(Node):
         self.published = 0
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
 
-        self._pub_chassis = self.create_publisher(ChassisState, '/chassis/state', 10)
-        self._pub_boom = self.create_publisher(BoomState, '/boom/state', 10)
-        self._pub_heights = self.create_publisher(BoomHeights, '/boom/heights', 10)
-        self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.commands_stale = 0
+        self._chassis_frame, self._boom_frame = p['chassis_frame_id'], p['boom_frame_id']
+        self._range_fov = p['range_field_of_view']
+        self._ranges: list[tuple[Any, Range]] = []
+        try:
+            self._pub_chassis = publisher(self, ChassisState, 'chassis/state', 10)
+            self._pub_boom = publisher(self, BoomState, 'boom/state', 10)
+            self._pub_heights = publisher(self, BoomHeights, 'boom/heights', 10)
+            self._pub_diag = publisher(self, DiagnosticArray, '/diagnostics', 10)
+            if p['publish_range']:
+                self._ranges = self._range_publishers(db)
+            self._sub_command = subscription(self, DamperCommand, 'damper/command', self._on_command,
+                                             COMMAND_QOS)
+            check_qos_overrides(self, {n: None for n in getattr(self, '_parameter_overrides', {})})
+        except QosOverrideError as error:
+            raise BridgeConfigError(str(error)) from None
         self._wake = self.create_guard_condition(self._drain)
-        self.create_subscription(DamperCommand, '/damper/command', self._on_command, 10)
 
         self._log_writer: can.Listener | None = (
             open_log_writer(p['log_file']) if p['log_file'] else None)
@@ -161,6 +227,21 @@ class BridgeNode(Node):
             f'bridge: {self._source}, mapping {config_file}, DBC {self.config.dbc_path}, '
             f'command {self.codec.command_frame_id[0]:#x} at {1 / self.scheduler.period_s:g} Hz, '
             f'timeout {self.scheduler.timeout_s:g} s')
+
+    def _range_publishers(self, db: Any) -> list[tuple[Any, Range]]:
+        """One Range publisher and message template per ultrasonic sensor of the mapping; the
+        limits are the DBC signal's minimum and maximum in metres."""
+        spec = self.config.heights
+        out: list[tuple[Any, Range]] = []
+        for sensor in spec.sensors if spec is not None else ():
+            signal = db.get_message_by_name(sensor.ref.message).get_signal_by_name(sensor.ref.signal)
+            lo, hi = (sorted(abs(sensor.ref.to_si) * float(v) for v in (signal.minimum, signal.maximum))
+                      if signal.minimum is not None and signal.maximum is not None else (0.0, float('inf')))
+            template = Range(radiation_type=Range.ULTRASOUND, field_of_view=float(self._range_fov),
+                             min_range=float(lo), max_range=float(hi))
+            template.header.frame_id = f'{sensor.name}_link'
+            out.append((publisher(self, Range, f'boom/range/{sensor.name}', 10), template))
+        return out
 
     def feed(self, frame: can.Message) -> None:
         """Handle one frame now, on the caller's thread (a lock-step replay drives the bridge
@@ -215,11 +296,18 @@ class BridgeNode(Node):
 
     def _publish(self, sample: object) -> None:
         if isinstance(sample, ChassisSample):
-            self._pub_chassis.publish(conv.chassis_to_msg(sample))
+            self._pub_chassis.publish(conv.chassis_to_msg(sample, self._chassis_frame))
         elif isinstance(sample, BoomSample):
-            self._pub_boom.publish(conv.boom_to_msg(sample))
+            self._pub_boom.publish(conv.boom_to_msg(sample, self._boom_frame))
         elif isinstance(sample, HeightsSample):
-            self._pub_heights.publish(conv.heights_to_msg(sample))
+            msg = conv.heights_to_msg(sample, self._boom_frame)
+            self._pub_heights.publish(msg)
+            for (pub, template), height, valid in zip(self._ranges, sample.heights, sample.valid, strict=False):
+                # REP 117: no echo (out of range) is +inf, not a number inside the limits.
+                pub.publish(Range(header=type(msg.header)(stamp=msg.header.stamp, frame_id=template.header.frame_id),
+                                  radiation_type=template.radiation_type, field_of_view=template.field_of_view,
+                                  min_range=template.min_range, max_range=template.max_range,
+                                  range=float(height) if valid else float('inf')))
         self.published += 1
 
     # --- transmit -------------------------------------------------------------------------
@@ -231,6 +319,13 @@ class BridgeNode(Node):
             self.commands_rejected += 1
             self.get_logger().warning(f'/damper/command rejected: {exc}',
                                       throttle_duration_sec=LOG_THROTTLE_S)
+            return
+        age = self.get_clock().now().nanoseconds * 1e-9 - conv.stamp_from_msg(msg.header.stamp)
+        if self.scheduler.timeout_s < age < CLOCK_MISMATCH_S:
+            self.commands_stale += 1
+            self.get_logger().warning(
+                f'damper/command stamped {age:.3f} s ago (timeout {self.scheduler.timeout_s:g} s): '
+                f'not sent ({self.commands_stale} so far)', throttle_duration_sec=LOG_THROTTLE_S)
             return
         was_timed_out = self.scheduler.timed_out
         self._transmit(self.scheduler.on_command(sample, time.monotonic()))
@@ -318,8 +413,10 @@ def _parser() -> argparse.ArgumentParser:
              for name, (default, make) in PARAMETERS.items()]
     return argparse.ArgumentParser(
         prog='bridge', formatter_class=argparse.RawDescriptionHelpFormatter,
-        description='CAN bridge: CAN frames -> /chassis/state /boom/state /boom/heights, '
-                    '/damper/command -> damper command frame; faults on /diagnostics.',
+        description='CAN bridge: CAN frames -> chassis/state boom/state boom/heights (relative names: '
+                    '-r __ns:=/NS moves them; boom/range/<name> with publish_range), damper/command '
+                    '(latest only, stale ones dropped) -> damper command frame; faults on /diagnostics. '
+                    'QoS: qos_overrides.<topic>.<publisher|subscription>.<history|depth|reliability>.',
         epilog='ROS parameters (--ros-args -p name:=value or --params-file):\n' + '\n'.join(lines))
 
 
