@@ -100,6 +100,11 @@ def test_namespace_moves_the_topics_frames_are_rep105(rig: Any, spin: Any) -> No
     assert r.heights[-1].header.frame_id == 'boom_link'
     assert r.bridge._chassis_frame == 'base_link'
     assert not [n for n in topics if '/range/' in n]  # Range output is off by default
+    from diagnostic_msgs.msg import DiagnosticArray
+    diag: list[Any] = []
+    r.probe.create_subscription(DiagnosticArray, '/diagnostics', diag.append, 10)
+    assert spin(r.executor, lambda: any(st.name == 'sprayer1/bridge: damper command'
+                                        for a in diag for st in a.status), 10.0)
 
 
 def test_only_the_latest_queued_command_is_sent(rig: Any, spin: Any) -> None:

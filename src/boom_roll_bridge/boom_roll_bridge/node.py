@@ -189,6 +189,9 @@ class BridgeNode(Node):
         except QosOverrideError as error:
             raise BridgeConfigError(str(error)) from None
         self._wake = self.create_guard_condition(self._drain)
+        # /diagnostics is one topic for every namespace: the status names say whose they are.
+        ns = self.get_namespace().strip('/')
+        self._diag_prefix = f'{ns}/' if ns else ''
 
         self._log_writer: can.Listener | None = (
             open_log_writer(p['log_file']) if p['log_file'] else None)
@@ -320,8 +323,10 @@ class BridgeNode(Node):
             self.get_logger().warning(f'/damper/command rejected: {exc}',
                                       throttle_duration_sec=LOG_THROTTLE_S)
             return
+        # Only an actuator on a bus is protected this way: a replay has none, and its commands
+        # carry the log's times while the bridge runs on the wall clock.
         age = self.get_clock().now().nanoseconds * 1e-9 - conv.stamp_from_msg(msg.header.stamp)
-        if self.scheduler.timeout_s < age < CLOCK_MISMATCH_S:
+        if self.bus is not None and self.scheduler.timeout_s < age < CLOCK_MISMATCH_S:
             self.commands_stale += 1
             self.get_logger().warning(
                 f'damper/command stamped {age:.3f} s ago (timeout {self.scheduler.timeout_s:g} s): '
@@ -393,7 +398,8 @@ class BridgeNode(Node):
         array = DiagnosticArray()
         array.header.stamp = self.get_clock().now().to_msg()
         array.status = [DiagnosticStatus(
-            level=bytes([int(r.level)]), name=r.name, message=r.message, hardware_id=HARDWARE_ID,
+            level=bytes([int(r.level)]), name=self._diag_prefix + r.name, message=r.message,
+            hardware_id=HARDWARE_ID,
             values=[KeyValue(key=k, value=v) for k, v in r.values]) for r in reports]
         self._pub_diag.publish(array)
 
