@@ -12,6 +12,7 @@ import pytest
 EXECUTABLES = [
     ('boom_roll_controller', 'controller'),
     ('boom_roll_bridge', 'bridge'),
+    ('boom_roll_bridge', 'imu_adapter'),
     ('boom_roll_bringup', 'vehicle'),
     ('boom_roll_recorder', 'record'),
     ('boom_roll_sim', 'sim'),
