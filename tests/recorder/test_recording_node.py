@@ -12,16 +12,18 @@ from rosbags.rosbag2 import Reader
 
 from boom_roll_recorder.errors import BagOpenError
 from boom_roll_recorder.node import RecorderConfig, RecorderNode, StampSource
-from boom_roll_recorder.typestore import MessageTypes, installed_type_hash
+from boom_roll_recorder.typestore import MessageTypes
 from boom_roll_recorder.writer import StorageFormat
+from support.rosidl import installed_type_hash
 
 rclpy = pytest.importorskip('rclpy')
-from boom_roll_msgs.msg import BoomHeights, ChassisState, DamperCommand  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from std_msgs.msg import Float64  # noqa: E402
+
+from boom_roll_msgs.msg import BoomHeights, ChassisState, DamperCommand  # noqa: E402
 
 NAN = float('nan')
 BEST_EFFORT = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)

@@ -1,8 +1,6 @@
 """Types come from the installed .msg files; their RIHS01 hashes equal rosidl's own."""
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -12,9 +10,9 @@ from boom_roll_recorder.errors import TypeNotFoundError
 from boom_roll_recorder.typestore import (
     DEFAULT_PACKAGES,
     MessageTypes,
-    installed_type_hash,
     normalize_msgtype,
 )
+from support.rosidl import installed_type_hash
 
 BOOM_ROLL_TYPES = sorted(
     f'boom_roll_msgs/msg/{p.stem}'

@@ -15,7 +15,7 @@ from mcap.reader import make_reader
 from mcap.records import Footer
 from mcap.stream_reader import StreamReader
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
-from rosbags.rosbag2 import Reader
+from rosbags.rosbag2 import Reader, ReaderError
 from ruamel.yaml import YAML
 
 from boom_roll_recorder import writer as writer_module
@@ -26,8 +26,9 @@ from boom_roll_recorder.errors import (
     RecordingError,
 )
 from boom_roll_recorder.recover import recover_bag
-from boom_roll_recorder.typestore import MessageTypes, installed_type_hash
+from boom_roll_recorder.typestore import MessageTypes
 from boom_roll_recorder.writer import BagWriter, StorageFormat
+from support.rosidl import installed_type_hash
 
 NAN = float('nan')
 INF = QosTime(9223372036, 854775807)
@@ -290,7 +291,7 @@ def test_recover_truncated_mcap_keeps_complete_chunks(tmp_path, types, cut_from_
     data = mcap.read_bytes()
     cut = {'half': len(data) // 2, 'after_header': 40}.get(cut_from_end, None)
     mcap.write_bytes(data[: cut if cut is not None else len(data) - int(cut_from_end)])
-    with pytest.raises(Exception):
+    with pytest.raises(ReaderError):
         Reader(tmp_path / 'bag').open()
     count = recover_bag(tmp_path / 'bag')
     assert (tmp_path / 'bag' / 'bag.mcap.damaged').exists()

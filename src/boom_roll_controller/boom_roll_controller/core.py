@@ -43,7 +43,7 @@ B = npt.NDArray[np.bool_]
 Ints = npt.NDArray[np.int64]
 
 STYLE_INDEX = {name: i for i, name in enumerate(STYLES)}  # constant 0, wing 1, '2'..'6', skyhook 7
-_S_WING, _S_SKYHOOK, _S6 = STYLE_INDEX['wing'], STYLE_INDEX['skyhook'], STYLE_INDEX['6']
+_S_SKYHOOK, _S6 = STYLE_INDEX['skyhook'], STYLE_INDEX['6']
 # Trigger names as in DamperCommand.trigger; index = style index, plus 'wing' for the wing.
 TRIGGER_NAMES = np.array(['', 'wing', 'style2', 'style3', 'style4', 'style5', 'style6', 'skyhook'],
                          dtype=object)

@@ -7,33 +7,24 @@ bag lines up with /clock), or its header stamp with ``stamp=header``.
 """
 from __future__ import annotations
 
-import argparse
 import importlib
 import re
 import struct
-import sys
-import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from datetime import datetime
 from enum import Enum
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING
 
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import SingleThreadedExecutor
-
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
-from rclpy.parameter import Parameter
-from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import (
     DurabilityPolicy,
     HistoryPolicy,
     QoSProfile,
     ReliabilityPolicy,
 )
-from rclpy.utilities import remove_ros_args
 from rosbags.interfaces import (
     Qos,
     QosDurability,
@@ -43,11 +34,8 @@ from rosbags.interfaces import (
     QosTime,
 )
 
-from boom_roll_common.program import spin_once, stop_on_signals
-
 from boom_roll_recorder.background import BackgroundWriter
 from boom_roll_recorder.errors import RecordingError, TypeNotFoundError
-from boom_roll_recorder.recover import recover_bag
 from boom_roll_recorder.typestore import MessageTypes
 from boom_roll_recorder.writer import DEFAULT_MIN_FREE_BYTES, BagWriter, StorageFormat
 
@@ -109,7 +97,7 @@ class RecorderConfig:
         try:
             pattern = re.compile(self.exclude) if self.exclude else None
         except re.error as err:
-            raise ValueError(f'exclude: invalid regular expression {self.exclude!r}: {err}')
+            raise ValueError(f'exclude: invalid regular expression {self.exclude!r}: {err}') from None
         object.__setattr__(self, 'exclude_pattern', pattern)
 
 
@@ -251,10 +239,6 @@ class RecorderNode(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._discovery = self.create_timer(config.discovery_period_s, self.discover, clock=steady)
         self.discover()
-
-    @property
-    def bag_path(self) -> Path:
-        return self.config.output
 
     @property
     def recorded_topics(self) -> list[str]:

@@ -7,7 +7,6 @@ always describes the interfaces this machine was built with (never a hand-copied
 """
 from __future__ import annotations
 
-import json
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -70,17 +69,6 @@ def interface_file(msgtype: str, suffix: str = '.msg') -> Path:
     if not path.is_file():
         raise TypeNotFoundError(f'message type {msgtype!r}: {path} does not exist')
     return path
-
-
-def installed_type_hash(msgtype: str) -> str:
-    """The RIHS01 hash rosidl generated for `msgtype` (``type_hashes`` of its ``.json``)."""
-    msgtype = normalize_msgtype(msgtype)
-    path = interface_file(msgtype, '.json')
-    try:
-        hashes = json.loads(path.read_text(encoding='utf-8'))['type_hashes']
-        return next(str(x['hash_string']) for x in hashes if x['type_name'] == msgtype)
-    except (OSError, ValueError, KeyError, TypeError, StopIteration) as err:
-        raise TypeNotFoundError(f'{path}: no type_hashes entry for {msgtype!r} ({err!r})') from None
 
 
 @dataclass(frozen=True)

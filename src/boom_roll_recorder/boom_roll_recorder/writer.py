@@ -306,14 +306,6 @@ class BagWriter:
         """Messages accepted so far (durable + pending)."""
         return self.durable_count + self.pending_count
 
-    @property
-    def topic_counts(self) -> dict[str, int]:
-        """Messages accepted per topic."""
-        if self._writer is None:
-            return {}
-        counts = self._writer.counts
-        return {c.topic: counts[c.id] for c in self._connections}
-
     def open(self) -> None:
         """Create the bag directory and storage file, and write a first metadata.yaml."""
         if self._writer is not None or self._closed:

@@ -5,23 +5,20 @@ the cylinder has moved 0.15 m or for 1.0 s (at 90 mm/s the 1.0 s limit comes fir
 6 s recorded from the start of the raise; then the study's metrics per replicate and the
 group table (mean, sigma, 95 % CI, ANOVA, Tukey letters) over the controller settings.
 
-In the simulator by default (batch runs, one seed per replicate). The machine path needs a
-wing valve command ID configured AND --allow-wing-commands; without both it is refused,
-because the bridge otherwise transmits damper command frames only. Driving the real valve
-is not implemented in this version: even with both, the command stops after the checks.
+In the batch simulator, one seed per replicate. (On the machine the bridge transmits damper
+command frames only: it has no wing valve command, so this test has no machine path.)
 """
 from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import dataclass
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Optional, Sequence
+from typing import Any
 
 from boom_roll_controller.errors import ControllerError
-
 from boom_roll_study.report.analysis import group_rows, group_table
-from boom_roll_study.report.errors import ReportError, WingCommandRefused
+from boom_roll_study.report.errors import ReportError
 from boom_roll_study.report.render import Document
 from boom_roll_study.report.settings import Condition, conditions
 from boom_roll_study.report.tables import GROUP_METRICS, fmt, label, text_table
@@ -29,64 +26,6 @@ from boom_roll_study.report.tables import GROUP_METRICS, fmt, label, text_table
 SCENARIO = 'wing_raise'
 REPLICATE_METRICS = ('std_r2_height_m', 'std_boom_roll_rad', 'std_boom_roll_rate_rad_s',
                      'std_chassis_roll_rate_rad_s', 'trigger_duty_cycle')
-EXIT_REFUSED = 3
-
-
-@dataclass(frozen=True)
-class MachinePermission:
-    """What the machine path was given: the wing valve command frame ID (None = not
-    configured), where it came from, and the operator's explicit flag."""
-
-    wing_valve_id: Optional[int]
-    source: str
-    allow_wing_commands: bool
-
-
-def wing_valve_id_from_mapping(path: Optional[Path]) -> tuple[Optional[int], str]:
-    """The `wing_valve: {id: ...}` entry of a bridge mapping YAML (None when absent)."""
-    if path is None:
-        return None, ''
-    import yaml
-
-    try:
-        doc = yaml.safe_load(Path(path).read_text())
-    except (OSError, yaml.YAMLError) as e:
-        raise ReportError(f'{path}: cannot read the bridge mapping: {e}') from None
-    entry = doc.get('wing_valve') if isinstance(doc, dict) else None
-    if entry is None:
-        return None, str(path)
-    raw = entry.get('id') if isinstance(entry, dict) else None
-    value = parse_can_id(raw, f'{path}: field wing_valve.id')
-    return value, f'{path}: wing_valve.id'
-
-
-def parse_can_id(raw: Any, where: str) -> int:
-    """A CAN identifier (int, or '0x..' / decimal text) in [0, 0x1FFFFFFF]."""
-    try:
-        value = int(raw, 0) if isinstance(raw, str) else int(raw)
-        if isinstance(raw, bool) or raw is None:
-            raise ValueError
-    except (TypeError, ValueError):
-        raise ReportError(f'{where} = {raw!r} is not a CAN identifier (e.g. 0x0CFE2051)') from None
-    if not 0 <= value <= 0x1FFFFFFF:
-        raise ReportError(f'{where} = {raw!r} outside [0, 0x1FFFFFFF]')
-    return value
-
-
-def check_machine_permission(p: MachinePermission) -> None:
-    """Raise WingCommandRefused unless a wing valve command ID is configured AND the operator
-    passed --allow-wing-commands. Both are needed: the ID says which frame would move the
-    wing, the flag says a person accepts that the wing will move."""
-    missing = []
-    if p.wing_valve_id is None:
-        missing.append('no wing valve command ID is configured (--wing-valve-id, or '
-                       'wing_valve.id in the bridge mapping)')
-    if not p.allow_wing_commands:
-        missing.append('--allow-wing-commands was not given')
-    if missing:
-        raise WingCommandRefused(
-            'stationary-test on the machine refused: ' + '; '.join(missing) + '. Without both '
-            'the bridge transmits damper command frames only and never moves a wing.')
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -112,16 +51,6 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument('--bags', type=Path, help='also write every replicate as a bag under this '
                     'directory (readable by report)')
     ap.add_argument('--no-progress', action='store_true', help='no progress bar')
-    m = ap.add_argument_group('machine (NOT IMPLEMENTED beyond the safety checks)')
-    m.add_argument('--on-machine', action='store_true',
-                   help='run on the machine through the bridge instead of the simulator: '
-                   'refused unless a wing valve command ID is configured and '
-                   '--allow-wing-commands is given; driving the real valve is out of scope of '
-                   'this version, so even then it stops after the checks')
-    m.add_argument('--bridge-config', type=Path, help='bridge mapping YAML with wing_valve.id')
-    m.add_argument('--wing-valve-id', help='CAN ID of the wing valve command frame (0x...)')
-    m.add_argument('--allow-wing-commands', action='store_true',
-                   help='the operator accepts that the test moves the left wing')
     return ap
 
 
@@ -136,22 +65,13 @@ def run_sim(conds: Sequence[Condition], replicates: int, seed: int, machine: str
     return {c.name: results[j * replicates:(j + 1) * replicates] for j, c in enumerate(conds)}
 
 
-def main(args: Optional[Sequence[str]] = None) -> int:
+def main(args: Sequence[str] | None = None) -> int:
     ap = build_parser()
     opts = ap.parse_args(sys.argv[1:] if args is None else args)
     if opts.replicates < 1:
         ap.error(f'--replicates {opts.replicates}: must be >= 1')
     try:
-        if opts.on_machine:
-            vid, src = wing_valve_id_from_mapping(opts.bridge_config)
-            if opts.wing_valve_id is not None:
-                vid, src = parse_can_id(opts.wing_valve_id, '--wing-valve-id'), '--wing-valve-id'
-            check_machine_permission(MachinePermission(vid, src, opts.allow_wing_commands))
-            print(f'stationary-test: wing valve command ID 0x{vid:X} ({src}) and '
-                  '--allow-wing-commands given, but driving the real wing valve is not '
-                  'implemented in this version; nothing was sent.', file=sys.stderr)
-            return EXIT_REFUSED
-        styles: list[Optional[str]] = ([s.strip() for item in opts.style for s in item.split(',')
+        styles: list[str | None] = ([s.strip() for item in opts.style for s in item.split(',')
                                         if s.strip()] if opts.style else [None])
         conds = conditions(styles, opts.params, opts.overrides, opts.group_by)
         import time
@@ -159,9 +79,6 @@ def main(args: Optional[Sequence[str]] = None) -> int:
         started = time.monotonic()
         per = run_sim(conds, opts.replicates, opts.seed, opts.machine, not opts.no_progress)
         wall = time.monotonic() - started
-    except WingCommandRefused as e:
-        print(f'stationary-test: {e}', file=sys.stderr)
-        return EXIT_REFUSED
     except (ReportError, ControllerError) as e:
         print(f'stationary-test: {e}', file=sys.stderr)
         return 2
@@ -180,7 +97,7 @@ def main(args: Optional[Sequence[str]] = None) -> int:
         from boom_roll_study.report.bagio import write_series_bag
 
         opts.bags.mkdir(parents=True, exist_ok=True)
-        for j, (name, runs) in enumerate(per.items()):
+        for j, runs in enumerate(per.values()):
             for r in runs:
                 write_series_bag(opts.bags / f'setting{j}_seed{r.case.seed}', r.series)
         print(f'stationary-test: bags under {opts.bags}')

@@ -1,69 +1,15 @@
-"""stationary-test: sim replicates and group table; the machine path refuses without both a
-configured wing valve command ID and --allow-wing-commands."""
+"""stationary-test: sim replicates and group table, and its errors."""
 from __future__ import annotations
 
 import re
 
 import pytest
 
-from boom_roll_study.report.errors import ReportError, WingCommandRefused
-from boom_roll_study.stationary import (EXIT_REFUSED, MachinePermission,
-                                             check_machine_permission, main, parse_can_id,
-                                             wing_valve_id_from_mapping)
-
-
-@pytest.mark.parametrize('vid,allow,match', [
-    (None, False, 'no wing valve command ID is configured.*--allow-wing-commands was not given'),
-    (None, True, r'no wing valve command ID is configured[^;]*\. Without both'),
-    (0x18FF1234, False, r'refused: --allow-wing-commands was not given\.'),
-])
-def test_machine_path_refused_without_both(vid, allow, match):
-    with pytest.raises(WingCommandRefused, match=match):
-        check_machine_permission(MachinePermission(vid, 'test', allow))
-
-
-def test_machine_path_passes_the_check_with_both():
-    check_machine_permission(MachinePermission(0x18FF1234, '--wing-valve-id', True))
-
-
-@pytest.mark.parametrize('args,err', [
-    (['--on-machine'], 'no wing valve command ID'),
-    (['--on-machine', '--allow-wing-commands'], 'no wing valve command ID'),
-    (['--on-machine', '--wing-valve-id', '0x18FF1234'], '--allow-wing-commands was not given'),
-    (['--on-machine', '--wing-valve-id', '0x18FF1234', '--allow-wing-commands'],
-     'not implemented in this version; nothing was sent'),
-])
-def test_machine_cli_never_runs_the_valve(args, err, capsys):
-    assert main(args) == EXIT_REFUSED
-    assert err in capsys.readouterr().err
-
-
-def test_wing_valve_id_from_the_bridge_mapping(tmp_path, capsys):
-    with_id = tmp_path / 'with.yaml'
-    with_id.write_text('dbc: x.dbc\nwing_valve: {id: "0x0CFE2051"}\n')
-    without = tmp_path / 'without.yaml'
-    without.write_text('dbc: x.dbc\n')
-    assert wing_valve_id_from_mapping(with_id) == (0x0CFE2051, f'{with_id}: wing_valve.id')
-    assert wing_valve_id_from_mapping(without)[0] is None
-    assert main(['--on-machine', '--bridge-config', str(without), '--allow-wing-commands']) == EXIT_REFUSED
-    assert 'no wing valve command ID' in capsys.readouterr().err
-    assert main(['--on-machine', '--bridge-config', str(with_id), '--allow-wing-commands']) == EXIT_REFUSED
-    assert '0xCFE2051' in capsys.readouterr().err
-
-
-@pytest.mark.parametrize('raw,match', [
-    ('twelve', "'twelve' is not a CAN identifier"),
-    (True, 'True is not a CAN identifier'),
-    (0x20000000, r'outside \[0, 0x1FFFFFFF\]'),
-    (-1, r'outside \[0, 0x1FFFFFFF\]'),
-])
-def test_bad_can_ids(raw, match):
-    with pytest.raises(ReportError, match=match):
-        parse_can_id(raw, '--wing-valve-id')
+from boom_roll_study.stationary import main
 
 
 def _rows(out: str, prefix: str) -> list[str]:
-    return [l for l in out.splitlines() if l.startswith(prefix)]
+    return [line for line in out.splitlines() if line.startswith(prefix)]
 
 
 def test_sim_replicates_and_group_table(tmp_path, capsys):
@@ -88,3 +34,10 @@ def test_unknown_style_and_axis(capsys):
     assert "--group-by 'stiffness': unknown controller parameter" in capsys.readouterr().err
     assert main(['--set', 'hold_time=99', '--no-progress']) == 2
     assert "hold_time" in capsys.readouterr().err
+
+
+def test_there_is_no_machine_path(capsys):
+    # The bridge has no wing valve command: the test runs in the simulator only.
+    with pytest.raises(SystemExit):
+        main(['--on-machine'])
+    assert 'unrecognized arguments: --on-machine' in capsys.readouterr().err

@@ -14,7 +14,3 @@ class BagReadError(ReportError, ValueError):
 
 class StatsError(ReportError, ValueError):
     """Too few replicates or groups for a statistic (the message names the group)."""
-
-
-class WingCommandRefused(ReportError, PermissionError):
-    """The machine path of stationary-test was asked for without both permissions."""

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Optional, Sequence
 
 from boom_roll_controller.errors import ControllerError
-from boom_roll_controller.params import STYLES, ControllerParams, SPECS
-
+from boom_roll_controller.params import SPECS, STYLES, ControllerParams
 from boom_roll_study.report.errors import ReportError
 
 # 'current' on a grid axis means the current the style raises (or holds, for constant).
@@ -42,7 +41,7 @@ def parse_axis(text: str) -> tuple[str, list[str]]:
     return name, vals
 
 
-def resolve(style: Optional[str], params_file: Optional[Path],
+def resolve(style: str | None, params_file: Path | None,
             overrides: Sequence[str]) -> ControllerParams:
     """The bench's resolution: the style's preset from config/ (or `params_file`, whose style
     `style` replaces when given), then the --set overrides. Raises ReportError naming the
@@ -64,7 +63,7 @@ def resolve(style: Optional[str], params_file: Optional[Path],
     return params
 
 
-def conditions(styles: Sequence[Optional[str]], params_file: Optional[Path], overrides: Sequence[str],
+def conditions(styles: Sequence[str | None], params_file: Path | None, overrides: Sequence[str],
                group_by: Sequence[str]) -> list[Condition]:
     """Every style x every grid point of the --group-by axes."""
     axes = [parse_axis(a) for a in group_by]
@@ -83,13 +82,3 @@ def conditions(styles: Sequence[Optional[str]], params_file: Optional[Path], ove
     if len(set(names)) != len(names):
         raise ReportError(f'conditions are not distinct: {names}')
     return out
-
-
-def as_overrides(params: ControllerParams) -> list[str]:
-    """NAME=VALUE for every field: what the bench's --set needs to reproduce `params`."""
-    from dataclasses import asdict
-
-    def text(v: Any) -> str:
-        return ('true' if v else 'false') if isinstance(v, bool) else repr(v) if isinstance(v, float) else str(v)
-
-    return [f'{k}={text(v)}' for k, v in asdict(params).items()]
