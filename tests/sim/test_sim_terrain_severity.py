@@ -44,8 +44,10 @@ def test_severity_ordering_mild_below_medium_about_aggressive(severity):
     # Shortfall (docs/model.md, terrain severity): the model's boom is isolated from the
     # chassis in the 0.2-1.5 Hz band, so its relative rate comes out about 2-3x the field's
     # (mild 0.15, medium 0.42 deg/s) when the chassis rate matches. Bounded, not matched.
+    # The 2D ground (docs/terrain.md) has less track coherence at 5-20 m wavelengths than the
+    # old two-track model: chassis rate +15 %, medium boom rate 3.5-3.7x the field's.
     ('terrain_mild', 'std_boom_roll_rate_rad_s', 0.15 * DEG, 3.0),
-    ('terrain_medium', 'std_boom_roll_rate_rad_s', 0.42 * DEG, 3.5),
+    ('terrain_medium', 'std_boom_roll_rate_rad_s', 0.42 * DEG, 4.0),
 ])
 def test_magnitudes_near_the_field(severity, name, metric, field, factor):
     value = severity[name][metric]

@@ -1,8 +1,9 @@
 """Named scenarios (config/scenarios.yaml + drive files): what drives the plant.
 
-A scenario gives the ground heights under the left/right wheel tracks as a function of time,
-the scripted wing cylinder valve commands, the initial boom offset, and run options. Every
-event starts at t = 0; before that the simulation sits in static equilibrium.
+A scenario gives the ground heights under the left/right wheel tracks as a function of time
+(and, with boom_ground 'surface', under every ultrasonic sensor), the scripted wing cylinder
+valve commands, the initial boom offset, and run options. Every event starts at t = 0; before
+that the simulation sits in static equilibrium. Terrain and ground files: docs/terrain.md.
 """
 from __future__ import annotations
 
@@ -25,7 +26,8 @@ from .model import GRAVITY
 
 F = npt.NDArray[np.float64]
 KINDS = ('wing_raise', 'sine', 'step', 'release', 'ramp', 'terrain', 'drive_file')
-BOOM_GROUNDS = ('level', 'mean', 'plane')
+BOOM_GROUNDS = ('level', 'mean', 'plane', 'surface')
+GROUND_FILE_SEP = ',ground_file:'  # drive_file:<drive.csv>,ground_file:<ground.csv>
 _SINE = re.compile(r'^sine_(\d+(?:\.\d+)?)deg_(\d+(?:\.\d+)?)s$')
 _COMMON = {'kind', 'duration', 'metric_window', 'height_control', 'boom_ground', 'roll_stops'}
 _KIND_KEYS = {
@@ -34,9 +36,14 @@ _KIND_KEYS = {
     'step': {'amplitude_deg', 'rise_time'},
     'release': {'amplitude_deg'},
     'ramp': {'speed_kmh', 'height', 'slope_deg', 'flat', 'side', 'lead_in'},
-    'terrain': {'speed_kmh', 'gd0', 'coherence_n', 'waterway'},
+    'terrain': {'speed_kmh', 'gd0', 'coherence_n', 'waterway', 'boom_behind_axle',
+                'realisation_of'},
     'drive_file': {'path'},
 }
+# optional fields (handled by name in _build): not required like the numbers above
+_OPTIONAL = {'waterway', 'side', 'path', 'coherence_n', 'boom_behind_axle', 'realisation_of'}
+BOOM_BEHIND_AXLE = 2.0  # m, default: the boom's sensor line behind the rear axle (estimated)
+SURFACE_DX = 0.05  # m, spacing of the tabulated terrain profiles
 
 
 @dataclass(frozen=True)
@@ -55,6 +62,9 @@ class Scenario:
     initial_boom_roll: float = 0.0  # rad relative to the chassis, released at t = 0
     options: tuple[tuple[str, Any], ...] = ()
     drive: Optional[tuple[tuple[float, ...], tuple[float, ...]]] = field(default=None, repr=False)
+    # drive file only: (times, one height tuple per sensor) of the ground under the sensors
+    ground_profile: Optional[tuple[tuple[float, ...], tuple[tuple[float, ...], ...]]] = field(
+        default=None, repr=False)
 
     def opt(self, key: str) -> Any:
         return dict(self.options)[key]
@@ -97,6 +107,16 @@ class Scenario:
             z = 0.5 * (terrain.ramp_profile(x, *args)
                        + terrain.ramp_profile(x - self.machine.wheelbase, *args))
             return (z, zero) if self.opt('side') == 'left' else (zero, z)
+        if self.kind == 'terrain' and self.boom_ground == 'surface':
+            lines, x0, dx = _surface_lines(self, seed)
+            x = self.speed * np.maximum(t, 0.0)
+            wb = self.machine.wheelbase
+
+            def line_z(prof: F) -> F:
+                # front and rear axle lumped into one wheel per side: their mean
+                return 0.5 * (_at(prof, dx, x + wb + x0) + _at(prof, dx, x + x0))
+
+            return line_z(lines[0]), line_z(lines[1])
         if self.kind == 'terrain':
             left, right, dx = _terrain_tracks(self, seed)
             x = self.speed * np.maximum(t, 0.0)
@@ -114,6 +134,24 @@ class Scenario:
         roll = np.where(t < ts[0], rolls[0], rolls[idx])
         s = 0.5 * track * np.tan(roll) / self._differential_gain(0.0)
         return s, -s
+
+    def sensor_ground(self, t: F, seed: int = 0) -> F:
+        """Ground heights (m) under the ultrasonic sensors at times t (s): (len(t), n_sensors)
+        in the machine's sensor order. Only for boom_ground 'surface' (terrain: the lines of
+        the 2D surface at the sensors' lateral positions, boom_behind_axle behind the rear
+        axle; drive file: its ground file, linear in t, held beyond its ends)."""
+        t = np.asarray(t, dtype=float).reshape(-1)
+        if self.boom_ground != 'surface':
+            raise ScenarioError(f'scenario {self.name!r}: no ground under the sensors with '
+                                f'boom_ground {self.boom_ground!r}')
+        if self.kind == 'terrain':
+            lines, x0, dx = _surface_lines(self, seed)
+            xb = self.speed * np.maximum(t, 0.0) - self.opt('boom_behind_axle') + x0
+            return np.stack([_at(lines[2 + j], dx, xb) for j in range(lines.shape[0] - 2)],
+                            axis=1)
+        assert self.kind == 'drive_file' and self.ground_profile is not None
+        ts = np.asarray(self.ground_profile[0])
+        return np.stack([np.interp(t, ts, np.asarray(h)) for h in self.ground_profile[1]], axis=1)
 
     def cylinder_command(self, t: float) -> tuple[float, float]:
         """Scripted valve speed commands (m/s, positive raising) for the left/right cylinder,
@@ -140,13 +178,58 @@ def _terrain_cached(key: tuple[Any, ...], seed: int) -> tuple[F, F, float]:
     return left, right, dx
 
 
+def _at(prof: F, dx: float, x: F) -> F:
+    """Linear interpolation of a profile tabulated at i * dx (i = 0 .. size - 1)."""
+    u = np.clip(x / dx, 0.0, prof.size - 1.000001)
+    i = u.astype(np.int64)
+    f = u - i
+    return prof[i] * (1.0 - f) + prof[i + 1] * f
+
+
+def _realisation_hash(s: Scenario) -> int:
+    name = s.opt('realisation_of') or s.name
+    return sum(ord(c) * (i + 1) for i, c in enumerate(name)) % (2 ** 31)
+
+
+@functools.lru_cache(maxsize=64)
+def _surface_cached(key: tuple[Any, ...], seed: int) -> tuple[F, float, float]:
+    length, gd0, lateral, x0, waterway, scen_hash = key
+    rng = np.random.default_rng([seed, scen_hash, 2])
+    dx = SURFACE_DX
+    lines = terrain.surface_lines(length, dx, gd0, lateral, rng)
+    if waterway is not None:
+        # a straight ditch across the field at angle_deg to the lateral axis: the left track
+        # (y = +track/2) meets it at `distance`, a line at y (distance + (track/2 - y) tan a)
+        dist, width, depth, angle, a = waterway
+        xs = np.arange(lines.shape[1]) * dx - x0
+        along = width / math.cos(math.radians(angle))
+        tan = math.tan(math.radians(angle))
+        lines = lines + np.stack([terrain.ditch_profile(xs, dist + (a - y) * tan, along, depth)
+                                  for y in lateral])
+    lines.setflags(write=False)
+    return lines, x0, dx
+
+
+def _surface_lines(s: Scenario, seed: int) -> tuple[F, float, float]:
+    """(lines, x0, dx): profiles of the 2D surface under the left track, the right track and
+    each sensor (nominal lateral position), tabulated from x = -x0 (x: the rear axle's travel)."""
+    m = s.machine
+    a = m.track_width / 2
+    ww = s.opt('waterway')
+    wkey = None if ww is None else (ww['distance'], ww['width'], ww['depth'], ww['angle_deg'], a)
+    x0 = s.opt('boom_behind_axle') + 10.0
+    length = s.speed * (s.duration + 120.0) + m.wheelbase + 10.0 + x0
+    lateral = (a, -a) + tuple(float(y) for y in m.sensor_positions)
+    return _surface_cached((length, s.opt('gd0'), lateral, x0, wkey, _realisation_hash(s)),
+                           int(seed))
+
+
 def _terrain_tracks(s: Scenario, seed: int) -> tuple[F, F, float]:
     ww = s.opt('waterway')
     wkey = None if ww is None else (ww['distance'], ww['width'], ww['depth'], ww['angle_deg'])
     length = s.speed * (s.duration + 120.0) + s.machine.wheelbase + 10.0
-    h = sum(ord(c) * (i + 1) for i, c in enumerate(s.name)) % (2 ** 31)
     return _terrain_cached((length, s.opt('gd0'), s.machine.track_width, s.opt('coherence_n'),
-                            wkey, h), int(seed))
+                            wkey, _realisation_hash(s)), int(seed))
 
 
 def _scenario_file() -> Path:
@@ -185,7 +268,7 @@ def _num(path: Path, name: str, key: str, value: Any, lo: float = -math.inf,
 
 
 def _build(path: Path, name: str, d: Mapping[str, Any], machine: MachineParams,
-           extra: Mapping[str, Any], drive: Any = None) -> Scenario:
+           extra: Mapping[str, Any], drive: Any = None, ground_profile: Any = None) -> Scenario:
     if not isinstance(d, Mapping):
         raise ScenarioError(f'{path}: scenario {name!r} must be a mapping, got {d!r}')
     kind = d.get('kind')
@@ -204,14 +287,17 @@ def _build(path: Path, name: str, d: Mapping[str, Any], machine: MachineParams,
                             '[t0, t1]')
     t0 = _num(path, name, 'metric_window', win[0], 0.0, duration)
     t1 = _num(path, name, 'metric_window', win[1], t0, duration)
-    ground = d.get('boom_ground', 'mean' if kind == 'terrain' else 'level')
+    ground = d.get('boom_ground', 'surface' if kind == 'terrain' else 'level')
     if ground not in BOOM_GROUNDS:
         raise ScenarioError(f'{path}: scenario {name!r} field \'boom_ground\' = {ground!r} must be '
                             f'one of {", ".join(BOOM_GROUNDS)}')
+    if ground == 'surface' and kind not in ('terrain', 'drive_file'):
+        raise ScenarioError(f'{path}: scenario {name!r} field \'boom_ground\' = \'surface\' needs '
+                            'kind terrain (a drive file takes it from its ground file)')
     opts: dict[str, Any] = {}
     speed = 0.0
     rel0 = 0.0
-    for key in sorted(_KIND_KEYS[kind] - {'waterway', 'side', 'path'}):
+    for key in sorted(_KIND_KEYS[kind] - _OPTIONAL):
         if key not in d:
             raise ScenarioError(f'{path}: scenario {name!r} is missing field {key!r}')
         opts[key] = _num(path, name, key, d[key], 0.0, 1e6)
@@ -222,6 +308,18 @@ def _build(path: Path, name: str, d: Mapping[str, Any], machine: MachineParams,
                                 'or right')
         opts['side'] = side
     if kind == 'terrain':
+        if ground != 'surface' and 'coherence_n' not in d:
+            raise ScenarioError(f'{path}: scenario {name!r} is missing field \'coherence_n\' (the '
+                                f'two-track terrain of boom_ground {ground!r} needs it)')
+        if 'coherence_n' in d:
+            opts['coherence_n'] = _num(path, name, 'coherence_n', d['coherence_n'], 1e-6, 1e3)
+        opts['boom_behind_axle'] = _num(path, name, 'boom_behind_axle',
+                                        d.get('boom_behind_axle', BOOM_BEHIND_AXLE), 0.0, 50.0)
+        real = d.get('realisation_of')
+        if real is not None and not (isinstance(real, str) and real):
+            raise ScenarioError(f'{path}: scenario {name!r} field \'realisation_of\' = {real!r} must '
+                                'be a scenario name')
+        opts['realisation_of'] = real
         ww = d.get('waterway')
         if ww is not None:
             need = {'distance', 'width', 'depth', 'angle_deg'}
@@ -248,7 +346,8 @@ def _build(path: Path, name: str, d: Mapping[str, Any], machine: MachineParams,
                     machine=machine, speed=speed,
                     height_control=bool(d.get('height_control', False)), boom_ground=ground,
                     roll_stops=bool(d.get('roll_stops', True)), initial_boom_roll=rel0,
-                    options=tuple(sorted(opts.items(), key=lambda kv: kv[0])), drive=drive)
+                    options=tuple(sorted(opts.items(), key=lambda kv: kv[0])), drive=drive,
+                    ground_profile=ground_profile)
 
 
 def read_drive_file(path: Union[str, Path]) -> tuple[tuple[float, ...], tuple[float, ...]]:
@@ -304,6 +403,81 @@ def read_drive_file(path: Union[str, Path]) -> tuple[tuple[float, ...], tuple[fl
     return tuple(t - ts[0] for t in ts), tuple(rolls)
 
 
+def _rows(p: Path, what: str) -> tuple[list[str], list[tuple[int, list[str]]]]:
+    """(header, [(line number, fields)]) of a CSV with '#' comments and blank lines."""
+    try:
+        text = p.read_text()
+    except OSError as e:
+        raise ScenarioError(f'{what} {p}: cannot read: {e}') from None
+    lines = [(i + 1, line) for i, line in enumerate(text.splitlines())
+             if line.strip() and not line.lstrip().startswith('#')]
+    if not lines:
+        raise ScenarioError(f'{what} {p}: empty')
+    rows = list(csv.reader(line for _, line in lines))
+    return ([h.strip() for h in rows[0]],
+            [(no, row) for (no, _), row in zip(lines[1:], rows[1:])])
+
+
+def _first_time(drive_path: str) -> float:
+    """The first `t` of a drive file (its times are shifted to start at 0); 0 if unreadable
+    (read_drive_file reports the problem)."""
+    try:
+        header, rows = _rows(Path(drive_path), 'drive file')
+        return float(rows[0][1][header.index('t')])
+    except (ScenarioError, ValueError, IndexError):
+        return 0.0
+
+
+def read_ground_file(path: Union[str, Path], sensor_names: tuple[str, ...], t_shift: float = 0.0,
+                     span: tuple[float, float] = (-math.inf, math.inf)
+                     ) -> tuple[tuple[float, ...], tuple[tuple[float, ...], ...]]:
+    """The ground under the ultrasonic sensors beside a drive file (docs/terrain.md): CSV
+    with a header `t` (s, the drive file's clock) and one column per sensor of the machine
+    named as the sensor (L2, L1, ...; m, the ground height under it, + up, 0 = level with the
+    wheels at rest); other columns are ignored. Times strictly increasing and covering the
+    drive file (`span` after the shift by t_shift, its first time). Returns (times - t_shift,
+    heights per sensor in sensor order)."""
+    p = Path(path)
+    header, rows = _rows(p, 'ground file')
+    if 't' not in header:
+        raise ScenarioError(f'ground file {p}, line 1: no field \'t\' in header {header}')
+    missing = [n for n in sensor_names if n not in header]
+    if missing:
+        raise ScenarioError(f'ground file {p}, line 1: no field {missing[0]!r} in header {header} '
+                            f'(want t and one column per sensor: {", ".join(sensor_names)})')
+    cols = [('t', header.index('t'))] + [(n, header.index(n)) for n in sensor_names]
+    data: list[list[float]] = []
+    for line_no, row in rows:
+        vals = []
+        for fname, c in cols:
+            try:
+                v = float(row[c])
+            except (IndexError, ValueError):
+                got = row[c] if c < len(row) else '<missing>'
+                raise ScenarioError(f'ground file {p}, line {line_no}: field {fname!r} = {got!r} '
+                                    'is not a number') from None
+            if not math.isfinite(v):
+                raise ScenarioError(f'ground file {p}, line {line_no}: field {fname!r} = {v!r} '
+                                    'is not finite')
+            if fname != 't' and abs(v) > 5.0:
+                raise ScenarioError(f'ground file {p}, line {line_no}: field {fname!r} = {v!r} '
+                                    'outside +-5 m')
+            vals.append(v)
+        if data and vals[0] <= data[-1][0]:
+            raise ScenarioError(f'ground file {p}, line {line_no}: field \'t\' = {vals[0]!r} does '
+                                f'not increase (previous {data[-1][0]!r})')
+        data.append(vals)
+    if len(data) < 2:
+        raise ScenarioError(f'ground file {p}: needs at least two data lines')
+    t0, t1 = data[0][0] - t_shift, data[-1][0] - t_shift
+    if t0 > span[0] + 1e-9 or t1 < span[1] - 1e-9:
+        raise ScenarioError(f'ground file {p}: field \'t\' covers {data[0][0]:g} to '
+                            f'{data[-1][0]:g} s, the drive file {span[0] + t_shift:g} to '
+                            f'{span[1] + t_shift:g} s')
+    return (tuple(r[0] - t_shift for r in data),
+            tuple(tuple(r[j] for r in data) for j in range(1, len(cols))))
+
+
 def load_scenario(name: str, machine: MachineParams,
                   scenarios_file: Optional[Union[str, Path]] = None) -> Scenario:
     """The scenario called `name` for `machine` (see scenario_names()).
@@ -312,10 +486,19 @@ def load_scenario(name: str, machine: MachineParams,
     line/scenario and field for a malformed definition or drive file."""
     path, defs = _defs(Path(scenarios_file) if scenarios_file else None)
     if name.startswith('drive_file:'):
-        drive = read_drive_file(name[len('drive_file:'):])
+        spec = name[len('drive_file:'):]
+        drive_path, _, ground_path = spec.partition(GROUND_FILE_SEP)
+        t_first = _first_time(drive_path)
+        drive = read_drive_file(drive_path)
+        ground = None
+        if ground_path:
+            ground = read_ground_file(ground_path, machine.sensor_names, t_first,
+                                      (0.0, drive[0][-1]))
         dur = drive[0][-1] + 0.1
         return _build(path, name, {'kind': 'drive_file', 'duration': dur,
-                                   'metric_window': [0.0, dur]}, machine, {}, drive)
+                                   'metric_window': [0.0, dur],
+                                   'boom_ground': 'surface' if ground else 'level'},
+                      machine, {}, drive, ground)
     m = _SINE.match(name)
     if m:
         if 'sine' not in defs:

@@ -64,8 +64,15 @@ class NoiseBank:
         return self._chunks[stream][1][k % NOISE_CHUNK]
 
 
-def ground_under_boom(mode: str, y: F, zgl: Any, zgr: Any, track: float) -> F:
-    """Ground height (m) under boom points at absolute lateral position y (n, k)."""
+def ground_under_boom(mode: str, y: F, zgl: Any, zgr: Any, track: float,
+                      under_sensors: Any = None) -> F:
+    """Ground height (m) under boom points at absolute lateral position y (n, k): 'level' 0,
+    'mean' of the wheel tracks, 'plane' through them, 'surface' the scenario's own ground
+    under each sensor (`under_sensors`, (n, k); docs/terrain.md)."""
+    if mode == 'surface':
+        if under_sensors is None:
+            raise SimulationError("boom_ground 'surface' needs the ground under the sensors")
+        return np.asarray(under_sensors, dtype=float).reshape(y.shape)
     zl = np.asarray(zgl, dtype=float).reshape(-1, 1)
     zr = np.asarray(zgr, dtype=float).reshape(-1, 1)
     if mode == 'level':

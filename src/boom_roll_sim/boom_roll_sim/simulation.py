@@ -166,6 +166,13 @@ class Simulation:
         tabs = [a[1:-1][:, cols] for a in (zl, zr, vl, vr)]
         self._u_tab = [a[:, cols] for a in (ul, ur)]
         self._any_script = bool(np.any(ul) or np.any(ur))
+        if self.boom_ground == 'surface':
+            # ground under each ultrasonic sensor at the full steps (the sensors read there)
+            tf = (step0 + np.arange(TABLE_CHUNK + 1)) * self.dt
+            sg = np.empty((TABLE_CHUNK + 1, len(self._srcs), self.machine.n_sensors))
+            for k, (s, sd) in enumerate(self._srcs):
+                sg[:, k, :] = s.sensor_ground(tf, sd)
+            self._sg_tab = sg[:, cols, :]
         if self.scalar:
             self._g_tab = [list(zip(*(a[:, 0].tolist() for a in tabs)))][0]
         else:
@@ -341,8 +348,10 @@ class Simulation:
     def _true_heights(self) -> F:
         y, z = self.plant.boom_points(self._X, self._positions)
         zl, zr = self._ground_now
+        under = (self._sg_tab[self._step - self._table_start] if self.boom_ground == 'surface'
+                 else None)
         return (z - self._sensor_drop
-                - ground_under_boom(self.boom_ground, y, zl, zr, self.machine.track_width))
+                - ground_under_boom(self.boom_ground, y, zl, zr, self.machine.track_width, under))
 
     def _height_control(self, meas: F) -> None:
         """Production boom height control: each wing's cylinder driven from its outer sensor,
