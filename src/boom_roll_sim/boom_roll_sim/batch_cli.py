@@ -12,6 +12,7 @@ from boom_roll_controller.params import ControllerParams, check_value
 
 from .batch import Case, run_batch
 from .errors import SimError
+from .sweep import run_cases
 
 COLUMNS = (('std_r2_height_m', 'R2 mm', 1e3), ('std_boom_roll_rad', 'roll deg', 180 / math.pi),
            ('std_boom_roll_rate_rad_s', 'rate deg/s', 180 / math.pi),
@@ -54,13 +55,26 @@ def main(args: Optional[Sequence[str]] = None) -> int:
     ap.add_argument('--machine', default='30m', help='machine name or file (default 30m)')
     ap.add_argument('--duration', type=float, help='s, run length (default: the scenario\'s)')
     ap.add_argument('--no-progress', action='store_true', help='no progress bar')
+    ap.add_argument('--workers', type=int, metavar='N',
+                    help='local processes to spread the cases over (0: all cores; default: this '
+                    'process only); with --scheduler, tasks per group (default: the cluster\'s '
+                    'threads)')
+    ap.add_argument('--scheduler', metavar='ADDRESS',
+                    help='run the cases on a Dask cluster, e.g. tcp://127.0.0.1:8786 (its workers '
+                    'need the same boom_roll packages)')
     ns = ap.parse_args(args)
+    if ns.workers is not None and ns.workers < 0:
+        ap.error(f'--workers {ns.workers}: must be >= 0')
     try:
         grid = _grid(ns.param)
         cases = [Case(scenario=s, controller=ControllerParams(**g), seed=seed, machine=ns.machine,
                       duration=ns.duration)
                  for s in ns.scenario for g in grid for seed in (ns.seed or [0])]
-        results = run_batch(cases, progress=not ns.no_progress)
+        if ns.workers is None and ns.scheduler is None:
+            results = run_batch(cases, progress=not ns.no_progress)
+        else:
+            results = run_cases(cases, progress=not ns.no_progress,
+                                workers=ns.workers or None, scheduler=ns.scheduler)
     except (SimError, ControllerError, TypeError) as e:
         print(f'sim_batch: {e}', file=sys.stderr)
         return 2
