@@ -40,34 +40,48 @@ def test_wing_raise_calibration_0A():
     assert 3.0 <= settle <= 5.0, settle
 
 
-def test_no_input_energy_only_decays():
-    plant = Plant(M30, scalar=False)
-    X = np.zeros((11, 1))
-    X[6] = 5e3
-    X[7] = X[9] = M30.cylinder_rest_extension
-    X[ITH] = 0.02  # boom displaced, inside the stops
-    X[IPHI] = 0.01
+ALL_ON = dict(mr_model='bouc_wen', friction_model='lugre', wing_flex_enabled=True)
+
+
+def _rest(plant, n=1, th=0.02, ph=0.0, i_mr=0.0):
+    m = plant.m
+    one = np.ones(n)
+    X = np.array(plant.full_state(0.0 * one, 0.0 * one, ph * one, 0.0 * one, th * one, 0.0 * one,
+                                  i_mr * one, m.cylinder_rest_extension * one, 0.0 * one,
+                                  m.cylinder_rest_extension * one, 0.0 * one))
+    return X
+
+
+@pytest.mark.parametrize('variant', [{}, ALL_ON, dict(ALL_ON, mr_model='bingham')])
+def test_no_input_energy_only_decays(variant):
+    m = M30.replace(**variant)
+    plant = Plant(m, scalar=False)
+    X = _rest(plant, th=0.02, ph=0.01, i_mr=0.25)  # boom displaced, inside the stops
     g = (np.zeros(1),) * 4
     e = [float(plant.energy(X)[0])]
     for _ in range(1500):
-        X = plant.step_array(X, 0.01, g, g, g, np.full(1, 5e3), 0.0, 0.0)
+        X = plant.step_array(X, 0.01, g, g, g, np.full(1, 0.25), 0.0, 0.0)
         e.append(float(plant.energy(X)[0]))
     de = np.diff(e)
     assert np.all(de <= 1e-6 * abs(e[0]))
     assert e[-1] < e[0]
 
 
-def test_undamped_energy_is_conserved():
-    m = M30.replace(wheel_damping=0.0, suspension_damping=0.0, suspension_friction=0.0)
-    plant = Plant(m, scalar=False)
-    X = np.zeros((11, 1))
-    X[7] = X[9] = m.cylinder_rest_extension
-    X[ITH] = 0.02
+@pytest.mark.parametrize('variant', [{}, dict(wing_flex_enabled=True)])
+def test_undamped_energy_is_conserved(variant):
+    m = M30.replace(wheel_damping=0.0, suspension_damping=0.0, suspension_friction=0.0,
+                    wing_flex_damping_ratio=0.0, mr_model='linear', friction_model='tanh',
+                    **variant)
+    # no MR damping at all: the table rate replaced by zero (0 A is 5 kN*s/m)
+    plant_free = Plant(m, scalar=False)
+    plant_free.table_rate = lambda i: 0.0 * i
+    plant_free.rhs = plant_free._make_rhs()
+    X = _rest(plant_free, th=0.02)
     g = (np.zeros(1),) * 4
-    e0 = float(plant.energy(X)[0])
+    e0 = float(plant_free.energy(X)[0])
     for _ in range(500):
-        X = plant.step_array(X, 0.005, g, g, g, np.zeros(1), 0.0, 0.0)
-    assert abs(float(plant.energy(X)[0]) - e0) < 1e-5 * abs(e0)
+        X = plant_free.step_array(X, 0.005, g, g, g, np.zeros(1), 0.0, 0.0)
+    assert abs(float(plant_free.energy(X)[0]) - e0) < 1e-5 * abs(e0)
 
 
 def test_isolation_above_boom_frequency():

@@ -12,7 +12,12 @@ import yaml
 
 from .errors import MachineError
 
-SOURCES = ('measured', 'estimated', 'calibrated', 'derived')
+SOURCES = ('measured', 'estimated', 'calibrated', 'derived', 'identified')
+# parameters that name a model variant (value: one of these strings)
+CHOICES = {
+    'mr_model': ('linear', 'bingham', 'bouc_wen'),
+    'friction_model': ('tanh', 'lugre'),
+}
 
 
 def config_dir() -> Path:
@@ -70,6 +75,20 @@ class MachineParams:
     friction_velocity: float = _p('rad/s', 1e-4, 1.0)
     damper_lever_arm: float = _p('m', 0.05, 5)
     mr_time_constant: float = _p('s', 0, 1)
+    # MR damper as a nonlinear device (docs/model.md, MR damper); linear = the table rate
+    mr_model: str = field(metadata={'unit': '-'})
+    mr_reference_velocity: float = _p('m/s', 1e-3, 1.0)
+    mr_yield_fraction_0A: float = _p('-', 0.0, 1.0)
+    mr_yield_fraction_2A: float = _p('-', 0.0, 1.0)
+    mr_smoothing_velocity: float = _p('m/s', 1e-5, 0.1)
+    mr_preyield_displacement: float = _p('m', 1e-6, 0.05)
+    # suspension friction: tanh Coulomb (suspension_friction, friction_velocity) or LuGre
+    friction_model: str = field(metadata={'unit': '-'})
+    friction_breakaway: float = _p('N*m', 0, 1e6)
+    stribeck_velocity: float = _p('rad/s', 1e-5, 1.0)
+    bristle_stiffness: float = _p('N*m/rad', 1e3, 1e9)
+    bristle_damping: float = _p('N*m*s/rad', 0, 1e7)
+    relaxation_rate_max: float = _p('1/s', 1.0, 1e4)
     roll_stop_angle: float = _p('rad', 0.001, 0.5)
     roll_stop_stiffness: float = _p('N*m/rad', 0, 1e10)
     roll_stop_damping: float = _p('N*m*s/rad', 0, 1e9)
@@ -85,6 +104,18 @@ class MachineParams:
     cylinder_time_constant: float = _p('s', 0.001, 2)
     cylinder_stroke: float = _p('m', 0.01, 2)
     cylinder_rest_extension: float = _p('m', 0, 2)
+    # wing flex: first vertical bending mode of each wing, a modal mass on a spring/damper
+    wing_flex_enabled: bool = field(metadata={'unit': '-'})
+    wing_flex_frequency: float = _p('Hz', 0.1, 50)
+    wing_flex_damping_ratio: float = _p('-', 0.0, 1.0)
+    wing_flex_modal_mass: float = _p('kg', 0.1, 1e4)
+    wing_flex_point: float = _p('m', 0.1, 30)
+    # the cab's own roll on its mounts (what the roof GPS reads on top of the chassis roll)
+    cab_enabled: bool = field(metadata={'unit': '-'})
+    cab_roll_frequency: float = _p('Hz', 0.2, 20)
+    cab_damping_ratio: float = _p('-', 0.0, 2.0)
+    cab_inertia_ratio: float = _p('-', 0.0, 10)
+    cab_gravity_rate: float = _p('1/s^2', 0.0, 100)
     # sensors
     sensor_names: tuple[str, ...] = field(metadata={'unit': '-'})
     sensor_positions: tuple[float, ...] = field(metadata={'unit': 'm'})
@@ -126,6 +157,9 @@ class MachineParams:
         if unknown:
             raise MachineError(f'unknown machine parameter(s) {sorted(unknown)}')
         values.update(changes)
+        for name, allowed in CHOICES.items():
+            if values[name] not in allowed:
+                raise MachineError(f'{name} = {values[name]!r} must be one of {allowed}')
         return MachineParams(**values)
 
 
@@ -153,6 +187,11 @@ def _check(path: str, name: str, entry: Any) -> Any:
         if not (isinstance(value, list) and all(isinstance(v, (int, float)) for v in value)):
             raise MachineError(f'{path}: parameter {name!r} = {value!r} must be a list of numbers (m)')
         return tuple(float(v) for v in value)
+    if name in CHOICES:
+        if value not in CHOICES[name]:
+            raise MachineError(f'{path}: parameter {name!r} = {value!r} must be one of '
+                               f'{", ".join(CHOICES[name])}')
+        return value
     if spec.type in (bool, 'bool'):
         if not isinstance(value, bool):
             raise MachineError(f'{path}: parameter {name!r} = {value!r} must be true or false')

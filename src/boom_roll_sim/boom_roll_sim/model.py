@@ -15,18 +15,25 @@ numpy arrays (a batch): only +-*/ and the `ops` functions are used.
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from boom_roll_controller.damper import CURRENT_TABLE_A, RATE_TABLE_NS_M
+
+from .errors import MachineError
 from .machine import MachineParams
 
 GRAVITY = 9.81  # m/s^2
-STATE_NAMES = ('z', 'z_dot', 'phi', 'phi_dot', 'theta', 'theta_dot', 'c_mr',
-               'x_left', 'v_left', 'x_right', 'v_right')
+STATE_NAMES = ('z', 'z_dot', 'phi', 'phi_dot', 'theta', 'theta_dot', 'i_mr',
+               'x_left', 'v_left', 'x_right', 'v_right',
+               'w_mr', 'z_fric', 'q_left', 'qd_left', 'q_right', 'qd_right', 'psi_cab', 'psid_cab')
 N_STATE = len(STATE_NAMES)
-(IZ, IZD, IPHI, IPHID, ITH, ITHD, ICMR, IXL, IVL, IXR, IVR) = range(N_STATE)
+(IZ, IZD, IPHI, IPHID, ITH, ITHD, IIMR, IXL, IVL, IXR, IVR,
+ IWMR, IZF, IQL, IQDL, IQR, IQDR, IPSI, IPSID) = range(N_STATE)
+ICMR = IIMR  # the MR state: the damper coil current (A), first-order lag of the command
 
 
 @dataclass(frozen=True)
@@ -38,12 +45,108 @@ class Ops:
     pos: Callable[[Any], Any]  # max(x, 0)
     neg: Callable[[Any], Any]  # min(x, 0)
     tanh: Callable[[Any], Any]
+    abs: Callable[[Any], Any]
+    exp: Callable[[Any], Any]
 
 
 SCALAR_OPS = Ops(math.sin, math.cos, lambda x: x if x > 0.0 else 0.0,
-                 lambda x: x if x < 0.0 else 0.0, math.tanh)
+                 lambda x: x if x < 0.0 else 0.0, math.tanh, abs, math.exp)
 ARRAY_OPS = Ops(np.sin, np.cos, lambda x: np.maximum(x, 0.0), lambda x: np.minimum(x, 0.0),
-                np.tanh)
+                np.tanh, np.abs, np.exp)
+
+_TABLE_I = tuple(float(x) for x in CURRENT_TABLE_A)
+_TABLE_C = tuple(float(x) for x in RATE_TABLE_NS_M)
+
+
+def table_rate_scalar(i: float) -> float:
+    """N*s/m, the MR table rate at coil current i (A), piecewise linear, clamped."""
+    if i <= _TABLE_I[0]:
+        return _TABLE_C[0]
+    if i >= _TABLE_I[-1]:
+        return _TABLE_C[-1]
+    k = bisect_right(_TABLE_I, i) - 1
+    i0, i1 = _TABLE_I[k], _TABLE_I[k + 1]
+    return _TABLE_C[k] + (_TABLE_C[k + 1] - _TABLE_C[k]) * (i - i0) / (i1 - i0)
+
+
+_TI, _TC = np.asarray(_TABLE_I), np.asarray(_TABLE_C)
+
+
+def table_rate_array(i: Any) -> Any:
+    return np.interp(i, _TI, _TC)
+
+
+def cantilever_mode(xi: Any) -> Any:
+    """First bending mode shape of a uniform cantilever at xi = s / L (0 root, 1 tip)."""
+    b, sg = 1.87510407, 0.734095514
+    x = b * np.asarray(xi, dtype=float)
+    return np.cosh(x) - np.cos(x) - sg * (np.sinh(x) - np.sin(x))
+
+
+@dataclass(frozen=True)
+class MRDamper:
+    """The MR damper set as a function of damper velocity (m/s) and coil current (A), total
+    force (N) of the set: F = F_y(I) s + c0(I) v with s = tanh(v / v0) (Bingham) or the
+    Bouc-Wen (Dahl) state w (steady sliding: w = sign v). The split of the table's equivalent
+    rate c(I) at the reference velocity v_ref: yield fraction f(I), linear in I between the
+    0 A and 2 A values, c0 = (1 - f) c(I), F_y = f c(I) v_ref / s_ref (s_ref = tanh(v_ref/v0)
+    for Bingham, 1 for Bouc-Wen), so that F(v_ref) / v_ref = c(I) at every current."""
+
+    kind: str
+    v_ref: float
+    f0: float
+    f2: float
+    v0: float
+    delta: float
+
+    @classmethod
+    def of(cls, m: MachineParams) -> 'MRDamper':
+        return cls(m.mr_model, m.mr_reference_velocity, m.mr_yield_fraction_0A,
+                   m.mr_yield_fraction_2A, m.mr_smoothing_velocity, m.mr_preyield_displacement)
+
+    @property
+    def s_ref(self) -> float:
+        return math.tanh(self.v_ref / self.v0) if self.kind == 'bingham' else 1.0
+
+    def split(self, i: Any) -> tuple[Any, Any]:
+        """(F_y N, c0 N*s/m) at coil current i (A); linear model: (0, c(I))."""
+        c = table_rate_array(i)
+        if self.kind == 'linear':
+            return 0.0 * c, c
+        f = self.f0 + (self.f2 - self.f0) * np.clip(i, 0.0, 2.0) * 0.5
+        return f * c * self.v_ref / self.s_ref, (1.0 - f) * c
+
+    def force(self, v: Any, i: Any, w: Any = None) -> Any:
+        """N, total damper force at velocity v (m/s), current i (A); Bouc-Wen: state w
+        (None: steady sliding, w = sign v)."""
+        fy, c0 = self.split(i)
+        if self.kind == 'linear':
+            return c0 * v
+        if self.kind == 'bingham':
+            return fy * np.tanh(v / self.v0) + c0 * v
+        s = np.sign(v) if w is None else w
+        return fy * s + c0 * v
+
+
+def hysteretic_rate(v: Any, lam: Any, x: Any, gain: Any, inv_lmax: float, pos: Callable[[Any], Any]) -> Any:
+    """d/dt of a Dahl-type hysteretic state x: gain v - lam x (steady sliding x = gain v / lam),
+    relaxing no faster than 1 / inv_lmax (the whole rate is scaled down above it)."""
+    return (gain * v - lam * x) / (1.0 + pos(lam * inv_lmax - 1.0))
+
+
+def lugre(v: Any, z: Any, Tc: float, dTs: float, inv_vs: float, s0: float, s1: float,
+          inv_lmax: float, o: Ops) -> tuple[Any, Any]:
+    """LuGre friction (torque, dz/dt) at relative rate v with bristle state z:
+    g(v) = Tc + (Ts - Tc) exp(-(v/vs)^2), dz/dt = v - s0 |v| z / g(v), T = s0 z + s1 dz/dt."""
+    gv = Tc + dTs * o.exp(-(v * inv_vs) * (v * inv_vs))
+    dz = hysteretic_rate(v, s0 * o.abs(v) / gv, z, 1.0, inv_lmax, o.pos)
+    return s0 * z + s1 * dz, dz
+
+
+def bouc_wen_rate(v: Any, w: Any, inv_delta: float, inv_lmax: float, o: Ops) -> Any:
+    """dw/dt of the MR yield state (Bouc-Wen, n = 1, beta = 1, gamma = 0, i.e. Dahl):
+    (v - |v| w) / delta; steady sliding w = sign v."""
+    return hysteretic_rate(v, o.abs(v) * inv_delta, w, inv_delta, inv_lmax, o.pos)
 
 
 class Plant:
@@ -54,15 +157,43 @@ class Plant:
     def __init__(self, m: MachineParams, scalar: bool, roll_stops: bool = True) -> None:
         self.m = m
         self.ops = SCALAR_OPS if scalar else ARRAY_OPS
+        self.scalar = scalar
+        self.flex = bool(m.wing_flex_enabled)
         mw, l, yh, dh = m.wing_mass, m.wing_cg_from_hinge, m.hinge_lateral, m.hinge_below_pivot
-        self.mb = m.boom_mass
-        self.mwl = mw * l
+        # wing flex: a modal mass mq at wing_flex_point lq along each wing, on a spring and
+        # damper normal to the wing; the rigid rest of the wing keeps the wing's total mass,
+        # first moment and inertia about the hinge
+        mq = m.wing_flex_modal_mass if self.flex else 0.0
+        lq = m.wing_flex_point
+        if self.flex:
+            if lq > m.wing_length:
+                raise MachineError(f'wing_flex_point {lq} m is beyond the wing ({m.wing_length} m)')
+            first = mw * l - mq * lq
+            jh = mw * l * l + m.wing_inertia - mq * lq * lq
+            mw_r = mw - mq
+            l_r = first / mw_r if mw_r > 0 else -1.0
+            jw_r = jh - mw_r * l_r * l_r
+            if mw_r <= 0 or first <= 0 or jw_r < 0:
+                raise MachineError(f'wing_flex_modal_mass {mq} kg at {lq} m leaves no rigid wing '
+                                   f'(mass {mw_r:g} kg, first moment {first:g} kg*m, inertia '
+                                   f'{jw_r:g} kg*m^2)')
+        else:
+            mw_r, l_r, jw_r = mw, l, m.wing_inertia
+        self.mq, self.lq = mq, lq
+        self.wing_rigid = (mw_r, l_r, jw_r)
+        omega = 2.0 * math.pi * m.wing_flex_frequency
+        self.kq = mq * omega * omega
+        self.cq = 2.0 * m.wing_flex_damping_ratio * mq * omega
+        # static sag of the modal mass with the wing level (the sensors are referred to it)
+        self.q_ref = -mq * GRAVITY / self.kq if self.flex else 0.0
+        self.mb = m.center_mass + 2.0 * mw_r  # rigid boom (the modal masses are own bodies)
+        self.mwl = mw_r * l_r
         self.I0 = (m.center_inertia + m.center_mass * m.center_cg_below_pivot ** 2
-                   + 2.0 * (mw * (yh * yh + dh * dh + l * l) + m.wing_inertia))
-        self.sGz0 = (-m.center_mass * m.center_cg_below_pivot - 2.0 * mw * dh) / self.mb
+                   + 2.0 * (mw_r * (yh * yh + dh * dh + l_r * l_r) + jw_r))
+        self.sGz0 = (-m.center_mass * m.center_cg_below_pivot - 2.0 * mw_r * dh) / self.mb
         self.M11 = (m.chassis_roll_inertia + m.chassis_mass * m.chassis_cg_height ** 2
                     + self.mb * m.pivot_height ** 2)
-        self.k_gravity = (m.chassis_mass * m.chassis_cg_height + self.mb * m.pivot_height) * GRAVITY
+        self.k_gravity = (m.chassis_mass * m.chassis_cg_height + m.boom_mass * m.pivot_height) * GRAVITY
         self.roll_stiffness = 2.0 * m.wheel_stiffness * (m.track_width / 2) ** 2
         self.roll_damping = 2.0 * m.wheel_damping * (m.track_width / 2) ** 2
         self.inv_mtot = 1.0 / (m.chassis_mass + self.mb)
@@ -71,32 +202,97 @@ class Plant:
         self.inv_tau_mr = 1.0 / max(m.mr_time_constant, 1e-3)
         self.k_stop = m.roll_stop_stiffness if roll_stops else 0.0
         self.c_stop = m.roll_stop_damping if roll_stops else 0.0
+        self.mr = MRDamper.of(m)
+        # the cab's own roll on its mounts (the GPS sits on the cab roof), one-way driven by
+        # the chassis: psi'' = -wc^2 psi - 2 zeta wc psi' + g_c phi - e phi''
+        self.cab = bool(m.cab_enabled)
+        wc = 2.0 * math.pi * m.cab_roll_frequency
+        self.cab_w2, self.cab_c = wc * wc, 2.0 * m.cab_damping_ratio * wc
+        self.cab_g, self.cab_e = m.cab_gravity_rate, m.cab_inertia_ratio
+        self.table_rate = table_rate_scalar if scalar else table_rate_array
         self.rhs = self._make_rhs()
 
     def wing_angle(self, x: Any) -> Any:
         """rad, fold angle (positive raised) for cylinder extension x (m)."""
         return (x - self.m.cylinder_rest_extension) * self.inv_rc
 
+    def command(self, current: Any) -> Any:
+        """The plant input for a damper current (A): the coil current command itself."""
+        return current
+
+    def full_state(self, z: Any, zd: Any, ph: Any, phd: Any, th: Any, thd: Any, i_mr: Any,
+                   xl: Any, vl: Any, xr: Any, vr: Any) -> list[Any]:
+        """A full state from the rigid-body part; the friction and damper states at rest
+        (zero), the wing flex at its static sag for the wing and boom angles given."""
+        zero = 0.0 * z
+        qL, qR = self.static_flex(th, xl, xr)
+        psi = self.cab_g * ph / self.cab_w2 if self.cab else zero
+        return [z, zd, ph, phd, th, thd, i_mr, xl, vl, xr, vr, zero, zero, qL, zero, qR, zero,
+                psi, zero]
+
+    def static_flex(self, th: Any, xl: Any, xr: Any) -> tuple[Any, Any]:
+        """m, the modal coordinates in static equilibrium (gravity along each wing normal)."""
+        if not self.flex:
+            return 0.0 * th, 0.0 * th
+        bL, bR = self.wing_angle(xl), self.wing_angle(xr)
+        return (self.q_ref * np.cos(th + bL), self.q_ref * np.cos(bR - th))
+
+    def nominal_state(self) -> list[float]:
+        """The level machine at rest, wings flat (floats)."""
+        x0 = self.m.cylinder_rest_extension
+        return [float(v) for v in self.full_state(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                                                  x0, 0.0, x0, 0.0)]
+
+    def damping_rate(self, X: Sequence[Any]) -> Any:
+        """N*s/m, the table rate of the coil current (the equivalent rate at v_ref)."""
+        return table_rate_array(np.asarray(X[IIMR], dtype=float))
+
+    def damper_force(self, X: Sequence[Any]) -> Any:
+        """N, total MR damper force (positive opposes a positive relative roll rate)."""
+        v = (np.asarray(X[ITHD], dtype=float) - np.asarray(X[IPHID], dtype=float)) \
+            * self.m.damper_lever_arm
+        return self.mr.force(v, np.asarray(X[IIMR], dtype=float), np.asarray(X[IWMR], dtype=float))
+
     def _make_rhs(self) -> Callable[..., tuple[Any, ...]]:
         m, o = self.m, self.ops
         sin, cos, pos, neg, tanh = o.sin, o.cos, o.pos, o.neg, o.tanh
         mb, mwl, I0, sGz0, M11 = self.mb, self.mwl, self.I0, self.sGz0, self.M11
         mwl_mb, two_mwl = mwl / mb, 2.0 * mwl
-        l, yh, dh, Jw = m.wing_cg_from_hinge, m.hinge_lateral, m.hinge_below_pivot, m.wing_inertia
+        _, l, Jw = self.wing_rigid
+        yh, dh = m.hinge_lateral, m.hinge_below_pivot
         x0, inv_rc, inv_tc, inv_tmr = m.cylinder_rest_extension, self.inv_rc, self.inv_tau_cyl, self.inv_tau_mr
         a, kw, cw, inv_mtot = m.track_width / 2, m.wheel_stiffness, m.wheel_damping, self.inv_mtot
         hp, g = m.pivot_height, GRAVITY
         mbhp_mchc = mb * hp + m.chassis_mass * m.chassis_cg_height
-        kc, cs_, rd2 = m.centering_stiffness, m.suspension_damping, m.damper_lever_arm ** 2
+        kc, cs_, rd = m.centering_stiffness, m.suspension_damping, m.damper_lever_arm
         stop, ks, cst = m.roll_stop_angle, self.k_stop, self.c_stop
+        rate = self.table_rate
         # Coulomb friction of the suspension, smoothed over +-friction_velocity so RK4 stays
         # smooth: below that relative rate it acts as a viscous damper of tf / vf.
         tf, inv_vf = m.suspension_friction, 1.0 / m.friction_velocity
+        # MR damper (docs/model.md): linear table rate, Bingham or Bouc-Wen (Dahl, n = 1)
+        mr = self.mr
+        mr_kind = mr.kind
+        f0, dfi = mr.f0, (mr.f2 - mr.f0) * 0.5
+        vy = mr.v_ref / mr.s_ref
+        inv_v0, inv_delta = 1.0 / mr.v0, 1.0 / mr.delta
+        # hysteretic states relax no faster than this (keeps RK4 at dt = 0.01 s stable)
+        inv_lmax = 1.0 / m.relaxation_rate_max
+        # LuGre friction of the suspension
+        use_lugre = m.friction_model == 'lugre'
+        Tc, dTs = m.suspension_friction, m.friction_breakaway - m.suspension_friction
+        inv_vs, s0, s1 = 1.0 / m.stribeck_velocity, m.bristle_stiffness, m.bristle_damping
+        # wing flex
+        flex, kq, cq, lq = self.flex, self.kq, self.cq, self.lq
+        inv_mq = 1.0 / self.mq if flex else 0.0
+        w_modal = 2.0 * self.mq * g  # the modal masses' weight, carried by the wheel preload
+        cab, cab_w2, cab_c, cab_g, cab_e = self.cab, self.cab_w2, self.cab_c, self.cab_g, self.cab_e
 
-        def rhs(z: Any, zd: Any, ph: Any, phd: Any, th: Any, thd: Any, cmr: Any,
-                xL: Any, vL: Any, xR: Any, vR: Any,
+        def rhs(z: Any, zd: Any, ph: Any, phd: Any, th: Any, thd: Any, imr: Any,
+                xL: Any, vL: Any, xR: Any, vR: Any, wmr: Any, zf: Any,
+                qL: Any, qdL: Any, qR: Any, qdR: Any, psi: Any, psid: Any,
                 zgl: Any, zgr: Any, vgl: Any, vgr: Any,
-                ccmd: Any, uL: Any, uR: Any) -> tuple[Any, ...]:
+                icmd: Any, uL: Any, uR: Any) -> tuple[Any, ...]:
             # wings: angle, rate, acceleration from the cylinder (first-order velocity lag)
             bL = (xL - x0) * inv_rc
             bR = (xR - x0) * inv_rc
@@ -121,30 +317,80 @@ class Plant:
             # chassis suspension
             FL = -kw * (z + a * sph - zgl) - cw * (zd + a * cph * phd - vgl)
             FR = -kw * (z - a * sph - zgr) - cw * (zd - a * cph * phd - vgr)
-            zdd = (FL + FR) * inv_mtot
-            # boom-chassis: centering springs, dampers, roll stops (act on both bodies)
+            if flex:
+                # modal spring/damper forces on the wings along each wing's normal (absolute
+                # angle th + bL left, pointing up; bR - th right)
+                sgL, cgL = sth * cL + cth * sL, cth * cL - sth * sL
+                sgR, cgR = sR * cth - cR * sth, cR * cth + sR * sth
+                FqL = kq * qL + cq * qdL
+                FqR = kq * qR + cq * qdR
+                Fsy = -FqL * sgL + FqR * sgR
+                Fsz = FqL * cgL + FqR * cgR
+                zdd = (FL + FR + Fsz + w_modal) * inv_mtot
+                tau_flex = (huL + lq) * FqL - (huR + lq) * FqR
+                chassis_flex = -hp * (sph * Fsz + cph * Fsy)
+            else:
+                zdd = (FL + FR) * inv_mtot
+                tau_flex = chassis_flex = 0.0
+            # boom-chassis: centering springs, dampers, friction, roll stops (on both bodies)
             rel = th - ph
             reld = thd - phd
             pen = pos(rel - stop) + neg(rel + stop)
-            tau = (-kc * rel - (cmr * rd2 + cs_) * reld - tf * tanh(reld * inv_vf)
+            vd = reld * rd
+            c_eq = rate(imr)
+            if mr_kind == 'linear':
+                Fmr = c_eq * vd
+                dw = 0.0 * wmr
+            else:
+                fy = f0 + dfi * imr
+                Fy = fy * c_eq * vy
+                c0 = c_eq - fy * c_eq
+                if mr_kind == 'bingham':
+                    Fmr = Fy * tanh(vd * inv_v0) + c0 * vd
+                    dw = 0.0 * wmr
+                else:
+                    dw = bouc_wen_rate(vd, wmr, inv_delta, inv_lmax, o)
+                    Fmr = Fy * wmr + c0 * vd
+            if use_lugre:
+                Tf, dzf = lugre(reld, zf, Tc, dTs, inv_vs, s0, s1, inv_lmax, o)
+            else:
+                Tf = tf * tanh(reld * inv_vf)
+                dzf = 0.0 * zf
+            tau = (-kc * rel - cs_ * reld - Fmr * rd - Tf
                    - ks * pen - cst * reld * (pen != 0.0))
             gz = zdd + g
             phd2 = phd * phd
-            R2 = (tau - inertia_dot * thd - wing_torque
+            R2 = (tau + tau_flex - inertia_dot * thd - wing_torque
                   - mb * (rGy * (zdd - hp * cph * phd2 + g) - rGz * hp * sph * phd2))
-            R1 = (a * cph * (FL - FR) - tau + mbhp_mchc * sph * gz
+            R1 = (a * cph * (FL - FR) - tau + chassis_flex + mbhp_mchc * sph * gz
                   - mb * hp * thd * thd * (sph * rGz + cph * rGy))
             M12 = mb * hp * (cph * rGz - sph * rGy)
             inv_det = 1.0 / (M11 * inertia - M12 * M12)
             phdd = (inertia * R1 - M12 * R2) * inv_det
             thdd = (M11 * R2 - M12 * R1) * inv_det
-            return (zd, zdd, phd, phdd, thd, thdd, (ccmd - cmr) * inv_tmr, vL, aL, vR, aR)
+            if flex:
+                # modal masses: base acceleration of their points along the wing normals
+                aPy = hp * (sph * phd2 - cph * phdd)
+                aPz = zdd - hp * (sph * phdd + cph * phd2)
+                qddL = (-FqL * inv_mq - g * cgL + sgL * aPy - cgL * aPz
+                        - (huL + lq) * thdd - lq * aL * inv_rc)
+                qddR = (-FqR * inv_mq - g * cgR - sgR * aPy - cgR * aPz
+                        + (huR + lq) * thdd - lq * aR * inv_rc)
+            else:
+                qddL = qddR = 0.0 * qL
+            if cab:
+                psidd = -cab_w2 * psi - cab_c * psid + cab_g * ph - cab_e * phdd
+            else:
+                psidd = 0.0 * psi
+            return (zd, zdd, phd, phdd, thd, thdd, (icmd - imr) * inv_tmr, vL, aL, vR, aR,
+                    dw, dzf, qdL, qddL, qdR, qddR, psid, psidd)
 
         return rhs
 
     def step(self, X: Sequence[Any], h: float, g0: Sequence[Any], g1: Sequence[Any],
              g2: Sequence[Any], ccmd: Any, uL: Any, uR: Any) -> list[Any]:
-        """One classical RK4 step of length h; g0, g1, g2: ground (zl, zr, vl, vr) at t, t+h/2, t+h."""
+        """One classical RK4 step of length h; g0, g1, g2: ground (zl, zr, vl, vr) at t, t+h/2,
+        t+h; ccmd: the coil current command (A)."""
         f = self.rhs
         h2 = 0.5 * h
         k1 = f(*X, *g0, ccmd, uL, uR)
@@ -160,7 +406,7 @@ class Plant:
 
     def step_array(self, X: np.ndarray, h: float, g0: Sequence[Any], g1: Sequence[Any],
                    g2: Sequence[Any], ccmd: Any, uL: Any, uR: Any) -> np.ndarray:
-        """RK4 on a stacked state (N_STATE, n): 4 array operations per stage instead of 11."""
+        """RK4 on a stacked state (N_STATE, n): 4 array operations per stage."""
         f = self.rhs
         h2 = 0.5 * h
         k1 = np.array(f(*X, *g0, ccmd, uL, uR))
@@ -179,7 +425,9 @@ class Plant:
 
     def boom_points(self, X: Sequence[Any], y_boom: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Absolute (y, height) of boom points given by their lateral position on the unfolded
-        boom (left positive), shape (n, k): points outboard of a hinge ride on that wing."""
+        boom (left positive), shape (n, k): points outboard of a hinge ride on that wing, and
+        with wing flex they move along the wing normal by the modal deflection (relative to
+        the level static sag) times the cantilever mode shape."""
         m = self.m
         z, ph, th = (np.asarray(X[i], dtype=float).reshape(-1, 1) for i in (IZ, IPHI, ITH))
         bL = np.asarray(self.wing_angle(X[IXL]), dtype=float).reshape(-1, 1)
@@ -190,17 +438,29 @@ class Plant:
         aR = np.maximum(-y - yh, 0.0)
         py = np.clip(y, -yh, yh) + aL * np.cos(bL) - aR * np.cos(bR)
         pz = -dh + aL * np.sin(bL) + aR * np.sin(bR)
+        if self.flex:
+            L = m.wing_length
+            norm = 1.0 / float(cantilever_mode(self.lq / L))
+            dL = (np.asarray(X[IQL], dtype=float).reshape(-1, 1) - self.q_ref) \
+                * cantilever_mode(np.minimum(aL / L, 1.0)) * norm
+            dR = (np.asarray(X[IQR], dtype=float).reshape(-1, 1) - self.q_ref) \
+                * cantilever_mode(np.minimum(aR / L, 1.0)) * norm
+            py = py - dL * np.sin(bL) + dR * np.sin(bR)
+            pz = pz + dL * np.cos(bL) + dR * np.cos(bR)
         Py, Pz = self.pivot(z, ph)
         return Py + py * np.cos(th) - pz * np.sin(th), Pz + py * np.sin(th) + pz * np.cos(th)
 
     def energy(self, X: Sequence[Any]) -> Any:
-        """J, mechanical energy with ground at rest and wings fixed (for the no-input check)."""
+        """J, mechanical energy with ground at rest and wings fixed (for the no-input check):
+        rigid bodies, springs, gravity, the modal masses of the wing flex (normal motion), the
+        friction bristles (sigma0 z^2 / 2) and the Bouc-Wen state (F_y delta w^2 / 2)."""
         m = self.m
         z, zd, ph, phd, th, thd = (np.asarray(X[i], dtype=float) for i in range(6))
         bL, bR = self.wing_angle(np.asarray(X[IXL])), self.wing_angle(np.asarray(X[IXR]))
         cL, sL, cR, sR = np.cos(bL), np.sin(bL), np.cos(bR), np.sin(bR)
         yh, dh = m.hinge_lateral, m.hinge_below_pivot
-        inertia = self.I0 + 2 * self.mwl * ((yh * cL - dh * sL) + (yh * cR - dh * sR))
+        huL, huR = yh * cL - dh * sL, yh * cR - dh * sR
+        inertia = self.I0 + 2 * self.mwl * (huL + huR)
         sGy, sGz = self.mwl / self.mb * (cL - cR), self.sGz0 + self.mwl / self.mb * (sL + sR)
         rGy, rGz = sGy * np.cos(th) - sGz * np.sin(th), sGy * np.sin(th) + sGz * np.cos(th)
         hp = m.pivot_height
@@ -214,4 +474,25 @@ class Plant:
                + 0.5 * m.centering_stiffness * rel ** 2 + 0.5 * self.k_stop * pen ** 2
                + GRAVITY * (m.chassis_mass * m.chassis_cg_height + self.mb * hp) * np.cos(ph)
                + GRAVITY * self.mb * rGz)
+        if self.flex:
+            vPy, vPz = -hp * np.cos(ph) * phd, zd - hp * np.sin(ph) * phd
+            lq = self.lq
+            for q, qd, s_, c_, hu, sgn in (
+                    (X[IQL], X[IQDL], np.sin(th + bL), np.cos(th + bL), huL, 1.0),
+                    (X[IQR], X[IQDR], np.sin(bR - th), np.cos(bR - th), huR, -1.0)):
+                q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
+                ny = -s_ if sgn > 0 else s_
+                vn = ny * vPy + c_ * vPz + sgn * (hu + lq) * thd + qd
+                kin = kin + 0.5 * self.mq * vn ** 2
+                # height of the modal point above P moves by q along the normal, and with the
+                # boom roll through the rigid point's own height
+                pot = pot + 0.5 * self.kq * q ** 2 + GRAVITY * self.mq * (c_ * q + hp * np.cos(ph))
+                py_, pz_ = sgn * (yh + lq * np.cos(bL if sgn > 0 else bR)), \
+                    -dh + lq * np.sin(bL if sgn > 0 else bR)
+                pot = pot + GRAVITY * self.mq * (py_ * np.sin(th) + pz_ * np.cos(th))
+        if m.friction_model == 'lugre':
+            pot = pot + 0.5 * m.bristle_stiffness * np.asarray(X[IZF], dtype=float) ** 2
+        if m.mr_model == 'bouc_wen':
+            fy, _ = self.mr.split(np.asarray(X[IIMR], dtype=float))
+            pot = pot + 0.5 * fy * self.mr.delta * np.asarray(X[IWMR], dtype=float) ** 2
         return kin + pot

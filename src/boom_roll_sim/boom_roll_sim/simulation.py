@@ -16,13 +16,13 @@ from typing import Any, Optional, Sequence, Union
 import numpy as np
 import numpy.typing as npt
 
-from boom_roll_controller.damper import CURRENT_MAX_A, current_to_rate
+from boom_roll_controller.damper import CURRENT_MAX_A
 from boom_roll_controller.samples import (BoomSample, ChassisSample, ChassisSource,
                                           HeightsSample, SensorSample)
 
 from .errors import SimulationError
 from .machine import MachineParams
-from .model import (IPHI, IPHID, ITH, ITHD, IXL, IXR, ICMR, N_STATE, Plant)
+from .model import (IPHI, IPHID, IPSI, ITH, ITHD, IXL, IXR, N_STATE, Plant)
 from .scenarios import Scenario
 from .sensors import NoiseBank, ground_under_boom, make_stream, range_limited
 
@@ -190,7 +190,7 @@ class Simulation:
             zl[self._case_src == k], zr[self._case_src == k] = a[0], b[0]
         rel0 = np.array([s.initial_boom_roll for s in self.scenarios])
         array_plant = Plant(m, scalar=False, roll_stops=self.scenarios[0].roll_stops)
-        c0 = np.full(n, current_to_rate(0.0))
+        c0 = np.full(n, array_plant.command(0.0))
         x0 = np.full(n, m.cylinder_rest_extension)
         zero = np.zeros(n)
         u = np.stack([(zl + zr) / 2, (zl - zr) / m.track_width, (zl - zr) / m.track_width])
@@ -198,7 +198,8 @@ class Simulation:
 
         def resid(u: F) -> F:
             th = np.where(held, u[1] + rel0, u[2])
-            d = array_plant.rhs(u[0], zero, u[1], zero, th, zero, c0, x0, zero, x0, zero,
+            d = array_plant.rhs(*array_plant.full_state(u[0], zero, u[1], zero, th, zero, c0,
+                                                        x0, zero, x0, zero),
                                 zl, zr, zero, zero, c0, zero, zero)
             # a held boom: only the chassis must be in equilibrium (the holder takes the rest)
             return np.stack([d[1], d[3], np.where(held, 0.0, d[5])])
@@ -215,7 +216,7 @@ class Simulation:
             J[held, 2, 2] = 1.0
             u = u - np.linalg.solve(J, r.T[..., None])[..., 0].T
         th = np.where(held, u[1] + rel0, u[2])
-        X = np.stack([u[0], zero, u[1], zero, th, zero, c0, x0, zero, x0, zero])
+        X = np.stack(array_plant.full_state(u[0], zero, u[1], zero, th, zero, c0, x0, zero, x0, zero))
         self._X: Any = [float(v[0]) for v in X] if self.scalar else X
         self._ground_now = (self._per_case(zl), self._per_case(zr))
         self._ground_tables(0)
@@ -238,7 +239,7 @@ class Simulation:
             raise SimulationError(f'current has shape {cur.shape}, expected a float or ({self.n},)')
         cur = np.clip(np.where(np.isfinite(cur), cur, 0.0), 0.0, CURRENT_MAX_A)
         self._current = self._per_case(cur)
-        ccmd = self._per_case(current_to_rate(cur))
+        ccmd = self._per_case(self.plant.command(cur))
         plant, dt = self.plant, self.dt
         stroke = self.machine.cylinder_stroke
         for _ in range(n_steps):
@@ -301,8 +302,9 @@ class Simulation:
             noise = self._noise.get(s.name, k)
             stamp = round((step + s.latency) * dt, 9)
             if s is self._chassis:
-                roll = X[IPHI] + m.gps_roll_noise * self._val(noise[:, 0]) if s.name == 'gps' \
-                    else X[IPHI] + m.imu_roll_noise * self._val(noise[:, 0])
+                # the GPS on the cab roof reads the cab's roll (chassis + cab on its mounts)
+                roll = X[IPHI] + X[IPSI] + m.gps_roll_noise * self._val(noise[:, 0]) \
+                    if s.name == 'gps' else X[IPHI] + m.imu_roll_noise * self._val(noise[:, 0])
                 rate = (math.nan if self.scalar else np.full(self.n, np.nan)) if s.name == 'gps' \
                     else X[IPHID] + m.imu_rate_noise * self._val(noise[:, 1])
                 zero = 0.0 if self.scalar else np.zeros(self.n)
@@ -340,8 +342,7 @@ class Simulation:
 
     def _level_sensor_height(self) -> float:
         """Mean height of the sensor points with the chassis and boom level, wings flat."""
-        nominal = [0.0] * N_STATE
-        nominal[IXL] = nominal[IXR] = self.machine.cylinder_rest_extension
+        nominal = self.plant.nominal_state()
         _, z = self.plant.boom_points(nominal, self._positions)
         return float(np.mean(z))
 
@@ -388,7 +389,7 @@ class Simulation:
             left_wing_angle=f(self.plant.wing_angle(X[IXL])),
             right_wing_angle=f(self.plant.wing_angle(X[IXR])),
             left_cylinder_extension=f(X[IXL]), right_cylinder_extension=f(X[IXR]),
-            damper_current=f(self._current), damping_rate=f(X[ICMR]),
-            damper_force=f(np.asarray(X[ICMR]) * m.damper_lever_arm * np.asarray(reld)),
+            damper_current=f(self._current), damping_rate=f(self.plant.damping_rate(X)),
+            damper_force=f(self.plant.damper_force(X)),
             roll_stop_torque=f(stop),
             ground_left_wheel=f(self._ground_now[0]), ground_right_wheel=f(self._ground_now[1]))
