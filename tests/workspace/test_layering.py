@@ -38,7 +38,7 @@ PURE: dict[str, frozenset[str]] = {
         'codec', 'mapping', 'bus', 'replay', 'damper_ecu', 'command', 'diagnostics', 'errors', 'imu_math')},
     **{f'boom_roll_sim.{m}': ROS | {'can'} for m in (
         'simulation', 'batch', 'batch_cli', 'metrics', 'model', 'machine', 'scenarios', 'terrain',
-        'sensors', 'series_io', 'errors')},
+        'sensors', 'series_io', 'errors', 'sweep')},
     **{f'boom_roll_recorder.{m}': ROS for m in ('typestore', 'writer', 'background', 'recover')},
 }
 
