@@ -193,8 +193,11 @@ class SimNode(Node):
     def _on_poll(self) -> None:
         if self._clock_due is not None and self.transport.delivered():
             self._publish_clock(self._clock_due)
-        if self._answer is not None and self.driver.awaiting_ns is not None:
-            self._take_answer(self._answer)
+        if self._answer is not None:
+            if self.driver.awaiting_ns is None:  # the tick timed out meanwhile
+                self._answer = None
+            else:
+                self._take_answer(self._answer)
         if self._clock_due is None and self._answer is None:
             self._poll.cancel()
 
