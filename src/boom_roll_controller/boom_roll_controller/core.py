@@ -129,8 +129,8 @@ class TickState(NamedTuple):
     prev_mode: Ints  # DamperMode of the last tick
     prev_failsafe: B
     raised_ticks: Ints  # ticks above the default rate (duty cycle)
-    trigger_count: Ints
-    failsafe_count: Ints
+    trigger_count: Ints  # ticks that went to triggered from default or fail-safe
+    failsafe_count: Ints  # ticks that entered fail-safe
 
 
 def _health(a: Arrival, now: float, stale_timeout: F) -> tuple[Ints, Ints | None]:
@@ -194,16 +194,6 @@ class Controller:
     def state(self) -> TickState:
         """The tick state after the last step and the samples since (read it, never change it)."""
         return self._state
-
-    @property
-    def trigger_count(self) -> Ints:
-        """Per case: ticks that went to triggered from default or fail-safe."""
-        return self._state.trigger_count
-
-    @property
-    def failsafe_count(self) -> Ints:
-        """Per case: ticks that entered fail-safe."""
-        return self._state.failsafe_count
 
     # ----------------------------------------------------------------- parameters
     @property
@@ -345,15 +335,22 @@ class Controller:
                         np.where(~finite, _NOT_FINITE,
                                  np.where(~in_range, _OUT_OF_RANGE, _OK)))
 
-    def _accept(self, inputs: Sequence[int], stamp: float, codes: Sequence[Ints]) -> None:
-        """Record an accepted stamp and its inputs' health codes (arrays (n,))."""
-        a = self._state.arrival
+    def _accept(self, inputs: Sequence[int], stamp: float, codes: Sequence[Ints]) -> list[B]:
+        """Record an accepted stamp and its inputs' health codes (arrays (n,)); returns, per
+        input, which cases' samples are good."""
+        st = self._state
+        a = st.arrival
         code, last_good, last_stamp = list(a.code), list(a.last_good), list(a.last_stamp)
+        goods = []
         for inp, c in zip(inputs, codes, strict=True):
+            good = c == _OK
+            goods.append(good)
             code[inp] = c
-            last_good[inp] = np.where(c == _OK, stamp, last_good[inp])
+            last_good[inp] = np.where(good, stamp, last_good[inp])
             last_stamp[inp] = stamp
-        self._state = self._state._replace(arrival=Arrival(tuple(last_stamp), tuple(last_good), tuple(code)))
+        # (the constructor, not _replace: this runs once per sample)
+        self._state = TickState(Arrival(tuple(last_stamp), tuple(last_good), tuple(code)), *st[1:])
+        return goods
 
     def on_chassis(self, s: ChassisSample) -> None:
         """Take a chassis sample (roll rad, roll_rate rad/s or NaN = differentiate roll)."""
@@ -369,8 +366,7 @@ class Controller:
             finite = np.isfinite(roll) & ~np.isinf(rate)
             in_range = (np.abs(roll) <= CHASSIS_ROLL_MAX) & ~(np.abs(rate) > CHASSIS_RATE_MAX)
         code = self._code(valid, finite, in_range)
-        self._accept(_CH_ONLY, stamp, (code,))
-        good = code == _OK
+        good, = self._accept(_CH_ONLY, stamp, (code,))
         self.messages_rejected += ~good
         if newer:
             self._f_chassis.update(stamp, roll, rate, good, self._stale)
@@ -400,8 +396,7 @@ class Controller:
                 np.isfinite(lx) & np.isfinite(rx) & ~np.isinf(lv) & ~np.isinf(rv),
                 (lx >= lo) & (lx <= hi) & (rx >= lo) & (rx <= hi)
                 & ~(np.abs(lv) > CYLINDER_RATE_MAX) & ~(np.abs(rv) > CYLINDER_RATE_MAX))
-        self._accept(_BOOM_INPUTS, stamp, (roll_code, cyl_code))
-        roll_good, cyl_good = roll_code == _OK, cyl_code == _OK
+        roll_good, cyl_good = self._accept(_BOOM_INPUTS, stamp, (roll_code, cyl_code))
         # A machine without string pots sends cylinders_valid false: only count it if used.
         self.messages_rejected += ~roll_good | (~cyl_good & self._uses_wing)
         if newer:
@@ -461,8 +456,8 @@ class Controller:
                                           np.where(good, np.nan, self._left_err))
                 self._right_err = np.where(good & okr, hr - target,
                                            np.where(good, np.nan, self._right_err))
-        self._accept(_HE_ONLY, stamp, (code,))
-        self.messages_rejected += code != _OK
+        good, = self._accept(_HE_ONLY, stamp, (code,))
+        self.messages_rejected += ~good
 
     # ----------------------------------------------------------------- control tick
     def _boom_aligned(self, t_ch: float) -> tuple[F, F]:

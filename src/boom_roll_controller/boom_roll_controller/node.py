@@ -19,6 +19,7 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType, SetParametersResult
+from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -39,7 +40,14 @@ from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, ControllerS
 
 from .core import Controller, ControlOutput
 from .errors import ParameterError
-from .params import PARAMETERS, ROS_OWN_PARAMETERS, ParamSpec, check_value, entries_for_node, params_from_mapping
+from .params import (
+    PARAMETERS,
+    ROS_OWN_PARAMETERS,
+    ParamSpec,
+    check_value,
+    entries_for_node,
+    params_from_mapping,
+)
 
 NODE_NAME = 'controller'
 USAGE = """usage: controller [--help] [--ros-args --params-file FILE -p NAME:=VALUE -r __ns:=/NS ...]
@@ -81,7 +89,8 @@ def descriptor(spec: ParamSpec) -> ParameterDescriptor:
     d = ParameterDescriptor(name=spec.name, type=_ROS_TYPES[spec.type],
                             description=spec.description + unit, read_only=spec.read_only)
     if spec.type is float:
-        d.floating_point_range = [FloatingPointRange(from_value=float(spec.min), to_value=float(spec.max), step=0.0)]
+        d.floating_point_range = [FloatingPointRange(from_value=float(spec.min), to_value=float(spec.max),
+                                                     step=0.0)]
     if spec.choices:
         d.additional_constraints = 'one of: ' + ', '.join(spec.choices)
     return d
@@ -109,7 +118,8 @@ class ControllerNode(Node):
         known = {s.name for s in PARAMETERS} | set(ROS_OWN_PARAMETERS) | set(FRAME_PARAMETERS)
         unknown = sorted(n for n in overrides if n not in known and not n.startswith('qos_overrides.'))
         if unknown:  # rclpy would ignore them silently; a typo in a preset must not pass
-            raise ParameterError(f'unknown parameter {unknown[0]!r}; known: {", ".join(s.name for s in PARAMETERS)}')
+            raise ParameterError(f'unknown parameter {unknown[0]!r}; '
+                                 f'known: {", ".join(s.name for s in PARAMETERS)}')
         values = {}
         for spec in PARAMETERS:
             if spec.name in overrides:
@@ -120,7 +130,7 @@ class ControllerNode(Node):
                                          f'a double: write {float(value)!r} ({spec.allowed()})')
             try:
                 values[spec.name] = self.declare_parameter(spec.name, spec.default, descriptor(spec)).value
-            except Exception as e:  # rclpy's own range/type checks, should ours have missed a case
+            except ParameterException as e:  # rclpy's own range/type checks, should ours have missed a case
                 raise ParameterError(f'parameter {spec.name!r}: {e} (allowed {spec.allowed()})') from None
         self._params = params_from_mapping(values, 'parameters')
         frames = {}
@@ -212,14 +222,14 @@ class ControllerNode(Node):
             if not publish_change or self._sim_time:
                 return
             out = self._ctl.peek(self._now())
-        except Exception as e:  # a bad message never kills the node
+        except Exception as e:  # a bad message, whatever it breaks, never kills the node
             self._errors += 1
             self.get_logger().warning(f'{type(msg).__name__} dropped: {e}', throttle_duration_sec=5.0)
             return
         if self._key(out) != self._last_key:
             try:
                 self._publish(out)
-            except Exception:
+            except RuntimeError:  # rclpy's RCLError / InvalidHandle: the context shut down
                 if self.context.ok():
                     raise
 
@@ -239,7 +249,8 @@ class ControllerNode(Node):
                         if taken is None:
                             break
                         pending.append((conv.stamp_from_msg(taken[0].header.stamp), taken[0], convert, feed))
-            except Exception:  # destroyed while shutting down, or an rclpy without this API
+            except (RuntimeError, AttributeError):  # destroyed while shutting down (RCLError,
+                # InvalidHandle), or an rclpy without this API
                 continue
         pending.sort(key=lambda item: item[0])
         for _, msg, convert, feed in pending:
@@ -249,7 +260,7 @@ class ControllerNode(Node):
         self._take_pending()
         try:
             self._publish(self._ctl.step(self._now()))
-        except Exception as e:
+        except Exception as e:  # a failed tick is logged, the next one runs: never fatal
             if not self.context.ok():  # shutting down (Ctrl-C) between the tick and its publish
                 return
             self.get_logger().error(f'control tick failed: {e}', throttle_duration_sec=5.0)
@@ -264,8 +275,8 @@ class ControllerNode(Node):
         self._pub_status.publish(status_msg(out, self._params.style, frame_id=self._frame_id))
         key = self._key(out)
         now_ns = self.get_clock().now().nanoseconds
-        if key[:4] != (self._last_key or (None,) * 4)[:4] or now_ns - self._last_diag_ns >= _DIAG_PERIOD_S * 1e9 \
-                or now_ns < self._last_diag_ns:
+        changed = key[:4] != (self._last_key or (None,) * 4)[:4]
+        if changed or now_ns - self._last_diag_ns >= _DIAG_PERIOD_S * 1e9 or now_ns < self._last_diag_ns:
             self._pub_diag.publish(self._diagnostics(out))
             self._last_diag_ns = now_ns
         self._last_key = key
@@ -274,7 +285,8 @@ class ControllerNode(Node):
         fs = bool(out.failsafe[0])
         st = DiagnosticStatus(
             level=DiagnosticStatus.WARN if fs else DiagnosticStatus.OK,
-            name=f'{self.get_fully_qualified_name().lstrip("/")}: boom roll damper control', hardware_id='mr_dampers',
+            name=f'{self.get_fully_qualified_name().lstrip("/")}: boom roll damper control',
+            hardware_id='mr_dampers',
             message=('fail-safe: ' + out.failsafe_reason[0]) if fs else
             f'{DamperMode(int(out.mode[0])).name.lower()} {float(out.current[0]):.2f} A')
         vals = {
