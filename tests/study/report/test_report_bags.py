@@ -50,7 +50,7 @@ def test_bag_metrics_equal_study_metrics_on_the_same_series(runs, bags):
 def test_report_table_prints_human_units(bags, capsys):
     assert main([str(bags[0]), '--start', '0', '--end', '6']) == 0
     out = capsys.readouterr().out
-    line = next(l for l in out.splitlines() if l.startswith('StDev R2 height [mm]'))
+    line = next(ln for ln in out.splitlines() if ln.startswith('StDev R2 height [mm]'))
     r2 = study_metrics(read_bag(bags[0]).series, WINDOW)['std_r2_height_m']
     assert float(line.split()[-1]) == pytest.approx(r2 * 1e3, abs=0.05)
 
@@ -68,9 +68,9 @@ def test_dropouts_are_counted_and_never_read_as_heights(runs, tmp_path, capsys):
     assert m['r2_dropouts'] == n_drop
     assert main([str(bag), '--start', '0', '--end', '6']) == 0
     out = capsys.readouterr().out
-    row = next(l for l in out.splitlines() if l.startswith('R2 dropouts'))
+    row = next(ln for ln in out.splitlines() if ln.startswith('R2 dropouts'))
     assert int(row.split()[-1]) == n_drop
-    row = next(l for l in out.splitlines() if l.startswith('All ultrasonic dropouts'))
+    row = next(ln for ln in out.splitlines() if ln.startswith('All ultrasonic dropouts'))
     w = (s.heights_t >= WINDOW[0]) & (s.heights_t <= WINDOW[1] + 1e-9)
     assert int(row.split()[-1]) == int(np.count_nonzero(np.isnan(s.heights[w]))) >= n_drop
 
@@ -96,7 +96,7 @@ def test_group_mode_letters_and_anova(runs, bags, tmp_path, capsys):
             '--format', 'md', '--out', str(out)]
     assert main(args) == 0
     text = capsys.readouterr().out
-    row = next(l for l in text.splitlines() if l.startswith('StDev R2 height [mm]'))
+    row = next(ln for ln in text.splitlines() if ln.startswith('StDev R2 height [mm]'))
     wing = np.mean([r.metrics['std_r2_height_m'] for r in runs[:3]]) * 1e3
     const = np.mean([r.metrics['std_r2_height_m'] for r in runs[3:]]) * 1e3
     assert f'{wing:.1f} +-' in row and f'{const:.1f} +-' in row
@@ -127,6 +127,20 @@ def test_missing_bag_is_an_error_naming_it(tmp_path, capsys):
         read_bag(tmp_path / 'nope')
     assert main([str(tmp_path / 'nope')]) == 2
     assert 'nope: does not exist' in capsys.readouterr().err
+
+
+def test_a_message_that_does_not_decode_is_an_error_naming_the_topic(tmp_path):
+    from boom_roll_recorder.typestore import MessageTypes
+    from boom_roll_recorder.writer import BagWriter
+
+    bag = BagWriter(tmp_path / 'bad', fsync=False)
+    bag.open()
+    tid = bag.add_topic('/chassis/state', MessageTypes().definition('boom_roll_msgs/msg/ChassisState'))
+    bag.write(tid, 1, b'\x00\x01\x00\x00\x07')  # a CDR header and one byte of a message
+    bag.close()
+    with pytest.raises(BagReadError, match=r'bad: topic /chassis/state \(boom_roll_msgs/msg/ChassisState\): '
+                       'cannot decode a message'):
+        read_bag(tmp_path / 'bad')
 
 
 def test_wall_clock_stamps_count_from_the_first_sample(runs, tmp_path):

@@ -10,14 +10,13 @@ import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Optional, Union
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from boom_roll_common.stamps import seconds_to_ns, split_ns
 from boom_roll_sim.metrics import RunSeries
 from boom_roll_sim.series_io import SERIES_TOPICS, SeriesBuilder
-
 from boom_roll_study.report.errors import BagReadError
 
 if TYPE_CHECKING:
@@ -44,10 +43,10 @@ class BagRun:
         return self.path.name
 
 
-_TYPES: Optional['Typestore'] = None
+_TYPES: Typestore | None = None
 
 
-def project_typestore() -> 'Typestore':
+def project_typestore() -> Typestore:
     """The typestore of the installed interfaces (built once per process)."""
     global _TYPES
     if _TYPES is None:
@@ -71,7 +70,7 @@ def first_stamp(s: RunSeries) -> float:
     return min(firsts) if firsts else math.nan
 
 
-def read_bag(path: Union[str, Path], time_origin: str = 'auto') -> BagRun:
+def read_bag(path: str | Path, time_origin: str = 'auto') -> BagRun:
     """Read the series topics of a rosbag2 bag (a directory, or its .mcap/.db3 file).
 
     time_origin: 'auto' (wall-clock stamps -> seconds from the first sensor sample; sim-time
@@ -96,7 +95,7 @@ def read_bag(path: Union[str, Path], time_origin: str = 'auto') -> BagRun:
             for conn, _, raw in reader.messages(connections=conns):
                 try:
                     msg = reader.deserialize(raw, conn.msgtype)
-                except Exception as e:  # rosbags raises several types for a bad CDR buffer
+                except AnyReaderError as e:  # a bad CDR buffer (rosbags' SerdeError, converted)
                     raise BagReadError(f'bag {p}: topic {conn.topic} ({conn.msgtype}): cannot '
                                        f'decode a message: {e}') from None
                 builder.add(conn.topic, msg)
@@ -119,8 +118,8 @@ def _stamp(msg_cls: Any, t: float) -> Any:
     return msg_cls(sec=sec, nanosec=nanosec)
 
 
-def write_series_bag(path: Union[str, Path], s: RunSeries, storage: str = 'mcap',
-                     positions: Optional[np.ndarray] = None) -> Path:
+def write_series_bag(path: str | Path, s: RunSeries, storage: str = 'mcap',
+                     positions: np.ndarray | None = None) -> Path:
     """Write `s` as /chassis/state, /boom/state, /boom/heights, /damper/command (and
     /sim/truth when it has truth) into a new bag at `path` (must not exist). Stamps are the
     series' times; NaN heights become valid = false, as the bridge publishes them."""
@@ -143,26 +142,26 @@ def write_series_bag(path: Union[str, Path], s: RunSeries, storage: str = 'mcap'
 
     rows: list[tuple[float, str, Any]] = []
     CS = T['boom_roll_msgs/msg/ChassisState']
-    for t, r, rr in zip(s.chassis_t, s.chassis_roll, s.chassis_roll_rate):
+    for t, r, rr in zip(s.chassis_t, s.chassis_roll, s.chassis_roll_rate, strict=True):
         rows.append((t, '/chassis/state', CS(header=header(t), roll=num(r), roll_rate=num(rr),
                                                pitch=0.0, yaw_rate=0.0, speed=0.0, source=1,
                                                valid=bool(np.isfinite(r)))))
     BS = T['boom_roll_msgs/msg/BoomState']
     for t, r, rr, xl, xr in zip(s.boom_t, s.boom_roll, s.boom_roll_rate,
-                                s.left_cylinder_extension, s.right_cylinder_extension):
+                                s.left_cylinder_extension, s.right_cylinder_extension, strict=True):
         rows.append((t, '/boom/state', BS(
             header=header(t), roll=num(r), roll_rate=num(rr), left_cylinder_extension=num(xl),
             left_cylinder_rate=math.nan, right_cylinder_extension=num(xr),
             right_cylinder_rate=math.nan, roll_valid=bool(np.isfinite(r)),
             cylinders_valid=bool(np.isfinite(xl) and np.isfinite(xr)))))
     BH = T['boom_roll_msgs/msg/BoomHeights']
-    for t, h in zip(s.heights_t, s.heights):
+    for t, h in zip(s.heights_t, s.heights, strict=True):
         h = np.asarray(h, dtype=float).reshape(k)
         rows.append((t, '/boom/heights', BH(
             header=header(t), names=list(s.height_names), positions=pos.copy(), heights=h.copy(),
             valid=np.isfinite(h), target_height=float(s.target_height))))
     DC = T['boom_roll_msgs/msg/DamperCommand']
-    for t, c, m in zip(s.command_t, s.current, s.mode):
+    for t, c, m in zip(s.command_t, s.current, s.mode, strict=True):
         rows.append((t, '/damper/command', DC(header=header(t), currents=np.full(4, float(c)),
                                                 damping_rate=math.nan, mode=int(m), trigger='')))
     if s.truth_t is not None and s.truth_chassis_roll is not None:
