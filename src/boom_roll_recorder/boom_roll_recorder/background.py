@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import threading
 import time
-from contextlib import suppress
 from collections import deque
+from collections.abc import Callable
+from contextlib import suppress
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable, Union
+from typing import TYPE_CHECKING, Union
 
 from boom_roll_recorder.errors import RecordingError
 
@@ -169,8 +170,8 @@ class BackgroundWriter:
             )
             self._accepting = False
             self._queue.clear()
-            with suppress(Exception):
-                self.bag.close()
+            with suppress(Exception):  # after an arbitrary failure the first error is the one
+                self.bag.close()  # to report, whatever a second close raises
             self.error = err
             if self.on_error is not None:
                 self.on_error(err)
