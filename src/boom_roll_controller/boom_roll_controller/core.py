@@ -157,6 +157,12 @@ def _health(a: Arrival, now: float, stale_timeout: F) -> tuple[Ints, Ints | None
 class Controller:
     """Triggered semi-active damping for one or many cases (see module docstring)."""
 
+    # Set by set_params (the first call creates them, later calls update them).
+    _params: tuple[ControllerParams, ...]
+    _sm_chassis: TriggerStateMachine
+    _sm_wing: TriggerStateMachine
+    _severity: RollingStd
+
     def __init__(self, params: ControllerParams | Sequence[ControllerParams]) -> None:
         plist = [params] if isinstance(params, ControllerParams) else list(params)
         if not plist or not all(isinstance(p, ControllerParams) for p in plist):
