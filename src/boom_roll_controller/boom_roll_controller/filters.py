@@ -173,9 +173,15 @@ class RollingStd:
         # L >= 2, so it is never the column of `st` itself, which may not be stored yet.
         old_v = st.buf[self._rows, old_idx]
         old_ok = st.ok[self._rows, old_idx]
-        s1 = st.s1 + (v - np.where(old_ok, old_v, 0.0))
-        s2 = st.s2 + (v * v - np.where(old_ok, old_v * old_v, 0.0))
-        cnt = st.cnt + (ok.astype(np.float64) - old_ok.astype(np.float64))
+        # New arrays (the state's own are never changed), each built in its one temporary.
+        s1 = v - np.where(old_ok, old_v, 0.0)
+        s1 += st.s1
+        s2 = v * v
+        s2 -= np.where(old_ok, old_v * old_v, 0.0)
+        s2 += st.s2
+        cnt = ok.astype(np.float64)
+        cnt -= old_ok
+        cnt += st.cnt
         nxt = (pos + 1) % self.width
         if nxt == 0:
             s1, s2, cnt = self._recompute(st, pos, v, ok)
