@@ -5,6 +5,8 @@ runs a batch (the batch simulator) with the same code; every per-case quantity i
 (n_cases,). Time is an argument: sample stamps and `now` are float seconds; the core never
 reads a clock. Samples are filtered as they arrive (at the sensor rate); triggers, fail-safe
 and the state machines run at `step(now)`, which uses every sample passed in before it.
+Everything a tick changes is one `TickState` value: `step` computes the next one and keeps it,
+`peek` computes the same from the current one and drops it.
 """
 from __future__ import annotations
 
