@@ -72,6 +72,18 @@ def test_no_answer_within_the_timeout_is_one_miss() -> None:
     assert driver.ticks == 2 and driver.misses == 1
 
 
+def test_the_answer_timeout_runs_again_from_the_clock() -> None:
+    clock = FakeClock()
+    driver = LockstepDriver(PERIOD_NS, answer_timeout_s=2.0, monotonic=clock)
+    driver.advance()
+    clock.t = 1.9  # the samples took long to be acknowledged
+    driver.clock_published()
+    clock.t = 3.9
+    assert not driver.overdue()
+    clock.t = 3.91
+    assert driver.overdue() and driver.misses == 1
+
+
 def test_miss_without_a_wait_counts_nothing() -> None:
     driver = LockstepDriver(PERIOD_NS)
     driver.miss()

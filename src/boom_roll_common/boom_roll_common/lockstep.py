@@ -56,6 +56,11 @@ class LockstepDriver:
         self._since = self._monotonic()
         return self.awaiting_ns
 
+    def clock_published(self) -> None:
+        """/clock = t_k is out: the answer's timeout runs from now (the wait before, for the
+        samples to be delivered, had its own)."""
+        self._since = self._monotonic()
+
     def answers(self, stamp_ns: int, consumed: int, published: int) -> bool:
         """A controller status stamped `stamp_ns` that has taken `consumed` of the `published`
         samples answers the awaited tick: it ticked there having seen every sample."""

@@ -54,6 +54,7 @@ class LockstepEdge:
                 f'{self.driver.answer_timeout_s:g} s', throttle_duration_sec=5.0)
         sec, nanosec = split_ns(t_ns)
         self._clock_pub.publish(Clock(clock=Time(sec=sec, nanosec=nanosec)))
+        self.driver.clock_published()
 
     def _on_status(self, msg: ControllerStatus) -> None:
         # The first status stamped >= t_k that has consumed every sample published so far: the
