@@ -178,6 +178,23 @@ def test_best_effort_sensor_publisher_reaches_the_controller(ros_context: Any, s
         g.close()
 
 
+@pytest.mark.parametrize('sim_time,expected', [(False, 'BEST_EFFORT'), (True, 'RELIABLE')])
+def test_sensor_subscriptions_best_effort_live_reliable_on_sim_time(ros_context: Any, sim_time: bool,
+                                                                    expected: str) -> None:
+    """A lock-step driver advances /clock once every reliable reader has acknowledged the
+    period's samples: on sim time the readers must be reliable, live they take any publisher."""
+    from rclpy.parameter import Parameter
+    from rclpy.qos import ReliabilityPolicy
+
+    from boom_roll_controller.node import ControllerNode
+    node = ControllerNode(context=ros_context, start_parameter_services=False,
+                          parameter_overrides=[Parameter('use_sim_time', value=sim_time)])
+    try:
+        assert {s.qos_profile.reliability for s, _, _ in node._inputs} == {ReliabilityPolicy[expected]}
+    finally:
+        node.destroy_node()
+
+
 def test_qos_overrides_are_honoured(ros_context: Any) -> None:
     from rclpy.parameter import Parameter
     from rclpy.qos import ReliabilityPolicy

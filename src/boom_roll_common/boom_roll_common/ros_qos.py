@@ -1,7 +1,8 @@
 """QoS and frame ids at the ROS edge of the drivers (bridge, controller, IMU adapter).
 
-Sensor subscriptions are best effort: a best-effort reader matches both reliable and
+Live sensor subscriptions are best effort: a best-effort reader matches both reliable and
 best-effort writers (`qos_profile_sensor_data` drivers), a reliable reader only the former.
+On sim time they are reliable (see LOCKSTEP_SENSOR_SUB_QOS).
 Every publisher and subscription takes `qos_overrides.<topic>.<publisher|subscription>.
 <history|depth|reliability>` parameters (rclpy's QoSOverridingOptions); an override that
 names no entity of the node, or a value rclpy cannot use, is refused naming the parameter.
@@ -19,6 +20,17 @@ from rclpy.qos_overriding_options import QoSOverridingOptions
 
 SENSOR_SUB_QOS = QoSProfile(depth=50, history=HistoryPolicy.KEEP_LAST,
                             reliability=ReliabilityPolicy.BEST_EFFORT)
+# On sim time a lock-step driver (bench, replay) advances /clock once every *reliable* reader
+# has acknowledged the period's samples (Publisher.wait_for_all_acked); a best-effort reader
+# acknowledges nothing, so a tick could run before its samples arrive. There the readers stay
+# reliable; qos_overrides still set either.
+LOCKSTEP_SENSOR_SUB_QOS = QoSProfile(depth=50, history=HistoryPolicy.KEEP_LAST,
+                                     reliability=ReliabilityPolicy.RELIABLE)
+
+
+def sensor_sub_qos(sim_time: bool) -> QoSProfile:
+    """The default QoS of a sensor subscription: best effort live, reliable on sim time."""
+    return LOCKSTEP_SENSOR_SUB_QOS if sim_time else SENSOR_SUB_QOS
 QOS_PREFIX = 'qos_overrides.'
 QOS_ALLOWED = ("history: 'keep_last', 'keep_all' or 'system_default'; depth: an integer >= 0; "
                "reliability: 'reliable', 'best_effort' or 'system_default'")

@@ -6,8 +6,9 @@ each tick, plus at once when a sample changes the command (a peek that leaves th
 tick sequence untouched), /diagnostics at 1 Hz or on a change.
 
 Topic names are relative (a namespace, `-r __ns:=/sprayer1`, moves them; /diagnostics and
-/clock stay absolute). Sensor subscriptions are best effort, so reliable and best-effort
-(`qos_profile_sensor_data`) publishers both reach them; `qos_overrides.*` parameters apply.
+/clock stay absolute). Live, sensor subscriptions are best effort, so reliable and best-effort
+(`qos_profile_sensor_data`) publishers both reach them; on sim time they are reliable, as a
+lock-step driver needs (ros_qos.LOCKSTEP_SENSOR_SUB_QOS); `qos_overrides.*` parameters apply.
 A params file passed on the command line must hold an entry for this node's fully qualified
 name (`/**/controller:` fits any namespace): a file that does not is refused, never ignored.
 """
@@ -26,12 +27,12 @@ from rclpy.parameter import Parameter
 from boom_roll_common import conversions as conv
 from boom_roll_common.program import run_node
 from boom_roll_common.ros_qos import (
-    SENSOR_SUB_QOS,
     QosOverrideError,
     check_frame_id,
     check_qos_overrides,
     frame_descriptor,
     publisher,
+    sensor_sub_qos,
     subscription,
 )
 from boom_roll_common.samples import DamperMode
@@ -144,6 +145,7 @@ class ControllerNode(Node):
         self._ctl = Controller(self._params)
 
         self._inputs = []
+        sim_time = bool(self.get_parameter('use_sim_time').value)
         try:
             self._pub_cmd = publisher(self, DamperCommand, 'damper/command', 10)
             self._pub_status = publisher(self, ControllerStatus, 'controller/status', 10)
@@ -153,7 +155,7 @@ class ControllerNode(Node):
                     (BoomState, 'boom/state', conv.boom_from_msg, self._ctl.on_boom),
                     (BoomHeights, 'boom/heights', conv.heights_from_msg, self._ctl.on_heights)):
                 sub = subscription(self, msg_type, topic,
-                                   lambda m, c=convert, f=feed: self._on_msg(m, c, f), SENSOR_SUB_QOS)
+                                   lambda m, c=convert, f=feed: self._on_msg(m, c, f), sensor_sub_qos(sim_time))
                 self._inputs.append((sub, convert, feed))
             check_qos_overrides(self, overrides)
         except QosOverrideError as e:
