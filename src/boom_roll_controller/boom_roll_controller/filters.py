@@ -244,4 +244,5 @@ class History:
             w = np.where(hi > lo, (t - t_lo) / (t_hi - t_lo), 0.0)
         w = np.clip(np.nan_to_num(w), 0.0, 1.0)
         v = self.v[which]
-        return v[self._rows, order[lo]] * (1.0 - w) + v[self._rows, order[hi]] * w
+        out: npt.NDArray[np.float64] = v[self._rows, order[lo]] * (1.0 - w) + v[self._rows, order[hi]] * w
+        return out

@@ -65,7 +65,8 @@ _cache: dict[int, str] = {0: ''}
 def reason_key(codes: npt.NDArray[np.int64], failing: npt.NDArray[np.bool_]) -> npt.NDArray[np.int64]:
     """codes, failing: (n_inputs, n) -> one integer per case encoding every failing input's code."""
     weights = _BASE ** np.arange(codes.shape[0], dtype=np.int64)
-    return (np.where(failing, codes, 0) * weights[:, None]).sum(axis=0)
+    key: npt.NDArray[np.int64] = (np.where(failing, codes, 0) * weights[:, None]).sum(axis=0)
+    return key
 
 
 def reason_text(key: int) -> str:

@@ -30,7 +30,8 @@ def style2_event(direction: npt.NDArray[np.int8], last_direction: npt.NDArray[np
     `last_direction` is the direction of the last tick outside the dead band (0 = none yet);
     the event lasts the one tick at which the new direction is first seen.
     """
-    return (direction != 0) & (last_direction != 0) & (direction != last_direction)
+    event: B = (direction != 0) & (last_direction != 0) & (direction != last_direction)
+    return event
 
 
 def style3_event(chassis_rate: F, boom_rel_rate: F, deadband: F) -> B:
