@@ -54,7 +54,7 @@ NODE_NAME = 'controller'
 USAGE = """usage: controller [--help] [--ros-args --params-file FILE -p NAME:=VALUE -r __ns:=/NS ...]
 
 Boom roll MR damper controller. Subscribes chassis/state, boom/state, boom/heights (relative
-names, best effort); publishes damper/command and controller/status at control_rate,
+names; best effort live, reliable on sim time); publishes damper/command and controller/status at control_rate,
 /diagnostics at 1 Hz. Presets: share/boom_roll_controller/config/controller_*.yaml, keyed
 /**/controller (any namespace). QoS: qos_overrides.<topic>.<publisher|subscription>.<history|
 depth|reliability>. Parameters:
