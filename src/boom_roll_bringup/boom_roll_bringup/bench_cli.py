@@ -66,10 +66,18 @@ def configs_from_args(opts: argparse.Namespace) -> list[BenchConfig]:
                        duration=opts.duration, bag=opts.bag, storage=opts.storage,
                        through_can=opts.through_can, realtime=opts.realtime)
     if len(styles) == 1:
-        return [base]
-    return [dataclasses.replace(base, style=style, bag=None if opts.bag is None
-                                else opts.bag / f'{opts.bag.name}_{style}')
-            for style in styles]
+        configs = [base]
+    else:
+        # A style named twice (a repeatability check) gets its own bag: <name>_<style>_<n>.
+        names = [style if styles[:i].count(style) == 0 else f'{style}_{styles[:i].count(style) + 1}'
+                 for i, style in enumerate(styles)]
+        configs = [dataclasses.replace(base, style=style, bag=None if opts.bag is None
+                                       else opts.bag / f'{opts.bag.name}_{name}')
+                   for style, name in zip(styles, names, strict=True)]
+    for config in configs:  # before the first run, not after it
+        if config.bag is not None and config.bag.exists():
+            raise BenchConfigError(f'--bag {config.bag}: exists already; a bag is never overwritten')
+    return configs
 
 
 def main(args: Sequence[str] | None = None) -> int:

@@ -5,12 +5,11 @@ No rclpy here: the bench, the reports and the batch tools share it.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
 
-from boom_roll_controller.params import ControllerParams, load_params_file, parse_assignments
 from boom_roll_common.config_files import ConfigNotFoundError
 from boom_roll_common.config_files import config_file as shared_config_file
 from boom_roll_controller.errors import ParameterError
+from boom_roll_controller.params import ControllerParams, check_value, load_params_file, parse_assignments
 
 # The preset each style starts from; styles without their own take the study's chassis
 # trigger settings of the style 5 field preset with the style replaced.
@@ -27,10 +26,12 @@ def config_file(name: str) -> Path:
         raise ParameterError(str(error)) from error
 
 
-def controller_params(style: str, params_file: Optional[Path],
+def controller_params(style: str, params_file: Path | None,
                       overrides: list[str]) -> tuple[ControllerParams, Path]:
     """The controller parameters of a bench run, validated (ParameterError names the field)."""
     values = parse_assignments(overrides)
+    for name, value in values.items():  # a range error names --set, not the preset file
+        check_value(name, value, '--set')
     if params_file is not None:
         path = params_file
     else:

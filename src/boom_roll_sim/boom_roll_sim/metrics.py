@@ -8,7 +8,6 @@ average. Heights are used sample by sample (out-of-range samples are excluded an
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Optional
 
 import numpy as np
 import numpy.typing as npt
@@ -37,11 +36,11 @@ class RunSeries:
     command_t: F = field(default_factory=lambda: np.zeros(0))
     current: F = field(default_factory=lambda: np.zeros(0))
     mode: npt.NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
-    truth_t: Optional[F] = None
-    truth_chassis_roll: Optional[F] = None
-    truth_boom_roll: Optional[F] = None
-    truth_boom_angle_to_ground: Optional[F] = None
-    truth_heights: Optional[F] = None  # (m, k)
+    truth_t: F | None = None
+    truth_chassis_roll: F | None = None
+    truth_boom_roll: F | None = None
+    truth_boom_angle_to_ground: F | None = None
+    truth_heights: F | None = None  # (m, k)
 
 
 def ma5(x: F) -> F:
@@ -49,8 +48,9 @@ def ma5(x: F) -> F:
     x = np.asarray(x, dtype=float)
     if x.size == 0:
         return x
-    c = np.convolve(x, np.ones(5), mode='same')
-    n = np.convolve(np.ones_like(x), np.ones(5), mode='same')
+    # 'full' sliced to the centre, not 'same': for fewer than 5 samples 'same' returns 5.
+    c = np.convolve(x, np.ones(5), mode='full')[2:2 + x.size]
+    n = np.convolve(np.ones_like(x), np.ones(5), mode='full')[2:2 + x.size]
     return c / n
 
 

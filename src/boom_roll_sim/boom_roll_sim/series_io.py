@@ -6,7 +6,8 @@ subscription receives, the report feeds it what rosbags deserializes.
 """
 from __future__ import annotations
 
-from typing import Any, Iterable, Optional
+from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
 
@@ -56,7 +57,7 @@ class SeriesBuilder:
                 return
             self._names = names
             self._target = float(msg.target_height)
-            heights = [float(h) if bool(ok) else NAN for h, ok in zip(msg.heights, msg.valid)]
+            heights = [float(h) if bool(ok) else NAN for h, ok in zip(msg.heights, msg.valid, strict=False)]
             if len(heights) != len(names):
                 self.ignored += 1
                 return
@@ -73,7 +74,7 @@ class SeriesBuilder:
         else:
             self.ignored += 1
 
-    def add_all(self, messages: Iterable[tuple[str, Any]]) -> 'SeriesBuilder':
+    def add_all(self, messages: Iterable[tuple[str, Any]]) -> SeriesBuilder:
         for topic, msg in messages:
             self.add(topic, msg)
         return self
@@ -92,10 +93,10 @@ class SeriesBuilder:
         b = cols(self._boom, 5)
         k = len(self._names)
         ht = np.array(self._heights_t, dtype=float)
-        h = np.array(self._heights, dtype=float).reshape(-1, k)
+        h = np.array(self._heights, dtype=float).reshape(ht.size, k)  # (0, k) before any heights
         hord = np.argsort(ht, kind='stable')
         cmd = cols(self._command, 3)
-        truth: dict[str, Optional[np.ndarray]] = {}
+        truth: dict[str, np.ndarray | None] = {}
         if self._truth:
             tr = cols(self._truth, 4)
             th = np.array(self._truth_heights, dtype=float)

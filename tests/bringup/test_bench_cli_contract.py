@@ -1,0 +1,70 @@
+"""The programs' exit contract for bad input and short runs: rc 2 with one line naming the
+option, never a traceback; a run too short for the metrics gives n/a, not an exception."""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from boom_roll_bringup.bench_cli import build_parser, configs_from_args, main
+from boom_roll_sim import batch_cli
+from boom_roll_sim.metrics import ma5, study_metrics
+from boom_roll_sim.series_io import SeriesBuilder
+
+
+def test_a_set_range_error_names_set_not_the_preset(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(['--set', 'hold_time=99']) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1
+    assert err[0].startswith("bench: --set: parameter 'hold_time' = 99.0 out of range: allowed [0, 10]")
+    assert '.yaml' not in err[0]
+
+
+def test_compare_of_one_style_twice_gives_each_run_its_bag(tmp_path: Path) -> None:
+    opts = build_parser().parse_args(['--compare', '5,5,constant', '--bag', str(tmp_path / 'cmp')])
+    assert [c.bag.name for c in configs_from_args(opts)] == ['cmp_5', 'cmp_5_2', 'cmp_constant']
+
+
+def test_an_existing_bag_is_refused_before_any_run(tmp_path: Path,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / 'cmp' / 'cmp_5_2').mkdir(parents=True)
+    with pytest.raises(SystemExit) as exit_info:
+        main(['--compare', '5,5', '--bag', str(tmp_path / 'cmp')])
+    assert exit_info.value.code == 2
+    assert 'bench: error: --bag ' in capsys.readouterr().err
+    assert not (tmp_path / 'cmp' / 'cmp_5').exists()
+
+
+@pytest.mark.parametrize('argv,match', [
+    (['--duration', '0'], r'BenchConfig\.duration = 0\.0: must be None .* > 0'),
+    (['--duration', '-1'], r'BenchConfig\.duration = -1\.0'),
+])
+def test_a_bad_duration_is_refused(argv: list[str], match: str,
+                                   capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    assert exit_info.value.code == 2
+    assert re.search(match, capsys.readouterr().err)
+
+
+@pytest.mark.parametrize('n', [0, 1, 2, 4, 5, 9])
+def test_ma5_keeps_the_length_of_short_inputs(n: int) -> None:
+    x = np.arange(n, dtype=float)
+    out = ma5(x)
+    assert out.shape == (n,)
+    if n >= 3:
+        assert out[n // 2] == pytest.approx(np.mean(x[max(0, n // 2 - 2):n // 2 + 3]))
+
+
+def test_metrics_of_a_series_with_no_heights_are_nan_not_an_exception() -> None:
+    series = SeriesBuilder().series()
+    assert series.heights.shape[0] == 0
+    metrics = study_metrics(series, (0.0, 0.02))
+    assert np.isnan(metrics['std_boom_roll_rad'])
+
+
+def test_sim_batch_of_a_run_shorter_than_the_metrics_filter(capsys: pytest.CaptureFixture[str]) -> None:
+    assert batch_cli.main(['-s', 'sine_3.5deg_4s', '--duration', '0.05', '--no-progress']) == 0
+    assert 'n/a' in capsys.readouterr().out
