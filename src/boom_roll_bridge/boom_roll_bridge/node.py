@@ -196,6 +196,7 @@ class BridgeNode(Node):
         self._log_writer: can.Listener | None = (
             open_log_writer(p['log_file']) if p['log_file'] else None)
         self._replay: ReplaySource | None = None
+        self._replay_notes_logged, self._replay_summarized = 0, False
         self.bus: ManagedBus | None = None
         if p['replay_file']:
             self._listener = BoundedQueueListener(bus_spec.receive_queue_size, self._wake.trigger)
@@ -258,6 +259,24 @@ class BridgeNode(Node):
     def start_replay(self) -> None:
         if self._replay is not None and not self._replay.started:
             self._replay.start()
+
+    def replay_frames(self) -> Any:
+        """The replay log's frames for a composer that paces them itself (lock-step); what was
+        read lands in the same report as a threaded replay's."""
+        assert self._replay is not None, 'no replay_file'
+        return self._replay.frames_of_log()
+
+    def replay_summary(self) -> tuple[str, bool]:
+        """The replay's one-line summary, and whether it replayed everything: False when no
+        frame decoded or a line/frame of the log was lost."""
+        assert self._replay is not None, 'no replay_file'
+        s, report = self.codec.stats, self._replay.report
+        text = report.summary(s.decoded, s.unknown_id, s.wrong_length + s.undecodable)
+        if self._replay.error is not None:
+            return f'{text}; {self._replay.error}', False
+        if s.decoded == 0:
+            return f'{text}; no usable frame in the log', False
+        return text, not report.lost
 
     @property
     def replay_finished(self) -> bool:
@@ -371,11 +390,24 @@ class BridgeNode(Node):
             self.bus.poll()
             self._log_bus_events()
         self._drain()
-        if self._replay is not None and self._replay.error is not None:
-            self.get_logger().error(str(self._replay.error), throttle_duration_sec=60.0)
+        if self._replay is not None:
+            self._log_replay()
         levels = tuple(int(r.level) for r in self.reports())
         if levels != self._last_levels:
             self._publish_diagnostics()
+
+    def _log_replay(self) -> None:
+        assert self._replay is not None
+        notes = self._replay.report.notes
+        for note in notes[self._replay_notes_logged:]:
+            self.get_logger().warning(note)
+        self._replay_notes_logged = len(notes)
+        if self._replay.error is not None:
+            self.get_logger().error(str(self._replay.error), throttle_duration_sec=60.0)
+        if self._replay.report.finished and not self._replay_summarized and self._listener.queue.empty():
+            self._replay_summarized = True
+            text, ok = self.replay_summary()
+            (self.get_logger().info if ok else self.get_logger().warning)(text)
 
     def _log_bus_events(self) -> None:
         assert self.bus is not None

@@ -3,19 +3,92 @@
 Reading and writing are python-can's (``can.LogReader`` / ``can.Logger``), so every format
 python-can knows works: Vector ``.asc`` and ``.blf``, candump ``.log``, PCAN ``.trc``, ``.csv``.
 No rclpy here.
+
+A log never disappears silently: the readers of the text formats stop for good at the first
+line they cannot parse, so the file is fed to them through a line counter that records the
+line, skips it and starts the reader again where it was. Every line that gave no frame and
+is not header or comment is listed as skipped; a binary (.blf) log that turns corrupt ends
+there, named with the frame count. `ReplayReport` holds all of it for the one-line summary.
+Stamps outside ROS time (int32 seconds from 1970, to 2038) are moved by whole seconds so the
+first frame lands at `SHIFTED_ORIGIN_S`; relative timing stays exact.
 """
 from __future__ import annotations
 
+import math
+import re
 import threading
 import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterator
+from typing import Any, TextIO
 
 import can
 
 from boom_roll_bridge.errors import ReplayError
 
 LOG_SUFFIXES = ('.asc', '.blf', '.log', '.trc', '.csv')
+ROS_TIME_END_S = 2**31  # builtin_interfaces/Time.sec is int32 (and rclpy refuses negative times)
+# A log whose first frame is this close to 2038 (or past it, or before 1970) is shifted, so
+# even a year-long log stays inside ROS time.
+SHIFT_MARGIN_S = 366 * 86400
+SHIFTED_ORIGIN_S = 1_000_000_000  # 2001-09-09T01:46:40Z: an obviously synthetic date
+MAX_LISTED = 10  # line numbers named in a summary; the counts are complete
+_TEXT_READERS: dict[str, Any] = {'.asc': can.ASCReader, '.log': can.CanutilsLogReader,
+                                 '.trc': can.TRCReader, '.csv': can.CSVReader}
+
+# Lines of the text formats that carry no frame by design (header, comments, markers).
+_BENIGN = {
+    '.asc': re.compile(r'^\s*($|//|date\s|base\s|(no\s+)?internal\s+events|begin\s+triggerblock|'
+                       r'end\s+triggerblock|\d+(\.\d+)?\s+start\s+of\s+measurement)', re.IGNORECASE),
+    '.log': re.compile(r'^\s*$'),
+    '.trc': re.compile(r'^\s*(;|$)'),
+    '.csv': re.compile(r'^\s*($|timestamp,)'),
+}
+
+
+@dataclass
+class ReplayReport:
+    """What a replay read from its log. Written by the reading thread, read by anyone."""
+
+    path: Path
+    frames: int = 0  # frames handed on
+    bad: list[tuple[str, str]] = field(default_factory=list)  # (where, why): line that raised
+    skipped: list[int] = field(default_factory=list)  # line numbers that gave no frame
+    truncated: str = ''  # a binary log that turned corrupt: where and why
+    offset_s: int = 0  # subtracted from every stamp (0: the log's own time base)
+    notes: list[str] = field(default_factory=list)
+    finished: bool = False
+
+    @property
+    def lost(self) -> bool:
+        """Something of the log could not be replayed (bad lines, a corrupt tail)."""
+        return bool(self.bad or self.truncated)
+
+    def summary(self, decoded: int | None = None, unknown: int | None = None,
+                undecodable: int | None = None) -> str:
+        """One line: frames read (and, given the codec's counters, decoded/unknown/undecodable),
+        bad and skipped lines with their numbers."""
+        parts = [f'{self.frames} frames read']
+        for name, value in (('decoded', decoded), ('unknown id', unknown),
+                            ('undecodable', undecodable)):
+            if value is not None:
+                parts.append(f'{value} {name}')
+        parts.append(f'{len(self.bad)} bad' + (' (' + '; '.join(
+            f'{where}: {why}' for where, why in self.bad[:MAX_LISTED]) + _more(self.bad) + ')'
+            if self.bad else ''))
+        parts.append(f'{len(self.skipped)} skipped lines' + (' (' + ', '.join(
+            str(n) for n in self.skipped[:MAX_LISTED]) + _more(self.skipped) + ')'
+            if self.skipped else ''))
+        if self.truncated:
+            parts.append(f'log corrupt after that: {self.truncated}')
+        if self.offset_s:
+            parts.append(f'stamps shifted by {-self.offset_s:+d} s')
+        return f'replay {self.path}: ' + ', '.join(parts)
+
+
+def _more(items: list[Any]) -> str:
+    return f', ... {len(items) - MAX_LISTED} more' if len(items) > MAX_LISTED else ''
 
 
 def _check_suffix(path: Path) -> None:
@@ -24,25 +97,145 @@ def _check_suffix(path: Path) -> None:
                           f'{", ".join(LOG_SUFFIXES)}')
 
 
-def read_log(path: str | Path) -> Iterator[can.Message]:
-    """Frames of a log file in file order, timestamps as recorded; ReplayError names the file."""
-    path = Path(path)
+def _check_file(path: Path) -> None:
     _check_suffix(path)
     if not path.is_file():
         raise ReplayError(f'{path}: CAN log file not found')
-    # .asc stores times relative to a "date" header; absolute ones are what a ROS stamp needs.
-    kwargs = {'relative_timestamp': False} if path.suffix.lower() == '.asc' else {}
+
+
+class _Lines:
+    """A text file as the reader's ``file``: counts lines, and lists each line that gave
+    neither a frame nor an error and is not benign as skipped."""
+
+    def __init__(self, file: TextIO, report: ReplayReport, benign: re.Pattern[str]) -> None:
+        self._file, self._report, self._benign = file, report, benign
+        self.lineno = 0
+        self._text = ''
+        self._settled = True
+        self.pushed: list[str] = []  # lines handed out before the file's (a restart's header)
+
+    def __iter__(self) -> _Lines:
+        return self
+
+    def __next__(self) -> str:
+        if self.pushed:
+            return self.pushed.pop()
+        self.settle()
+        line = self._file.readline()
+        if not line:
+            raise StopIteration
+        self.lineno += 1
+        self._text, self._settled = line, False
+        return line
+
+    def used(self) -> None:
+        """The current line gave a frame or an error: not a skipped line."""
+        self._settled = True
+
+    def settle(self) -> None:
+        if not self._settled:
+            self._settled = True
+            if not self._benign.match(self._text):
+                self._report.skipped.append(self.lineno)
+
+    def close(self) -> None:
+        self._file.close()
+
+
+def _text_frames(path: Path, report: ReplayReport) -> Iterator[tuple[str, can.Message]]:
+    suffix = path.suffix.lower()
     try:
-        reader = can.LogReader(str(path), **kwargs)
+        file = path.open('r', encoding='utf-8', errors='replace', newline=None)
+    except OSError as exc:
+        raise ReplayError(f'{path}: cannot open CAN log: {exc.strerror or exc}') from exc
+    lines = _Lines(file, report, _BENIGN[suffix])
+    try:
+        # .asc stores times relative to a "date" header; absolute ones are what a ROS stamp needs.
+        kwargs = {'relative_timestamp': False} if suffix == '.asc' else {}
+        reader = _TEXT_READERS[suffix](lines, **kwargs)
     except Exception as exc:
+        lines.close()
         raise ReplayError(f'{path}: cannot open CAN log: {exc}') from exc
     try:
+        while True:
+            at = lines.lineno
+            try:
+                for msg in reader:
+                    lines.used()
+                    yield f'line {lines.lineno}', msg
+                lines.settle()
+                return
+            except Exception as exc:  # the reader is done for: note the line, start it again
+                lines.used()
+                report.bad.append((f'line {lines.lineno}', _reason(exc)))
+                if lines.lineno == at:
+                    return  # failed without reading a line: nothing more to get
+                # Header state (base, start time, columns) is kept on the reader; only the
+                # header scan must not run again (it would eat data lines).
+                reader._extract_header = lambda: None  # type: ignore[method-assign]
+                if suffix == '.csv':
+                    lines.pushed.append('header\n')  # CSVReader skips one header line per run
+    finally:
+        lines.close()
+
+
+def _reason(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()[0][:80] if str(exc).strip() else ''
+    return f'{type(exc).__name__}: {text}' if text else type(exc).__name__
+
+
+def _blf_frames(path: Path, report: ReplayReport) -> Iterator[tuple[str, can.Message]]:
+    try:
+        reader = can.BLFReader(str(path))
+    except Exception as exc:
+        raise ReplayError(f'{path}: cannot open CAN log: {_reason(exc)}') from exc
+    n = 0
+    try:
         for msg in reader:
-            yield msg
-    except Exception as exc:  # readers raise ValueError/struct.error on a corrupt line
-        raise ReplayError(f'{path}: corrupt CAN log: {exc}') from exc
+            n += 1
+            yield f'frame {n}', msg
+    except Exception as exc:  # binary: no line to resume at; the rest of the file is lost
+        report.truncated = f'after frame {n}: {_reason(exc)}'
     finally:
         reader.stop()
+
+
+def read_log(path: str | Path, report: ReplayReport | None = None) -> Iterator[can.Message]:
+    """Frames of a log file in file order, on a valid ROS time base (see the module doc).
+
+    ReplayError (naming the file) only when the file cannot be read at all; everything else
+    (bad lines, skipped lines, a corrupt tail, a shifted time base) goes into ``report``.
+    """
+    path = Path(path)
+    _check_file(path)
+    report = report if report is not None else ReplayReport(path)
+    source = _blf_frames if path.suffix.lower() == '.blf' else _text_frames
+    shift: int | None = None
+    try:
+        for where, msg in source(path, report):
+            t = msg.timestamp
+            if not math.isfinite(t):
+                report.bad.append((where, f'timestamp {t!r} is not a time'))
+                continue
+            if shift is None:
+                shift = 0
+                if not 0 <= t < ROS_TIME_END_S - SHIFT_MARGIN_S:
+                    shift = math.floor(t) - SHIFTED_ORIGIN_S
+                    report.offset_s = shift
+                    report.notes.append(
+                        f'replay {path}: stamps from {t:.6f} s are outside ROS time (int32 s, '
+                        f'1970-2038): shifted by {-shift:+d} s, first frame at {t - shift:.6f} s, '
+                        'relative timing unchanged')
+            # Whole seconds off a float of larger magnitude: exact, so frame gaps stay exact.
+            t -= shift
+            if not 0 <= t < ROS_TIME_END_S:
+                report.bad.append((where, f'timestamp {msg.timestamp:.6f} s outside ROS time'))
+                continue
+            msg.timestamp = t
+            report.frames += 1
+            yield msg
+    finally:
+        report.finished = True
 
 
 def paced(frames: Iterator[can.Message], rate: float, *,
@@ -53,8 +246,8 @@ def paced(frames: Iterator[can.Message], rate: float, *,
     ``rate`` 1.0 is recorded timing, 2.0 twice as fast; 0 yields as fast as possible.
     ``clock``/``wait`` are arguments so tests can run on a fake clock.
     """
-    if rate < 0:
-        raise ValueError(f'replay rate must be >= 0 (0 = as fast as possible), got {rate}')
+    if not rate >= 0 or not math.isfinite(rate):
+        raise ValueError(f'replay rate must be a finite number >= 0 (0 = as fast as possible), got {rate}')
     start = first = None
     for msg in frames:
         if rate > 0:
@@ -71,20 +264,20 @@ class ReplaySource:
     """A thread that feeds the frames of a log file to ``sink`` at the given rate.
 
     ``sink`` may block (a full queue: a file can wait, unlike a bus); ``stop()`` ends the
-    thread promptly. ``error`` holds a ReplayError if the file turned out unreadable.
+    thread promptly. ``report`` says what was read; ``error`` holds a ReplayError if the file
+    turned out unreadable.
     """
 
     def __init__(self, path: str | Path, rate: float, sink: Callable[[can.Message], None], *,
                  on_done: Callable[[], None] | None = None) -> None:
         self.path = Path(path)
-        _check_suffix(self.path)
-        if not self.path.is_file():
-            raise ReplayError(f'{self.path}: CAN log file not found')
-        if rate < 0:
-            raise ReplayError(f'{self.path}: replay rate must be >= 0, got {rate}')
+        _check_file(self.path)
+        if not rate >= 0 or not math.isfinite(rate):
+            raise ReplayError(f'{self.path}: replay rate must be a finite number >= 0, got {rate}')
         self.rate, self._sink, self._on_done = rate, sink, on_done
         self._stop = threading.Event()
         self.frames = 0
+        self.report = ReplayReport(self.path)
         self.error: ReplayError | None = None
         self.done = False
         self._thread = threading.Thread(target=self._run, name=f'replay {self.path.name}',
@@ -97,9 +290,13 @@ class ReplaySource:
     def start(self) -> None:
         self._thread.start()
 
+    def frames_of_log(self) -> Iterator[can.Message]:
+        """The log's frames for a caller that paces them itself (lock-step), into ``report``."""
+        return read_log(self.path, self.report)
+
     def _run(self) -> None:
         try:
-            for msg in paced(read_log(self.path), self.rate, wait=self._stop.wait):
+            for msg in paced(self.frames_of_log(), self.rate, wait=self._stop.wait):
                 if self._stop.is_set():
                     break
                 self._sink(msg)
