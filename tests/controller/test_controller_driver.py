@@ -266,7 +266,7 @@ def test_executable_under_a_namespace_runs_the_preset(ros_subprocess_env: Callab
             proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=20)
     assert proc.returncode == 0, err
-    assert "/sprayer1/controller: style '5'" in err and 'triggered 2 A' in err
+    assert "[sprayer1.controller]: style '5'" in err and 'triggered 2 A' in err
     assert f'from {preset} (entry \'/**/controller\')' in err
 
 

@@ -174,7 +174,8 @@ class ControllerNode(Node):
         self.create_timer(self._ctl.control_period, self._tick)
         p = self._params
         self.get_logger().info(
-            f'{self.get_fully_qualified_name()}: style {p.style!r}, {p.control_rate:g} Hz, '
+            # starts with 'style': programs and tests wait for '[<ns.>controller]: style'
+            f'style {p.style!r}, {p.control_rate:g} Hz, '
             f'default {p.default_current:g} A ({p.default_rate / 1e3:g} kN*s/m), '
             f'triggered {p.triggered_current:g} A ({p.triggered_rate / 1e3:g} kN*s/m), '
             f'hold {p.hold_time:g} s, ramp {p.ramp_time:g} s; from {self._source}')
