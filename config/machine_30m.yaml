@@ -24,24 +24,24 @@ parameters:
   center_inertia: {value: 800.0, unit: kg*m^2, source: estimated (about its own CG)}
   centering_stiffness: {value: 25000.0, unit: N*m/rad, source: calibrated (boom mode 0.14 Hz with gravity, rate/angle ratio of the real wing raise; 82 % of parallel on a slope; docs/model.md)}
   suspension_damping: {value: 5000.0, unit: N*m*s/rad, source: estimated (link bushings, hoses; viscous part, about the 0 A MR set's own)}
-  suspension_friction: {value: 800.0, unit: N*m, source: calibrated (wing raise settling 3-5 s; Coulomb friction of links, bushings, seals and the MR dampers' off-state yield)}
+  suspension_friction: {value: 3000.0, unit: N*m, source: identified (boom_roll_sim.identify, Cauchy objective 6.88 over all field figures but the two terrain boom roll rates, 113 cached evaluations, docs/model.md)}
   friction_velocity: {value: 0.005, unit: rad/s, source: estimated (smoothing of the friction's sign; about 0.3 deg/s)}
-  damper_lever_arm: {value: 0.8, unit: m, source: estimated (MR damper moment arm about P; 2.0 A gives 1.0 of critical boom damping, docs/model.md)}
+  damper_lever_arm: {value: 1.213, unit: m, source: identified (boom_roll_sim.identify, Cauchy objective 6.88 over all field figures but the two terrain boom roll rates, 113 cached evaluations, docs/model.md)}
   mr_time_constant: {value: 0.02, unit: s, source: estimated (MR fluid + coil current response)}
   # MR damper as a nonlinear device (docs/model.md, MR damper); the table rate c(I) at
   # mr_reference_velocity is kept exactly: F_y(I) + c0(I) v_ref = c(I) v_ref
-  mr_model: {value: linear, unit: '-', source: estimated (linear | bingham | bouc_wen; with Bouc-Wen the pre-yield stroke makes small motions see the yield force as a stiff hysteretic element, docs/model.md)}
+  mr_model: {value: bouc_wen, unit: '-', source: estimated (linear | bingham | bouc_wen; with Bouc-Wen the pre-yield stroke makes small motions see the yield force as a stiff hysteretic element, docs/model.md)}
   mr_reference_velocity: {value: 0.075, unit: m/s, source: measured (DOMAIN.md, the table's rates are equivalent linear rates at 0.075 m/s)}
-  mr_yield_fraction_0A: {value: 0.8, unit: '-', source: estimated (share of the 0 A table force at v_ref given as yield force)}
-  mr_yield_fraction_2A: {value: 0.8, unit: '-', source: estimated (share at 2 A; linear in current between)}
+  mr_yield_fraction_0A: {value: 0.5691, unit: '-', source: identified (boom_roll_sim.identify, Cauchy objective 6.88 over all field figures but the two terrain boom roll rates, 113 cached evaluations, docs/model.md)}
+  mr_yield_fraction_2A: {value: 1.0, unit: '-', source: identified (boom_roll_sim.identify, Cauchy objective 6.88 over all field figures but the two terrain boom roll rates, 113 cached evaluations, docs/model.md)}
   mr_smoothing_velocity: {value: 0.005, unit: m/s, source: estimated (Bingham tanh smoothing of the yield force's sign)}
   mr_preyield_displacement: {value: 0.001, unit: m, source: estimated (Bouc-Wen/Dahl pre-yield damper stroke, 1 mm)}
   # suspension friction: tanh Coulomb (suspension_friction, friction_velocity) or LuGre
-  friction_model: {value: tanh, unit: '-', source: estimated (tanh | lugre; LuGre gives breakaway above sliding, presliding elasticity)}
-  friction_breakaway: {value: 1200.0, unit: N*m, source: estimated (LuGre static/breakaway torque, 1.5x the sliding torque, a usual static/kinetic ratio for greased pins and rubber bushings)}
+  friction_model: {value: lugre, unit: '-', source: estimated (tanh | lugre; LuGre gives breakaway above sliding, presliding elasticity)}
+  friction_breakaway: {value: 4210.0, unit: N*m, source: identified (boom_roll_sim.identify, Cauchy objective 6.88 over all field figures but the two terrain boom roll rates, 113 cached evaluations, docs/model.md)}
   stribeck_velocity: {value: 0.005, unit: rad/s, source: estimated (LuGre Stribeck velocity, about 0.3 deg/s)}
-  bristle_stiffness: {value: 1.0e+6, unit: N*m/rad, source: estimated (LuGre presliding stiffness)}
-  bristle_damping: {value: 1.7e+5, unit: N*m*s/rad, source: estimated (LuGre bristle damping sqrt(sigma0 * J_boom), about critical for the presliding mode)}
+  bristle_stiffness: {value: 499200.0, unit: N*m/rad, source: identified (boom_roll_sim.identify, Cauchy objective 6.88 over all field figures but the two terrain boom roll rates, 113 cached evaluations, docs/model.md)}
+  bristle_damping: {value: 21600.0, unit: N*m*s/rad, source: identified (boom_roll_sim.identify, Cauchy objective 6.88 over all field figures but the two terrain boom roll rates, 113 cached evaluations, docs/model.md)}
   relaxation_rate_max: {value: 150.0, unit: 1/s, source: estimated (the Bouc-Wen and LuGre states relax no faster than this, 7 ms; keeps RK4 at 0.01 s stable, far above the 0.1-3 Hz content)}
   roll_stop_angle: {value: 0.0436332, unit: rad, source: measured (DOMAIN.md +-2.5 deg with MR dampers; stock 3.0 deg = 0.0523599)}
   roll_stop_stiffness: {value: 5.0e+7, unit: N*m/rad, source: estimated (rubber stop, contact about 5-6 Hz)}
@@ -59,8 +59,8 @@ parameters:
   cylinder_stroke: {value: 0.4, unit: m, source: estimated}
   cylinder_rest_extension: {value: 0.2, unit: m, source: estimated (wing level at this extension)}
   # wing flex: first vertical bending mode of each wing (docs/model.md, wing flex)
-  wing_flex_enabled: {value: false, unit: '-', source: estimated (modal mass on a spring/damper normal to each wing)}
-  wing_flex_frequency: {value: 2.0, unit: Hz, source: estimated (first vertical bending of a 12-15 m steel truss wing, 1-3 Hz; docs/model.md)}
+  wing_flex_enabled: {value: true, unit: '-', source: estimated (modal mass on a spring/damper normal to each wing)}
+  wing_flex_frequency: {value: 1.0, unit: Hz, source: identified (boom_roll_sim.identify, Cauchy objective 6.88 over all field figures but the two terrain boom roll rates, 113 cached evaluations, docs/model.md)}
   wing_flex_damping_ratio: {value: 0.03, unit: '-', source: estimated (welded/bolted steel truss, a few % of critical)}
   wing_flex_modal_mass: {value: 50.0, unit: kg, source: estimated (tip-normalised first-mode mass of a tapered truss, about 0.15 of the wing mass; docs/model.md)}
   wing_flex_point: {value: 13.4, unit: m, source: estimated (the modal mass at the wing tip, along the wing from the hinge)}

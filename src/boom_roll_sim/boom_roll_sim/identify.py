@@ -1,0 +1,398 @@
+"""Identification of the unmeasured plant parameters against all the field figures at once.
+
+    python -m boom_roll_sim.identify [--machine 30m] [--evals 40] [--cache FILE] [--write]
+
+The field figures (DOMAIN.md) and how each is measured here, the way the field measured it
+(study_metrics: every stream read at 10 Hz, MA5 angles, rate = difference / 0.1 s, MA5; sample
+StDev over the window; R2 from the ultrasonic readings in range):
+- stationary wing raise, constant current 0, 0.25, ... 2.0 A: StDev R2 over 6 s (and at 0 A
+  StDev boom roll and boom roll rate from the pot);
+- terrain passes mild / medium / aggressive, 0 A, height control OFF (the field's boom roll
+  rates were measured with it off): StDev chassis roll rate (GPS), StDev boom roll rate (pot);
+- terrain medium, 0 A, production height control on: StDev R2.
+
+The search: a seeded Latin hypercube over the free parameters, then Nelder-Mead from the best
+point (scipy.optimize), every evaluation cached by its parameter vector in a JSON file
+(resumable: a rerun reads the cache and evaluates only what is new). --write puts the best
+point into the machine file (source: identified).
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Optional, Sequence
+
+import numpy as np
+
+from boom_roll_controller.core import Controller
+from boom_roll_controller.params import ControllerParams
+
+from .batch import closed_loop
+from .machine import MachineParams, config_dir, load_machine
+from .metrics import settling_time, study_metrics
+from .scenarios import load_scenario
+from .simulation import Simulation
+
+DEG = 180.0 / math.pi
+CURRENTS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0)
+WING_R2_FIELD_MM = (107.0, 72.0, 65.0, 58.0, 58.0, 60.0, 63.0)  # DOMAIN.md, 15 raises each
+TERRAINS = ('terrain_mild', 'terrain_medium', 'terrain_aggressive')
+DEFAULT_SEEDS = (0, 1)
+SETTLE_RUN = 12.0  # s, wing raise run length (metrics over the scenario's 0-6 s window)
+
+
+@dataclass(frozen=True)
+class Figure:
+    """One field figure: key, what it is, field value (display unit), unit, tolerance
+    (relative), and how the field value is compared (value, or 'below' = model < bound)."""
+
+    key: str
+    label: str
+    field: float
+    unit: str
+    tol: float = 0.20
+    kind: str = 'value'
+
+
+FIGURES: tuple[Figure, ...] = (
+    Figure('wing_r2_0A', 'wing raise 0 A: StDev R2', 115.0, 'mm'),
+    Figure('wing_roll_0A', 'wing raise 0 A: StDev boom roll', 0.53, 'deg'),
+    Figure('wing_rate_0A', 'wing raise 0 A: StDev boom roll rate', 0.53, 'deg/s'),
+    Figure('wing_settling_0A', 'wing raise 0 A: settling after the wing stops (3-4 s)', 3.5, 's'),
+    *(Figure(f'wing_r2_{c:.2f}A', f'wing raise {c:.2f} A: StDev R2 (current table)', f, 'mm')
+      for c, f in zip(CURRENTS, WING_R2_FIELD_MM)),
+    Figure('terrain_chassis_rate_mild', 'terrain mild: StDev chassis roll rate (below medium)',
+           0.94, 'deg/s', kind='below'),
+    Figure('terrain_chassis_rate_medium', 'terrain medium: StDev chassis roll rate', 0.94, 'deg/s'),
+    Figure('terrain_chassis_rate_aggressive', 'terrain aggressive: StDev chassis roll rate',
+           1.04, 'deg/s'),
+    Figure('terrain_boom_rate_mild', 'terrain mild, height control off: StDev boom roll rate',
+           0.15, 'deg/s'),
+    Figure('terrain_boom_rate_medium', 'terrain medium, height control off: StDev boom roll rate',
+           0.42, 'deg/s'),
+    Figure('terrain_r2_medium', 'terrain medium 0 A: StDev R2', 234.0, 'mm'),
+)
+FIGURE_KEYS = tuple(f.key for f in FIGURES)
+
+
+def _constant(current: float) -> ControllerParams:
+    return ControllerParams(default_current=current, triggered_current=current)
+
+
+def _run(machine: MachineParams, scenarios: Sequence[Any], seeds: Sequence[int],
+         currents: Sequence[float], duration: float, dt: Optional[float] = None,
+         keep: Optional[list[Any]] = None) -> list[dict[str, float]]:
+    """Closed loop (constant-current controller core) of one vectorised batch; metrics (the
+    recorded series appended to `keep` if given)."""
+    sim = Simulation(machine, list(scenarios), seed=list(seeds), n_cases=len(scenarios), dt=dt)
+    ctl = Controller([_constant(c) for c in currents])
+    series = closed_loop(sim, ctl, duration)
+    if keep is not None:
+        keep.extend(series)
+    out = []
+    for s, sc in zip(series, scenarios):
+        w = sc.metric_window
+        out.append(study_metrics(s, (min(w[0], duration), min(w[1], duration))))
+    return out
+
+
+def wing_raise_figures(machine: MachineParams, dt: Optional[float] = None) -> dict[str, float]:
+    """The wing raise at every table current (one batch of 7 cases)."""
+    s = load_scenario('wing_raise', machine)
+    series: list[Any] = []
+    ms = _run(machine, [s] * len(CURRENTS), [0] * len(CURRENTS), CURRENTS, SETTLE_RUN, dt, series)
+    # settling of the relative roll (pot, 100 Hz) after the wing stops, to 10 % of its peak
+    # deviation, over a 12 s run (DOMAIN.md: it settles in 3-4 s); the StDevs use 0-6 s
+    b = series[0]
+    out_settle = settling_time(b.boom_t, b.boom_roll, 1.0, 0.1)
+    out = {f'wing_r2_{c:.2f}A': m['std_r2_height_m'] * 1e3 for c, m in zip(CURRENTS, ms)}
+    out['wing_roll_0A'] = ms[0]['std_boom_roll_rad'] * DEG
+    out['wing_rate_0A'] = ms[0]['std_boom_roll_rate_rad_s'] * DEG
+    out['wing_r2_0A'] = out['wing_r2_0.00A']
+    out['wing_settling_0A'] = out_settle
+    return out
+
+
+def terrain_figures(machine: MachineParams, seeds: Sequence[int] = DEFAULT_SEEDS,
+                    duration: Optional[float] = None) -> dict[str, float]:
+    """Terrain passes at 0 A: the three terrains with height control off (chassis and boom
+    roll rate) and medium with height control on (R2), every seed, one batch; means over
+    the seeds."""
+    scen, seed_of, tag = [], [], []
+    for name in TERRAINS:
+        base = load_scenario(name, machine)
+        off = dataclasses.replace(base, height_control=False)
+        for sd in seeds:
+            scen.append(off)
+            seed_of.append(sd)
+            tag.append((name, False))
+        if name == 'terrain_medium':
+            for sd in seeds:
+                scen.append(base)
+                seed_of.append(sd)
+                tag.append((name, True))
+    dur = float(duration if duration is not None else max(s.duration for s in scen))
+    ms = _run(machine, scen, seed_of, [0.0] * len(scen), dur)
+    out: dict[str, float] = {}
+    for name in TERRAINS:
+        short = name.split('_', 1)[1]
+        off = [m for m, t in zip(ms, tag) if t == (name, False)]
+        out[f'terrain_chassis_rate_{short}'] = float(np.mean(
+            [m['std_chassis_roll_rate_rad_s'] for m in off])) * DEG
+        out[f'terrain_boom_rate_{short}'] = float(np.mean(
+            [m['std_boom_roll_rate_rad_s'] for m in off])) * DEG
+        out[f'terrain_r2_off_{short}'] = float(np.mean([m['std_r2_height_m'] for m in off])) * 1e3
+        on = [m for m, t in zip(ms, tag) if t == (name, True)]
+        if on:
+            out[f'terrain_r2_{short}'] = float(np.mean([m['std_r2_height_m'] for m in on])) * 1e3
+            out[f'terrain_r2_dropouts_{short}'] = float(np.mean([m['r2_dropouts'] for m in on]))
+    return out
+
+
+def figures(machine: MachineParams, seeds: Sequence[int] = DEFAULT_SEEDS,
+            terrain_duration: Optional[float] = None) -> dict[str, float]:
+    """Every model figure for `machine` (display units, keys of FIGURES plus extras)."""
+    out = wing_raise_figures(machine)
+    out.update(terrain_figures(machine, seeds, terrain_duration))
+    return out
+
+
+def figure_error(f: Figure, model: dict[str, float]) -> float:
+    """Relative error of the model against the field figure (for 'below': against the
+    medium terrain's model value, the field says mild < medium)."""
+    v = model[f.key]
+    if f.kind == 'below':
+        ref = model['terrain_chassis_rate_medium']
+        return max(0.0, v / ref - 1.0)
+    return v / f.field - 1.0
+
+
+def shape_ok(model: dict[str, float]) -> tuple[bool, str]:
+    """The field's shape of the wing raise vs current: most of the drop by 0.25 A (at least
+    half of the 0 -> 0.75 A drop), and flat from 0.75 A (every level within 10 % of 0.75 A's)."""
+    r = [model[f'wing_r2_{c:.2f}A'] for c in CURRENTS]
+    drop_total = r[0] - r[3]
+    drop_025 = r[0] - r[1]
+    flat = all(abs(x / r[3] - 1.0) <= 0.10 for x in r[3:])
+    first = drop_total > 0 and drop_025 >= 0.5 * drop_total
+    return (first and flat), (f'drop by 0.25 A {drop_025:.0f} of {drop_total:.0f} mm to 0.75 A; '
+                              f'0.75-2 A within {max(abs(x / r[3] - 1) for x in r[3:]) * 100:.0f} % '
+                              'of 0.75 A')
+
+
+def objective(model: dict[str, float], exclude: Sequence[str] = ()) -> float:
+    """Robust sum over every figure: a Cauchy loss log(1 + (r / r_tol)^2) of the log-ratio r of
+    model to field, scaled to the 20 % tolerance (r_tol = log 1.2): a figure within tolerance
+    costs < 0.7, one the physics cannot reach costs only logarithmically more, so it does not
+    drag the others out of their tolerance ('below': the relative excess, same scale)."""
+    total = 0.0
+    r_tol = math.log(1.2)
+    for f in FIGURES:
+        if f.key in exclude:
+            continue
+        if f.kind == 'below':
+            r = figure_error(f, model)
+        else:
+            r = math.log(max(model[f.key], 1e-9) / f.field)
+        w = 0.5 if f.key == 'wing_r2_0A' else 1.0  # the same run as wing_r2_0.00A
+        total += w * math.log1p((r / r_tol) ** 2)
+    return total
+
+
+# --- the free parameters ------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Free:
+    """A free machine parameter: name, bounds, log-scaled search."""
+
+    name: str
+    lo: float
+    hi: float
+    log: bool = False
+
+    def to_unit(self, v: float) -> float:
+        if self.log:
+            return (math.log(v) - math.log(self.lo)) / (math.log(self.hi) - math.log(self.lo))
+        return (v - self.lo) / (self.hi - self.lo)
+
+    def from_unit(self, u: float) -> float:
+        u = min(max(u, 0.0), 1.0)
+        if self.log:
+            return math.exp(math.log(self.lo) + u * (math.log(self.hi) - math.log(self.lo)))
+        return self.lo + u * (self.hi - self.lo)
+
+
+FREE: tuple[Free, ...] = (
+    Free('mr_yield_fraction_0A', 0.0, 1.0),
+    Free('mr_yield_fraction_2A', 0.0, 1.0),
+    Free('damper_lever_arm', 0.6, 2.0),
+    Free('suspension_friction', 100.0, 3000.0, log=True),
+    Free('friction_breakaway', 200.0, 8000.0, log=True),
+    Free('bristle_stiffness', 2e5, 2e7, log=True),
+    Free('bristle_damping', 1e4, 5e5, log=True),
+    Free('wing_flex_frequency', 1.0, 3.0),
+)
+
+
+def apply(machine: MachineParams, values: dict[str, float]) -> MachineParams:
+    """The machine with `values`; the breakaway is kept at or above the sliding torque."""
+    v = dict(values)
+    if 'friction_breakaway' in v or 'suspension_friction' in v:
+        tc = v.get('suspension_friction', machine.suspension_friction)
+        v['friction_breakaway'] = max(v.get('friction_breakaway', machine.friction_breakaway), tc)
+    return machine.replace(**v)
+
+
+class Cache:
+    """Evaluations by parameter vector, in a JSON file written after every evaluation."""
+
+    def __init__(self, path: Optional[Path], exclude: Sequence[str] = ()) -> None:
+        self.path = path
+        self.exclude = tuple(exclude)
+        self.rows: dict[str, dict[str, Any]] = {}
+        if path is not None and path.is_file():
+            self.rows = json.loads(path.read_text())
+
+    @staticmethod
+    def key(values: dict[str, float]) -> str:
+        return json.dumps({k: float(f'{values[k]:.6g}') for k in sorted(values)}, sort_keys=True)
+
+    def get(self, values: dict[str, float]) -> Optional[dict[str, Any]]:
+        return self.rows.get(self.key(values))
+
+    def put(self, values: dict[str, float], row: dict[str, Any]) -> None:
+        self.rows[self.key(values)] = row
+        if self.path is not None:
+            tmp = self.path.with_suffix('.tmp')
+            tmp.write_text(json.dumps(self.rows, indent=1, sort_keys=True))
+            tmp.replace(self.path)
+
+    def best(self) -> Optional[dict[str, Any]]:
+        ok = [r for r in self.rows.values() if 'error' not in r['model']]
+        if not ok:
+            return None
+        best = min(ok, key=lambda r: objective(r['model'], self.exclude))
+        return {**best, 'objective': objective(best['model'], self.exclude)}
+
+
+def evaluate(base: MachineParams, free: Sequence[Free], u: Sequence[float], cache: Cache,
+             seeds: Sequence[int], terrain_duration: Optional[float],
+             log: Callable[[str], None] = print) -> float:
+    values = {f.name: f.from_unit(x) for f, x in zip(free, u)}
+    hit = cache.get(values)
+    if hit is not None:  # the figures are cached; the objective is recomputed from them
+        return objective(hit['model'], cache.exclude) if 'error' not in hit['model'] else 1e6
+    t0 = time.perf_counter()
+    try:
+        model = figures(apply(base, values), seeds, terrain_duration)
+        obj = objective(model, cache.exclude)
+    except (ValueError, FloatingPointError) as e:  # a machine that cannot exist
+        model, obj = {'error': str(e)}, 1e6
+    if not math.isfinite(obj):
+        obj = 1e6
+    cache.put(values, {'values': values, 'model': model, 'objective': obj})
+    log(f'obj {obj:8.4f}  ' + ' '.join(f'{k}={v:.4g}' for k, v in values.items())
+        + f'  ({time.perf_counter() - t0:.1f} s)')
+    return obj
+
+
+def identify(base: MachineParams, free: Sequence[Free], cache: Cache, n_lhs: int, n_nm: int,
+             seed: int, seeds: Sequence[int], terrain_duration: Optional[float],
+             log: Callable[[str], None] = print) -> dict[str, Any]:
+    """Latin hypercube (n_lhs points, seeded; the base machine's point first), then
+    Nelder-Mead (at most n_nm evaluations) from the best cached point."""
+    from scipy.optimize import minimize
+    from scipy.stats import qmc
+
+    def f(u: Sequence[float]) -> float:
+        return evaluate(base, free, u, cache, seeds, terrain_duration, log)
+
+    start = [fr.to_unit(min(max(getattr(base, fr.name), fr.lo), fr.hi)) for fr in free]
+    f(start)
+    pts = qmc.LatinHypercube(d=len(free), seed=seed).random(n_lhs)
+    for p in pts:
+        f(list(p))
+    best = cache.best()
+    assert best is not None
+    x0 = [fr.to_unit(best['values'][fr.name]) for fr in free]
+    if n_nm > 0:
+        simplex = [x0] + [[x + (0.15 if j == i else 0.0) * (1 if x < 0.85 else -1)
+                           for j, x in enumerate(x0)] for i in range(len(free))]
+        minimize(lambda u: f(np.clip(u, 0.0, 1.0)), x0, method='Nelder-Mead',
+                 options={'maxfev': n_nm, 'initial_simplex': np.array(simplex),
+                          'xatol': 0.01, 'fatol': 1e-3})
+    best = cache.best()
+    assert best is not None
+    return best
+
+
+def write_machine(path: Path, values: dict[str, float], note: str) -> None:
+    """Set each value in the machine file in place, its source 'identified (...)'."""
+    lines = path.read_text().splitlines()
+    for name, v in values.items():
+        for i, line in enumerate(lines):
+            if line.startswith(f'  {name}: {{'):
+                unit = line.split('unit: ', 1)[1].split(',', 1)[0]
+                lines[i] = (f'  {name}: {{value: {float(f"{v:.4g}")!r}, unit: {unit}, source: '
+                            f'identified ({note})}}')
+                break
+        else:
+            raise KeyError(f'{path}: no line for {name}')
+    path.write_text('\n'.join(lines) + '\n')
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    ap = argparse.ArgumentParser(prog='identify', description=__doc__.split('\n')[0])
+    ap.add_argument('--machine', default='30m')
+    ap.add_argument('--cache', default='identify_cache.json', help='JSON checkpoint (resumable)')
+    ap.add_argument('--lhs', type=int, default=16, help='Latin hypercube points')
+    ap.add_argument('--nm', type=int, default=24, help='Nelder-Mead evaluations at most')
+    ap.add_argument('--seed', type=int, default=0, help='seed of the Latin hypercube')
+    ap.add_argument('--terrain-seeds', type=int, default=len(DEFAULT_SEEDS))
+    ap.add_argument('--terrain-duration', type=float, default=None, help='s (default 60)')
+    ap.add_argument('--free', default=','.join(f.name for f in FREE),
+                    help='comma-separated free parameters (of: %s)' % ','.join(f.name for f in FREE))
+    ap.add_argument('--exclude', default='', help='comma-separated figure keys left out of the '
+                    'objective (figures shown unreachable; docs/model.md)')
+    ap.add_argument('--write', action='store_true', help='write the best point to the machine file')
+    ns = ap.parse_args(argv)
+    base = load_machine(ns.machine)
+    by_name = {f.name: f for f in FREE}
+    try:
+        free = [by_name[n] for n in ns.free.split(',') if n]
+    except KeyError as e:
+        print(f'identify: unknown free parameter {e}', file=sys.stderr)
+        return 2
+    exclude = tuple(k for k in ns.exclude.split(',') if k)
+    unknown = set(exclude) - set(FIGURE_KEYS)
+    if unknown:
+        print(f'identify: unknown figure(s) {sorted(unknown)}', file=sys.stderr)
+        return 2
+    cache = Cache(Path(ns.cache), exclude)
+    seeds = tuple(range(ns.terrain_seeds))
+    best = identify(base, free, cache, ns.lhs, ns.nm, ns.seed, seeds, ns.terrain_duration,
+                    log=lambda s: print(s, flush=True))
+    print('best objective', f'{best["objective"]:.4f}')
+    for k, v in best['values'].items():
+        print(f'  {k} = {v:.4g}')
+    if ns.write:
+        path = Path(ns.machine) if Path(ns.machine).suffix == '.yaml' else \
+            config_dir() / f'machine_{ns.machine}.yaml'
+        vals = dict(best['values'])
+        if 'friction_breakaway' in vals:
+            vals['friction_breakaway'] = max(vals['friction_breakaway'],
+                                             vals.get('suspension_friction', base.suspension_friction))
+        write_machine(path, vals, f'boom_roll_sim.identify, objective {best["objective"]:.3f}, '
+                                  f'{len(cache.rows)} evaluations; docs/model.md')
+        print(f'wrote {path}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,47 @@
+"""The model card on the default machine: every field figure, measured as the field did.
+The rows the card marks as not met (model_card.UNMET, each with its measured reason in
+docs/model.md) are asserted to be exactly the failing rows: nothing is hidden, and a row that
+starts to pass (or to fail) must be re-documented."""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from boom_roll_sim import model_card
+from boom_roll_sim.identify import FIGURES
+
+
+@pytest.fixture(scope='module')
+def card():
+    return model_card.rows()
+
+
+def test_every_field_figure_has_a_row(card):
+    keys = [r.key for r in card]
+    assert keys[:len(FIGURES)] == [f.key for f in FIGURES]
+    assert {'wing_shape', 'wing_table'} <= set(keys)
+
+
+def test_pass_is_the_tolerance(card):
+    for r in card:
+        if r.key in ('wing_shape',):
+            continue
+        if r.key == 'terrain_chassis_rate_mild':
+            assert r.passed == (r.error <= 0.0), r
+        elif r.key == 'wing_table':
+            assert r.passed == (r.error <= r.tolerance), r
+        else:
+            assert math.isfinite(r.model), r
+            assert r.passed == (abs(r.error) <= r.tolerance), r
+            assert r.tolerance == pytest.approx(0.20)
+
+
+def test_unmet_rows_are_exactly_the_documented_ones(card):
+    failing = {r.key for r in card if not r.passed}
+    assert failing == set(model_card.UNMET), (failing, set(model_card.UNMET))
+
+
+def test_card_prints(card, capsys):
+    text = model_card.format_rows(card, markdown=True)
+    assert text.count('\n') == len(card) + 1
