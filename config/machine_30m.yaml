@@ -24,24 +24,24 @@ parameters:
   center_inertia: {value: 800.0, unit: kg*m^2, source: estimated (about its own CG)}
   centering_stiffness: {value: 25000.0, unit: N*m/rad, source: calibrated (boom mode 0.14 Hz with gravity, rate/angle ratio of the real wing raise; 82 % of parallel on a slope; docs/model.md)}
   suspension_damping: {value: 5000.0, unit: N*m*s/rad, source: estimated (link bushings, hoses; viscous part, about the 0 A MR set's own)}
-  suspension_friction: {value: 3000.0, unit: N*m, source: identified (boom_roll_sim.identify, Cauchy objective 6.88 over all field figures but the two terrain boom roll rates, 113 cached evaluations, docs/model.md)}
+  suspension_friction: {value: 1200.0, unit: N*m, source: identified (boom_roll_sim.identify run 4, sliding friction bounded to keep the static dead band inside the stops, Cauchy objective 7.53 over all field figures but the two terrain boom roll rates, 64 evaluations, docs/model.md)}
   friction_velocity: {value: 0.005, unit: rad/s, source: estimated (smoothing of the friction's sign; about 0.3 deg/s)}
-  damper_lever_arm: {value: 1.213, unit: m, source: identified (boom_roll_sim.identify, Cauchy objective 6.88 over all field figures but the two terrain boom roll rates, 113 cached evaluations, docs/model.md)}
+  damper_lever_arm: {value: 1.488, unit: m, source: identified (boom_roll_sim.identify run 4, sliding friction bounded to keep the static dead band inside the stops, Cauchy objective 7.53 over all field figures but the two terrain boom roll rates, 64 evaluations, docs/model.md)}
   mr_time_constant: {value: 0.02, unit: s, source: estimated (MR fluid + coil current response)}
   # MR damper as a nonlinear device (docs/model.md, MR damper); the table rate c(I) at
   # mr_reference_velocity is kept exactly: F_y(I) + c0(I) v_ref = c(I) v_ref
   mr_model: {value: bouc_wen, unit: '-', source: estimated (linear | bingham | bouc_wen; with Bouc-Wen the pre-yield stroke makes small motions see the yield force as a stiff hysteretic element, docs/model.md)}
   mr_reference_velocity: {value: 0.075, unit: m/s, source: measured (DOMAIN.md, the table's rates are equivalent linear rates at 0.075 m/s)}
-  mr_yield_fraction_0A: {value: 0.5691, unit: '-', source: identified (boom_roll_sim.identify, Cauchy objective 6.88 over all field figures but the two terrain boom roll rates, 113 cached evaluations, docs/model.md)}
-  mr_yield_fraction_2A: {value: 1.0, unit: '-', source: identified (boom_roll_sim.identify, Cauchy objective 6.88 over all field figures but the two terrain boom roll rates, 113 cached evaluations, docs/model.md)}
+  mr_yield_fraction_0A: {value: 0.7653, unit: '-', source: identified (boom_roll_sim.identify run 4, sliding friction bounded to keep the static dead band inside the stops, Cauchy objective 7.53 over all field figures but the two terrain boom roll rates, 64 evaluations, docs/model.md)}
+  mr_yield_fraction_2A: {value: 0.907, unit: '-', source: identified (boom_roll_sim.identify run 4, sliding friction bounded to keep the static dead band inside the stops, Cauchy objective 7.53 over all field figures but the two terrain boom roll rates, 64 evaluations, docs/model.md)}
   mr_smoothing_velocity: {value: 0.005, unit: m/s, source: estimated (Bingham tanh smoothing of the yield force's sign)}
-  mr_preyield_displacement: {value: 0.001, unit: m, source: estimated (Bouc-Wen/Dahl pre-yield damper stroke, 1 mm)}
+  mr_preyield_displacement: {value: 0.002206, unit: m, source: identified (boom_roll_sim.identify run 4, sliding friction bounded to keep the static dead band inside the stops, Cauchy objective 7.53 over all field figures but the two terrain boom roll rates, 64 evaluations, docs/model.md)}
   # suspension friction: tanh Coulomb (suspension_friction, friction_velocity) or LuGre
   friction_model: {value: lugre, unit: '-', source: estimated (tanh | lugre; LuGre gives breakaway above sliding, presliding elasticity)}
-  friction_breakaway: {value: 4210.0, unit: N*m, source: identified (boom_roll_sim.identify, Cauchy objective 6.88 over all field figures but the two terrain boom roll rates, 113 cached evaluations, docs/model.md)}
+  friction_breakaway: {value: 6029.0, unit: N*m, source: identified (boom_roll_sim.identify run 4, sliding friction bounded to keep the static dead band inside the stops, Cauchy objective 7.53 over all field figures but the two terrain boom roll rates, 64 evaluations, docs/model.md)}
   stribeck_velocity: {value: 0.005, unit: rad/s, source: estimated (LuGre Stribeck velocity, about 0.3 deg/s)}
-  bristle_stiffness: {value: 499200.0, unit: N*m/rad, source: identified (boom_roll_sim.identify, Cauchy objective 6.88 over all field figures but the two terrain boom roll rates, 113 cached evaluations, docs/model.md)}
-  bristle_damping: {value: 21600.0, unit: N*m*s/rad, source: identified (boom_roll_sim.identify, Cauchy objective 6.88 over all field figures but the two terrain boom roll rates, 113 cached evaluations, docs/model.md)}
+  bristle_stiffness: {value: 404400.0, unit: N*m/rad, source: identified (boom_roll_sim.identify run 4, sliding friction bounded to keep the static dead band inside the stops, Cauchy objective 7.53 over all field figures but the two terrain boom roll rates, 64 evaluations, docs/model.md)}
+  bristle_damping: {value: 22560.0, unit: N*m*s/rad, source: identified (boom_roll_sim.identify run 4, sliding friction bounded to keep the static dead band inside the stops, Cauchy objective 7.53 over all field figures but the two terrain boom roll rates, 64 evaluations, docs/model.md)}
   relaxation_rate_max: {value: 150.0, unit: 1/s, source: estimated (the Bouc-Wen and LuGre states relax no faster than this, 7 ms; keeps RK4 at 0.01 s stable, far above the 0.1-3 Hz content)}
   roll_stop_angle: {value: 0.0436332, unit: rad, source: measured (DOMAIN.md +-2.5 deg with MR dampers; stock 3.0 deg = 0.0523599)}
   roll_stop_stiffness: {value: 5.0e+7, unit: N*m/rad, source: estimated (rubber stop, contact about 5-6 Hz)}
@@ -60,8 +60,8 @@ parameters:
   cylinder_rest_extension: {value: 0.2, unit: m, source: estimated (wing level at this extension)}
   # wing flex: first vertical bending mode of each wing (docs/model.md, wing flex)
   wing_flex_enabled: {value: true, unit: '-', source: estimated (modal mass on a spring/damper normal to each wing)}
-  wing_flex_frequency: {value: 1.0, unit: Hz, source: identified (boom_roll_sim.identify, Cauchy objective 6.88 over all field figures but the two terrain boom roll rates, 113 cached evaluations, docs/model.md)}
-  wing_flex_damping_ratio: {value: 0.03, unit: '-', source: estimated (welded/bolted steel truss, a few % of critical)}
+  wing_flex_frequency: {value: 1.0, unit: Hz, source: identified (boom_roll_sim.identify run 4, sliding friction bounded to keep the static dead band inside the stops, Cauchy objective 7.53 over all field figures but the two terrain boom roll rates, 64 evaluations, docs/model.md)}
+  wing_flex_damping_ratio: {value: 0.01, unit: '-', source: identified (boom_roll_sim.identify run 4, sliding friction bounded to keep the static dead band inside the stops, Cauchy objective 7.53 over all field figures but the two terrain boom roll rates, 64 evaluations, docs/model.md)}
   wing_flex_modal_mass: {value: 50.0, unit: kg, source: estimated (tip-normalised first-mode mass of a tapered truss, about 0.15 of the wing mass; docs/model.md)}
   wing_flex_point: {value: 13.4, unit: m, source: estimated (the modal mass at the wing tip, along the wing from the hinge)}
   # the cab's own roll on its mounts (docs/model.md, cab): the roof GPS reads chassis + cab roll

@@ -1,6 +1,7 @@
 """Identification of the unmeasured plant parameters against all the field figures at once.
 
-    python -m boom_roll_sim.identify [--machine 30m] [--evals 40] [--cache FILE] [--write]
+    python -m boom_roll_sim.identify [--machine 30m] [--cache FILE] [--lhs 24] [--nm 40] [--seed 1]
+        [--free a,b,...] [--bound name=lo:hi] [--exclude figure,...] [--write]
 
 The field figures (DOMAIN.md) and how each is measured here, the way the field measured it
 (study_metrics: every stream read at 10 Hz, MA5 angles, rate = difference / 0.1 s, MA5; sample
@@ -232,11 +233,15 @@ FREE: tuple[Free, ...] = (
     Free('mr_yield_fraction_0A', 0.0, 1.0),
     Free('mr_yield_fraction_2A', 0.0, 1.0),
     Free('damper_lever_arm', 0.6, 2.0),
-    Free('suspension_friction', 100.0, 3000.0, log=True),
+    # the sliding friction's static dead band Tc / (k_c + m_b g d) stays inside the +-2.5 deg
+    # stops (30.5 kN*m/rad x 0.0436 rad = 1.33 kN*m) so the pendulum still re-centres the boom
+    Free('suspension_friction', 100.0, 1300.0, log=True),
     Free('friction_breakaway', 200.0, 8000.0, log=True),
     Free('bristle_stiffness', 2e5, 2e7, log=True),
     Free('bristle_damping', 1e4, 5e5, log=True),
     Free('wing_flex_frequency', 1.0, 3.0),
+    Free('wing_flex_damping_ratio', 0.01, 0.05),
+    Free('mr_preyield_displacement', 2e-4, 5e-3, log=True),
 )
 
 
@@ -351,19 +356,28 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap = argparse.ArgumentParser(prog='identify', description=__doc__.split('\n')[0])
     ap.add_argument('--machine', default='30m')
     ap.add_argument('--cache', default='identify_cache.json', help='JSON checkpoint (resumable)')
-    ap.add_argument('--lhs', type=int, default=16, help='Latin hypercube points')
-    ap.add_argument('--nm', type=int, default=24, help='Nelder-Mead evaluations at most')
-    ap.add_argument('--seed', type=int, default=0, help='seed of the Latin hypercube')
+    ap.add_argument('--lhs', type=int, default=24, help='Latin hypercube points')
+    ap.add_argument('--nm', type=int, default=40, help='Nelder-Mead evaluations at most')
+    ap.add_argument('--seed', type=int, default=1, help='seed of the Latin hypercube')
     ap.add_argument('--terrain-seeds', type=int, default=len(DEFAULT_SEEDS))
     ap.add_argument('--terrain-duration', type=float, default=None, help='s (default 60)')
     ap.add_argument('--free', default=','.join(f.name for f in FREE),
                     help='comma-separated free parameters (of: %s)' % ','.join(f.name for f in FREE))
+    ap.add_argument('--bound', action='append', default=[],
+                    help='name=lo:hi, narrower bounds for a free parameter (repeat)')
     ap.add_argument('--exclude', default='', help='comma-separated figure keys left out of the '
                     'objective (figures shown unreachable; docs/model.md)')
     ap.add_argument('--write', action='store_true', help='write the best point to the machine file')
     ns = ap.parse_args(argv)
     base = load_machine(ns.machine)
     by_name = {f.name: f for f in FREE}
+    for item in ns.bound:
+        name, _, rng = item.partition('=')
+        lo, _, hi = rng.partition(':')
+        if name not in by_name:
+            print(f'identify: unknown free parameter {name!r}', file=sys.stderr)
+            return 2
+        by_name[name] = dataclasses.replace(by_name[name], lo=float(lo), hi=float(hi))
     try:
         free = [by_name[n] for n in ns.free.split(',') if n]
     except KeyError as e:

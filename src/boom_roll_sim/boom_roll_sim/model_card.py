@@ -21,21 +21,19 @@ from .machine import MachineParams, load_machine
 
 # Rows not met on the default machine, with what was measured (docs/model.md, model card).
 UNMET: dict[str, str] = {
-    'wing_roll_0A': 'the identified sliding friction (3 kN*m, at its bound) stiffens the 0 A raise; '
-                    'with 800/1200 N*m the roll is 0.52 deg but the 0.25 A level goes +41 % and the '
-                    'boom sticks in 1.5 s',
-    'wing_r2_2.00A': 'flat 50-57 mm from 0.75 A (the 1 Hz wing flex + chassis floor); the rise to '
-                     '63 mm at 2 A is not reproduced',
-    'terrain_boom_rate_mild': 'the boom is isolated above its mode: only a 2 A-level lock (0.38 '
-                              'deg/s medium) or 8 kN*m friction (0.83) moves it, both break the '
+    'wing_settling_0A': 'the boom comes to rest on the friction after its first swing back '
+                        '(sliding 600 N*m: 1.1 s; 3000 N*m: 3.3 s but 0.33 deg roll); the previous '
+                        'linear model: 5.0 s',
+    'wing_r2_0.25A': 'the 0.25 A yield torque (1.2 kN*m) is small against the raise reaction '
+                     '(~20 kN*m); more friction lowers it (3000 N*m: 82 mm) but breaks the 0 A raise',
+    'terrain_boom_rate_mild': 'the boom is isolated above its mode: only a 2 A-level lock (medium '
+                              '0.35 deg/s) or 8 kN*m friction (0.87) moves it, both break the '
                               'wing raise',
     'terrain_boom_rate_medium': 'as mild; the cab under the GPS matches the ratio only on a '
                                 'terrain 6.7x milder in Gd, where StDev R2 is 73 mm',
-    'terrain_r2_medium': '181 mm with the identified suspension (previous model 214 mm); wing '
-                         'flex damping 0.01 gives 205 mm',
-    'wing_shape': 'most of the drop comes between 0.25 and 0.75 A, not by 0.25 A (current-'
-                  'independent friction sets the 0 A level)',
-    'wing_table': '2.00 A at -21 %',
+    'wing_shape': 'drop by 0.25 A 42 % of the drop to 0.75 A (field 71 %); 0.75-2 A within 11 % '
+                  '(criterion 10 %)',
+    'wing_table': '0.25 A at +26 %',
 }
 
 
