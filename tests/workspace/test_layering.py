@@ -31,7 +31,8 @@ ROS = frozenset({'rclpy', 'rosidl_runtime_py', 'rpyutils', 'boom_roll_msgs'})
 # module -> top-level modules it must never load (ROS, plus CAN outside the bridge)
 PURE: dict[str, frozenset[str]] = {
     **{f'boom_roll_common.{m}': ROS | {'can'} for m in (
-        'samples', 'damper', 'stamps', 'config_files', 'lockstep')},
+        'samples', 'damper', 'stamps', 'config_files', 'lockstep', 'domains', 'failsafe_tally',
+        'graph_guard')},
     **{f'boom_roll_controller.{m}': ROS | {'can'} for m in (
         'errors', 'params', 'filters', 'triggers', 'state_machine', 'inputs', 'core', 'presets')},
     **{f'boom_roll_bridge.{m}': ROS for m in (

@@ -10,10 +10,12 @@ argv into configs and prints the results (bench_report). Building a config loads
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from boom_roll_common.domains import AUTO_DOMAINS, MAX_DOMAIN_ID, DomainError, DomainLease, reserve_domain
 from boom_roll_controller.errors import ControllerError
 from boom_roll_controller.params import STYLES, ControllerParams, parse_assignments
 from boom_roll_controller.presets import controller_params
@@ -22,6 +24,9 @@ from boom_roll_sim.errors import SimError
 DEFAULT_SCENARIO = 'sine_3.5deg_4s'
 DEFAULT_STYLE = '5'
 STORAGES = ('mcap', 'sqlite3')
+# ros_domain: 'auto' reserves a free domain of its own (boom_roll_common.domains), 'env'
+# takes ROS_DOMAIN_ID as it is (the run then shares that domain with whatever runs there).
+ROS_DOMAIN_CHOICES = ('auto', 'env')
 
 
 class BenchConfigError(ValueError):
@@ -48,6 +53,7 @@ class BenchConfig:
     storage: str = 'mcap'
     through_can: bool = False  # close the loop through the bridge on a virtual CAN bus
     realtime: bool = False  # pace sim time by the wall clock instead of lock-step
+    ros_domain: str | int = 'auto'  # 'auto', 'env' or a domain id (reserved like 'auto')
 
     def __post_init__(self) -> None:
         _check(isinstance(self.scenario, str) and bool(self.scenario), 'scenario', self.scenario,
@@ -78,6 +84,10 @@ class BenchConfig:
                'duration', self.duration, 'None (the scenario\'s) or a finite number of s > 0')
         _check(self.bag is None or isinstance(self.bag, Path), 'bag', self.bag, 'a Path or None')
         _check(self.storage in STORAGES, 'storage', self.storage, 'one of ' + ', '.join(STORAGES))
+        _check(self.ros_domain in ROS_DOMAIN_CHOICES or (
+            isinstance(self.ros_domain, int) and not isinstance(self.ros_domain, bool)
+            and 0 <= self.ros_domain <= MAX_DOMAIN_ID), 'ros_domain', self.ros_domain,
+            f"'auto', 'env' or a domain id in [0, {MAX_DOMAIN_ID}]")
         for name in ('through_can', 'realtime'):
             _check(isinstance(getattr(self, name), bool), name, getattr(self, name), 'True or False')
 
@@ -107,26 +117,65 @@ class BenchResult:
     wall_seconds: float
     preset: Path | None = None  # the params file the controller's parameters came from
     series: Any = field(default=None, repr=False)  # boom_roll_sim.metrics.RunSeries
+    domain: int | None = None  # the ROS domain the graph ran in
+    domain_reserved: bool = False  # True: a domain of its own (lock file), False: ROS_DOMAIN_ID
+    start_seconds: float = 0.0  # sim time at the run's start
+    failsafe: Any = field(default=None, repr=False)  # boom_roll_common.failsafe_tally.FailsafeTally
+    recording_error: str | None = None  # why the recorder stopped before the end
+    recorded_until: float | None = None  # sim time (s) of the bag's last message
 
     @property
     def interrupted(self) -> bool:
         return bool(self.metrics.get('interrupted'))
 
+    @property
+    def recording_complete(self) -> bool:
+        """No bag asked for, or the bag holds the whole run."""
+        return self.bag is None or self.recording_error is None
+
+    def recording_summary(self) -> str:
+        """'bag DIR: 10.0 of 20.0 s sim time recorded: <why it stopped>' ('' without a bag)."""
+        if self.bag is None:
+            return ''
+        total = self.sim_seconds - self.start_seconds
+        if self.recording_error is None:
+            return f'bag {self.bag}: {total:.2f} of {total:.2f} s sim time recorded'
+        held = 0.0 if self.recorded_until is None else max(0.0, self.recorded_until - self.start_seconds)
+        why = self.recording_error.removeprefix(f'bag {self.bag}: ')
+        return f'bag {self.bag}: INCOMPLETE, {held:.2f} of {total:.2f} s sim time recorded: {why}'
+
 
 def run_bench(config: BenchConfig) -> BenchResult:
     """One bench run of `config`, to the end of its scenario or to SIGINT/SIGTERM.
     SimError: the controller's parameters, the scenario, the machine or the bag were refused,
-    or the graph did not connect."""
+    no ROS domain was free, the graph did not connect, or another graph shares its domain.
+    A recorder that stopped early is no exception: `recording_complete` is False then."""
     try:
         params, preset = config.controller_params()
     except ControllerError as error:
         raise SimError(str(error)) from error
     from boom_roll_bringup.bench_graph import run_graph  # rclpy: only when a run starts
 
-    run = run_graph(config, params)
+    with _domain(config.ros_domain) as lease:
+        run = run_graph(config, params, lease.domain_id)
     metrics = dict(run.metrics)
     if run.interrupted:
         metrics['interrupted'] = 1.0
     return BenchResult(style=params.style, scenario=config.scenario, bag=config.bag,
                        metrics=metrics, sim_seconds=run.sim_seconds,
-                       wall_seconds=run.wall_seconds, preset=preset, series=run.series)
+                       wall_seconds=run.wall_seconds, preset=preset, series=run.series,
+                       domain=run.domain_id, domain_reserved=lease.reserved,
+                       start_seconds=run.start_seconds, failsafe=run.failsafe,
+                       recording_error=run.recording_error, recorded_until=run.recorded_until)
+
+
+def _domain(choice: str | int) -> DomainLease:
+    if choice == 'env':
+        raw = os.environ.get('ROS_DOMAIN_ID', '').strip() or '0'
+        if not raw.isdigit() or int(raw) > MAX_DOMAIN_ID:
+            raise SimError(f'--ros-domain env: ROS_DOMAIN_ID={raw!r} must be an id in [0, {MAX_DOMAIN_ID}]')
+        return DomainLease.unlocked(int(raw))
+    try:
+        return reserve_domain(AUTO_DOMAINS if choice == 'auto' else [int(choice)])
+    except DomainError as error:
+        raise SimError(f'--ros-domain {choice}: {error}') from None

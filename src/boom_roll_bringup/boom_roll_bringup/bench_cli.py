@@ -17,6 +17,7 @@ from pathlib import Path
 from boom_roll_bringup.bench import (
     DEFAULT_SCENARIO,
     DEFAULT_STYLE,
+    ROS_DOMAIN_CHOICES,
     STORAGES,
     BenchConfig,
     BenchConfigError,
@@ -24,6 +25,7 @@ from boom_roll_bringup.bench import (
     run_bench,
 )
 from boom_roll_bringup.bench_report import print_runs
+from boom_roll_common.domains import AUTO_DOMAINS, MAX_DOMAIN_ID
 from boom_roll_common.program import stop_on_signals, stop_requested
 from boom_roll_controller.params import STYLES
 from boom_roll_sim.errors import SimError
@@ -54,7 +56,19 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--through-can', action='store_true',
                         help='close the loop through the CAN bridge on a virtual bus')
     parser.add_argument('--realtime', action='store_true', help='run against the wall clock')
+    parser.add_argument('--ros-domain', default='auto', type=_ros_domain, metavar='auto|env|ID',
+                        help='ROS domain of the graph: auto (default) reserves a free one of its own '
+                        f'in {AUTO_DOMAINS.start}-{AUTO_DOMAINS.stop - 1}, so runs started at once never '
+                        'mix; env takes ROS_DOMAIN_ID; or an id, reserved like auto')
     return parser
+
+
+def _ros_domain(text: str) -> str | int:
+    if text in ROS_DOMAIN_CHOICES:
+        return text
+    if text.isdigit() and int(text) <= MAX_DOMAIN_ID:
+        return int(text)
+    raise argparse.ArgumentTypeError(f"{text!r}: must be auto, env or a domain id in [0, {MAX_DOMAIN_ID}]")
 
 
 def configs_from_args(opts: argparse.Namespace) -> list[BenchConfig]:
@@ -64,7 +78,8 @@ def configs_from_args(opts: argparse.Namespace) -> list[BenchConfig]:
     base = BenchConfig(scenario=opts.scenario, style=styles[0], params_file=opts.params,
                        overrides=tuple(opts.overrides), machine=opts.machine, seed=opts.seed,
                        duration=opts.duration, bag=opts.bag, storage=opts.storage,
-                       through_can=opts.through_can, realtime=opts.realtime)
+                       through_can=opts.through_can, realtime=opts.realtime,
+                       ros_domain=opts.ros_domain)
     if len(styles) == 1:
         configs = [base]
     else:
@@ -95,10 +110,14 @@ def main(args: Sequence[str] | None = None) -> int:
                 if runs[-1].interrupted or stop_requested():
                     break
     except SimError as error:
+        print_runs(runs)  # the runs before the failed one: their results stand
         print(f'bench: {error}', file=sys.stderr)
         return 2
     print_runs(runs)
-    return 0
+    incomplete = [run for run in runs if not run.recording_complete]
+    for run in incomplete:  # exit 1: it ran, but the bag does not hold all of it
+        print(f'bench: style {run.style}: {run.recording_summary()}', file=sys.stderr)
+    return 1 if incomplete else 0
 
 
 if __name__ == '__main__':

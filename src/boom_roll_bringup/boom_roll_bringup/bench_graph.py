@@ -18,10 +18,13 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
+from boom_roll_common.failsafe_tally import FailsafeTally
+from boom_roll_common.graph_guard import LockstepConflict, check_own_graph
 from boom_roll_common.program import Interrupted, spin_once, spin_or_raise, stop_on_signals
-from boom_roll_common.stamps import header_seconds
+from boom_roll_common.stamps import header_seconds, ns_to_seconds, stamp_ns
 from boom_roll_controller.params import ControllerParams
 from boom_roll_controller.ros_conversions import params_to_ros
+from boom_roll_recorder.errors import RecordingError
 from boom_roll_sim.errors import SimError
 from boom_roll_sim.metrics import RunSeries, study_metrics
 from boom_roll_sim.series_io import SERIES_TOPICS, SeriesBuilder
@@ -59,6 +62,11 @@ class GraphRun(NamedTuple):
     sim_seconds: float
     wall_seconds: float
     interrupted: bool
+    domain_id: int = 0
+    start_seconds: float = 0.0  # sim time of the run's start (t_0)
+    failsafe: FailsafeTally | None = None  # /controller/status: share and reasons
+    recording_error: str | None = None  # the recorder stopped before the run's end
+    recorded_until: float | None = None  # sim time of the bag's last message (s)
 
 
 class SeriesCollector(Node):
@@ -66,10 +74,19 @@ class SeriesCollector(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('bench_collector', **kwargs)
-        from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, DamperCommand, SimTruth
+        from boom_roll_msgs.msg import (
+            BoomHeights,
+            BoomState,
+            ChassisState,
+            ControllerStatus,
+            DamperCommand,
+            SimTruth,
+        )
 
         self.builder = SeriesBuilder()
+        self.failsafe = FailsafeTally()
         self.last_command_stamp = -1.0
+        self.create_subscription(ControllerStatus, '/controller/status', self._on_status, 1000)
         types = {'/chassis/state': ChassisState, '/boom/state': BoomState,
                  '/boom/heights': BoomHeights, '/damper/command': DamperCommand,
                  '/sim/truth': SimTruth}
@@ -77,24 +94,28 @@ class SeriesCollector(Node):
             self.create_subscription(types[topic], topic,
                                      lambda msg, topic=topic: self._on_msg(topic, msg), 1000)
 
+    def _on_status(self, msg: Any) -> None:
+        self.failsafe.add(stamp_ns(msg.header.stamp), bool(msg.failsafe), str(msg.failsafe_reason))
+
     def _on_msg(self, topic: str, msg: Any) -> None:
         self.builder.add(topic, msg)
         if topic == '/damper/command':
             self.last_command_stamp = header_seconds(msg)
 
 
-def run_graph(config: GraphSettings, params: ControllerParams) -> GraphRun:
-    """One run of the graph with the controller on `params`; interrupted after SIGINT/SIGTERM."""
+def run_graph(config: GraphSettings, params: ControllerParams, domain_id: int) -> GraphRun:
+    """One run of the graph in ROS domain `domain_id` with the controller on `params`;
+    interrupted after SIGINT/SIGTERM. SimError: the graph did not connect, or another graph
+    shares the domain (a foreign /clock, status or command publisher)."""
     with stop_on_signals():
-        return _run_graph(config, params)
+        return _run_graph(config, params, domain_id)
 
 
-def _run_graph(config: GraphSettings, params: ControllerParams) -> GraphRun:
+def _run_graph(config: GraphSettings, params: ControllerParams, domain: int) -> GraphRun:
     from boom_roll_controller.node import ControllerNode
     from boom_roll_sim.node import SimNode
 
     context = Context()
-    domain = int(os.environ.get('ROS_DOMAIN_ID', '0'))
     rclpy.init(context=context, domain_id=domain,
                signal_handler_options=SignalHandlerOptions.NO)
     executor = SingleThreadedExecutor(context=context)
@@ -104,6 +125,7 @@ def _run_graph(config: GraphSettings, params: ControllerParams) -> GraphRun:
     interrupted = False
     started = time.monotonic()
     sim_node: SimNode | None = None
+    recording_error: str | None = None
     try:
         controller = ControllerNode(context=context, parameter_overrides=[
             Parameter('use_sim_time', value=True), *params_to_ros(params)])
@@ -142,21 +164,47 @@ def _run_graph(config: GraphSettings, params: ControllerParams) -> GraphRun:
     except Interrupted:
         interrupted = True
         wall = time.monotonic() - started
+    except LockstepConflict as error:
+        raise SimError(f'{error}; run each graph in its own domain (bench --ros-domain auto)') from None
     finally:
         executor.shutdown(timeout_sec=1.0)
         for node in reversed(nodes):
-            node.destroy_node()  # the recorder closes its bag here
+            try:
+                node.destroy_node()  # the recorder closes its bag here
+            except RecordingError as error:  # the bag's last write or close failed
+                recording_error = str(error)
         for bus in buses:
             bus.shutdown()
         rclpy.try_shutdown(context=context)
+    recorded_until = None
+    if recorder is not None:
+        if recorder.error is not None and recording_error is None:
+            recording_error = str(recorder.error)
+        recorded_until = _bag_end_seconds(config.bag) if recording_error else sim_node.sim.t
     sim_seconds = sim_node.sim.t if sim_node is not None else 0.0
     metrics: dict[str, float] = {}
     series = None
     if sim_node is not None and not collector.builder.empty:
         series = collector.builder.series()
         metrics = study_metrics(series, sim_node.metric_window)
+    start = ns_to_seconds(sim_node.driver.origin_ns) if sim_node is not None else 0.0
     return GraphRun(metrics=metrics, series=series, sim_seconds=sim_seconds, wall_seconds=wall,
-                    interrupted=interrupted)
+                    interrupted=interrupted, domain_id=domain, start_seconds=start,
+                    failsafe=collector.failsafe if sim_node is not None else None,
+                    recording_error=recording_error, recorded_until=recorded_until)
+
+
+def _bag_end_seconds(bag: Path | None) -> float | None:
+    """The log time (sim time) of the last message the bag holds; None if it cannot be read."""
+    if bag is None:
+        return None
+    from rosbags.rosbag2 import Reader
+
+    try:
+        with Reader(bag) as reader:
+            return ns_to_seconds(reader.end_time) if reader.message_count else None
+    except Exception:  # noqa: BLE001 - a bag too broken to read holds nothing we can count
+        return None
 
 
 def _drain_final_period(executor: SingleThreadedExecutor, context: Context, nodes: list[Node],
@@ -212,6 +260,7 @@ def _wait_for_graph(executor: SingleThreadedExecutor, context: Context, sim_node
     deadline = time.monotonic() + START_TIMEOUT_S
 
     def ready() -> bool:
+        check_own_graph(sim_node)  # a second bench in this domain: refuse before the first tick
         if not sim_node.graph_ready(expected_subscribers):
             return False
         if controller.count_subscribers('/damper/command') < 1 + (recorder is not None):

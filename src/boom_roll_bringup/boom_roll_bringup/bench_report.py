@@ -41,14 +41,21 @@ def metrics_table(columns: Sequence[tuple[str, Mapping[str, Any]]],
     return '\n'.join(lines)
 
 
-def print_runs(runs: Sequence[Any], out: TextIO = sys.stdout) -> None:
-    """Print bench runs (objects with style, scenario, bag, metrics, sim/wall seconds)."""
+def print_runs(runs: Sequence[Any], out: TextIO | None = None) -> None:
+    """Print bench runs (bench.BenchResult): where and how fast each ran, its fail-safe share and
+    reasons, how much of it the bag holds; then the metrics side by side."""
     if not runs:
         return
+    out = sys.stdout if out is None else out
     for run in runs:
         speed = run.sim_seconds / run.wall_seconds if run.wall_seconds > 0 else math.nan
-        bag = f', bag {run.bag}' if run.bag else ''
+        where = '' if run.domain is None else (
+            f', ROS domain {run.domain} ' + ('(reserved)' if run.domain_reserved else '(ROS_DOMAIN_ID)'))
         print(f'bench: style {run.style} on {run.scenario}: {run.sim_seconds:.1f} s sim in '
-              f'{run.wall_seconds:.1f} s wall ({speed:.1f}x real time){bag}', file=out)
+              f'{run.wall_seconds:.1f} s wall ({speed:.1f}x real time){where}', file=out)
+        if run.failsafe is not None:
+            print(f'  {run.failsafe.summary()}', file=out)
+        if run.bag is not None:
+            print(f'  {run.recording_summary()}', file=out)
     print(file=out)
     print(metrics_table([(f'style {r.style}', r.metrics) for r in runs]), file=out)

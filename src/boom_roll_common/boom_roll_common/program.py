@@ -15,15 +15,18 @@ import contextlib
 import signal
 import sys
 import threading
-from typing import Any, Callable, Iterator, Optional, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
+from boom_roll_common.graph_guard import LockstepConflict
+
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
-_requested: Optional[int] = None  # the signal number that asked us to stop
+_requested: int | None = None  # the signal number that asked us to stop
 _depth = 0  # nesting of stop_on_signals blocks
 
 
@@ -103,7 +106,8 @@ def run_node(prog: str, ros_argv: Sequence[str], make_node: Callable[[], Any],
     handlers, the node, spin until `done(node)` or a stop signal, then teardown in order.
 
     Returns 0, or 2 when ROS or the node refuses to start (a broken --params-file or
-    --ros-args, or one of `refusals` from the node); the reason goes to stderr as
+    --ros-args, or one of `refusals` from the node) or a lock-step driver finds another graph
+    in its domain (LockstepConflict); the reason goes to stderr as
     `prog: ...`, never as a traceback."""
     with stop_on_signals():
         try:
@@ -120,6 +124,9 @@ def run_node(prog: str, ros_argv: Sequence[str], make_node: Callable[[], Any],
                 pass
         except refusals as error:
             print(f'{prog}: refusing to start: {error}', file=sys.stderr)
+            return 2
+        except LockstepConflict as error:  # another graph in this domain: its numbers would mix
+            print(f'{prog}: stopped: {error}', file=sys.stderr)
             return 2
         finally:
             executor.shutdown()

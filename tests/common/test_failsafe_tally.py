@@ -1,0 +1,26 @@
+"""FailsafeTally: the fail-safe share of a run and its reasons, one entry per tick."""
+from __future__ import annotations
+
+import math
+
+from boom_roll_common.failsafe_tally import FailsafeTally
+
+
+def test_share_and_reasons_count_each_tick_once() -> None:
+    tally = FailsafeTally()
+    for k in range(10):
+        tally.add(k * 20_000_000, k < 3, 'chassis state: stale' if k < 3 else '')
+    tally.add(0, True, 'chassis state: stale')  # a second status in tick 0: one tick still
+    assert (tally.ticks, tally.failsafe_ticks) == (10, 3)
+    assert tally.share == 0.3
+    assert tally.reasons() == {'chassis state: stale': 3}
+    assert tally.summary() == ('fail-safe 30.0 % of the run (3 of 10 ticks): '
+                               'chassis state: stale (3 ticks)')
+
+
+def test_a_run_without_fail_safe_says_so_and_one_without_status_says_unknown() -> None:
+    tally = FailsafeTally()
+    assert math.isnan(tally.share)
+    assert tally.summary() == 'fail-safe: unknown (no /controller/status received)'
+    tally.add(1, False, '')
+    assert tally.summary() == 'fail-safe 0.0 % of the run (0 of 1 ticks)'
