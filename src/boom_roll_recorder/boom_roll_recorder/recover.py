@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING
 from mcap.exceptions import McapError
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
-from rosbags.rosbag2 import Reader, ReaderError
+from rosbags.rosbag2 import Reader
 from rosbags.rosbag2.metadata import parse_qos
 from ruamel.yaml import YAML
 
@@ -34,10 +34,16 @@ if TYPE_CHECKING:
 
 
 def _bag_opens(path: Path) -> int | None:
+    """The bag's message count if it opens *and* every message reads back, else None.
+
+    Opening reads only the summary: a bag with an intact summary and a corrupt chunk opens
+    and then fails on the first read of that chunk, so every message is read here.
+    """
     try:
         with Reader(path) as reader:
-            return reader.message_count
-    except (ReaderError, OSError, KeyError, ValueError):
+            count = sum(1 for _ in reader.messages())
+            return count if count == reader.message_count else None
+    except (Exception, MemoryError):  # a corrupt file raises anything (OverflowError, ...)
         return None
 
 
@@ -58,8 +64,8 @@ def _complete_records(mcap_path: Path) -> Iterator[object]:
     with mcap_path.open('rb') as stream:
         try:
             yield from StreamReader(stream).records
-        except (McapError, EOFError, ValueError, struct.error):
-            return
+        except (McapError, EOFError, ValueError, struct.error, OverflowError, MemoryError):
+            return  # a torn or corrupt record (an absurd length gives Overflow/MemoryError)
 
 
 def _recover_sqlite(path: Path, database: Path) -> int:
@@ -74,14 +80,15 @@ def _recover_sqlite(path: Path, database: Path) -> int:
     if check != [('ok',)]:
         raise BagRecoverError(f'bag {path}: {database} is damaged: {check[:3]}')
     if (count := _bag_opens(path)) is None:
-        raise BagRecoverError(f'bag {path}: {database} is consistent but the bag does not open')
+        raise BagRecoverError(f'bag {path}: {database} is consistent but the bag does not read back')
     return count
 
 
 def recover_bag(path: Path | str) -> int:
     """Make the MCAP bag at `path` readable again; returns its message count.
 
-    A bag that already opens with rosbags' Reader is left untouched.
+    A bag that already opens with rosbags' Reader and reads back is left untouched; a repaired
+    one is read back before it counts as recovered (BagRecoverError if it does not).
     """
     path = Path(path)
     if (count := _bag_opens(path)) is not None:
@@ -136,4 +143,8 @@ def recover_bag(path: Path | str) -> int:
         raise BagRecoverError(f'bag {path}: recovery failed: {err!r}') from err
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    return writer.durable_count
+    # Said recovered only once it reads back, every message of it.
+    if (count := _bag_opens(path)) is None or count != writer.durable_count:
+        raise BagRecoverError(f'bag {path}: rewritten from {damaged.name} but it still does not read '
+                              f'back ({writer.durable_count} messages written); the original is kept')
+    return count
