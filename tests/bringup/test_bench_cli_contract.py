@@ -68,3 +68,28 @@ def test_metrics_of_a_series_with_no_heights_are_nan_not_an_exception() -> None:
 def test_sim_batch_of_a_run_shorter_than_the_metrics_filter(capsys: pytest.CaptureFixture[str]) -> None:
     assert batch_cli.main(['-s', 'sine_3.5deg_4s', '--duration', '0.05', '--no-progress']) == 0
     assert 'n/a' in capsys.readouterr().out
+
+
+@pytest.mark.parametrize('argv,match', [
+    (['--ros-domain', 'lan'], r"argument --ros-domain: 'lan': must be auto, env or a domain id in \[0, 232\]"),
+    (['--ros-domain', '300'], r"argument --ros-domain: '300': must be auto, env"),
+])
+def test_a_bad_ros_domain_is_refused(argv: list[str], match: str,
+                                     capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    assert exit_info.value.code == 2
+    assert re.search(match, capsys.readouterr().err)
+
+
+def test_the_cli_passes_the_ros_domain_on() -> None:
+    for text, value in (('auto', 'auto'), ('env', 'env'), ('42', 42)):
+        opts = build_parser().parse_args(['--ros-domain', text])
+        assert configs_from_args(opts)[0].ros_domain == value
+
+
+def test_ros_domain_env_with_a_bad_ros_domain_id_names_it(monkeypatch: pytest.MonkeyPatch,
+                                                        capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.setenv('ROS_DOMAIN_ID', 'seven')
+    assert main(['--ros-domain', 'env']) == 2
+    assert "bench: --ros-domain env: ROS_DOMAIN_ID='seven' must be an id in [0, 232]" in capsys.readouterr().err
