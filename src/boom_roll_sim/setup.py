@@ -31,6 +31,8 @@ setup(
         'console_scripts': [
             'sim = boom_roll_sim.node:main',
             'sim_batch = boom_roll_sim.batch_cli:main',
+            'identify = boom_roll_sim.identify:main',
+            'model_card = boom_roll_sim.model_card:main',
         ],
     },
 )

@@ -61,47 +61,33 @@ def test_wing_trigger_2A_cuts_wing_raise_r2_by_40_percent():
     assert r2 < r1 < r0  # more triggered damping, less R2 error in the raise
 
 
-def test_imu_style5_cuts_sine_r2_by_40_percent_and_beats_styles_2_to_6(sine_results):
-    # Issue 4's target, on the machine with the study's recommended 100 Hz IMU (measured roll
-    # rate, 0.01 s latency): with chassis and boom rates at about the same lag the event is
-    # the study's, style 5 -44 %, 4 % better than styles 3 and 6. Style 4 is close behind at
-    # this long hold + ramp (0.4-2.6 points over seeds 0-4, docs/model.md): both are near the
-    # stiff damper there, so the order is asserted without a margin.
-    c0 = sine_results[(IMU, 'constant')][0]
-    r = _styles(sine_results, IMU, 0.5, 0.5)
-    assert r['5'] <= 0.6 * c0, (c0, r)
-    assert all(r['5'] < r[s] for s in ('2', '3', '4', '6')), r
-    assert r['5'] < 0.97 * min(r['3'], r['6']) and r['5'] < 0.7 * r['2'], r
+def test_style5_at_the_study_hold_is_a_stiff_damper_on_both_machines(sine_results):
+    # On the identified plant (MR yield force, stick-slip suspension friction, wing flex:
+    # docs/model.md) the boom rolls faster to ground than the chassis nearly all the time on
+    # this sine, with the 10 Hz GPS and with the 100 Hz IMU alike: style 5 holds the triggered
+    # rate ~98 % of the time and gives what constant 2 A gives (-37 %). The previous, linear
+    # model had the study's simulation result (style 5 -44 %, best of 2-6 with the IMU); the
+    # field found the trigger rarely helped: docs/results.md says which finding holds where.
+    for machine in (GPS, IMU):
+        c0, c2 = sine_results[(machine, 'constant')][0], sine_results[(machine, 'constant_2A')][0]
+        assert c2 <= 0.7 * c0, (machine, c0, c2)
+        for hold, ramp in HOLD_RAMPS:
+            r = _styles(sine_results, machine, hold, ramp)
+            duty = sine_results[(machine, ('5', hold, ramp))][1]
+            assert r['5'] <= 0.65 * c0, (machine, hold, ramp, r)
+            assert abs(r['5'] / c2 - 1.0) < 0.03, (machine, hold, ramp, c2, r)
+            assert duty > 0.9, (machine, hold, ramp, duty)
 
 
-def test_imu_style5_with_field_ramp_is_the_best_and_not_a_stiff_damper(sine_results):
-    # With the field's 0.1 s ramp the braking is released between events (duty ~0.7) and
-    # style 5 clearly beats every other style and the constant 2 A damper it would be at
-    # 100 % duty.
-    c0, c2 = sine_results[(IMU, 'constant')][0], sine_results[(IMU, 'constant_2A')][0]
-    r = _styles(sine_results, IMU, 0.5, 0.1)
-    assert r['5'] <= 0.55 * c0, (c0, r)
-    assert r['5'] < 0.8 * r['4'] and r['5'] < 0.93 * min(r['3'], r['6']), r
-    assert r['5'] < 0.93 * c2, (c2, r)
-    assert sine_results[(IMU, ('5', 0.5, 0.1))][1] < 0.8
-
-
-def test_gps_style5_cuts_sine_r2_but_is_only_a_stiff_damper(sine_results):
-    # The field's 10 Hz GPS: chassis rate differenced through MA5 (0.58 s lag with the 0.1 s
-    # latency) against the pots' 0.04 s, so |boom rate to ground| > |chassis rate| holds ~99 %
-    # of the time: style 5 still cuts 40 % (as constant 2 A does) and beats 2 and 3, but not
-    # 4 and 6: what the study saw when the field disappointed and why it asked for an IMU.
-    c0, c2 = sine_results[(GPS, 'constant')][0], sine_results[(GPS, 'constant_2A')][0]
-    for hold, ramp in HOLD_RAMPS:
-        r = _styles(sine_results, GPS, hold, ramp)
-        duty = sine_results[(GPS, ('5', hold, ramp))][1]
-        assert r['5'] <= 0.6 * c0, (hold, ramp, r)
-        assert r['5'] < r['2'] and r['5'] < r['3'], (hold, ramp, r)
-        assert duty > 0.95, (hold, ramp, duty)
-        assert abs(r['5'] / c2 - 1.0) < 0.03, (hold, ramp, c2, r)
-        assert r['5'] > 0.97 * r['4'], (hold, ramp, r)  # no better than style 4
-    # the IMU's gain over the GPS with the field ramp
-    assert _styles(sine_results, IMU, 0.5, 0.1)['5'] < 0.92 * _styles(sine_results, GPS, 0.5, 0.1)['5']
+def test_style2_fires_least_and_helps_least(sine_results):
+    # Style 2 (chassis roll reverses) fires at the reversals only: the lowest duty and the
+    # highest StDev R2 of the trigger styles, on both machines and both hold/ramp settings.
+    for machine in (GPS, IMU):
+        for hold, ramp in HOLD_RAMPS:
+            r = _styles(sine_results, machine, hold, ramp)
+            duties = {s: sine_results[(machine, (s, hold, ramp))][1] for s in STYLES}
+            assert all(r['2'] > r[s] for s in STYLES if s != '2'), (machine, hold, ramp, r)
+            assert all(duties['2'] < duties[s] for s in STYLES if s != '2'), (machine, hold, ramp, duties)
 
 
 def _exact_signal_run(styles: tuple[str, ...], hold: float, ramp: float) -> dict[str, tuple[float, float]]:
@@ -139,11 +125,15 @@ def _exact_signal_run(styles: tuple[str, ...], hold: float, ramp: float) -> dict
 
 def test_style5_mechanism_with_exact_signals():
     # What the study describes: style 5 brakes the boom while it rolls faster than the
-    # chassis (after a stop impact, past a chassis reversal), then lets go so the chassis
-    # carries it back. On exact rates and the field hold/ramp (0.5 s, 0.1 s) it does, and it
-    # beats both style 4 and the stiff damper it degenerates into with the GPS chain.
-    out = _exact_signal_run(('constant', 'constant_2A', '5', '4'), hold=0.5, ramp=0.1)
-    c0, c2, s5, s4 = (out[k][0] for k in ('constant', 'constant_2A', '5', '4'))
-    assert s5 <= 0.55 * c0, out
-    assert s5 < 0.9 * c2 and s5 < 0.8 * s4, out
-    assert out['5'][1] < 0.8, out  # it releases: not a stiff damper
+    # chassis, then lets go so the chassis carries it back. On exact rates the mechanism is
+    # there on the identified plant, but only without the hold: with hold 0 (ramp 0.1 s) it
+    # releases half the time and beats the stiff damper; with the study's 0.5 s hold the
+    # events overlap and it is the stiff damper.
+    released = _exact_signal_run(('constant', 'constant_2A', '5'), hold=0.0, ramp=0.1)
+    c0, c2, s5 = (released[k][0] for k in ('constant', 'constant_2A', '5'))
+    assert s5 <= 0.55 * c0, released
+    assert s5 < 0.85 * c2, released
+    assert released['5'][1] < 0.6, released  # it releases: not a stiff damper
+    held = _exact_signal_run(('constant_2A', '5'), hold=0.5, ramp=0.1)
+    assert abs(held['5'][0] / held['constant_2A'][0] - 1.0) < 0.03, held
+    assert held['5'][1] > 0.9, held
