@@ -93,3 +93,18 @@ def test_ros_domain_env_with_a_bad_ros_domain_id_names_it(monkeypatch: pytest.Mo
     monkeypatch.setenv('ROS_DOMAIN_ID', 'seven')
     assert main(['--ros-domain', 'env']) == 2
     assert "bench: --ros-domain env: ROS_DOMAIN_ID='seven' must be an id in [0, 232]" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize('argv,match', [
+    (['--duration', '0'], r'sim_batch: error: --duration 0: must be s of sim time in \(0, 86400\]'),
+    (['--duration', '-1'], r'--duration -1: must be'),
+    (['--duration', 'nan'], r'--duration nan: must be'),
+    (['--duration', '1e9'], r'--duration 1e\+09: must be'),
+    (['--seed', '-1'], r'sim_batch: error: --seed -1: must be an integer in \[0, 4294967295\]'),
+])
+def test_sim_batch_refuses_a_bad_duration_or_seed(argv: list[str], match: str,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        batch_cli.main(['-s', 'sine_3.5deg_4s', '--no-progress', *argv])
+    assert exit_info.value.code == 2
+    assert re.search(match, capsys.readouterr().err)

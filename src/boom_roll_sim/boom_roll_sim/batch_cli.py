@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import math
 import sys
 from collections.abc import Sequence
 
@@ -14,6 +15,7 @@ from .errors import SimError
 from .metrics import format_metric, metric_spec
 from .sweep import run_cases
 
+MAX_DURATION_S = 86400.0  # the sim node's range for a run's length
 # The table's metric columns; names, units and formats: metrics.METRICS.
 COLUMNS = ('std_r2_height_m', 'std_boom_roll_rad', 'std_boom_roll_rate_rad_s',
            'std_chassis_roll_rate_rad_s', 'rms_height_error_m', 'trigger_duty_cycle')
@@ -64,6 +66,12 @@ def main(args: Sequence[str] | None = None) -> int:
     ns = ap.parse_args(args)
     if ns.workers is not None and ns.workers < 0:
         ap.error(f'--workers {ns.workers}: must be >= 0')
+    # 0 or less would run no tick at all and print n/a as if it were a result.
+    if ns.duration is not None and not (math.isfinite(ns.duration) and 0 < ns.duration <= MAX_DURATION_S):
+        ap.error(f'--duration {ns.duration:g}: must be s of sim time in (0, {MAX_DURATION_S:g}]')
+    for seed in ns.seed or []:
+        if not 0 <= seed < 2**32:
+            ap.error(f'--seed {seed}: must be an integer in [0, {2**32 - 1}]')
     try:
         grid = _grid(ns.param)
         cases = [Case(scenario=s, controller=ControllerParams(**g), seed=seed, machine=ns.machine,
