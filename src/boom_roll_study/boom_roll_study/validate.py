@@ -17,9 +17,9 @@ import argparse
 import math
 import sys
 import tempfile
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional, Sequence
 
 import numpy as np
 from scipy import stats as st
@@ -27,9 +27,8 @@ from scipy import stats as st
 from boom_roll_controller.errors import ControllerError
 from boom_roll_sim.errors import SimError
 from boom_roll_sim.metrics import LOG_PERIOD, RunSeries, filtered_angle_rate, resample_hold
-
 from boom_roll_study.report import plots
-from boom_roll_study.report.bagio import read_bag, shift_series
+from boom_roll_study.report.bagio import check_sensor, read_bag, shift_series
 from boom_roll_study.report.errors import ReportError
 from boom_roll_study.report.render import Document
 from boom_roll_study.report.settings import resolve
@@ -64,7 +63,7 @@ def write_drive_file(path: Path, s: RunSeries, latency: float) -> float:
     times = grid - latency
     lines = ['# chassis roll of a field bag, placed at the time it was true (stamp - '
              f'{latency:g} s GPS latency)', 't,chassis_roll']
-    lines += [f'{ti - times[0]:.3f},{v:.9f}' for ti, v in zip(times, values)]
+    lines += [f'{ti - times[0]:.3f},{v:.9f}' for ti, v in zip(times, values, strict=False)]
     try:
         path.write_text('\n'.join(lines) + '\n')
     except OSError as e:
@@ -153,13 +152,14 @@ class Validation:
 
 
 def validate(bag: Path, params: object, machine: str = '30m', seed: int = 0,
-             start: Optional[float] = None, end: Optional[float] = None, sensor: str = 'R2',
-             drive_file: Optional[Path] = None) -> Validation:
+             start: float | None = None, end: float | None = None, sensor: str = 'R2',
+             drive_file: Path | None = None) -> Validation:
     """Replay the bag's chassis roll in the simulator and compare (see the module doc)."""
     from boom_roll_sim.batch import Case, run_batch
     from boom_roll_sim.machine import load_machine
 
     run = read_bag(bag, time_origin='first')
+    check_sensor(sensor, [run])
     m = load_machine(machine)
     latency = m.imu_latency if m.imu_enabled else m.gps_latency
     if drive_file is None:
@@ -177,7 +177,7 @@ def validate(bag: Path, params: object, machine: str = '30m', seed: int = 0,
     return Validation(stats, w, drive_file, run.series, sim)
 
 
-def main(args: Optional[Sequence[str]] = None) -> int:
+def main(args: Sequence[str] | None = None) -> int:
     ap = build_parser()
     opts = ap.parse_args(sys.argv[1:] if args is None else args)
     try:

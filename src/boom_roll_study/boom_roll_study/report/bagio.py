@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -17,7 +18,7 @@ import numpy as np
 from boom_roll_common.stamps import seconds_to_ns, split_ns
 from boom_roll_sim.metrics import RunSeries
 from boom_roll_sim.series_io import SERIES_TOPICS, SeriesBuilder
-from boom_roll_study.report.errors import BagReadError
+from boom_roll_study.report.errors import BagReadError, ReportError
 
 if TYPE_CHECKING:
     from rosbags.typesys.store import Typestore
@@ -100,8 +101,17 @@ def read_bag(path: str | Path, time_origin: str = 'auto') -> BagRun:
                                        f'decode a message: {e}') from None
                 builder.add(conn.topic, msg)
                 counts[conn.topic] = counts.get(conn.topic, 0) + 1
+    except BagReadError:
+        raise
     except AnyReaderError as e:
         raise BagReadError(f'bag {p}: cannot open: {e}') from None
+    except FileNotFoundError as e:  # a directory without metadata.yaml, or a non-bag file
+        raise BagReadError(f'bag {p}: not a rosbag2 bag ({e})') from None
+    except (Exception, MemoryError) as e:
+        # A corrupt chunk or record: the MCAP/sqlite parsers raise ReaderError, OverflowError,
+        # UnicodeDecodeError, MemoryError (an absurd length), ... Every one names the bag here.
+        raise BagReadError(f'bag {p}: corrupt, cannot read it: {type(e).__name__}: '
+                           f'{str(e)[:200] or "(no detail)"}') from None
     if builder.empty:
         raise BagReadError(f'bag {p}: no /chassis/state, /boom/state or /boom/heights messages')
     series = builder.series()
@@ -111,6 +121,15 @@ def read_bag(path: str | Path, time_origin: str = 'auto') -> BagRun:
         origin = t_first
     return BagRun(path=p, series=shift_series(series, origin), origin=origin, counts=counts,
                   ignored=builder.ignored)
+
+
+def check_sensor(sensor: str, runs: Iterable[BagRun]) -> None:
+    """The height sensor asked for is one every bag has (ReportError naming the allowed ones)."""
+    for r in runs:
+        names = r.series.height_names
+        if sensor not in names:
+            raise ReportError(f'--sensor {sensor!r}: not a height sensor of bag {r.path}; allowed: '
+                              f'{", ".join(names) or "none (no /boom/heights)"}')
 
 
 def _stamp(msg_cls: Any, t: float) -> Any:

@@ -6,17 +6,17 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Optional, Sequence, TextIO
+from typing import TextIO
 
 from boom_roll_sim.metrics import RunSeries
-
 from boom_roll_study.report import events, plots
 from boom_roll_study.report.analysis import group_rows, group_table, resolve_window, run_metrics
-from boom_roll_study.report.bagio import BagRun, read_bag
+from boom_roll_study.report.bagio import BagRun, check_sensor, read_bag
 from boom_roll_study.report.errors import ReportError
 from boom_roll_study.report.render import Document
-from boom_roll_study.report.tables import GROUP_METRICS, METRICS, fmt, metric_rows, text_table
+from boom_roll_study.report.tables import GROUP_METRICS, fmt, metric_rows, text_table
 
 BAR_METRICS = ('std_r2_height_m', 'std_boom_roll_rate_rad_s', 'std_chassis_roll_rate_rad_s',
                'trigger_duty_cycle')
@@ -51,6 +51,17 @@ def _unique_names(runs: Sequence[BagRun]) -> list[str]:
     return names
 
 
+def significance_level(text: str) -> float:
+    """argparse type of --alpha: a number strictly between 0 and 1."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not 0.0 < value < 1.0:
+        raise argparse.ArgumentTypeError(f'{text!r}: allowed a significance level in (0, 1), e.g. 0.05')
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog='report', description=__doc__,
@@ -67,7 +78,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument('--format', choices=('text', 'md', 'html'), default='text',
                     help='text (terminal only, default), md or html (needs --out)')
     ap.add_argument('--out', type=Path, help='directory for the report and its PNGs')
-    ap.add_argument('--alpha', type=float, default=0.05, help='significance level (0.05)')
+    ap.add_argument('--alpha', type=significance_level, default=0.05,
+                    help='significance level, in (0, 1) (0.05)')
     ap.add_argument('--sensor', default='R2', help='height sensor plotted (default R2)')
     ap.add_argument('--peak-threshold-deg', type=float, default=0.25,
                     help='boom angle to ground beyond which an excursion is a peak event')
@@ -81,24 +93,24 @@ def _window(s: RunSeries, opts: argparse.Namespace) -> tuple[float, float]:
     return w
 
 
-def report_runs(runs: Sequence[BagRun], opts: argparse.Namespace, out: Optional[TextIO] = None) -> Document:
+def report_runs(runs: Sequence[BagRun], opts: argparse.Namespace, out: TextIO | None = None) -> Document:
     out = out or sys.stdout
     names = _unique_names(runs)
     thr = math.radians(opts.peak_threshold_deg)
     windows = [_window(r.series, opts) for r in runs]
-    metrics = [run_metrics(r.series, w, thr) for r, w in zip(runs, windows)]
-    cols = list(zip(names, metrics))
+    metrics = [run_metrics(r.series, w, thr) for r, w in zip(runs, windows, strict=False)]
+    cols = list(zip(names, metrics, strict=False))
     print(text_table(['metric'] + names, metric_rows(cols)), file=out)
     doc = Document('Boom roll report')
     doc.para('Study metrics (DOMAIN.md filters: 10 Hz hold, MA5 angles, rates by difference and '
              'MA5; sample StDev). Out-of-range ultrasonic samples are excluded and counted.')
     doc.table(['bag', 'window [s]', 'messages'],
               [[n, f'{w[0]:.2f} - {w[1]:.2f}', str(sum(r.counts.values()))]
-               for n, r, w in zip(names, runs, windows)])
+               for n, r, w in zip(names, runs, windows, strict=False)])
     doc.heading('Metrics')
     doc.table(['metric'] + names, metric_rows(cols))
     if opts.out is not None and opts.format != 'text':
-        for n, r, w, m in zip(names, runs, windows, metrics):
+        for n, r, w, _m in zip(names, runs, windows, metrics, strict=False):
             doc.heading(f'Run {n}')
             img = f'{_slug(n)}_timeseries.png'
             plots.run_timeseries(opts.out / img, r.series, w, title=n, sensor=opts.sensor)
@@ -120,7 +132,7 @@ def report_runs(runs: Sequence[BagRun], opts: argparse.Namespace, out: Optional[
 
 
 def report_groups(groups: dict[str, list[BagRun]], opts: argparse.Namespace,
-                  out: Optional[TextIO] = None) -> Document:
+                  out: TextIO | None = None) -> Document:
     out = out or sys.stdout
     thr = math.radians(opts.peak_threshold_deg)
     per: dict[str, list[dict[str, float]]] = {}
@@ -162,7 +174,7 @@ def _slug(name: str) -> str:
     return ''.join(ch if ch.isalnum() or ch in '-_' else '_' for ch in name)
 
 
-def main(args: Optional[Sequence[str]] = None) -> int:
+def main(args: Sequence[str] | None = None) -> int:
     ap = build_parser()
     opts = ap.parse_args(sys.argv[1:] if args is None else args)
     if opts.format != 'text' and opts.out is None:
@@ -177,9 +189,12 @@ def main(args: Optional[Sequence[str]] = None) -> int:
         if opts.group:
             spec = parse_groups(opts.group)
             groups = {g: [read_bag(b, opts.time_origin) for b in bags] for g, bags in spec.items()}
+            check_sensor(opts.sensor, [r for runs in groups.values() for r in runs])
             doc = report_groups(groups, opts)
         else:
-            doc = report_runs([read_bag(b, opts.time_origin) for b in opts.bags], opts)
+            runs = [read_bag(b, opts.time_origin) for b in opts.bags]
+            check_sensor(opts.sensor, runs)
+            doc = report_runs(runs, opts)
         if opts.out is not None and opts.format != 'text':
             path = doc.write(opts.out / f'report.{opts.format}', opts.format)
             print(f'report: wrote {path}')
