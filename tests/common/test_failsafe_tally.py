@@ -10,12 +10,21 @@ def test_share_and_reasons_count_each_tick_once() -> None:
     tally = FailsafeTally()
     for k in range(10):
         tally.add(k * 20_000_000, k < 3, 'chassis state: stale' if k < 3 else '')
-    tally.add(0, True, 'chassis state: stale')  # a second status in tick 0: one tick still
-    assert (tally.ticks, tally.failsafe_ticks) == (10, 3)
-    assert tally.share == 0.3
-    assert tally.reasons() == {'chassis state: stale': 3}
-    assert tally.summary() == ('fail-safe 30.0 % of the run (3 of 10 ticks): '
-                               'chassis state: stale (3 ticks)')
+        if k in (3, 9):  # a second status in the tick: still one tick, the last one counts
+            tally.add(k * 20_000_000, k == 3, 'chassis state: stale')
+    assert (tally.ticks, tally.failsafe_ticks) == (10, 4)
+    assert tally.share == 0.4
+    assert tally.reasons() == {'chassis state: stale': 4}
+    assert tally.summary() == ('fail-safe 40.0 % of the run (4 of 10 ticks): '
+                               'chassis state: stale (4 ticks)')
+
+
+def test_reasons_are_counted_apart_the_most_frequent_first() -> None:
+    tally = FailsafeTally()
+    for k, reason in enumerate(['a', 'b', 'b', '', 'b']):
+        tally.add(k, True, reason)
+    assert tally.reasons() == {'b': 3, 'a': 1, '(no reason given)': 1}
+    assert tally.share == 1.0
 
 
 def test_a_run_without_fail_safe_says_so_and_one_without_status_says_unknown() -> None:

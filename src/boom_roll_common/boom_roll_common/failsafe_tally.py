@@ -8,23 +8,46 @@ from __future__ import annotations
 
 
 class FailsafeTally:
-    """Control ticks in fail-safe, by reason. One entry per status stamp (the last status of
-    a tick counts: the controller may publish twice in a tick when a sample changes its
-    command)."""
+    """Control ticks in fail-safe, by reason, in constant memory (a vehicle runs for hours).
+
+    One tick per status stamp: the controller may publish twice in a tick when a sample
+    changes its command, and the last status of the tick is the one that counts."""
 
     def __init__(self) -> None:
-        self._ticks: dict[int, tuple[bool, str]] = {}
+        self._ticks = 0
+        self._counts: dict[str, int] = {}  # reason -> ticks in fail-safe
+        self._last_stamp: int | None = None
+        self._last: tuple[bool, str] = (False, '')
 
     def add(self, stamp_ns: int, failsafe: bool, reason: str) -> None:
-        self._ticks[int(stamp_ns)] = (bool(failsafe), reason.strip() if failsafe else '')
+        if stamp_ns != self._last_stamp:
+            self._commit()
+            self._last_stamp = int(stamp_ns)
+        self._last = (bool(failsafe), (reason.strip() or '(no reason given)') if failsafe else '')
+
+    def _commit(self) -> None:
+        if self._last_stamp is None:
+            return
+        self._ticks += 1
+        failsafe, reason = self._last
+        if failsafe:
+            self._counts[reason] = self._counts.get(reason, 0) + 1
+
+    def _totals(self) -> tuple[int, dict[str, int]]:
+        """(ticks, ticks per reason) with the latest tick in."""
+        counts = dict(self._counts)
+        ticks = self._ticks + (self._last_stamp is not None)
+        if self._last_stamp is not None and self._last[0]:
+            counts[self._last[1]] = counts.get(self._last[1], 0) + 1
+        return ticks, counts
 
     @property
     def ticks(self) -> int:
-        return len(self._ticks)
+        return self._totals()[0]
 
     @property
     def failsafe_ticks(self) -> int:
-        return sum(fs for fs, _ in self._ticks.values())
+        return sum(self._totals()[1].values())
 
     @property
     def share(self) -> float:
@@ -33,11 +56,7 @@ class FailsafeTally:
 
     def reasons(self) -> dict[str, int]:
         """Ticks per fail-safe reason, the most frequent first."""
-        counts: dict[str, int] = {}
-        for failsafe, reason in self._ticks.values():
-            if failsafe:
-                counts[reason or '(no reason given)'] = counts.get(reason or '(no reason given)', 0) + 1
-        return dict(sorted(counts.items(), key=lambda item: -item[1]))
+        return dict(sorted(self._totals()[1].items(), key=lambda item: -item[1]))
 
     def summary(self) -> str:
         """One line: 'fail-safe 0.0 % of the run (0 of 200 ticks)' plus the reasons, if any."""
