@@ -22,7 +22,7 @@ def test_preset_loads_back_equal(tmp_path, params):
                         ['score line 1', 'score line 2'])
     assert load_params_file(path) == params
     text = path.read_text()
-    assert text.startswith('# made by a test\ncontroller:\n  ros__parameters:\n')
+    assert text.startswith('# made by a test\n/**/controller:\n  ros__parameters:\n')
     assert text.rstrip().endswith('# score line 2')
 
 

@@ -15,6 +15,9 @@ from boom_roll_study.tuning.errors import TuningError
 ALWAYS = ('style', 'default_current', 'triggered_current', 'hold_time', 'ramp_time',
           'chassis_rate_deadband', 'severity_gate', 'stale_timeout', 'filter', 'control_rate')
 SKYHOOK = ('skyhook_mode', 'skyhook_gain')
+# The controller refuses a params file without an entry for its full node name under a
+# namespace; the presets in config/ are keyed by the wildcard that matches any namespace.
+NODE_KEY = '/**/controller'
 
 
 def _value(v: Any) -> str:
@@ -45,7 +48,7 @@ def preset_text(params: ControllerParams, header: Sequence[str], footer: Sequenc
     names += [f.name for f in fields(ControllerParams)
               if f.name not in names and getattr(params, f.name) != getattr(defaults, f.name)]
     lines = [f'# {h}'.rstrip() for h in header]
-    lines += ['controller:', '  ros__parameters:']
+    lines += [f'{NODE_KEY}:', '  ros__parameters:']
     for name in names:
         v = getattr(params, name)
         left = f'    {name}: {_value(v)}'
