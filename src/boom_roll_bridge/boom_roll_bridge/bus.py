@@ -14,12 +14,13 @@ import enum
 import queue
 import threading
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import can
 
-from boom_roll_bridge.errors import BusOpenError
+from boom_roll_bridge.errors import BridgeConfigError, BusOpenError
 from boom_roll_bridge.mapping import BusSpec
 
 # linux/can/error.h: error class bits in the identifier of an error frame, details in data[1].
@@ -119,6 +120,15 @@ class BoundedQueueListener(can.Listener):
         except queue.Empty:
             pass
         return frames
+
+
+def check_interface(interface: str, where: str = 'interface') -> None:
+    """A python-can interface name that exists; a typo is not a bus that is down, so it is
+    refused (BridgeConfigError naming the known interfaces) instead of retried."""
+    known = can.interfaces.VALID_INTERFACES
+    if interface not in known:
+        raise BridgeConfigError(f'{where}: unknown CAN interface type {interface!r}; known: '
+                                f'{", ".join(sorted(known))}')
 
 
 def open_bus(spec: BusSpec, can_filters: Sequence[dict[str, Any]] | None) -> can.BusABC:

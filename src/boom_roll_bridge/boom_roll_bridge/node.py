@@ -30,7 +30,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Range
 
-from boom_roll_bridge.bus import BoundedQueueListener, ManagedBus, open_bus
+from boom_roll_bridge.bus import BoundedQueueListener, ManagedBus, check_interface, open_bus
 from boom_roll_bridge.codec import Codec
 from boom_roll_bridge.command import CommandScheduler, Transmission
 from boom_roll_bridge.diagnostics import (
@@ -208,6 +208,9 @@ class BridgeNode(Node):
             elif bus_opener is not None:
                 opener, owns = bus_opener, True
             else:
+                where = ('parameter interface' if p['interface']
+                         else f'{config_file}: bus.interface')
+                check_interface(bus_spec.interface, where)
                 filters = self.codec.receive_filters() if bus_spec.receive_filters else None
                 opener, owns = (lambda: open_bus(bus_spec, filters)), True
             self.bus = ManagedBus(

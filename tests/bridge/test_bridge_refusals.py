@@ -1,0 +1,67 @@
+"""The bridge refuses what it cannot use in one line (rc 2), never retrying or a traceback:
+a parameter outside its range or of the wrong type, an interface type python-can lacks."""
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from boom_roll_bridge.bus import check_interface
+from boom_roll_bridge.errors import BridgeConfigError
+
+
+def bridge_exe() -> str:
+    from ament_index_python.packages import get_package_prefix
+
+    return str(Path(get_package_prefix('boom_roll_bridge')) / 'lib' / 'boom_roll_bridge' / 'bridge')
+
+
+def run_bridge(env: dict[str, str], *ros_args: str) -> tuple[int, list[str]]:
+    done = subprocess.run([bridge_exe(), '--ros-args', *ros_args], env=env, capture_output=True,
+                          text=True, timeout=60)
+    return done.returncode, done.stderr.strip().splitlines()
+
+
+@pytest.mark.parametrize('value, shown, why', [('-5.0', '-5.0', 'InvalidParameterValueException'),
+                                               ('5', '5', 'InvalidParameterTypeException'),
+                                               ('fast', "'fast'", 'InvalidParameterTypeException')])
+def test_command_rate_out_of_range_or_not_a_double(ros_subprocess_env, value, shown, why):
+    rc, err = run_bridge(ros_subprocess_env(1), '-p', f'command_rate:={value}', '-p', 'interface:=virtual')
+    assert rc == 2
+    assert err == [f"bridge: refusing to start: parameter 'command_rate' = {shown} invalid: allowed a number "
+                   f'in [0, 1000] ({why})']
+
+
+def test_an_unknown_interface_type_is_refused_at_once(ros_subprocess_env):
+    rc, err = run_bridge(ros_subprocess_env(2), '-p', 'interface:=virtuall')
+    assert rc == 2 and len(err) == 1
+    assert err[0].startswith("bridge: refusing to start: parameter interface: unknown CAN interface type "
+                             "'virtuall'; known: ")
+    assert 'socketcan' in err[0] and 'virtual' in err[0].split('known: ')[1].split(', ')
+
+
+def test_check_interface_names_the_known_ones():
+    import can
+
+    for name in can.interfaces.VALID_INTERFACES:
+        check_interface(name)
+    with pytest.raises(BridgeConfigError, match=r"bridge\.yaml: bus\.interface: unknown CAN interface type "
+                                                r"'sockectan'; known: .*\bsocketcan\b"):
+        check_interface('sockectan', 'bridge.yaml: bus.interface')
+
+
+def test_a_typo_in_the_mapping_file_interface_is_refused(ros_context, tmp_path):
+    import yaml
+    from rclpy.parameter import Parameter
+    from tests.bridge.conftest import BRIDGE_YAML
+
+    from boom_roll_bridge.node import BridgeNode
+
+    config = yaml.safe_load(BRIDGE_YAML.read_text())
+    config['bus']['interface'] = 'pcann'
+    config['dbc'] = str((BRIDGE_YAML.parent / config['dbc']).resolve())
+    path = tmp_path / 'bridge.yaml'
+    path.write_text(yaml.safe_dump(config))
+    with pytest.raises(BridgeConfigError, match=f"{path}: bus.interface: unknown CAN interface type 'pcann'"):
+        BridgeNode(context=ros_context, parameter_overrides=[Parameter('config_file', value=str(path))])
