@@ -137,12 +137,10 @@ class BenchResult:
         """'bag DIR: 10.0 of 20.0 s sim time recorded: <why it stopped>' ('' without a bag)."""
         if self.bag is None:
             return ''
-        total = self.sim_seconds - self.start_seconds
-        if self.recording_error is None:
-            return f'bag {self.bag}: {total:.2f} of {total:.2f} s sim time recorded'
-        held = 0.0 if self.recorded_until is None else max(0.0, self.recorded_until - self.start_seconds)
-        why = self.recording_error.removeprefix(f'bag {self.bag}: ')
-        return f'bag {self.bag}: INCOMPLETE, {held:.2f} of {total:.2f} s sim time recorded: {why}'
+        from boom_roll_bringup.run_summary import recording_line  # rclpy: only after a run
+
+        return recording_line(self.bag, self.start_seconds, self.sim_seconds, self.recording_error,
+                              self.recorded_until, 's sim time')
 
 
 def run_bench(config: BenchConfig) -> BenchResult:

@@ -18,6 +18,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
+from boom_roll_bringup.run_summary import bag_end_seconds
 from boom_roll_common.failsafe_tally import FailsafeTally
 from boom_roll_common.graph_guard import LockstepConflict, check_own_graph
 from boom_roll_common.program import Interrupted, spin_once, spin_or_raise, stop_on_signals
@@ -180,7 +181,7 @@ def _run_graph(config: GraphSettings, params: ControllerParams, domain: int) -> 
     if recorder is not None:
         if recorder.error is not None and recording_error is None:
             recording_error = str(recorder.error)
-        recorded_until = _bag_end_seconds(config.bag) if recording_error else sim_node.sim.t
+        recorded_until = bag_end_seconds(config.bag) if recording_error else sim_node.sim.t
     sim_seconds = sim_node.sim.t if sim_node is not None else 0.0
     metrics: dict[str, float] = {}
     series = None
@@ -192,19 +193,6 @@ def _run_graph(config: GraphSettings, params: ControllerParams, domain: int) -> 
                     interrupted=interrupted, domain_id=domain, start_seconds=start,
                     failsafe=collector.failsafe if sim_node is not None else None,
                     recording_error=recording_error, recorded_until=recorded_until)
-
-
-def _bag_end_seconds(bag: Path | None) -> float | None:
-    """The log time (sim time) of the last message the bag holds; None if it cannot be read."""
-    if bag is None:
-        return None
-    from rosbags.rosbag2 import Reader
-
-    try:
-        with Reader(bag) as reader:
-            return ns_to_seconds(reader.end_time) if reader.message_count else None
-    except Exception:  # noqa: BLE001 - a bag too broken to read holds nothing we can count
-        return None
 
 
 def _drain_final_period(executor: SingleThreadedExecutor, context: Context, nodes: list[Node],

@@ -1,0 +1,60 @@
+"""What a program's summary says beyond its numbers: the fail-safe share of the run and its
+reasons (from /controller/status), and how much of the run its bag holds.
+
+A run spent in fail-safe holds the default current and looks like a quiet run; a bag whose
+recorder stopped at the disk reserve looks like a bag. Both are said in the summary.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from rclpy.node import Node
+
+from boom_roll_common.failsafe_tally import FailsafeTally
+from boom_roll_common.stamps import ns_to_seconds, stamp_ns
+
+
+class StatusListener(Node):
+    """Tallies /controller/status: fail-safe ticks by reason, the first and last stamp (ns)."""
+
+    def __init__(self, node_name: str = 'run_summary', **kwargs: Any) -> None:
+        super().__init__(node_name, **kwargs)
+        from boom_roll_msgs.msg import ControllerStatus
+
+        self.tally = FailsafeTally()
+        self.first_ns: int | None = None
+        self.last_ns: int | None = None
+        self.create_subscription(ControllerStatus, '/controller/status', self._on_status, 1000)
+
+    def _on_status(self, msg: Any) -> None:
+        stamp = stamp_ns(msg.header.stamp)
+        self.tally.add(stamp, bool(msg.failsafe), str(msg.failsafe_reason))
+        self.first_ns = stamp if self.first_ns is None else min(self.first_ns, stamp)
+        self.last_ns = stamp if self.last_ns is None else max(self.last_ns, stamp)
+
+
+def bag_end_seconds(bag: Path | None) -> float | None:
+    """The log time (s) of the last message the bag holds; None if it holds none or cannot
+    be read."""
+    if bag is None:
+        return None
+    from rosbags.rosbag2 import Reader
+
+    try:
+        with Reader(bag) as reader:
+            return ns_to_seconds(reader.end_time) if reader.message_count else None
+    except Exception:  # noqa: BLE001 - a bag too broken to read holds nothing we can count
+        return None
+
+
+def recording_line(bag: Path, start_s: float, end_s: float, error: str | None,
+                   recorded_until: float | None, unit: str = 's') -> str:
+    """'bag DIR: 20.00 of 20.00 s recorded', or 'bag DIR: INCOMPLETE, 10.00 of 20.00 s
+    recorded: <why>' (times in the run's clock; `unit` e.g. 's sim time')."""
+    total = max(0.0, end_s - start_s)
+    if error is None:
+        return f'bag {bag}: {total:.2f} of {total:.2f} {unit} recorded'
+    held = 0.0 if recorded_until is None else min(total, max(0.0, recorded_until - start_s))
+    why = error.removeprefix(f'bag {bag}: ')
+    return f'bag {bag}: INCOMPLETE, {held:.2f} of {total:.2f} {unit} recorded: {why}'
