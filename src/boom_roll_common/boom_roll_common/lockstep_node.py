@@ -42,7 +42,7 @@ class LockstepEdge:
         self._published, self._on_answer, self._on_miss = published, on_answer, on_miss
         self._present = controller_present
         self._clock_pub = node.create_publisher(Clock, '/clock', 10)
-        node.create_subscription(ControllerStatus, '/controller/status', self._on_status, 10)
+        node.create_subscription(ControllerStatus, 'controller/status', self._on_status, 10)
         self._watchdog = node.create_timer(WATCHDOG_PERIOD_S, self._on_watchdog)
 
     def publish_clock(self, t_ns: int, acked: Sequence[Any] = ()) -> None:

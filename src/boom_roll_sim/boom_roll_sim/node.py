@@ -85,7 +85,7 @@ class SimNode(Node):
         self._created = time.monotonic()
         self._clock_due: int | None = None  # a tick whose /clock waits for the transport
         self._answer: float | None = None  # an answer whose current the transport lacks yet
-        self._truth_pub = self.create_publisher(SimTruth, '/sim/truth', 10)
+        self._truth_pub = self.create_publisher(SimTruth, 'sim/truth', 10)
         self._edge = LockstepEdge(self, self.driver, published=lambda: self.transport.published,
                                   on_answer=self._take_answer, on_miss=self._on_miss,
                                   controller_present=self._controller_present)
@@ -93,7 +93,7 @@ class SimNode(Node):
         # cycle or two after the sim handed them over: look again every 1 ms then.
         self._poll = self.create_timer(0.001, self._on_poll)
         self._poll.cancel()
-        self.create_subscription(DamperCommand, '/damper/command', self._on_command,
+        self.create_subscription(DamperCommand, 'damper/command', self._on_command,
                                  QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
         if not self.lockstep:
             self.create_timer(self.step_period, self._on_realtime_tick)
@@ -151,7 +151,7 @@ class SimNode(Node):
         return self._controller_present()
 
     def _controller_present(self) -> bool:
-        return self.count_publishers('/damper/command') > 0
+        return self.count_publishers('damper/command') > 0
 
     def _on_start_timer(self) -> None:
         if not self._started and (self._controller_present()
@@ -173,7 +173,7 @@ class SimNode(Node):
                 self._current = applied
             return
         if (self.driver.answers(stamp_ns(msg.header.stamp), 0, 0)
-                and self.count_publishers('/controller/status') == 0):
+                and self.count_publishers('controller/status') == 0):
             # A controller without our status topic: its command is the answer.
             self._take_answer(current)
 

@@ -40,11 +40,11 @@ class TopicTransport:
 
     def __init__(self, node: Node) -> None:
         self._publishers = {
-            ChassisSample: (node.create_publisher(ChassisState, '/chassis/state',
+            ChassisSample: (node.create_publisher(ChassisState, 'chassis/state',
                                                   SENSOR_QOS_DEPTH), chassis_to_msg),
-            BoomSample: (node.create_publisher(BoomState, '/boom/state', SENSOR_QOS_DEPTH),
+            BoomSample: (node.create_publisher(BoomState, 'boom/state', SENSOR_QOS_DEPTH),
                          boom_to_msg),
-            HeightsSample: (node.create_publisher(BoomHeights, '/boom/heights',
+            HeightsSample: (node.create_publisher(BoomHeights, 'boom/heights',
                                                   SENSOR_QOS_DEPTH), heights_to_msg),
         }
         self.acked_publishers = [pub for pub, _ in self._publishers.values()]
