@@ -38,7 +38,7 @@ ramp:
   side: left
   boom_ground: level
   lead_in: 0.0             # m before the ramp's foot at t = 0
-# Terrain passes at 19.3 km/h, calibrated to the study's field severity figures (DOMAIN.md;
+# Terrain passes at 19.3 km/h, calibrated to the study's field severity figures (docs/field_figures.md;
 # docs/model.md, terrain severity): filtered chassis roll rate StDev medium 0.94, aggressive
 # 1.04 deg/s; boom roll rate mild/medium 0.15/0.42. Ground (docs/terrain.md):
 #   boom_ground surface (default): one 2D isotropic ISO 8608 surface (terrain.surface_lines),
@@ -79,7 +79,7 @@ terrain_aggressive: &terrain_aggressive
   height_control: true
   boom_ground: surface
   boom_behind_axle: 2.0
-  # ... plus the diagonal waterway (DOMAIN.md, 45 deg) across the whole width; depth calibrated to
+  # ... plus the diagonal waterway (docs/field_figures.md, 45 deg) across the whole width; depth calibrated to
   # the +10 % of the field (with the plane ground)
   waterway: {distance: 150.0, width: 3.0, depth: 0.15, angle_deg: 45.0}
 # The previous ground model (two tracks, the plane through them under the boom), same tracks

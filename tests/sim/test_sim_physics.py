@@ -15,7 +15,7 @@ from boom_roll_sim.scenarios import load_scenario
 from boom_roll_sim.simulation import Simulation
 
 M30 = load_machine('30m')
-V_REF = 0.075  # m/s, DOMAIN.md: the table's rates are equivalent linear rates at 0.075 m/s
+V_REF = 0.075  # m/s, docs/field_figures.md: the table's rates are equivalent linear rates at 0.075 m/s
 
 
 def _steady_bouc_wen(d: MRDamper, v: float, i: float, t: float = 2.0, h: float = 1e-4) -> float:

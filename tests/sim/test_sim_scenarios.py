@@ -75,7 +75,7 @@ def test_malformed_drive_file(tmp_path, text, match):
 @pytest.mark.parametrize('edit,match', [
     (('wing_mass: {value: 350.0', 'wing_mass: {value: -3.0'), r"parameter 'wing_mass' = -3.0 kg out of range"),
     (('unit: N/m,', 'unit: kN/m,'), r"parameter 'wheel_stiffness' has unit 'kN/m', expected 'N/m'"),
-    (('source: measured (DOMAIN.md 3 m tread)', 'source: guessed'), r"'track_width' source 'guessed'"),
+    (('source: measured (docs/field_figures.md 3 m tread)', 'source: guessed'), r"'track_width' source 'guessed'"),
     (('  wheelbase:', '  wheelbase_x:'), r"missing parameter 'wheelbase'"),
 ])
 def test_malformed_machine_file(tmp_path, edit, match):

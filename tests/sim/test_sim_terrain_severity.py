@@ -1,4 +1,4 @@
-"""Terrain passes against the study's field severity figures (DOMAIN.md), at 0 A with the
+"""Terrain passes against the study's field severity figures (docs/field_figures.md), at 0 A with the
 production height control on, metrics as the study computed them (study_metrics: 10 Hz,
 MA5, difference, MA5; R2 from the ultrasonic readings, as in the field)."""
 from __future__ import annotations
@@ -40,7 +40,7 @@ def test_severity_ordering_mild_below_medium_about_aggressive(severity):
 @pytest.mark.parametrize('name,metric,field,factor', [
     ('terrain_medium', 'std_chassis_roll_rate_rad_s', 0.94 * DEG, 1.5),
     ('terrain_aggressive', 'std_chassis_roll_rate_rad_s', 1.04 * DEG, 1.5),
-    ('terrain_medium', 'std_r2_height_m', 0.234, 1.5),  # DOMAIN.md: 234 mm at 0 A
+    ('terrain_medium', 'std_r2_height_m', 0.234, 1.5),  # docs/field_figures.md: 234 mm at 0 A
     # Shortfall (docs/model.md, terrain severity): the model's boom is isolated from the
     # chassis in the 0.2-1.5 Hz band, so its relative rate comes out about 2-3x the field's
     # (mild 0.15, medium 0.42 deg/s) when the chassis rate matches. Bounded, not matched.

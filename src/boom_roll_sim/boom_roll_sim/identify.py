@@ -3,7 +3,7 @@
     python -m boom_roll_sim.identify [--machine 30m] [--cache FILE] [--lhs 24] [--nm 40] [--seed 1]
         [--free a,b,...] [--bound name=lo:hi] [--exclude figure,...] [--write]
 
-The field figures (DOMAIN.md) and how each is measured here, the way the field measured it
+The field figures (docs/field_figures.md) and how each is measured here, the way the field measured it
 (study_metrics: every stream read at 10 Hz, MA5 angles, rate = difference / 0.1 s, MA5; sample
 StDev over the window; R2 from the ultrasonic readings in range):
 - stationary wing raise, constant current 0, 0.25, ... 2.0 A: StDev R2 over 6 s (and at 0 A
@@ -42,7 +42,7 @@ from .simulation import Simulation
 
 DEG = 180.0 / math.pi
 CURRENTS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0)
-WING_R2_FIELD_MM = (107.0, 72.0, 65.0, 58.0, 58.0, 60.0, 63.0)  # DOMAIN.md, 15 raises each
+WING_R2_FIELD_MM = (107.0, 72.0, 65.0, 58.0, 58.0, 60.0, 63.0)  # docs/field_figures.md, 15 raises each
 TERRAINS = ('terrain_mild', 'terrain_medium', 'terrain_aggressive')
 DEFAULT_SEEDS = (0, 1)
 SETTLE_RUN = 12.0  # s, wing raise run length (metrics over the scenario's 0-6 s window)
@@ -109,7 +109,7 @@ def wing_raise_figures(machine: MachineParams, dt: Optional[float] = None) -> di
     series: list[Any] = []
     ms = _run(machine, [s] * len(CURRENTS), [0] * len(CURRENTS), CURRENTS, SETTLE_RUN, dt, series)
     # settling of the relative roll (pot, 100 Hz) after the wing stops, to 10 % of its peak
-    # deviation, over a 12 s run (DOMAIN.md: it settles in 3-4 s); the StDevs use 0-6 s
+    # deviation, over a 12 s run (docs/field_figures.md: it settles in 3-4 s); the StDevs use 0-6 s
     b = series[0]
     out_settle = settling_time(b.boom_t, b.boom_roll, 1.0, 0.1)
     out = {f'wing_r2_{c:.2f}A': m['std_r2_height_m'] * 1e3 for c, m in zip(CURRENTS, ms)}

@@ -1,6 +1,6 @@
 """The study's test metrics from recorded streams (sim, batch or rosbag; no sim import).
 
-Signal processing (DOMAIN.md): every stream is first read as a 10 Hz logger would record it
+Signal processing (docs/field_figures.md): every stream is first read as a 10 Hz logger would record it
 (the latest sample at each 0.1 s instant), angles get a centered 5-sample moving average,
 rates are differences of the filtered angles / 0.1 s smoothed by another 5-sample moving
 average. Heights are used sample by sample (out-of-range samples are excluded and counted).

@@ -1,4 +1,4 @@
-"""The model card: every field figure (DOMAIN.md) against the model, one row each.
+"""The model card: every field figure (docs/field_figures.md) against the model, one row each.
 
     python -m boom_roll_sim.model_card [--machine 30m] [--seeds 2] [--markdown]
 
