@@ -14,5 +14,5 @@ class BusOpenError(BridgeError):
     """The configured CAN interface could not be opened (names interface and channel)."""
 
 
-class ReplayError(BridgeError):
-    """A CAN log file that cannot be read (names the file)."""
+class ReplayError(BridgeError, ValueError):
+    """A CAN log file that cannot be read at all (names the file)."""

@@ -7,9 +7,10 @@ start with the file, message and signal named (``BridgeConfigError``). No rclpy 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Mapping
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
@@ -236,7 +237,8 @@ def _sample_spec(r: _Reader, db: Any, dbc_path: Path, names: tuple[str, ...],
     flag_fields: dict[str, tuple[str, ...]] = {}
     for flag in flags:
         listed = vr.data.get(flag)
-        if not isinstance(listed, list) or not listed or any(f not in fields for f in listed):
+        if (not isinstance(listed, list) or not listed
+                or any(not isinstance(f, str) or f not in fields for f in listed)):
             raise vr.error(flag, f'must list mapped fields ({", ".join(fields)}), got {listed!r}')
         flag_fields[flag] = tuple(listed)
     vr.check_keys(flags)

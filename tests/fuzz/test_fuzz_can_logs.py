@@ -1,0 +1,76 @@
+"""Fuzz the replay reader with random and damaged CAN logs of every supported format: it yields
+frames on a valid ROS time base and fills its report, or raises ReplayError (a ValueError)
+naming the file; never another exception. Derandomized: the same examples on every run."""
+from __future__ import annotations
+
+import can
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from tests.fuzz.strategies import FUZZ, assert_named, fresh_file, random_bytes
+
+from boom_roll_bridge.errors import ReplayError
+from boom_roll_bridge.replay import LOG_SUFFIXES, ROS_TIME_END_S, ReplayReport, open_log_writer, read_log
+
+frames = st.lists(st.builds(
+    lambda t, ident, ext, data: can.Message(timestamp=t, arbitration_id=ident & (0x1FFFFFFF if ext else 0x7FF),
+                                            is_extended_id=ext, data=data),
+    st.floats(0.0, 5e9), st.integers(0, 0x1FFFFFFF), st.booleans(), st.binary(max_size=8)), max_size=12)
+
+
+def _log_bytes(suffix: str, messages: list[can.Message]) -> bytes:
+    with fresh_file(suffix, b'') as path:
+        writer = open_log_writer(path)
+        for m in sorted(messages, key=lambda m: m.timestamp):
+            writer.on_message_received(m)
+        writer.stop()
+        return path.read_bytes()
+
+
+BAD_LINES = [b'\n', b'\nnot a frame\n', b'\n (1.5) can0 123#ZZ\n', b'\n0.5 1 7FFx Rx d 9 00\n',
+             b'\n1,0x1,1,0,0,99,@@\n', b'\n(nan) can0 123#00\n', b'\n  1) 1.0 Rx 0001 8 00\n', b'\xff\xfe\x00',
+             b'\n1e400,0x1,1,0,0,0,\n', b'\n(99999999999) can0 123#00\n']
+
+
+@st.composite
+def damaged_log(draw, suffix: str) -> bytes:
+    data = _log_bytes(suffix, draw(frames))
+    kind = draw(st.sampled_from(['intact', 'truncate', 'overwrite', 'insert', 'random']))
+    at = draw(st.integers(0, len(data)))
+    if kind == 'truncate':
+        return data[:at]
+    if kind == 'overwrite':
+        return data[:at] + draw(st.binary(min_size=1, max_size=32)) + data[at + 32:]
+    if kind == 'insert':
+        return data[:at] + draw(st.sampled_from(BAD_LINES)) + data[at:]
+    if kind == 'random':
+        return draw(random_bytes())
+    return data
+
+
+def _holds_the_contract(suffix: str, content: bytes) -> None:
+    with fresh_file(suffix, content) as path:
+        report = ReplayReport(path)
+        try:
+            got = list(read_log(path, report))
+        except ReplayError as error:
+            assert_named(error, path)
+            return
+        # Anything but ReplayError failed above; what came out is on a valid ROS time base.
+        assert report.finished and report.frames == len(got)
+        assert all(0 <= m.timestamp < ROS_TIME_END_S for m in got)
+        assert report.summary().startswith(f'replay {path}: {len(got)} frames read')
+
+
+@pytest.mark.parametrize('suffix', LOG_SUFFIXES)
+@FUZZ
+@given(data=st.data())
+def test_damaged_logs_give_frames_and_a_report_or_a_named_error(suffix, data):
+    _holds_the_contract(suffix, data.draw(damaged_log(suffix)))
+
+
+@pytest.mark.parametrize('suffix', LOG_SUFFIXES)
+@FUZZ
+@given(content=random_bytes())
+def test_random_bytes_give_a_report_or_a_named_error(suffix, content):
+    _holds_the_contract(suffix, content)
