@@ -7,6 +7,7 @@
   <maintainer email="boom-roll@example.com">boom_roll developers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>boom_roll_common</exec_depend>
   <exec_depend>boom_roll_controller</exec_depend>
   <exec_depend>boom_roll_sim</exec_depend>
@@ -17,6 +18,7 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
 
   <export>
     <build_type>ament_python</build_type>

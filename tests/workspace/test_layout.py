@@ -19,7 +19,7 @@ def test_top_level_is_exactly_the_workspace() -> None:
                              check=True).stdout.split()
     top = {path.split('/')[0] for path in tracked}
     assert top <= {'src', 'config', 'tests', 'docs', 'README.md', 'Makefile', '.ci', 'pyproject.toml',
-                   '.gitignore', 'requirements.lock'}, top
+                   '.gitignore', 'requirements.lock', 'LICENSE'}, top
     assert {'src', 'config', 'tests', 'README.md'} <= top
     assert sorted(p.name for p in (REPO / 'src').iterdir()) == sorted(PACKAGES)
 
@@ -49,3 +49,12 @@ def test_packages_carry_no_venv_plumbing() -> None:
         if path.is_file() and path.suffix in {'.py', '.xml', '.txt', '.cfg', '.cmake'}:
             text = path.read_text(errors='replace')
             assert '.venv' not in text and 'ros_env.sh' not in text, path
+
+
+def test_license_file_is_the_license_every_package_xml_names() -> None:
+    from catkin_pkg.package import parse_package
+
+    text = (REPO / 'LICENSE').read_text()
+    assert 'Apache License' in text and 'Version 2.0, January 2004' in text
+    for package in PACKAGES:
+        assert parse_package(str(REPO / 'src' / package / 'package.xml')).licenses == ['Apache-2.0'], package
