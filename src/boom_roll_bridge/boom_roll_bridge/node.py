@@ -281,6 +281,15 @@ class BridgeNode(Node):
             return f'{text}; no usable frame in the log', False
         return text, not report.lost
 
+    def finish_replay(self) -> int:
+        """At the end of a replay: its summary logged (once), and the exit code it earns:
+        0 all replayed, 1 something lost or no usable frame, 2 the log could not be read."""
+        assert self._replay is not None, 'no replay_file'
+        self._log_replay(final=True)
+        if self._replay.error is not None:
+            return 2
+        return 0 if self.replay_summary()[1] else 1
+
     @property
     def replay_finished(self) -> bool:
         """A replayed log has been read to its end and every frame of it handled."""
@@ -399,7 +408,7 @@ class BridgeNode(Node):
         if levels != self._last_levels:
             self._publish_diagnostics()
 
-    def _log_replay(self) -> None:
+    def _log_replay(self, final: bool = False) -> None:
         assert self._replay is not None
         notes = self._replay.report.notes
         for note in notes[self._replay_notes_logged:]:
@@ -407,7 +416,8 @@ class BridgeNode(Node):
         self._replay_notes_logged = len(notes)
         if self._replay.error is not None:
             self.get_logger().error(str(self._replay.error), throttle_duration_sec=60.0)
-        if self._replay.report.finished and not self._replay_summarized and self._listener.queue.empty():
+        finished = self._replay.report.finished or self._replay.error is not None
+        if not self._replay_summarized and (final or (finished and self._listener.queue.empty())):
             self._replay_summarized = True
             text, ok = self.replay_summary()
             (self.get_logger().info if ok else self.get_logger().warning)(text)
