@@ -10,6 +10,7 @@ Everything a tick changes is one `TickState` value: `step` computes the next one
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -22,6 +23,7 @@ from boom_roll_common.damper import CURRENT_MAX_A, CURRENT_MIN_A, current_to_rat
 from boom_roll_common.samples import BoomSample, ChassisSample, DamperCommandSample, DamperMode, HeightsSample
 
 from . import triggers as tr
+from .estimator import RollEstimator
 from .errors import InputShapeError, ParameterError
 from .filters import FILTER_SPECS, AngleRateFilter, History, RollingStd, WindowState
 from .inputs import (
@@ -44,11 +46,12 @@ F = npt.NDArray[np.float64]
 B = npt.NDArray[np.bool_]
 Ints = npt.NDArray[np.int64]
 
-STYLE_INDEX = {name: i for i, name in enumerate(STYLES)}  # constant 0, wing 1, '2'..'6', skyhook 7
+STYLE_INDEX = {name: i for i, name in enumerate(STYLES)}  # constant 0, wing 1, '2'..'6', skyhook 7, estimated 8
 _S_SKYHOOK, _S6 = STYLE_INDEX['skyhook'], STYLE_INDEX['6']
+_S_EST = STYLE_INDEX['estimated']
 # Trigger names as in DamperCommand.trigger; index = style index, plus 'wing' for the wing.
-TRIGGER_NAMES = np.array(['', 'wing', 'style2', 'style3', 'style4', 'style5', 'style6', 'skyhook'],
-                         dtype=object)
+TRIGGER_NAMES = np.array(['', 'wing', 'style2', 'style3', 'style4', 'style5', 'style6', 'skyhook',
+                          'estimated'], dtype=object)
 _TRIG_WING = 1
 # Plain ints in the hot path: Enum attribute access costs more than the numpy work on one case.
 _OK = int(Health.OK)
@@ -83,6 +86,12 @@ class ControlOutput:
     failsafe_count: Ints
     messages_received: Ints
     messages_rejected: Ints
+    # The estimator's values (style 'estimated'; NaN for the cases of other styles and where it
+    # has no data yet): rad, rad/s, at the tick
+    est_chassis_roll: F | None = None
+    est_chassis_rate: F | None = None
+    est_boom_angle_to_ground: F | None = None
+    est_boom_rate_to_ground: F | None = None
 
     @property
     def n_cases(self) -> int:
@@ -188,6 +197,7 @@ class Controller:
         self.messages_rejected = np.zeros(n, dtype=np.int64)
         self._filters_key: tuple[str, ...] = ()
         self._window_key: tuple[float, ...] = ()
+        self._est: RollEstimator | None = None
         self.set_params(plist)
         zi = np.zeros(n, dtype=np.int64)
         self._state = TickState(
@@ -245,11 +255,23 @@ class Controller:
         chassis_style = (s >= STYLE_INDEX['2'])
         self._need = np.stack([
             chassis_style,  # every chassis style and skyhook read the chassis
-            np.isin(s, [STYLE_INDEX['3'], STYLE_INDEX['4'], STYLE_INDEX['5'], _S_SKYHOOK]),
+            np.isin(s, [STYLE_INDEX['3'], STYLE_INDEX['4'], STYLE_INDEX['5'], _S_SKYHOOK, _S_EST]),
             self._uses_wing,
             s == _S6,
         ])
         self._is_skyhook = s == _S_SKYHOOK
+        self._is_est = s == _S_EST
+        self._any_est = bool(self._is_est.any())
+        est_args = (arr('estimator_latency'), arr('estimator_process_noise'),
+                    arr('estimator_meas_noise'), arr('estimator_pot_bandwidth'),
+                    np.array([p.estimator_track == 'boom' for p in plist]))
+        self._est_angle_gain = arr('estimated_angle_gain')
+        self._est_gate = arr('estimated_gate_angle')
+        self._est_look = arr('estimated_gate_lookahead')
+        if self._est is not None:
+            self._est.set_params(*est_args)
+        elif self._any_est:  # created once some case runs the style (costs nothing otherwise)
+            self._est = RollEstimator(len(plist), *est_args)
         self._styles_present = frozenset(int(x) for x in np.unique(s))
         self._any_wing = bool(self._uses_wing.any())
         self._no_reasons = ('',) * self.n_cases
@@ -378,6 +400,8 @@ class Controller:
         self.messages_rejected += ~good
         if newer:
             self._f_chassis.update(stamp, roll, rate, good, self._stale)
+            if self._est is not None:
+                self._est.on_gps(stamp, roll, good, self._stale)
             self._chassis_measured = np.where(good, np.isfinite(rate), self._chassis_measured)
 
     def on_boom(self, s: BoomSample) -> None:
@@ -409,6 +433,8 @@ class Controller:
         self.messages_rejected += ~roll_good | (~cyl_good & self._uses_wing)
         if newer:
             self._f_boom.update(stamp, roll, rate, roll_good, self._stale)
+            if self._est is not None:
+                self._est.on_pot(stamp, roll, rate, roll_good, self._stale)
             self._f_left.update(stamp, lx, lv, cyl_good, self._stale)
             self._f_right.update(stamp, rx, rv, cyl_good, self._stale)
             self._boom_measured = np.where(roll_good, np.isfinite(rate), self._boom_measured)
@@ -564,6 +590,25 @@ class Controller:
             rate_c = np.where(self._is_skyhook, np.where(sky_on, sky, self._default_rate), rate_c)
             mode_c = np.where(self._is_skyhook, np.where(sky_on, _M_TRIGGERED, _M_DEFAULT), mode_c)
 
+        est = None
+        if self._est is not None:
+            est = self._est.estimate(now)
+            _, _, e_ang, e_rate = est
+            # Semi-active skyhook-angle hybrid on the estimates (docs/controller2.md): desired
+            # force ~ gain * (w_bg + k_theta * theta_bg); the damper gives it when it resists the
+            # relative motion of now (the pot tracker's rate), clipped to the MR range.
+            v_des = e_rate + self._est_angle_gain * e_ang
+            ok_e = usable[_CH] & usable[_BR] & np.isfinite(v_des) & np.isfinite(self._est.b_rate)
+            er = tr.skyhook_rate(np.where(ok_e, v_des, np.nan), self._est.b_rate,
+                                 self._default_rate, self._trig_rate, self._sky_gain,
+                                 self._sky_onoff)
+            # end-stop gate: act only when the relative roll heads for the stops
+            near = (self._est_gate <= 0.0) | (np.abs(self._est.b_angle + self._est.b_rate
+                                                     * self._est_look) > self._est_gate)
+            e_on = self._is_est & gate_open & ~failsafe & ok_e & near & (er > self._default_rate)
+            rate_c = np.where(self._is_est, np.where(e_on, er, self._default_rate), rate_c)
+            mode_c = np.where(self._is_est, np.where(e_on, _M_TRIGGERED, _M_DEFAULT), mode_c)
+
         wing_sm = st.wing
         if self._any_wing:
             usable_cyl = usable[_CY]
@@ -611,4 +656,10 @@ class Controller:
             trigger_count=trigger_count.copy(), failsafe_count=failsafe_count.copy(),
             messages_received=self.messages_received.copy(),
             messages_rejected=self.messages_rejected.copy())
+        if est is not None:
+            m = self._is_est
+            out = dataclasses.replace(out, **{
+                name: np.where(m, v, np.nan) for name, v in zip(
+                    ('est_chassis_roll', 'est_chassis_rate', 'est_boom_angle_to_ground',
+                     'est_boom_rate_to_ground'), est, strict=True)})
         return out, new

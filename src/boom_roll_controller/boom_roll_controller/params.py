@@ -16,10 +16,11 @@ from boom_roll_common.damper import RATE_MAX_NS_M, RATE_MIN_NS_M, current_to_rat
 
 from .errors import ParameterError
 
-STYLES = ('constant', 'wing', '2', '3', '4', '5', '6', 'skyhook')
+STYLES = ('constant', 'wing', '2', '3', '4', '5', '6', 'skyhook', 'estimated')
 CHASSIS_STYLES = ('2', '3', '4', '5', '6', 'skyhook')
 FILTERS = ('ma5', 'lowlag')
 SKYHOOK_MODES = ('onoff', 'continuous')
+ESTIMATOR_TRACKS = ('boom', 'chassis')
 # Names a ROS params file may carry that belong to rclpy itself, not to the controller.
 ROS_OWN_PARAMETERS = ('use_sim_time', 'start_type_description_service')
 
@@ -54,7 +55,8 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('style', str, 'constant', unit='', choices=STYLES,
               description="trigger style: 'constant' (study style 1, production), 'wing' (wing "
               "trigger alone), '2'..'6' (the study's chassis trigger styles), 'skyhook' "
-              '(semi-active skyhook law)'),
+              "(semi-active skyhook law), 'estimated' (skyhook-angle hybrid on the lag-compensating "
+              'estimator, issue 15)'),
     ParamSpec('default_current', float, 0.0, 0.0, 2.0, 'A',
               'current per damper when no trigger raises the rate; also the fail-safe current'),
     ParamSpec('triggered_current', float, 2.0, 0.0, 2.0, 'A',
@@ -102,6 +104,28 @@ PARAMETERS: tuple[ParamSpec, ...] = (
               "and the relative motion agree) or 'continuous' (gain * v_ground / v_rel, clipped)"),
     ParamSpec('skyhook_gain', float, 60e3, 0.0, 1e6, 'N*s/m',
               'continuous skyhook: equivalent sky damping rate'),
+    ParamSpec('estimator_track', str, 'boom', choices=ESTIMATOR_TRACKS,
+              description="style 'estimated': the angle the Kalman filter tracks from the late GPS "
+              "(plus the pot at the measurement instant): 'boom' (angle to ground) or 'chassis'"),
+    ParamSpec('estimator_latency', float, 0.1, 0.0, 0.5, 's',
+              "style 'estimated': age of the chassis roll value at its stamp (the machine's "
+              'gps_latency)'),
+    ParamSpec('estimator_process_noise', float, 2.0, 1e-4, 1e4, 'rad^2/s^5',
+              "style 'estimated': white-jerk density of the tracked angle's constant-acceleration "
+              'model (higher: faster, noisier)'),
+    ParamSpec('estimator_meas_noise', float, 5e-4, 1e-5, 0.05, 'rad',
+              "style 'estimated': StDev of the tracked-angle measurement (GPS roll + pot)"),
+    ParamSpec('estimator_pot_bandwidth', float, 60.0, 1.0, 500.0, 'rad/s',
+              "style 'estimated': bandwidth of the pot's alpha-beta tracker (relative roll and rate)"),
+    ParamSpec('estimated_angle_gain', float, 0.0, 0.0, 20.0, '1/s',
+              "style 'estimated': the desired force is skyhook_gain * (w_bg + this * angle to "
+              'ground); 0 = pure skyhook on the estimated rate to ground'),
+    ParamSpec('estimated_gate_angle', float, 0.0, 0.0, 0.2, 'rad',
+              "style 'estimated': the law acts only while the relative roll predicted "
+              'estimated_gate_lookahead ahead, |phi_b + w_b T|, exceeds this (the stops are at '
+              '+-2.5 deg = 0.0436 rad); 0 = always'),
+    ParamSpec('estimated_gate_lookahead', float, 0.2, 0.0, 2.0, 's',
+              "style 'estimated': look-ahead T of the relative-roll gate"),
     ParamSpec('severity_gate', float, 0.0, 0.0, 1.0, 'rad/s',
               'chassis triggers enabled only while terrain severity exceeds this; 0 = always'),
     ParamSpec('severity_window', float, 10.0, 0.5, 120.0, 's',
@@ -184,6 +208,14 @@ class ControllerParams:
     chassis_latency: float = _d('chassis_latency')
     skyhook_mode: str = _d('skyhook_mode')
     skyhook_gain: float = _d('skyhook_gain')
+    estimator_track: str = _d('estimator_track')
+    estimator_latency: float = _d('estimator_latency')
+    estimator_process_noise: float = _d('estimator_process_noise')
+    estimator_meas_noise: float = _d('estimator_meas_noise')
+    estimator_pot_bandwidth: float = _d('estimator_pot_bandwidth')
+    estimated_angle_gain: float = _d('estimated_angle_gain')
+    estimated_gate_angle: float = _d('estimated_gate_angle')
+    estimated_gate_lookahead: float = _d('estimated_gate_lookahead')
     severity_gate: float = _d('severity_gate')
     severity_window: float = _d('severity_window')
     left_sensor: str = _d('left_sensor')

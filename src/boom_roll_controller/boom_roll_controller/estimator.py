@@ -1,0 +1,185 @@
+"""Lag-compensating roll estimator (issue 15): the boom's angle and rate to ground, and the
+chassis roll and rate, at the control tick, from the slow, late GPS and the fast boom pot.
+
+Vectorised over cases (arrays (n,)), causal, no ROS. Idea (docs/controller2.md):
+
+* The boom pot (100 Hz, no latency) gives the relative roll phi_b; an alpha-beta tracker
+  (steady-state Kalman filter of a constant-velocity model) gives phi_b and its rate w_b with a
+  lag of about one pot sample.
+* The GPS value stamped s was measured at s - L (L = `estimator_latency`, the machine's
+  `gps_latency`). With the pot history at that instant it measures a *tracked* angle at s - L:
+  either the boom's angle to ground theta = phi_c + phi_b (`estimator_track: boom`, the
+  default: the isolated boom moves slowly and smoothly) or the chassis roll itself
+  (`estimator_track: chassis`).
+* A Kalman filter of a constant-acceleration model (random jerk, spectral density q =
+  `estimator_process_noise`, measurement noise r) runs on that angle at the measurement
+  instants, so it never sees a late value as a fresh one. At a tick it is extrapolated over the
+  age now - (s - L): the latency and the sample's age are compensated, not filtered.
+* The untracked angle follows from the pot at the tick: phi_c = theta - phi_b,
+  w_c = w_bg - w_b (or theta = phi_c + phi_b, w_bg = w_c + w_b).
+
+A gap longer than stale_timeout, a stamp that does not increase, or an invalid sample
+restarts the affected part (the tracker takes the next value, rates and acceleration 0).
+"""
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+F = npt.NDArray[np.float64]
+B = npt.NDArray[np.bool_]
+
+TRACKS = ('boom', 'chassis')
+_HIST = 64  # pot samples kept (0.64 s at 100 Hz: covers the GPS latency plus a period)
+
+
+class RollEstimator:
+    """See the module docstring. Parameters are (n,) arrays; `track_boom` (n,) bools."""
+
+    def __init__(self, n: int, latency: F, process_noise: F, meas_noise: F, pot_bandwidth: F,
+                 track_boom: B) -> None:
+        self.n = n
+        self._rows = np.arange(n)
+        self.set_params(latency, process_noise, meas_noise, pot_bandwidth, track_boom)
+        # pot tracker (relative roll): angle, rate, stamp of the last sample
+        self.b_angle = np.full(n, np.nan)
+        self.b_rate = np.full(n, np.nan)
+        self.b_stamp = np.full(n, -np.inf)
+        self._b_measured = np.zeros(n, dtype=bool)
+        # pot history (stamps shared by all cases, as samples arrive for all at once)
+        self._ht = np.full(_HIST, np.nan)
+        self._hv = np.zeros((n, _HIST))
+        self._hpos = 0
+        self._hcount = 0
+        # tracked-angle Kalman filter at the measurement instants: state (n, 3), cov (n, 3, 3)
+        self.x = np.full((n, 3), np.nan)
+        self.P = np.zeros((n, 3, 3))
+        self.t_meas = np.full(n, -np.inf)  # s, instant the state stands for
+        self.g_stamp = np.full(n, -np.inf)  # s, stamp of the last GPS sample used
+
+    def set_params(self, latency: F, process_noise: F, meas_noise: F, pot_bandwidth: F,
+                   track_boom: B) -> None:
+        self.latency = np.asarray(latency, dtype=np.float64)
+        self.q = np.asarray(process_noise, dtype=np.float64)
+        self.r = np.asarray(meas_noise, dtype=np.float64) ** 2
+        self.pot_bw = np.asarray(pot_bandwidth, dtype=np.float64)
+        self.track_boom = np.asarray(track_boom, dtype=bool)
+
+    # ------------------------------------------------------------------ pot (relative roll)
+    def on_pot(self, stamp: float, roll: F, rate: F, good: B, stale: F) -> None:
+        """A boom pot sample (relative roll rad, its rate rad/s or NaN = not measured)."""
+        dt = stamp - self.b_stamp
+        restart = good & (~np.isfinite(self.b_angle) | (dt <= 0.0) | (dt > stale))
+        upd = good & ~restart
+        # alpha-beta gains of a critically damped second-order tracker at bandwidth w
+        # (continuous poles at -w, discretised for this dt): a = 1 - e^{-2wdt}, b = ...
+        dts = np.where(upd, dt, 0.01)
+        w = self.pot_bw
+        z = np.exp(-w * dts)
+        alpha = 1.0 - z * z
+        beta = (1.0 - z) ** 2 / dts
+        pred = self.b_angle + self.b_rate * dts
+        res = roll - pred
+        measured = np.isfinite(rate)
+        new_rate = np.where(measured, rate, self.b_rate + beta * res)
+        self.b_angle = np.where(restart, roll, np.where(upd, pred + alpha * res, self.b_angle))
+        self.b_rate = np.where(restart, np.where(measured, rate, 0.0),
+                               np.where(upd, new_rate, self.b_rate))
+        self.b_stamp = np.where(good, stamp, self.b_stamp)
+        if self._hcount and stamp <= self._ht[(self._hpos - 1) % _HIST]:
+            self._hcount = 0
+        self._ht[self._hpos] = stamp
+        self._hv[:, self._hpos] = np.where(good, roll, self._last_hist())
+        self._hpos = (self._hpos + 1) % _HIST
+        self._hcount = min(self._hcount + 1, _HIST)
+
+    def _last_hist(self) -> F:
+        if not self._hcount:
+            return np.full(self.n, np.nan)
+        return self._hv[:, (self._hpos - 1) % _HIST]
+
+    def pot_at(self, t: F) -> F:
+        """Relative roll at times t (n,) from the pot history, linear between samples (NaN when
+        no sample is kept; clamped to the oldest/newest kept)."""
+        if not self._hcount:
+            return np.full(self.n, np.nan)
+        order = (self._hpos - self._hcount + np.arange(self._hcount)) % _HIST
+        ts = self._ht[order]
+        k = np.searchsorted(ts, t, side='right')
+        lo = np.clip(k - 1, 0, self._hcount - 1)
+        hi = np.clip(k, 0, self._hcount - 1)
+        t_lo, t_hi = ts[lo], ts[hi]
+        with np.errstate(invalid='ignore', divide='ignore'):
+            wgt = np.where(hi > lo, (t - t_lo) / (t_hi - t_lo), 0.0)
+        wgt = np.clip(np.nan_to_num(wgt), 0.0, 1.0)
+        v = self._hv
+        out: F = v[self._rows, order[lo]] * (1.0 - wgt) + v[self._rows, order[hi]] * wgt
+        return out
+
+    # ------------------------------------------------------------------ GPS (chassis roll)
+    def on_gps(self, stamp: float, roll: F, good: B, stale: F) -> None:
+        """A chassis roll sample stamped `stamp`, measured at stamp - latency."""
+        tm = stamp - self.latency
+        phi_b = self.pot_at(tm)
+        z = np.where(self.track_boom, roll + phi_b, roll)
+        good = good & np.isfinite(z)
+        dt = tm - self.t_meas
+        restart = good & (~np.isfinite(self.x[:, 0]) | (dt <= 0.0) | (stamp - self.g_stamp > stale))
+        upd = good & ~restart
+        if upd.any():
+            T = np.where(upd, dt, 0.1)
+            # constant-acceleration model, white jerk of density q
+            Phi = np.zeros((self.n, 3, 3))
+            Phi[:, 0, 0] = Phi[:, 1, 1] = Phi[:, 2, 2] = 1.0
+            Phi[:, 0, 1] = Phi[:, 1, 2] = T
+            Phi[:, 0, 2] = T * T / 2.0
+            q = self.q
+            Q = np.empty((self.n, 3, 3))
+            Q[:, 0, 0] = T ** 5 / 20.0
+            Q[:, 0, 1] = Q[:, 1, 0] = T ** 4 / 8.0
+            Q[:, 0, 2] = Q[:, 2, 0] = T ** 3 / 6.0
+            Q[:, 1, 1] = T ** 3 / 3.0
+            Q[:, 1, 2] = Q[:, 2, 1] = T ** 2 / 2.0
+            Q[:, 2, 2] = T
+            Q *= q[:, None, None]
+            x = np.einsum('nij,nj->ni', Phi, np.nan_to_num(self.x))
+            P = np.einsum('nij,njk,nlk->nil', Phi, self.P, Phi) + Q
+            S = P[:, 0, 0] + self.r
+            K = P[:, :, 0] / S[:, None]
+            res = z - x[:, 0]
+            x = x + K * res[:, None]
+            P = P - K[:, :, None] * P[:, 0, None, :]
+            P = 0.5 * (P + P.transpose(0, 2, 1))
+            self.x = np.where(upd[:, None], x, self.x)
+            self.P = np.where(upd[:, None, None], P, self.P)
+        if restart.any():
+            x0 = np.stack([z, np.zeros(self.n), np.zeros(self.n)], axis=1)
+            # start uncertain in rate and acceleration so the first updates pull them in
+            P0 = np.zeros((self.n, 3, 3))
+            P0[:, 0, 0] = self.r
+            P0[:, 1, 1] = 0.05 ** 2
+            P0[:, 2, 2] = 0.2 ** 2
+            self.x = np.where(restart[:, None], x0, self.x)
+            self.P = np.where(restart[:, None, None], P0, self.P)
+        self.t_meas = np.where(good, tm, self.t_meas)
+        self.g_stamp = np.where(good, stamp, self.g_stamp)
+
+    # ------------------------------------------------------------------ estimates at a tick
+    def estimate(self, now: float) -> tuple[F, F, F, F]:
+        """(chassis roll, chassis rate, boom angle to ground, boom rate to ground) at `now`,
+        rad and rad/s; NaN where a part has no data yet."""
+        tau = now - self.t_meas
+        tau = np.where(np.isfinite(tau), np.maximum(tau, 0.0), np.nan)
+        a = self.x[:, 0] + self.x[:, 1] * tau + 0.5 * self.x[:, 2] * tau * tau
+        w = self.x[:, 1] + self.x[:, 2] * tau
+        # pot extrapolated to now over its own age (a 10 ms sample at most, usually 0)
+        tb = np.maximum(now - self.b_stamp, 0.0)
+        pb = self.b_angle + self.b_rate * np.where(np.isfinite(tb), tb, 0.0)
+        wb = self.b_rate
+        tb_ = self.track_boom
+        chassis = np.where(tb_, a - pb, a)
+        chassis_rate = np.where(tb_, w - wb, w)
+        ground = np.where(tb_, a, a + pb)
+        ground_rate = np.where(tb_, w, w + wb)
+        return chassis, chassis_rate, ground, ground_rate
+

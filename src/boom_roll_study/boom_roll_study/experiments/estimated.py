@@ -1,0 +1,286 @@
+"""Issue 15: the lag-compensating estimator and the 'estimated' semi-active law, judged against
+constant 0 A / 2 A, style 5 (field preset) and skyhook on the GPS and IMU machines, over the
+default plant and an ensemble of perturbed plants (docs/controller2.md).
+
+    python -m boom_roll_study.experiments.estimated accuracy           # estimator vs truth
+    python -m boom_roll_study.experiments.estimated bench [--ensemble 20] [--seeds 2] [--quick]
+
+Runs from its own main (run_cases on all cores); writes nothing but the PNG given by --png.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from boom_roll_controller.core import Controller
+from boom_roll_controller.params import ControllerParams, load_params_file
+from boom_roll_sim.batch import Case, RunResult
+from boom_roll_sim.machine import config_dir, load_machine
+from boom_roll_sim.scenarios import load_scenario
+from boom_roll_sim.simulation import Simulation
+from boom_roll_sim.sweep import run_cases
+
+SINES = tuple(f'sine_{a}deg_{p}s' for a in (1, 2, 3.5) for p in (2, 3, 4, 5))
+TERRAINS = ('terrain_mild', 'terrain_medium', 'terrain_aggressive')
+FAMILIES = {'sine': SINES, 'ramp': ('ramp',), **{t[len('terrain_'):]: (t,) for t in TERRAINS}}
+
+# Perturbed machine parameters (name, relative spread): the identified values +-20-30 %
+PERTURB = (('mr_yield_fraction_0A', 0.2), ('mr_yield_fraction_2A', 0.08),
+           ('suspension_friction', 0.3), ('friction_breakaway', 0.3),
+           ('wing_flex_frequency', 0.25), ('wing_flex_damping_ratio', 0.3),
+           ('damper_lever_arm', 0.2), ('gps_latency', 0.3), ('mr_time_constant', 0.3),
+           ('centering_stiffness', 0.2))
+_UNIT_CAP = {'mr_yield_fraction_0A': 0.99, 'mr_yield_fraction_2A': 0.99}
+
+
+def preset(name: str) -> Path:
+    here = Path(__file__).resolve()
+    for p in [*here.parents]:
+        c = p / 'config' / f'controller_{name}.yaml'
+        if c.is_file():
+            return c
+    return config_dir() / f'controller_{name}.yaml'
+
+
+def candidates(quick: bool = False) -> dict[str, ControllerParams]:
+    """Baselines and the new style's candidates."""
+    base = ControllerParams(style='estimated', control_rate=50.0)
+    out = {
+        'constant 0 A': ControllerParams(style='constant', default_current=0.0),
+        'constant 2 A': ControllerParams(style='constant', default_current=2.0),
+        'style 5 field': load_params_file(preset('style5_field')),
+        'skyhook': load_params_file(preset('skyhook')),
+        'estimated (preset)': load_params_file(preset('estimated')),
+        'est cont 60k, no gate': base.replace(skyhook_mode='continuous', skyhook_gain=60e3),
+    }
+    if not quick:
+        out.update({
+            'est onoff': base.replace(skyhook_mode='onoff'),
+            'est cont 200k': base.replace(skyhook_mode='continuous', skyhook_gain=200e3),
+            'est onoff angle 2': base.replace(skyhook_mode='onoff', estimated_angle_gain=2.0),
+            'est onoff chassis-track': base.replace(skyhook_mode='onoff', estimator_track='chassis'),
+        })
+    return out
+
+
+def machine_file(tmp: Path, base: str, i: int, rng: np.random.Generator) -> str:
+    """A variant of `base` with PERTURB values drawn uniformly within their spread."""
+    m = yaml.safe_load((config_dir() / f'machine_{base}.yaml').read_text())
+    root = m if 'extends' not in m else yaml.safe_load(
+        (config_dir() / f'machine_{m["extends"]}.yaml').read_text())
+    params = {}
+    for name, spread in PERTURB:
+        spec = root['parameters'][name]
+        v = float(spec['value']) * (1.0 + rng.uniform(-spread, spread))
+        if name in _UNIT_CAP:
+            v = min(v, _UNIT_CAP[name])
+        if name == 'gps_latency':  # on the 0.01 s integration grid
+            v = round(v / 0.01) * 0.01
+        params[name] = {'value': v, 'unit': spec['unit'], 'source': f'estimated (issue 15 ensemble member {i})'}
+    doc = {'name': f'{base}_ens{i}', 'extends': base, 'parameters': params}
+    path = tmp / f'machine_{base}_ens{i}.yaml'
+    path.write_text(yaml.safe_dump(doc))
+    return str(path)
+
+
+def _r2(res: RunResult) -> float:
+    s = res.series
+    t0, t1 = res.window
+    w = (s.truth_t >= t0) & (s.truth_t <= t1)
+    h = s.truth_heights[w, s.height_names.index('R2')]
+    return float(np.std(h, ddof=1))
+
+
+def _ramp_angle(res: RunResult) -> float:
+    """StDev of the exact boom angle to ground after the ramp (t > 3 s, to the end)."""
+    s = res.series
+    w = s.truth_t >= 3.0
+    return float(np.std(s.truth_boom_angle_to_ground[w], ddof=1))
+
+
+def metrics(res: RunResult) -> dict[str, float]:
+    m = res.metrics
+    s = res.series
+    t0, t1 = res.window
+    w = (s.command_t >= t0) & (s.command_t <= t1)
+    out = {'r2': _r2(res), 'chassis_roll': m.get('std_chassis_roll_rad', math.nan),
+           'chassis_rate': m.get('std_chassis_roll_rate_rad_s', math.nan),
+           'duty': float(np.mean(s.current[w] > 1e-3)), 'mean_current': float(np.mean(s.current[w]))}
+    if res.case.scenario == 'ramp':
+        out['ramp_angle'] = _ramp_angle(res)
+    return out
+
+
+@dataclass
+class Table:
+    rows: dict[tuple[str, str, str, str], dict[str, float]]  # (machine, plant, ctl, family)
+
+
+def bench(machines: Sequence[str], n_ens: int, seeds: int, quick: bool, workers: int | None) -> Table:
+    cands = candidates(quick)
+    rng = np.random.default_rng(15)
+    tmp = Path(tempfile.mkdtemp(prefix='boom_roll_ens_'))
+    cases: list[tuple[tuple[str, str, str, str], Case]] = []
+    for mach in machines:
+        plants = [('default', mach)] + [(f'ens{i}', machine_file(tmp, mach, i, rng))
+                                        for i in range(n_ens)]
+        for pname, mfile in plants:
+            for cname, p in cands.items():
+                if cname.startswith('estimated') or cname.startswith('est '):
+                    lat = load_machine(mfile)
+                    p = p.replace(estimator_latency=0.01 if lat.imu_enabled else lat.gps_latency)
+                for fam, scens in FAMILIES.items():
+                    for sc in scens:
+                        for seed in (range(seeds) if fam not in ('sine', 'ramp') else range(1)):
+                            cases.append(((mach, pname, cname, fam),
+                                          Case(scenario=sc, controller=p, seed=seed, machine=mfile)))
+    results = run_cases([c for _, c in cases], workers=workers, truth=True)
+    acc: dict[tuple[str, str, str, str], list[dict[str, float]]] = {}
+    for (key, _), r in zip(cases, results):
+        acc.setdefault(key, []).append(metrics(r))
+    rows = {k: {m: float(np.mean([d[m] for d in v if m in d])) for m in v[0]} for k, v in acc.items()}
+    return Table(rows)
+
+
+def summarise(t: Table) -> str:
+    lines = []
+    keys = sorted({k[:1] + k[2:3] for k in t.rows})
+    machs = sorted({k[0] for k in t.rows})
+    ctls = list(dict.fromkeys(k[2] for k in t.rows))
+    fams = list(FAMILIES)
+    for mach in machs:
+        lines.append(f'\n### machine {mach}: StDev R2 exact (m; ramp: StDev boom angle to ground '
+                     'after the ramp, deg), default plant / ensemble mean / ensemble worst change vs '
+                     'constant 0 A')
+        lines.append('| controller | ' + ' | '.join(fams) + ' | chassis roll (deg) | chassis rate (deg/s) | duty | mean A |')
+        lines.append('|' + ' --- |' * (len(fams) + 5))
+        plants = sorted({k[1] for k in t.rows if k[0] == mach})
+        for c in ctls:
+            cells = []
+            for f in fams:
+                key = 'ramp_angle' if f == 'ramp' else 'r2'
+                val = t.rows[(mach, 'default', c, f)][key]
+                ch = [t.rows[(mach, p, c, f)][key] / t.rows[(mach, p, 'constant 0 A', f)][key] - 1
+                      for p in plants]
+                scale = 180 / math.pi if f == 'ramp' else 1.0
+                cells.append(f'{val * scale:.3f} / {100 * np.mean(ch):+.0f} % / {100 * max(ch):+.0f} %')
+            d = [t.rows[(mach, 'default', c, f)] for f in fams]
+            cr = np.mean([x['chassis_roll'] for x in d]) * 180 / math.pi
+            crr = np.mean([x['chassis_rate'] for x in d]) * 180 / math.pi
+            cr0 = np.mean([t.rows[(mach, 'default', 'constant 0 A', f)]['chassis_roll'] for f in fams]) * 180 / math.pi
+            lines.append(f'| {c} | ' + ' | '.join(cells) +
+                         f' | {cr:.3f} ({100 * (cr / cr0 - 1):+.0f} %) | {crr:.3f} | '
+                         f'{np.mean([x["duty"] for x in d]):.2f} | {np.mean([x["mean_current"] for x in d]):.2f} |')
+    return '\n'.join(lines)
+
+
+def pareto(t: Table, png: Path) -> None:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, len({k[0] for k in t.rows}), figsize=(12, 5), squeeze=False)
+    for ax, mach in zip(axes[0], sorted({k[0] for k in t.rows})):
+        for c in dict.fromkeys(k[2] for k in t.rows):
+            fams = list(FAMILIES)
+            r2 = np.mean([t.rows[(mach, 'default', c, f)]['r2'] for f in fams if f != 'ramp'])
+            cr = np.mean([t.rows[(mach, 'default', c, f)]['chassis_roll'] for f in fams]) * 180 / math.pi
+            est = c.startswith('est')
+            ax.scatter(cr, r2, marker='o' if est else 's', s=50)
+            ax.annotate(c, (cr, r2), fontsize=7, xytext=(3, 3), textcoords='offset points')
+        ax.set_xlabel('StDev chassis roll, mean over families (deg)')
+        ax.set_ylabel('StDev R2 exact, mean over sine and terrain families (m)')
+        ax.set_title(f'machine {mach}, default plant')
+        ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+
+
+# ---------------------------------------------------------------------- estimator accuracy
+def accuracy(machine: str, scenario: str, params: ControllerParams, duration: float = 30.0,
+             t0: float = 10.0) -> dict[str, dict[str, float]]:
+    """Closed loop with the 'estimated' style; each estimate against the plant's truth at the
+    tick: RMS error, StDev of the truth, and the lag (s) that minimises the RMS error. The
+    core's ma5 chassis rate and boom rate to ground are given beside (same run)."""
+    m = load_machine(machine)
+    s = load_scenario(scenario, m)
+    sim = Simulation(m, [s, s], seed=[0, 0], n_cases=2)
+    ctl = Controller([params, params])
+    per = ctl.control_period
+    cur = np.zeros(2)
+    rec: dict[str, list[float]] = {k: [] for k in ('ec', 'er', 'ea', 'ew', 'fc', 'fw',
+                                                    'tc', 'tr', 'ta', 'tw')}
+    for k in range(1, round(duration / per) + 1):
+        t = k * per
+        for smp in sim.advance(t, cur):
+            n = type(smp).__name__
+            (ctl.on_chassis if n == 'ChassisSample' else ctl.on_boom if n == 'BoomSample'
+             else ctl.on_heights)(smp)
+        out = ctl.step(t)
+        cur = out.current
+        tr = sim.truth()
+        for key, v in (('ec', out.est_chassis_roll), ('er', out.est_chassis_rate),
+                       ('ea', out.est_boom_angle_to_ground), ('ew', out.est_boom_rate_to_ground),
+                       ('fc', out.chassis_rate_filtered), ('fw', out.boom_rate_to_ground_filtered),
+                       ('tc', tr.chassis_roll), ('tr', tr.chassis_roll_rate),
+                       ('ta', tr.boom_angle_to_ground), ('tw', tr.boom_rate_to_ground)):
+            rec[key].append(float(np.asarray(v)[0]))
+    a = {k: np.array(v)[round(t0 / per):] for k, v in rec.items()}
+    out_d = {}
+    for name, e, tru in (('chassis roll', 'ec', 'tc'), ('chassis rate', 'er', 'tr'),
+                         ('boom angle to ground', 'ea', 'ta'), ('boom rate to ground', 'ew', 'tw'),
+                         ('ma5 chassis rate', 'fc', 'tr'), ('ma5 boom rate to ground', 'fw', 'tw')):
+        out_d[name] = {'rms': float(np.sqrt(np.nanmean((a[e] - a[tru]) ** 2))),
+                       'std_truth': float(np.std(a[tru])), 'lag': best_lag(a[e], a[tru], per)}
+    return out_d
+
+
+def best_lag(est: np.ndarray, true: np.ndarray, per: float, max_lag: float = 1.2) -> float:
+    """The delay (s, a multiple of the tick) of `est` against `true` with the least RMS error."""
+    best = (0, math.inf)
+    for L in range(-5, round(max_lag / per)):
+        a = est[L:] if L >= 0 else est[:L]
+        b = true[:len(true) - L] if L >= 0 else true[-L:]
+        e = float(np.sqrt(np.nanmean((a - b) ** 2)))
+        if e < best[1]:
+            best = (L, e)
+    return best[0] * per
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog='boom_roll_study.experiments.estimated', description=__doc__)
+    ap.add_argument('what', choices=('accuracy', 'bench'))
+    ap.add_argument('--ensemble', type=int, default=20)
+    ap.add_argument('--seeds', type=int, default=2)
+    ap.add_argument('--machines', default='30m,30m_imu')
+    ap.add_argument('--quick', action='store_true', help='baselines and the preset only')
+    ap.add_argument('--workers', type=int, default=None)
+    ap.add_argument('--png', default=None)
+    a = ap.parse_args(argv)
+    if a.what == 'accuracy':
+        p = load_params_file(preset('estimated'))
+        for mach in a.machines.split(','):
+            pm = p.replace(estimator_latency=0.01 if load_machine(mach).imu_enabled else
+                           load_machine(mach).gps_latency)
+            for sc in ('sine_3.5deg_4s', 'sine_1deg_2s', 'ramp', 'terrain_medium'):
+                dur = 12.0 if sc == 'ramp' else 30.0
+                r = accuracy(mach, sc, pm, duration=dur, t0=0.5 if sc == 'ramp' else 10.0)
+                print(f'{mach} {sc}: ' + '; '.join(
+                    f'{k} rms {v["rms"]:.4f} (truth StDev {v["std_truth"]:.4f}) lag {v["lag"]:.2f} s'
+                    for k, v in r.items()))
+        return 0
+    t = bench(a.machines.split(','), a.ensemble, a.seeds, a.quick, a.workers)
+    print(summarise(t))
+    if a.png:
+        pareto(t, Path(a.png))
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
