@@ -58,3 +58,20 @@ def test_an_answered_command_is_applied_from_the_next_period(ros_context: Any, s
     assert truths[0].damper_current == 0.0
     assert truths[-1].damper_current == pytest.approx(1.5, abs=1e-9)
     assert truths[-1].damping_rate == pytest.approx(93e3, rel=0.01)  # the MR table at 1.5 A
+
+
+def test_a_second_clock_in_the_domain_stops_the_sim_naming_it(ros_context: Any, capsys: Any) -> None:
+    from rclpy.node import Node
+    from rosgraph_msgs.msg import Clock
+
+    from boom_roll_sim.node import main
+
+    intruder = Node('intruder', context=ros_context, start_parameter_services=False)
+    intruder.create_publisher(Clock, '/clock', 10)
+    try:
+        assert main(['sim', '--ros-args', '-p', 'duration:=30.0']) == 2
+    finally:
+        intruder.destroy_node()
+    err = capsys.readouterr().err
+    assert 'sim: stopped: lock-step: another graph shares ROS domain ' in err
+    assert '/clock: 2 publishers (' in err

@@ -5,6 +5,8 @@ What runs on the vehicle computer (`ros2 run boom_roll_bridge vehicle`). With
 graph's clock (/clock, use_sim_time), so the controller judges staleness and timing on the
 recorded time line exactly as it did live, at recorded speed or as fast as possible, and the
 program ends when the log does. SIGINT and SIGTERM stop it cleanly; the bag is closed.
+At the end it prints the share of the run spent in fail-safe and why, and how much of the
+run the bag holds: exit 1 when the recorder stopped early (disk reserve, write failure).
 """
 from __future__ import annotations
 
@@ -24,11 +26,13 @@ from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
 from boom_roll_bridge.errors import BridgeError
+from boom_roll_bringup.run_summary import StatusListener, bag_end_seconds, recording_line
 from boom_roll_common.config_files import config_file
+from boom_roll_common.graph_guard import LockstepConflict
 from boom_roll_common.lockstep import LockstepDriver
 from boom_roll_common.lockstep_node import LockstepEdge
 from boom_roll_common.program import Interrupted, spin_once, spin_or_raise, stop_on_signals
-from boom_roll_common.stamps import seconds_to_ns, stamp_ns
+from boom_roll_common.stamps import ns_to_seconds, seconds_to_ns, stamp_ns
 from boom_roll_controller.errors import ControllerError
 from boom_roll_controller.ros_conversions import params_to_ros
 from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState
@@ -81,6 +85,8 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
     executor = SingleThreadedExecutor(context=context)
     nodes: list[Any] = []
     code = 0
+    recorder = summary = None
+    recording_error: str | None = None
     try:
         from boom_roll_bridge.node import BridgeNode
         from boom_roll_controller.node import ControllerNode
@@ -93,7 +99,8 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
         controller = ControllerNode(context=context,
                                     parameter_overrides=[*sim_time, *params_to_ros(params)])
         nodes.append(controller)
-        recorder = None
+        summary = StatusListener(context=context)  # the fail-safe share for the summary
+        nodes.append(summary)
         lockstep = None
         if replaying and opts.replay_rate == 0:
             lockstep = ReplayLockstep(bridge, opts.replay, params.control_period, context=context)
@@ -122,14 +129,39 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
     except (BridgeError, ControllerError, RecordingError) as error:
         print(f'vehicle: refusing to start: {error}', file=sys.stderr)
         code = 2
+    except LockstepConflict as error:  # another graph in this domain: the run would mix
+        print(f'vehicle: stopped: {error}', file=sys.stderr)
+        code = 2
     except Interrupted:
         pass
     finally:
         executor.shutdown(timeout_sec=1.0)
         for node in reversed(nodes):
-            node.destroy_node()  # the recorder closes its bag here
+            try:
+                node.destroy_node()  # the recorder closes its bag here
+            except RecordingError as error:
+                recording_error = str(error)
         rclpy.try_shutdown(context=context)
-    return code
+    if recorder is not None and recorder.error is not None and recording_error is None:
+        recording_error = str(recorder.error)
+    return _summarize(summary, opts.bag if recorder is not None else None, recording_error, code)
+
+
+def _summarize(summary: StatusListener | None, bag: Path | None, recording_error: str | None,
+               code: int) -> int:
+    """The run's fail-safe share and how much of it the bag holds; exit 1 for a bag that does
+    not hold all of it."""
+    if summary is None:
+        return code
+    print(f'vehicle: {summary.tally.summary()}')
+    if bag is not None and summary.first_ns is not None and summary.last_ns is not None:
+        until = bag_end_seconds(bag) if recording_error else None
+        line = recording_line(bag, ns_to_seconds(summary.first_ns), ns_to_seconds(summary.last_ns),
+                              recording_error, until)
+        print(f'vehicle: {line}', file=sys.stderr if recording_error else sys.stdout)
+    elif recording_error is not None:
+        print(f'vehicle: bag {bag}: INCOMPLETE: {recording_error}', file=sys.stderr)
+    return code or (1 if recording_error else 0)
 
 
 def _controller_params(opts: argparse.Namespace) -> Any:

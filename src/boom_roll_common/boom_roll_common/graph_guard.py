@@ -12,8 +12,9 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-# topic -> the most publishers one lock-step graph has on it
-OWN_PUBLISHERS: Mapping[str, int] = {'/clock': 1, '/controller/status': 1, '/damper/command': 1}
+# topic (relative names resolve in the driver's namespace, as its own) -> the most
+# publishers one lock-step graph has on it
+OWN_PUBLISHERS: Mapping[str, int] = {'/clock': 1, 'controller/status': 1, 'damper/command': 1}
 
 
 class LockstepConflict(RuntimeError):
@@ -24,7 +25,8 @@ def foreign_publishers(node: Any, limits: Mapping[str, int] = OWN_PUBLISHERS) ->
     """What breaks `limits` on `node`'s graph ('/clock: 2 publishers (sim, sim), at most 1'),
     or None when the graph is only ours. `node`: an rclpy Node."""
     found = []
-    for topic, most in limits.items():
+    for name, most in limits.items():
+        topic = node.resolve_topic_name(name)
         publishers = node.get_publishers_info_by_topic(topic)
         if len(publishers) > most:
             names = ', '.join(sorted(_node(p) for p in publishers))

@@ -1,10 +1,13 @@
 """The ROS edge of a lock-step driver: /clock out, /controller/status in, a wall watchdog.
 
-Shared by the sim node and the vehicle's replay; the protocol's logic is `lockstep`.
+Shared by the sim node and the vehicle's replay; the protocol's logic is `lockstep`. The
+watchdog also looks for another graph in the domain (graph_guard): a second /clock, status
+or command publisher raises LockstepConflict out of the spin instead of mixing two runs.
 """
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -13,11 +16,13 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
+from boom_roll_common.graph_guard import check_own_graph
 from boom_roll_common.lockstep import LockstepDriver
 from boom_roll_common.stamps import ns_to_seconds, split_ns, stamp_ns
 from boom_roll_msgs.msg import ControllerStatus
 
 WATCHDOG_PERIOD_S = 0.05
+GUARD_PERIOD_S = 0.25  # wall s between looks for a foreign publisher (3 graph queries)
 
 
 def wait_acked(publishers: Sequence[Any], timeout_s: float) -> bool:
@@ -44,6 +49,7 @@ class LockstepEdge:
         self._clock_pub = node.create_publisher(Clock, '/clock', 10)
         node.create_subscription(ControllerStatus, 'controller/status', self._on_status, 10)
         self._watchdog = node.create_timer(WATCHDOG_PERIOD_S, self._on_watchdog)
+        self._guard_due = 0.0
 
     def publish_clock(self, t_ns: int, acked: Sequence[Any] = ()) -> None:
         """/clock = t_ns, once the subscribers of `acked` have every sample of the period:
@@ -67,6 +73,10 @@ class LockstepEdge:
             self._on_answer(current if math.isfinite(current) else 0.0)
 
     def _on_watchdog(self) -> None:
+        now = time.monotonic()
+        if now >= self._guard_due:  # LockstepConflict: another graph shares the domain
+            self._guard_due = now + GUARD_PERIOD_S
+            check_own_graph(self.node)
         awaiting = self.driver.awaiting_ns
         if awaiting is None:
             return
