@@ -112,3 +112,12 @@ def test_a_quiet_run_states_its_small_fail_safe_share() -> None:
     result = run_bench(BenchConfig(duration=1.0))
     assert 0.0 <= result.failsafe.share < 0.1
     assert os.environ.get('ROS_DOMAIN_ID') != str(result.domain)
+
+
+@pytest.mark.parametrize('seconds', ['0.02', '0.05'])
+def test_a_run_shorter_than_the_metrics_filter_gives_n_a_not_a_traceback(
+        seconds: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(['--duration', seconds, '--bag', str(tmp_path / 'bag')]) == 0
+    captured = capsys.readouterr()
+    assert 'std_boom_roll [deg]' in captured.out and 'n/a' in captured.out
+    assert 'Traceback' not in captured.err
