@@ -108,3 +108,12 @@ def test_sim_batch_refuses_a_bad_duration_or_seed(argv: list[str], match: str,
         batch_cli.main(['-s', 'sine_3.5deg_4s', '--no-progress', *argv])
     assert exit_info.value.code == 2
     assert re.search(match, capsys.readouterr().err)
+
+
+def test_a_vehicle_set_range_error_names_set(capsys: pytest.CaptureFixture[str]) -> None:
+    from boom_roll_bringup import vehicle
+
+    assert vehicle.main(['--set', 'hold_time=99']) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["vehicle: refusing to start: --set: parameter 'hold_time' = 99.0 out of range: "
+                   "allowed [0, 10] s"]

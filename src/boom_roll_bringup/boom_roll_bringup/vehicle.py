@@ -165,10 +165,13 @@ def _summarize(summary: StatusListener | None, bag: Path | None, recording_error
 
 
 def _controller_params(opts: argparse.Namespace) -> Any:
-    from boom_roll_controller.params import load_params_file, parse_assignments
+    from boom_roll_controller.params import check_value, load_params_file, parse_assignments
 
     path = opts.params or config_file('boom_roll_controller', 'controller_constant.yaml')
-    return load_params_file(path, parse_assignments(opts.overrides))
+    values = parse_assignments(opts.overrides)
+    for name, value in values.items():  # a range error names --set, not the preset file
+        check_value(name, value, '--set')
+    return load_params_file(path, values)
 
 
 def _bridge_parameters(opts: argparse.Namespace) -> list[Any]:
