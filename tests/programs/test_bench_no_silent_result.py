@@ -121,3 +121,40 @@ def test_a_run_shorter_than_the_metrics_filter_gives_n_a_not_a_traceback(
     captured = capsys.readouterr()
     assert 'std_boom_roll [deg]' in captured.out and 'n/a' in captured.out
     assert 'Traceback' not in captured.err
+
+
+def test_a_recorder_at_the_disk_reserve_makes_the_run_incomplete(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The recorder's own stop: free space below min_free_bytes at a checkpoint once the bag
+    holds 600 messages (about 2 s of the run), as a disk filling up mid-run."""
+    checkpoint = BagWriter.checkpoint
+
+    def filling(self):
+        if self.durable_count + self.pending_count > 600:
+            self.min_free_bytes = 2**62
+        return checkpoint(self)
+
+    monkeypatch.setattr(BagWriter, 'checkpoint', filling)
+    result = run_bench(BenchConfig(duration=8.0, bag=tmp_path / 'bag'))
+    assert not result.recording_complete
+    assert 0.5 < result.recorded_until < 8.0
+    summary = result.recording_summary()
+    assert ' of 8.00 s sim time recorded: only ' in summary and 'MiB left on the disk' in summary
+    from boom_roll_study.report.bagio import read_bag
+
+    assert read_bag(tmp_path / 'bag').counts['/boom/state'] > 0  # closed normally: readable
+
+
+def test_a_disk_already_below_the_reserve_is_refused_before_the_run(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    checkpoint = BagWriter.checkpoint
+
+    def full(self):
+        self.min_free_bytes = 2**62
+        return checkpoint(self)
+
+    monkeypatch.setattr(BagWriter, 'checkpoint', full)
+    assert main(['--duration', '2', '--bag', str(tmp_path / 'bag')]) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if line.startswith('bench:')]
+    assert len(err) == 1 and err[0].startswith(f'bench: cannot record to {tmp_path / "bag"}: ')
+    assert 'MiB left on the disk' in err[0]

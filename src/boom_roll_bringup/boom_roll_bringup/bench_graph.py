@@ -254,6 +254,8 @@ def _wait_for_graph(executor: SingleThreadedExecutor, context: Context, sim_node
         if controller.count_subscribers('/damper/command') < 1 + (recorder is not None):
             return False
         if recorder is not None:
+            if recorder.error is not None:  # it would never subscribe: say why, not 'no connect'
+                raise SimError(f'the recorder stopped before the run began: {recorder.error}')
             recorded = set(recorder.recorded_topics)
             if not set(SERIES_TOPICS) <= recorded:
                 return False
