@@ -11,6 +11,7 @@ run the bag holds: exit 1 when the recorder stopped early (disk reserve, write f
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from collections.abc import Sequence
@@ -41,6 +42,21 @@ from boom_roll_recorder.errors import RecordingError
 SENSOR_TOPICS = ('/chassis/state', '/boom/state', '/boom/heights')
 
 
+MAX_REPLAY_RATE = 1000.0  # the bridge's replay_rate parameter range
+
+
+def replay_rate(text: str) -> float:
+    """argparse type of --replay-rate: a finite number in [0, MAX_REPLAY_RATE]."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not 0.0 <= value <= MAX_REPLAY_RATE:  # also refuses nan
+        raise argparse.ArgumentTypeError(
+            f'{text!r}: allowed a number in [0, {MAX_REPLAY_RATE:g}] (1 recorded timing, 0 as fast as possible)')
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog='vehicle', description='CAN bridge + boom roll controller (+ rosbag2 recorder) '
@@ -56,8 +72,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--channel', help='CAN channel, e.g. can0 (default: the mapping file\'s)')
     parser.add_argument('--replay', type=Path, metavar='FILE',
                         help='feed a CAN log (.asc .blf .log .trc) instead of a live bus')
-    parser.add_argument('--replay-rate', type=float, default=1.0,
-                        help='1.0 recorded timing (default), 2.0 twice as fast, 0 as fast as possible')
+    parser.add_argument('--replay-rate', type=replay_rate, default=1.0,
+                        help='1.0 recorded timing (default), 2.0 twice as fast, 0 as fast as possible '
+                        f'(0 to {MAX_REPLAY_RATE:g})')
     parser.add_argument('--bag', type=Path, help='record every topic to this bag directory')
     parser.add_argument('--storage', default='mcap', choices=('mcap', 'sqlite3'))
     parser.add_argument('--log-file', type=Path,
@@ -125,6 +142,7 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
             done = lockstep.finished if lockstep is not None else bridge.replay_finished
             if replaying and done:
                 _drain(executor, context, 0.5)
+                code = bridge.finish_replay()  # its summary; 1 lost lines or no usable frame
                 break
     except (BridgeError, ControllerError, RecordingError) as error:
         print(f'vehicle: refusing to start: {error}', file=sys.stderr)
@@ -236,10 +254,8 @@ class ReplayLockstep(Node):
     def __init__(self, bridge: Any, path: Path, period_s: float, answer_timeout_s: float = 2.0,
                  **kwargs: Any) -> None:
         super().__init__('replay_lockstep', **kwargs)
-        from boom_roll_bridge.replay import read_log
-
         self._bridge = bridge
-        self._frames = read_log(path)
+        self._frames = bridge.replay_frames()  # `path`'s frames, counted in the bridge's summary
         self._next: Any = next(self._frames, None)
         origin = seconds_to_ns(self._next.timestamp) if self._next is not None else 0
         self.driver = LockstepDriver(seconds_to_ns(period_s), origin,
