@@ -74,16 +74,10 @@ def drive_file(path: Path) -> None:
 GOOD = {'controller_params': CONTROLLER, 'bridge_mapping': BRIDGE, 'machine': MACHINE, 'scenarios': SCENARIOS}
 LOADERS = {'controller_params': controller_params, 'bridge_mapping': bridge_mapping, 'machine': machine,
            'scenarios': scenarios, 'drive_file': drive_file}
-# Defects the fuzzing found in loaders this change does not own (boom_roll_sim): a file that is
-# not UTF-8 escapes as UnicodeDecodeError (Path.read_text() outside the except). Reported;
-# the marks go when the loaders convert it (xfail, not skip: the test still runs).
-_NOT_UTF8 = pytest.mark.xfail(reason='boom_roll_sim loaders: a non-UTF-8 file raises UnicodeDecodeError, '
-                              'not the package error naming the file', strict=False)
-KNOWN_DEFECTS = {'machine', 'scenarios', 'drive_file'}
 
 
 def _cases(names):
-    return [pytest.param(n, marks=[_NOT_UTF8] if n in KNOWN_DEFECTS else [], id=n) for n in names]
+    return [pytest.param(n, id=n) for n in names]
 
 
 def _holds_the_contract(loader, suffix: str, content: bytes) -> None:

@@ -209,7 +209,7 @@ def load_machine(name_or_path: Union[str, Path] = '30m') -> MachineParams:
             raise MachineError(f'unknown machine {str(name_or_path)!r}: no {path}; known: {known}')
     try:
         doc = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as e:
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
         raise MachineError(f'{path}: cannot read machine file: {e}') from None
     if not isinstance(doc, dict) or not isinstance(doc.get('parameters'), dict):
         raise MachineError(f'{path}: expected a mapping with a "parameters" mapping')
@@ -226,7 +226,7 @@ def load_machine(name_or_path: Union[str, Path] = '30m') -> MachineParams:
             base_path = config_dir() / f'machine_{base}.yaml'
         try:
             base_doc = yaml.safe_load(base_path.read_text())
-        except (OSError, yaml.YAMLError) as e:
+        except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
             raise MachineError(f'{path}: field \'extends\' = {base!r}: cannot read {base_path}: '
                                f'{e}') from None
         if not isinstance(base_doc, dict) or not isinstance(base_doc.get('parameters'), dict) \

@@ -240,7 +240,7 @@ def _scenario_file() -> Path:
 def _read_defs(path: str, mtime: float) -> dict[str, Any]:
     try:
         doc = yaml.safe_load(Path(path).read_text())
-    except (OSError, yaml.YAMLError) as e:
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
         raise ScenarioError(f'{path}: cannot read scenarios: {e}') from None
     if not isinstance(doc, dict):
         raise ScenarioError(f'{path}: expected a mapping of scenario name -> definition')
@@ -355,8 +355,8 @@ def read_drive_file(path: Union[str, Path]) -> tuple[tuple[float, ...], tuple[fl
     times strictly increasing (recorded at 10 Hz). Returns (times, rolls in rad)."""
     p = Path(path)
     try:
-        text = p.read_text()
-    except OSError as e:
+        text = p.read_text(encoding='utf-8')
+    except (OSError, UnicodeDecodeError) as e:
         raise ScenarioError(f'drive file {p}: cannot read: {e}') from None
     rows = list(csv.reader(line for line in text.splitlines()
                            if line.strip() and not line.lstrip().startswith('#')))
@@ -406,8 +406,8 @@ def read_drive_file(path: Union[str, Path]) -> tuple[tuple[float, ...], tuple[fl
 def _rows(p: Path, what: str) -> tuple[list[str], list[tuple[int, list[str]]]]:
     """(header, [(line number, fields)]) of a CSV with '#' comments and blank lines."""
     try:
-        text = p.read_text()
-    except OSError as e:
+        text = p.read_text(encoding='utf-8')
+    except (OSError, UnicodeDecodeError) as e:
         raise ScenarioError(f'{what} {p}: cannot read: {e}') from None
     lines = [(i + 1, line) for i, line in enumerate(text.splitlines())
              if line.strip() and not line.lstrip().startswith('#')]
