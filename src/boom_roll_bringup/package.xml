@@ -16,6 +16,7 @@
   <exec_depend>boom_roll_sim</exec_depend>
   <exec_depend>boom_roll_recorder</exec_depend>
   <exec_depend>python3-can</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
 
   <export>

@@ -30,7 +30,7 @@ ROSDEP_KEY: dict[str, str | None] = {
                             'diagnostic_msgs', 'rosgraph_msgs', 'ament_index_python')},
 }
 # Gaps in packages other engineers are changing now: to be declared there (then drop the entry).
-KNOWN_GAPS = {'boom_roll_bringup': {'python3-rosbags-pip'}, 'boom_roll_sim': {'python3-scipy', 'python3-tqdm'}}
+KNOWN_GAPS: dict[str, set[str]] = {}
 
 
 def third_party_imports(package: str) -> set[str]:
