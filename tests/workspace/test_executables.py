@@ -17,6 +17,8 @@ EXECUTABLES = [
     ('boom_roll_recorder', 'record'),
     ('boom_roll_sim', 'sim'),
     ('boom_roll_sim', 'sim_batch'),
+    ('boom_roll_sim', 'identify'),
+    ('boom_roll_sim', 'model_card'),
     ('boom_roll_bringup', 'bench'),
     ('boom_roll_study', 'report'),
     ('boom_roll_study', 'stationary-test'),
