@@ -19,7 +19,8 @@ def _keys_in_code() -> set[str]:
         source = path.read_text()
         found |= set(re.findall(r"\b(?:text|block)\('([\w.]+)'\)", source))
         # exp4 asks for one study text per scenario: text(f'exp4.study.{scen}')
-        found |= {f'exp4.study.{s}' for s in ('wing_raise', 'terrain_medium')
+        found |= {f'exp4.study.{s}' for s in ('wing_raise', 'terrain_mild', 'terrain_medium',
+                                              'terrain_aggressive')
                   if "text(f'exp4.study.{scen}')" in source}
     return found
 
@@ -30,10 +31,15 @@ def test_every_section_the_code_asks_for_is_in_the_docs_and_none_is_left_over():
 
 def test_a_paragraph_is_its_lines_joined():
     assert '\n' not in common.text('exp2.why')
-    assert common.text('exp2.why').startswith('Why they differ (docs/model.md, sine investigation): ')
+    assert common.text('exp2.why').startswith("How the trigger's signals reach the controller ")
     assert common.block('header').startswith("# Results: the study's simulation experiments\n\n")
 
 
 def test_a_missing_section_is_refused_naming_it():
     with pytest.raises(ReportError, match=r'experiments\.md: no section <!-- text: nope --> \(has header, '):
         common.text('nope')
+
+
+def test_no_fixed_text_refers_outside_the_repository():
+    body = (common.source_docs_dir() / common.TEXT_FILE).read_text()
+    assert 'DOMAIN' not in body and '../shared' not in body

@@ -5,6 +5,7 @@ import math
 
 from boom_roll_controller.params import ControllerParams
 from boom_roll_sim.batch import Case
+from boom_roll_study.experiments import verdicts
 from boom_roll_study.experiments.common import (
     DEG,
     MACHINE_TEXT,
@@ -29,17 +30,40 @@ NAME = 'constant-current'
 TITLE = 'Experiment 4: constant current'
 
 
+# The study's machine: wing raise StDev R2 [mm] per constant MR current (15 raises each).
+FIELD_WING_R2_MM = {0.0: 107.0, 0.25: 72.0, 0.5: 65.0, 0.75: 58.0, 1.0: 58.0, 1.5: 60.0,
+                    2.0: 63.0}
+# The study's field: StDev boom roll rate relative to the chassis [deg/s] (height control off).
+FIELD_BOOM_RATE = {'terrain_mild': 0.15, 'terrain_medium': 0.42}
+TERRAINS = ('terrain_mild', 'terrain_medium', 'terrain_aggressive')
+SUMMARY_CURRENTS = (0.0, 0.5, 1.0, 2.0)
+WING_CURRENTS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0)
+TERRAIN_CURRENTS = (0.0, 0.25, 0.5, 1.0, 2.0)
+
+
+def _separated(c: object, a: str, b: str) -> bool:
+    """Tukey HSD gives groups `a` and `b` no shared letter."""
+    letters = getattr(c, 'letters', None) or {}
+    return bool(letters.get(a)) and bool(letters.get(b)) and not (set(letters[a]) & set(letters[b]))
+
+
 def run(ctx: Context, doc: Document) -> None:
-    currents = (0.0, 1.0) if ctx.quick else (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0)
+    currents = (0.0, 1.0, 2.0) if ctx.quick else WING_CURRENTS
+    tcurrents = (0.0, 1.0, 2.0) if ctx.quick else TERRAIN_CURRENTS
     tdur = 10.0 if ctx.quick else None
-    for scen, dur in (('wing_raise', None), ('terrain_medium', tdur)):
+    terrains = ('terrain_medium',) if ctx.quick else TERRAINS
+    summary: dict[str, dict[float, float]] = {}
+    words: dict[str, str] = {}
+    boom_lines: list[str] = []
+    for scen, dur, cur in (('wing_raise', None, currents),
+                           *((t, tdur, tcurrents) for t in terrains)):
         study = text(f'exp4.study.{scen}')
         key = r2_key(scen)
         groups = {f'{c:g} A': ctx.run([Case(scen, ControllerParams(style='constant', default_current=c),
                                              seed=s, duration=dur) for s in ctx.seeds()])
-                  for c in currents}
+                  for c in cur}
         ci = ci_text(groups, key)
-        base = mean_of(groups[f'{currents[0]:g} A'], key)
+        base = mean_of(groups[f'{cur[0]:g} A'], key)
         rows = [[n, ci[n], pct(mean_of(g, key), base),
                  fmt('std_chassis_roll_rate_rad_s', mean_of(g, 'std_chassis_roll_rate_rad_s')),
                  fmt('std_boom_roll_rad', mean_of(g, 'std_boom_roll_rad')),
@@ -62,24 +86,37 @@ def run(ctx: Context, doc: Document) -> None:
                    errors=[0.0 if math.isnan(s.ci_half_width) else s.ci_half_width
                            for s in c.summaries], letters=c.letters, title=f'constant current: {scen}')
         doc.image(rel, f'StDev R2 per constant current, {scen}')
-        top = mean_of(groups[f'{currents[-1]:g} A'], key)
-        g0 = groups[f'{currents[0]:g} A']
+        top = mean_of(groups[f'{cur[-1]:g} A'], key)
+        means = {x: mean_of(groups[f'{x:g} A'], key) for x in cur}
         if scen == 'wing_raise':
-            doc.para(f'0 A -> {currents[-1]:g} A changes StDev R2 by {pct(top, base)}. At 0 A: '
-                     f'{mm(base)} mm against the study\'s 99 mm (MR set) / 115 mm (machine): the '
-                     'model is calibrated to the machine (docs/model.md).')
-        else:
-            rate0 = mean_of(g0, 'std_chassis_roll_rate_rad_s') * DEG
-            boom0 = mean_of(g0, 'std_boom_roll_rate_rad_s') * DEG
-            boomtop = mean_of(groups[f'{currents[-1]:g} A'], 'std_boom_roll_rate_rad_s') * DEG
-            doc.para(f'0 A -> {currents[-1]:g} A changes StDev R2 by {pct(top, base)}. '
-                     + ('More damping makes the boom follow the chassis and the height error '
-                        'grows: the model agrees with the study\'s field finding. '
-                        if top > base else
-                        'The model does not show the study\'s field finding that a stiffer '
-                        'damper makes the height error worse here. ')
-                     + f'At 0 A: {mm(base)} mm StDev R2 (study 234 mm), chassis roll rate '
-                     f'{rate0:.2f} deg/s (field 0.94), boom roll rate relative to the chassis '
-                     f'{boom0:.2f} deg/s (field 0.42), {boomtop:.2f} deg/s at {currents[-1]:g} A. '
-                     + text('exp4.terrain_shortfall'))
+            para = (f'0 A -> {cur[-1]:g} A changes StDev R2 by {pct(top, base)}. At 0 A: '
+                    f'{mm(base)} mm against the study\'s 107 mm (MR set at 0 A) / 115 mm (machine, '
+                    'the calibration target, docs/model.md).')
+            if all(x in means for x in FIELD_WING_R2_MM):
+                para += ' ' + verdicts.wing_current_shape(means, FIELD_WING_R2_MM)
+            doc.para(para)
+            continue
+        summary[scen] = means
+        g0 = groups[f'{cur[0]:g} A']
+        sep = _separated(c, f'{cur[0]:g} A', f'{cur[-1]:g} A')
+        words[scen] = verdicts.stiffer_word(base, top, sep)
+        line = verdicts.stiffer(scen, base, top, sep)
+        boom0 = mean_of(g0, 'std_boom_roll_rate_rad_s') * DEG
+        boomtop = mean_of(groups[f'{cur[-1]:g} A'], 'std_boom_roll_rate_rad_s') * DEG
+        rate0 = mean_of(g0, 'std_chassis_roll_rate_rad_s') * DEG
+        para = (line + f' At 0 A: {mm(base)} mm StDev R2, chassis roll rate {rate0:.2f} deg/s, '
+                f'boom roll rate relative to the chassis {boom0:.2f} deg/s ({boomtop:.2f} deg/s at '
+                f'{cur[-1]:g} A).')
+        if scen in FIELD_BOOM_RATE:
+            b = verdicts.boom_rate_vs_field(scen, boom0, FIELD_BOOM_RATE[scen])
+            boom_lines.append(b)
+            para += ' ' + b
+        doc.para(para)
+    if summary:
+        shown_c = [x for x in SUMMARY_CURRENTS if all(x in v for v in summary.values())]
+        doc.heading('Terrain summary: does stiffer damping help?', 3)
+        doc.table(['terrain'] + [f'{x:g} A [mm]' for x in shown_c] + ['0 -> 2 A', 'verdict'],
+                  [[t] + [mm(v[x]) for x in shown_c]
+                   + [pct(v[max(v)], v[0.0]), words[t]] for t, v in summary.items()])
+        doc.para(verdicts.terrain_tally(words) + ' ' + text('exp4.terrain_method'))
     ctx.graph_case('4', Case('wing_raise', ControllerParams(style='constant', default_current=1.0), seed=0))

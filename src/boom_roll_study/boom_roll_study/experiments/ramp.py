@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from boom_roll_sim.batch import Case, RunResult
+from boom_roll_study.experiments import verdicts
 from boom_roll_study.experiments.common import (
     CONSTANT,
     DEG,
@@ -15,6 +16,7 @@ from boom_roll_study.experiments.common import (
     MACHINES,
     STYLE5_FIELD,
     Context,
+    change,
     mm,
     pct,
     text,
@@ -54,6 +56,19 @@ def _last_excursion(r: RunResult, threshold_deg: float = 0.25) -> float:
     return ev[-1].t if ev else math.nan
 
 
+def _later_peaks_change(const: RunResult, style5: RunResult) -> float:
+    """Mean relative change of the abs peak of the events after the constant run's largest,
+    paired in time order (NaN when there are none)."""
+    a = peak_events(const.series, const.window)
+    b = peak_events(style5.series, style5.window)
+    if not a:
+        return math.nan
+    top = max(range(len(a)), key=lambda i: abs(a[i].boom_angle_to_ground))
+    ch = [(abs(b[i].boom_angle_to_ground) - abs(a[i].boom_angle_to_ground))
+          / abs(a[i].boom_angle_to_ground) for i in range(top + 1, min(len(a), len(b)))]
+    return float(np.mean(ch)) if ch else math.nan
+
+
 def run(ctx: Context, doc: Document) -> None:
     settings = {'constant': CONSTANT, 'style 5 (field)': STYLE5_FIELD}
     res = {(m, n): ctx.run([Case('ramp', p, seed=0, machine=mach)])[0]
@@ -77,16 +92,14 @@ def run(ctx: Context, doc: Document) -> None:
     s5 = {m: res[(m, 'style 5 (field)')].metrics['std_boom_angle_to_ground_rad'] for m in MACHINES}
     last = {m: (_last_excursion(res[(m, 'constant')]), _last_excursion(res[(m, 'style 5 (field)')]))
             for m in MACHINES}
-    doc.para('Style 5 (field) vs constant: last excursion beyond 0.25 deg at '
-             + ', '.join(f'{m} {b:.1f} s vs {a:.1f} s' for m, (a, b) in last.items())
-             + ' (times from the start of the run), StDev boom angle to ground '
-             + ', '.join(f'{m} {pct(s5[m], c[m])}' for m in MACHINES)
-             + ', largest excursion '
+    std_change = {m: change(s5[m], c[m]) for m in MACHINES}
+    later = {m: _later_peaks_change(res[(m, 'constant')], res[(m, 'style 5 (field)')])
+             for m in MACHINES}
+    doc.para(verdicts.ramp_reading(last, std_change, later)
+             + ' Largest excursion: '
              + ', '.join(f'{m} {pct(res[(m, "style 5 (field)")].metrics[k], res[(m, "constant")].metrics[k])}'
                          for m in MACHINES for k in ('max_abs_boom_angle_to_ground_rad',))
-             + '. It ends the oscillation after the ramp sooner and cuts the later peaks most '
-             '(event table), while the whole-run StDev, which the large excursion on the ramp '
-             f'dominates, hardly moves. Study: about 8 deg chassis roll (here '
+             + '. Study: about 8 deg chassis roll (here '
              f'{np.nanmax(np.abs(res[("GPS", "constant")].series.chassis_roll)) * DEG:.1f} deg) and '
              'about 6 s of boom oscillation after the ramp (here: the last excursion column). '
              + text('exp5.no_percentages'))

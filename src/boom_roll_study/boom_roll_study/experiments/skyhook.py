@@ -2,12 +2,14 @@
 from __future__ import annotations
 
 from boom_roll_sim.batch import Case
+from boom_roll_study.experiments import verdicts
 from boom_roll_study.experiments.common import (
     CONSTANT,
     MACHINES,
     SKYHOOK,
     STYLE5_SIM,
     Context,
+    change,
     dropout_note,
     mean_of,
     mm,
@@ -60,9 +62,18 @@ def run(ctx: Context, doc: Document) -> None:
     doc.table(['scenario', 'machine', 'R2', *settings, 'style 5 duty [%]'], rows)
     duty = {m: [mean_of([out[(s, m, 'style 5', i)] for i in range(n)], 'trigger_duty_cycle') * 100
                 for s, _, n in scen] for m in MACHINES}
-    doc.para('Style 5 duty (hold 0.5 / ramp 0.5, no dead band) over these scenarios: '
-             + ', '.join(f'{m} {min(duty[m]):.0f}-{max(duty[m]):.0f} %' for m in MACHINES)
-             + ': with this long hold and ramp and no dead band it is close to a stiff damper on '
-             'both machines: it lowers the error where stiff damping does (wing raise, the '
-             'large sines, terrain) and raises it on the small fast sines. ' + text('exp6.skyhook_lag'))
+    means = {(s, m, k): mean_of([out[(s, m, k, i)] for i in range(n)], r2_key(s))
+             for s, _, n in scen for m in MACHINES for k in settings}
+    lines = []
+    for m in MACHINES:
+        lines.append(f'{m}: style 5 (hold 0.5 / ramp 0.5, no dead band) fires '
+                     f'{min(duty[m]):.0f}-{max(duty[m]):.0f} % of the time over these scenarios.')
+        for k in ('style 5', 'skyhook'):
+            lines.append(verdicts.raised_lowered(
+                m, [s for s, _, _ in scen if means[(s, m, k)] > means[(s, m, 'constant')]],
+                [s for s, _, _ in scen if means[(s, m, k)] <= means[(s, m, 'constant')]], k))
+    sine = 'sine_3.5deg_4s'
+    lines.append(verdicts.skyhook_lag(change(means[(sine, 'GPS', 'skyhook')], means[(sine, 'GPS', 'constant')]),
+                                      change(means[(sine, 'IMU', 'skyhook')], means[(sine, 'IMU', 'constant')])))
+    doc.para(' '.join(lines) + ' ' + text('exp6.skyhook_lag'))
     ctx.graph_case('6', Case('sine_3.5deg_4s', SKYHOOK, seed=0, duration=dur, machine=MACHINES['GPS']))

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from boom_roll_sim.batch import Case
+from boom_roll_study.experiments import verdicts
 from boom_roll_study.experiments.common import (
     CONSTANT,
     CONSTANT_2A,
@@ -80,11 +81,14 @@ def run(ctx: Context, doc: Document) -> None:
                         + '.')
                      + (f' Tukey HSD does not separate style 5 from {", ".join(same)} (shared '
                         'letter).' if same else ' Tukey HSD separates style 5 from every other row.'))
-    fast = {m: (cuts[m]['style 5 ramp 0.1 s'] * 100,
-                mean_of(groups[(m, 'style 5 ramp 0.1 s')], 'trigger_duty_cycle') * 100) for m in MACHINES}
-    lines.append('With the field\'s ramp 0.1 s (last row): '
-                 + ', '.join(f'{m} {fast[m][0]:+.0f} % at {fast[m][1]:.0f} % duty' for m in MACHINES)
-                 + '.')
+    for m in MACHINES:
+        duty = {n: mean_of(groups[(m, n)], 'trigger_duty_cycle') for n in settings}
+        r2 = {n: mean_of(groups[(m, n)], key) for n in settings}
+        lines.append(verdicts.stiff_damper(f'{m}: style 5', duty['style 5'], r2['style 5'],
+                                           r2['constant 2 A']))
+        lines.append(verdicts.ramp_release(
+            f'{m}, style 5', (cuts[m]['style 5 ramp 0.1 s'], duty['style 5 ramp 0.1 s']),
+            (cuts[m]['style 5'], duty['style 5'])))
     doc.para(' '.join(lines))
     doc.para(text('exp2.why'))
     path, rel = ctx.png('exp2_styles.png')

@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from boom_roll_sim.batch import Case
+from boom_roll_study.experiments import verdicts
 from boom_roll_study.experiments.common import (
     CONSTANT,
     MACHINE_TEXT,
@@ -41,7 +42,6 @@ def run(ctx: Context, doc: Document) -> None:
              f'constant 0 A, over amplitude x period ({dur or 30:g} s runs, seed 0), on both '
              f'machines. Cells: StDev R2 [mm], {r2_source(scen[0])} (change vs constant, trigger '
              'duty). ' + text('exp3.study'))
-    summary = []
     for m in MACHINES:
         rows = []
         for s in scen:
@@ -58,26 +58,24 @@ def run(ctx: Context, doc: Document) -> None:
                 for n in settings if n != 'constant'}
         better = {n: sum(res[(m, s, n)].metrics[key] < res[(m, s, 'constant')].metrics[key]
                          for s in scen) for n in cuts}
-        best = min(cuts, key=cuts.get)  # type: ignore[arg-type]
+        duty_m = [res[(m, s, n)].metrics['trigger_duty_cycle'] for s in scen for n in cuts]
         doc.para('Mean change vs constant over the grid: '
                  + ', '.join(f'{n} {v:+.0f} % (lower in {better[n]} of {len(scen)})'
-                             for n, v in cuts.items()) + f'; lowest mean change: {best}.')
-        summary.append((m, cuts, better))
+                             for n, v in cuts.items()) + '. '
+                 + verdicts.timings(m, cuts, (min(duty_m), max(duty_m))))
         path, rel = ctx.png(f'exp3_timing_{m.lower()}.png')
         plots.lines(path, list(range(len(scen))),
                     {n: [res[(m, s, n)].metrics[key] * 1e3 for s in scen] for n in settings},
                     'case: ' + ', '.join(f'{i}={s[5:]}' for i, s in enumerate(scen))[:120],
                     'exact StDev R2 [mm]', f'Style 5 timing, {MACHINE_TEXT[m]}')
         doc.image(rel, f'StDev R2 per timing and sinusoid, {m}')
-    worse = {m: [s for s in scen if res[(m, s, 'hold 0.5 ramp 0.1')].metrics[key]
-                 > res[(m, s, 'constant')].metrics[key]] for m in MACHINES}
-    duty = {m: [res[(m, s, n)].metrics['trigger_duty_cycle'] * 100 for s in scen
-                for n in settings if n != 'constant'] for m in MACHINES}
-    doc.para('Reading: style 5 with hold 0.5 / ramp 0.1 raises the error against constant 0 A on '
-             + '; '.join(f'{m}: {", ".join(x[5:] for x in worse[m]) or "none"}' for m in MACHINES)
-             + ' (the small or fast sines, where added damping couples the boom to the chassis), '
-             'and lowers it on the rest (large roll, long periods). Trigger duty over the grid: '
-             + ', '.join(f'{m} {min(duty[m]):.0f}-{max(duty[m]):.0f} %' for m in MACHINES)
-             + '. ' + text('exp3.gps_vs_imu'))
+    fast = 'hold 0.5 ramp 0.1'
+    doc.para('Reading: ' + ' '.join(
+        verdicts.raised_lowered(m, [x[5:] for x in scen if res[(m, x, fast)].metrics[key]
+                                    > res[(m, x, 'constant')].metrics[key]],
+                                [x[5:] for x in scen if res[(m, x, fast)].metrics[key]
+                                 <= res[(m, x, 'constant')].metrics[key]],
+                                f'style 5 with {fast}')
+        for m in MACHINES) + ' ' + text('exp3.gps_vs_imu'))
     ctx.graph_case('3', Case(scen[-1], chassis_style('5', 0.5, 0.1), seed=0, duration=dur,
                              machine=MACHINES['GPS']))

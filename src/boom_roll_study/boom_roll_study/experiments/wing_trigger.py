@@ -4,6 +4,7 @@ from __future__ import annotations
 import math
 
 from boom_roll_sim.batch import Case, RunResult
+from boom_roll_study.experiments import verdicts
 from boom_roll_study.experiments.common import (
     MACHINE_TEXT,
     Context,
@@ -59,20 +60,7 @@ def run(ctx: Context, doc: Document) -> None:
          f'{cut_top:.0f} % (5 -> {applied[names[-1]]:g} kN*s/m)'],
         ['share of that cut reached by 88 kN*s/m', 'most', f'{share88:.0f} %'],
         ['StDev R2 at 0 A', '108 mm (model), 115 mm (machine, mean of 15)', mm(base)]])
-    if cut_top > 50:
-        verdict = ('Agrees: the cut is more than half even though the 123 kN*s/m maximum of the '
-                   'MR set stops short of the study\'s 175 kN*s/m.')
-    elif cut_top > 45:
-        verdict = (f'About half ({cut_top:.0f} %), not more than half: close to the study, and '
-                   'the highest rate here is the MR set\'s 123 kN*s/m maximum, not the study\'s '
-                   '175 kN*s/m ideal damper, which would cut further.')
-    else:
-        verdict = (f'Does not agree: {cut_top:.0f} % against the study\'s more than half (at the '
-                   '123 kN*s/m maximum instead of 175 kN*s/m).')
-    verdict += (f' Diminishing returns above 88 kN*s/m are reproduced ({share88:.0f} % of the '
-                'cut is reached there).' if share88 > 75 else
-                f' The gain above 88 kN*s/m is not small here ({share88:.0f} % of the cut is '
-                'reached at 88): the calibrated boom still profits from damping beyond it.')
+    verdict = verdicts.wing_trigger(cut_top, share88)
     doc.para(verdict + f' At 0 A the model gives {mm(base)} mm against the machine\'s 115 mm '
              '(the calibration target, docs/model.md).')
     path, rel = ctx.png('exp1_wing_trigger.png')
