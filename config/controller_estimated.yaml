@@ -1,10 +1,12 @@
-# Issue 15 (docs/controller2.md): continuous clipped skyhook on the lag-compensating estimator
+# Issue 15 (docs/controller2.md): skyhook force law (yield-dominated MR force) on the lag-compensating estimator
 # (Kalman filter of the boom's angle to ground from the late 10 Hz GPS and the 100 Hz pot),
 # acting only while the relative roll heads for the +-2.5 deg stops (end-stop gate).
 /**/controller:
   ros__parameters:
     style: 'estimated'            # trigger style (string): law on the estimator's outputs
-    skyhook_mode: 'continuous'    # law (string): rate = gain * w_bg / w_b, clipped, while they agree
+    skyhook_mode: 'continuous'    # law (string): unused with estimated_force_law true
+    estimated_force_law: true     # rate = gain * |w_des| / reference rate, clipped, while w_des and w_b agree
+    estimated_reference_rate: 0.05  # rad/s, 0.075 m/s over the 1.49 m damper lever arm
     skyhook_gain: 60000.0         # N*s/m, equivalent sky damping rate
     estimated_gate_angle: 0.02618 # rad (1.5 deg): act only while |phi_b + w_b T| exceeds this
     estimated_gate_lookahead: 0.1 # s, look-ahead T of the gate

@@ -142,6 +142,7 @@ class TickState(NamedTuple):
     raised_ticks: Ints  # ticks above the default rate (duty cycle)
     trigger_count: Ints  # ticks that went to triggered from default or fail-safe
     failsafe_count: Ints  # ticks that entered fail-safe
+    est_rate: F | None = None  # style 'estimated': the smoothed damping rate of the last tick
 
 
 def _health(a: Arrival, now: float, stale_timeout: F) -> tuple[Ints, Ints | None]:
@@ -268,6 +269,10 @@ class Controller:
         self._est_angle_gain = arr('estimated_angle_gain')
         self._est_gate = arr('estimated_gate_angle')
         self._est_look = arr('estimated_gate_lookahead')
+        self._est_force = np.array([p.estimated_force_law for p in plist])
+        self._est_ref = arr('estimated_reference_rate')
+        self._est_vmin = arr('estimated_min_relative_rate')
+        self._est_smooth = arr('estimated_smoothing')
         if self._est is not None:
             self._est.set_params(*est_args)
         elif self._any_est:  # created once some case runs the style (costs nothing otherwise)
@@ -591,6 +596,7 @@ class Controller:
             mode_c = np.where(self._is_skyhook, np.where(sky_on, _M_TRIGGERED, _M_DEFAULT), mode_c)
 
         est = None
+        est_rate = st.est_rate
         if self._est is not None:
             est = self._est.estimate(now)
             _, _, e_ang, e_rate = est
@@ -599,13 +605,30 @@ class Controller:
             # relative motion of now (the pot tracker's rate), clipped to the MR range.
             v_des = e_rate + self._est_angle_gain * e_ang
             ok_e = usable[_CH] & usable[_BR] & np.isfinite(v_des) & np.isfinite(self._est.b_rate)
-            er = tr.skyhook_rate(np.where(ok_e, v_des, np.nan), self._est.b_rate,
+            wb = self._est.b_rate
+            er = tr.skyhook_rate(np.where(ok_e, v_des, np.nan), wb,
                                  self._default_rate, self._trig_rate, self._sky_gain,
                                  self._sky_onoff)
+            with np.errstate(invalid='ignore'):
+                # yield-dominated MR force ~ c(I) * v_ref whatever the velocity: the rate whose
+                # force is the desired one is proportional to |v_des|, not to v_des / v_rel
+                force = np.where(v_des * wb > 0.0, np.clip(
+                    self._sky_gain * np.abs(v_des) / self._est_ref, self._default_rate,
+                    self._trig_rate), self._default_rate)
+                er = np.where(self._est_force, np.nan_to_num(force, nan=0.0), er)
+                er = np.where(np.abs(wb) > self._est_vmin, er, self._default_rate)
             # end-stop gate: act only when the relative roll heads for the stops
             near = (self._est_gate <= 0.0) | (np.abs(self._est.b_angle + self._est.b_rate
                                                      * self._est_look) > self._est_gate)
             e_on = self._is_est & gate_open & ~failsafe & ok_e & near & (er > self._default_rate)
+            er = np.where(e_on, er, self._default_rate)
+            if st.est_rate is not None and (self._est_smooth > 0.0).any():
+                dt = now - st.last_now if math.isfinite(st.last_now) and now > st.last_now else 0.0
+                with np.errstate(divide='ignore', invalid='ignore'):
+                    k = np.where(self._est_smooth > 0.0, 1.0 - np.exp(-dt / self._est_smooth), 1.0)
+                er = st.est_rate + (er - st.est_rate) * k
+                e_on = self._is_est & ~failsafe & (er > self._default_rate * (1.0 + 1e-9))
+            est_rate = np.where(failsafe, self._default_rate, er)
             rate_c = np.where(self._is_est, np.where(e_on, er, self._default_rate), rate_c)
             mode_c = np.where(self._is_est, np.where(e_on, _M_TRIGGERED, _M_DEFAULT), mode_c)
 
@@ -639,7 +662,7 @@ class Controller:
         failsafe_count = st.failsafe_count + (failsafe & ~st.prev_failsafe)
         raised_ticks = st.raised_ticks + raised
         new = TickState(arrival, ticks, now, last_dir, chassis_sm, wing_sm, sev_state, mode, failsafe,
-                        raised_ticks, trigger_count, failsafe_count)
+                        raised_ticks, trigger_count, failsafe_count, est_rate)
 
         if n == 1:
             trigger: tuple[str, ...] = (TRIGGER_NAMES[trig_code[0]],)

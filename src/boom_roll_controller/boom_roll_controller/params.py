@@ -126,6 +126,20 @@ PARAMETERS: tuple[ParamSpec, ...] = (
               '+-2.5 deg = 0.0436 rad); 0 = always'),
     ParamSpec('estimated_gate_lookahead', float, 0.2, 0.0, 2.0, 's',
               "style 'estimated': look-ahead T of the relative-roll gate"),
+    ParamSpec('estimated_force_law', bool, False, unit='',
+              description="style 'estimated': false = skyhook_mode's law on the estimates; true = "
+              'the rate whose yield-dominated MR force matches the desired force: '
+              'skyhook_gain * |v_des| / estimated_reference_rate, clipped'),
+    ParamSpec('estimated_reference_rate', float, 0.05, 0.001, 1.0, 'rad/s',
+              "style 'estimated', force law: relative roll rate at which the table rate holds "
+              '(0.075 m/s / damper_lever_arm)'),
+    ParamSpec('estimated_min_relative_rate', float, 0.0, 0.0, 0.5, 'rad/s',
+              "style 'estimated': no raised rate while |relative roll rate| is below this "
+              '(no lock-up at the relative motion\'s reversal)'),
+    ParamSpec('estimated_smoothing', float, 0.0, 0.0, 2.0, 's',
+              "style 'estimated': first-order time constant on the commanded damping rate (a "
+              'force that changes slowly against the 1 Hz wing flex excites it less); 0 = none; '
+              'a fail-safe drops to the default rate at once'),
     ParamSpec('severity_gate', float, 0.0, 0.0, 1.0, 'rad/s',
               'chassis triggers enabled only while terrain severity exceeds this; 0 = always'),
     ParamSpec('severity_window', float, 10.0, 0.5, 120.0, 's',
@@ -216,6 +230,10 @@ class ControllerParams:
     estimated_angle_gain: float = _d('estimated_angle_gain')
     estimated_gate_angle: float = _d('estimated_gate_angle')
     estimated_gate_lookahead: float = _d('estimated_gate_lookahead')
+    estimated_force_law: bool = _d('estimated_force_law')
+    estimated_reference_rate: float = _d('estimated_reference_rate')
+    estimated_min_relative_rate: float = _d('estimated_min_relative_rate')
+    estimated_smoothing: float = _d('estimated_smoothing')
     severity_gate: float = _d('severity_gate')
     severity_window: float = _d('severity_window')
     left_sensor: str = _d('left_sensor')

@@ -49,6 +49,10 @@ def preset(name: str) -> Path:
     return config_dir() / f'controller_{name}.yaml'
 
 
+# the ensemble runs these; the default plant runs every candidate
+ENSEMBLE_CONTROLLERS = ('constant 0 A', 'estimated (preset)', 'est force, gate 2.0 deg')
+
+
 def candidates(quick: bool = False) -> dict[str, ControllerParams]:
     """Baselines and the new style's candidates."""
     base = ControllerParams(style='estimated', control_rate=50.0)
@@ -58,7 +62,10 @@ def candidates(quick: bool = False) -> dict[str, ControllerParams]:
         'style 5 field': load_params_file(preset('style5_field')),
         'skyhook': load_params_file(preset('skyhook')),
         'estimated (preset)': load_params_file(preset('estimated')),
-        'est cont 60k, no gate': base.replace(skyhook_mode='continuous', skyhook_gain=60e3),
+        'est force, gate 2.0 deg': load_params_file(preset('estimated')).replace(
+            estimated_gate_angle=math.radians(2.0)),
+        'est force, no gate': load_params_file(preset('estimated')).replace(
+            estimated_gate_angle=0.0),
     }
     if not quick:
         out.update({
@@ -133,6 +140,8 @@ def bench(machines: Sequence[str], n_ens: int, seeds: int, quick: bool, workers:
                                         for i in range(n_ens)]
         for pname, mfile in plants:
             for cname, p in cands.items():
+                if pname != 'default' and cname not in ENSEMBLE_CONTROLLERS:
+                    continue
                 if cname.startswith('estimated') or cname.startswith('est '):
                     lat = load_machine(mfile)
                     p = p.replace(estimator_latency=0.01 if lat.imu_enabled else lat.gps_latency)
@@ -151,14 +160,13 @@ def bench(machines: Sequence[str], n_ens: int, seeds: int, quick: bool, workers:
 
 def summarise(t: Table) -> str:
     lines = []
-    keys = sorted({k[:1] + k[2:3] for k in t.rows})
     machs = sorted({k[0] for k in t.rows})
     ctls = list(dict.fromkeys(k[2] for k in t.rows))
     fams = list(FAMILIES)
     for mach in machs:
         lines.append(f'\n### machine {mach}: StDev R2 exact (m; ramp: StDev boom angle to ground '
-                     'after the ramp, deg), default plant / ensemble mean / ensemble worst change vs '
-                     'constant 0 A')
+                     'after the ramp, deg) on the default plant (change vs constant 0 A) / over the '
+                     f'{len(plants)} plants (default + ensemble): mean change / worst change')
         lines.append('| controller | ' + ' | '.join(fams) + ' | chassis roll (deg) | chassis rate (deg/s) | duty | mean A |')
         lines.append('|' + ' --- |' * (len(fams) + 5))
         plants = sorted({k[1] for k in t.rows if k[0] == mach})
@@ -168,9 +176,12 @@ def summarise(t: Table) -> str:
                 key = 'ramp_angle' if f == 'ramp' else 'r2'
                 val = t.rows[(mach, 'default', c, f)][key]
                 ch = [t.rows[(mach, p, c, f)][key] / t.rows[(mach, p, 'constant 0 A', f)][key] - 1
-                      for p in plants]
+                      for p in plants if (mach, p, c, f) in t.rows]
                 scale = 180 / math.pi if f == 'ramp' else 1.0
-                cells.append(f'{val * scale:.3f} / {100 * np.mean(ch):+.0f} % / {100 * max(ch):+.0f} %')
+                base0 = t.rows[(mach, 'default', 'constant 0 A', f)][key]
+                ens = (f' / {100 * np.mean(ch):+.0f} % / {100 * max(ch):+.0f} %' if len(ch) > 1
+                       else '')
+                cells.append(f'{val * scale:.3f} ({100 * (val / base0 - 1):+.0f} %){ens}')
             d = [t.rows[(mach, 'default', c, f)] for f in fams]
             cr = np.mean([x['chassis_roll'] for x in d]) * 180 / math.pi
             crr = np.mean([x['chassis_rate'] for x in d]) * 180 / math.pi
