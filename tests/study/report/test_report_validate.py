@@ -44,7 +44,7 @@ def test_replay_of_a_sim_bag_has_errors_near_zero(sim_bag):
         # The replay follows the recording. The drive file holds the 10 Hz GPS roll, so the
         # replayed chassis moves in small steps where the recorded one moved smoothly; with the
         # identified plant's stick-slip friction the boom's relative roll answers those steps
-        # (the linear model's error was 0.17 of the signal's SD, this plant's 0.23).
+        # (the linear model's error was 0.09 of the signal's SD, this plant's 0.23).
         assert s.sigma < (0.25 if name == 'boom roll' else 0.2) * sd, name
 
 
