@@ -106,19 +106,20 @@ def test_experiment4_covers_every_terrain_class_at_the_summary_currents():
     assert set(cc.FIELD_WING_R2_MM) <= set(cc.WING_CURRENTS)  # the machine comparison runs
 
 
-def test_separated_needs_two_groups_without_a_shared_letter():
+def test_paired_test_flips_with_the_seeds():
     from types import SimpleNamespace
 
-    from boom_roll_study.experiments.constant_current import _separated
+    from boom_roll_study.experiments.constant_current import _paired
 
-    assert _separated(SimpleNamespace(letters={'0 A': 'a', '2 A': 'b'}), '0 A', '2 A')
-    assert not _separated(SimpleNamespace(letters={'0 A': 'a', '2 A': 'ab'}), '0 A', '2 A')
-    assert not _separated(None, '0 A', '2 A')
+    def runs(values):
+        return [SimpleNamespace(metrics={'k': x}) for x in values]
 
-
-def test_wing_trigger_flips():
-    assert v.wing_trigger(55, 90).startswith('Agrees')
-    assert 'Diminishing returns above 88 kN*s/m are reproduced' in v.wing_trigger(55, 90)
-    assert v.wing_trigger(47, 90).startswith('About half')
-    low = v.wing_trigger(30, 60)
-    assert low.startswith('Does not agree') and 'is not small here' in low
+    soft = runs([0.20, 0.15, 0.27, 0.19, 0.17])
+    worse = runs([0.23, 0.17, 0.29, 0.22, 0.19])
+    sep, test = _paired(soft, worse, 'k')
+    assert sep and 'higher at 2 A on 5 of 5' in test
+    mixed = runs([0.23, 0.13, 0.29, 0.17, 0.18])
+    sep, test = _paired(soft, mixed, 'k')
+    assert not sep and 'paired t-test over 5 seeds' in test
+    line = v.stiffer('terrain_medium', 0.196, 0.22, True, test=test)
+    assert '(paired t-test over 5 seeds' in line and 'worse, as in the field' in line

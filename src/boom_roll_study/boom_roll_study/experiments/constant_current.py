@@ -1,7 +1,11 @@
-"""Experiment 4, constant current: 0..2 A on the wing raise and on medium terrain (replicates)."""
+"""Experiment 4, constant current: 0..2 A on the wing raise and on mild, medium and aggressive
+terrain (replicates)."""
 from __future__ import annotations
 
 import math
+
+import numpy as np
+from scipy import stats
 
 from boom_roll_controller.params import ControllerParams
 from boom_roll_sim.batch import Case
@@ -41,10 +45,19 @@ WING_CURRENTS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0)
 TERRAIN_CURRENTS = (0.0, 0.25, 0.5, 1.0, 2.0)
 
 
-def _separated(c: object, a: str, b: str) -> bool:
-    """Tukey HSD gives groups `a` and `b` no shared letter."""
-    letters = getattr(c, 'letters', None) or {}
-    return bool(letters.get(a)) and bool(letters.get(b)) and not (set(letters[a]) & set(letters[b]))
+def _paired(soft: list, stiff: list, key: str) -> tuple[bool, str]:
+    """Paired t-test of StDev R2 over the seeds (a seed is the same terrain profile and noise
+    at every current): (p < 0.05, its description)."""
+    a = np.array([r.metrics[key] for r in soft], dtype=float)
+    b = np.array([r.metrics[key] for r in stiff], dtype=float)
+    n = int(min(a.size, b.size))
+    if n < 2 or not np.all(np.isfinite(a[:n])) or not np.all(np.isfinite(b[:n])):
+        return False, ''
+    d = b[:n] - a[:n]
+    p = float(stats.ttest_rel(b[:n], a[:n]).pvalue) if np.any(d != d[0]) else (
+        0.0 if d[0] != 0 else 1.0)
+    return p < 0.05, (f'paired t-test over {n} seeds, p = {p:.2g}; higher at 2 A on '
+                      f'{int(np.sum(d > 0))} of {n}')
 
 
 def run(ctx: Context, doc: Document) -> None:
@@ -98,9 +111,9 @@ def run(ctx: Context, doc: Document) -> None:
             continue
         summary[scen] = means
         g0 = groups[f'{cur[0]:g} A']
-        sep = _separated(c, f'{cur[0]:g} A', f'{cur[-1]:g} A')
+        sep, test = _paired(groups[f'{cur[0]:g} A'], groups[f'{cur[-1]:g} A'], key)
         words[scen] = verdicts.stiffer_word(base, top, sep)
-        line = verdicts.stiffer(scen, base, top, sep)
+        line = verdicts.stiffer(scen, base, top, sep, test=test)
         boom0 = mean_of(g0, 'std_boom_roll_rate_rad_s') * DEG
         boomtop = mean_of(groups[f'{cur[-1]:g} A'], 'std_boom_roll_rate_rad_s') * DEG
         rate0 = mean_of(g0, 'std_chassis_roll_rate_rad_s') * DEG

@@ -13,8 +13,10 @@ Rules (thresholds):
   sign of the difference (or "as good as" inside SAME_R2 at a lower duty);
 - two settings "hardly differ" when their mean changes are within SAME_POINTS percentage
   points (or their StDevs within SAME_R2);
-- a change between two currents is "significant" when Tukey HSD gives the two groups no
-  shared letter; without that it is "no significant change" whatever its sign.
+- a change between two currents is "significant" when the test the caller names says so
+  (experiment 4 on terrain: a paired t-test over the seeds, p < 0.05, because a seed is the
+  same terrain profile at every current); without that it is "no significant change"
+  whatever its sign.
 """
 from __future__ import annotations
 
@@ -96,13 +98,16 @@ def stiffer_word(base: float, stiff: float, separated: bool) -> str:
 
 
 def stiffer(where: str, base: float, stiff: float, separated: bool,
-            field_says_worse: bool = True) -> str:
+            field_says_worse: bool = True, test: str = '') -> str:
     """0 A -> the stiffest current on `where`: better, worse or no significant change, and
-    whether that agrees with the field (stiffer damping made height error worse)."""
+    whether that agrees with the field (stiffer damping made height error worse). `test`
+    names the test behind `separated` and its result, e.g. 'paired t-test over 5 seeds,
+    p = 0.01; higher in 4 of 5'."""
     word = stiffer_word(base, stiff, separated)
-    head = f'{where}: 0 -> 2 A changes StDev R2 by {_pct(rel(stiff, base))}'
+    head = f'{where}: 0 -> 2 A changes StDev R2 by {_pct(rel(stiff, base))}' + (
+        f' ({test})' if test else '')
     if word == 'no significant change':
-        return head + (': no significant change (Tukey HSD does not separate 0 A and 2 A)'
+        return head + (': no significant change'
                        + ('; the field found it worse.' if field_says_worse else '.'))
     if word == 'worse':
         return head + (': stiffer damping made the height error worse'
