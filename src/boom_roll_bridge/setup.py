@@ -25,7 +25,10 @@ setup(
     zip_safe=False,
     maintainer='boom_roll developers',
     maintainer_email='boom-roll@example.com',
-    description='The CAN edge of boom_roll: codec (cantools DBC), bus (python-can), log replay, the bridge node and the virtual damper ECU the simulator talks to.',
+    description=(
+        'The CAN edge of boom_roll: codec (cantools DBC), bus (python-can), log replay, the bridge '
+        'node and the virtual damper ECU the simulator talks to.'
+    ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

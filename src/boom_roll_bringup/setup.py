@@ -25,7 +25,10 @@ setup(
     zip_safe=False,
     maintainer='boom_roll developers',
     maintainer_email='boom-roll@example.com',
-    description='The compositions a user runs: vehicle (bridge + controller + recorder) and bench (simulator + controller + recorder, optionally through CAN), on plain rclpy executors.',
+    description=(
+        'The compositions a user runs: vehicle (bridge + controller + recorder) and bench '
+        '(simulator + controller + recorder, optionally through CAN), on plain rclpy executors.'
+    ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -1,5 +1,3 @@
-import os
-from glob import glob
 
 from setuptools import find_packages, setup
 
@@ -19,7 +17,10 @@ setup(
     zip_safe=False,
     maintainer='boom_roll developers',
     maintainer_email='boom-roll@example.com',
-    description='The contract every boom_roll package shares: sample types, the MR damper table, message and stamp conversions, config lookup, the program lifecycle and the lock-step driver.',
+    description=(
+        'The contract every boom_roll package shares: sample types, the MR damper table, message '
+        'and stamp conversions, config lookup, the program lifecycle and the lock-step driver.'
+    ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -25,7 +25,10 @@ setup(
     zip_safe=False,
     maintainer='boom_roll developers',
     maintainer_email='boom-roll@example.com',
-    description='Triggered semi-active MR damper control of spray boom roll: trigger core (styles 1-6, wing, skyhook, terrain gate), its presets and the controller node.',
+    description=(
+        'Triggered semi-active MR damper control of spray boom roll: trigger core (styles 1-6, '
+        'wing, skyhook, terrain gate), its presets and the controller node.'
+    ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -1,5 +1,3 @@
-import os
-from glob import glob
 
 from setuptools import find_packages, setup
 
@@ -19,7 +17,10 @@ setup(
     zip_safe=False,
     maintainer='boom_roll developers',
     maintainer_email='boom-roll@example.com',
-    description='A rosbag2 recorder in Python (rosbags): writer with a disk reserve, crash recovery, a typestore of the installed interfaces, the record node and CLI.',
+    description=(
+        'A rosbag2 recorder in Python (rosbags): writer with a disk reserve, crash recovery, a '
+        'typestore of the installed interfaces, the record node and CLI.'
+    ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -25,7 +25,10 @@ setup(
     zip_safe=False,
     maintainer='boom_roll developers',
     maintainer_email='boom-roll@example.com',
-    description='The 2D (roll plane) suspended-boom simulator: plant model, scenarios, terrain, sensors, batch runs and the sim node.',
+    description=(
+        'The 2D (roll plane) suspended-boom simulator: plant model, scenarios, terrain, sensors, '
+        'batch runs and the sim node.'
+    ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -37,9 +37,9 @@ def line(name: str, xs: list[float], unit: str = 'us', scale: float = 1e6) -> st
 
 
 def bench_core(iterations: int) -> None:
-    from support import synthetic as syn
     from boom_roll_controller.core import Controller
     from boom_roll_controller.params import STYLES, ControllerParams
+    from support import synthetic as syn
 
     print('== core (no ROS), one case, style 5 + wing trigger, per call')
     ctl = Controller(ControllerParams(style='5', wing_trigger=True))
@@ -99,9 +99,9 @@ def bench_ros(seconds: float) -> None:
     from rclpy.parameter import Parameter
 
     from boom_roll_common import conversions as conv
-    from support import synthetic as syn
     from boom_roll_controller.node import ControllerNode
     from boom_roll_msgs.msg import BoomState, ChassisState, ControllerStatus, DamperCommand
+    from support import synthetic as syn
 
     ctx = Context()
     rclpy.init(context=ctx, domain_id=int(os.environ.get('ROS_DOMAIN_ID', '0')) or 77)

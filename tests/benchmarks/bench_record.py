@@ -62,11 +62,11 @@ rclpy.shutdown()
 
 def _run(receiver: str, rate: float, count: int, domain: int, workdir: Path) -> dict[str, float]:
     import rclpy
-    from boom_roll_msgs.msg import ChassisState
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+    from boom_roll_msgs.msg import ChassisState
     from boom_roll_recorder.node import RecorderConfig, RecorderNode
 
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))

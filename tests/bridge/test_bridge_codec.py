@@ -172,8 +172,9 @@ def test_j1939_other_source_address_and_priority_decode_by_pgn(codec, sa, priori
 
 
 def test_pgn_matching_can_be_switched_off(sim_codec):
-    from boom_roll_bridge.codec import Codec
     import dataclasses
+
+    from boom_roll_bridge.codec import Codec
 
     exact = Codec(dataclasses.replace(sim_codec.config, match_j1939_by_pgn=False),
                   __import__('cantools').database.load_file(str(sim_codec.config.dbc_path)))

@@ -25,12 +25,13 @@ CMD_ID = 0x0CEF5327
 
 class Harness:
     def __init__(self, context, channel: str, **params) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
         from rclpy.parameter import Parameter
+
         from boom_roll_bridge.node import BridgeNode
         from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState
-        from diagnostic_msgs.msg import DiagnosticArray
 
         values = {'config_file': str(BRIDGE_YAML), 'interface': 'virtual', 'channel': channel}
         values.update(params)
@@ -206,6 +207,7 @@ def test_only_command_ids_reach_the_bus(harness, sim, spin, channel):
 def test_bus_going_away_diagnosed_and_reconnected(ros_context, channel, spin):
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
+
     from boom_roll_bridge.node import BridgeNode
 
     opened = []
@@ -233,6 +235,7 @@ def test_bus_going_away_diagnosed_and_reconnected(ros_context, channel, spin):
 
 def test_injected_bus_not_shut_down_by_node(ros_context, channel):
     from rclpy.parameter import Parameter
+
     from boom_roll_bridge.node import BridgeNode
 
     bus = can.Bus(interface='virtual', channel=channel)
@@ -248,6 +251,7 @@ def test_injected_bus_not_shut_down_by_node(ros_context, channel):
 
 def test_bad_mapping_refuses_to_start(ros_context, tmp_path):
     from rclpy.parameter import Parameter
+
     from boom_roll_bridge.errors import BridgeConfigError
     from boom_roll_bridge.node import BridgeNode
 

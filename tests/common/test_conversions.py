@@ -8,12 +8,12 @@ import pytest
 
 pytest.importorskip('rclpy')
 from boom_roll_common import conversions as conv  # noqa: E402
-from boom_roll_controller.ros_conversions import status_msg  # noqa: E402
-from support import synthetic as syn  # noqa: E402
+from boom_roll_common.samples import ChassisSource, DamperCommandSample, DamperMode  # noqa: E402
 from boom_roll_controller.core import Controller  # noqa: E402
 from boom_roll_controller.params import ControllerParams  # noqa: E402
-from boom_roll_common.samples import ChassisSource, DamperCommandSample, DamperMode  # noqa: E402
+from boom_roll_controller.ros_conversions import status_msg  # noqa: E402
 from boom_roll_msgs.msg import ChassisState, DamperCommand  # noqa: E402
+from support import synthetic as syn  # noqa: E402
 
 
 @pytest.mark.parametrize('stamp', [0.0, 1.5, 1797093962.023210449, 12.999999999, 3.0000000004])

@@ -6,8 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from boom_roll_common.damper import (CURRENT_TABLE_A, RATE_TABLE_NS_M, current_to_rate,
-                                         rate_to_current)
+from boom_roll_common.damper import CURRENT_TABLE_A, RATE_TABLE_NS_M, current_to_rate, rate_to_current
 
 
 @pytest.mark.parametrize('current, rate', list(zip(CURRENT_TABLE_A, RATE_TABLE_NS_M)))

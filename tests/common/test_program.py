@@ -8,8 +8,7 @@ import time
 
 import pytest
 
-from boom_roll_common.program import (
-    Interrupted, spin_once, spin_or_raise, stop_on_signals, stop_requested)
+from boom_roll_common.program import Interrupted, spin_once, spin_or_raise, stop_on_signals, stop_requested
 
 
 class CountingExecutor:

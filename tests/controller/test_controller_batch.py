@@ -1,14 +1,13 @@
 """The vectorised batch equals the same cases run one by one (styles and parameters per case)."""
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 
-from support import synthetic as syn
 from boom_roll_controller.core import Controller
 from boom_roll_controller.errors import InputShapeError, ParameterError
 from boom_roll_controller.params import STYLES, ControllerParams
+from support import synthetic as syn
 
 N = 16
 DT = 0.02

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,8 +12,6 @@ import pytest
 from boom_roll_common.samples import BoomSample, ChassisSample, ChassisSource, DamperMode
 from boom_roll_controller.core import Controller
 from boom_roll_controller.params import ControllerParams, load_params_file
-
-from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
 A_C, A_B, F_HZ = 0.06, 0.03, 0.25  # chassis roll amplitude, boom-to-ground amplitude, rad, Hz

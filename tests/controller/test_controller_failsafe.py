@@ -4,15 +4,15 @@ from __future__ import annotations
 
 import math
 import re
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 import pytest
 
-from support import synthetic as syn
+from boom_roll_common.samples import DamperMode
 from boom_roll_controller.core import Controller
 from boom_roll_controller.params import ControllerParams
-from boom_roll_common.samples import DamperMode
+from support import synthetic as syn
 
 NAN, INF = math.nan, math.inf
 DT = 0.02

@@ -6,25 +6,25 @@ from __future__ import annotations
 import math
 import subprocess
 import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any
 
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
 
 from boom_roll_common import conversions as conv  # noqa: E402
-from support import synthetic as syn  # noqa: E402
+from boom_roll_common.samples import DamperMode  # noqa: E402
 from boom_roll_controller.errors import ParameterError  # noqa: E402
 from boom_roll_controller.node import ControllerNode  # noqa: E402
-from boom_roll_common.samples import DamperMode  # noqa: E402
-from boom_roll_msgs.msg import (BoomHeights, BoomState, ChassisState, ControllerStatus,  # noqa: E402
-                                DamperCommand)
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from rosgraph_msgs.msg import Clock  # noqa: E402
+from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, ControllerStatus, DamperCommand  # noqa: E402
+from support import synthetic as syn  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 EXE = REPO / 'install' / 'boom_roll_controller' / 'lib' / 'boom_roll_controller' / 'controller'
@@ -229,7 +229,8 @@ def test_sim_time_ticks_and_stamps(harness: Callable[..., Harness], spin: Callab
         h.send(0.05, 0.02, t=t)
         h.pub_clock.publish(Clock(clock=conv.stamp_to_msg(t)))
         n = len(h.commands)
-        spin(h.executor, lambda: any(conv.stamp_from_msg(c.header.stamp) >= t - 1e-9 for c in h.commands[n:]), 2.0)
+        spin(h.executor, lambda t=t, n=n: any(conv.stamp_from_msg(c.header.stamp) >= t - 1e-9
+                                               for c in h.commands[n:]), 2.0)
     stamps = [conv.stamp_from_msg(c.header.stamp) for c in h.commands]
     tick_stamps = [s for s in stamps if s >= 100.0]
     assert len(tick_stamps) >= 30

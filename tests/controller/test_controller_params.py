@@ -8,8 +8,7 @@ from pathlib import Path
 import pytest
 
 from boom_roll_controller.errors import ParameterError
-from boom_roll_controller.params import (PARAMETERS, SPECS, ControllerParams, load_params_file,
-                                         params_from_mapping)
+from boom_roll_controller.params import PARAMETERS, SPECS, ControllerParams, load_params_file, params_from_mapping
 
 REPO = Path(__file__).resolve().parents[2]
 

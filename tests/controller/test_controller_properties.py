@@ -9,9 +9,9 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from support import synthetic as syn
 from boom_roll_controller.core import Controller
 from boom_roll_controller.params import STYLES, ControllerParams
+from support import synthetic as syn
 
 SPECIAL = [math.nan, math.inf, -math.inf, 1e300, -1e300, 0.0, 0.05, -0.05, 0.01, 1e-300]
 values = st.one_of(st.sampled_from(SPECIAL), st.floats(allow_nan=True, allow_infinity=True),

@@ -10,11 +10,11 @@ import math
 import numpy as np
 import pytest
 
-from support import synthetic as syn
-from boom_roll_controller.core import Controller, ControlOutput
 from boom_roll_common.damper import rate_to_current
-from boom_roll_controller.params import ControllerParams
 from boom_roll_common.samples import DamperMode
+from boom_roll_controller.core import Controller, ControlOutput
+from boom_roll_controller.params import ControllerParams
+from support import synthetic as syn
 
 NAN = math.nan
 DB = 0.01  # rad/s dead band in these tables

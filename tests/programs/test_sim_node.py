@@ -10,11 +10,11 @@ from rclpy.parameter import Parameter
 
 def _run(ros_context: Any, spin: Any, current: float, seconds: float = 0.4) -> list[Any]:
     """Lock-step the sim against a bare responder that answers every /clock with `current`."""
-    from boom_roll_msgs.msg import DamperCommand, SimTruth
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from rosgraph_msgs.msg import Clock
 
+    from boom_roll_msgs.msg import DamperCommand, SimTruth
     from boom_roll_sim.node import SimNode
 
     sim = SimNode(context=ros_context, autostart=False, parameter_overrides=[

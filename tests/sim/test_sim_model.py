@@ -8,7 +8,7 @@ import pytest
 
 from boom_roll_sim.machine import load_machine
 from boom_roll_sim.metrics import settling_time
-from boom_roll_sim.model import IPHI, ITH, Plant
+from boom_roll_sim.model import Plant
 from boom_roll_sim.scenarios import load_scenario
 from boom_roll_sim.simulation import Simulation
 

@@ -9,8 +9,7 @@ import pytest
 
 from boom_roll_common.damper import CURRENT_TABLE_A, RATE_TABLE_NS_M
 from boom_roll_sim.machine import load_machine
-from boom_roll_sim.model import (ARRAY_OPS, IIMR, IPHI, IPSI, IQL, IQR, ITH, IWMR, MRDamper,
-                                 Plant, bouc_wen_rate, lugre)
+from boom_roll_sim.model import ARRAY_OPS, IIMR, IPHI, IPSI, IQL, IQR, ITH, IWMR, MRDamper, Plant, bouc_wen_rate, lugre
 from boom_roll_sim.scenarios import load_scenario
 from boom_roll_sim.simulation import Simulation
 

@@ -5,7 +5,7 @@ Values may be floats or arrays (n_cases,) as in the samples themselves.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import numpy.typing as npt

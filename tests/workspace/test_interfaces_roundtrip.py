@@ -10,8 +10,7 @@ NAN = float('nan')
 
 
 def _messages() -> list[tuple[str, Any]]:
-    from boom_roll_msgs.msg import (BoomHeights, BoomState, ChassisState, ControllerStatus,
-                                    DamperCommand, SimTruth)
+    from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, ControllerStatus, DamperCommand, SimTruth
 
     chassis = ChassisState(roll=0.05, roll_rate=NAN, pitch=-0.01, yaw_rate=0.2, speed=5.36,
                            source=ChassisState.SOURCE_GPS, valid=True)

@@ -5,19 +5,22 @@ with these too. Stamps are float seconds on the message's clock (header.stamp).
 """
 from __future__ import annotations
 
-import dataclasses
 import math
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 from builtin_interfaces.msg import Time
 
-from boom_roll_msgs.msg import (BoomHeights, BoomState, ChassisState, ControllerStatus,
-                                DamperCommand)
-
+from boom_roll_common.samples import (
+    BoomSample,
+    ChassisSample,
+    ChassisSource,
+    DamperCommandSample,
+    DamperMode,
+    HeightsSample,
+)
 from boom_roll_common.stamps import seconds_to_ns, split_ns, stamp_seconds
-from boom_roll_common.samples import (BoomSample, ChassisSample, ChassisSource, DamperCommandSample, DamperMode,
-                      HeightsSample)
+from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, DamperCommand
 
 
 class MessageError(ValueError):

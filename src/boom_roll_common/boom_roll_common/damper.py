@@ -5,7 +5,7 @@ interpolated linearly, which is the only information the study gives.
 """
 from __future__ import annotations
 
-from typing import Union, overload
+from typing import overload
 
 import numpy as np
 import numpy.typing as npt
@@ -21,7 +21,7 @@ RATE_MAX_NS_M = RATE_TABLE_NS_M[-1]
 _CURRENTS = np.asarray(CURRENT_TABLE_A, dtype=np.float64)
 _RATES = np.asarray(RATE_TABLE_NS_M, dtype=np.float64)
 
-ArrayOrFloat = Union[float, npt.NDArray[np.float64]]
+ArrayOrFloat = float | npt.NDArray[np.float64]
 
 
 def _finite_or(x: npt.NDArray[np.float64], fallback: float) -> npt.NDArray[np.float64]:

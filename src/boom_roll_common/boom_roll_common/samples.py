@@ -14,13 +14,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import IntEnum
-from typing import Union
 
 import numpy as np
 import numpy.typing as npt
 
-Value = Union[float, npt.NDArray[np.float64]]
-Flag = Union[bool, npt.NDArray[np.bool_]]
+Value = float | npt.NDArray[np.float64]
+Flag = bool | npt.NDArray[np.bool_]
 
 
 class ChassisSource(IntEnum):
@@ -81,8 +80,8 @@ class DamperCommandSample:
     stamp: float  # s, the control tick the command belongs to
     currents: npt.NDArray[np.float64]  # A, (4,) per damper, or (n_cases, 4)
     damping_rate: Value  # N*s/m, total
-    mode: Union[DamperMode, npt.NDArray[np.int64]]
-    trigger: Union[str, tuple[str, ...]]  # "" when the rate is not raised
+    mode: DamperMode | npt.NDArray[np.int64]
+    trigger: str | tuple[str, ...]  # "" when the rate is not raised
 
 
-SensorSample = Union[ChassisSample, BoomSample, HeightsSample]
+SensorSample = ChassisSample | BoomSample | HeightsSample

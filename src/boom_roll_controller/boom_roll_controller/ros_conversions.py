@@ -5,7 +5,7 @@ The sensor and command conversions every package shares are in boom_roll_common.
 from __future__ import annotations
 
 import dataclasses
-from typing import Sequence
+from collections.abc import Sequence
 
 from rclpy.parameter import Parameter
 

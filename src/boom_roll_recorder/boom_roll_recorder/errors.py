@@ -1,6 +1,7 @@
 """Errors of the recorder: every one names the bag path, topic or type it is about."""
 from __future__ import annotations
 
+
 class RecordingError(Exception):
     """Base of every error raised by boom_roll_recorder."""
 

@@ -4,14 +4,15 @@ cases at once. The loop is the bench's protocol: per control tick t_k the sim in
 samples due in that interval in time order, then step(t_k) gives the command applied from t_k."""
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Callable, Optional, Sequence
+from typing import Any
 
 import numpy as np
 
+from boom_roll_common.samples import BoomSample, ChassisSample, HeightsSample
 from boom_roll_controller.core import Controller
 from boom_roll_controller.params import ControllerParams
-from boom_roll_common.samples import BoomSample, ChassisSample, HeightsSample
 
 from .errors import SimulationError
 from .machine import MachineParams, load_machine
@@ -29,7 +30,7 @@ class Case:
     controller: ControllerParams
     seed: int = 0
     machine: str = '30m'
-    duration: Optional[float] = None
+    duration: float | None = None
 
 
 @dataclass(frozen=True)
@@ -110,7 +111,7 @@ class _Recorder:
 
 def closed_loop(sim: Simulation, controller: Controller, duration: float, record: bool = True,
                 truth: bool = False,
-                on_tick: Optional[Callable[[int, int], None]] = None) -> list[RunSeries]:
+                on_tick: Callable[[int, int], None] | None = None) -> list[RunSeries]:
     """Run sim and controller in lock-step from sim.t for `duration` s; returns one RunSeries
     per case (empty if record is False). on_tick(k, n_ticks) is called every tick."""
     period = controller.control_period
@@ -167,7 +168,7 @@ def closed_loop(sim: Simulation, controller: Controller, duration: float, record
 
 
 def run_batch(cases: Sequence[Case], progress: bool = False, truth: bool = False,
-              dt: Optional[float] = None) -> list[RunResult]:
+              dt: float | None = None) -> list[RunResult]:
     """Run every case closed-loop; cases with the same machine, duration and control rate run
     vectorised in one Simulation. Results in the order of `cases`."""
     machines: dict[str, MachineParams] = {}
@@ -187,7 +188,7 @@ def run_batch(cases: Sequence[Case], progress: bool = False, truth: bool = False
         dur = float(c.duration if c.duration is not None else s.duration)
         groups.setdefault((c.machine, dur, c.controller.control_rate, s.roll_stops,
                            s.boom_ground), []).append(i)
-    results: list[Optional[RunResult]] = [None] * len(cases)
+    results: list[RunResult | None] = [None] * len(cases)
     bar = None
     if progress:
         from tqdm import tqdm

@@ -25,9 +25,10 @@ import json
 import math
 import sys
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Optional, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -87,8 +88,8 @@ def _constant(current: float) -> ControllerParams:
 
 
 def _run(machine: MachineParams, scenarios: Sequence[Any], seeds: Sequence[int],
-         currents: Sequence[float], duration: float, dt: Optional[float] = None,
-         keep: Optional[list[Any]] = None) -> list[dict[str, float]]:
+         currents: Sequence[float], duration: float, dt: float | None = None,
+         keep: list[Any] | None = None) -> list[dict[str, float]]:
     """Closed loop (constant-current controller core) of one vectorised batch; metrics (the
     recorded series appended to `keep` if given)."""
     sim = Simulation(machine, list(scenarios), seed=list(seeds), n_cases=len(scenarios), dt=dt)
@@ -103,7 +104,7 @@ def _run(machine: MachineParams, scenarios: Sequence[Any], seeds: Sequence[int],
     return out
 
 
-def wing_raise_figures(machine: MachineParams, dt: Optional[float] = None) -> dict[str, float]:
+def wing_raise_figures(machine: MachineParams, dt: float | None = None) -> dict[str, float]:
     """The wing raise at every table current (one batch of 7 cases)."""
     s = load_scenario('wing_raise', machine)
     series: list[Any] = []
@@ -121,7 +122,7 @@ def wing_raise_figures(machine: MachineParams, dt: Optional[float] = None) -> di
 
 
 def terrain_figures(machine: MachineParams, seeds: Sequence[int] = DEFAULT_SEEDS,
-                    duration: Optional[float] = None) -> dict[str, float]:
+                    duration: float | None = None) -> dict[str, float]:
     """Terrain passes at 0 A: the three terrains with height control off (chassis and boom
     roll rate) and medium with height control on (R2), every seed, one batch; means over
     the seeds."""
@@ -157,7 +158,7 @@ def terrain_figures(machine: MachineParams, seeds: Sequence[int] = DEFAULT_SEEDS
 
 
 def figures(machine: MachineParams, seeds: Sequence[int] = DEFAULT_SEEDS,
-            terrain_duration: Optional[float] = None) -> dict[str, float]:
+            terrain_duration: float | None = None) -> dict[str, float]:
     """Every model figure for `machine` (display units, keys of FIGURES plus extras)."""
     out = wing_raise_figures(machine)
     out.update(terrain_figures(machine, seeds, terrain_duration))
@@ -257,7 +258,7 @@ def apply(machine: MachineParams, values: dict[str, float]) -> MachineParams:
 class Cache:
     """Evaluations by parameter vector, in a JSON file written after every evaluation."""
 
-    def __init__(self, path: Optional[Path], exclude: Sequence[str] = ()) -> None:
+    def __init__(self, path: Path | None, exclude: Sequence[str] = ()) -> None:
         self.path = path
         self.exclude = tuple(exclude)
         self.rows: dict[str, dict[str, Any]] = {}
@@ -268,7 +269,7 @@ class Cache:
     def key(values: dict[str, float]) -> str:
         return json.dumps({k: float(f'{values[k]:.6g}') for k in sorted(values)}, sort_keys=True)
 
-    def get(self, values: dict[str, float]) -> Optional[dict[str, Any]]:
+    def get(self, values: dict[str, float]) -> dict[str, Any] | None:
         return self.rows.get(self.key(values))
 
     def put(self, values: dict[str, float], row: dict[str, Any]) -> None:
@@ -278,7 +279,7 @@ class Cache:
             tmp.write_text(json.dumps(self.rows, indent=1, sort_keys=True))
             tmp.replace(self.path)
 
-    def best(self) -> Optional[dict[str, Any]]:
+    def best(self) -> dict[str, Any] | None:
         ok = [r for r in self.rows.values() if 'error' not in r['model']]
         if not ok:
             return None
@@ -287,7 +288,7 @@ class Cache:
 
 
 def evaluate(base: MachineParams, free: Sequence[Free], u: Sequence[float], cache: Cache,
-             seeds: Sequence[int], terrain_duration: Optional[float],
+             seeds: Sequence[int], terrain_duration: float | None,
              log: Callable[[str], None] = print) -> float:
     values = {f.name: f.from_unit(x) for f, x in zip(free, u)}
     hit = cache.get(values)
@@ -308,7 +309,7 @@ def evaluate(base: MachineParams, free: Sequence[Free], u: Sequence[float], cach
 
 
 def identify(base: MachineParams, free: Sequence[Free], cache: Cache, n_lhs: int, n_nm: int,
-             seed: int, seeds: Sequence[int], terrain_duration: Optional[float],
+             seed: int, seeds: Sequence[int], terrain_duration: float | None,
              log: Callable[[str], None] = print) -> dict[str, Any]:
     """Latin hypercube (n_lhs points, seeded; the base machine's point first), then
     Nelder-Mead (at most n_nm evaluations) from the best cached point."""
@@ -352,7 +353,7 @@ def write_machine(path: Path, values: dict[str, float], note: str) -> None:
     path.write_text('\n'.join(lines) + '\n')
 
 
-def main(argv: Optional[Sequence[str]] = None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='identify', description=__doc__.split('\n')[0])
     ap.add_argument('--machine', default='30m')
     ap.add_argument('--cache', default='identify_cache.json', help='JSON checkpoint (resumable)')
@@ -362,7 +363,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument('--terrain-seeds', type=int, default=len(DEFAULT_SEEDS))
     ap.add_argument('--terrain-duration', type=float, default=None, help='s (default 60)')
     ap.add_argument('--free', default=','.join(f.name for f in FREE),
-                    help='comma-separated free parameters (of: %s)' % ','.join(f.name for f in FREE))
+                    help='comma-separated free parameters (of: {})'.format(','.join(f.name for f in FREE)))
     ap.add_argument('--bound', action='append', default=[],
                     help='name=lo:hi, narrower bounds for a free parameter (repeat)')
     ap.add_argument('--exclude', default='', help='comma-separated figure keys left out of the '

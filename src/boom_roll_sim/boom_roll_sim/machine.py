@@ -3,10 +3,9 @@ unit checked against the spec and its source (measured / estimated / calibrated)
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any, Union
+from typing import Any
 
 import yaml
 
@@ -138,7 +137,7 @@ class MachineParams:
     def n_sensors(self) -> int:
         return len(self.sensor_names)
 
-    def replace(self, **changes: Any) -> 'MachineParams':
+    def replace(self, **changes: Any) -> MachineParams:
         """A copy with `changes` applied (calibration studies, tests)."""
         values = {f.name: getattr(self, f.name) for f in fields(self)}
         unknown = set(changes) - set(values)
@@ -163,7 +162,7 @@ def _check(path: str, name: str, entry: Any) -> Any:
     if unit != spec.metadata['unit']:
         raise MachineError(f'{path}: parameter {name!r} has unit {unit!r}, expected '
                            f'{spec.metadata["unit"]!r}')
-    if not source.split(' ')[0].rstrip(':,;') in SOURCES:
+    if source.split(' ')[0].rstrip(':,;') not in SOURCES:
         raise MachineError(f'{path}: parameter {name!r} source {source!r} must start with one of '
                            f'{", ".join(SOURCES)}')
     value = entry['value']
@@ -193,7 +192,7 @@ def _check(path: str, name: str, entry: Any) -> Any:
     return float(value)
 
 
-def load_machine(name_or_path: Union[str, Path] = '30m') -> MachineParams:
+def load_machine(name_or_path: str | Path = '30m') -> MachineParams:
     """Machine parameters by name ('30m', '36m', '30m_imu': config/machine_<name>.yaml) or
     file path. A file with `extends: <name>` takes that machine's parameters and overrides the
     ones it lists.

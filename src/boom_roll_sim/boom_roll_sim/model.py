@@ -16,8 +16,9 @@ from __future__ import annotations
 
 import math
 from bisect import bisect_right
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -100,7 +101,7 @@ class MRDamper:
     delta: float
 
     @classmethod
-    def of(cls, m: MachineParams) -> 'MRDamper':
+    def of(cls, m: MachineParams) -> MRDamper:
         return cls(m.mr_model, m.mr_reference_velocity, m.mr_yield_fraction_0A,
                    m.mr_yield_fraction_2A, m.mr_smoothing_velocity, m.mr_preyield_displacement)
 

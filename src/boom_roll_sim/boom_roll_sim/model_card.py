@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Optional, Sequence
 
 from .identify import DEFAULT_SEEDS, FIGURES, figure_error, figures, shape_ok
 from .machine import MachineParams, load_machine
@@ -50,8 +50,8 @@ class Row:
     note: str = ''
 
 
-def rows(machine: Optional[MachineParams] = None, seeds: Sequence[int] = DEFAULT_SEEDS,
-         model: Optional[dict[str, float]] = None) -> list[Row]:
+def rows(machine: MachineParams | None = None, seeds: Sequence[int] = DEFAULT_SEEDS,
+         model: dict[str, float] | None = None) -> list[Row]:
     """The card's rows for `machine` (default: the 30 m machine file). `model`: figures
     already computed (boom_roll_sim.identify.figures)."""
     m = machine if machine is not None else load_machine('30m')
@@ -101,7 +101,7 @@ def format_rows(card: Sequence[Row], markdown: bool = False) -> str:
     return '\n'.join(lines)
 
 
-def main(argv: Optional[Sequence[str]] = None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='model_card', description=__doc__.split('\n')[0])
     ap.add_argument('--machine', default='30m', help='machine name or file')
     ap.add_argument('--seeds', type=int, default=len(DEFAULT_SEEDS), help='terrain seeds 0..n-1')

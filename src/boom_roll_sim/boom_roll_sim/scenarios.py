@@ -11,9 +11,10 @@ import csv
 import functools
 import math
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping, Optional, Union
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -61,9 +62,9 @@ class Scenario:
     roll_stops: bool = True
     initial_boom_roll: float = 0.0  # rad relative to the chassis, released at t = 0
     options: tuple[tuple[str, Any], ...] = ()
-    drive: Optional[tuple[tuple[float, ...], tuple[float, ...]]] = field(default=None, repr=False)
+    drive: tuple[tuple[float, ...], tuple[float, ...]] | None = field(default=None, repr=False)
     # drive file only: (times, one height tuple per sensor) of the ground under the sensors
-    ground_profile: Optional[tuple[tuple[float, ...], tuple[tuple[float, ...], ...]]] = field(
+    ground_profile: tuple[tuple[float, ...], tuple[tuple[float, ...], ...]] | None = field(
         default=None, repr=False)
 
     def opt(self, key: str) -> Any:
@@ -247,7 +248,7 @@ def _read_defs(path: str, mtime: float) -> dict[str, Any]:
     return doc
 
 
-def _defs(path: Optional[Path] = None) -> tuple[Path, dict[str, Any]]:
+def _defs(path: Path | None = None) -> tuple[Path, dict[str, Any]]:
     p = path or _scenario_file()
     return p, _read_defs(str(p), p.stat().st_mtime if p.exists() else 0.0)
 
@@ -350,7 +351,7 @@ def _build(path: Path, name: str, d: Mapping[str, Any], machine: MachineParams,
                     ground_profile=ground_profile)
 
 
-def read_drive_file(path: Union[str, Path]) -> tuple[tuple[float, ...], tuple[float, ...]]:
+def read_drive_file(path: str | Path) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """A chassis roll CSV: header with `t` (s) and `chassis_roll` (rad) or `chassis_roll_deg`;
     times strictly increasing (recorded at 10 Hz). Returns (times, rolls in rad)."""
     p = Path(path)
@@ -428,7 +429,7 @@ def _first_time(drive_path: str) -> float:
         return 0.0
 
 
-def read_ground_file(path: Union[str, Path], sensor_names: tuple[str, ...], t_shift: float = 0.0,
+def read_ground_file(path: str | Path, sensor_names: tuple[str, ...], t_shift: float = 0.0,
                      span: tuple[float, float] = (-math.inf, math.inf)
                      ) -> tuple[tuple[float, ...], tuple[tuple[float, ...], ...]]:
     """The ground under the ultrasonic sensors beside a drive file (docs/terrain.md): CSV
@@ -479,7 +480,7 @@ def read_ground_file(path: Union[str, Path], sensor_names: tuple[str, ...], t_sh
 
 
 def load_scenario(name: str, machine: MachineParams,
-                  scenarios_file: Optional[Union[str, Path]] = None) -> Scenario:
+                  scenarios_file: str | Path | None = None) -> Scenario:
     """The scenario called `name` for `machine` (see scenario_names()).
 
     Raises ScenarioError listing the known names for an unknown one, and naming the file,

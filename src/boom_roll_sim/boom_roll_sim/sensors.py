@@ -1,8 +1,9 @@
 """Sensor models: sample schedules on the integration grid, seeded noise, ultrasonic geometry."""
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt

@@ -10,19 +10,19 @@ Newton iteration on the accelerations), so no settling run is needed and none is
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Optional, Sequence, Union
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from boom_roll_common.damper import CURRENT_MAX_A
-from boom_roll_common.samples import (BoomSample, ChassisSample, ChassisSource,
-                                          HeightsSample, SensorSample)
+from boom_roll_common.samples import BoomSample, ChassisSample, ChassisSource, HeightsSample, SensorSample
 
 from .errors import SimulationError
 from .machine import MachineParams
-from .model import (IPHI, IPHID, IPSI, ITH, ITHD, IXL, IXR, N_STATE, Plant)
+from .model import IPHI, IPHID, IPSI, ITH, ITHD, IXL, IXR, N_STATE, Plant
 from .scenarios import Scenario
 from .sensors import NoiseBank, ground_under_boom, make_stream, range_limited
 
@@ -64,9 +64,9 @@ class Simulation:
     dt: integration step (s, default 0.01); every sensor period and latency, and every
     t_end passed to advance(), must be a multiple of it."""
 
-    def __init__(self, machine: MachineParams, scenario: Union[Scenario, Sequence[Scenario]],
-                 seed: Union[int, Sequence[int]] = 0, n_cases: int = 1,
-                 dt: Optional[float] = None) -> None:
+    def __init__(self, machine: MachineParams, scenario: Scenario | Sequence[Scenario],
+                 seed: int | Sequence[int] = 0, n_cases: int = 1,
+                 dt: float | None = None) -> None:
         scen = [scenario] * n_cases if isinstance(scenario, Scenario) else list(scenario)
         if len(scen) != n_cases:
             if n_cases == 1 and len(scen) > 1:
@@ -116,7 +116,7 @@ class Simulation:
         self._pending: list[tuple[float, int, SensorSample]] = []
         self._seq = 0
         self._current = self._per_case(np.zeros(n_cases))
-        self._prev_pot: Optional[tuple[float, Any, Any, Any]] = None
+        self._prev_pot: tuple[float, Any, Any, Any] | None = None
         self._ground_now = (self._per_case(np.zeros(n_cases)),) * 2
         self._init_state()
         # The ultrasonic sensors hang below the boom frame so that the level machine at rest

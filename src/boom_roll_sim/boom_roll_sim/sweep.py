@@ -22,8 +22,9 @@ from __future__ import annotations
 import math
 import multiprocessing
 import os
+from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from typing import Any, Callable, Optional, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -47,7 +48,7 @@ def _empty_series(names: tuple[str, ...], target: float) -> RunSeries:
                      target_height=target)
 
 
-def run_chunk(cases: Sequence[Case], truth: bool = False, dt: Optional[float] = None,
+def run_chunk(cases: Sequence[Case], truth: bool = False, dt: float | None = None,
               series: bool = True) -> list[RunResult]:
     """One task: run_batch on a chunk (series=False: metrics only, empty recorded streams,
     which keeps what travels back small).
@@ -81,7 +82,7 @@ def _group_key(c: Case, cache: dict[tuple[str, str], tuple[Any, ...]]) -> tuple[
             c.controller.control_rate, stops, ground)
 
 
-def chunks(cases: Sequence[Case], n_workers: int, chunk_size: Optional[int] = None
+def chunks(cases: Sequence[Case], n_workers: int, chunk_size: int | None = None
            ) -> list[list[int]]:
     """Case indices per task: each run_batch group split into pieces of `chunk_size` (default:
     the group spread evenly over n_workers, at most MAX_CHUNK per piece)."""
@@ -101,9 +102,9 @@ def chunks(cases: Sequence[Case], n_workers: int, chunk_size: Optional[int] = No
 
 
 def run_cases(cases: Sequence[Case], progress: bool = False, truth: bool = False,
-              dt: Optional[float] = None, *, workers: Optional[int] = None,
-              scheduler: Optional[str] = None, client: Any = None,
-              chunk_size: Optional[int] = None, series: bool = True,
+              dt: float | None = None, *, workers: int | None = None,
+              scheduler: str | None = None, client: Any = None,
+              chunk_size: int | None = None, series: bool = True,
               connect_timeout: float = 30.0) -> list[RunResult]:
     """Every case closed-loop (as batch.run_batch), spread over processes or a Dask cluster;
     results in the order of `cases`.
@@ -137,7 +138,7 @@ def run_cases(cases: Sequence[Case], progress: bool = False, truth: bool = False
 
 def _ordered(cases: Sequence[Case], parts: list[list[int]], progress: bool,
              run: Callable[[list[Case]], list[RunResult]]) -> list[RunResult]:
-    out: list[Optional[RunResult]] = [None] * len(cases)
+    out: list[RunResult | None] = [None] * len(cases)
     bar = _bar(progress, len(cases))
     try:
         for p in parts:
@@ -167,7 +168,7 @@ def _collect(cases: Sequence[Case], futures: dict[Any, list[int]], progress: boo
              wait_some: Callable[[set[Any]], set[Any]]) -> list[RunResult]:
     """Results of the chunk futures into case order (as they finish, for the progress bar);
     the first failing chunk's exception is raised, the others cancelled."""
-    out: list[Optional[RunResult]] = [None] * len(cases)
+    out: list[RunResult | None] = [None] * len(cases)
     pending = set(futures)
     bar = _bar(progress, len(cases))
     try:
@@ -190,17 +191,18 @@ def _collect(cases: Sequence[Case], futures: dict[Any, list[int]], progress: boo
     return _complete(out)
 
 
-def _complete(out: list[Optional[RunResult]]) -> list[RunResult]:
+def _complete(out: list[RunResult | None]) -> list[RunResult]:
     if any(r is None for r in out):
         raise SimulationError('internal: a case produced no result')
     return [r for r in out if r is not None]
 
 
-def _run_dask(cases: list[Case], progress: bool, truth: bool, dt: Optional[float],
-              scheduler: Optional[str], client: Any, workers: Optional[int],
-              chunk_size: Optional[int], series: bool, connect_timeout: float) -> list[RunResult]:
+def _run_dask(cases: list[Case], progress: bool, truth: bool, dt: float | None,
+              scheduler: str | None, client: Any, workers: int | None,
+              chunk_size: int | None, series: bool, connect_timeout: float) -> list[RunResult]:
     try:
-        from distributed import Client, wait as dwait
+        from distributed import Client
+        from distributed import wait as dwait
     except ImportError as e:  # pragma: no cover - distributed is in requirements.lock
         raise SimulationError(f'a Dask scheduler needs the distributed package: {e}') from None
     own = client is None

@@ -3,7 +3,7 @@ surface), the ramp, a ditch. Equations and sources: docs/terrain.md."""
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import numpy.typing as npt

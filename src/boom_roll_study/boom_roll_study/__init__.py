@@ -1,1 +1,3 @@
-"""The study's tools: bag reports with statistics and plots, the simulation experiments, tuning, model validation and the stationary wing-raise test."""
+"""The study's tools: bag reports with statistics and plots, the simulation experiments, tuning,
+model validation and the stationary wing-raise test.
+"""

@@ -7,9 +7,9 @@ import pytest
 
 from boom_roll_controller.params import ControllerParams
 from boom_roll_sim.batch import Case, run_batch
+from boom_roll_sim.scenarios import read_drive_file
 from boom_roll_study.report.bagio import write_series_bag
 from boom_roll_study.validate import SIGNALS, main, validate, write_drive_file
-from boom_roll_sim.scenarios import read_drive_file
 
 
 @pytest.fixture(scope='module')

@@ -8,8 +8,7 @@ import pytest
 
 from boom_roll_common.damper import current_to_rate
 from boom_roll_controller.params import CHASSIS_STYLES, SPECS, ControllerParams
-from boom_roll_study.tuning.design import (DIM_NAMES, RATE_DIM, SEARCH_CAPS, USED_DIMS,
-                                         latin_hypercube, search_space)
+from boom_roll_study.tuning.design import DIM_NAMES, RATE_DIM, SEARCH_CAPS, USED_DIMS, latin_hypercube, search_space
 from boom_roll_study.tuning.errors import SearchSpaceError
 
 

@@ -7,8 +7,7 @@ import pytest
 
 from boom_roll_controller.params import ControllerParams
 from boom_roll_study.tuning.errors import SuiteError
-from boom_roll_study.tuning.suites import (PENALTY, SUITES, Item, family_weights, get_suite,
-                                         score)
+from boom_roll_study.tuning.suites import PENALTY, SUITES, Item, family_weights, get_suite, score
 
 
 def _m(r2: float, chassis: float, angle: float = 0.0) -> dict[str, float]:

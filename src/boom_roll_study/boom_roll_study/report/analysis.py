@@ -2,11 +2,10 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Mapping, Optional, Sequence
 
 from boom_roll_sim.metrics import RunSeries, study_metrics
-
 from boom_roll_study.report import events
 from boom_roll_study.report.stats import GroupComparison, compare_groups
 from boom_roll_study.report.tables import GROUP_METRICS, fmt, label
@@ -21,7 +20,7 @@ def data_window(s: RunSeries) -> tuple[float, float]:
     return (max(0.0, min(starts)) if starts else 0.0, max(ends) if ends else 0.0)
 
 
-def resolve_window(s: RunSeries, start: Optional[float], end: Optional[float]) -> tuple[float, float]:
+def resolve_window(s: RunSeries, start: float | None, end: float | None) -> tuple[float, float]:
     """(start, end) s: the given bounds, else the data's span."""
     d0, d1 = data_window(s)
     t0 = d0 if start is None else float(start)

@@ -3,13 +3,12 @@ trigger events marked, bars comparing runs or groups, and overlays of two series
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Mapping, Optional, Sequence
 
 import numpy as np
 
 from boom_roll_sim.metrics import RAISED_MODES, RunSeries
-
 from boom_roll_study.report import events
 from boom_roll_study.report.tables import SPECS
 
@@ -70,8 +69,8 @@ def run_timeseries(path: Path, s: RunSeries, window: tuple[float, float], title:
 
 
 def bars(path: Path, names: Sequence[str], values: Sequence[float], key: str,
-         errors: Optional[Sequence[float]] = None, letters: Optional[Mapping[str, str]] = None,
-         title: str = '', reference: Optional[Mapping[str, float]] = None) -> Path:
+         errors: Sequence[float] | None = None, letters: Mapping[str, str] | None = None,
+         title: str = '', reference: Mapping[str, float] | None = None) -> Path:
     """Bar chart of one metric (display units of `key`), optional error bars (same units as
     values, SI), letters above the bars and reference values (SI) as black ticks."""
     plt = _plt()

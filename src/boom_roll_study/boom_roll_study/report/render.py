@@ -2,10 +2,10 @@
 (paths relative to the document's directory)."""
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from html import escape
 from pathlib import Path
-from typing import Sequence, Union
 
 from boom_roll_study.report.errors import ReportError
 from boom_roll_study.report.tables import html_table, md_table
@@ -75,7 +75,7 @@ class Document:
         out.append('</body></html>')
         return '\n'.join(out) + '\n'
 
-    def write(self, path: Union[str, Path], fmt: str) -> Path:
+    def write(self, path: str | Path, fmt: str) -> Path:
         if fmt not in FORMATS:
             raise ReportError(f'format {fmt!r} must be one of {", ".join(FORMATS)}')
         p = Path(path)

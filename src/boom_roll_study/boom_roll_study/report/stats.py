@@ -4,8 +4,8 @@ at the chosen alpha). Pure: numpy and scipy.stats only."""
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Mapping, Sequence
 
 import numpy as np
 from scipy import stats as st

@@ -11,11 +11,10 @@ import argparse
 import shlex
 import sys
 import time
-from typing import Optional, Sequence
+from collections.abc import Sequence
 
 from boom_roll_controller.errors import ControllerError
 from boom_roll_controller.params import CHASSIS_STYLES, load_params_file
-
 from boom_roll_sim.errors import SimError
 from boom_roll_sim.machine import config_dir, load_machine
 from boom_roll_study.tuning.cache import CaseCache
@@ -74,7 +73,7 @@ def _parser() -> argparse.ArgumentParser:
     return ap
 
 
-def main(args: Optional[Sequence[str]] = None) -> int:
+def main(args: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if args is None else args)
     ns = _parser().parse_args(argv)
     command = 'tune ' + shlex.join(argv) if argv else 'tune'
@@ -83,7 +82,7 @@ def main(args: Optional[Sequence[str]] = None) -> int:
                          styles=tuple(s for s in ns.styles.split(',') if s),
                          ranges=dict(ns.range), starts=ns.starts, opt_evals=ns.opt_evals,
                          max_duration=ns.max_duration)
-    cache: Optional[CaseCache] = None
+    cache: CaseCache | None = None
     t0 = time.perf_counter()
     try:
         load_machine(ns.machine)  # a bad name fails here, not after the first chunk

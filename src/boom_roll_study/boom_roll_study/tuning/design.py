@@ -9,8 +9,8 @@ rounded to the 1 mA the CAN command carries.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Mapping, Optional, Sequence
 
 import numpy as np
 from scipy.stats import qmc
@@ -18,7 +18,6 @@ from scipy.stats import qmc
 from boom_roll_common.damper import current_to_rate, rate_to_current
 from boom_roll_controller.errors import ParameterError
 from boom_roll_controller.params import CHASSIS_STYLES, SPECS, ControllerParams, check_value
-
 from boom_roll_study.tuning.errors import SearchSpaceError
 
 RATE_DIM = 'triggered_rate_kNs_m'
@@ -85,7 +84,7 @@ class Setting:
     def get(self, name: str) -> float:
         return self.values[DIM_NAMES.index(name)]
 
-    def params(self, base: Optional[ControllerParams] = None) -> ControllerParams:
+    def params(self, base: ControllerParams | None = None) -> ControllerParams:
         """The ControllerParams of this setting on top of `base` (default: the spec defaults)."""
         changes: dict[str, object] = {'style': self.style}
         for name, v in zip(DIM_NAMES, self.values):
@@ -127,7 +126,7 @@ class SearchSpace:
         """Unit coordinates of a setting."""
         return np.array([d.unit_coord(v) for d, v in zip(self.dims, s.values)])
 
-    def setting_of(self, p: ControllerParams) -> Optional[Setting]:
+    def setting_of(self, p: ControllerParams) -> Setting | None:
         """The setting that `p` is (to the rounding of DECIMALS), or None if its style is not
         searched, a value it reads lies outside the box, or it differs from the defaults in
         anything else (then it is not a point of this space)."""
@@ -146,7 +145,7 @@ class SearchSpace:
 
 
 def search_space(styles: Sequence[str] = CHASSIS_STYLES,
-                 ranges: Optional[Mapping[str, tuple[float, float]]] = None) -> SearchSpace:
+                 ranges: Mapping[str, tuple[float, float]] | None = None) -> SearchSpace:
     """The search space: `styles` (from the controller's CHASSIS_STYLES) and a box per dim,
     the spec's range narrowed by SEARCH_CAPS and then by `ranges` (name -> (lo, hi), in the
     dim's unit). Raises SearchSpaceError for an unknown style or dim, or a range that leaves

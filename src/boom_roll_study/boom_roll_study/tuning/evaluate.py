@@ -6,7 +6,7 @@ run_batch calls as the chunk size allows; each finished chunk goes to the cache 
 """
 from __future__ import annotations
 
-from typing import Callable, Optional, Sequence
+from collections.abc import Callable, Sequence
 
 from boom_roll_sim.batch import Case, RunResult, run_batch
 from boom_roll_study.tuning.cache import CaseCache, case_key
@@ -28,8 +28,8 @@ class Evaluator:
 
     `evaluated` counts the cases simulated by this evaluator, `reused` those found cached."""
 
-    def __init__(self, cache: Optional[CaseCache] = None, chunk_size: int = DEFAULT_CHUNK,
-                 progress: bool = False, batch: Optional[BatchFn] = None) -> None:
+    def __init__(self, cache: CaseCache | None = None, chunk_size: int = DEFAULT_CHUNK,
+                 progress: bool = False, batch: BatchFn | None = None) -> None:
         self.cache = cache if cache is not None else CaseCache(None)
         self.chunk_size = max(1, int(chunk_size))
         self.progress = progress

@@ -10,8 +10,8 @@ the result is the same as running the starts one after the other.
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Callable, Optional, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -58,7 +58,7 @@ def minimise_batched(evaluate_many: EvaluateMany, starts: Sequence[F], max_evals
     answers: dict[int, float] = {}
     alive = [n]
     abort = [False]
-    results: list[Optional[StartResult]] = [None] * n
+    results: list[StartResult | None] = [None] * n
     errors: list[BaseException] = []
 
     def objective(k: int, x: F) -> float:

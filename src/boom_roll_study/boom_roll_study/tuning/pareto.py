@@ -1,8 +1,8 @@
 """The Pareto front of (height ratio, chassis increase), both minimised, and its plot."""
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Mapping, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -27,7 +27,7 @@ def pareto_front(points: npt.ArrayLike) -> npt.NDArray[np.int64]:
     return idx[np.lexsort(p[idx].T[::-1])] if idx.size else idx
 
 
-def plot_front(path: Union[str, Path], points: npt.ArrayLike, front: Sequence[int],
+def plot_front(path: str | Path, points: npt.ArrayLike, front: Sequence[int],
                origin: Sequence[str], references: Mapping[str, tuple[float, float]],
                chosen: tuple[float, float], max_chassis_increase: float, title: str) -> None:
     """PNG of every evaluated setting (height ratio vs chassis increase in %), the front, the

@@ -2,12 +2,12 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import fields
 from pathlib import Path
-from typing import Any, Sequence, Union
+from typing import Any
 
 from boom_roll_controller.params import SPECS, ControllerParams
-
 from boom_roll_study.tuning.errors import TuningError
 
 # Always written, in this order (the field preset's layout); any other parameter that differs
@@ -57,7 +57,7 @@ def preset_text(params: ControllerParams, header: Sequence[str], footer: Sequenc
     return '\n'.join(lines) + '\n'
 
 
-def write_preset(path: Union[str, Path], params: ControllerParams, header: Sequence[str],
+def write_preset(path: str | Path, params: ControllerParams, header: Sequence[str],
                  footer: Sequence[str]) -> Path:
     """Write the preset to `path` (parents created). Raises TuningError naming the path."""
     p = Path(path)

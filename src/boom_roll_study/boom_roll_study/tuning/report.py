@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import csv
 import math
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Mapping, Sequence, Union
 
 from boom_roll_study.tuning.cache import model_version
 from boom_roll_study.tuning.design import DIM_NAMES, RATE_DIM, USED_DIMS
@@ -102,7 +102,7 @@ def preset_comments(r: StudyResult, command: str) -> tuple[list[str], list[str]]
     return header, footer
 
 
-def write_outputs(r: StudyResult, out: Union[str, Path], command: str,
+def write_outputs(r: StudyResult, out: str | Path, command: str,
                   wall_s: float) -> dict[str, Path]:
     """Write the report, the points CSV and the Pareto PNG into `out`; returns their paths."""
     d = Path(out)

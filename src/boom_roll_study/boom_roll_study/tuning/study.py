@@ -9,13 +9,12 @@ time.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Mapping, Optional, Sequence
 
 import numpy as np
 
 from boom_roll_controller.params import CHASSIS_STYLES, ControllerParams
-
 from boom_roll_study.tuning.design import DIM_NAMES, USED_DIMS, SearchSpace, Setting, latin_hypercube, search_space
 from boom_roll_study.tuning.errors import SearchSpaceError
 from boom_roll_study.tuning.evaluate import Evaluator
@@ -55,7 +54,7 @@ class StudyConfig:
     ranges: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     starts: int = 3
     opt_evals: int = 40
-    max_duration: Optional[float] = None
+    max_duration: float | None = None
 
 
 @dataclass(frozen=True)
@@ -111,7 +110,7 @@ def choose(points: Sequence[Point], objective: np.ndarray) -> int:
     return min(ties, key=lambda i: objective[i]) if ties else best
 
 
-def run_study(config: StudyConfig, evaluator: Optional[Evaluator] = None) -> StudyResult:
+def run_study(config: StudyConfig, evaluator: Evaluator | None = None) -> StudyResult:
     """Run the study of `config`; `evaluator` carries the cache and progress settings."""
     ev = evaluator or Evaluator()
     ev0, re0 = ev.evaluated, ev.reused

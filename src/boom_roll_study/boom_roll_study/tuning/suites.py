@@ -21,11 +21,10 @@ CHASSIS_FAMILIES only.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Callable, Mapping, Optional, Sequence
 
 from boom_roll_controller.params import ControllerParams
-
 from boom_roll_sim.batch import Case
 from boom_roll_study.tuning.errors import SuiteError
 
@@ -91,7 +90,7 @@ class Suite:
     tuning: tuple[Item, ...]
     heldout: tuple[Item, ...]
     machine: str = '30m'
-    max_duration: Optional[float] = None
+    max_duration: float | None = None
 
     def cases(self, items: Sequence[Item], params: ControllerParams) -> list[Case]:
         return [Case(scenario=i.scenario, controller=params, seed=i.seed, machine=self.machine,
@@ -114,7 +113,7 @@ SUITES: Mapping[str, Suite] = {
 }
 
 
-def get_suite(name: str, machine: str = '30m', max_duration: Optional[float] = None) -> Suite:
+def get_suite(name: str, machine: str = '30m', max_duration: float | None = None) -> Suite:
     """The suite called `name` ('quick' or 'full') on `machine`. Raises SuiteError."""
     if name not in SUITES:
         raise SuiteError(f'unknown suite {name!r}: allowed {", ".join(SUITES)}')
