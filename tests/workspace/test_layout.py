@@ -58,3 +58,15 @@ def test_license_file_is_the_license_every_package_xml_names() -> None:
     assert 'Apache License' in text and 'Version 2.0, January 2004' in text
     for package in PACKAGES:
         assert parse_package(str(REPO / 'src' / package / 'package.xml')).licenses == ['Apache-2.0'], package
+
+
+def test_code_and_docs_refer_to_nothing_outside_the_repository() -> None:
+    # The project stands alone: a figure cites the study (docs/field_figures.md), never a
+    # brief or a path outside this repository.
+    import subprocess
+
+    found = subprocess.run(['git', 'grep', '-n', '-I', '-E', r'DOMAIN\.md|\.\./shared/|ROS_ON_PYPI|STYLE\.md',
+                            '--', '.', ':!tests/workspace/test_layout.py',
+                            ':!tests/study/experiments/test_experiments_text.py'],
+                           cwd=REPO, capture_output=True, text=True)
+    assert found.stdout == '', found.stdout
