@@ -102,8 +102,9 @@ def report_runs(runs: Sequence[BagRun], opts: argparse.Namespace, out: TextIO | 
     cols = list(zip(names, metrics, strict=False))
     print(text_table(['metric'] + names, metric_rows(cols)), file=out)
     doc = Document('Boom roll report')
-    doc.para('Study metrics (the study's filters, docs/field_figures.md: 10 Hz hold, MA5 angles, rates by difference and '
-             'MA5; sample StDev). Out-of-range ultrasonic samples are excluded and counted.')
+    doc.para('Study metrics (filters of the study, docs/field_figures.md: 10 Hz hold, MA5 angles, '
+             'rates by difference and MA5; sample StDev). Out-of-range ultrasonic samples are '
+             'excluded and counted.')
     doc.table(['bag', 'window [s]', 'messages'],
               [[n, f'{w[0]:.2f} - {w[1]:.2f}', str(sum(r.counts.values()))]
                for n, r, w in zip(names, runs, windows, strict=False)])
