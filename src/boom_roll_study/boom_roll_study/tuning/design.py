@@ -185,6 +185,7 @@ def latin_hypercube(space: SearchSpace, n: int, seed: int) -> list[Setting]:
     (stratified too: every style gets n / n_styles samples, give or take one)."""
     if n < 1:
         raise SearchSpaceError(f'number of samples {n} invalid: need at least 1')
-    u = qmc.LatinHypercube(d=len(space.dims) + 1, rng=np.random.default_rng(seed)).random(n)
+    # seed= (not rng=, scipy >= 1.15 only): Ubuntu 24.04 ships scipy 1.11; the same samples
+    u = qmc.LatinHypercube(d=len(space.dims) + 1, seed=np.random.default_rng(seed)).random(n)
     k = len(space.styles)
     return [space.setting(space.styles[min(int(row[0] * k), k - 1)], row[1:]) for row in u]
