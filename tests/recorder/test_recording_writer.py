@@ -5,6 +5,7 @@ import json
 import math
 import shutil
 import signal
+import sqlite3
 import subprocess
 import sys
 import textwrap
@@ -162,6 +163,67 @@ def test_metadata_is_what_jazzy_rosbag2_reads(tmp_path, types):
         assert meta['serialization_format'] == 'cdr'
         assert meta['type_description_hash'] == installed_type_hash(meta['type'])
         assert isinstance(meta['offered_qos_profiles'], list)
+
+
+def test_mcap_channels_carry_jazzy_topic_type_hash(tmp_path, types):
+    # rosbag2 Jazzy writes (and reads back) the RIHS01 hash as channel metadata.
+    _write_bag(tmp_path / 'bag', StorageFormat.MCAP, types, n=3)
+    with (tmp_path / 'bag' / 'bag.mcap').open('rb') as stream:
+        summary = make_reader(stream).get_summary()
+    by_topic = {
+        c.topic: (summary.schemas[c.schema_id].name, c.metadata) for c in summary.channels.values()
+    }
+    assert len(by_topic) == 4
+    for msgtype, metadata in by_topic.values():
+        assert set(metadata) == {'offered_qos_profiles', 'topic_type_hash'}
+        assert metadata['topic_type_hash'] == installed_type_hash(msgtype)
+        assert metadata['topic_type_hash'].startswith('RIHS01_')
+    info = YAML(typ='safe').load((tmp_path / 'bag' / 'metadata.yaml').read_text())
+    yaml_hashes = {
+        e['topic_metadata']['name']: e['topic_metadata']['type_description_hash']
+        for e in info['rosbag2_bagfile_information']['topics_with_message_count']
+    }
+    assert yaml_hashes == {topic: m['topic_type_hash'] for topic, (_, m) in by_topic.items()}
+    with Reader(tmp_path / 'bag') as reader:
+        assert {c.topic: c.digest for c in reader.connections} == yaml_hashes
+
+
+@pytest.mark.parametrize('storage', list(StorageFormat))
+def test_metadata_says_ros_distro_jazzy_in_yaml_and_storage(tmp_path, types, storage):
+    bag = BagWriter(tmp_path / 'bag', storage=storage, fsync=False)
+    bag.open()
+    tid = bag.add_topic('/value', types.definition('std_msgs/msg/Float64'))
+    bag.write(tid, 1, b'\x00\x01\x00\x00' + bytes(8))
+    yaml = YAML(typ='safe')
+
+    def distros() -> tuple[str, str]:
+        from_yaml = yaml.load((tmp_path / 'bag' / 'metadata.yaml').read_text())
+        if storage is StorageFormat.MCAP:
+            with (tmp_path / 'bag' / 'bag.mcap').open('rb') as stream:
+                inner = next(make_reader(stream).iter_metadata()).metadata['serialized_metadata']
+        else:
+            with sqlite3.connect(tmp_path / 'bag' / 'bag.db3') as conn:
+                (inner,) = conn.execute('SELECT metadata FROM metadata').fetchone()
+        return (from_yaml['rosbag2_bagfile_information']['ros_distro'],
+                yaml.load(inner)['ros_distro'])
+
+    bag.checkpoint()
+    assert distros() == ('jazzy', 'jazzy')
+    bag.close()
+    assert distros() == ('jazzy', 'jazzy')
+    with Reader(tmp_path / 'bag') as reader:
+        assert reader.message_count == 1
+
+
+@pytest.mark.parametrize(
+    ('text', 'expected'),
+    [
+        ('a: 1\nros_distro: rosbags\nversion: 9', 'a: 1\nros_distro: jazzy\nversion: 9'),
+        ('custom_data:\n  ros_distro: x\nros_distro: rosbags', 'custom_data:\n  ros_distro: x\nros_distro: jazzy'),
+    ],
+)
+def test_jazzy_metadata_replaces_only_the_top_level_ros_distro(text, expected):
+    assert writer_module.jazzy_metadata(text) == expected
 
 
 @pytest.mark.parametrize('storage', list(StorageFormat))

@@ -20,6 +20,7 @@ No rclpy here: topics arrive as (name, :class:`TypeDefinition`, QoS list), messa
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import sqlite3
 import textwrap
@@ -31,7 +32,7 @@ from typing import TYPE_CHECKING, NoReturn, cast
 
 from rosbags.rosbag2 import Writer, WriterError
 from rosbags.rosbag2.enums import StoragePlugin
-from rosbags.rosbag2.storage_mcap import McapWriter
+from rosbags.rosbag2.storage_mcap import Channel, McapWriter, write_channel, write_string
 from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
 
 from boom_roll_recorder.errors import BagOpenError, BagWriteError, RecordingError
@@ -40,13 +41,15 @@ if TYPE_CHECKING:
     from collections.abc import Mapping, Sequence
     from types import TracebackType
 
-    from rosbags.interfaces import Connection, Qos
+    from rosbags.interfaces import Connection, ConnectionExtRosbag2, Qos
     from rosbags.rosbag2.enums import CompressionMode
 
     from boom_roll_recorder.typestore import TypeDefinition
 
 # rosbag2 metadata version of Jazzy (QoS as a YAML list, enums as names).
 ROSBAG2_VERSION = 9
+# What rosbag2 Jazzy writes as metadata.yaml's ros_distro (rosbags writes 'rosbags').
+ROS_DISTRO = 'jazzy'
 # Below this much free space a bag is not started, and a running one is closed.
 DEFAULT_MIN_FREE_BYTES = 64 * 2**20
 # rosbags closes an MCAP chunk above 1 MiB; we make that a full checkpoint instead.
@@ -65,6 +68,14 @@ class StorageFormat(Enum):
 def metadata_yaml_text(bagfile_information: str) -> str:
     """metadata.yaml from the ``rosbag2_bagfile_information`` YAML rosbags hands its storage."""
     return 'rosbag2_bagfile_information:\n' + textwrap.indent(bagfile_information, '  ') + '\n'
+
+
+def jazzy_metadata(bagfile_information: str) -> str:
+    """rosbags' ``rosbag2_bagfile_information`` YAML with rosbag2 Jazzy's ``ros_distro``."""
+    return re.sub(
+        r'^ros_distro: .*$', f'ros_distro: {ROS_DISTRO}', bagfile_information, count=1,
+        flags=re.MULTILINE,
+    )
 
 
 def _replace_text(path: Path, text: str) -> None:
@@ -112,10 +123,30 @@ class _DurableMcapWriter(McapWriter):
         self.metapath = path / 'metadata.yaml'
         self.fsync = True
         self.final = False
+        self.metadata = ''  # rosbag2_bagfile_information YAML of the last commit
 
     @property
     def chunk_full(self) -> bool:
         return self.chunk.bio.tell() > _MCAP_CHUNK_LIMIT
+
+    def add_connection(self, connection: Connection, offered_qos_profiles: str) -> None:
+        """rosbags' channel plus the ``topic_type_hash`` key rosbag2 Jazzy writes and reads."""
+        metadata = BytesIO()  # map entries in key order, as rosbag2 (a std::map) writes them
+        write_string(metadata, 'offered_qos_profiles')
+        write_string(metadata, offered_qos_profiles)
+        write_string(metadata, 'topic_type_hash')
+        write_string(metadata, connection.digest)
+        self.channels.append(
+            Channel(
+                connection.id,
+                connection.msgtype,
+                connection.topic,
+                cast('ConnectionExtRosbag2', connection.ext).serialization_format,
+                metadata.getvalue(),
+            )
+        )
+        self.channel_stats[connection.id] = 0
+        write_channel(self.chunk.bio, self.channels[-1], self.schemas)
 
     def close_chunk(self) -> None:
         """Called by rosbags' write() for a full chunk: the owner checkpoints instead."""
@@ -126,6 +157,8 @@ class _DurableMcapWriter(McapWriter):
             self.file.close()
 
     def commit(self, version: int, metadata: str) -> None:
+        metadata = jazzy_metadata(metadata)
+        self.metadata = metadata
         n_chunks = len(self.chunks)
         buf = _OffsetBuffer(self.data_end)
         self.bio = buf
@@ -180,6 +213,7 @@ class _DurableSqlite3Writer(Sqlite3Writer):
         self.metapath = path / 'metadata.yaml'
         self._fsync = True
         self.final = False
+        self.metadata = ''  # rosbag2_bagfile_information YAML of the last commit
 
     @property
     def fsync(self) -> bool:
@@ -196,6 +230,8 @@ class _DurableSqlite3Writer(Sqlite3Writer):
         return False
 
     def close(self, version: int, metadata: str) -> None:
+        metadata = jazzy_metadata(metadata)
+        self.metadata = metadata
         _ = self.cursor.execute('DELETE FROM metadata')
         if self.final:
             super().close(version, metadata)
@@ -239,10 +275,17 @@ class _CheckpointingWriter(Writer):
             super().close()
         finally:
             self.storage = storage
+        self._rewrite_metadata(storage)
 
     def finish(self) -> None:
-        self.durable_storage.final = True
+        storage = self.durable_storage
+        storage.final = True
         super().close()
+        self._rewrite_metadata(storage)
+
+    def _rewrite_metadata(self, storage: _DurableStorage) -> None:
+        # rosbags rewrites metadata.yaml last with its own ros_distro; put the storage's back.
+        _replace_text(self.metapath, metadata_yaml_text(storage.metadata))
 
 
 def _existing_ancestor(path: Path) -> Path:
