@@ -141,21 +141,38 @@ def test_valid_raw_at_top_of_range_is_a_value(codec):
     assert out.valid and out.roll == pytest.approx(64.51 * DEG)
 
 
-@pytest.mark.parametrize('raw', [0xFB00, 0xFE00, 0xFFFF, 0xFB01])
-def test_ultrasonic_out_of_range_never_a_height(codec, raw):
+@pytest.mark.parametrize('raw, expected, why', [
+    (0xFB00, math.inf, 'OutOfRange: no echo'), (0xFB01, -math.inf, 'TooClose: below min range'),
+    (0xFE00, math.nan, 'Error'), (0xFFFF, math.nan, 'NotAvailable'),
+    (0xFB02, math.nan, 'other parameter specific'), (0xFC00, math.nan, 'reserved')])
+def test_ultrasonic_special_raws_decode_as_rep117_never_a_height(codec, raw, expected, why):
     data = (1000).to_bytes(2, 'little') + raw.to_bytes(2, 'little') + bytes(4)
     out = codec.decode(can.Message(arbitration_id=0x18FF3052, data=data, is_extended_id=True))
     assert out.heights[0] == pytest.approx(1.0) and out.valid[0]
-    assert math.isnan(out.heights[1]) and not out.valid[1]
+    assert not out.valid[1], why
+    if math.isnan(expected):
+        assert math.isnan(out.heights[1]), why
+    else:
+        assert out.heights[1] == expected, why
+    assert codec.stats.special_values == 1
 
 
-def test_sim_side_sends_out_of_range_code_for_missing_height(codec, sim_codec):
-    frame = sim_codec.encode_samples(heights(values=(1.0, math.nan, 1.0, 2.0),
-                                             valid=(True, False, True, False)))[0]
-    assert int.from_bytes(frame.data[2:4], 'little') == 0xFB00  # the DBC's OutOfRange
+@pytest.mark.parametrize('height, valid, raw, back', [
+    (math.inf, False, 0xFB00, math.inf), (-math.inf, False, 0xFB01, -math.inf),
+    (math.nan, False, 0xFE00, math.nan), (1.5, False, 0xFE00, math.nan),
+    (math.inf, True, 0xFB00, math.inf), (1.5, True, 1500, 1.5)])
+def test_sim_side_encodes_rep117_heights_as_the_dbc_codes_and_back(codec, sim_codec, height, valid,
+                                                                   raw, back):
+    frame = sim_codec.encode_samples(heights(values=(1.0, height, 1.0, 2.0),
+                                             valid=(True, valid, True, True)))[0]
+    assert int.from_bytes(frame.data[2:4], 'little') == raw
     out = codec.decode(frame)
-    np.testing.assert_array_equal(out.valid, [True, False, True, False])
-    assert math.isnan(out.heights[3]), 'a flagged-invalid height is not sent as a height'
+    assert out.valid[1] == math.isfinite(back)
+    if math.isnan(back):
+        assert math.isnan(out.heights[1]), 'a flagged-invalid height is not sent as a height'
+    else:
+        assert out.heights[1] == pytest.approx(back)
+    np.testing.assert_array_equal(out.valid[[0, 2, 3]], [True, True, True])
 
 
 def test_invalid_chassis_sample_goes_out_as_error(codec, sim_codec):

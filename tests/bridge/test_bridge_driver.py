@@ -140,14 +140,20 @@ def test_range_output_per_ultrasonic_sensor(rig: Any, spin: Any) -> None:
     for name, sink in got.items():
         r.probe.create_subscription(Range, f'boom/range/{name}', sink.append, 10)
     assert spin(r.executor, lambda: all(p.get_subscription_count() >= 1 for p, _ in r.bridge._ranges), 10.0)
-    r.bridge.feed(ush_frame([1000, 900, NOT_AVAILABLE, 700]))
+    r.bridge.feed(ush_frame([1000, 0xFB01, 0xFB00, NOT_AVAILABLE]))  # ok, TooClose, OutOfRange, n/a
     assert spin(r.executor, lambda: all(got.values()) and bool(r.heights), 10.0)
-    for name, height in (('L2', 1.0), ('L1', 0.9), ('R2', 0.7)):
+    for name in got:
         m = got[name][-1]
-        assert m.range == pytest.approx(height) and m.header.frame_id == f'{name}_link'
+        assert m.header.frame_id == f'{name}_link'
         assert m.radiation_type == Range.ULTRASOUND and m.min_range == 0.0
         assert m.max_range == pytest.approx(64.255) and m.field_of_view == pytest.approx(0.35)
-    assert math.isinf(got['R1'][-1].range)  # REP 117: no echo
+    assert got['L2'][-1].range == pytest.approx(1.0)
+    # REP 117, the same values as boom/heights: -inf too close, +inf no echo, NaN invalid
+    assert got['L1'][-1].range == -math.inf and got['R1'][-1].range == math.inf
+    assert math.isnan(got['R2'][-1].range)
+    h = r.heights[-1]
+    assert list(h.heights[1:3]) == [-math.inf, math.inf] and math.isnan(h.heights[3])
+    assert list(h.valid) == [True, False, False, False]
     assert got['L2'][-1].header.stamp == r.heights[-1].header.stamp
 
 

@@ -115,6 +115,8 @@ def test_startup_without_samples_is_failsafe_then_recovers() -> None:
     ('wing', lambda c, t: c.on_boom(syn.boom(t, 0.0, 0.0, cylinders_valid=False)), True),
     ('wing', lambda c, t: c.on_boom(syn.boom(t, 0.0, 0.0, left_rate=INF)), True),
     ('6', lambda c, t: c.on_heights(syn.heights(t, (NAN, 1.0, 1.0, NAN))), False),  # out of range = missing
+    ('6', lambda c, t: c.on_heights(syn.heights(t, (INF, 1.0, 1.0, -INF))), False),  # REP 117 codes = missing
+    ('6', lambda c, t: c.on_heights(syn.heights(t, (INF, 1.0, 1.0, -INF), valid=[True] * 4)), False),
     ('6', lambda c, t: c.on_heights(syn.heights(t, (0.8, 1, 1, 1.2), target=NAN)), True),
     ('6', lambda c, t: c.on_heights(syn.heights(t, (0.8, 1, 1.2), names=('L2', 'L1', 'R1'), positions=(1, 2, 3))), True),
     ('6', lambda c, t: c.on_heights(syn.heights(t, (0.8, 1, 1, 1.2), valid=[True, True])), True),
@@ -144,6 +146,22 @@ def test_style6_heights_out_of_range_no_event_no_failsafe() -> None:
         ctl2.on_heights(syn.heights(k * DT, (0.8, 1, 1, NAN)))
         out = ctl2.step(k * DT)
         assert not out.failsafe[0] and out.mode[0] == DamperMode.DEFAULT
+
+
+@pytest.mark.parametrize('code', [INF, -INF, NAN], ids=['no echo +inf', 'too close -inf', 'error NaN'])
+@pytest.mark.parametrize('flagged', [False, True], ids=['valid false', 'valid true'])
+def test_style6_rep117_heights_are_missing_not_huge(code: float, flagged: bool) -> None:
+    """+inf / -inf / NaN (REP 117) are all missing data: no height error, no event, no fail-safe,
+    even when the message (wrongly) flags the reading valid. A huge height would trigger."""
+    ctl = Controller(ControllerParams(style='6', filter='lowlag', hold_time=0.0, ramp_time=0.0))
+    for k in range(10):
+        ctl.on_chassis(syn.chassis(k * DT, 0.0, 0.05))
+        # rising chassis roll: a right error above the left one (R2 +inf, or L2 -inf) would fire
+        values = (code, 1, 1, 1) if code < 0 else (1, 1, 1, code)
+        ctl.on_heights(syn.heights(k * DT, values, valid=[True] * 4 if flagged else None))
+        out = ctl.step(k * DT)
+        assert not out.failsafe[0] and out.mode[0] == DamperMode.DEFAULT, out.failsafe_reason
+        assert np.isfinite(out.current[0])
 
 
 def test_style6_heights_stale_failsafe() -> None:

@@ -78,7 +78,7 @@ class DecodeStats:
     undecodable: int = 0  # cantools failed on the payload
     ignored: int = 0  # remote/error frames, or DBC messages the mapping does not use
     samples: int = 0  # samples completed (ChassisSample, BoomSample, HeightsSample)
-    special_values: int = 0  # signal raws that were not-available/error/out-of-range codes
+    special_values: int = 0  # signal raws that were not-available/error/out-of-range/too-close codes
 
 
 @dataclass(frozen=True)
@@ -91,10 +91,12 @@ class SignalCodec:
     minimum: float
     maximum: float
     specials: frozenset[int]  # raw values listed in the VAL_ table
+    specials_si: dict[int, float]  # REP 117 codes: OutOfRange -> +inf, TooClose -> -inf (others NaN)
     to_si: float  # includes the mapping's sign
     raw_not_available: int
     raw_error: int
     raw_out_of_range: int
+    raw_too_close: int
 
 
 def _special_raw(sig: Any, names: Sequence[str]) -> int:
@@ -105,16 +107,25 @@ def _special_raw(sig: Any, names: Sequence[str]) -> int:
     return (1 << sig.length) - 1  # J1939 not available: all ones
 
 
+def _label(label: Any) -> str:
+    return str(label).replace('_', '').lower()
+
+
 def _signal_codec(sig: Any, ref: SignalRef) -> SignalCodec:
     na = _special_raw(sig, ('notavailable',))
+    rep117 = {'outofrange': math.inf, 'tooclose': -math.inf}
+    specials_si = {int(raw): rep117[_label(label)] for raw, label in (sig.choices or {}).items()
+                   if _label(label) in rep117}
     return SignalCodec(
         name=sig.name, scale=float(sig.scale), offset=float(sig.offset),
         minimum=-math.inf if sig.minimum is None else float(sig.minimum),
         maximum=math.inf if sig.maximum is None else float(sig.maximum),
-        specials=frozenset(int(k) for k in (sig.choices or {})),
+        specials=frozenset(int(k) for k in (sig.choices or {})), specials_si=specials_si,
         to_si=ref.to_si * ref.sign, raw_not_available=na,
         raw_error=_special_raw(sig, ('error',)) if sig.choices else na,
         raw_out_of_range=_special_raw(sig, ('outofrange', 'parameterspecific', 'notavailable')),
+        # no TooClose code in the DBC: too close goes out as not available (decoded NaN)
+        raw_too_close=_special_raw(sig, ('tooclose', 'notavailable')),
     )
 
 
@@ -129,9 +140,11 @@ class MessageCodec:
         self.completes: list[str] = []  # sample kinds this message publishes
 
     def value(self, sc: SignalCodec, raw: int | float) -> float:
-        """SI value of a raw signal, NaN for a special code or a raw outside the DBC range."""
+        """SI value of a raw signal; REP 117 for special codes: +inf for an OutOfRange code
+        (no echo), -inf for TooClose, NaN for every other code (error, not available) and for a
+        raw outside the DBC range."""
         if raw in sc.specials:
-            return NAN
+            return sc.specials_si.get(int(raw), NAN)
         scaled = raw * sc.scale + sc.offset
         if not sc.minimum - 1e-9 <= scaled <= sc.maximum + 1e-9:
             return NAN
@@ -139,8 +152,8 @@ class MessageCodec:
 
     def raw(self, sc: SignalCodec, value_si: float, code: str = 'not_available') -> int:
         if not math.isfinite(value_si):
-            return {'error': sc.raw_error, 'out_of_range': sc.raw_out_of_range}.get(
-                code, sc.raw_not_available)
+            return {'error': sc.raw_error, 'out_of_range': sc.raw_out_of_range,
+                    'too_close': sc.raw_too_close}.get(code, sc.raw_not_available)
         scaled = min(max(value_si / sc.to_si, sc.minimum), sc.maximum)
         return int(round((scaled - sc.offset) / sc.scale))
 
@@ -276,7 +289,7 @@ class Codec:
         stamp = float(frame.timestamp)
         for name, sc in mc.signals.items():
             value = mc.value(sc, raws[name])
-            if value != value:
+            if not math.isfinite(value):
                 self.stats.special_values += 1
             self._latest[(mc.name, name)] = (value, stamp)
         samples = [self._assemble(kind, stamp) for kind in mc.completes]

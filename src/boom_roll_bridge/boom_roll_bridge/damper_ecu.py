@@ -47,6 +47,17 @@ class EcuStats:
     command_counter_gaps: int = 0  # counter skipped (frames lost), accepted anyway
 
 
+def _height_code(h: float, ok: bool) -> tuple[float, str]:
+    """(value, special code) of one height for MessageCodec.raw (REP 117 -> the DBC's codes)."""
+    if ok and math.isfinite(h):
+        return h, 'not_available'
+    if h == math.inf:
+        return NAN, 'out_of_range'
+    if h == -math.inf:
+        return NAN, 'too_close'
+    return NAN, 'error'
+
+
 class EcuCodec:
     """Sensor samples -> frames and command frames -> DamperCommandSample, through the same
     DBC and mapping file as the bridge's `Codec` (whose tables it reads, not its state)."""
@@ -69,8 +80,10 @@ class EcuCodec:
     def encode_samples(self, sample: SensorSample) -> list[can.Message]:
         """The frames that carry one sample (one case), the completing message last.
 
-        NaN values and fields whose flag is false go out as J1939 not-available / error raws
-        (heights as the out-of-range code); unmapped signals as not available.
+        NaN values and fields whose flag is false go out as J1939 not-available / error raws;
+        heights not valid by their REP 117 value: +inf as the out-of-range code (no echo), -inf
+        as too close, NaN (or a finite height flagged not valid) as error. Unmapped signals go
+        out as not available.
         """
         config = self.tables.config
         stamp = float(sample.stamp)
@@ -87,7 +100,7 @@ class EcuCodec:
             values = {}
             for s in spec_h.sensors:
                 h, ok = by_name.get(s.name, (NAN, False))
-                values[(s.ref.message, s.ref.signal)] = (h if ok else NAN, 'out_of_range')
+                values[(s.ref.message, s.ref.signal)] = _height_code(h, ok)
             return self._frames(values, spec_h.publish_on, stamp)
         spec: SampleSpec | None
         if isinstance(sample, ChassisSample):

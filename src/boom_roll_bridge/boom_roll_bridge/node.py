@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import queue
 import sys
 import time
@@ -337,11 +338,12 @@ class BridgeNode(Node):
             msg = conv.heights_to_msg(sample, self._boom_frame)
             self._pub_heights.publish(msg)
             for (pub, template), height, valid in zip(self._ranges, sample.heights, sample.valid, strict=False):
-                # REP 117: no echo (out of range) is +inf, not a number inside the limits.
+                # REP 117, as boom/heights carries it: +inf no echo, -inf too close, NaN invalid.
+                h = float(height)
                 pub.publish(Range(header=type(msg.header)(stamp=msg.header.stamp, frame_id=template.header.frame_id),
                                   radiation_type=template.radiation_type, field_of_view=template.field_of_view,
                                   min_range=template.min_range, max_range=template.max_range,
-                                  range=float(height) if valid else float('inf')))
+                                  range=h if valid or not math.isfinite(h) else math.nan))
         self.published += 1
 
     # --- transmit -------------------------------------------------------------------------
