@@ -188,14 +188,17 @@ def test_samples_due_in_interval_and_rates():
     assert all(math.isnan(s.roll_rate) for s in gps)
 
 
-def test_ultrasonic_out_of_range_is_nan():
-    m = M30.replace(ultrasonic_max_range=1.05)
+@pytest.mark.parametrize('limits, code', [(dict(ultrasonic_max_range=1.05), math.inf),
+                                          (dict(ultrasonic_min_range=0.95), -math.inf)],
+                         ids=['beyond max: +inf', 'below min: -inf'])
+def test_ultrasonic_out_of_range_is_rep117(limits, code):
+    m = M30.replace(**limits)
     sim = Simulation(m, load_scenario('wing_raise', m))
     hs = [s for s in sim.advance(2.0, 0.0) if type(s).__name__ == 'HeightsSample']
     bad = [(h.heights, h.valid) for h in hs if not h.valid.all()]
     assert bad
     for heights, valid in bad:
-        assert np.all(np.isnan(heights[~valid])) and np.all(np.isfinite(heights[valid]))
+        assert np.all(heights[~valid] == code) and np.all(np.isfinite(heights[valid]))
 
 
 def test_advance_errors():

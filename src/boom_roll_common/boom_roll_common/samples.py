@@ -70,7 +70,7 @@ class HeightsSample:
     stamp: float  # s
     names: tuple[str, ...]  # left to right: L2 L1 ... R1 R2
     positions: npt.NDArray[np.float64]  # m, lateral position of each sensor, left positive
-    heights: npt.NDArray[np.float64]  # m, NaN when out of range
+    heights: npt.NDArray[np.float64]  # m; REP 117: +inf no echo, -inf too close, NaN invalid (valid false)
     valid: npt.NDArray[np.bool_]
     target_height: Value  # m
 

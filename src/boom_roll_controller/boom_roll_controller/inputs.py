@@ -56,7 +56,7 @@ BOOM_ROLL_MAX = 0.2  # rad relative (11 deg; roll stops are at 2.5-3 deg)
 BOOM_RATE_MAX = 3.0  # rad/s relative
 CYLINDER_EXTENSION_RANGE = (-1.0, 3.0)  # m
 CYLINDER_RATE_MAX = 2.0  # m/s
-HEIGHT_RANGE = (0.0, 20.0)  # m; outside: that sensor counts as out of range (missing)
+HEIGHT_RANGE = (0.0, 20.0)  # m; outside, or not finite (REP 117: +inf no echo, -inf too close, NaN invalid): missing
 
 _BASE = 16
 _cache: dict[int, str] = {0: ''}

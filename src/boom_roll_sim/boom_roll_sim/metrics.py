@@ -3,7 +3,8 @@
 Signal processing (docs/field_figures.md): every stream is first read as a 10 Hz logger would record it
 (the latest sample at each 0.1 s instant), angles get a centered 5-sample moving average,
 rates are differences of the filtered angles / 0.1 s smoothed by another 5-sample moving
-average. Heights are used sample by sample (out-of-range samples are excluded and counted).
+average. Heights are used sample by sample (out-of-range samples are excluded and counted:
+every non-finite height, REP 117's +inf no echo, -inf too close and NaN invalid).
 """
 from __future__ import annotations
 
@@ -216,10 +217,10 @@ def metric_spec(key: str) -> MetricSpec:
 
 def format_metric(key: str, value: float | None, digits: int | None = None) -> str:
     """`value` (SI, as in the metrics dict) in the display unit of `key`, without the unit;
-    'n/a' for NaN or no number."""
+    'n/a' for NaN, +-inf or no number."""
     if value is None or isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
         return 'n/a'
-    if np.isnan(value):
+    if not np.isfinite(value):
         return 'n/a'
     spec = metric_spec(key)
     return f'{value * spec.factor:.{spec.digits if digits is None else digits}f}'

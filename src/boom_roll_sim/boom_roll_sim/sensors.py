@@ -84,7 +84,9 @@ def ground_under_boom(mode: str, y: F, zgl: Any, zgr: Any, track: float,
 
 
 def range_limited(heights: F, noise: F, sigma: float, lo: float, hi: float) -> tuple[F, F]:
-    """Measured heights (NaN out of range) and the valid mask, from true heights (n, k)."""
+    """Measured heights and the valid mask, from true heights (n, k). Out of range is coded as
+    REP 117 (sensor_msgs/Range) says: +inf above `hi` (no echo), -inf below `lo` (too close);
+    NaN (a sensor error) only passes through from a NaN true height."""
     meas = heights + sigma * noise
     valid = (meas >= lo) & (meas <= hi)
-    return np.where(valid, meas, np.nan), valid
+    return np.where(valid, meas, np.where(meas > hi, np.inf, np.where(meas < lo, -np.inf, np.nan))), valid

@@ -6,6 +6,7 @@ subscription receives, the report feeds it what rosbags deserializes.
 """
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 from typing import Any
 
@@ -57,7 +58,10 @@ class SeriesBuilder:
                 return
             self._names = names
             self._target = float(msg.target_height)
-            heights = [float(h) if bool(ok) else NAN for h, ok in zip(msg.heights, msg.valid, strict=False)]
+            # REP 117 codes (+inf no echo, -inf too close, NaN error) are kept as they are; a
+            # finite height flagged not valid is NaN. Metrics exclude every non-finite sample.
+            heights = [float(h) if bool(ok) or not math.isfinite(h) else NAN
+                       for h, ok in zip(msg.heights, msg.valid, strict=False)]
             if len(heights) != len(names):
                 self.ignored += 1
                 return
