@@ -45,8 +45,11 @@ def graph(ros_context):
     executor.shutdown()
 
 
-def _recorder(graph, ros_context, output: Path, **config) -> RecorderNode:
+def _recorder(graph, ros_context, output: Path, *, rosout: bool = False, **config) -> RecorderNode:
+    """A recorder on the graph; /rosout (recorded by default) left out unless `rosout`."""
     executor, _, nodes = graph
+    if not rosout and 'topics' not in config and 'exclude' not in config:
+        config['exclude'] = '^/rosout$'
     recorder = RecorderNode(
         RecorderConfig(output=output, fsync=False, **config), context=ros_context,
         start_parameter_services=False,
@@ -155,12 +158,13 @@ def test_all_topics_picks_up_a_topic_created_later(graph, ros_context, spin, tmp
 @pytest.mark.parametrize(
     ('config', 'expected'),
     [
-        ({}, ['/a', '/b/x']),
+        ({}, ['/a', '/b/x', '/rosout']),  # /rosout as `ros2 bag record -a`, not /parameter_events
         ({'topics': ('/a',)}, ['/a']),
         ({'topics': ('a', 'rosout')}, ['/a', '/rosout']),  # relative names, asked for
-        ({'exclude': '^/b/'}, ['/a']),
+        ({'exclude': '^/b/'}, ['/a', '/rosout']),
+        ({'exclude': '^/rosout$'}, ['/a', '/b/x']),
         ({'include_system_topics': True}, ['/a', '/b/x', '/parameter_events', '/rosout']),
-        ({'include_hidden_topics': True}, ['/_hidden', '/a', '/b/x']),
+        ({'include_hidden_topics': True}, ['/_hidden', '/a', '/b/x', '/rosout']),
     ],
 )
 def test_topic_selection(graph, ros_context, spin, tmp_path, config, expected):
@@ -170,7 +174,9 @@ def test_topic_selection(graph, ros_context, spin, tmp_path, config, expected):
     # a node with parameter services publishes /parameter_events; every node has /rosout
     noisy = rclpy.create_node('noisy', context=ros_context)
     graph[2].append(noisy)
-    recorder = _recorder(graph, ros_context, tmp_path / 'bag', discovery_period_s=0.05, **config)
+    recorder = _recorder(
+        graph, ros_context, tmp_path / 'bag', rosout=True, discovery_period_s=0.05, **config
+    )
     assert spin(executor, lambda: recorder.recorded_topics == expected, 10.0), recorder.recorded_topics
     # and nothing else turns up a few discovery rounds later
     deadline = time.monotonic() + 0.3

@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 from rosbags.rosbag2 import Reader
+from rosbags.typesys import Stores, get_typestore
 
 from boom_roll_recorder.writer import StorageFormat
 
@@ -186,9 +187,13 @@ def test_max_duration_stops_with_a_complete_bag(ros_subprocess_env, tmp_path):
         env=ros_subprocess_env(4), capture_output=True, text=True, timeout=60,
     )
     assert proc.returncode == 0, proc.stderr
-    assert 'messages on 0 topics' in proc.stderr
+    # An otherwise empty graph: only the recorder's own /rosout, recorded as by `ros2 bag record -a`.
+    assert 'on 1 topics' in proc.stderr
     with Reader(tmp_path / 'bag') as reader:
-        assert reader.message_count == 0
+        assert [(c.topic, c.msgtype) for c in reader.connections] == [('/rosout', 'rcl_interfaces/msg/Log')]
+        typestore = get_typestore(Stores.ROS2_JAZZY)
+        names = {typestore.deserialize_cdr(raw, c.msgtype).name for c, _, raw in reader.messages()}
+    assert names <= {'recorder'}
     assert time.monotonic() - t0 < 30.0
 
 

@@ -38,7 +38,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument('-x', '--exclude', metavar='REGEX', help='skip topics matching REGEX')
     parser.add_argument(
-        '--include-system-topics', action='store_true', help='also record /rosout, /parameter_events'
+        '--include-system-topics', action='store_true',
+        help='also record /parameter_events (/rosout is recorded by default, as by ros2 bag record -a)',
     )
     parser.add_argument(
         '--include-hidden-topics', action='store_true', help="also record topics with a '_' part"

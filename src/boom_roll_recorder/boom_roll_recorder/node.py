@@ -48,8 +48,9 @@ if TYPE_CHECKING:
 
     from boom_roll_recorder.background import WriterStats
 
-# Graph plumbing every node has; recorded only on request.
-SYSTEM_TOPICS = frozenset({'/rosout', '/parameter_events'})
+# Graph plumbing every node has; recorded only on request. /rosout is not among them:
+# `ros2 bag record -a` records it, and so do we.
+SYSTEM_TOPICS = frozenset({'/parameter_events'})
 _STAMP = struct.Struct('<iI')
 _STAMP_BE = struct.Struct('>iI')
 
@@ -69,7 +70,7 @@ class RecorderConfig:
     storage: StorageFormat = StorageFormat.MCAP
     topics: tuple[str, ...] = ()  # empty: every topic of the graph
     exclude: str | None = None  # regex (re.search) on the topic name
-    include_system_topics: bool = False  # /rosout, /parameter_events
+    include_system_topics: bool = False  # also /parameter_events; /rosout is not one
     include_hidden_topics: bool = False  # a name part starting with '_'
     qos_depth: int = 1000  # subscription queue per topic: a burst of this many is kept
     discovery_period_s: float = 0.25
