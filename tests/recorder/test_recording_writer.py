@@ -1,6 +1,7 @@
 """BagWriter without ROS: round trip, checkpoints that survive SIGKILL, errors, recovery."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import shutil
@@ -366,6 +367,27 @@ def test_recover_truncated_mcap_keeps_complete_chunks(tmp_path, types, cut_from_
     assert count % 10 == 0
     if cut is None:
         assert count == 100  # only the summary was damaged
+
+
+def test_recover_keeps_the_channel_type_hash_without_metadata_yaml(tmp_path, types):
+    # A hash the installed type does not have: recovery must take it from the channel.
+    foreign = 'RIHS01_' + 'ab' * 32
+    definition = dataclasses.replace(types.definition('std_msgs/msg/Float64'), rihs01=foreign)
+    with BagWriter(tmp_path / 'bag', fsync=False) as bag:
+        tid = bag.add_topic('/value', definition)
+        for i in range(20):
+            bag.write(tid, i, b'\x00\x01\x00\x00' + bytes(8))
+            if i % 10 == 9:
+                bag.checkpoint()
+    mcap = tmp_path / 'bag' / 'bag.mcap'
+    mcap.write_bytes(mcap.read_bytes()[:-1])
+    (tmp_path / 'bag' / 'metadata.yaml').unlink()
+    assert recover_bag(tmp_path / 'bag') == 20
+    with Reader(tmp_path / 'bag') as reader:
+        assert [c.digest for c in reader.connections] == [foreign]
+    with mcap.open('rb') as stream:
+        channels = make_reader(stream).get_summary().channels.values()
+        assert [c.metadata['topic_type_hash'] for c in channels] == [foreign]
 
 
 def test_recover_leaves_a_good_bag_alone(tmp_path, types):

@@ -125,7 +125,9 @@ def recover_bag(path: Path | str) -> int:
                 if record.channel_id not in topic_ids:
                     channel = channels[record.channel_id]
                     schema = schemas[channel.schema_id]
-                    if (rihs01 := hashes.get(schema.name)) is None:
+                    # The channel's own hash (rosbag2 Jazzy's key), else metadata.yaml's.
+                    rihs01 = channel.metadata.get('topic_type_hash') or hashes.get(schema.name)
+                    if rihs01 is None:
                         types = types or MessageTypes(())
                         rihs01 = types.definition(schema.name).rihs01
                     definition = TypeDefinition(schema.name, schema.data.decode(), rihs01, False)
