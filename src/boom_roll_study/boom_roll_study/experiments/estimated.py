@@ -148,12 +148,15 @@ def bench(machines: Sequence[str], n_ens: int, seeds: int, quick: bool, workers:
                 for fam, scens in FAMILIES.items():
                     for sc in scens:
                         for seed in (range(seeds) if fam not in ('sine', 'ramp') else range(1)):
-                            cases.append(((mach, pname, cname, fam),
+                            cases.append(((mach, pname, cname, fam, sc),
                                           Case(scenario=sc, controller=p, seed=seed, machine=mfile)))
     results = run_cases([c for _, c in cases], workers=workers, truth=True)
     acc: dict[tuple[str, str, str, str], list[dict[str, float]]] = {}
     for (key, _), r in zip(cases, results):
-        acc.setdefault(key, []).append(metrics(r))
+        m = metrics(r)
+        acc.setdefault(key[:4], []).append(m)
+        if key[3] == 'sine':  # each sine case too (fam = the scenario name)
+            acc.setdefault(key[:3] + (key[4],), []).append(m)
     rows = {k: {m: float(np.mean([d[m] for d in v if m in d])) for m in v[0]} for k, v in acc.items()}
     return Table(rows)
 
@@ -164,12 +167,12 @@ def summarise(t: Table) -> str:
     ctls = list(dict.fromkeys(k[2] for k in t.rows))
     fams = list(FAMILIES)
     for mach in machs:
+        plants = sorted({k[1] for k in t.rows if k[0] == mach})
         lines.append(f'\n### machine {mach}: StDev R2 exact (m; ramp: StDev boom angle to ground '
                      'after the ramp, deg) on the default plant (change vs constant 0 A) / over the '
                      f'{len(plants)} plants (default + ensemble): mean change / worst change')
         lines.append('| controller | ' + ' | '.join(fams) + ' | chassis roll (deg) | chassis rate (deg/s) | duty | mean A |')
         lines.append('|' + ' --- |' * (len(fams) + 5))
-        plants = sorted({k[1] for k in t.rows if k[0] == mach})
         for c in ctls:
             cells = []
             for f in fams:
@@ -189,6 +192,20 @@ def summarise(t: Table) -> str:
             lines.append(f'| {c} | ' + ' | '.join(cells) +
                          f' | {cr:.3f} ({100 * (cr / cr0 - 1):+.0f} %) | {crr:.3f} | '
                          f'{np.mean([x["duty"] for x in d]):.2f} | {np.mean([x["mean_current"] for x in d]):.2f} |')
+    for mach in machs:
+        plants = sorted({k[1] for k in t.rows if k[0] == mach})
+        lines.append(f'\n### machine {mach}: each sine, StDev R2 exact (m), default plant; '
+                     'worst change vs constant 0 A over the plants in brackets')
+        lines.append('| controller | ' + ' | '.join(s[len('sine_'):] for s in SINES) + ' |')
+        lines.append('|' + ' --- |' * (len(SINES) + 1))
+        for c in ctls:
+            cells = []
+            for sc in SINES:
+                ch = [t.rows[(mach, p, c, sc)]['r2'] / t.rows[(mach, p, 'constant 0 A', sc)]['r2'] - 1
+                      for p in plants if (mach, p, c, sc) in t.rows]
+                cells.append(f"{t.rows[(mach, 'default', c, sc)]['r2']:.3f}"
+                             + (f' ({100 * max(ch):+.0f} %)' if len(ch) > 1 else ''))
+            lines.append(f'| {c} | ' + ' | '.join(cells) + ' |')
     return '\n'.join(lines)
 
 
@@ -273,6 +290,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument('--quick', action='store_true', help='baselines and the preset only')
     ap.add_argument('--workers', type=int, default=None)
     ap.add_argument('--png', default=None)
+    ap.add_argument('--save', default=None, help='write the table (JSON) here before summarising')
+    ap.add_argument('--load', default=None, help='summarise a table written by --save')
     a = ap.parse_args(argv)
     if a.what == 'accuracy':
         p = load_params_file(preset('estimated'))
@@ -286,7 +305,14 @@ def main(argv: Sequence[str] | None = None) -> int:
                     f'{k} rms {v["rms"]:.4f} (truth StDev {v["std_truth"]:.4f}) lag {v["lag"]:.2f} s'
                     for k, v in r.items()))
         return 0
-    t = bench(a.machines.split(','), a.ensemble, a.seeds, a.quick, a.workers)
+    if a.load:
+        import json
+        t = Table({tuple(k.split('|')): v for k, v in json.loads(Path(a.load).read_text()).items()})
+    else:
+        t = bench(a.machines.split(','), a.ensemble, a.seeds, a.quick, a.workers)
+    if a.save:
+        import json
+        Path(a.save).write_text(json.dumps({'|'.join(k): v for k, v in t.rows.items()}))
     print(summarise(t))
     if a.png:
         pareto(t, Path(a.png))
