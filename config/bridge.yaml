@@ -67,3 +67,15 @@ command:                          # /damper/command -> the only frame the bridge
   checksum: {signal: Checksum, algorithm: crc8_sae_j1850}
   rate_hz: 50.0                   # the damper ECU expects a frame every 20 ms
   timeout_s: 0.2                  # no /damper/command for this long -> 0 A (passive MR fail-safe)
+
+j1939:                            # J1939-81 address claim before the command frame goes out
+  preferred_address: 0x27         # 0-253; the DBC's command ID carries 0x27, replaced by the claimed one
+  arbitrary_address_capable: true # lost contention -> next free of 128-247 (false: Cannot Claim, silent)
+  industry_group: 2               # 0-7; 2 agricultural and forestry equipment
+  vehicle_system_instance: 0      # 0-15
+  vehicle_system: 0               # 0-127
+  function: 255                   # 0-255; 255 not specified
+  function_instance: 0            # 0-31
+  ecu_instance: 0                 # 0-7
+  manufacturer_code: 0            # 0-2047; no SAE-assigned code
+  identity_number: 0              # 0-2097151; unique per unit (a serial number) on a shared bus

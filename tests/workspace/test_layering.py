@@ -36,7 +36,8 @@ PURE: dict[str, frozenset[str]] = {
     **{f'boom_roll_controller.{m}': ROS | {'can'} for m in (
         'errors', 'params', 'filters', 'triggers', 'state_machine', 'inputs', 'core', 'presets')},
     **{f'boom_roll_bridge.{m}': ROS for m in (
-        'codec', 'mapping', 'bus', 'replay', 'damper_ecu', 'command', 'diagnostics', 'errors', 'imu_math')},
+        'codec', 'mapping', 'bus', 'replay', 'damper_ecu', 'command', 'diagnostics', 'errors', 'imu_math',
+        'j1939')},
     **{f'boom_roll_sim.{m}': ROS | {'can'} for m in (
         'simulation', 'batch', 'batch_cli', 'metrics', 'model', 'machine', 'scenarios', 'terrain',
         'sensors', 'series_io', 'errors', 'sweep')},

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 import yaml
 
 from boom_roll_bridge.errors import BridgeConfigError
+from boom_roll_bridge.j1939 import J1939Config
 from boom_roll_common.samples import ChassisSource
 
 if TYPE_CHECKING:
@@ -123,6 +124,7 @@ class BridgeConfig:
     boom: SampleSpec | None
     heights: HeightsSpec | None
     command: CommandSpec
+    j1939: J1939Config = field(default_factory=J1939Config)  # address claim (NAME, address)
 
 
 class _Reader:
@@ -354,7 +356,8 @@ def load_bridge_config(path: str | Path, dbc_path: str | Path | None = None) -> 
     except yaml.YAMLError as exc:
         raise BridgeConfigError(f'{path}: malformed YAML: {exc}') from exc
     r = _Reader(path, data, '')
-    r.check_keys(('dbc', 'match_j1939_by_pgn', 'bus', 'chassis', 'boom', 'heights', 'command'))
+    r.check_keys(('dbc', 'match_j1939_by_pgn', 'bus', 'chassis', 'boom', 'heights', 'command',
+                  'j1939'))
     dbc = Path(dbc_path) if dbc_path else path.parent / r.str('dbc')
     db = load_dbc(dbc)
     config = BridgeConfig(
@@ -367,5 +370,6 @@ def load_bridge_config(path: str | Path, dbc_path: str | Path | None = None) -> 
         if r.has('boom') else None,
         heights=_heights_spec(r.sub('heights'), db, dbc) if r.has('heights') else None,
         command=_command_spec(r.sub('command'), db, dbc),
+        j1939=J1939Config.from_mapping(r.data.get('j1939'), f'{path}: j1939'),
     )
     return config, db
