@@ -86,3 +86,17 @@ def test_status_from_output() -> None:
     assert conv.stamp_from_msg(msg.header.stamp) == 1.0
     cmd = conv.command_to_msg(out.command())
     assert list(cmd.currents) == [0.0] * 4 and cmd.mode == DamperMode.FAILSAFE
+
+
+def test_status_carries_the_estimates_of_style_estimated_and_nan_otherwise() -> None:
+    import dataclasses as dc
+
+    out = Controller(ControllerParams(style='5')).step(0.02)
+    plain = status_msg(out, '5')
+    assert all(math.isnan(getattr(plain, f)) for f in (
+        'est_chassis_roll', 'est_chassis_roll_rate', 'est_boom_angle_to_ground', 'est_boom_rate_to_ground'))
+    values = {'est_chassis_roll': 0.01, 'est_chassis_rate': -0.02, 'est_boom_angle_to_ground': 0.03,
+              'est_boom_rate_to_ground': -0.04}
+    msg = status_msg(dc.replace(out, **{k: np.array([v]) for k, v in values.items()}), 'estimated')
+    assert (msg.est_chassis_roll, msg.est_chassis_roll_rate, msg.est_boom_angle_to_ground,
+            msg.est_boom_rate_to_ground) == (0.01, -0.02, 0.03, -0.04)

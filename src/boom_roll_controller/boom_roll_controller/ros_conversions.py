@@ -5,6 +5,7 @@ The sensor and command conversions every package shares are in boom_roll_common.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Sequence
 
 from rclpy.parameter import Parameter
@@ -20,6 +21,9 @@ def status_msg(out: ControlOutput, style: str, i: int = 0, frame_id: str = '') -
     def f(a: Sequence[float]) -> float:
         return float(a[i])
 
+    def est(a: Sequence[float] | None) -> float:
+        return math.nan if a is None else float(a[i])
+
     def u32(a: Sequence[int]) -> int:
         return int(min(max(int(a[i]), 0), 2**32 - 1))
 
@@ -31,7 +35,10 @@ def status_msg(out: ControlOutput, style: str, i: int = 0, frame_id: str = '') -
         boom_rate_to_ground_filtered=f(out.boom_rate_to_ground_filtered),
         current=f(out.current), duty_cycle=f(out.duty_cycle),
         trigger_count=u32(out.trigger_count), failsafe_count=u32(out.failsafe_count),
-        messages_received=u32(out.messages_received), messages_rejected=u32(out.messages_rejected))
+        messages_received=u32(out.messages_received), messages_rejected=u32(out.messages_rejected),
+        est_chassis_roll=est(out.est_chassis_roll), est_chassis_roll_rate=est(out.est_chassis_rate),
+        est_boom_angle_to_ground=est(out.est_boom_angle_to_ground),
+        est_boom_rate_to_ground=est(out.est_boom_rate_to_ground))
     return _header(msg, out.stamp, frame_id)
 
 

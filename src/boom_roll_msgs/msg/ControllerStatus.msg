@@ -26,3 +26,9 @@ uint32 trigger_count                # rising edges default -> triggered
 uint32 failsafe_count               # entries into fail-safe
 uint32 messages_received
 uint32 messages_rejected            # invalid values or stamps going backwards
+
+# Style 'estimated' only (NaN for the other styles): the estimator's lag-compensated values
+float64 est_chassis_roll            # rad
+float64 est_chassis_roll_rate       # rad/s
+float64 est_boom_angle_to_ground    # rad, chassis roll + boom relative roll
+float64 est_boom_rate_to_ground     # rad/s
