@@ -23,8 +23,8 @@ from boom_roll_common.damper import CURRENT_MAX_A, CURRENT_MIN_A, current_to_rat
 from boom_roll_common.samples import BoomSample, ChassisSample, DamperCommandSample, DamperMode, HeightsSample
 
 from . import triggers as tr
-from .estimator import RollEstimator
 from .errors import InputShapeError, ParameterError
+from .estimator import RollEstimator
 from .filters import FILTER_SPECS, AngleRateFilter, History, RollingStd, WindowState
 from .inputs import (
     BOOM_RATE_MAX,
@@ -681,8 +681,7 @@ class Controller:
             messages_rejected=self.messages_rejected.copy())
         if est is not None:
             m = self._is_est
-            out = dataclasses.replace(out, **{
-                name: np.where(m, v, np.nan) for name, v in zip(
-                    ('est_chassis_roll', 'est_chassis_rate', 'est_boom_angle_to_ground',
-                     'est_boom_rate_to_ground'), est, strict=True)})
+            chassis_roll, chassis_rate, boom_angle, boom_rate = (np.where(m, v, np.nan) for v in est)
+            out = dataclasses.replace(out, est_chassis_roll=chassis_roll, est_chassis_rate=chassis_rate,
+                                      est_boom_angle_to_ground=boom_angle, est_boom_rate_to_ground=boom_rate)
         return out, new

@@ -171,7 +171,8 @@ def summarise(t: Table) -> str:
         lines.append(f'\n### machine {mach}: StDev R2 exact (m; ramp: StDev boom angle to ground '
                      'after the ramp, deg) on the default plant (change vs constant 0 A) / over the '
                      f'{len(plants)} plants (default + ensemble): mean change / worst change')
-        lines.append('| controller | ' + ' | '.join(fams) + ' | chassis roll (deg) | chassis rate (deg/s) | duty | mean A |')
+        lines.append('| controller | ' + ' | '.join(fams)
+                     + ' | chassis roll (deg) | chassis rate (deg/s) | duty | mean A |')
         lines.append('|' + ' --- |' * (len(fams) + 5))
         for c in ctls:
             cells = []
