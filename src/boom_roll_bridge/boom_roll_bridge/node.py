@@ -27,13 +27,14 @@ import can
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Range
 
 from boom_roll_bridge.bus import BoundedQueueListener, ManagedBus, check_interface, open_bus
 from boom_roll_bridge.codec import Codec
-from boom_roll_bridge.command import CommandScheduler, Transmission
+from boom_roll_bridge.command import CommandScheduler, Transmission, passive_command
 from boom_roll_bridge.diagnostics import (
     HARDWARE_ID,
     CommandState,
@@ -141,19 +142,67 @@ def _declare(node: Node, name: str) -> Any:
     return value
 
 
-class BridgeNode(Node):
-    """CAN <-> ROS bridge. ``bus``: an open python-can bus to use (not shut down by the node);
-    ``bus_opener``: a callable returning a new bus, called again after every fault. Without
-    either, the interface in the parameters/mapping file is opened. Node kwargs (context,
-    parameter_overrides, ...) pass through. Raises BridgeConfigError on a bad mapping/DBC."""
+class BridgeNode(LifecycleNode):
+    """CAN <-> ROS bridge, a managed (lifecycle) node. ``bus``: an open python-can bus to use
+    (not shut down by the node); ``bus_opener``: a callable returning a new bus, called again
+    after every fault. Without either, the interface in the parameters/mapping file is opened.
+    Node kwargs (context, parameter_overrides, ...) pass through.
+
+    configure loads the mapping/DBC and opens the bus; activate starts publishing and the
+    command frames; deactivate sends one 0 A frame and stops them; cleanup closes the bus.
+    With ``autostart`` (parameter, default true; the keyword wins) the constructor configures
+    and activates, raising BridgeConfigError on a bad mapping/DBC; otherwise the node waits,
+    unconfigured, for a manager (the composer or ``ros2 lifecycle set``)."""
 
     def __init__(self, node_name: str = 'bridge', *, bus: can.BusABC | None = None,
                  bus_opener: Callable[[], can.BusABC] | None = None,
-                 autostart_replay: bool = True, **kwargs: Any) -> None:
+                 autostart_replay: bool = True, autostart: bool | None = None,
+                 **kwargs: Any) -> None:
         """``autostart_replay=False``: a replay waits for start_replay(), so a composer can
         first let its other nodes connect (nothing of a fast replay is published unheard)."""
         super().__init__(node_name, **kwargs)
-        p = {name: _declare(self, name) for name in PARAMETERS}
+        self._given_bus, self._given_opener = bus, bus_opener
+        self._autostart_replay = autostart_replay
+        self.transition_error: Exception | None = None  # why the last transition failed
+        self.bus: ManagedBus | None = None
+        self._replay: ReplaySource | None = None
+        self._log_writer: can.Listener | None = None
+        self._active = False
+        self._ros_made = False
+        self.commands_rejected = self.frames_transmitted = self.published = self.commands_stale = 0
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        declared = self.declare_parameter('autostart', True, ParameterDescriptor(
+            description='configure and activate at start; false: wait for a lifecycle manager',
+            read_only=True)).value
+        self._managed = not (autostart if autostart is not None else bool(declared))
+        self.report_transition_errors = self._managed  # a composer reporting them sets False
+        if not self._managed:
+            self._start()
+
+    def _start(self) -> None:
+        for name, trigger in (('configure', self.trigger_configure), ('activate', self.trigger_activate)):
+            if trigger() != TransitionCallbackReturn.SUCCESS:
+                raise self.transition_error or BridgeError(f'bridge: {name} failed')
+
+    @property
+    def active(self) -> bool:
+        return self._active
+
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.transition_error = None
+        try:
+            self._configure()
+        except Exception as error:  # kept for the composer; the node stays unconfigured
+            self.transition_error = error
+            if self.report_transition_errors:  # autostart or a composer raise it: one line
+                self.get_logger().error(f'configure failed: {error}')
+            self._release()
+            return TransitionCallbackReturn.FAILURE
+        return TransitionCallbackReturn.SUCCESS
+
+    def _configure(self) -> None:
+        p = {name: (self.get_parameter(name).value if self.has_parameter(name) else _declare(self, name))
+             for name in PARAMETERS}
         config_file = p['config_file'] or default_config_file()
         if not config_file:
             raise BridgeConfigError('parameter config_file: empty and package boom_roll_bridge '
@@ -168,42 +217,19 @@ class BridgeNode(Node):
         cmd = self.config.command
         self.scheduler = CommandScheduler(p['command_rate'] or cmd.rate_hz,
                                           p['command_timeout'] or cmd.timeout_s)
-        self.commands_rejected = 0
-        self.frames_transmitted = 0
-        self.published = 0
-        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-
-        self.commands_stale = 0
         self._chassis_frame, self._boom_frame = p['chassis_frame_id'], p['boom_frame_id']
         self._range_fov = p['range_field_of_view']
-        self._ranges: list[tuple[Any, Range]] = []
-        try:
-            self._pub_chassis = publisher(self, ChassisState, 'chassis/state', 10)
-            self._pub_boom = publisher(self, BoomState, 'boom/state', 10)
-            self._pub_heights = publisher(self, BoomHeights, 'boom/heights', 10)
-            self._pub_diag = publisher(self, DiagnosticArray, '/diagnostics', 10)
-            if p['publish_range']:
-                self._ranges = self._range_publishers(db)
-            self._sub_command = subscription(self, DamperCommand, 'damper/command', self._on_command,
-                                             COMMAND_QOS)
-            check_qos_overrides(self, {n: None for n in getattr(self, '_parameter_overrides', {})})
-        except QosOverrideError as error:
-            raise BridgeConfigError(str(error)) from None
-        self._wake = self.create_guard_condition(self._drain)
-        # /diagnostics is one topic for every namespace: the status names say whose they are.
-        ns = self.get_namespace().strip('/')
-        self._diag_prefix = f'{ns}/' if ns else ''
-
-        self._log_writer: can.Listener | None = (
-            open_log_writer(p['log_file']) if p['log_file'] else None)
-        self._replay: ReplaySource | None = None
+        if not self._ros_made:  # publishers, subscription, timers: once (a re-configure keeps them)
+            self._make_ros_entities(p, db)
+        self._log_writer = open_log_writer(p['log_file']) if p['log_file'] else None
         self._replay_notes_logged, self._replay_summarized = 0, False
-        self.bus: ManagedBus | None = None
+        self._replay = None
         if p['replay_file']:
             self._listener = BoundedQueueListener(bus_spec.receive_queue_size, self._wake.trigger)
             self._source = p['replay_file']
             self._replay = ReplaySource(p['replay_file'], p['replay_rate'], self._replay_sink)
         else:
+            bus, bus_opener = self._given_bus, self._given_opener
             if bus is not None:
                 opener, owns = (lambda: bus), False
             elif bus_opener is not None:
@@ -223,18 +249,74 @@ class BridgeNode(Node):
             self._listener = self.bus.listener
             self._source = f'{bus_spec.interface}:{bus_spec.channel}'
         self._last_levels: tuple[int, ...] = ()
-        self.create_timer(self.scheduler.tick_period_s, self._on_command_tick, clock=self._steady)
-        self.create_timer(0.05, self._on_poll, clock=self._steady)
-        self.create_timer(1.0, self._publish_diagnostics, clock=self._steady)
         if self.bus is not None:
             self.bus.start()
             self._log_bus_events()
-        if self._replay is not None and autostart_replay:
-            self._replay.start()
         self.get_logger().info(
             f'bridge: {self._source}, mapping {config_file}, DBC {self.config.dbc_path}, '
             f'command {self.codec.command_frame_id[0]:#x} at {1 / self.scheduler.period_s:g} Hz, '
             f'timeout {self.scheduler.timeout_s:g} s')
+
+    def _make_ros_entities(self, p: dict[str, Any], db: Any) -> None:
+        self._ranges: list[tuple[Any, Range]] = []
+        try:
+            self._pub_chassis = publisher(self, ChassisState, 'chassis/state', 10)
+            self._pub_boom = publisher(self, BoomState, 'boom/state', 10)
+            self._pub_heights = publisher(self, BoomHeights, 'boom/heights', 10)
+            self._pub_diag = publisher(self, DiagnosticArray, '/diagnostics', 10)
+            if p['publish_range']:
+                self._ranges = self._range_publishers(db)
+            self._sub_command = subscription(self, DamperCommand, 'damper/command', self._on_command,
+                                             COMMAND_QOS)
+            check_qos_overrides(self, {n: None for n in getattr(self, '_parameter_overrides', {})})
+        except QosOverrideError as error:
+            raise BridgeConfigError(str(error)) from None
+        self._wake = self.create_guard_condition(self._drain)
+        # /diagnostics is one topic for every namespace: the status names say whose they are.
+        ns = self.get_namespace().strip('/')
+        self._diag_prefix = f'{ns}/' if ns else ''
+        self.create_timer(self.scheduler.tick_period_s, self._on_command_tick, clock=self._steady)
+        self.create_timer(0.05, self._on_poll, clock=self._steady)
+        self.create_timer(1.0, self._publish_diagnostics, clock=self._steady)
+        self._ros_made = True
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._active = True
+        if self._replay is not None and self._autostart_replay:
+            self._replay.start()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._stop()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._release()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._stop()
+        self._release()
+        return TransitionCallbackReturn.SUCCESS
+
+    def _stop(self) -> None:
+        """Leave the dampers passive: one 0 A frame, then nothing more is sent or published."""
+        if not self._active:
+            return
+        self._active = False
+        self._transmit(Transmission(passive_command(time.monotonic()), True))
+
+    def _release(self) -> None:
+        """Stop the replay, close the bus and the CAN log (each at most once)."""
+        self._active = False
+        if self._replay is not None:
+            self._replay.stop()
+        if self.bus is not None:
+            self.bus.close()
+            self.bus = None
+        if self._log_writer is not None:
+            self._log_writer.stop()
+            self._log_writer = None
 
     def _range_publishers(self, db: Any) -> list[tuple[Any, Range]]:
         """One Range publisher and message template per ultrasonic sensor of the mapping; the
@@ -330,6 +412,8 @@ class BridgeNode(Node):
                                       throttle_duration_sec=LOG_THROTTLE_S)
 
     def _publish(self, sample: object) -> None:
+        if not self._active:  # configured, not active: decoded (counted), not published
+            return
         if isinstance(sample, ChassisSample):
             self._pub_chassis.publish(conv.chassis_to_msg(sample, self._chassis_frame))
         elif isinstance(sample, BoomSample):
@@ -349,6 +433,8 @@ class BridgeNode(Node):
     # --- transmit -------------------------------------------------------------------------
 
     def _on_command(self, msg: DamperCommand) -> None:
+        if not self._active:
+            return
         try:
             sample = conv.command_from_msg(msg)
         except Exception as exc:
@@ -372,6 +458,8 @@ class BridgeNode(Node):
             self._publish_diagnostics()
 
     def _on_command_tick(self) -> None:
+        if not self._active:
+            return
         was_timed_out = self.scheduler.timed_out
         tx = self.scheduler.on_tick(time.monotonic())
         if tx is not None:
@@ -440,6 +528,8 @@ class BridgeNode(Node):
                 decode_report(self.codec.stats), command_report(state)]
 
     def _publish_diagnostics(self) -> None:
+        if not self._active:
+            return
         reports = self.reports()
         self._last_levels = tuple(int(r.level) for r in reports)
         array = DiagnosticArray()
@@ -451,13 +541,7 @@ class BridgeNode(Node):
         self._pub_diag.publish(array)
 
     def destroy_node(self) -> None:
-        if self._replay is not None:
-            self._replay.stop()
-        if self.bus is not None:
-            self.bus.close()
-        if self._log_writer is not None:
-            self._log_writer.stop()
-            self._log_writer = None
+        self._release()
         super().destroy_node()
 
 

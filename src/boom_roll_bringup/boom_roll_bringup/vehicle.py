@@ -101,6 +101,7 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
                signal_handler_options=SignalHandlerOptions.NO)
     executor = SingleThreadedExecutor(context=context)
     nodes: list[Any] = []
+    managed: list[Any] = []
     code = 0
     recorder = summary = None
     recording_error: str | None = None
@@ -110,12 +111,19 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
 
         replaying = opts.replay is not None
         sim_time = [Parameter('use_sim_time', value=True)] if replaying else []
+        # This program is their lifecycle manager: no lifecycle services (nobody else may
+        # switch the actuator path, and fewer endpoints to discover).
         bridge = BridgeNode(context=context, parameter_overrides=_bridge_parameters(opts),
-                            autostart_replay=False)
+                            autostart_replay=False, autostart=False,
+                            enable_communication_interface=False)
         nodes.append(bridge)
-        controller = ControllerNode(context=context,
+        controller = ControllerNode(context=context, autostart=False, enable_communication_interface=False,
                                     parameter_overrides=[*sim_time, *params_to_ros(params)])
         nodes.append(controller)
+        managed = [bridge, controller]  # configured, activated in this order; stopped in reverse
+        for transition in ('configure', 'activate'):
+            for node in managed:
+                transition_or_raise(node, transition)
         summary = StatusListener(context=context)  # the fail-safe share for the summary
         nodes.append(summary)
         lockstep = None
@@ -153,6 +161,7 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
     except Interrupted:
         pass
     finally:
+        stop_managed(managed)  # the controller's fail-safe command, then the bridge's 0 A frame
         executor.shutdown(timeout_sec=1.0)
         for node in reversed(nodes):
             try:
@@ -163,6 +172,30 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
     if recorder is not None and recorder.error is not None and recording_error is None:
         recording_error = str(recorder.error)
     return _summarize(summary, opts.bag if recorder is not None else None, recording_error, code)
+
+
+def transition_or_raise(node: Any, transition: str) -> None:
+    """Trigger one lifecycle transition of a managed node; raise why it failed (its own error:
+    BridgeError, ControllerError) so the program refuses to start in one line."""
+    from rclpy.lifecycle import TransitionCallbackReturn
+
+    node.report_transition_errors = False  # the program prints the refusal itself
+    if getattr(node, f'trigger_{transition}')() != TransitionCallbackReturn.SUCCESS:
+        error = node.transition_error
+        if isinstance(error, (BridgeError, ControllerError)):
+            raise error
+        raise BridgeError(f'{node.get_name()}: {transition} failed' + (f': {error}' if error else ''))
+
+
+def stop_managed(managed: Sequence[Any]) -> None:
+    """Deactivate (active ones) then clean up the managed nodes, last started first."""
+    for node in reversed(managed):
+        for transition, label in (('deactivate', 'active'), ('cleanup', 'inactive')):
+            try:
+                if node._state_machine.current_state[1] == label:
+                    getattr(node, f'trigger_{transition}')()
+            except Exception as error:  # a stop never raises: the rest still stops
+                print(f'vehicle: {node.get_name()}: {transition}: {error}', file=sys.stderr)
 
 
 def _summarize(summary: StatusListener | None, bag: Path | None, recording_error: str | None,

@@ -14,14 +14,16 @@ name (`/**/controller:` fits any namespace): a file that does not is refused, ne
 """
 from __future__ import annotations
 
+import math
 import sys
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.exceptions import ParameterException
-from rclpy.node import Node
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.parameter import Parameter
 
 from boom_roll_common import conversions as conv
@@ -35,7 +37,7 @@ from boom_roll_common.ros_qos import (
     sensor_sub_qos,
     subscription,
 )
-from boom_roll_common.samples import DamperMode
+from boom_roll_common.samples import DamperCommandSample, DamperMode
 from boom_roll_controller.ros_conversions import status_msg
 from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, ControllerStatus, DamperCommand
 
@@ -62,6 +64,7 @@ depth|reliability>. Parameters:
 _ROS_TYPES = {bool: ParameterType.PARAMETER_BOOL, float: ParameterType.PARAMETER_DOUBLE,
               str: ParameterType.PARAMETER_STRING}
 _DIAG_PERIOD_S = 1.0
+N_DAMPERS = 4
 # Node parameters beyond the controller core's: REP 105 frames of what the node publishes.
 FRAME_PARAMETERS = {
     'command_frame_id': ('boom_link', 'header.frame_id of damper/command and controller/status'),
@@ -105,18 +108,87 @@ def usage() -> str:
     return USAGE + '\n'.join(lines) + '\n'
 
 
-class ControllerNode(Node):
-    """The `controller` node. Raises ParameterError (naming parameter and range) on bad parameters.
+class ControllerNode(LifecycleNode):
+    """The `controller` node, a managed (lifecycle) node. Raises ParameterError (naming
+    parameter and range) on bad parameters.
+
+    configure checks the parameters and builds the core; activate starts the ticks and the
+    publishing; deactivate publishes one fail-safe command (0 A) and stops. With ``autostart``
+    (parameter, default true; the keyword wins) the constructor configures and activates;
+    otherwise the node waits, unconfigured, for a manager.
 
     ``params_files``: the --params-file paths of the process's global ROS arguments (rclpy
     does not expose them; main() passes them); those of ``cli_args`` are found here. Each must
     have an entry for this node, so a preset is never silently replaced by the defaults."""
 
-    def __init__(self, *, params_files: Sequence[str] = (), **kwargs: Any) -> None:
+    def __init__(self, *, params_files: Sequence[str] = (), autostart: bool | None = None,
+                 **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
+        self._files, self._kwargs = [*params_files, *_cli_params_files(kwargs)], kwargs
+        self.transition_error: Exception | None = None  # why the last transition failed
+        self._active = False
+        self._made = False
         overrides = {p.name: p.value for p in getattr(self, '_parameter_overrides', {}).values()}
-        self._source = self._check_params_files([*params_files, *_cli_params_files(kwargs)], kwargs)
-        known = {s.name for s in PARAMETERS} | set(ROS_OWN_PARAMETERS) | set(FRAME_PARAMETERS)
+        given = overrides.get('autostart', True)
+        if not isinstance(given, bool):
+            raise ParameterError(f'parameter \'autostart\' = {given!r}: allowed true or false')
+        self.declare_parameter('autostart', given, ParameterDescriptor(
+            description='configure and activate at start; false: wait for a lifecycle manager',
+            read_only=True))
+        self._managed = not (autostart if autostart is not None else given)
+        self.report_transition_errors = self._managed  # a composer reporting them sets False
+        if not self._managed:
+            for name, trigger in (('configure', self.trigger_configure), ('activate', self.trigger_activate)):
+                if trigger() != TransitionCallbackReturn.SUCCESS:
+                    raise self.transition_error or ParameterError(f'controller: {name} failed')
+
+    @property
+    def active(self) -> bool:
+        return self._active
+
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.transition_error = None
+        try:
+            if not self._made:  # parameters, core, publishers and the timer: once (read-only
+                self._configure()  # parameters: a re-configure would build the same)
+        except Exception as error:  # kept for the composer; the node stays unconfigured
+            self.transition_error = error
+            if self.report_transition_errors:
+                self.get_logger().error(f'configure failed: {error}')
+            return TransitionCallbackReturn.FAILURE
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._active = True
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._stop()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._active = False
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._stop()
+        return TransitionCallbackReturn.SUCCESS
+
+    def _stop(self) -> None:
+        """One fail-safe command (0 A, passive dampers) and no more ticks or publishing."""
+        if not self._active:
+            return
+        self._active = False
+        now = self._now()
+        command = DamperCommandSample(stamp=now, currents=np.zeros(N_DAMPERS), damping_rate=math.nan,
+                                      mode=DamperMode.FAILSAFE, trigger='')
+        self._pub_cmd.publish(conv.command_to_msg(command, self._frame_id))
+
+    def _configure(self) -> None:
+        kwargs = self._kwargs
+        overrides = {p.name: p.value for p in getattr(self, '_parameter_overrides', {}).values()}
+        self._source = self._check_params_files(self._files, kwargs)
+        known = {s.name for s in PARAMETERS} | set(ROS_OWN_PARAMETERS) | set(FRAME_PARAMETERS) | {'autostart'}
         unknown = sorted(n for n in overrides if n not in known and not n.startswith('qos_overrides.'))
         if unknown:  # rclpy would ignore them silently; a typo in a preset must not pass
             raise ParameterError(f'unknown parameter {unknown[0]!r}; '
@@ -172,6 +244,7 @@ class ControllerNode(Node):
         # bench, a replay) two commands for one stamp. Live, it cuts the latency of a change.
         self._sim_time = bool(self.get_parameter('use_sim_time').value)
         self.create_timer(self._ctl.control_period, self._tick)
+        self._made = True
         p = self._params
         self.get_logger().info(
             # starts with 'style': programs and tests wait for '[<ns.>controller]: style'
@@ -260,6 +333,8 @@ class ControllerNode(Node):
             self._on_msg(msg, convert, feed, publish_change=False)
 
     def _tick(self) -> None:
+        if not self._active:  # unconfigured or inactive: no step, no command
+            return
         self._take_pending()
         try:
             self._publish(self._ctl.step(self._now()))
@@ -274,6 +349,8 @@ class ControllerNode(Node):
                 round(float(out.current[0]), 6))
 
     def _publish(self, out: ControlOutput) -> None:
+        if not self._active:
+            return
         self._pub_cmd.publish(conv.command_to_msg(out.command(0), self._frame_id))
         self._pub_status.publish(status_msg(out, self._params.style, frame_id=self._frame_id))
         key = self._key(out)
