@@ -3,7 +3,7 @@
 # set-up time on `make`'s own timestamp checks only).
 #
 #   make bench   the main job: sim + controller, constant vs style 5, bags and report
-#   make test    the whole test suite
+#   make test    the lint and type gate, then the whole test suite
 #
 # On a vehicle computer with ROS 2 Jazzy from apt none of this is needed:
 # `source /opt/ros/jazzy/setup.bash && colcon build` (see README).
@@ -35,7 +35,7 @@ bench: build
 	    runs/bench/gps/gps_5 runs/bench/imu/imu_constant runs/bench/imu/imu_5 && \
 	  echo "bench: bags in runs/bench/{gps,imu}, report runs/bench/report/report.md"
 
-test: build
+test: build lint
 	$(ROS_ENV) && python -m pytest tests -n 2 --dist loadfile $(PYTEST_ARGS)
 
 # The lint and type gate (pyproject.toml): ruff on everything, mypy strict on the pure cores.
