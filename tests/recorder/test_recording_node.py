@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import os
 import time
 from pathlib import Path
 
@@ -30,6 +31,26 @@ BEST_EFFORT = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 LATCHED = QoSProfile(
     depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
 )
+
+
+# These tests assert on every topic of their domain, so no other test may share it, not even
+# the lingering discovery of an earlier in-process graph of this worker (a vehicle's lifecycle
+# topics turned up once): a domain of their own per worker, clear of the workers' 100+10k+0..9
+# and of the bench's reserved 150-230.
+_WORKER = os.environ.get('PYTEST_XDIST_WORKER', 'gw0')
+RECORDER_DOMAIN = 140 + (int(_WORKER[2:] or 0) if _WORKER.startswith('gw') else 0)
+
+
+@pytest.fixture
+def ros_context():
+    from rclpy.context import Context
+
+    context = Context()
+    rclpy.init(context=context, domain_id=RECORDER_DOMAIN)
+    try:
+        yield context
+    finally:
+        rclpy.try_shutdown(context=context)
 
 
 @pytest.fixture

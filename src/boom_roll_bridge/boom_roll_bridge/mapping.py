@@ -359,7 +359,10 @@ def load_bridge_config(path: str | Path, dbc_path: str | Path | None = None) -> 
     r.check_keys(('dbc', 'match_j1939_by_pgn', 'bus', 'chassis', 'boom', 'heights', 'command',
                   'j1939'))
     dbc = Path(dbc_path) if dbc_path else path.parent / r.str('dbc')
-    db = load_dbc(dbc)
+    try:
+        db = load_dbc(dbc)
+    except BridgeConfigError as exc:  # the DBC's own error, named from the mapping that points at it
+        raise BridgeConfigError(f'{path}: dbc: {exc}') from exc
     config = BridgeConfig(
         path=path, dbc_path=dbc,
         match_j1939_by_pgn=r.boolean('match_j1939_by_pgn', True),
