@@ -36,7 +36,9 @@ BAD_LINES = [b'\n', b'\nnot a frame\n', b'\n (1.5) can0 123#ZZ\n', b'\n0.5 1 7FF
 def damaged_log(draw, suffix: str) -> bytes:
     data = _log_bytes(suffix, draw(frames))
     kind = draw(st.sampled_from(['intact', 'truncate', 'overwrite', 'insert', 'random']))
-    at = draw(st.integers(0, len(data)))
+    # A share of the length, not an index: the .asc header carries the wall-clock date, so the
+    # log's length may differ between replays of one example (hypothesis: flaky strategy).
+    at = draw(st.integers(0, 1000)) * len(data) // 1000
     if kind == 'truncate':
         return data[:at]
     if kind == 'overwrite':

@@ -69,7 +69,8 @@ def test_a_second_clock_in_the_domain_stops_the_sim_naming_it(ros_context: Any, 
     intruder = Node('intruder', context=ros_context, start_parameter_services=False)
     intruder.create_publisher(Clock, '/clock', 10)
     try:
-        assert main(['sim', '--ros-args', '-p', 'duration:=30.0']) == 2
+        # On the wall clock, so the run outlasts DDS discovery and the periodic guard must stop it.
+        assert main(['sim', '--ros-args', '-p', 'duration:=30.0', '-p', 'realtime:=true']) == 2
     finally:
         intruder.destroy_node()
     err = capsys.readouterr().err
