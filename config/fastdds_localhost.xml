@@ -10,6 +10,11 @@
     <transport_descriptor>
       <transport_id>loopback_udp</transport_id>
       <type>UDPv4</type>
+      <!-- Without multicast, participants find each other only by the initial peers: the
+           unicast ports of participant ids 0..maxInitialPeersRange-1 on 127.0.0.1. Fast DDS's
+           default of 4 leaves two participants with ids >= 4 blind to each other (seen: a
+           foreign /clock in a domain with more than four participants went unnoticed). -->
+      <maxInitialPeersRange>32</maxInitialPeersRange>
       <interfaceWhiteList>
         <address>127.0.0.1</address>
       </interfaceWhiteList>
