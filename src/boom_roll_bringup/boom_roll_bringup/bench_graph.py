@@ -161,9 +161,6 @@ def _run_graph(config: GraphSettings, params: ControllerParams, domain: int) -> 
         interrupted = not sim_node.finished  # SIGINT/SIGTERM
         if not interrupted:
             _drain_final_period(executor, context, nodes, collector, sim_node.sim.t)
-            # Discovery is not instant: a graph that shared the domain during a short run may
-            # show only now, and it invalidates the run all the same.
-            check_own_graph(sim_node)
         wall = time.monotonic() - wall_start
     except Interrupted:
         interrupted = True

@@ -29,7 +29,7 @@ from rosgraph_msgs.msg import Clock
 from boom_roll_bridge.errors import BridgeError
 from boom_roll_bringup.run_summary import StatusListener, bag_end_seconds, recording_line
 from boom_roll_common.config_files import config_file
-from boom_roll_common.graph_guard import LockstepConflict, check_own_graph
+from boom_roll_common.graph_guard import LockstepConflict
 from boom_roll_common.lockstep import LockstepDriver
 from boom_roll_common.lockstep_node import LockstepEdge
 from boom_roll_common.program import Interrupted, spin_once, spin_or_raise, stop_on_signals
@@ -150,10 +150,6 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
             done = lockstep.finished if lockstep is not None else bridge.replay_finished
             if replaying and done:
                 _drain(executor, context, 0.5)
-                if lockstep is not None:
-                    # Discovery is not instant: a graph that shared the domain during a short
-                    # replay may show only now, and it invalidates the run all the same.
-                    check_own_graph(lockstep)
                 code = bridge.finish_replay()  # its summary; 1 lost lines or no usable frame
                 break
     except (BridgeError, ControllerError, RecordingError) as error:
@@ -308,6 +304,7 @@ class ReplayLockstep(Node):
     def _advance(self) -> None:
         self.driver.stop_waiting()
         if self._next is None:
+            self._edge.finish()
             self.finished = True
             return
         t_k = self.driver.advance()

@@ -62,6 +62,12 @@ class LockstepEdge:
         self._clock_pub.publish(Clock(clock=Time(sec=sec, nanosec=nanosec)))
         self.driver.clock_published()
 
+    def finish(self) -> None:
+        """The run's last look at its graph (LockstepConflict): discovery is not instant, and a
+        graph that shared the domain during a short run may show only now; it invalidates the
+        run all the same."""
+        check_own_graph(self.node)
+
     def _on_status(self, msg: ControllerStatus) -> None:
         # The first status stamped >= t_k that has consumed every sample published so far: the
         # controller may publish at once when a sample changes its command, before the rest

@@ -27,7 +27,6 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from boom_roll_common.graph_guard import check_own_graph
 from boom_roll_common.lockstep import LockstepDriver
 from boom_roll_common.lockstep_node import LockstepEdge
 from boom_roll_common.program import run_node
@@ -233,9 +232,7 @@ class SimNode(Node):
         # so the controller's tick at t_k sees all samples stamped <= t_k.
         self._edge.publish_clock(t_ns, self.transport.acked_publishers if self.lockstep else ())
         if self.driver.finished:
-            # Discovery is not instant: a graph that shared the domain during a short run may
-            # show only now, and it invalidates the run all the same (LockstepConflict).
-            check_own_graph(self)
+            self._edge.finish()
             self.finished = True
             self.driver.stop_waiting()
             self.get_logger().info(f'sim: finished at t={ns_to_seconds(t_ns):.2f} s '
