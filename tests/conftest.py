@@ -8,6 +8,8 @@ from pathlib import Path
 
 import pytest
 
+from support.ros import WORKER_INDEX, ros_context_on
+
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = REPO / 'config'
 FASTDDS_PROFILE = CONFIG / 'fastdds_localhost.xml'
@@ -21,8 +23,7 @@ os.environ.pop('ROS_AUTOMATIC_DISCOVERY_RANGE', None)
 
 # pytest-xdist workers (gw0, gw1, ...) each get their own domain so parallel test
 # processes never see each other's topics. Domains 100+ keep clear of a developer's graph.
-_WORKER = os.environ.get('PYTEST_XDIST_WORKER', 'gw0')
-DOMAIN_ID = 100 + int(_WORKER[2:] or 0) * 10 if _WORKER.startswith('gw') else 100
+DOMAIN_ID = 100 + WORKER_INDEX * 10
 os.environ['ROS_DOMAIN_ID'] = str(DOMAIN_ID)
 
 
@@ -36,15 +37,8 @@ def free_domain_id(offset: int) -> int:
 @pytest.fixture
 def ros_context() -> Iterator[object]:
     """A private rclpy context on this worker's domain, shut down after the test."""
-    import rclpy
-    from rclpy.context import Context
-
-    context = Context()
-    rclpy.init(context=context, domain_id=DOMAIN_ID)
-    try:
+    with ros_context_on(DOMAIN_ID) as context:
         yield context
-    finally:
-        rclpy.try_shutdown(context=context)
 
 
 def spin_until(executor: object, condition: Callable[[], bool], timeout_s: float = 10.0) -> bool:

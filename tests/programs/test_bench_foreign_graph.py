@@ -7,6 +7,7 @@ import pytest
 from boom_roll_bringup.bench import BenchConfig, run_bench
 from boom_roll_bringup.bench_cli import main
 from boom_roll_sim.errors import SimError
+from support.ros import ros_context_on
 
 pytestmark = pytest.mark.slow
 
@@ -14,17 +15,10 @@ pytestmark = pytest.mark.slow
 @pytest.fixture
 def foreign_domain(monkeypatch: pytest.MonkeyPatch, ros_subprocess_env):
     """A domain of this test (ROS_DOMAIN_ID, for --ros-domain env) and a context in it."""
-    import rclpy
-    from rclpy.context import Context
-
     domain = int(ros_subprocess_env(5)['ROS_DOMAIN_ID'])
     monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
-    context = Context()
-    rclpy.init(context=context, domain_id=domain)
-    try:
+    with ros_context_on(domain) as context:
         yield context
-    finally:
-        rclpy.try_shutdown(context=context)
 
 
 def _foreign_publisher(context, topic: str):

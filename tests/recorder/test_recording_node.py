@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import math
-import os
 import time
 from pathlib import Path
 
@@ -15,6 +14,7 @@ from boom_roll_recorder.errors import BagOpenError
 from boom_roll_recorder.node import RecorderConfig, RecorderNode, StampSource
 from boom_roll_recorder.typestore import MessageTypes
 from boom_roll_recorder.writer import StorageFormat
+from support.ros import WORKER_INDEX, ros_context_on
 from support.rosidl import installed_type_hash
 
 rclpy = pytest.importorskip('rclpy')
@@ -37,20 +37,13 @@ LATCHED = QoSProfile(
 # the lingering discovery of an earlier in-process graph of this worker (a vehicle's lifecycle
 # topics turned up once): a domain of their own per worker, clear of the workers' 100+10k+0..9
 # and of the bench's reserved 150-230.
-_WORKER = os.environ.get('PYTEST_XDIST_WORKER', 'gw0')
-RECORDER_DOMAIN = 140 + (int(_WORKER[2:] or 0) if _WORKER.startswith('gw') else 0)
+RECORDER_DOMAIN = 140 + WORKER_INDEX
 
 
 @pytest.fixture
 def ros_context():
-    from rclpy.context import Context
-
-    context = Context()
-    rclpy.init(context=context, domain_id=RECORDER_DOMAIN)
-    try:
+    with ros_context_on(RECORDER_DOMAIN) as context:
         yield context
-    finally:
-        rclpy.try_shutdown(context=context)
 
 
 @pytest.fixture
