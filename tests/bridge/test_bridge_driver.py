@@ -113,9 +113,12 @@ def test_only_the_latest_queued_command_is_sent(rig: Any, spin: Any) -> None:
     assert spin(r.executor, lambda: r.cmd_pub.get_subscription_count() >= 1, 10.0)
     for i in range(1, 6):  # a backlog while the bridge's executor is busy elsewhere
         r.cmd_pub.publish(r.command(0.1 * i))
-    # The one wait of these tests: DDS delivers the five into the reader's history meanwhile
-    # (with depth 10 all five go out as frames: checked when the depth was chosen).
-    time.sleep(0.3)
+    # DDS delivers the five into the reader's history while the executor does not spin: wait
+    # until the bridge's reader acknowledged all of them (with depth 10 all five go out as
+    # frames: checked when the depth was chosen).
+    from rclpy.duration import Duration
+
+    assert r.cmd_pub.wait_for_all_acked(Duration(seconds=10))
     assert spin(r.executor, lambda: any(f['Mode'] == DamperMode.TRIGGERED for f in r.command_frames()), 10.0)
     spin(r.executor, lambda: False, 0.2)
     sent = {f['CurrentLeftOuter'] for f in r.command_frames() if f['Mode'] == DamperMode.TRIGGERED}
