@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from support.ros import WORKER_INDEX, ros_context_on
+from support.ros import DOMAIN_BASE, WORKER_INDEX, ros_context_on
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = REPO / 'config'
@@ -22,8 +22,9 @@ os.environ['FASTDDS_DEFAULT_PROFILES_FILE'] = str(FASTDDS_PROFILE)
 os.environ.pop('ROS_AUTOMATIC_DISCOVERY_RANGE', None)
 
 # pytest-xdist workers (gw0, gw1, ...) each get their own domain so parallel test
-# processes never see each other's topics. Domains 100+ keep clear of a developer's graph.
-DOMAIN_ID = 100 + WORKER_INDEX * 10
+# processes never see each other's topics. Domains 100+ (the default base) keep clear of a
+# developer's graph.
+DOMAIN_ID = DOMAIN_BASE + WORKER_INDEX * 10
 os.environ['ROS_DOMAIN_ID'] = str(DOMAIN_ID)
 
 

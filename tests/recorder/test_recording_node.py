@@ -14,7 +14,7 @@ from boom_roll_recorder.errors import BagOpenError
 from boom_roll_recorder.node import RecorderConfig, RecorderNode, StampSource
 from boom_roll_recorder.typestore import MessageTypes
 from boom_roll_recorder.writer import StorageFormat
-from support.ros import WORKER_INDEX, ros_context_on
+from support.ros import DOMAIN_BASE, WORKER_INDEX, ros_context_on
 from support.rosidl import installed_type_hash
 
 rclpy = pytest.importorskip('rclpy')
@@ -35,9 +35,9 @@ LATCHED = QoSProfile(
 
 # These tests assert on every topic of their domain, so no other test may share it, not even
 # the lingering discovery of an earlier in-process graph of this worker (a vehicle's lifecycle
-# topics turned up once): a domain of their own per worker, clear of the workers' 100+10k+0..9
+# topics turned up once): a domain of their own per worker, clear of the workers' base+10k+0..9
 # and of the bench's reserved 150-230.
-RECORDER_DOMAIN = 140 + WORKER_INDEX
+RECORDER_DOMAIN = DOMAIN_BASE + 20 + WORKER_INDEX
 
 
 @pytest.fixture

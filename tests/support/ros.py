@@ -10,6 +10,14 @@ from typing import Any
 _WORKER = os.environ.get('PYTEST_XDIST_WORKER', 'gw0')
 WORKER_INDEX = int(_WORKER[2:] or 0) if _WORKER.startswith('gw') else 0
 
+# The first of the test run's ROS domains: worker k uses BASE + 10 k (+ 1..9 for its
+# subprocesses), and BASE + 20 + k for the tests that own a whole domain. Two checkouts whose
+# suites run at once on one machine need bases 22 or more apart (DDS domains are machine-wide).
+DOMAIN_BASE_ENV = 'BOOM_ROLL_TEST_DOMAIN_BASE'
+DOMAIN_BASE = int(os.environ.get(DOMAIN_BASE_ENV) or 100)
+if not 0 <= DOMAIN_BASE <= 232 - 22:
+    raise ValueError(f'{DOMAIN_BASE_ENV}={DOMAIN_BASE} must be in [0, {232 - 22}]')
+
 
 @contextmanager
 def ros_context_on(domain_id: int) -> Iterator[Any]:

@@ -5,7 +5,7 @@ jumps between two sims). A bench therefore picks a domain id no other bench hold
 `fcntl.flock` on `<lock dir>/<id>.lock` for the run, so the lock goes with the process even
 on SIGKILL. The lock dir is machine-wide (/tmp/boom_roll_domains, or $BOOM_ROLL_DOMAIN_LOCKS)
 because DDS domains are machine-wide, whoever runs the graph. The range keeps clear of the
-tests' domains (tests/conftest.py: 100 + 10 per xdist worker) and of a developer's 0-99.
+tests' domains (tests/conftest.py: 100 + 10 per xdist worker by default) and of a developer's 0-99.
 No ROS here: the caller passes the id to rclpy.init(domain_id=...).
 """
 from __future__ import annotations
