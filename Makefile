@@ -14,9 +14,11 @@ PYTHON ?= python3.11
 VENV := .venv
 VENV_PY := $(VENV)/bin/python
 ROOT := $(CURDIR)
-BUILD_INPUTS := $(shell find src config -type f \( -name package.xml -o -name setup.py \
+# Each package's own config/ (top-level config/ is only symlinks into them): a new file there
+# needs a build to be installed.
+BUILD_INPUTS := $(shell find src -type f \( -name package.xml -o -name setup.py \
 	-o -name setup.cfg -o -name CMakeLists.txt -o -name '*.msg' \) 2>/dev/null) \
-	$(wildcard config/*)
+	$(wildcard src/*/config/*)
 PYTEST_ARGS ?=
 BENCH_ARGS ?=
 
@@ -70,6 +72,17 @@ install/.built: $(VENV)/.installed $(BUILD_INPUTS)
 	source $(VENV)/ros_env.sh && flock install.lock colcon --log-base log build --symlink-install \
 	  --cmake-args -DPython3_EXECUTABLE=$(ROOT)/$(VENV_PY) -DBUILD_TESTING=OFF
 	touch $@
+
+# The ROS convention's per-package tests (each package's test/: its linter, its manifest, its
+# config install; boom_roll_msgs' CTest of its generated interfaces). Not part of `make test`.
+# boom_roll_msgs is reconfigured with BUILD_TESTING=ON first (the build keeps it OFF). colcon
+# test itself exits 0 on failed tests; test-result's exit code is the verdict.
+.PHONY: colcon-test
+colcon-test: build
+	$(ROS_ENV) && flock install.lock colcon --log-base log build --symlink-install \
+	  --packages-select boom_roll_msgs \
+	  --cmake-args -DPython3_EXECUTABLE=$(ROOT)/$(VENV_PY) -DBUILD_TESTING=ON && \
+	  colcon --log-base log test $(COLCON_TEST_ARGS) && colcon test-result --verbose
 
 clean:
 	rm -rf build install log

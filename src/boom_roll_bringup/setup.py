@@ -5,12 +5,11 @@ from setuptools import find_packages, setup
 
 package_name = 'boom_roll_bringup'
 here = os.path.dirname(os.path.abspath(__file__))
-# The workspace keeps one config/ for all packages; each installs the files it reads.
-config_files = sorted(
-    os.path.relpath(path, here)
-    for pattern in ('fastdds_localhost.xml', )
-    for path in glob(os.path.join(here, '..', '..', 'config', pattern))
-)
+# The package installs its own config/ (the workspace's config/ is symlinks into the packages).
+# A copy without it would build into a package that fails at run time: stop here instead.
+config_files = sorted(glob('config/*', root_dir=here))
+if not config_files:
+    raise SystemExit(f'{package_name}: {here}/config is missing or empty; its files go to share/{package_name}/config')
 
 setup(
     name=package_name,
@@ -20,8 +19,10 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-    ] + ([('share/' + package_name + '/config', config_files)] if config_files else []),
+        ('share/' + package_name + '/config', config_files),
+    ],
     install_requires=['setuptools'],
+    extras_require={'test': ['pytest']},
     zip_safe=False,
     maintainer='boom_roll developers',
     maintainer_email='boom-roll@example.com',

@@ -15,5 +15,15 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   DEPENDENCIES std_msgs
 )
 
+if(BUILD_TESTING)
+  find_package(ament_cmake_pytest REQUIRED)
+  # The generated Python interfaces import from this package's install prefix (colcon test
+  # does not put a package's own prefix on the paths) and match their .msg files.
+  ament_add_pytest_test(test_interfaces test/test_interfaces.py
+    APPEND_ENV PYTHONPATH=${CMAKE_INSTALL_PREFIX}/${PYTHON_INSTALL_DIR}
+    APPEND_LIBRARY_DIRS ${CMAKE_INSTALL_PREFIX}/lib
+    TIMEOUT 60)
+endif()
+
 ament_export_dependencies(rosidl_default_runtime)
 ament_package()

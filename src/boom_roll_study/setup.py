@@ -21,6 +21,7 @@ setup(
     ] + ([('share/' + package_name + '/config', config_files)] if config_files else [])
       + ([('share/' + package_name + '/docs', docs_files)] if docs_files else []),
     install_requires=['setuptools'],
+    extras_require={'test': ['pytest']},
     zip_safe=False,
     maintainer='boom_roll developers',
     maintainer_email='boom-roll@example.com',

@@ -32,7 +32,7 @@ ROS = frozenset({'rclpy', 'rosidl_runtime_py', 'rpyutils', 'boom_roll_msgs'})
 PURE: dict[str, frozenset[str]] = {
     **{f'boom_roll_common.{m}': ROS | {'can'} for m in (
         'samples', 'damper', 'stamps', 'config_files', 'lockstep', 'domains', 'failsafe_tally',
-        'graph_guard')},
+        'graph_guard', 'package_checks')},
     **{f'boom_roll_controller.{m}': ROS | {'can'} for m in (
         'errors', 'params', 'filters', 'triggers', 'state_machine', 'inputs', 'core', 'presets')},
     **{f'boom_roll_bridge.{m}': ROS for m in (

@@ -2,7 +2,9 @@
 
 1. ``$BOOM_ROLL_CONFIG`` (a directory), when set: the user said so;
 2. the owning package's installed share directory, ``share/<package>/config``;
-3. the source tree's ``config/`` (running from a checkout without a colcon install).
+3. the package's own ``src/<package>/config`` in the source tree (running from a checkout
+   without a colcon install). The workspace's top-level ``config/`` is only a view of these
+   (symlinks, for commands typed by hand) and is not looked in.
 
 No rclpy; ament_index_python is optional (absent on a plain checkout).
 """
@@ -29,17 +31,17 @@ def _share_config(package: str) -> Path | None:
         return None
 
 
-def _source_config() -> Path | None:
+def _source_config(package: str) -> Path | None:
     for parent in Path(__file__).resolve().parents:
-        if (parent / 'config').is_dir() and (parent / 'src').is_dir():
-            return parent / 'config'
+        if (parent / 'src' / package / 'config').is_dir():
+            return parent / 'src' / package / 'config'
     return None
 
 
 def config_dirs(package: str) -> list[Path]:
     """The directories looked in for `package`'s config files, in precedence order."""
     env = os.environ.get(ENV_VAR)
-    candidates = [Path(env) if env else None, _share_config(package), _source_config()]
+    candidates = [Path(env) if env else None, _share_config(package), _source_config(package)]
     return [c for c in candidates if c is not None]
 
 

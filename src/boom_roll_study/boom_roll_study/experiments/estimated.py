@@ -21,6 +21,7 @@ import yaml
 
 from boom_roll_controller.core import Controller
 from boom_roll_controller.params import ControllerParams, load_params_file
+from boom_roll_controller.presets import config_file as preset_file
 from boom_roll_sim.batch import Case, RunResult
 from boom_roll_sim.machine import config_dir, load_machine
 from boom_roll_sim.scenarios import load_scenario
@@ -41,12 +42,8 @@ _UNIT_CAP = {'mr_yield_fraction_0A': 0.99, 'mr_yield_fraction_2A': 0.99}
 
 
 def preset(name: str) -> Path:
-    here = Path(__file__).resolve()
-    for p in [*here.parents]:
-        c = p / 'config' / f'controller_{name}.yaml'
-        if c.is_file():
-            return c
-    return config_dir() / f'controller_{name}.yaml'
+    # The controller's presets live with the controller package, not with the sim's machines.
+    return preset_file(f'controller_{name}.yaml')
 
 
 # the ensemble runs these; the default plant runs every candidate
