@@ -8,6 +8,7 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 import textwrap
 from pathlib import Path
 
@@ -40,6 +41,21 @@ def test_a_copy_without_its_config_dir_fails_loudly(package: str, tmp_path: Path
     shutil.rmtree(copy / 'config')
     with pytest.raises(SetupPyError, match=re.escape(f'{package}: {copy}/config is missing or empty')):
         setup_data_files(copy)
+
+
+@pytest.mark.slow
+def test_colcon_builds_a_package_alone_with_its_config(tmp_path: Path) -> None:
+    # The real thing once (about 10 s): colcon in a workspace holding only this package.
+    package = 'boom_roll_controller'
+    shutil.copytree(SRC / package, tmp_path / 'src' / package, symlinks=True)
+    done = subprocess.run([sys.executable, '-m', 'colcon', '--log-base', 'log', 'build', '--base-paths', 'src',
+                           '--build-base', 'build', '--install-base', 'install'],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    installed = tmp_path / 'install' / package / 'share' / package / 'config'
+    assert sorted(p.name for p in installed.iterdir()) == sorted(p.name for p in (SRC / package / 'config').iterdir())
+    assert (installed / 'controller_constant.yaml').read_bytes() == (
+        SRC / package / 'config' / 'controller_constant.yaml').read_bytes()
 
 
 def test_the_check_catches_a_setup_py_that_reaches_out_of_the_package(tmp_path: Path) -> None:
