@@ -70,3 +70,23 @@ def test_code_and_docs_refer_to_nothing_outside_the_repository() -> None:
                             ':!tests/study/experiments/test_experiments_text.py'],
                            cwd=REPO, capture_output=True, text=True)
     assert found.stdout == '', found.stdout
+
+
+@pytest.mark.parametrize('package', PYTHON_PACKAGES)
+def test_colcon_test_runs_the_package_own_tests(package: str) -> None:
+    # colcon picks its pytest step only for a package whose setup.py names pytest as a test
+    # dependency; pytest then runs in the package directory, on its test/ (setup.cfg).
+    from boom_roll_common.package_checks import setup_arguments
+
+    assert 'pytest' in (setup_arguments(REPO / 'src' / package)['extras_require'] or {}).get('test', [])
+    cfg = configparser.ConfigParser()
+    cfg.read(REPO / 'src' / package / 'setup.cfg')
+    assert cfg['tool:pytest']['testpaths'] == 'test'
+    assert list((REPO / 'src' / package / 'test').glob('test_*.py'))
+
+
+def test_colcon_test_runs_the_interfaces_ctest() -> None:
+    cmake = (REPO / 'src' / 'boom_roll_msgs' / 'CMakeLists.txt').read_text()
+    testing = cmake[cmake.index('if(BUILD_TESTING)'):]
+    assert 'ament_add_pytest_test(test_interfaces test/test_interfaces.py' in testing
+    assert (REPO / 'src' / 'boom_roll_msgs' / 'test' / 'test_interfaces.py').is_file()

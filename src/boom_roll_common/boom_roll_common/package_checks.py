@@ -18,6 +18,7 @@ import tempfile
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 # import name -> rosdep key (ROS packages are their own key). None: an optional extra, imported
 # only on request and named in the error when it is missing.
@@ -92,12 +93,12 @@ def ruff_findings(package_dir: Path) -> str:
     return (done.stdout + done.stderr).strip()
 
 
-_READ_DATA_FILES = '''
+_READ_SETUP = '''
 import json, runpy, setuptools
 captured = {}
 setuptools.setup = lambda **kwargs: captured.update(kwargs)
 runpy.run_path('setup.py', run_name='__main__')
-print(json.dumps(captured.get('data_files', [])))
+print(json.dumps({key: captured.get(key) for key in ('data_files', 'extras_require')}))
 '''
 
 
@@ -105,14 +106,21 @@ class SetupPyError(RuntimeError):
     """setup.py stopped (its exit message in the error)."""
 
 
-def setup_data_files(package_dir: Path) -> list[tuple[str, list[str]]]:
-    """The data_files the package's setup.py passes to setuptools, evaluated in its directory the
+def setup_arguments(package_dir: Path) -> dict[str, Any]:
+    """data_files and extras_require of the package's setup.py, evaluated in its directory the
     way colcon evaluates it (a fresh Python, setup() captured instead of run)."""
-    done = subprocess.run([sys.executable, '-c', _READ_DATA_FILES], cwd=package_dir,
+    done = subprocess.run([sys.executable, '-c', _READ_SETUP], cwd=package_dir,
                           capture_output=True, text=True, timeout=60)
     if done.returncode != 0:
         raise SetupPyError(f'{package_dir / "setup.py"} exited {done.returncode}: {done.stderr.strip()}')
-    return [(destination, list(sources)) for destination, sources in json.loads(done.stdout)]
+    arguments: dict[str, Any] = json.loads(done.stdout)
+    return arguments
+
+
+def setup_data_files(package_dir: Path) -> list[tuple[str, list[str]]]:
+    """The data_files the package's setup.py passes to setuptools."""
+    return [(destination, list(sources))
+            for destination, sources in setup_arguments(package_dir)['data_files'] or []]
 
 
 def config_install_problems(package_dir: Path) -> list[str]:
