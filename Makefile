@@ -4,6 +4,8 @@
 #
 #   make bench   the main job: sim + controller, constant vs style 5, bags and report
 #   make test    the lint and type gate, then the whole test suite
+#   make test-noble  the pure-core tests and mypy against Ubuntu 24.04's library versions
+#                (requirements-noble.lock, no ROS wheels; CI's second step)
 #
 # On a vehicle computer with ROS 2 Jazzy from apt none of this is needed:
 # `source /opt/ros/jazzy/setup.bash && colcon build` (see README).
@@ -18,12 +20,15 @@ BUILD_INPUTS := $(shell find src config -type f \( -name package.xml -o -name se
 	-o -name setup.cfg -o -name CMakeLists.txt -o -name '*.msg' \) 2>/dev/null) \
 	$(wildcard config/*)
 PYTEST_ARGS ?=
+NOBLE_VENV := .venv-noble
+NOBLE_PY := $(NOBLE_VENV)/bin/python
+NOBLE_PYTHONPATH := $(subst $(eval) ,:,$(filter-out %/boom_roll_msgs,$(wildcard $(ROOT)/src/boom_roll_*)))
 BENCH_ARGS ?=
 
 # Everything that runs ROS code: the venv's ROS, our install tree, DDS kept on loopback.
 ROS_ENV := source $(VENV)/ros_env.sh
 
-.PHONY: bench test lint build setup clean distclean
+.PHONY: bench test test-noble lint build setup clean distclean
 
 bench: build
 	# Constant damping vs style 5 on the study's 3.5 deg / 4 s sinusoid, with the test machine's
@@ -37,6 +42,20 @@ bench: build
 
 test: build lint
 	$(ROS_ENV) && python -m pytest tests -n 2 --dist loadfile $(PYTEST_ARGS)
+
+# The pure cores against the distro's versions: a venv of requirements-noble.lock without any ROS
+# wheel, the packages from the source tree, the test files tests/support/pure_tests.py derives
+# from the layering table. rclpy must be absent there, or the run would prove nothing.
+test-noble: $(NOBLE_VENV)/.installed
+	$(NOBLE_PY) -c 'import importlib.util as u, sys; sys.exit("rclpy in $(NOBLE_VENV)" if u.find_spec("rclpy") else 0)'
+	export PYTHONPATH="$(NOBLE_PYTHONPATH)" && $(NOBLE_PY) -m mypy --cache-dir .mypy_cache/noble && \
+	  $(NOBLE_PY) -m pytest $$($(NOBLE_PY) tests/support/pure_tests.py) -n 2 --dist loadfile $(PYTEST_ARGS)
+
+$(NOBLE_VENV)/.installed: requirements-noble.lock
+	@test -x $(NOBLE_PY) || $(PYTHON) -m venv $(NOBLE_VENV)
+	@touch $(NOBLE_VENV)/COLCON_IGNORE
+	$(NOBLE_PY) -m pip install --quiet --disable-pip-version-check -r requirements-noble.lock
+	touch $@
 
 # The lint and type gate (pyproject.toml): ruff on everything, mypy strict on the pure cores.
 lint: setup
@@ -75,4 +94,4 @@ clean:
 	rm -rf build install log
 
 distclean: clean
-	rm -rf $(VENV)
+	rm -rf $(VENV) $(NOBLE_VENV)

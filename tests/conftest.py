@@ -1,6 +1,7 @@
 """Shared test plumbing: DDS on loopback, one ROS domain per pytest worker, bounded spins."""
 from __future__ import annotations
 
+import importlib.util
 import os
 import time
 from collections.abc import Callable, Iterator
@@ -8,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from support.pure_tests import is_ros_module
 from support.ros import DOMAIN_BASE, WORKER_INDEX, ros_context_on
 
 REPO = Path(__file__).resolve().parents[1]
@@ -68,3 +70,20 @@ def ros_subprocess_env() -> Callable[[int], dict[str, str]]:
 @pytest.fixture
 def spin() -> Callable[..., bool]:
     return spin_until
+
+
+ROS_HERE = importlib.util.find_spec('rclpy') is not None
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) -> Iterator[None]:
+    """Without the ROS wheels (make test-noble), a pure-core test that reaches for a ROS module
+    at run time (a bag's message types from the ament index, say) is skipped, not failed."""
+    outcome = yield
+    if ROS_HERE or call.excinfo is None or not isinstance(call.excinfo.value, ModuleNotFoundError):
+        return
+    name = call.excinfo.value.name or ''
+    if is_ros_module(name):
+        report = outcome.get_result()  # type: ignore[attr-defined]
+        report.outcome = 'skipped'
+        report.longrepr = (str(item.path), item.location[1] or 0, f'Skipped: needs {name} (ROS), absent here')

@@ -41,8 +41,9 @@ def style3_event(chassis_rate: F, boom_rel_rate: F, deadband: F) -> B:
 
 def style4_event(chassis_angle: F, boom_rel_angle: F, chassis_rate: F, deadband: F) -> B:
     """Style 4: |boom angle to ground| > |chassis angle| (boom tilted further than the chassis)."""
-    return chassis_moving(chassis_rate, deadband) & (
-        np.abs(chassis_angle + boom_rel_angle) > np.abs(chassis_angle))
+    # Annotated: numpy 1.26's stubs (Ubuntu 24.04) type this comparison as Any, 2.x's as bool.
+    tilted: B = np.abs(chassis_angle + boom_rel_angle) > np.abs(chassis_angle)
+    return chassis_moving(chassis_rate, deadband) & tilted
 
 
 def style5_event(chassis_rate: F, boom_ground_rate: F, deadband: F) -> B:
