@@ -20,6 +20,8 @@ BUILD_INPUTS := $(shell find src config -type f \( -name package.xml -o -name se
 	-o -name setup.cfg -o -name CMakeLists.txt -o -name '*.msg' \) 2>/dev/null) \
 	$(wildcard config/*)
 PYTEST_ARGS ?=
+# The slow closed-loop runs test the model, not the libraries: left to `make test`.
+NOBLE_PYTEST_ARGS ?= -m 'not slow'
 NOBLE_VENV := .venv-noble
 NOBLE_PY := $(NOBLE_VENV)/bin/python
 NOBLE_PYTHONPATH := $(subst $(eval) ,:,$(filter-out %/boom_roll_msgs,$(wildcard $(ROOT)/src/boom_roll_*)))
@@ -49,7 +51,7 @@ test: build lint
 test-noble: $(NOBLE_VENV)/.installed
 	$(NOBLE_PY) -c 'import importlib.util as u, sys; sys.exit("rclpy in $(NOBLE_VENV)" if u.find_spec("rclpy") else 0)'
 	export PYTHONPATH="$(NOBLE_PYTHONPATH)" && $(NOBLE_PY) -m mypy --cache-dir .mypy_cache/noble && \
-	  $(NOBLE_PY) -m pytest $$($(NOBLE_PY) tests/support/pure_tests.py) -n 2 --dist loadfile $(PYTEST_ARGS)
+	  $(NOBLE_PY) -m pytest $$($(NOBLE_PY) tests/support/pure_tests.py) -n 2 --dist loadfile $(NOBLE_PYTEST_ARGS)
 
 $(NOBLE_VENV)/.installed: requirements-noble.lock
 	@test -x $(NOBLE_PY) || $(PYTHON) -m venv $(NOBLE_VENV)

@@ -12,10 +12,12 @@ from tests.fuzz.strategies import FUZZ, assert_named, fresh_file, random_bytes
 from boom_roll_bridge.errors import ReplayError
 from boom_roll_bridge.replay import LOG_SUFFIXES, ROS_TIME_END_S, ReplayReport, open_log_writer, read_log
 
+# Stamps below 1e-4 s (repr '1e-05') crash python-can 4.3.1's ASCWriter (Ubuntu 24.04's) on the
+# first frame; the reader, not the writer, is what this test damages and replays.
 frames = st.lists(st.builds(
     lambda t, ident, ext, data: can.Message(timestamp=t, arbitration_id=ident & (0x1FFFFFFF if ext else 0x7FF),
                                             is_extended_id=ext, data=data),
-    st.floats(0.0, 5e9), st.integers(0, 0x1FFFFFFF), st.booleans(), st.binary(max_size=8)), max_size=12)
+    st.just(0.0) | st.floats(1e-4, 5e9), st.integers(0, 0x1FFFFFFF), st.booleans(), st.binary(max_size=8)), max_size=12)
 
 
 def _log_bytes(suffix: str, messages: list[can.Message]) -> bytes:

@@ -3,6 +3,7 @@ on a Dask cluster (LocalCluster on 127.0.0.1, 2 worker processes), whatever the 
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 import math
 
 import numpy as np
@@ -12,6 +13,11 @@ from boom_roll_controller.params import ControllerParams as P
 from boom_roll_sim import batch_cli, sweep
 from boom_roll_sim.batch import Case, run_batch
 from boom_roll_sim.errors import ScenarioError, SimulationError
+
+# distributed is optional (no rosdep key; absent from requirements-noble.lock): without it the
+# scheduler option must say that it needs the package.
+UNREACHABLE = ("cannot reach the Dask scheduler 'tcp://127.0.0.1:9'" if importlib.util.find_spec('distributed')
+               else 'a Dask scheduler needs the distributed package')
 
 
 def _cases() -> list[Case]:
@@ -125,7 +131,7 @@ def test_bad_options_and_errors_are_reported():
         sweep.run_cases(CASES, workers=2, chunk_size=-1)
     with pytest.raises(ScenarioError, match=r"unknown scenario 'nope'"):
         sweep.run_cases([Case('nope', P())], workers=2)
-    with pytest.raises(SimulationError, match=r"cannot reach the Dask scheduler 'tcp://127.0.0.1:9'"):
+    with pytest.raises(SimulationError, match=UNREACHABLE):
         sweep.run_cases(CASES[:1], scheduler='tcp://127.0.0.1:9', connect_timeout=1.0)
     assert sweep.run_cases([]) == []
 
@@ -143,4 +149,4 @@ def test_sim_batch_workers_option_prints_the_same_table(capsys, monkeypatch):
     monkeypatch.setattr(batch_cli, 'run_cases',
                         lambda *a, **k: sweep.run_cases(*a, connect_timeout=1.0, **k))
     assert batch_cli.main(args + ['--scheduler', 'tcp://127.0.0.1:9']) == 2
-    assert "sim_batch: cannot reach the Dask scheduler 'tcp://127.0.0.1:9'" in capsys.readouterr().err
+    assert f'sim_batch: {UNREACHABLE}' in capsys.readouterr().err

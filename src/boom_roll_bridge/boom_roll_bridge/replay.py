@@ -14,6 +14,7 @@ first frame lands at `SHIFTED_ORIGIN_S`; relative timing stays exact.
 """
 from __future__ import annotations
 
+import io
 import math
 import re
 import threading
@@ -127,6 +128,15 @@ class _Lines:
         self.lineno += 1
         self._text, self._settled = line, False
         return line
+
+    # python-can before 4.6 (Ubuntu 24.04 ships 4.3.1) takes an object for an open file only
+    # when it has both read and write, and otherwise open()s it as a path; its readers only
+    # iterate over it, so these two are never called.
+    def read(self, size: int = -1) -> str:
+        raise io.UnsupportedOperation('a CAN log is read line by line')
+
+    def write(self, text: str) -> int:
+        raise io.UnsupportedOperation('a CAN log being replayed is read-only')
 
     def used(self) -> None:
         """The current line gave a frame or an error: not a skipped line."""
