@@ -93,7 +93,8 @@ def test_replay_source_real_clock_scaled(tmp_path, sim_codec):
 
 @pytest.mark.parametrize('name, content, match', [
     ('missing.asc', None, r'missing\.asc: CAN log file not found'),
-    ('drive.mp3', b'x', r"drive\.mp3: unsupported CAN log format '\.mp3'"),
+    ('drive.mp3', b'x', r"drive\.mp3: unsupported CAN log format '\.mp3'; use one of \.asc, \.blf, "
+                        r"\.log, \.trc, \.csv, or a rosbag2 bag \(directory, \.mcap, \.db3\)"),
     ('corrupt.blf', b'not a blf file at all' * 10, r'corrupt\.blf: (cannot open|corrupt) CAN log'),
 ])
 def test_bad_log_files_named(tmp_path, name, content, match):
@@ -210,5 +211,5 @@ def test_stamps_inside_ros_time_are_kept(tmp_path):
 
 def test_a_directory_is_refused(tmp_path):
     (tmp_path / 'logs.asc').mkdir()
-    with pytest.raises(ReplayError, match=r'logs\.asc: CAN log file not found'):
+    with pytest.raises(ReplayError, match=r'logs\.asc: neither a CAN log file nor a rosbag2 bag'):
         list(read_log(tmp_path / 'logs.asc'))

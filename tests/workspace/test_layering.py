@@ -27,7 +27,7 @@ MAY_IMPORT: dict[str, frozenset[str]] = {
                                   'boom_roll_recorder', 'boom_roll_bringup'}),
 }
 
-ROS = frozenset({'rclpy', 'rosidl_runtime_py', 'rpyutils', 'boom_roll_msgs'})
+ROS = frozenset({'rclpy', 'rosidl_runtime_py', 'rpyutils', 'boom_roll_msgs', 'can_msgs'})
 # module -> top-level modules it must never load (ROS, plus CAN outside the bridge)
 PURE: dict[str, frozenset[str]] = {
     **{f'boom_roll_common.{m}': ROS | {'can'} for m in (
@@ -37,7 +37,7 @@ PURE: dict[str, frozenset[str]] = {
         'errors', 'params', 'filters', 'triggers', 'state_machine', 'inputs', 'core', 'presets')},
     **{f'boom_roll_bridge.{m}': ROS for m in (
         'codec', 'mapping', 'bus', 'replay', 'damper_ecu', 'command', 'diagnostics', 'errors', 'imu_math',
-        'j1939')},
+        'j1939', 'raw_frames')},
     **{f'boom_roll_sim.{m}': ROS | {'can'} for m in (
         'simulation', 'batch', 'batch_cli', 'metrics', 'model', 'machine', 'scenarios', 'terrain',
         'sensors', 'series_io', 'errors', 'sweep')},

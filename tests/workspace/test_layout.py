@@ -7,9 +7,10 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
-PACKAGES = ['boom_roll_msgs', 'boom_roll_common', 'boom_roll_controller', 'boom_roll_bridge', 'boom_roll_sim',
-            'boom_roll_recorder', 'boom_roll_bringup', 'boom_roll_study']
-PYTHON_PACKAGES = PACKAGES[1:]
+INTERFACE_PACKAGES = ['boom_roll_msgs', 'can_msgs']  # can_msgs: ros2_socketcan's, see its README
+PYTHON_PACKAGES = ['boom_roll_common', 'boom_roll_controller', 'boom_roll_bridge', 'boom_roll_sim',
+                   'boom_roll_recorder', 'boom_roll_bringup', 'boom_roll_study']
+PACKAGES = INTERFACE_PACKAGES + PYTHON_PACKAGES
 
 
 def test_top_level_is_exactly_the_workspace() -> None:

@@ -1,6 +1,8 @@
 """The `bridge` node: CAN frames -> chassis/state, boom/state, boom/heights (and, on request,
 one sensor_msgs/Range per ultrasonic sensor on boom/range/<name>); damper/command -> the damper
-command frame (the only frame it ever transmits).
+command frame (the only frame it ever transmits). Every frame received is also published raw
+on can/rx and every frame sent on can/tx (can_msgs/Frame, as ros2_socketcan's; parameter
+publish_raw_frames), so a bag holds what came off the bus and replays like a CAN log.
 
 Topic names are relative, so `-r __ns:=/sprayer1` moves them; /diagnostics stays absolute.
 The command subscription keeps only the latest command (depth 1: an actuator wants the newest
@@ -24,6 +26,8 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import can
+from builtin_interfaces.msg import Time
+from can_msgs.msg import Frame
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
@@ -31,6 +35,7 @@ from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackRet
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Range
+from std_msgs.msg import Header
 
 from boom_roll_bridge.bus import BoundedQueueListener, ManagedBus, check_interface, open_bus
 from boom_roll_bridge.codec import Codec
@@ -45,6 +50,7 @@ from boom_roll_bridge.diagnostics import (
 )
 from boom_roll_bridge.errors import BridgeConfigError, BridgeError
 from boom_roll_bridge.mapping import load_bridge_config
+from boom_roll_bridge.raw_frames import RX_TOPIC, TX_TOPIC, FrameError, to_fields
 from boom_roll_bridge.replay import ReplaySource, open_log_writer
 from boom_roll_common import conversions as conv
 from boom_roll_common.config_files import ConfigNotFoundError, config_file
@@ -57,6 +63,9 @@ from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, DamperComma
 # wall-clock bridge, as in the bench): its age cannot be judged, so it is not checked.
 CLOCK_MISMATCH_S = 3600.0
 COMMAND_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+# Raw frames come in bursts (a heights frame set, a replay's period): a recorder that lags a
+# few hundred frames behind still gets every one.
+RAW_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 DRAIN_BATCH = 500  # frames per executor callback, so timers and subscriptions interleave
 LOG_THROTTLE_S = 5.0
 
@@ -89,7 +98,10 @@ PARAMETERS: dict[str, tuple[Any, Callable[[], ParameterDescriptor]]] = {
         description='bit/s for interfaces that set it; 0: the mapping file\'s', read_only=True,
         integer_range=[IntegerRange(from_value=0, to_value=8_000_000, step=1)])),
     'replay_file': ('', lambda: _string(
-        'CAN log (.asc .blf .log .trc .csv) to replay instead of a bus; empty: live bus')),
+        'CAN log (.asc .blf .log .trc .csv) or rosbag2 bag (directory, .mcap, .db3: its can/rx '
+        'frames) to replay instead of a bus; empty: live bus')),
+    'replay_topic': ('', lambda: _string(
+        'a bag\'s can_msgs/Frame topic to replay; empty: its one can/rx (any namespace)')),
     'replay_rate': (1.0, lambda: _float(
         'replay speed: 1.0 recorded timing, 2.0 twice as fast, 0 as fast as possible', 0.0, 1000.0)),
     'log_file': ('', lambda: _string(
@@ -106,6 +118,10 @@ PARAMETERS: dict[str, tuple[Any, Callable[[], ParameterDescriptor]]] = {
                     '(frame <name>_link), for RViz/Foxglove', read_only=True)),
     'range_field_of_view': (0.35, lambda: _float(
         'rad, Range.field_of_view of the ultrasonic sensors', 0.0, 3.14159)),
+    'publish_raw_frames': (True, lambda: ParameterDescriptor(
+        description='publish every frame received on can/rx and every frame sent on can/tx '
+                    '(can_msgs/Frame, stamped with the frame time, frame_id the channel)',
+        read_only=True)),
 }
 _FRAME_PARAMETERS = ('chassis_frame_id', 'boom_frame_id')
 
@@ -170,6 +186,7 @@ class BridgeNode(LifecycleNode):
         self._active = False
         self._ros_made = False
         self.commands_rejected = self.frames_transmitted = self.published = self.commands_stale = 0
+        self.raw_unpublishable = 0  # frames can_msgs/Frame cannot hold (CAN FD)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         declared = self.declare_parameter('autostart', True, ParameterDescriptor(
             description='configure and activate at start; false: wait for a lifecycle manager',
@@ -227,7 +244,8 @@ class BridgeNode(LifecycleNode):
         if p['replay_file']:
             self._listener = BoundedQueueListener(bus_spec.receive_queue_size, self._wake.trigger)
             self._source = p['replay_file']
-            self._replay = ReplaySource(p['replay_file'], p['replay_rate'], self._replay_sink)
+            self._replay = ReplaySource(p['replay_file'], p['replay_rate'], self._replay_sink,
+                                        topic=p['replay_topic'])
         else:
             bus, bus_opener = self._given_bus, self._given_opener
             if bus is not None:
@@ -248,6 +266,7 @@ class BridgeNode(LifecycleNode):
                 idle_warn_s=bus_spec.idle_warn_s)
             self._listener = self.bus.listener
             self._source = f'{bus_spec.interface}:{bus_spec.channel}'
+        self._raw_channel = str(bus_spec.channel)
         self._last_levels: tuple[int, ...] = ()
         if self.bus is not None:
             self.bus.start()
@@ -268,6 +287,10 @@ class BridgeNode(LifecycleNode):
                 self._ranges = self._range_publishers(db)
             self._sub_command = subscription(self, DamperCommand, 'damper/command', self._on_command,
                                              COMMAND_QOS)
+            self._pub_rx = self._pub_tx = None
+            if p['publish_raw_frames']:
+                self._pub_rx = publisher(self, Frame, RX_TOPIC, RAW_QOS)
+                self._pub_tx = publisher(self, Frame, TX_TOPIC, RAW_QOS)
             check_qos_overrides(self, {n: None for n in getattr(self, '_parameter_overrides', {})})
         except QosOverrideError as error:
             raise BridgeConfigError(str(error)) from None
@@ -342,6 +365,11 @@ class BridgeNode(LifecycleNode):
     def sensor_publishers(self) -> list[Any]:
         return [self._pub_chassis, self._pub_boom, self._pub_heights]
 
+    @property
+    def raw_frame_publishers(self) -> list[Any]:
+        """can/rx and can/tx (none with publish_raw_frames false)."""
+        return [p for p in (self._pub_rx, self._pub_tx) if p is not None]
+
     def start_replay(self) -> None:
         if self._replay is not None and not self._replay.started:
             self._replay.start()
@@ -403,6 +431,7 @@ class BridgeNode(LifecycleNode):
     def _handle_frame(self, frame: can.Message) -> None:
         if self._log_writer is not None:
             self._log_writer.on_message_received(frame)
+        self._publish_raw(self._pub_rx, frame)
         try:
             for sample in self.codec.decode_all(frame):
                 self._publish(sample)
@@ -484,6 +513,20 @@ class BridgeNode(LifecycleNode):
             self._log_writer.on_message_received(frame)
         if self.bus is not None and self.bus.send(frame):
             self.frames_transmitted += 1
+            self._publish_raw(self._pub_tx, frame)
+
+    def _publish_raw(self, pub: Any, frame: can.Message) -> None:
+        if pub is None or not self._active:
+            return
+        try:
+            f = to_fields(frame, self._raw_channel)
+        except FrameError as exc:
+            self.raw_unpublishable += 1
+            self.get_logger().warning(f'{exc}: not published raw', throttle_duration_sec=LOG_THROTTLE_S)
+            return
+        sec, nanosec = f.stamp
+        pub.publish(Frame(header=Header(stamp=Time(sec=sec, nanosec=nanosec), frame_id=f.frame_id),
+                          **f.as_kwargs()))
 
     # --- faults and diagnostics -------------------------------------------------------------
 
@@ -552,7 +595,8 @@ def _parser() -> argparse.ArgumentParser:
         prog='bridge', formatter_class=argparse.RawDescriptionHelpFormatter,
         description='CAN bridge: CAN frames -> chassis/state boom/state boom/heights (relative names: '
                     '-r __ns:=/NS moves them; boom/range/<name> with publish_range), damper/command '
-                    '(latest only, stale ones dropped) -> damper command frame; faults on /diagnostics. '
+                    '(latest only, stale ones dropped) -> damper command frame; faults on /diagnostics; '
+                    'every frame received raw on can/rx, every frame sent on can/tx (can_msgs/Frame). '
                     'QoS: qos_overrides.<topic>.<publisher|subscription>.<history|depth|reliability>.',
         epilog='ROS parameters (--ros-args -p name:=value or --params-file):\n' + '\n'.join(lines))
 

@@ -2,6 +2,8 @@
 
 Reading and writing are python-can's (``can.LogReader`` / ``can.Logger``), so every format
 python-can knows works: Vector ``.asc`` and ``.blf``, candump ``.log``, PCAN ``.trc``, ``.csv``.
+A rosbag2 bag (its directory, or its ``.mcap``/``.db3`` file) replays like a log too: the
+frames the bridge published on ``can/rx`` (can_msgs/Frame, read with rosbags), in bag order.
 No rclpy here.
 
 A log never disappears silently: the readers of the text formats stop for good at the first
@@ -26,8 +28,10 @@ from typing import Any, TextIO
 import can
 
 from boom_roll_bridge.errors import ReplayError
+from boom_roll_bridge.raw_frames import FRAME_TYPE, RX_TOPIC, from_frame
 
 LOG_SUFFIXES = ('.asc', '.blf', '.log', '.trc', '.csv')
+BAG_SUFFIXES = ('.mcap', '.db3')  # a bag's storage file; a bag's directory works as well
 ROS_TIME_END_S = 2**31  # builtin_interfaces/Time.sec is int32 (and rclpy refuses negative times)
 # A log whose first frame is this close to 2038 (or past it, or before 1970) is shifted, so
 # even a year-long log stays inside ROS time.
@@ -91,14 +95,23 @@ def _more(items: list[Any]) -> str:
     return f', ... {len(items) - MAX_LISTED} more' if len(items) > MAX_LISTED else ''
 
 
-def _check_suffix(path: Path) -> None:
+def _check_suffix(path: Path, or_bag: bool = False) -> None:
     if path.suffix.lower() not in LOG_SUFFIXES:
+        bag = f', or a rosbag2 bag (directory, {", ".join(BAG_SUFFIXES)})' if or_bag else ''
         raise ReplayError(f'{path}: unsupported CAN log format {path.suffix!r}; use one of '
-                          f'{", ".join(LOG_SUFFIXES)}')
+                          f'{", ".join(LOG_SUFFIXES)}{bag}')
 
 
-def _check_file(path: Path) -> None:
-    _check_suffix(path)
+def is_bag(path: Path) -> bool:
+    """A rosbag2 bag to replay (a directory, or a .mcap/.db3 file), not a CAN log file."""
+    return path.is_dir() or path.suffix.lower() in BAG_SUFFIXES
+
+
+def _check_file(path: Path, topic: str = '') -> None:
+    if is_bag(path):
+        _check_bag(path, topic)
+        return
+    _check_suffix(path, or_bag=True)
     if not path.is_file():
         raise ReplayError(f'{path}: CAN log file not found')
 
@@ -200,19 +213,116 @@ def _blf_frames(path: Path, report: ReplayReport) -> Iterator[tuple[str, can.Mes
         reader.stop()
 
 
-def read_log(path: str | Path, report: ReplayReport | None = None) -> Iterator[can.Message]:
-    """Frames of a log file in file order, on a valid ROS time base (see the module doc).
+def _open_bag(path: Path) -> Any:
+    """An open rosbags AnyReader of `path`; ReplayError names the bag."""
+    from rosbags.highlevel import AnyReader
+
+    if path.is_dir() and not (path / 'metadata.yaml').is_file():
+        raise ReplayError(f'{path}: neither a CAN log file nor a rosbag2 bag (a directory '
+                          'without metadata.yaml)')
+    if not path.exists():
+        raise ReplayError(f'{path}: rosbag2 bag not found')
+    try:
+        reader = AnyReader([path], default_typestore=_frame_typestore())
+        reader.open()
+    except Exception as exc:  # rosbags' ReaderError, a corrupt file's parser errors, ...
+        raise ReplayError(f'{path}: cannot open rosbag2 bag: {_reason(exc)}') from None
+    return reader
+
+
+def _frame_typestore() -> Any:
+    """Jazzy's types plus can_msgs/Frame, for a bag that stores no definitions of its own."""
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    # The field list of can_msgs/Frame (ros2_socketcan's type): the bridge depends on can_msgs.
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        text = (Path(get_package_share_directory('can_msgs')) / 'msg' / 'Frame.msg').read_text()
+    except Exception:  # not installed: a bag without definitions then fails to decode, named
+        return store
+    store.register(get_types_from_msg(text, FRAME_TYPE))
+    return store
+
+
+def bag_raw_topics(topics: dict[str, str]) -> list[str]:
+    """Of a bag's topics (name -> type), those the bridge's raw received frames are on:
+    ``can/rx`` under any namespace."""
+    return sorted(t for t in topics if t == f'/{RX_TOPIC}' or t.endswith(f'/{RX_TOPIC}'))
+
+
+def _bag_topic(path: Path, reader: Any, topic: str = '') -> str:
+    """The topic of the open bag whose frames to replay (``topic``, or the bag's one can/rx
+    topic); ReplayError names the bag and the topic looked for."""
+    topics = {c.topic: c.msgtype for c in reader.connections}
+    if topic:
+        wanted = [topic] if topic in topics else []
+    else:
+        wanted = bag_raw_topics(topics)
+    if not wanted:
+        have = ', '.join(f'{t} [{m}]' for t, m in sorted(topics.items())) or 'no topics'
+        raise ReplayError(f'bag {path}: no raw CAN frames to replay: no topic '
+                          f'{topic or RX_TOPIC + " (any namespace)"} of type {FRAME_TYPE} (the '
+                          f'bag has {have}); record the bridge with publish_raw_frames true')
+    if len(wanted) > 1:
+        raise ReplayError(f'bag {path}: {len(wanted)} raw-frame topics ({", ".join(wanted)}): '
+                          'name one with the bridge parameter replay_topic')
+    if topics[wanted[0]] != FRAME_TYPE:
+        raise ReplayError(f'bag {path}: topic {wanted[0]} is {topics[wanted[0]]}, not {FRAME_TYPE}')
+    return wanted[0]
+
+
+def _check_bag(path: Path, topic: str = '') -> None:
+    reader = _open_bag(path)
+    try:
+        _bag_topic(path, reader, topic)
+    finally:
+        reader.close()
+
+
+def _bag_frames(path: Path, report: ReplayReport, topic: str = '') -> Iterator[tuple[str, can.Message]]:
+    """The frames of the bag's raw-frame topic in bag order; a message that does not decode
+    or is no CAN 2.0 frame is listed as bad and skipped, a corrupt storage file ends there."""
+    reader = _open_bag(path)
+    n = 0
+    try:
+        topic = _bag_topic(path, reader, topic)
+        connections = [c for c in reader.connections if c.topic == topic]
+        try:
+            for connection, _, raw in reader.messages(connections=connections):
+                n += 1
+                where = f'{topic} message {n}'
+                try:
+                    frame = from_frame(reader.deserialize(raw, connection.msgtype))
+                except Exception as exc:  # AnyReaderError (bad CDR), FrameError, a bad field
+                    report.bad.append((where, _reason(exc)))
+                    continue
+                yield where, frame
+        except Exception as exc:  # a corrupt chunk or page: nothing after it can be read
+            report.truncated = f'after {topic} message {n}: {_reason(exc)}'
+    finally:
+        reader.close()
+
+
+def read_log(path: str | Path, report: ReplayReport | None = None, *,
+             topic: str = '') -> Iterator[can.Message]:
+    """Frames of a log file (or of a bag's raw-frame topic: `topic`, default its can/rx) in
+    file order, on a valid ROS time base (see the module doc).
 
     ReplayError (naming the file) only when the file cannot be read at all; everything else
     (bad lines, skipped lines, a corrupt tail, a shifted time base) goes into ``report``.
     """
     path = Path(path)
-    _check_file(path)
     report = report if report is not None else ReplayReport(path)
-    source = _blf_frames if path.suffix.lower() == '.blf' else _text_frames
+    if is_bag(path):  # checked as it is opened
+        source: Iterator[tuple[str, can.Message]] = _bag_frames(path, report, topic)
+    else:
+        _check_file(path)
+        source = (_blf_frames if path.suffix.lower() == '.blf' else _text_frames)(path, report)
     shift: int | None = None
     try:
-        for where, msg in source(path, report):
+        for where, msg in source:
             t = msg.timestamp
             if not math.isfinite(t):
                 report.bad.append((where, f'timestamp {t!r} is not a time'))
@@ -261,7 +371,7 @@ def paced(frames: Iterator[can.Message], rate: float, *,
 
 
 class ReplaySource:
-    """A thread that feeds the frames of a log file to ``sink`` at the given rate.
+    """A thread that feeds the frames of a log file (or bag) to ``sink`` at the given rate.
 
     ``sink`` may block (a full queue: a file can wait, unlike a bus); ``stop()`` ends the
     thread promptly. ``report`` says what was read; ``error`` holds a ReplayError if the file
@@ -269,9 +379,9 @@ class ReplaySource:
     """
 
     def __init__(self, path: str | Path, rate: float, sink: Callable[[can.Message], None], *,
-                 on_done: Callable[[], None] | None = None) -> None:
-        self.path = Path(path)
-        _check_file(self.path)
+                 on_done: Callable[[], None] | None = None, topic: str = '') -> None:
+        self.path, self.topic = Path(path), topic
+        _check_file(self.path, topic)
         if not rate >= 0 or not math.isfinite(rate):
             raise ReplayError(f'{self.path}: replay rate must be a finite number >= 0, got {rate}')
         self.rate, self._sink, self._on_done = rate, sink, on_done
@@ -292,7 +402,7 @@ class ReplaySource:
 
     def frames_of_log(self) -> Iterator[can.Message]:
         """The log's frames for a caller that paces them itself (lock-step), into ``report``."""
-        return read_log(self.path, self.report)
+        return read_log(self.path, self.report, topic=self.topic)
 
     def _run(self) -> None:
         try:

@@ -1,0 +1,88 @@
+"""Raw CAN frames as ``can_msgs/msg/Frame`` (ros2_socketcan's type) and back, without rclpy.
+
+A field bag holds what came off the bus, so a decoding bug can be replayed after the fact:
+the bridge publishes every frame it receives on ``can/rx`` and every frame it sends on
+``can/tx``. The fields are those of can_msgs/Frame; ``from_frame`` takes any object with
+them (an rclpy message, or one that rosbags deserialized from a bag) and refuses what no CAN
+2.0 bus carries, so a corrupt bag message is counted and skipped like a bad log line.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import can
+
+from boom_roll_common.stamps import ns_to_seconds, seconds_to_ns, split_ns, stamp_ns
+
+RX_TOPIC = 'can/rx'
+TX_TOPIC = 'can/tx'
+FRAME_TYPE = 'can_msgs/msg/Frame'
+DATA_BYTES = 8  # can_msgs/Frame.data is uint8[8]: classic CAN only (no CAN FD)
+STANDARD_ID_MAX = 0x7FF
+EXTENDED_ID_MAX = 0x1FFFFFFF
+
+
+class FrameError(ValueError):
+    """A can_msgs/Frame that no CAN 2.0 bus carries (the field and its allowed range named)."""
+
+
+@dataclass(frozen=True)
+class FrameFields:
+    """The fields of one can_msgs/Frame; ``stamp`` is (sec, nanosec) of header.stamp."""
+
+    stamp: tuple[int, int]
+    frame_id: str
+    id: int
+    is_rtr: bool
+    is_extended: bool
+    is_error: bool
+    dlc: int
+    data: bytes  # always DATA_BYTES long, zero-padded past dlc
+
+    def as_kwargs(self) -> dict[str, Any]:
+        """The fields other than the header, as keyword arguments of the message class."""
+        return {'id': self.id, 'is_rtr': self.is_rtr, 'is_extended': self.is_extended,
+                'is_error': self.is_error, 'dlc': self.dlc, 'data': list(self.data)}
+
+
+def to_fields(frame: can.Message, channel: str) -> FrameFields:
+    """A python-can frame as can_msgs/Frame fields. The stamp is the frame's own time
+    (``timestamp``: the bus driver's receive time, a log's recorded time, or the bridge's
+    wall clock when it built a frame to send), the same time its decoded samples carry;
+    frame_id the frame's channel where python-can names one, else ``channel``. FrameError
+    for a frame that Frame cannot hold (CAN FD with more than 8 bytes)."""
+    payload = bytes(frame.data or b'')
+    if frame.dlc > DATA_BYTES or len(payload) > DATA_BYTES:
+        raise FrameError(f'frame {frame.arbitration_id:#x}: {max(frame.dlc, len(payload))} data '
+                         f'bytes; can_msgs/Frame holds at most {DATA_BYTES} (no CAN FD)')
+    own = frame.channel if isinstance(frame.channel, str) and frame.channel else channel
+    return FrameFields(
+        stamp=split_ns(seconds_to_ns(frame.timestamp)), frame_id=own,
+        id=int(frame.arbitration_id), is_rtr=bool(frame.is_remote_frame),
+        is_extended=bool(frame.is_extended_id), is_error=bool(frame.is_error_frame),
+        dlc=int(frame.dlc), data=payload.ljust(DATA_BYTES, b'\0'))
+
+
+def from_frame(msg: Any, channel: str | None = None) -> can.Message:
+    """A can_msgs/Frame-like object -> python-can frame stamped with header.stamp (float s),
+    ``channel`` defaulting to header.frame_id. FrameError names the bad field and its range."""
+    dlc = int(msg.dlc)
+    if not 0 <= dlc <= DATA_BYTES:
+        raise FrameError(f'dlc {dlc}: allowed 0..{DATA_BYTES}')
+    data = bytes(bytearray(msg.data))
+    if len(data) != DATA_BYTES:
+        raise FrameError(f'data has {len(data)} bytes: can_msgs/Frame.data has {DATA_BYTES}')
+    is_extended = bool(msg.is_extended)
+    limit = EXTENDED_ID_MAX if is_extended else STANDARD_ID_MAX
+    arbitration_id = int(msg.id)
+    if not 0 <= arbitration_id <= limit:
+        kind = 'an extended' if is_extended else 'a standard'
+        raise FrameError(f'id {arbitration_id:#x}: {kind} id is 0..{limit:#x}')
+    is_rtr = bool(msg.is_rtr)
+    return can.Message(
+        timestamp=ns_to_seconds(stamp_ns(msg.header.stamp)), arbitration_id=arbitration_id,
+        is_extended_id=is_extended, is_remote_frame=is_rtr, is_error_frame=bool(msg.is_error),
+        dlc=dlc, data=b'' if is_rtr else data[:dlc],
+        channel=channel if channel is not None else (msg.header.frame_id or None),
+        check=False)
