@@ -44,6 +44,19 @@ def test_dependency_package_hashes_match_generated_interfaces(types, package):
     }
 
 
+# The hash of upstream's can_msgs/msg/Frame (ros_canopen, ros2_socketcan's type) in ROS 2
+# Jazzy, the value that graphs and bags with ros-jazzy-can-msgs carry. If ours differs, the
+# workspace's can_msgs no longer stands in for upstream's (src/can_msgs/README.md).
+UPSTREAM_FRAME_RIHS01 = 'RIHS01_0cdc7d15657573ee6ff151e5cc1943888301e370d957e2c077a154f4755fd976'
+
+
+def test_raw_can_frames_are_registered_with_upstreams_hash(types):
+    assert 'can_msgs/msg/Frame' in types
+    definition = types.definition('can_msgs/msg/Frame')
+    assert definition.rihs01 == installed_type_hash('can_msgs/msg/Frame') == UPSTREAM_FRAME_RIHS01
+    assert definition.has_header  # --stamp header logs a frame at its bus time
+
+
 def test_char_fields_hash_as_rosidl_uint8(types):
     # rosbags' .msg parser keeps 'char'; rosidl maps it to uint8 and hashes that.
     assert types.typestore.fielddefs['std_msgs/msg/Char'][1][0][1][1][0] == 'uint8'

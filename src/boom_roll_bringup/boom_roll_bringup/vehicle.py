@@ -1,7 +1,7 @@
 """`vehicle`: CAN bridge + controller (+ recorder) in one process, on one executor.
 
 What runs on the vehicle computer (`ros2 run boom_roll_bridge vehicle`). With
-`--replay FILE` a CAN log stands in for the bus: the frames' own timestamps become the
+`--replay FILE` a CAN log (or a bag's raw frames, can/rx) stands in for the bus: the frames' own timestamps become the
 graph's clock (/clock, use_sim_time), so the controller judges staleness and timing on the
 recorded time line exactly as it did live, at recorded speed or as fast as possible, and the
 program ends when the log does. SIGINT and SIGTERM stop it cleanly; the bag is closed.
@@ -71,7 +71,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--interface', help='python-can interface (default: the mapping file\'s)')
     parser.add_argument('--channel', help='CAN channel, e.g. can0 (default: the mapping file\'s)')
     parser.add_argument('--replay', type=Path, metavar='FILE',
-                        help='feed a CAN log (.asc .blf .log .trc) instead of a live bus')
+                        help='feed a CAN log (.asc .blf .log .trc) or the raw frames (can/rx) of '
+                        'a rosbag2 bag (directory, .mcap, .db3) instead of a live bus')
     parser.add_argument('--replay-rate', type=replay_rate, default=1.0,
                         help='1.0 recorded timing (default), 2.0 twice as fast, 0 as fast as possible '
                         f'(0 to {MAX_REPLAY_RATE:g})')
@@ -79,6 +80,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--storage', default='mcap', choices=('mcap', 'sqlite3'))
     parser.add_argument('--log-file', type=Path,
                         help='also write all CAN traffic to this log file (.asc .blf .log .trc)')
+    parser.add_argument('--no-raw-frames', dest='raw_frames', action='store_false',
+                        help='do not publish (so not record) the raw CAN frames on can/rx, can/tx '
+                        '(default: publish them, so a bag replays with --replay like a CAN log)')
     return parser
 
 
@@ -234,6 +238,8 @@ def _bridge_parameters(opts: argparse.Namespace) -> list[Any]:
             params.append(Parameter(name, value=str(value)))
     if opts.replay is not None:
         params.append(Parameter('replay_rate', value=float(opts.replay_rate)))
+    if not opts.raw_frames:
+        params.append(Parameter('publish_raw_frames', value=False))
     return params
 
 
@@ -242,10 +248,11 @@ def _wait_until_connected(executor: Any, context: Context, bridge: Any, recorder
                           clock_listens: bool, timeout_s: float = 20.0) -> None:
     """Before a replay: the controller (and the recorder) hear every sensor topic."""
     wanted = 1 + clock_listens + (recorder is not None)  # controller, replay clock, recorder
+    raw = {p.topic_name for p in bridge.raw_frame_publishers}
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         heard = all(bridge.count_subscribers(topic) >= wanted for topic in SENSOR_TOPICS)
-        recorded = recorder is None or {*SENSOR_TOPICS, '/clock'} <= set(recorder.recorded_topics)
+        recorded = recorder is None or {*SENSOR_TOPICS, '/clock', *raw} <= set(recorder.recorded_topics)
         if heard and recorded:
             return
         spin_or_raise(executor, context, 0.05)

@@ -24,10 +24,12 @@ if TYPE_CHECKING:
     from rosbags.interfaces.typing import FieldDesc, Typesdict
     from rosbags.typesys.store import Typestore
 
-# The project's interfaces and what they reference, plus /clock: always registered, so a bag
-# of the bench or the vehicle never depends on which topics happened to appear.
+# The project's interfaces and what they reference, plus /clock and the bridge's raw CAN
+# frames: always registered, so a bag of the bench or the vehicle never depends on which
+# topics happened to appear.
 DEFAULT_PACKAGES: tuple[str, ...] = (
     'boom_roll_msgs',
+    'can_msgs',
     'std_msgs',
     'builtin_interfaces',
     'diagnostic_msgs',
