@@ -3,6 +3,8 @@ frames on a valid ROS time base and fills its report, or raises ReplayError (a V
 naming the file; never another exception. Derandomized: the same examples on every run."""
 from __future__ import annotations
 
+import functools
+
 import can
 import pytest
 from hypothesis import given
@@ -76,3 +78,55 @@ def test_damaged_logs_give_frames_and_a_report_or_a_named_error(suffix, data):
 @given(content=random_bytes())
 def test_random_bytes_give_a_report_or_a_named_error(suffix, content):
     _holds_the_contract(suffix, content)
+
+
+@functools.cache
+def _types():
+    from boom_roll_recorder.typestore import MessageTypes
+
+    return MessageTypes()
+
+
+def _bag_bytes(storage: str, messages: list[can.Message]) -> bytes:
+    """The storage file of a bag whose /can/rx holds `messages` (as the bridge publishes them)."""
+    import tempfile
+    from pathlib import Path
+
+    import numpy as np
+
+    from boom_roll_bridge.raw_frames import to_fields
+    from boom_roll_recorder.writer import BagWriter, StorageFormat
+
+    types = _types()
+    t = types.typestore.types
+    with tempfile.TemporaryDirectory(prefix='fuzz_bag_') as d:
+        with BagWriter(Path(d) / 'bag', storage=StorageFormat(storage), fsync=False) as bag:
+            topic = bag.add_topic('/can/rx', types.definition('can_msgs/msg/Frame'))
+            for k, m in enumerate(sorted(messages, key=lambda m: m.timestamp)):
+                f = to_fields(m, 'can0')
+                msg = t['can_msgs/msg/Frame'](header=t['std_msgs/msg/Header'](
+                    stamp=t['builtin_interfaces/msg/Time'](sec=f.stamp[0], nanosec=f.stamp[1]),
+                    frame_id=f.frame_id), **{**f.as_kwargs(), 'data': np.frombuffer(f.data, np.uint8)})
+                bag.write(topic, k + 1, bytes(types.typestore.serialize_cdr(msg, 'can_msgs/msg/Frame')))
+        return next((Path(d) / 'bag').glob('*.mcap' if storage == 'mcap' else '*.db3')).read_bytes()
+
+
+@st.composite
+def damaged_bag(draw, storage: str) -> bytes:
+    data = _bag_bytes(storage, draw(frames.map(lambda ms: [m for m in ms if m.timestamp < 2**31])))
+    kind = draw(st.sampled_from(['intact', 'truncate', 'overwrite', 'random']))
+    at = draw(st.integers(0, 1000)) * len(data) // 1000
+    if kind == 'truncate':
+        return data[:at]
+    if kind == 'overwrite':
+        return data[:at] + draw(st.binary(min_size=1, max_size=32)) + data[at + 32:]
+    if kind == 'random':
+        return draw(random_bytes())
+    return data
+
+
+@pytest.mark.parametrize('storage, suffix', [('mcap', '.mcap'), ('sqlite3', '.db3')])
+@FUZZ
+@given(data=st.data())
+def test_damaged_bags_give_frames_and_a_report_or_a_named_error(storage, suffix, data):
+    _holds_the_contract(suffix, data.draw(damaged_bag(storage)))
