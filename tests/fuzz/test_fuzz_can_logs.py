@@ -36,7 +36,11 @@ BAD_LINES = [b'\n', b'\nnot a frame\n', b'\n (1.5) can0 123#ZZ\n', b'\n0.5 1 7FF
 
 @st.composite
 def damaged_log(draw, suffix: str) -> bytes:
-    data = _log_bytes(suffix, draw(frames))
+    return _damage(draw, _log_bytes(suffix, draw(frames)))
+
+
+def _damage(draw, data: bytes) -> bytes:
+    """`data` intact, truncated, overwritten, with a bad line inserted, or random bytes."""
     kind = draw(st.sampled_from(['intact', 'truncate', 'overwrite', 'insert', 'random']))
     # A share of the length, not an index: the .asc header carries the wall-clock date, so the
     # log's length may differ between replays of one example (hypothesis: flaky strategy).
@@ -113,16 +117,8 @@ def _bag_bytes(storage: str, messages: list[can.Message]) -> bytes:
 
 @st.composite
 def damaged_bag(draw, storage: str) -> bytes:
-    data = _bag_bytes(storage, draw(frames.map(lambda ms: [m for m in ms if m.timestamp < 2**31])))
-    kind = draw(st.sampled_from(['intact', 'truncate', 'overwrite', 'random']))
-    at = draw(st.integers(0, 1000)) * len(data) // 1000
-    if kind == 'truncate':
-        return data[:at]
-    if kind == 'overwrite':
-        return data[:at] + draw(st.binary(min_size=1, max_size=32)) + data[at + 32:]
-    if kind == 'random':
-        return draw(random_bytes())
-    return data
+    return _damage(draw, _bag_bytes(storage, draw(frames.map(
+        lambda ms: [m for m in ms if m.timestamp < 2**31]))))  # a bag holds ROS times only
 
 
 @pytest.mark.parametrize('storage, suffix', [('mcap', '.mcap'), ('sqlite3', '.db3')])
