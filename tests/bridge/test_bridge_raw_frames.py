@@ -83,3 +83,24 @@ def test_publish_raw_frames_false_makes_no_raw_topic(harness, spin):  # noqa: F8
     assert h.bridge.raw_frame_publishers == []
     names = {n for n, _ in h.bridge.get_topic_names_and_types()}
     assert not names & {'/can/rx', '/can/tx'}
+
+
+def test_deactivate_publishes_its_0_A_frame_and_a_frame_frame_cannot_hold_is_counted(harness, sim, spin):  # noqa: F811
+    from rclpy.lifecycle import TransitionCallbackReturn
+
+    from boom_roll_bridge.raw_frames import from_frame
+
+    h = harness(command_timeout=5.0)
+    got = listen(h)
+    wait_matched(spin, h)
+    h.bridge._publish_raw(h.bridge._pub_rx, can.Message(arbitration_id=1, is_fd=True, data=bytes(64)))
+    h.bridge._publish_raw(h.bridge._pub_rx, can.Message(timestamp=float('nan'), arbitration_id=2))
+    assert h.bridge.raw_unpublishable == 2
+    h.cmd_pub.publish(command_msg([1.0] * 4))
+    assert spin(h.executor, lambda: len(got['tx']) >= 3, 10.0)
+    assert h.bridge.trigger_deactivate() == TransitionCallbackReturn.SUCCESS
+    sent = h.bridge.frames_transmitted
+    assert spin(h.executor, lambda: len(got['tx']) == sent, 10.0)
+    last = sim.codec.decode_command(from_frame(got['tx'][-1]))
+    assert last is not None and all(c == 0.0 for c in last.currents)
+    assert got['rx'] == []

@@ -50,7 +50,7 @@ from boom_roll_bridge.diagnostics import (
 )
 from boom_roll_bridge.errors import BridgeConfigError, BridgeError
 from boom_roll_bridge.mapping import load_bridge_config
-from boom_roll_bridge.raw_frames import RX_TOPIC, TX_TOPIC, FrameError, to_fields
+from boom_roll_bridge.raw_frames import RX_TOPIC, TX_TOPIC, to_fields
 from boom_roll_bridge.replay import ReplaySource, open_log_writer
 from boom_roll_common import conversions as conv
 from boom_roll_common.config_files import ConfigNotFoundError, config_file
@@ -186,7 +186,7 @@ class BridgeNode(LifecycleNode):
         self._active = False
         self._ros_made = False
         self.commands_rejected = self.frames_transmitted = self.published = self.commands_stale = 0
-        self.raw_unpublishable = 0  # frames can_msgs/Frame cannot hold (CAN FD)
+        self.raw_unpublishable = 0  # frames can_msgs/Frame cannot hold (CAN FD, a bad stamp)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         declared = self.declare_parameter('autostart', True, ParameterDescriptor(
             description='configure and activate at start; false: wait for a lifecycle manager',
@@ -431,7 +431,8 @@ class BridgeNode(LifecycleNode):
     def _handle_frame(self, frame: can.Message) -> None:
         if self._log_writer is not None:
             self._log_writer.on_message_received(frame)
-        self._publish_raw(self._pub_rx, frame)
+        if self._active:
+            self._publish_raw(self._pub_rx, frame)
         try:
             for sample in self.codec.decode_all(frame):
                 self._publish(sample)
@@ -513,20 +514,23 @@ class BridgeNode(LifecycleNode):
             self._log_writer.on_message_received(frame)
         if self.bus is not None and self.bus.send(frame):
             self.frames_transmitted += 1
+            # Also the 0 A frame of deactivate: the bag shows the dampers were left passive.
             self._publish_raw(self._pub_tx, frame)
 
     def _publish_raw(self, pub: Any, frame: can.Message) -> None:
-        if pub is None or not self._active:
+        if pub is None:
             return
         try:
             f = to_fields(frame, self._raw_channel)
-        except FrameError as exc:
+            sec, nanosec = f.stamp
+            msg = Frame(header=Header(stamp=Time(sec=sec, nanosec=nanosec), frame_id=f.frame_id),
+                        **f.as_kwargs())
+        except Exception as exc:  # FrameError (CAN FD), a stamp outside ROS time: never a crash
             self.raw_unpublishable += 1
-            self.get_logger().warning(f'{exc}: not published raw', throttle_duration_sec=LOG_THROTTLE_S)
+            self.get_logger().warning(f'frame {frame.arbitration_id:#x} not published raw: {exc}',
+                                      throttle_duration_sec=LOG_THROTTLE_S)
             return
-        sec, nanosec = f.stamp
-        pub.publish(Frame(header=Header(stamp=Time(sec=sec, nanosec=nanosec), frame_id=f.frame_id),
-                          **f.as_kwargs()))
+        pub.publish(msg)
 
     # --- faults and diagnostics -------------------------------------------------------------
 
