@@ -20,7 +20,7 @@ def test_top_level_is_exactly_the_workspace() -> None:
                              check=True).stdout.split()
     top = {path.split('/')[0] for path in tracked}
     assert top <= {'src', 'config', 'tests', 'docs', 'README.md', 'Makefile', '.ci', 'pyproject.toml',
-                   '.gitignore', 'requirements.lock', 'LICENSE'}, top
+                   '.gitignore', 'requirements.lock', 'requirements-noble.lock', 'LICENSE'}, top
     assert {'src', 'config', 'tests', 'README.md'} <= top
     assert sorted(p.name for p in (REPO / 'src').iterdir()) == sorted(PACKAGES)
 
