@@ -92,9 +92,11 @@ def stamp_s(msg) -> float:
 
 
 def wait_matched(spin, h, timeout=10.0):
+    """The topics matched and the J1939 address claimed (no command frame goes out before)."""
     assert spin(h.executor, lambda: h.cmd_pub.get_subscription_count() >= 1 and all(
         p.get_subscription_count() >= 1 for p in (h.bridge._pub_chassis, h.bridge._pub_boom,
-                                                  h.bridge._pub_heights)), timeout)
+                                                  h.bridge._pub_heights))
+        and h.bridge.can_transmit, timeout)
 
 
 def test_frames_in_topics_out_stamped_with_frame_time(harness, sim, spin):
@@ -198,8 +200,9 @@ def test_only_command_ids_reach_the_bus(harness, sim, spin, channel):
         from_bridge = [f for f in seen if f.arbitration_id not in
                        {fr.arbitration_id for fr in sim.codec.encode_samples(ChassisSample(
                            0.0, 0.0, 0.0, 0.0, 0.0, 0.0, ChassisSource.GPS, True))}]
+        # The command frame, and the J1939 address claim's own (Address Claimed from 0x27).
         assert from_bridge and {(f.arbitration_id, f.is_extended_id) for f in from_bridge} == {
-            (CMD_ID, True)}
+            (CMD_ID, True), (0x18EEFF27, True)}
     finally:
         watcher.shutdown()
 

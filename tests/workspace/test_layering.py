@@ -37,7 +37,7 @@ PURE: dict[str, frozenset[str]] = {
         'errors', 'params', 'filters', 'triggers', 'state_machine', 'inputs', 'core', 'presets')},
     **{f'boom_roll_bridge.{m}': ROS for m in (
         'codec', 'mapping', 'bus', 'replay', 'damper_ecu', 'command', 'diagnostics', 'errors', 'imu_math',
-        'j1939')},
+        'j1939', 'j1939_link')},
     **{f'boom_roll_sim.{m}': ROS | {'can'} for m in (
         'simulation', 'batch', 'batch_cli', 'metrics', 'model', 'machine', 'scenarios', 'terrain',
         'sensors', 'series_io', 'errors', 'sweep')},

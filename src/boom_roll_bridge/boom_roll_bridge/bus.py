@@ -182,6 +182,7 @@ class ManagedBus:
         self.send_failures = 0
         self._consecutive_send_failures = 0
         self.reconnects = 0
+        self.connections = 0  # successful opens: a new one is a new bus to the other nodes
         self.last_error = ''
 
     # --- called from the receive thread ---------------------------------------------------
@@ -251,6 +252,7 @@ class ManagedBus:
         with self._lock:
             self._bus, self._notifier = bus, notifier
         self._health = BusHealth.ACTIVE
+        self.connections += 1
         self._connected_at = self._last_frame_at = now
         self._last_frame_count = self.listener.received
         self._consecutive_send_failures = 0
@@ -315,6 +317,11 @@ class ManagedBus:
     @property
     def connected(self) -> bool:
         return self._bus is not None
+
+    @property
+    def connection(self) -> int | None:
+        """The number of the current connection (1 the first), None while not connected."""
+        return self.connections if self._bus is not None else None
 
     @property
     def bus(self) -> can.BusABC | None:

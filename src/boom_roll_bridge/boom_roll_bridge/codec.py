@@ -31,6 +31,7 @@ NAN = math.nan
 # J1939: identity of a parameter group is DP + PF + PS (PS = destination for PDU1); the
 # priority (top 3 bits) and source address (low 8 bits) vary between machines.
 J1939_KEY_MASK = 0x03FFFF00
+SOURCE_ADDRESS_MASK = 0xFF  # the low byte of a 29-bit J1939 identifier
 EFF_MASK = 0x1FFFFFFF
 SFF_MASK = 0x7FF
 
@@ -238,6 +239,16 @@ class Codec:
         """(arbitration id, is_extended) of the command frame: the only frame the bridge sends."""
         return self._cmd.message.frame_id, bool(self._cmd.message.is_extended_frame)
 
+    def is_command_id(self, arbitration_id: int, is_extended: bool) -> bool:
+        """A frame of the command message from any source address: a 29-bit command goes out
+        from the address the bridge claimed (J1939-81), not necessarily the DBC's."""
+        cmd_id, cmd_extended = self.command_frame_id
+        if is_extended != cmd_extended:
+            return False
+        if is_extended:
+            return (arbitration_id & ~SOURCE_ADDRESS_MASK) == (cmd_id & ~SOURCE_ADDRESS_MASK)
+        return arbitration_id == cmd_id
+
     def frame_filter(self, mc: MessageCodec) -> dict[str, Any]:
         """python-can ``can_filters`` entry for one message (J1939 by PGN if so mapped)."""
         message = mc.message
@@ -271,10 +282,10 @@ class Codec:
             self.stats.ignored += 1
             return []
         mc = self.lookup(frame.arbitration_id, frame.is_extended_id)
-        if mc is None:
+        if mc is None and not self.is_command_id(frame.arbitration_id, frame.is_extended_id):
             self.stats.unknown_id += 1
             return []
-        if mc is self._cmd or not mc.signals:
+        if mc is None or mc is self._cmd or not mc.signals:  # None: a command from another SA
             self.stats.ignored += 1
             return []
         if len(frame.data) != mc.length:

@@ -18,7 +18,7 @@ import can
 import numpy as np
 from cantools.database import DecodeError
 
-from boom_roll_bridge.codec import Codec, build_frame, load_codec
+from boom_roll_bridge.codec import SOURCE_ADDRESS_MASK, Codec, build_frame, load_codec
 from boom_roll_bridge.errors import BridgeError
 from boom_roll_bridge.mapping import SampleSpec
 from boom_roll_common.samples import (
@@ -73,7 +73,11 @@ class EcuCodec:
 
     def command_filters(self) -> list[dict[str, Any]]:
         """python-can ``can_filters`` for the command frame: all the ECU listens to."""
-        return [self.tables.frame_filter(self.tables.command_message)]
+        f = self.tables.frame_filter(self.tables.command_message)
+        if f['extended']:  # from whichever source address the bridge claimed
+            f['can_mask'] &= ~SOURCE_ADDRESS_MASK
+            f['can_id'] &= f['can_mask']
+        return [f]
 
     # --- samples -> frames ---------------------------------------------------------------
 
@@ -145,8 +149,9 @@ class EcuCodec:
         """The command a frame carries, as a damper ECU checks it: None (counted) unless the
         identifier and length are right, the checksum verifies and the counter changed."""
         tables = self.tables
-        mc = tables.lookup(frame.arbitration_id, frame.is_extended_id)
-        if mc is not tables.command_message or frame.is_error_frame or frame.is_remote_frame:
+        mc = tables.command_message
+        if not tables.is_command_id(frame.arbitration_id, frame.is_extended_id) or \
+                frame.is_error_frame or frame.is_remote_frame:
             self.stats.unknown_id += 1
             return None
         if len(frame.data) != mc.length:

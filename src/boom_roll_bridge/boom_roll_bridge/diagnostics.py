@@ -8,6 +8,8 @@ from enum import IntEnum
 
 from boom_roll_bridge.bus import BusHealth, BusStats
 from boom_roll_bridge.codec import DecodeStats
+from boom_roll_bridge.j1939 import CLAIM_HOLDOFF_S, ClaimState
+from boom_roll_bridge.j1939_link import ClaimStatus
 
 HARDWARE_ID = 'boom_roll_bridge'
 
@@ -79,3 +81,26 @@ def command_report(state: CommandState) -> StatusReport:
                f'no /damper/command for {since:.3f} s (timeout {state.timeout_s:g} s)')
         return StatusReport(Level.ERROR, name, f'{why}: transmitting 0 A (passive)', values)
     return StatusReport(Level.OK, name, 'forwarding /damper/command', values)
+
+
+def claim_report(status: ClaimStatus) -> StatusReport:
+    """The J1939 address: OK claimed, WARN claiming (or inactive), ERROR cannot claim."""
+    name = 'bridge: J1939 address'
+    who = f'NAME 0x{status.name:016X}'
+    values = (('state', status.state.value), ('address', f'0x{status.address:02X}'),
+              ('preferred_address', f'0x{status.preferred_address:02X}'),
+              ('name', f'0x{status.name:016X}'), ('error', status.error),
+              ('contentions_won', str(status.contentions_won)),
+              ('contentions_lost', str(status.contentions_lost)),
+              ('claim_frames_sent', str(status.claim_frames_sent)),
+              ('command_frames_held', str(status.frames_held)),
+              ('samples_withheld', str(status.samples_withheld)))
+    if status.state is ClaimState.CLAIMED:
+        return StatusReport(Level.OK, name, f'claimed 0x{status.address:02X} ({who})', values)
+    if status.state is ClaimState.CANNOT_CLAIM:
+        return StatusReport(Level.ERROR, name, f'{status.error} ({who}): no damper frames sent, '
+                            'sensor topics withheld', values)
+    if status.state is ClaimState.CLAIMING:
+        return StatusReport(Level.WARN, name, f'claiming 0x{status.address:02X} ({who}): no '
+                            f'damper frames until the claim stands {CLAIM_HOLDOFF_S * 1e3:g} ms', values)
+    return StatusReport(Level.WARN, name, f'not claimed ({who}): bus not connected', values)

@@ -9,10 +9,10 @@ Sequence (J1939-81 4.5): ``start`` sends Address Claimed (PGN 0xEE00, to global,
 little endian) for the preferred address; the claim must stand 250 ms without contention
 before anything else is sent. An Address Claimed for our address from another NAME is decided
 by the NAMEs: the lower one wins. The winner re-sends its claim; the loser, if arbitrary
-address capable, claims the next free address of the self-configurable range 128-247,
-otherwise sends Cannot Claim (source 0xFE) and stays silent. A Request (PGN 0xEA00) for PGN
-0xEE00, to global or to us, is answered with our claim at once, or with Cannot Claim after a
-pseudo-random 0-153 ms (from ``poll``).
+address capable, claims the next free address of the self-configurable range 128-247 (one
+no other ECU has claimed or sent from), otherwise sends Cannot Claim (source 0xFE) and stays
+silent. A Request (PGN 0xEA00) for PGN 0xEE00, to global or to us, is answered with our
+claim at once, or with Cannot Claim after a pseudo-random 0-153 ms (from ``poll``).
 """
 from __future__ import annotations
 
@@ -34,7 +34,7 @@ SELF_CONFIGURABLE = range(128, 248)  # addresses an arbitrary-address-capable EC
 PRIORITY = 6  # default priority of Address Claimed / Request
 
 # NAME fields: (name, bit offset, bit width), J1939-81 4.1.1; bit 48 is reserved (0).
-_NAME_LAYOUT: tuple[tuple[str, int, int], ...] = (
+NAME_LAYOUT: tuple[tuple[str, int, int], ...] = (
     ('identity_number', 0, 21),
     ('manufacturer_code', 21, 11),
     ('ecu_instance', 32, 3),
@@ -62,7 +62,7 @@ class J1939Name:
     identity_number: int = 0
 
     def __post_init__(self) -> None:
-        for name, _, width in _NAME_LAYOUT:
+        for name, _, width in NAME_LAYOUT:
             value = getattr(self, name)
             if name == 'arbitrary_address_capable':
                 if not isinstance(value, bool):
@@ -75,7 +75,7 @@ class J1939Name:
     @property
     def value(self) -> int:
         """The NAME as a 64-bit integer."""
-        return sum(int(getattr(self, name)) << offset for name, offset, _ in _NAME_LAYOUT)
+        return sum(int(getattr(self, name)) << offset for name, offset, _ in NAME_LAYOUT)
 
     def to_bytes(self) -> bytes:
         """The 8 data bytes of Address Claimed (little endian)."""
@@ -86,7 +86,7 @@ class J1939Name:
         if not 0 <= value < 1 << 64:
             raise ValueError(f'NAME: {value!r} not a 64-bit unsigned integer')
         kwargs: dict[str, Any] = {name: (value >> offset) & ((1 << width) - 1)
-                                  for name, offset, width in _NAME_LAYOUT}
+                                  for name, offset, width in NAME_LAYOUT}
         kwargs['arbitrary_address_capable'] = bool(kwargs['arbitrary_address_capable'])
         return cls(**kwargs)
 
@@ -131,7 +131,7 @@ class J1939Config:
 
 
 class ClaimState(enum.Enum):
-    IDLE = 'idle'  # start() not called yet
+    IDLE = 'idle'  # start() not called yet, or stop(): silent
     CLAIMING = 'claiming'  # claim sent, not yet 250 ms without contention
     CLAIMED = 'claimed'  # the address is ours: the application may transmit
     CANNOT_CLAIM = 'cannot claim'  # lost and not arbitrary address capable: silent
@@ -170,6 +170,7 @@ class AddressClaimer:
         self._address = self.config.preferred_address
         self._claimed_at = 0.0
         self._others: dict[int, int] = {}  # address -> NAME value of other ECUs' claims
+        self._in_use: set[int] = set()  # source addresses seen in traffic (claimed or not)
         self._error = ''
         self._cannot_claim_due: float | None = None
         # 0.6 ms x a byte of the NAME: 0-153 ms, fixed per ECU, different between ECUs.
@@ -199,9 +200,15 @@ class AddressClaimer:
     def start(self, now: float) -> list[can.Message]:
         """Claim the preferred address (again, e.g. after a bus reconnect); frames to send."""
         self._others.clear()
+        self._in_use.clear()
         self._error = ''
         self._cannot_claim_due = None
         return self._claim(self.config.preferred_address, now)
+
+    def stop(self) -> None:
+        """Leave the bus (the owner deactivated): silent, ignoring frames until ``start``."""
+        self._state, self._address = ClaimState.IDLE, self.config.preferred_address
+        self._cannot_claim_due = None
 
     def poll(self, now: float) -> list[can.Message]:
         """Advance the clock: a claim that stood CLAIM_HOLDOFF_S becomes CLAIMED."""
@@ -222,6 +229,10 @@ class AddressClaimer:
         page = (can_id >> 8) & 0x30000
         if page or self._state is ClaimState.IDLE:
             return []
+        if source < NULL_ADDRESS and source != self._address:
+            # An ECU that sent before we came (its claim unseen), or one that never claims:
+            # moving onto its address would put two senders behind one source address.
+            self._in_use.add(source)
         if pf == PGN_ADDRESS_CLAIMED >> 8 and len(msg.data) >= 8:
             return self._on_claim(source, int.from_bytes(bytes(msg.data[:8]), 'little'), now)
         if pf == PGN_REQUEST >> 8 and bytes(msg.data[:3]) == PGN_ADDRESS_CLAIMED.to_bytes(3, 'little') \
@@ -268,7 +279,7 @@ class AddressClaimer:
         first = lost + 1 if lost in SELF_CONFIGURABLE else lo
         for i in range(n):
             candidate = lo + (first - lo + i) % n
-            if candidate not in self._others:
+            if candidate not in self._others and candidate not in self._in_use:
                 return candidate
         return None
 

@@ -40,10 +40,14 @@ from boom_roll_bridge.diagnostics import (
     CommandState,
     StatusReport,
     bus_report,
+    claim_report,
     command_report,
     decode_report,
 )
 from boom_roll_bridge.errors import BridgeConfigError, BridgeError
+from boom_roll_bridge.j1939_link import RECEIVE_FILTERS, AddressLink
+from boom_roll_bridge.j1939_params import HELP as J1939_HELP
+from boom_roll_bridge.j1939_params import j1939_config, j1939_parameters
 from boom_roll_bridge.mapping import load_bridge_config
 from boom_roll_bridge.replay import ReplaySource, open_log_writer
 from boom_roll_common import conversions as conv
@@ -110,9 +114,12 @@ PARAMETERS: dict[str, tuple[Any, Callable[[], ParameterDescriptor]]] = {
 _FRAME_PARAMETERS = ('chassis_frame_id', 'boom_frame_id')
 
 
-def allowed(name: str) -> str:
+Table = dict[str, tuple[Any, Callable[[], ParameterDescriptor]]]
+
+
+def allowed(name: str, table: Table = PARAMETERS) -> str:
     """A parameter's allowed values in words, for the one-line refusal."""
-    default, make = PARAMETERS[name]
+    default, make = table[name]
     d = make()
     if d.floating_point_range:
         r = d.floating_point_range[0]
@@ -125,14 +132,14 @@ def allowed(name: str) -> str:
     return 'a string'
 
 
-def _declare(node: Node, name: str) -> Any:
-    default, make = PARAMETERS[name]
+def _declare(node: Node, name: str, table: Table = PARAMETERS) -> Any:
+    default, make = table[name]
     try:
         value = node.declare_parameter(name, default, make()).value
     except Exception as error:  # rclpy's type/range refusal: one line, no traceback
         given = getattr(node, '_parameter_overrides', {}).get(name)
         shown = f' = {given.value!r}' if given is not None else ''
-        raise BridgeConfigError(f'parameter {name!r}{shown} invalid: allowed {allowed(name)} '
+        raise BridgeConfigError(f'parameter {name!r}{shown} invalid: allowed {allowed(name, table)} '
                                 f'({type(error).__name__})') from None
     if name in _FRAME_PARAMETERS:
         try:
@@ -140,6 +147,12 @@ def _declare(node: Node, name: str) -> Any:
         except ValueError as error:
             raise BridgeConfigError(str(error)) from None
     return value
+
+
+def _parameters(node: Node, table: Table) -> dict[str, Any]:
+    """The values of ``table``'s parameters: declared the first time (a re-configure keeps them)."""
+    return {name: (node.get_parameter(name).value if node.has_parameter(name)
+                   else _declare(node, name, table)) for name in table}
 
 
 class BridgeNode(LifecycleNode):
@@ -167,6 +180,7 @@ class BridgeNode(LifecycleNode):
         self.bus: ManagedBus | None = None
         self._replay: ReplaySource | None = None
         self._log_writer: can.Listener | None = None
+        self._link: AddressLink | None = None  # the J1939 address claim (live bus, claiming on)
         self._active = False
         self._ros_made = False
         self.commands_rejected = self.frames_transmitted = self.published = self.commands_stale = 0
@@ -201,8 +215,7 @@ class BridgeNode(LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def _configure(self) -> None:
-        p = {name: (self.get_parameter(name).value if self.has_parameter(name) else _declare(self, name))
-             for name in PARAMETERS}
+        p = _parameters(self, PARAMETERS)
         config_file = p['config_file'] or default_config_file()
         if not config_file:
             raise BridgeConfigError('parameter config_file: empty and package boom_roll_bridge '
@@ -224,6 +237,8 @@ class BridgeNode(LifecycleNode):
         self._log_writer = open_log_writer(p['log_file']) if p['log_file'] else None
         self._replay_notes_logged, self._replay_summarized = 0, False
         self._replay = None
+        # A log file has no bus to claim an address on.
+        self._link = None if p['replay_file'] else self._address_link()
         if p['replay_file']:
             self._listener = BoundedQueueListener(bus_spec.receive_queue_size, self._wake.trigger)
             self._source = p['replay_file']
@@ -239,6 +254,8 @@ class BridgeNode(LifecycleNode):
                          else f'{config_file}: bus.interface')
                 check_interface(bus_spec.interface, where)
                 filters = self.codec.receive_filters() if bus_spec.receive_filters else None
+                if filters is not None and self._link is not None:
+                    filters += RECEIVE_FILTERS
                 opener, owns = (lambda: open_bus(bus_spec, filters)), True
             self.bus = ManagedBus(
                 opener, queue_size=bus_spec.receive_queue_size, on_ready=self._wake.trigger,
@@ -255,7 +272,16 @@ class BridgeNode(LifecycleNode):
         self.get_logger().info(
             f'bridge: {self._source}, mapping {config_file}, DBC {self.config.dbc_path}, '
             f'command {self.codec.command_frame_id[0]:#x} at {1 / self.scheduler.period_s:g} Hz, '
-            f'timeout {self.scheduler.timeout_s:g} s')
+            f'timeout {self.scheduler.timeout_s:g} s; ' + (
+                'no J1939 address claim' if self._link is None else
+                f'J1939 address claim: 0x{self._link.claimer.config.preferred_address:02X}, '
+                f'NAME 0x{self._link.claimer.name.value:016X}'))
+
+    def _address_link(self) -> AddressLink | None:
+        """The J1939 address claim as the j1939.* parameters say; None: claiming off."""
+        table = j1939_parameters(self.config.j1939, self.codec.command_frame_id[1])
+        config = j1939_config(_parameters(self, table))
+        return None if config is None else AddressLink(config, self._send)
 
     def _make_ros_entities(self, p: dict[str, Any], db: Any) -> None:
         self._ranges: list[tuple[Any, Range]] = []
@@ -282,6 +308,7 @@ class BridgeNode(LifecycleNode):
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._active = True
+        self._poll_address()  # the claim goes out now, not at the next timer
         if self._replay is not None and self._autostart_replay:
             self._replay.start()
         return TransitionCallbackReturn.SUCCESS
@@ -305,6 +332,8 @@ class BridgeNode(LifecycleNode):
             return
         self._active = False
         self._transmit(Transmission(passive_command(time.monotonic()), True))
+        if self._link is not None:
+            self._link.stop()
 
     def _release(self) -> None:
         """Stop the replay, close the bus and the CAN log (each at most once)."""
@@ -403,6 +432,8 @@ class BridgeNode(LifecycleNode):
     def _handle_frame(self, frame: can.Message) -> None:
         if self._log_writer is not None:
             self._log_writer.on_message_received(frame)
+        if self._link is not None:
+            self._link.on_frame(frame)  # before the codec: a contention is answered first
         try:
             for sample in self.codec.decode_all(frame):
                 self._publish(sample)
@@ -413,6 +444,8 @@ class BridgeNode(LifecycleNode):
 
     def _publish(self, sample: object) -> None:
         if not self._active:  # configured, not active: decoded (counted), not published
+            return
+        if self._link is not None and self._link.withhold_sample():  # cannot claim: fail safe
             return
         if isinstance(sample, ChassisSample):
             self._pub_chassis.publish(conv.chassis_to_msg(sample, self._chassis_frame))
@@ -460,6 +493,7 @@ class BridgeNode(LifecycleNode):
     def _on_command_tick(self) -> None:
         if not self._active:
             return
+        self._poll_address()
         was_timed_out = self.scheduler.timed_out
         tx = self.scheduler.on_tick(time.monotonic())
         if tx is not None:
@@ -477,13 +511,33 @@ class BridgeNode(LifecycleNode):
             self.get_logger().warning(f'/damper/command rejected: {exc}',
                                       throttle_duration_sec=LOG_THROTTLE_S)
             return
+        if self._link is not None:  # from the claimed address, and only once claimed
+            sendable = self._link.outgoing(frame)
+            if sendable is None:
+                return
+            frame = sendable
         # Defence in depth: nothing but the configured command frame may reach the bus.
-        if (frame.arbitration_id, frame.is_extended_id) != self.codec.command_frame_id:
+        if not self.codec.is_command_id(frame.arbitration_id, frame.is_extended_id):
             return
+        if self._send(frame):
+            self.frames_transmitted += 1
+
+    def _send(self, frame: can.Message) -> bool:
+        """Log and transmit one frame (the command, or the address claim's own frames)."""
         if self._log_writer is not None:
             self._log_writer.on_message_received(frame)
-        if self.bus is not None and self.bus.send(frame):
-            self.frames_transmitted += 1
+        return self.bus is not None and self.bus.send(frame)
+
+    def _poll_address(self) -> None:
+        if self._link is not None and self._active and self.bus is not None:
+            if self._link.claiming:  # a contention already received counts before the hold-off ends
+                self._drain()
+            self._link.poll(self.bus.connection)
+
+    @property
+    def can_transmit(self) -> bool:
+        """The command frame may go out: the J1939 address is claimed (or claiming is off)."""
+        return self._link is None or self._link.can_transmit
 
     # --- faults and diagnostics -------------------------------------------------------------
 
@@ -524,8 +578,11 @@ class BridgeNode(LifecycleNode):
             since_last_command_s=self.scheduler.since_last_command(now),
             timeout_s=self.scheduler.timeout_s, frames_sent=self.frames_transmitted,
             timeouts=self.scheduler.timeouts, rejected=self.commands_rejected)
-        return [bus_report(self.bus.stats() if self.bus else None, self._source),
-                decode_report(self.codec.stats), command_report(state)]
+        reports = [bus_report(self.bus.stats() if self.bus else None, self._source),
+                   decode_report(self.codec.stats), command_report(state)]
+        if self._link is not None:
+            reports.append(claim_report(self._link.status()))
+        return reports
 
     def _publish_diagnostics(self) -> None:
         if not self._active:
@@ -554,7 +611,8 @@ def _parser() -> argparse.ArgumentParser:
                     '-r __ns:=/NS moves them; boom/range/<name> with publish_range), damper/command '
                     '(latest only, stale ones dropped) -> damper command frame; faults on /diagnostics. '
                     'QoS: qos_overrides.<topic>.<publisher|subscription>.<history|depth|reliability>.',
-        epilog='ROS parameters (--ros-args -p name:=value or --params-file):\n' + '\n'.join(lines))
+        epilog='ROS parameters (--ros-args -p name:=value or --params-file):\n'
+               + '\n'.join(lines + J1939_HELP))
 
 
 def main(args: Sequence[str] | None = None) -> int:

@@ -133,6 +133,7 @@ def _run_graph(config: GraphSettings, params: ControllerParams, domain: int) -> 
         nodes.append(controller)
         sim_kwargs: dict[str, Any] = {}
         expected_subscribers = 2  # controller + collector
+        bridge = None
         if config.through_can:
             sim_kwargs, bridge = _through_can(context, buses)
             nodes.append(bridge)
@@ -153,7 +154,8 @@ def _run_graph(config: GraphSettings, params: ControllerParams, domain: int) -> 
         nodes.append(sim_node)
         for node in nodes:
             executor.add_node(node)
-        _wait_for_graph(executor, context, sim_node, controller, expected_subscribers, recorder)
+        _wait_for_graph(executor, context, sim_node, controller, expected_subscribers, recorder,
+                        bridge)
         sim_node.start()
         wall_start = time.monotonic()
         while not sim_node.finished and spin_once(executor, context):
@@ -243,8 +245,11 @@ def _through_can(context: Context, buses: list[Any]) -> tuple[dict[str, Any], No
 
 
 def _wait_for_graph(executor: SingleThreadedExecutor, context: Context, sim_node: Any,
-                    controller: Node, expected_subscribers: int, recorder: Any) -> None:
-    """Every endpoint matched before the first sample, so nothing of the run is lost."""
+                    controller: Node, expected_subscribers: int, recorder: Any,
+                    bridge: Any = None) -> None:
+    """Every endpoint matched before the first sample, so nothing of the run is lost; through
+    CAN also the bridge's J1939 address claimed, so the first tick's command frame goes out
+    as every other tick's does (the claim stands 250 ms of wall time first)."""
     deadline = time.monotonic() + START_TIMEOUT_S
 
     def ready() -> bool:
@@ -252,6 +257,8 @@ def _wait_for_graph(executor: SingleThreadedExecutor, context: Context, sim_node
         if not sim_node.graph_ready(expected_subscribers):
             return False
         if controller.count_subscribers('/damper/command') < 1 + (recorder is not None):
+            return False
+        if bridge is not None and not bridge.can_transmit:
             return False
         if recorder is not None:
             if recorder.error is not None:  # it would never subscribe: say why, not 'no connect'

@@ -1,0 +1,71 @@
+"""The bridge's J1939 ROS parameters: the address-claim switch, the preferred source address
+and the NAME fields, each with a descriptor and its range.
+
+Their defaults are the mapping file's ``j1939:`` section (and, for the switch, whether the
+command frame has a 29-bit J1939 identifier), so ``ros2 param get`` shows what the bridge
+claims with and a launch file overrides one field (two bridges on one bus: their own
+``j1939.identity_number``) without a second mapping file.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import Any
+
+from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
+
+from boom_roll_bridge.errors import BridgeConfigError
+from boom_roll_bridge.j1939 import NAME_LAYOUT, J1939Config, J1939Name
+
+PREFIX = 'j1939.'
+CLAIM = PREFIX + 'address_claim'
+ADDRESS = PREFIX + 'preferred_address'
+AAC = 'arbitrary_address_capable'
+Table = dict[str, tuple[Any, Callable[[], ParameterDescriptor]]]
+
+HELP = [
+    f'  {CLAIM} (default: true when the command frame has a 29-bit ID): claim a J1939-81 source '
+    'address before sending; false for a bus that is not J1939',
+    f'  {ADDRESS} (default: the mapping file\'s j1939 section, 0x27): 0-253',
+    f'  {PREFIX}<NAME field> (default: the mapping file\'s): {AAC} (true/false), '
+    + ', '.join(f'{n} (0-{(1 << w) - 1})' for n, _, w in NAME_LAYOUT if n != AAC),
+]
+
+
+def _integer(description: str, hi: int) -> Callable[[], ParameterDescriptor]:
+    return lambda: ParameterDescriptor(description=description, read_only=True, integer_range=[
+        IntegerRange(from_value=0, to_value=hi, step=1)])
+
+
+def j1939_parameters(config: J1939Config, j1939_bus: bool) -> Table:
+    """Name -> (default, descriptor) of every J1939 parameter, defaults from ``config``."""
+    table: Table = {
+        CLAIM: (bool(j1939_bus), lambda: ParameterDescriptor(
+            description='claim a J1939-81 source address (NAME and preferred address below) '
+                        'before the command frame goes out; default true when the command '
+                        'frame has a 29-bit ID; false: send from the DBC\'s ID at once',
+            read_only=True)),
+        ADDRESS: (config.preferred_address, _integer(
+            'source address claimed first; lost to a lower NAME: the next free of 128-247 '
+            f'if {PREFIX}{AAC}, else Cannot Claim (nothing sent)', 253)),
+    }
+    name = config.name
+    for field, _, width in NAME_LAYOUT:
+        if field == AAC:
+            table[PREFIX + field] = (bool(name.arbitrary_address_capable), lambda: ParameterDescriptor(
+                description='NAME bit 63: may move to another address after losing its own',
+                read_only=True))
+        else:
+            table[PREFIX + field] = (int(getattr(name, field)), _integer(
+                f'NAME field {field} ({width} bit)', (1 << width) - 1))
+    return table
+
+
+def j1939_config(values: Mapping[str, Any]) -> J1939Config | None:
+    """The claim configuration from the parameter values; None when claiming is off."""
+    if not values[CLAIM]:
+        return None
+    try:
+        name = J1939Name(**{f: values[PREFIX + f] for f, _, _ in NAME_LAYOUT})
+        return J1939Config(name, values[ADDRESS])
+    except ValueError as exc:  # the ranges above should have caught it
+        raise BridgeConfigError(f'parameters {PREFIX}*: {exc}') from None

@@ -1,0 +1,320 @@
+"""The bridge node's J1939-81 address claim on python-can's virtual bus (in-process): claim then
+transmit, contention won and lost, Cannot Claim (silence, ERROR, the controller fails safe),
+requests answered, and the switch that turns it off."""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import can
+import numpy as np
+import pytest
+from can.interfaces.virtual import VirtualBus
+
+from boom_roll_bridge.j1939 import (
+    CLAIM_HOLDOFF_S,
+    NULL_ADDRESS,
+    AddressClaimer,
+    J1939Config,
+    J1939Name,
+    request_for_address_claimed,
+)
+from boom_roll_common.samples import BoomSample, ChassisSample, ChassisSource, HeightsSample
+
+REPO = Path(__file__).resolve().parents[2]
+BRIDGE_YAML = REPO / 'config' / 'bridge.yaml'
+CMD_PGN_ID = 0x0CEF5300  # DCMD without its source address
+CLAIM_PGN = 0xEE00
+# The mapping's NAME (arbitrary address capable, industry group 2, all else 0 but function 255).
+BRIDGE_NAME = J1939Name(function=255).value
+LOWER = J1939Name(arbitrary_address_capable=False, industry_group=2, function=0, identity_number=7)  # wins
+HIGHER = J1939Name(arbitrary_address_capable=True, industry_group=3)  # loses
+ERROR, OK = b'\x02', b'\x00'
+
+
+def is_claim(f: can.Message) -> bool:
+    return f.is_extended_id and (f.arbitration_id >> 8) & 0xFF00 == CLAIM_PGN
+
+
+def is_command(f: can.Message) -> bool:
+    return f.is_extended_id and f.arbitration_id & ~0xFF == CMD_PGN_ID
+
+
+def claim_from(address: int, name: J1939Name) -> can.Message:
+    return can.Message(arbitration_id=0x18EEFF00 | address, is_extended_id=True,
+                       data=name.to_bytes())
+
+
+class Tap:
+    """Every frame on the channel in bus order (a receive thread of its own). Times are the
+    frames' own: the virtual bus stamps each with time.time() as it is sent."""
+
+    def __init__(self, channel: str) -> None:
+        self.bus = can.Bus(interface='virtual', channel=channel)
+        self.frames: list[can.Message] = []
+        self._notifier = can.Notifier(self.bus, [self.frames.append], timeout=0.01)
+
+    def of(self, predicate) -> list[can.Message]:
+        return [f for f in list(self.frames) if predicate(f)]
+
+    def close(self) -> None:
+        self._notifier.stop()
+        self.bus.shutdown()
+
+
+class Rig:
+    """BridgeNode (+ optionally ControllerNode) on one executor, a probe for /diagnostics and
+    controller/status, a tap on the bus and the machine's end of it (the damper ECU)."""
+
+    def __init__(self, context, channel: str, *, controller: bool = False, bus_opener=None,
+                 **params) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+        from rclpy.parameter import Parameter
+
+        from boom_roll_bridge.damper_ecu import DamperEcu, load_ecu_codec, open_ecu_bus
+        from boom_roll_bridge.node import BridgeNode
+        from boom_roll_msgs.msg import ControllerStatus, DamperCommand
+
+        self.tap = Tap(channel)
+        ecu_codec = load_ecu_codec(str(BRIDGE_YAML))
+        self.ecu = DamperEcu(open_ecu_bus(channel, ecu_codec), ecu_codec)
+        values = {'config_file': str(BRIDGE_YAML), 'command_timeout': 5.0, **params}
+        if bus_opener is None:
+            values.update(interface='virtual', channel=channel)
+        self.nodes: list = []
+        self.bridge = BridgeNode(context=context, start_parameter_services=False,
+                                 bus_opener=bus_opener,
+                                 parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
+        self.nodes.append(self.bridge)
+        if controller:
+            from boom_roll_controller.node import ControllerNode
+            # Style 5 needs the chassis roll rate (the default, constant damping, needs no input).
+            self.nodes.append(ControllerNode(context=context, start_parameter_services=False,
+                                             parameter_overrides=[Parameter('style', value='5')]))
+        self.probe = Node('probe', context=context, start_parameter_services=False)
+        self.nodes.append(self.probe)
+        self.diags: list = []
+        self.status: list = []
+        self.probe.create_subscription(DiagnosticArray, '/diagnostics', self.diags.append, 100)
+        self.probe.create_subscription(ControllerStatus, '/controller/status', self.status.append, 100)
+        self.cmd_pub = self.probe.create_publisher(DamperCommand, '/damper/command', 10)
+        self.executor = SingleThreadedExecutor(context=context)
+        for node in self.nodes:
+            self.executor.add_node(node)
+
+    def command(self, amps: float) -> None:
+        from boom_roll_msgs.msg import DamperCommand
+        self.cmd_pub.publish(DamperCommand(currents=[amps] * 4, damping_rate=1e4, mode=1))
+
+    def sensors(self) -> None:
+        """One fresh sample of every sensor the controller needs, as the machine sends them."""
+        t = time.time()
+        self.ecu.send(ChassisSample(t, 0.01, 0.0, 0.0, 0.0, 3.0, ChassisSource.GPS, True))
+        self.ecu.send(BoomSample(t, 0.0, 0.0, 0.3, 0.0, 0.3, 0.0, True, True))
+        self.ecu.send(HeightsSample(t, ('L2', 'L1', 'R1', 'R2'), np.zeros(4), np.ones(4),
+                                    np.ones(4, dtype=bool), 1.0))
+
+    def address_status(self):
+        for array in reversed(self.diags):
+            for s in array.status:
+                if s.name == 'bridge: J1939 address':
+                    return s
+        return None
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        for node in self.nodes:
+            node.destroy_node()
+        self.ecu.bus.shutdown()
+        self.tap.close()
+
+
+@pytest.fixture
+def rig(ros_context, channel):
+    made: list[Rig] = []
+
+    def make(**kwargs) -> Rig:
+        made.append(Rig(ros_context, channel, **kwargs))
+        return made[-1]
+
+    yield make
+    for r in made:
+        r.close()
+
+
+def spin_for(spin, rig: Rig, seconds: float) -> None:
+    end = time.monotonic() + seconds
+    spin(rig.executor, lambda: time.monotonic() >= end, seconds + 5.0)
+
+
+def test_claims_first_then_transmits_from_the_claimed_address(rig, spin) -> None:
+    r = rig()
+    assert spin(r.executor, lambda: r.tap.of(is_command), 10.0)
+    claims, commands = r.tap.of(is_claim), r.tap.of(is_command)
+    assert claims, 'no Address Claimed on the bus'
+    claim = claims[0]
+    assert claim.arbitration_id == 0x18EEFF27
+    assert int.from_bytes(claim.data, 'little') == BRIDGE_NAME
+    # No damper frame before the claim stood its hold-off.
+    assert commands[0].timestamp - claim.timestamp >= CLAIM_HOLDOFF_S - 0.005
+    assert {f.arbitration_id for f in commands} == {0x0CEF5327}
+    assert r.bridge.can_transmit
+    assert spin(r.executor, lambda: (s := r.address_status()) is not None and s.level == OK, 10.0)
+    assert 'claimed 0x27' in r.address_status().message
+
+
+def test_a_lower_name_takes_the_address_and_the_bridge_moves(rig, spin) -> None:
+    r = rig()
+    r.sensors()  # the machine's ECUs send from 0x80 (GPS), 0x51, 0x52: not free to move onto
+    assert spin(r.executor, lambda: r.bridge.can_transmit and r.tap.of(is_command), 10.0)
+    r.tap.bus.send(claim_from(0x27, LOWER))
+    t_lost = time.time()
+    assert spin(r.executor, lambda: any(f.arbitration_id == 0x18EEFF81 for f in r.tap.of(is_claim)), 10.0)
+    r.command(1.0)
+    assert spin(r.executor, lambda: any(f.arbitration_id == 0x0CEF5381 for f in r.tap.of(is_command)), 10.0)
+    moved_at = next(f.timestamp for f in r.tap.of(is_claim) if f.arbitration_id == 0x18EEFF81)
+    # Nothing more from the lost address once the loss was handled, and 250 ms of silence.
+    late = [f for f in r.tap.of(is_command) if f.arbitration_id == 0x0CEF5327
+            and f.timestamp > moved_at]
+    assert late == []
+    first_new = min(f.timestamp for f in r.tap.of(is_command) if f.arbitration_id == 0x0CEF5381)
+    assert first_new - moved_at >= CLAIM_HOLDOFF_S - 0.005 and moved_at >= t_lost
+    # The damper ECU takes the command from the new address.
+    got = []
+    assert spin(r.executor, lambda: (c := r.ecu.poll_command(0.0)) is not None and (
+        got.append(c) or np.allclose(c.currents, 1.0)), 10.0)
+    assert spin(r.executor, lambda: (s := r.address_status()) is not None
+                and 'claimed 0x81' in s.message, 10.0)
+
+
+def test_a_higher_name_loses_and_the_bridge_keeps_its_address(rig, spin) -> None:
+    r = rig()
+    assert spin(r.executor, lambda: r.bridge.can_transmit, 10.0)
+    contender = AddressClaimer(J1939Config(HIGHER, 0x27))
+    for frame in contender.start(time.monotonic()):
+        r.tap.bus.send(frame)
+    n_claims = len(r.tap.of(lambda f: f.arbitration_id == 0x18EEFF27))
+    # The bridge defends: its claim again, from 0x27; the contender, hearing it, moves.
+    assert spin(r.executor, lambda: len(r.tap.of(lambda f: f.arbitration_id == 0x18EEFF27)) > n_claims, 10.0)
+    defence = r.tap.of(lambda f: f.arbitration_id == 0x18EEFF27)[-1]
+    for frame in contender.on_frame(defence, time.monotonic()):
+        r.tap.bus.send(frame)
+    assert contender.address != 0x27
+    r.command(0.5)
+    assert spin(r.executor, lambda: r.ecu.poll_command(0.0) is not None, 10.0)
+    spin_for(spin, r, 0.1)
+    assert r.bridge.can_transmit
+    assert {f.arbitration_id for f in r.tap.of(is_command)} == {0x0CEF5327}
+    assert r.bridge._link.claimer.contentions_won >= 1
+
+
+class TappedBus(VirtualBus):
+    """A virtual bus endpoint that lets a contender hear each frame as it is sent, so the
+    contender's answer is on the bus before the bridge's next step (no race with a thread)."""
+
+    def __init__(self, channel: str, hear) -> None:
+        super().__init__(channel=channel)
+        self._hear = hear
+
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        super().send(msg, timeout)
+        self._hear(msg)
+
+
+class Contender:
+    """Another ECU with a lower NAME that wants 0x27: it defends it against the bridge."""
+
+    def __init__(self, channel: str) -> None:
+        self.bus = can.Bus(interface='virtual', channel=channel)
+        self.claimer = AddressClaimer(J1939Config(LOWER, 0x27))
+        self.claimer.start(time.monotonic())  # its claim went out before the bridge came
+
+    def hear(self, frame: can.Message) -> None:
+        for answer in self.claimer.on_frame(frame, time.monotonic()):
+            self.bus.send(answer)
+
+
+@pytest.mark.parametrize('contended', [True, False], ids=['contender', 'alone'])
+def test_cannot_claim_is_silent_an_error_and_the_controller_fails_safe(rig, spin, channel,
+                                                                       contended) -> None:
+    contender = Contender(channel) if contended else None
+    opened: list[can.BusABC] = []
+
+    def opener() -> can.BusABC:
+        opened.append(TappedBus(channel, contender.hear if contender else lambda f: None))
+        return opened[-1]
+
+    try:
+        r = rig(controller=True, bus_opener=opener, **{'j1939.arbitrary_address_capable': False})
+        end = time.monotonic() + 3 * CLAIM_HOLDOFF_S + 0.5
+        while time.monotonic() < end:  # fresh sensor frames and commands throughout
+            r.sensors()
+            spin_for(spin, r, 0.05)
+        assert spin(r.executor, lambda: len(r.status) >= 3 and r.address_status() is not None, 10.0)
+        status, diag = r.status[-1], r.address_status()
+        commands = r.tap.of(is_command)
+        if contended:
+            assert commands == [], 'a damper frame went out without an address'
+            assert any(f.arbitration_id == 0x18EEFF00 | NULL_ADDRESS for f in r.tap.of(is_claim))
+            assert diag.level == ERROR and 'cannot claim' in diag.message
+            assert f'{J1939Name(arbitrary_address_capable=False, function=255).value:016X}' \
+                in diag.message
+            assert status.failsafe, 'the controller steers dampers the bridge cannot reach'
+        else:
+            assert commands and diag.level == OK
+            assert not status.failsafe, status.failsafe_reason
+    finally:
+        if contender is not None:
+            contender.bus.shutdown()
+        for bus in opened:
+            bus.shutdown()
+
+
+def test_requests_for_address_claimed_are_answered(rig, spin) -> None:
+    r = rig()
+    assert spin(r.executor, lambda: r.bridge.can_transmit, 10.0)
+    for destination in (0xFF, 0x27, 0x30):  # global, to us, to someone else
+        before = len(r.tap.of(is_claim))
+        r.tap.bus.send(request_for_address_claimed(destination=destination))
+        spin_for(spin, r, 0.15)
+        answers = r.tap.of(is_claim)[before:]
+        if destination == 0x30:
+            assert answers == [], 'answered a request addressed to another ECU'
+        else:
+            assert [f.arbitration_id for f in answers] == [0x18EEFF27], hex(destination)
+            assert int.from_bytes(answers[0].data, 'little') == BRIDGE_NAME
+
+
+def test_claiming_off_sends_from_the_dbc_id_at_once(rig, spin) -> None:
+    r = rig(**{'j1939.address_claim': False})
+    assert spin(r.executor, lambda: r.tap.of(is_command), 10.0)
+    assert r.tap.of(is_claim) == []
+    assert r.bridge.reports()[-1].name != 'bridge: J1939 address'
+
+
+def test_the_name_comes_from_the_parameters(rig, spin) -> None:
+    r = rig(**{'j1939.identity_number': 4242, 'j1939.preferred_address': 0x2A})
+    assert spin(r.executor, lambda: r.tap.of(is_claim), 10.0)
+    claim = r.tap.of(is_claim)[0]
+    assert claim.arbitration_id == 0x18EEFF2A
+    assert int.from_bytes(claim.data, 'little') == J1939Name(function=255, identity_number=4242).value
+
+
+@pytest.mark.parametrize('name, value, why', [
+    ('j1939.preferred_address', 254, r'allowed an integer in \[0, 253\]'),
+    ('j1939.industry_group', 8, r'allowed an integer in \[0, 7\]'),
+    ('j1939.identity_number', -1, r'allowed an integer in \[0, 2097151\]'),
+    ('j1939.address_claim', 'yes', r'allowed true or false'),
+])
+def test_bad_j1939_parameters_refused_in_one_line(ros_context, channel, name, value, why) -> None:
+    from rclpy.parameter import Parameter
+
+    from boom_roll_bridge.errors import BridgeConfigError
+    from boom_roll_bridge.node import BridgeNode
+
+    with pytest.raises(BridgeConfigError, match=rf"parameter '{name}' = .* invalid: {why}"):
+        BridgeNode(context=ros_context, start_parameter_services=False, parameter_overrides=[
+            Parameter('config_file', value=str(BRIDGE_YAML)), Parameter('interface', value='virtual'),
+            Parameter('channel', value=channel), Parameter(name, value=value)])
