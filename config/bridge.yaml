@@ -54,7 +54,7 @@ heights:                          # -> /boom/heights, sensors left to right
     - {name: R1, position_m: -7.0, message: USH, signal: HeightR1, unit: mm}
     - {name: R2, position_m: -14.0, message: USH, signal: HeightR2, unit: mm}
 
-command:                          # /damper/command -> the only frame the bridge transmits
+command:                          # /damper/command -> the only application frame the bridge transmits
   message: DCMD
   currents:                       # DamperCommand.currents order
     - {signal: CurrentLeftOuter, unit: mA}
@@ -69,6 +69,7 @@ command:                          # /damper/command -> the only frame the bridge
   timeout_s: 0.2                  # no /damper/command for this long -> 0 A (passive MR fail-safe)
 
 j1939:                            # J1939-81 address claim before the command frame goes out
+                                  # (bridge parameters j1939.* override; j1939.address_claim:=false: off)
   preferred_address: 0x27         # 0-253; the DBC's command ID carries 0x27, replaced by the claimed one
   arbitrary_address_capable: true # lost contention -> next free of 128-247 (false: Cannot Claim, silent)
   industry_group: 2               # 0-7; 2 agricultural and forestry equipment

@@ -144,7 +144,8 @@ def latency_bridge_only(context, seconds: float) -> None:
     ex.add_node(node)
     ex.add_node(probe)
     deadline = time.monotonic() + 5.0
-    while node._pub_boom.get_subscription_count() < 1 and time.monotonic() < deadline:
+    while (node._pub_boom.get_subscription_count() < 1 or not node.can_transmit) \
+            and time.monotonic() < deadline:  # matched, and the J1939 address claimed
         ex.spin_once(timeout_sec=0.05)
     sender = can.Bus(interface='virtual', channel=channel)
     sent_at: dict[int, float] = {}
@@ -220,7 +221,8 @@ def bridge_and_controller(context, channel: str, *controller_parameters: Paramet
     sim_bus = can.Bus(interface='virtual', channel=channel,
                       can_filters=load_ecu_codec(BRIDGE_YAML).command_filters())
     deadline = time.monotonic() + 5.0
-    while node._pub_boom.get_subscription_count() < 1 and time.monotonic() < deadline:
+    while (node._pub_boom.get_subscription_count() < 1 or not node.can_transmit) \
+            and time.monotonic() < deadline:  # matched, and the J1939 address claimed
         ex.spin_once(timeout_sec=0.05)
     return ex, (node, ctl), sim_bus
 

@@ -318,3 +318,47 @@ def test_bad_j1939_parameters_refused_in_one_line(ros_context, channel, name, va
         BridgeNode(context=ros_context, start_parameter_services=False, parameter_overrides=[
             Parameter('config_file', value=str(BRIDGE_YAML)), Parameter('interface', value='virtual'),
             Parameter('channel', value=channel), Parameter(name, value=value)])
+
+
+@pytest.mark.parametrize('by_pgn', [True, False], ids=['match by PGN', 'exact IDs'])
+def test_the_damper_ecu_takes_the_command_from_any_claimed_address(tmp_path, by_pgn) -> None:
+    from boom_roll_bridge.codec import load_codec
+    from boom_roll_bridge.damper_ecu import EcuCodec
+    from boom_roll_bridge.j1939 import with_source
+    from boom_roll_common.samples import DamperCommandSample, DamperMode
+
+    mapping = tmp_path / 'bridge.yaml'
+    mapping.write_text(BRIDGE_YAML.read_text().replace(
+        'match_j1939_by_pgn: true', f'match_j1939_by_pgn: {str(by_pgn).lower()}').replace(
+        'dbc: boom_roll.dbc', f'dbc: {REPO / "config" / "boom_roll.dbc"}'))
+    bridge, ecu = load_codec(str(mapping)), EcuCodec(load_codec(str(mapping)))
+    frame = with_source(bridge.encode_command(DamperCommandSample(
+        0.0, np.full(4, 1.5), 1e5, DamperMode.TRIGGERED, '')), 0x81)
+    assert frame.arbitration_id == 0x0CEF5381 and bridge.is_command_id(0x0CEF5381, True)
+    assert not bridge.is_command_id(0x0CEF5481, True), 'another PGN is not the command'
+    (flt,) = ecu.command_filters()
+    assert frame.arbitration_id & flt['can_mask'] == flt['can_id'], 'the ECU filters it out'
+    command = ecu.decode_command(frame)
+    assert command is not None and np.allclose(command.currents, 1.5)
+    # The bridge hearing its command (an echo) ignores it rather than counting an unknown ID.
+    bridge.decode_all(frame)
+    assert bridge.stats.unknown_id == 0 and bridge.stats.ignored == 1
+
+
+@pytest.mark.parametrize('mapping, claims', [(BRIDGE_YAML, True),
+                                             (REPO / 'tests/bridge/files/other_sprayer.yaml', False)],
+                         ids=['29-bit J1939 DBC', '11-bit DBC'])
+def test_claiming_is_on_by_default_only_on_a_j1939_bus(ros_context, channel, mapping, claims) -> None:
+    from rclpy.parameter import Parameter
+
+    from boom_roll_bridge.node import BridgeNode
+
+    node = BridgeNode(context=ros_context, start_parameter_services=False, parameter_overrides=[
+        Parameter('config_file', value=str(mapping)), Parameter('interface', value='virtual'),
+        Parameter('channel', value=channel)])
+    try:
+        assert node.get_parameter('j1939.address_claim').value is claims
+        assert (node.reports()[-1].name == 'bridge: J1939 address') is claims
+        assert node.can_transmit is not claims  # claiming: not before 250 ms
+    finally:
+        node.destroy_node()

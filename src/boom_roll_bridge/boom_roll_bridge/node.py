@@ -1,6 +1,7 @@
 """The `bridge` node: CAN frames -> chassis/state, boom/state, boom/heights (and, on request,
 one sensor_msgs/Range per ultrasonic sensor on boom/range/<name>); damper/command -> the damper
-command frame (the only frame it ever transmits).
+command frame (the only application frame it transmits; on a J1939 bus it first claims its
+source address, j1939_link, and sends the command from the claimed one).
 
 Topic names are relative, so `-r __ns:=/sprayer1` moves them; /diagnostics stays absolute.
 The command subscription keeps only the latest command (depth 1: an actuator wants the newest
