@@ -272,6 +272,26 @@ def test_cannot_claim_is_silent_an_error_and_the_controller_fails_safe(rig, spin
             bus.shutdown()
 
 
+def test_every_reconnect_claims_again(rig, spin, channel) -> None:
+    opened: list[can.BusABC] = []
+
+    def opener() -> can.BusABC:
+        opened.append(can.Bus(interface='virtual', channel=channel))
+        return opened[-1]
+
+    r = rig(bus_opener=opener)
+    assert spin(r.executor, lambda: r.bridge.can_transmit, 10.0)
+    assert len(r.tap.of(is_claim)) == 1
+    opened[0].shutdown()  # the interface goes away under the node; it reopens
+    assert spin(r.executor, lambda: len(opened) >= 2 and r.bridge.bus.connected, 10.0)
+    assert spin(r.executor, lambda: len(r.tap.of(is_claim)) == 2, 10.0)
+    reclaim = r.tap.of(is_claim)[1]
+    assert reclaim.arbitration_id == 0x18EEFF27
+    assert spin(r.executor, lambda: any(f.timestamp > reclaim.timestamp for f in r.tap.of(is_command)), 10.0)
+    first = min(f.timestamp for f in r.tap.of(is_command) if f.timestamp > reclaim.timestamp)
+    assert first - reclaim.timestamp >= CLAIM_HOLDOFF_S - 0.005, 'sent before the new claim stood'
+
+
 def test_requests_for_address_claimed_are_answered(rig, spin) -> None:
     r = rig()
     assert spin(r.executor, lambda: r.bridge.can_transmit, 10.0)
