@@ -382,3 +382,24 @@ def test_claiming_is_on_by_default_only_on_a_j1939_bus(ros_context, channel, map
         assert node.can_transmit is not claims  # claiming: not before 250 ms
     finally:
         node.destroy_node()
+
+
+def test_the_link_reports_each_claim_change_once() -> None:
+    from boom_roll_bridge.j1939_link import AddressLink
+
+    now = [0.0]
+    sent: list[can.Message] = []
+    link = AddressLink(J1939Config(J1939Name(arbitrary_address_capable=True, function=255)),
+                       lambda f: sent.append(f) is None, clock=lambda: now[0])
+    link.poll(1)
+    assert [f.arbitration_id for f in sent] == [0x18EEFF27] and link.pop_events() == []
+    now[0] = CLAIM_HOLDOFF_S
+    link.poll(1)
+    link.poll(1)
+    assert link.pop_events() == [(False, f'J1939 address 0x27 claimed (NAME 0x{BRIDGE_NAME:016X})')]
+    link.on_frame(claim_from(0x27, LOWER))
+    (event,) = link.pop_events()
+    assert event[0] and 'claiming 0x80' in event[1]
+    link.poll(2)  # a new connection: the preferred address again, not a loss
+    assert link.pop_events() == [] and link.status().address == 0x27
+    assert link.outgoing(claim_from(0x27, LOWER)) is None and link.status().frames_held == 1

@@ -61,6 +61,8 @@ class AddressLink:
         self._send, self._clock = send, clock
         self._connection: int | None = None  # the bus connection the claim was sent on
         self.claim_frames_sent = self.frames_held = self.samples_withheld = 0
+        self._seen = (self.claimer.state, self.claimer.address, 0)  # and contentions lost
+        self._events: list[tuple[bool, str]] = []
 
     @property
     def can_transmit(self) -> bool:
@@ -105,6 +107,11 @@ class AddressLink:
             return True
         return False
 
+    def pop_events(self) -> list[tuple[bool, str]]:
+        """Claim changes since the last call, (is it a problem, text), for logging once."""
+        events, self._events = self._events, []
+        return events
+
     def status(self) -> ClaimStatus:
         c = self.claimer
         return ClaimStatus(
@@ -117,3 +124,16 @@ class AddressLink:
         for frame in frames:
             if self._send(frame):
                 self.claim_frames_sent += 1
+        c = self.claimer
+        if (c.state, c.address, c.contentions_lost) != self._seen:
+            lost = c.contentions_lost > self._seen[2]
+            self._seen = (c.state, c.address, c.contentions_lost)
+            who = f'NAME 0x{c.name.value:016X}'
+            if c.state is ClaimState.CLAIMED:
+                self._events.append((False, f'J1939 address 0x{c.address:02X} claimed ({who})'))
+            elif c.state is ClaimState.CANNOT_CLAIM:
+                self._events.append((True, f'J1939: {c.error} ({who}): no damper frame will be '
+                                           'sent, sensor topics withheld'))
+            elif c.state is ClaimState.CLAIMING and lost:
+                self._events.append((True, f'J1939: address lost to a lower NAME, claiming '
+                                           f'0x{c.address:02X} ({who})'))

@@ -48,7 +48,7 @@ from boom_roll_bridge.diagnostics import (
 from boom_roll_bridge.errors import BridgeConfigError, BridgeError
 from boom_roll_bridge.j1939_link import RECEIVE_FILTERS, AddressLink
 from boom_roll_bridge.j1939_params import HELP as J1939_HELP
-from boom_roll_bridge.j1939_params import j1939_config, j1939_parameters
+from boom_roll_bridge.j1939_params import Table, j1939_config, j1939_parameters
 from boom_roll_bridge.mapping import load_bridge_config
 from boom_roll_bridge.replay import ReplaySource, open_log_writer
 from boom_roll_common import conversions as conv
@@ -83,7 +83,7 @@ def _float(description: str, lo: float, hi: float) -> ParameterDescriptor:
         FloatingPointRange(from_value=lo, to_value=hi, step=0.0)])
 
 
-PARAMETERS: dict[str, tuple[Any, Callable[[], ParameterDescriptor]]] = {
+PARAMETERS: Table = {
     'config_file': ('', lambda: _string(
         'mapping file (bridge.yaml); empty: share/boom_roll_bridge/config/bridge.yaml')),
     'dbc_file': ('', lambda: _string('DBC file; empty: the one the mapping file names')),
@@ -113,9 +113,6 @@ PARAMETERS: dict[str, tuple[Any, Callable[[], ParameterDescriptor]]] = {
         'rad, Range.field_of_view of the ultrasonic sensors', 0.0, 3.14159)),
 }
 _FRAME_PARAMETERS = ('chassis_frame_id', 'boom_frame_id')
-
-
-Table = dict[str, tuple[Any, Callable[[], ParameterDescriptor]]]
 
 
 def allowed(name: str, table: Table = PARAMETERS) -> str:
@@ -534,6 +531,11 @@ class BridgeNode(LifecycleNode):
             if self._link.claiming:  # a contention already received counts before the hold-off ends
                 self._drain()
             self._link.poll(self.bus.connection)
+            for problem, text in self._link.pop_events():
+                if problem:  # rclpy wants one severity per call site
+                    self.get_logger().error(text)
+                else:
+                    self.get_logger().info(text)
 
     @property
     def can_transmit(self) -> bool:
