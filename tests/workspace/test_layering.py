@@ -42,7 +42,7 @@ PURE: dict[str, frozenset[str]] = {
         'errors', 'params', 'filters', 'triggers', 'state_machine', 'inputs', 'core', 'presets', 'estimator')},
     **{f'boom_roll_bridge.{m}': ROS for m in (
         'codec', 'mapping', 'bus', 'replay', 'damper_ecu', 'command', 'diagnostics', 'errors', 'imu_math',
-        'j1939', 'raw_frames')},
+        'j1939', 'j1939_link', 'raw_frames')},
     **{f'boom_roll_sim.{m}': ROS | {'can'} for m in (
         'simulation', 'batch', 'batch_cli', 'metrics', 'model', 'machine', 'scenarios', 'terrain',
         'sensors', 'series_io', 'errors', 'sweep', 'identify', 'model_card')},
