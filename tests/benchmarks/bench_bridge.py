@@ -28,26 +28,23 @@ os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(REPO / 'config' / 'f
 os.environ.setdefault('ROS_DOMAIN_ID', '77')
 
 import can  # noqa: E402
-import numpy as np  # noqa: E402
 import rclpy  # noqa: E402
+from bridge_loop import (  # noqa: E402
+    BRIDGE_YAML,
+    bridge,
+    completes_boom_sample,
+    percentiles,
+    run_change,
+    run_loop,
+    spin_beside,
+)
 from rclpy.context import Context  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
 
 from boom_roll_bridge.damper_ecu import load_ecu_codec  # noqa: E402
-from boom_roll_bridge.node import BridgeNode  # noqa: E402
 from boom_roll_common.samples import BoomSample, ChassisSample, ChassisSource  # noqa: E402
 from boom_roll_msgs.msg import BoomState, ChassisState  # noqa: E402
-
-BRIDGE_YAML = str(REPO / 'config' / 'bridge.yaml')
-
-
-def bridge(context, channel: str, **extra) -> BridgeNode:
-    params = {'config_file': BRIDGE_YAML, 'interface': 'virtual', 'channel': channel}
-    params.update(extra)
-    return BridgeNode(context=context, start_parameter_services=False,
-                      parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
 
 
 def bare_publisher_rate(context, seconds: float = 3.0) -> float:
@@ -74,20 +71,6 @@ def bare_publisher_rate(context, seconds: float = 3.0) -> float:
     pub_node.destroy_node()
     sub_node.destroy_node()
     return rate
-
-
-def spin_beside(ex, seconds: float, machine: Callable[[threading.Event], None]) -> float:
-    """Spin `ex` for `seconds` while `machine(stop)` plays the other end of the bus on its own
-    thread until `stop` is set; returns the monotonic time the spinning began."""
-    stop = threading.Event()
-    thread = threading.Thread(target=machine, args=(stop,), daemon=True)
-    t0 = time.monotonic()
-    thread.start()
-    while time.monotonic() - t0 < seconds:
-        ex.spin_once(timeout_sec=0.01)
-    stop.set()
-    thread.join()
-    return t0
 
 
 def throughput(context, duration: float, rate: float) -> None:
@@ -124,12 +107,6 @@ def throughput(context, duration: float, rate: float) -> None:
     ex.shutdown()
     node.destroy_node()
     sender.shutdown()
-
-
-def percentiles(values: list[float]) -> str:
-    a = np.array(values) * 1e3
-    return (f'n={len(a)} p50={np.percentile(a, 50):.2f} ms p99={np.percentile(a, 99):.2f} ms '
-            f'max={a.max():.2f} ms')
 
 
 def latency_bridge_only(context, seconds: float) -> None:
@@ -174,146 +151,20 @@ def latency_bridge_only(context, seconds: float) -> None:
     sender.shutdown()
 
 
-BOOM_SAMPLE_COMPLETE = 0xFF1000  # BRP, the boom sample's last frame (PGN bits only)
-
-
-def completes_boom_sample(frame: can.Message) -> bool:
-    return frame.arbitration_id & 0xFFFF00 == BOOM_SAMPLE_COMPLETE
-
-
-def closed_loop(ex, sim_bus: can.BusABC, seconds: float,
-                frames_for: Callable[[int, float], list[can.Message]],
-                on_boom_sample_sent: Callable[[int, float], None],
-                on_command: Callable[[Any, float], None]) -> None:
-    """Spin `ex` for `seconds` while a thread plays the machine's side of the bus at 100 Hz:
-    period k sends frames_for(k, wall time), reports when the boom sample's completing frame
-    went out, and hands every damper command frame it receives (decoded, with its arrival)."""
-    codec = load_ecu_codec(BRIDGE_YAML)
-
-    def io(stop: threading.Event) -> None:
-        k, start = 0, time.monotonic()
-        while not stop.is_set():
-            for frame in frames_for(k, time.time()):
-                if completes_boom_sample(frame):
-                    on_boom_sample_sent(k, time.monotonic())
-                sim_bus.send(frame)
-            k += 1
-            while (remaining := start + k * 0.01 - time.monotonic()) > 0:
-                got = sim_bus.recv(remaining)
-                command = codec.decode_command(got) if got is not None else None
-                if command is not None:
-                    on_command(command, time.monotonic())
-
-    spin_beside(ex, seconds, io)
-
-
-def bridge_and_controller(context, channel: str, *controller_parameters: Parameter):
-    """Bridge + ControllerNode on one executor, and the machine's end of the virtual bus."""
-    from boom_roll_controller.node import ControllerNode
-
-    node = bridge(context, channel, command_timeout=1.0)
-    ctl = ControllerNode(context=context, start_parameter_services=False,
-                         parameter_overrides=list(controller_parameters))
-    ex = SingleThreadedExecutor(context=context)
-    ex.add_node(node)
-    ex.add_node(ctl)
-    sim_bus = can.Bus(interface='virtual', channel=channel,
-                      can_filters=load_ecu_codec(BRIDGE_YAML).command_filters())
-    deadline = time.monotonic() + 5.0
-    while node._pub_boom.get_subscription_count() < 1 and time.monotonic() < deadline:
-        ex.spin_once(timeout_sec=0.05)
-    return ex, (node, ctl), sim_bus
-
-
 def latency_through_controller(context, seconds: float) -> None:
-    """Boom frames at 100 Hz; each frame's latency is to the first damper frame out after it;
-    with the controller's 50 Hz tick that includes the wait for its next tick unless the
-    sample changes the command."""
-    ex, nodes, sim_bus = bridge_and_controller(context, 'bench-latency-loop')
-    sim_codec = load_ecu_codec(BRIDGE_YAML)
-
-    def frames_for(k: int, t: float) -> list[can.Message]:
-        frames = sim_codec.encode_samples(BoomSample(t, 0.001 * (k % 50), math.nan, 0.3,
-                                                     math.nan, 0.3, math.nan, True, True))
-        if k % 10 == 0:
-            frames += sim_codec.encode_samples(ChassisSample(
-                t, 0.01 * math.sin(k / 40), 0.0, 0.0, 0.0, 5.0, ChassisSource.GPS, True))
-        return frames
-
-    sent_at: list[float] = []
-    out_at: list[float] = []
-    closed_loop(ex, sim_bus, seconds, frames_for, lambda k, t: sent_at.append(t),
-                lambda command, t: out_at.append(t))
-    out = np.array(out_at)
-    lat = []
-    for s in sent_at[10:-10]:
-        i = np.searchsorted(out, s)
-        if i < len(out):
-            lat.append(out[i] - s)
-    rate = nodes[1].controller.control_period ** -1
-    print(f'latency bridge + ControllerNode (control_rate {rate:g} Hz), CAN frame in -> next '
-          f'damper frame out: {percentiles(lat)} (command frames out {len(out)})')
-    teardown(ex, nodes, sim_bus)
+    run = run_loop(context, seconds)
+    print(f'latency bridge + ControllerNode (control_rate {run.control_period_s ** -1:g} Hz), '
+          f'CAN frame in -> next damper frame out: {percentiles(run.latencies)} '
+          f'(command frames out {len(run.command_at)})')
 
 
 def latency_of_a_change(context, seconds: float) -> None:
-    """The latency that moves the damper: from the CAN frame that makes the controller change
-    its command to the damper frame carrying the new current. The wing trigger (style 'wing', no
-    hold or ramp) on a 50 mm step of the left wing cylinder every 0.2 s, boom frames at 100 Hz,
-    chassis at 10 Hz; the step's first sample moves the filtered cylinder rate far past the
-    threshold, so the step frame is the cause (a reaction that came a frame later would show as
-    a latency over 10 ms). The filtered rate stays above the threshold for about 90 ms, so the
-    current is back at 0 A well before the next step (with the default 0.5 s hold it would not
-    be, and there would be no change to time)."""
-    ex, nodes, sim_bus = bridge_and_controller(
-        context, 'bench-latency-change', Parameter('style', value='wing'),
-        Parameter('wing_hold_time', value=0.0), Parameter('wing_ramp_time', value=0.0))
-    sim_codec = load_ecu_codec(BRIDGE_YAML)
-
-    def is_step(k: int) -> bool:
-        return k >= 100 and k % 20 == 0  # after a settling second, every 0.2 s
-
-    def frames_for(k: int, t: float) -> list[can.Message]:
-        left = 0.30 + 0.05 * ((k - 80) // 20 % 2 if k >= 100 else 0)
-        frames = sim_codec.encode_samples(BoomSample(t, 0.0, math.nan, left, math.nan, 0.3,
-                                                     math.nan, True, True))
-        if k % 10 == 0:
-            frames += sim_codec.encode_samples(ChassisSample(
-                t, 0.0, 0.0, 0.0, 0.0, 5.0, ChassisSource.GPS, True))
-        return frames
-
-    steps_at: list[float] = []
-    raised_at: list[float] = []  # a damper frame raising the current from 0 A received
-    was_raised = [True]
-
-    def on_command(command: Any, t: float) -> None:
-        raised = float(np.max(command.currents)) > 0.0
-        if raised and not was_raised[0]:
-            raised_at.append(t)
-        was_raised[0] = raised
-
-    closed_loop(ex, sim_bus, seconds, frames_for,
-                lambda k, t: steps_at.append(t) if is_step(k) else None, on_command)
-    raised = np.array(raised_at)
-    lat, missed = [], 0
-    for i, s in enumerate(steps_at[:-1]):
-        j = np.searchsorted(raised, s)
-        if j < len(raised) and raised[j] < steps_at[i + 1]:
-            lat.append(raised[j] - s)
-        else:
-            missed += 1
-    early = int(np.sum(raised < steps_at[0])) if steps_at else len(raised)  # should be none
+    run = run_change(context, seconds)
     print(f'latency bridge + ControllerNode, CAN frame that changes the command -> damper frame '
-          f'with the new current: {percentiles(lat)} (steps {len(steps_at) - 1}, no reaction '
-          f'{missed}, raises before the first step {early})')
-    teardown(ex, nodes, sim_bus)
+          f'with the new current: {percentiles(run.latencies)} (steps {run.extra["steps"]}, '
+          f'no reaction {run.extra["no reaction"]}, raises before the first step '
+          f'{run.extra["raises before the first step"]})')
 
-
-def teardown(ex, nodes, sim_bus: can.BusABC) -> None:
-    ex.shutdown()
-    for n in nodes:
-        n.destroy_node()
-    sim_bus.shutdown()
 
 PARTS: dict[str, Callable[[Any, argparse.Namespace], None]] = {
     'reference': lambda c, a: print(f'reference: bare rclpy publisher '

@@ -10,7 +10,7 @@ from typing import Any
 import pytest
 from rclpy.parameter import Parameter
 
-from programs.conftest import write_sim_can_log
+from support.can_logs import write_sim_can_log
 
 pytestmark = pytest.mark.slow
 

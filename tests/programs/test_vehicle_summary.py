@@ -12,7 +12,7 @@ from boom_roll_recorder.writer import BagWriter
 
 pytestmark = pytest.mark.slow
 
-EPOCH = 1.7e9  # the log's time line (programs.conftest.write_sim_can_log)
+EPOCH = 1.7e9  # the log's time line (support.can_logs.write_sim_can_log)
 
 
 def _replay(log: Path, *extra: str) -> list[str]:
