@@ -10,7 +10,10 @@ in the same script run. Prints numbers, asserts nothing.
 
 For both: p50/p99/max latency and the damper command frames' gaps longer than 1.5 command
 periods (the bridge repeats the command every period, so each such gap is a missed period).
-Targets: no missed command period, p99 below one control period.
+Targets: no missed command period, p99 below one control period. `--priority nice:-10` or
+`--priority fifo:10` (root) adds a third run per pair: loaded, with the loop's process at that
+nice value or SCHED_FIFO priority, what a vehicle computer would give the actuator path
+(nice/chrt) when it shares its CPUs.
 
   source .venv/ros_env.sh && python tests/benchmarks/bench_load.py [--duration 30] [--hogs 2]
       [--repeat 1]
@@ -64,7 +67,26 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def measure(part: str, seconds: float, hogs: int) -> tuple[dict, str]:
+def priority(spec: str) -> tuple[str, int]:
+    """argparse type of --priority: 'nice:N' or 'fifo:N'."""
+    kind, _, value = spec.partition(':')
+    if kind not in ('nice', 'fifo') or not value.lstrip('-').isdigit():
+        raise argparse.ArgumentTypeError(f'{spec!r}: allowed nice:N (-20..19) or fifo:N (1..99)')
+    return kind, int(value)
+
+
+def _apply(prio: tuple[str, int] | None) -> None:
+    if prio is None:
+        return
+    kind, value = prio
+    if kind == 'nice':
+        os.nice(value)
+    else:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(value))
+
+
+def measure(part: str, seconds: float, hogs: int,
+            prio: tuple[str, int] | None = None) -> tuple[dict, str]:
     """One measurement in a fresh interpreter with `hogs` spinning processes beside it; the
     result and what the load was (load average, the hogs' CPU share)."""
     procs = [subprocess.Popen([sys.executable, '-c', HOG]) for _ in range(hogs)]
@@ -74,7 +96,7 @@ def measure(part: str, seconds: float, hogs: int) -> tuple[dict, str]:
         started = time.monotonic()
         out = subprocess.run([sys.executable, __file__, '--child', '--part', part,
                               '--duration', str(seconds)], check=True, capture_output=True,
-                             text=True).stdout
+                             text=True, preexec_fn=lambda: _apply(prio)).stdout
         elapsed = time.monotonic() - started
         shares = [(cpu_seconds(p.pid) - c) / elapsed for p, c in zip(procs, cpu0, strict=True)]
     finally:
@@ -84,6 +106,8 @@ def measure(part: str, seconds: float, hogs: int) -> tuple[dict, str]:
     result = json.loads(next(line for line in out.splitlines()
                              if line.startswith('RESULT '))[len('RESULT '):])
     load = f'load average {os.getloadavg()[0]:.1f}'
+    if prio is not None:
+        load += f', loop at {prio[0]} {prio[1]}'
     if hogs:
         load += ', hogs at ' + ', '.join(f'{s:.0%}' for s in shares) + ' CPU'
     return result, load
@@ -106,6 +130,8 @@ def main() -> None:
     parser.add_argument('--duration', type=float, default=30.0, help='s per measurement (30)')
     parser.add_argument('--hogs', type=int, default=2, help='CPU-bound processes beside (2)')
     parser.add_argument('--repeat', type=int, default=1, help='quiet/loaded pairs per part')
+    parser.add_argument('--priority', type=priority,
+                        help='also a loaded run with the loop at nice:N or fifo:N')
     parser.add_argument('--part', choices=PARTS, action='append', help='only this part')
     parser.add_argument('--child', action='store_true', help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -118,23 +144,27 @@ def main() -> None:
     for part in args.part or PARTS:
         print(f'{part}: ' + ('CAN frame in -> next damper frame out' if part == 'loop' else
                              'CAN frame that changes the command -> damper frame with it'))
-        loaded: list[dict] = []
+        loaded: dict[str, list[dict]] = {}  # condition -> its runs
         quiet: dict = {}
         for _ in range(args.repeat):
-            for hogs in (0, args.hogs):
-                r, load = measure(part, args.duration, hogs)
-                print(line('loaded' if hogs else 'quiet', r, load), flush=True)
+            conditions = [(0, None), (args.hogs, None)]
+            if args.priority is not None:
+                conditions.append((args.hogs, args.priority))
+            for hogs, prio in conditions:
+                r, load = measure(part, args.duration, hogs, prio)
+                label = 'quiet' if not hogs else 'loaded' if prio is None else f'{prio[0]}{prio[1]:+d}'
+                print(line(label, r, load), flush=True)
                 if not hogs:
                     quiet = r
                     continue
-                loaded.append(r)
+                loaded.setdefault(label, []).append(r)
                 if quiet.get('p99_ms') and r['p99_ms']:
-                    print(f'          p99 loaded / quiet {r["p99_ms"] / quiet["p99_ms"]:.2f}')
-        if loaded:
-            period = loaded[0]['control_period_ms']
-            p99_ok = all(r['p99_ms'] is not None and r['p99_ms'] < period for r in loaded)
-            gaps_ok = all(r['gaps'] == 0 for r in loaded)
-            print(f'  targets under load: p99 < one control period ({period:g} ms): '
+                    print(f'          p99 {label} / quiet {r["p99_ms"] / quiet["p99_ms"]:.2f}')
+        for label, runs in loaded.items():
+            period = runs[0]['control_period_ms']
+            p99_ok = all(r['p99_ms'] is not None and r['p99_ms'] < period for r in runs)
+            gaps_ok = all(r['gaps'] == 0 for r in runs)
+            print(f'  targets, {label}: p99 < one control period ({period:g} ms): '
                   f'{"met" if p99_ok else "NOT met"}; no missed command period: '
                   f'{"met" if gaps_ok else "NOT met"}')
 

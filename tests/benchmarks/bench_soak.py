@@ -100,8 +100,10 @@ def monitor(name: str, command: list[str], bag: Path, sample_s: float, env: dict
     """Run `command`, sampling its RSS, its bag's size and the load average until it ends."""
     run = Run(name, command)
     out_path, err_path = log_dir / f'{name}.stdout', log_dir / f'{name}.stderr'
-    print(f'[{name}] {" ".join(command)}', flush=True)
-    with open(out_path, 'w') as out, open(err_path, 'w') as err:
+    csv_path = log_dir / f'{name}_rss.csv'  # kept as it goes: a run cut short still has it
+    print(f'[{name}] {" ".join(command)}\n[{name}] samples in {csv_path}', flush=True)
+    with open(out_path, 'w') as out, open(err_path, 'w') as err, open(csv_path, 'w') as csv:
+        csv.write('wall_s,rss_mb,bag_bytes,load1\n')
         started = time.monotonic()
         proc = subprocess.Popen(command, stdout=out, stderr=err, env=env)
         last_report = started
@@ -109,8 +111,10 @@ def monitor(name: str, command: list[str], bag: Path, sample_s: float, env: dict
             rss = rss_mb(proc.pid)
             now = time.monotonic()
             if rss is not None:
-                run.samples.append(Sample(now - started, rss, max(0, dir_bytes(bag)),
-                                          os.getloadavg()[0]))
+                s = Sample(now - started, rss, max(0, dir_bytes(bag)), os.getloadavg()[0])
+                run.samples.append(s)
+                csv.write(f'{s.wall_s:.2f},{s.rss_mb:.2f},{s.bag_bytes},{s.load1:.2f}\n')
+                csv.flush()
             if now - last_report >= 60.0:  # a sign of life on a long run
                 last_report = now
                 s = run.samples[-1]

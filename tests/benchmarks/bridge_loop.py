@@ -68,10 +68,11 @@ def completes_boom_sample(frame: can.Message) -> bool:
 def closed_loop(ex, sim_bus: can.BusABC, seconds: float,
                 frames_for: Callable[[int, float], list[can.Message]],
                 on_boom_sample_sent: Callable[[int, float], None],
-                on_command: Callable[[Any, float], None]) -> None:
+                on_command: Callable[[Any, float, float], None]) -> None:
     """Spin `ex` for `seconds` while a thread plays the machine's side of the bus at 100 Hz:
     period k sends frames_for(k, wall time), reports when the boom sample's completing frame
-    went out, and hands every damper command frame it receives (decoded, with its arrival)."""
+    went out, and hands every damper command frame it receives (decoded, with its arrival on
+    the monotonic clock and the frame's own stamp: the wall time the bridge sent it)."""
     codec = load_ecu_codec(BRIDGE_YAML)
 
     def io(stop: threading.Event) -> None:
@@ -86,7 +87,7 @@ def closed_loop(ex, sim_bus: can.BusABC, seconds: float,
                 got = sim_bus.recv(remaining)
                 command = codec.decode_command(got) if got is not None else None
                 if command is not None:
-                    on_command(command, time.monotonic())
+                    on_command(command, time.monotonic(), got.timestamp)
 
     spin_beside(ex, seconds, io)
 
@@ -119,7 +120,8 @@ def teardown(ex, nodes, sim_bus: can.BusABC) -> None:
 @dataclass
 class LoopRun:
     """One closed-loop run: per boom sample, the latency to the next damper frame out (s),
-    every damper frame's arrival (monotonic s), the controller's and the bridge's periods."""
+    every damper frame's send time (the frame's stamp, wall s), the controller's and the
+    bridge's periods."""
 
     latencies: list[float]
     command_at: list[float]
@@ -129,7 +131,8 @@ class LoopRun:
 
     def gaps(self, share: float = 1.5) -> tuple[int, float]:
         """(command frame gaps longer than `share` periods: the missed periods, the longest
-        gap in s) over the run's damper frames."""
+        gap in s) over the run's damper frames, by when the bridge sent them (not when the
+        machine's thread got to read them)."""
         d = np.diff(np.asarray(self.command_at))
         if d.size == 0:
             return 0, math.nan
@@ -153,15 +156,20 @@ def run_loop(context, seconds: float, channel: str = 'bench-latency-loop') -> Lo
 
     sent_at: list[float] = []
     out_at: list[float] = []
-    closed_loop(ex, sim_bus, seconds, frames_for, lambda k, t: sent_at.append(t),
-                lambda command, t: out_at.append(t))
+    stamps: list[float] = []
+
+    def on_command(command: Any, t: float, stamp: float) -> None:
+        out_at.append(t)
+        stamps.append(stamp)
+
+    closed_loop(ex, sim_bus, seconds, frames_for, lambda k, t: sent_at.append(t), on_command)
     out = np.array(out_at)
     lat = []
     for s in sent_at[10:-10]:
         i = np.searchsorted(out, s)
         if i < len(out):
             lat.append(out[i] - s)
-    run = LoopRun(lat, out_at, nodes[1].controller.control_period, nodes[0].scheduler.period_s)
+    run = LoopRun(lat, stamps, nodes[1].controller.control_period, nodes[0].scheduler.period_s)
     teardown(ex, nodes, sim_bus)
     return run
 
@@ -195,11 +203,11 @@ def run_change(context, seconds: float, channel: str = 'bench-latency-change') -
 
     steps_at: list[float] = []
     raised_at: list[float] = []  # a damper frame raising the current from 0 A received
-    out_at: list[float] = []
+    stamps: list[float] = []
     was_raised = [True]
 
-    def on_command(command: Any, t: float) -> None:
-        out_at.append(t)
+    def on_command(command: Any, t: float, stamp: float) -> None:
+        stamps.append(stamp)
         raised = float(np.max(command.currents)) > 0.0
         if raised and not was_raised[0]:
             raised_at.append(t)
@@ -216,7 +224,7 @@ def run_change(context, seconds: float, channel: str = 'bench-latency-change') -
         else:
             missed += 1
     early = int(np.sum(raised < steps_at[0])) if steps_at else len(raised)
-    run = LoopRun(lat, out_at, nodes[1].controller.control_period, nodes[0].scheduler.period_s,
+    run = LoopRun(lat, stamps, nodes[1].controller.control_period, nodes[0].scheduler.period_s,
                   {'steps': len(steps_at) - 1, 'no reaction': missed,
                    'raises before the first step': early})
     teardown(ex, nodes, sim_bus)
