@@ -266,12 +266,17 @@ def report(run: Run, ticks: BagTicks, expected: dict[str, int], expected_ticks: 
     print(f'  ticks: /clock {ticks.clock_ns.size} (expected {expected_ticks}), without a status '
           f'{no_status}, without a command {no_command}; missing periods between consecutive '
           f'status stamps {grid_gaps(ticks.status_ns)}, /clock stamps {grid_gaps(ticks.clock_ns)}')
-    misses = re.findall(r'\((\d+) missing commands\)', run.stderr)
+    # The sim node logs '(N missing commands)', the vehicle 'lock-step: T ticks, N without a
+    # controller answer'.
+    misses = re.findall(r'\((\d+) missing commands\)|(\d+) without a controller answer',
+                        run.stdout + run.stderr)
+    misses = [a or b for a, b in misses]
     warned = run.stderr.count('no controller answer')
     print(f'  lock-step: driver misses {misses[-1] if misses else "(not printed by this program)"}'
           f', "no controller answer" warnings {warned} (throttled to one per 5 s)')
     for line in (run.stdout + run.stderr).splitlines():
-        if 'fail-safe' in line or 'recorded' in line or 'replay ' in line:
+        if any(w in line for w in ('fail-safe', 'recorded', 'replay ', 'lock-step: ')) \
+                and 'no controller answer' not in line:
             print(f'  {run.name} says: {line.strip()}')
     missed = no_status + no_command + warned + (int(misses[-1]) if misses else 0)
     print(f'  verdict: loss {"none" if lost == 0 else lost} (target none), missed ticks '

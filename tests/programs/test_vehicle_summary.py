@@ -37,6 +37,17 @@ def test_a_replay_with_its_whole_bag_says_so(sim_can_log: Path, tmp_path: Path,
     assert 'INCOMPLETE' not in out
 
 
+def test_a_lockstep_replay_says_its_ticks_and_missed_answers(
+        sim_can_log: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import can
+
+    stamps = [frame.timestamp for frame in can.LogReader(str(sim_can_log))]
+    ticks = -(-round((stamps[-1] - stamps[0]) * 1e9) // 20_000_000)  # periods to the last frame
+    assert main(_replay(sim_can_log)) == 0
+    line = [x for x in capsys.readouterr().out.splitlines() if x.startswith('vehicle: lock-step')]
+    assert line == [f'vehicle: lock-step: {ticks} ticks, 0 without a controller answer within 2 s']
+
+
 def test_a_bag_that_stopped_early_is_exit_1_saying_how_much_it_holds(
         sim_can_log: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
         capsys: pytest.CaptureFixture[str]) -> None:

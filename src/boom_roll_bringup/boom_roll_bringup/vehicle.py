@@ -103,7 +103,7 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
     nodes: list[Any] = []
     managed: list[Any] = []
     code = 0
-    recorder = summary = None
+    recorder = summary = lockstep = None
     recording_error: str | None = None
     try:
         from boom_roll_bridge.node import BridgeNode
@@ -126,7 +126,6 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
                 transition_or_raise(node, transition)
         summary = StatusListener(context=context)  # the fail-safe share for the summary
         nodes.append(summary)
-        lockstep = None
         if replaying and opts.replay_rate == 0:
             lockstep = ReplayLockstep(bridge, opts.replay, params.control_period, context=context)
             nodes.append(lockstep)
@@ -171,7 +170,8 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
         rclpy.try_shutdown(context=context)
     if recorder is not None and recorder.error is not None and recording_error is None:
         recording_error = str(recorder.error)
-    return _summarize(summary, opts.bag if recorder is not None else None, recording_error, code)
+    return _summarize(summary, opts.bag if recorder is not None else None, recording_error, code,
+                      lockstep.driver if lockstep is not None else None)
 
 
 def transition_or_raise(node: Any, transition: str) -> None:
@@ -199,12 +199,15 @@ def stop_managed(managed: Sequence[Any]) -> None:
 
 
 def _summarize(summary: StatusListener | None, bag: Path | None, recording_error: str | None,
-               code: int) -> int:
-    """The run's fail-safe share and how much of it the bag holds; exit 1 for a bag that does
-    not hold all of it."""
+               code: int, driver: LockstepDriver | None = None) -> int:
+    """The run's fail-safe share, a lock-step replay's ticks and missed answers, and how much of
+    the run the bag holds; exit 1 for a bag that does not hold all of it."""
     if summary is None:
         return code
     print(f'vehicle: {summary.tally.summary()}')
+    if driver is not None:  # a missed answer: that tick may have seen later samples
+        print(f'vehicle: lock-step: {driver.ticks} ticks, {driver.misses} without a controller '
+              f'answer within {driver.answer_timeout_s:g} s')
     if bag is not None and summary.first_ns is not None and summary.last_ns is not None:
         until = bag_end_seconds(bag) if recording_error else None
         line = recording_line(bag, ns_to_seconds(summary.first_ns), ns_to_seconds(summary.last_ns),
