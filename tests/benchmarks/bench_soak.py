@@ -245,11 +245,14 @@ def report(run: Run, ticks: BagTicks, expected: dict[str, int], expected_ticks: 
               f'{g.slope_mb_per_h:+.1f} MB per wall hour ({g.n} samples over '
               f'{window[-1].wall_s - window[0].wall_s:.0f} s)')
     if ticks.series_mb is not None and g is not None:
+        # The series grows with sim time, evenly over the run window; the two quarters' means
+        # sit 3/4 of the kept part (1 - warmup of the window) apart.
+        between = ticks.series_mb * (1.0 - warmup) * 0.75
         grown = g.last_mb - g.first_mb
         print(f'  the run\'s series (what the bench keeps for its metrics, rebuilt from the bag '
               f'under tracemalloc): {ticks.series_mb:.1f} MB for the whole run, '
-              f'~{ticks.series_mb * 0.5:.1f} MB of it between the quarters\' midpoints; RSS grew '
-              f'{grown:.1f} MB between them')
+              f'~{between:.1f} MB of it between the two quarters; RSS grew {grown:.1f} MB '
+              f'between them ({grown - between:+.1f} MB besides the series)')
     lost = 0
     for topic in (*SENSOR_TOPICS, *(t for t in expected if t not in SENSOR_TOPICS)):
         want, got = expected.get(topic), ticks.counts.get(topic, 0)
