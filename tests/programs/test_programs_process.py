@@ -11,6 +11,11 @@ import pytest
 
 pytestmark = pytest.mark.slow
 
+# ros2 launch escalates a SIGINT that has not stopped a process to SIGTERM after 5 s (its
+# sigterm_timeout), so 5 s is what a user's tooling allows. Quiet, these programs stop in well
+# under a second; 2 s (the old bound) failed at a load average of 15 on 2 cores.
+STOP_DEADLINE_S = 5.0
+
 
 def exe(package: str, name: str) -> str:
     from ament_index_python.packages import get_package_prefix
@@ -97,7 +102,7 @@ def test_bench_stops_on_signal_with_a_complete_bag(tmp_path: Path, ros_subproces
     finally:
         seconds = stop(proc, sig)
     assert proc.returncode == 0, log.read_text()[-3000:]
-    assert seconds < 2.0, f'took {seconds:.2f} s to stop'
+    assert seconds < STOP_DEADLINE_S, f'took {seconds:.2f} s to stop'
     bag = read_bag(bag_dir)
     assert bag.counts.get('/boom/state', 0) > 50
 
@@ -129,7 +134,7 @@ def test_vehicle_on_a_live_virtual_bus_stops_on_sigint(tmp_path: Path, ros_subpr
     finally:
         seconds = stop(proc, signal.SIGINT)
     assert proc.returncode == 0, log.read_text()[-3000:]
-    assert seconds < 2.0, f'took {seconds:.2f} s to stop'
+    assert seconds < STOP_DEADLINE_S, f'took {seconds:.2f} s to stop'
 
 
 def test_sim_runs_alone_and_finishes(ros_subprocess_env) -> None:
@@ -206,4 +211,4 @@ def test_each_node_alone_stops_cleanly_on_signal(tmp_path: Path, ros_subprocess_
     output = log.read_text()
     assert proc.returncode == 0, output[-3000:]
     assert 'Traceback' not in output, output[-3000:]
-    assert seconds < 2.0, f'{name} took {seconds:.2f} s to stop'
+    assert seconds < STOP_DEADLINE_S, f'{name} took {seconds:.2f} s to stop'
