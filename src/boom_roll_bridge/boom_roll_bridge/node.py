@@ -252,6 +252,7 @@ class BridgeNode(LifecycleNode):
             self._make_ros_entities(p, db)
         self._log_writer = open_log_writer(p['log_file']) if p['log_file'] else None
         self._replay_notes_logged, self._replay_summarized = 0, False
+        self._replay_now = 0.0  # the latest replayed frame's time (_scheduler_now)
         self._replay = None
         # A log file has no bus to claim an address on.
         self._link = None if p['replay_file'] else self._address_link()
@@ -456,7 +457,16 @@ class BridgeNode(LifecycleNode):
         if len(frames) == DRAIN_BATCH:
             self._wake.trigger()
 
+    def _scheduler_now(self) -> float:
+        """The command scheduler's time: the steady clock on a bus; in a replay the log's own
+        time (its latest frame), so the command timeout and the repeat rate count log seconds.
+        On the wall clock a fast or stalled replay timed out between two of the log's frames and
+        wrote 0 A frames that no controller decided into the output log."""
+        return self._replay_now if self._replay is not None else time.monotonic()
+
     def _handle_frame(self, frame: can.Message) -> None:
+        if self._replay is not None and frame.timestamp > self._replay_now:
+            self._replay_now = frame.timestamp
         if self._log_writer is not None:
             self._log_writer.on_message_received(frame)
         if self._active:
@@ -514,7 +524,7 @@ class BridgeNode(LifecycleNode):
                 f'not sent ({self.commands_stale} so far)', throttle_duration_sec=LOG_THROTTLE_S)
             return
         was_timed_out = self.scheduler.timed_out
-        self._transmit(self.scheduler.on_command(sample, time.monotonic()))
+        self._transmit(self.scheduler.on_command(sample, self._scheduler_now()))
         if was_timed_out:
             self.get_logger().info('/damper/command arriving: forwarding it')
             self._publish_diagnostics()
@@ -524,7 +534,7 @@ class BridgeNode(LifecycleNode):
             return
         self._poll_address()
         was_timed_out = self.scheduler.timed_out
-        tx = self.scheduler.on_tick(time.monotonic())
+        tx = self.scheduler.on_tick(self._scheduler_now())
         if tx is not None:
             self._transmit(tx)
         if self.scheduler.timed_out and not was_timed_out:
@@ -625,7 +635,7 @@ class BridgeNode(LifecycleNode):
             self.get_logger().warning(f'CAN {self._source}: {event}')
 
     def reports(self) -> list[StatusReport]:
-        now = time.monotonic()
+        now = self._scheduler_now()
         state = CommandState(
             timed_out=self.scheduler.timed_out,
             since_last_command_s=self.scheduler.since_last_command(now),
