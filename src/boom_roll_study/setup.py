@@ -1,25 +1,20 @@
-import os
-from glob import glob
 
 from setuptools import find_packages, setup
 
 package_name = 'boom_roll_study'
-here = os.path.dirname(os.path.abspath(__file__))
 config_files: list = []
-# The experiments' fixed text (boom_roll_study.experiments.common.text) lives in docs/.
-docs_files = sorted(os.path.relpath(path, here)
-                    for path in glob(os.path.join(here, '..', '..', 'docs', 'experiments.md')))
 
 setup(
     name=package_name,
     version='0.2.0',
     packages=find_packages(exclude=['test']),
-    package_data={package_name: ['py.typed']},
+    # The experiments' fixed text (experiments.common.text) is package data, so a copy of this
+    # package alone still has it; the workspace's docs/experiments.md is a symlink to it.
+    package_data={package_name: ['py.typed', 'experiments/experiments.md']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-    ] + ([('share/' + package_name + '/config', config_files)] if config_files else [])
-      + ([('share/' + package_name + '/docs', docs_files)] if docs_files else []),
+    ] + ([('share/' + package_name + '/config', config_files)] if config_files else []),
     install_requires=['setuptools'],
     extras_require={'test': ['pytest']},
     zip_safe=False,

@@ -114,3 +114,15 @@ def test_the_package_lint_fails_clearly_without_ruff(monkeypatch: pytest.MonkeyP
     monkeypatch.setattr(package_checks.shutil, 'which', lambda _name: None)
     with pytest.raises(RuntimeError, match='ruff not found'):
         package_checks.ruff_findings(SRC / 'boom_roll_common')
+
+
+def test_the_experiments_text_is_package_data_and_docs_links_to_it() -> None:
+    # The study reads it at run time: outside the package (../../docs, as before) a copy of the
+    # package alone installed no text, silently.
+    from boom_roll_study.experiments import common
+
+    text = SRC / 'boom_roll_study' / 'boom_roll_study' / 'experiments' / common.TEXT_FILE
+    assert common._text_files() == [text] and text.is_file() and not text.is_symlink()
+    assert "'experiments/experiments.md'" in (SRC / 'boom_roll_study' / 'setup.py').read_text()
+    view = REPO / 'docs' / common.TEXT_FILE
+    assert view.is_symlink() and not os.path.isabs(os.readlink(view)) and view.resolve() == text

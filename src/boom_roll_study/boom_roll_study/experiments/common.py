@@ -203,16 +203,9 @@ def source_docs_dir() -> Path:
 
 
 def _text_files() -> list[Path]:
-    """Where docs/experiments.md is looked for: the installed share directory, the source tree."""
-    places = []
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        places.append(Path(get_package_share_directory('boom_roll_study')) / 'docs' / TEXT_FILE)
-    except (ImportError, LookupError, ValueError):
-        pass
-    places.append(source_docs_dir() / TEXT_FILE)
-    return places
+    """Where the experiments' text is: beside this module (package data; docs/experiments.md in
+    the workspace is a symlink to it)."""
+    return [Path(__file__).with_name(TEXT_FILE)]
 
 
 @cache
