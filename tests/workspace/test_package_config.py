@@ -122,7 +122,7 @@ def test_the_experiments_text_is_package_data_and_docs_links_to_it() -> None:
     from boom_roll_study.experiments import common
 
     text = SRC / 'boom_roll_study' / 'boom_roll_study' / 'experiments' / common.TEXT_FILE
-    assert common._text_files() == [text] and text.is_file() and not text.is_symlink()
+    assert [p.resolve() for p in common._text_files()] == [text] and text.is_file() and not text.is_symlink()
     assert "'experiments/experiments.md'" in (SRC / 'boom_roll_study' / 'setup.py').read_text()
     view = REPO / 'docs' / common.TEXT_FILE
     assert view.is_symlink() and not os.path.isabs(os.readlink(view)) and view.resolve() == text
