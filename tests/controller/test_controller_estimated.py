@@ -114,6 +114,9 @@ def test_estimated_falls_back_to_passive_on_stale_or_invalid_input(what: str) ->
                 assert out.mode[0] == int(DamperMode.FAILSAFE), t
                 assert out.current[0] == 0.0
                 assert out.failsafe_reason[0]
+                # the mode term's low-pass restarts: nothing of before the fault survives it
+                lf = ctl.state.est_lf
+                assert lf is not None and not lf.any()
     assert raised  # the law did act before the fault
 
 
@@ -121,7 +124,9 @@ def test_batch_equals_one_by_one() -> None:
     ps = [ControllerParams(style='estimated'),
           ControllerParams(style='estimated', skyhook_mode='onoff', estimator_track='chassis'),
           ControllerParams(style='5'),
-          load_params_file(REPO / 'config' / 'controller_estimated.yaml')]
+          load_params_file(REPO / 'config' / 'controller_estimated.yaml'),
+          load_params_file(REPO / 'config' / 'controller_estimated.yaml').replace(
+              estimated_mode_gain=30e3, estimated_mode_cutoff=1.5, skyhook_gain=60e3)]
     batch = Controller(ps)
     singles = [Controller(p) for p in ps]
     for k in range(1, 801):
@@ -141,6 +146,99 @@ def test_batch_equals_one_by_one() -> None:
                 if ps[i].style == 'estimated':
                     assert o.est_boom_rate_to_ground[0] == pytest.approx(
                         ob.est_boom_rate_to_ground[i], abs=1e-12, nan_ok=True)
+
+
+def _mode_run(f_hz: float, t_end: float = 40.0, **changes: float) -> tuple[float, list[tuple]]:
+    """The mode term alone on a scripted boom: angle to ground A_B sin(2 pi f t), the chassis
+    still; returns (duty, per tick (t, low-passed rate, pot relative rate, current, mode))."""
+    p = ControllerParams(style='estimated', skyhook_gain=0.0, estimated_mode_gain=90e3,
+                         estimated_mode_cutoff=0.6, estimated_mode_max_current=1.0,
+                         estimated_force_law=True).replace(**changes)
+    ctl = Controller(p)
+    w = 2 * math.pi * f_hz
+    rows = []
+    for k in range(1, round(t_end * 100) + 1):
+        t = round(k * 0.01, 9)
+        ctl.on_boom(_boom_sample(t, A_B * math.sin(w * t)))
+        if k % 10 == 0:
+            ctl.on_chassis(_chassis_sample(t, 0.0))
+        if k % 2 == 0:
+            out = ctl.step(t)
+            lf = ctl.state.est_lf
+            assert lf is not None
+            rows.append((t, float(lf[1, 0]), A_B * w * math.cos(w * t), float(out.current[0]),
+                         int(out.mode[0])))
+    late = [r for r in rows if r[0] > 10.0]
+    return float(np.mean([r[3] > 0.0 for r in late])), late
+
+
+def test_mode_term_pushes_only_where_the_relative_motion_lets_it() -> None:
+    duty, rows = _mode_run(0.15)
+    # with the chassis still, the relative motion is the motion to ground: the law pushes all
+    # the time but where the low-pass lag (2 atan(0.15 / 0.6) = 28 deg, 16 % of a period)
+    # puts its rate on the other side of a reversal
+    lag_share = 2 * 2 * math.atan(0.15 / 0.6) / (2 * math.pi)
+    assert 1.0 - lag_share - 0.08 < duty < 1.0 - lag_share + 0.03, duty
+    for t, v, wb, cur, mode in rows:
+        if cur > 0.0:
+            # the damper resists the relative motion: it brakes the boom's motion to ground
+            # only when both go the same way (here the chassis is still: they are one motion)
+            # (the pot tracker's rate lags the true one by a sample near a reversal)
+            assert v * wb > 0.0 or abs(wb) < 0.05 * A_B * 2 * math.pi * 0.15, t
+            assert mode == int(DamperMode.TRIGGERED)
+            assert cur <= 1.0 + 1e-9  # estimated_mode_max_current
+    assert max(r[3] for r in rows) > 0.5  # and it does reach the larger currents
+
+
+def _jiggle(p: ControllerParams, a: float = 0.01, f_hz: float = 1.7) -> float:
+    """Duty on a still boom under a chassis rolling at its 1.7 Hz mode (the terrain's broadband
+    part): the pot reads minus the chassis roll, the GPS the chassis roll, late and noisy."""
+    rng = np.random.default_rng(1)
+    ctl = Controller(p)
+    w = 2 * math.pi * f_hz
+    raised = []
+    for k in range(1, 3001):
+        t = round(k * 0.01, 9)
+        ctl.on_boom(_boom_sample(t, -a * math.sin(w * t) + 1e-4 * rng.standard_normal()))
+        if k % 10 == 0:
+            ctl.on_chassis(_chassis_sample(t, a * math.sin(w * (t - LAT)) + 3e-4 * rng.standard_normal()))
+        if k % 2 == 0:
+            out = ctl.step(t)
+            if t > 10.0:
+                raised.append(out.current[0] > 0.0)
+    return float(np.mean(raised))
+
+
+def test_mode_term_leaves_a_still_boom_alone_under_a_rolling_chassis() -> None:
+    mode = ControllerParams(style='estimated', skyhook_gain=0.0, estimated_mode_gain=90e3,
+                            estimated_mode_cutoff=0.6, estimated_mode_max_current=1.0,
+                            estimated_force_law=True)
+    end_stop = ControllerParams(style='estimated', skyhook_gain=60e3, estimated_force_law=True)
+    # damping here would only drag the isolated boom along with the chassis (docs/controller2.md)
+    assert _jiggle(mode) < 0.02
+    # the unfiltered estimate's 1-2 Hz error makes the ungated end-stop law act on it
+    assert _jiggle(end_stop) > 0.2
+
+
+def test_mode_term_off_is_the_end_stop_law() -> None:
+    p = load_params_file(REPO / 'config' / 'controller_estimated.yaml').replace(
+        skyhook_gain=60e3)
+    a = run_script(p.replace(estimated_mode_gain=0.0))
+    b = run_script(p.replace(estimated_mode_gain=0.0, estimated_mode_cutoff=3.0,
+                             estimated_mode_max_current=0.2))
+    c = run_script(p)
+    assert [o.current[0] for _, o in a] == [o.current[0] for _, o in b]
+    assert [o.current[0] for _, o in a] != [o.current[0] for _, o in c]
+
+
+@pytest.mark.parametrize(('name', 'value'), [('estimated_mode_cutoff', 0.0),
+                                             ('estimated_mode_cutoff', 6.0),
+                                             ('estimated_mode_gain', -1.0),
+                                             ('estimated_mode_max_current', 2.5)])
+def test_mode_parameters_are_range_checked(name: str, value: float) -> None:
+    from boom_roll_controller.errors import ParameterError
+    with pytest.raises(ParameterError, match=name):
+        ControllerParams(style='estimated', **{name: value})
 
 
 def test_per_tick_cost_is_reported() -> None:

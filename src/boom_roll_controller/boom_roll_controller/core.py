@@ -143,6 +143,7 @@ class TickState(NamedTuple):
     trigger_count: Ints  # ticks that went to triggered from default or fail-safe
     failsafe_count: Ints  # ticks that entered fail-safe
     est_rate: F | None = None  # style 'estimated': the smoothed damping rate of the last tick
+    est_lf: F | None = None  # style 'estimated': (2, n) two-pole low-pass of the rate to ground
 
 
 def _health(a: Arrival, now: float, stale_timeout: F) -> tuple[Ints, Ints | None]:
@@ -273,6 +274,12 @@ class Controller:
         self._est_ref = arr('estimated_reference_rate')
         self._est_vmin = arr('estimated_min_relative_rate')
         self._est_smooth = arr('estimated_smoothing')
+        self._est_mode_gain = arr('estimated_mode_gain')
+        self._est_mode_w = 2.0 * math.pi * arr('estimated_mode_cutoff')
+        self._est_mode_max = np.maximum(
+            np.asarray(current_to_rate(arr('estimated_mode_max_current')), dtype=np.float64),
+            self._default_rate)
+        self._any_mode = bool((self._is_est & (self._est_mode_gain > 0.0)).any())
         if self._est is not None:
             self._est.set_params(*est_args)
         elif self._any_est:  # created once some case runs the style (costs nothing otherwise)
@@ -517,6 +524,28 @@ class Controller:
         r_d = self._boom_hist.at(t_ch - lag_c_rate + lag_b_rate, 1)
         return np.where(self._lag_match, a_d, angle), np.where(self._lag_match, r_d, rate)
 
+    def _mode_term(self, now: float, st: TickState, e_rate: F, wb: F, ok_e: B,
+                   er: F) -> tuple[F, F]:
+        """Pendulum-mode skyhook (docs/controller2.md): the force law on the boom's rate to
+        ground low-passed (two first-order stages at estimated_mode_cutoff), where the GPS
+        estimate is good and the boom's 0.14 Hz mode is what amplifies the chassis roll; the
+        larger of it and the end-stop term `er`. Returns (rate, the low-pass state (2, n))."""
+        lf = st.est_lf
+        dt = now - st.last_now if math.isfinite(st.last_now) and now > st.last_now else 0.0
+        x = np.where(ok_e, e_rate, 0.0)
+        if lf is None:
+            lf = np.zeros((2, self.n_cases))
+        # restart from zero where the estimate is not usable: a fail-safe leaves nothing behind
+        k = 1.0 - np.exp(-self._est_mode_w * dt)
+        s1 = np.where(ok_e, lf[0] + (x - lf[0]) * k, 0.0)
+        s2 = np.where(ok_e, lf[1] + (s1 - lf[1]) * k, 0.0)
+        v = s2
+        with np.errstate(invalid='ignore'):
+            c = np.clip(self._est_mode_gain * np.abs(v) / self._est_ref, self._default_rate,
+                        self._est_mode_max)
+            c = np.where(ok_e & (v * wb > 0.0) & (self._est_mode_gain > 0.0), c, self._default_rate)
+        return np.maximum(er, np.nan_to_num(c, nan=0.0)), np.stack([s1, s2])
+
     def peek(self, now: float) -> ControlOutput:
         """What step(now) would output, computed from the current state, which it leaves as is.
 
@@ -597,6 +626,7 @@ class Controller:
 
         est = None
         est_rate = st.est_rate
+        est_lf = st.est_lf
         if self._est is not None:
             est = self._est.estimate(now)
             _, _, e_ang, e_rate = est
@@ -622,6 +652,9 @@ class Controller:
                                                      * self._est_look) > self._est_gate)
             e_on = self._is_est & gate_open & ~failsafe & ok_e & near & (er > self._default_rate)
             er = np.where(e_on, er, self._default_rate)
+            if self._any_mode:
+                er, est_lf = self._mode_term(now, st, e_rate, wb, ok_e, er)
+                e_on = self._is_est & gate_open & ~failsafe & (er > self._default_rate)
             if st.est_rate is not None and (self._est_smooth > 0.0).any():
                 dt = now - st.last_now if math.isfinite(st.last_now) and now > st.last_now else 0.0
                 with np.errstate(divide='ignore', invalid='ignore'):
@@ -662,7 +695,7 @@ class Controller:
         failsafe_count = st.failsafe_count + (failsafe & ~st.prev_failsafe)
         raised_ticks = st.raised_ticks + raised
         new = TickState(arrival, ticks, now, last_dir, chassis_sm, wing_sm, sev_state, mode, failsafe,
-                        raised_ticks, trigger_count, failsafe_count, est_rate)
+                        raised_ticks, trigger_count, failsafe_count, est_rate, est_lf)
 
         if n == 1:
             trigger: tuple[str, ...] = (TRIGGER_NAMES[trig_code[0]],)

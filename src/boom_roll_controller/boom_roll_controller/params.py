@@ -140,6 +140,15 @@ PARAMETERS: tuple[ParamSpec, ...] = (
               "style 'estimated': first-order time constant on the commanded damping rate (a "
               'force that changes slowly against the 1 Hz wing flex excites it less); 0 = none; '
               'a fail-safe drops to the default rate at once'),
+    ParamSpec('estimated_mode_gain', float, 0.0, 0.0, 1e6, 'N*s/m',
+              "style 'estimated': pendulum-mode skyhook, the force law's gain on the boom rate to "
+              'ground low-passed at estimated_mode_cutoff (the band where the GPS estimate is good '
+              'and the lightly damped 0.14 Hz boom mode amplifies the chassis roll); 0 = off'),
+    ParamSpec('estimated_mode_cutoff', float, 0.6, 0.02, 5.0, 'Hz',
+              "style 'estimated': corner of the two-pole low-pass on the rate of the mode term"),
+    ParamSpec('estimated_mode_max_current', float, 2.0, 0.0, 2.0, 'A',
+              "style 'estimated': the mode term's largest current per damper (small, continuous "
+              'torques instead of 2 A pulses that ring the 1 Hz wing flex)'),
     ParamSpec('severity_gate', float, 0.0, 0.0, 1.0, 'rad/s',
               'chassis triggers enabled only while terrain severity exceeds this; 0 = always'),
     ParamSpec('severity_window', float, 10.0, 0.5, 120.0, 's',
@@ -234,6 +243,9 @@ class ControllerParams:
     estimated_reference_rate: float = _d('estimated_reference_rate')
     estimated_min_relative_rate: float = _d('estimated_min_relative_rate')
     estimated_smoothing: float = _d('estimated_smoothing')
+    estimated_mode_gain: float = _d('estimated_mode_gain')
+    estimated_mode_cutoff: float = _d('estimated_mode_cutoff')
+    estimated_mode_max_current: float = _d('estimated_mode_max_current')
     severity_gate: float = _d('severity_gate')
     severity_window: float = _d('severity_window')
     left_sensor: str = _d('left_sensor')

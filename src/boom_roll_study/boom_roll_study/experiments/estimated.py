@@ -50,7 +50,10 @@ def preset(name: str) -> Path:
 
 
 # the ensemble runs these; the default plant runs every candidate
-ENSEMBLE_CONTROLLERS = ('constant 0 A', 'estimated (preset)', 'est force, gate 2.0 deg')
+ENSEMBLE_CONTROLLERS = ('constant 0 A', 'estimated (preset)', 'est end-stop (previous preset)',
+                        'est mode, cutoff 1.0 Hz')
+# the previous preset (commit 0866222): the end-stop term alone
+PREVIOUS = dict(skyhook_gain=60e3, estimated_mode_gain=0.0)
 
 
 def candidates(quick: bool = False) -> dict[str, ControllerParams]:
@@ -62,10 +65,14 @@ def candidates(quick: bool = False) -> dict[str, ControllerParams]:
         'style 5 field': load_params_file(preset('style5_field')),
         'skyhook': load_params_file(preset('skyhook')),
         'estimated (preset)': load_params_file(preset('estimated')),
-        'est force, gate 2.0 deg': load_params_file(preset('estimated')).replace(
-            estimated_gate_angle=math.radians(2.0)),
-        'est force, no gate': load_params_file(preset('estimated')).replace(
-            estimated_gate_angle=0.0),
+        'est end-stop (previous preset)': load_params_file(preset('estimated')).replace(**PREVIOUS),
+        'est mode, cutoff 1.0 Hz': load_params_file(preset('estimated')).replace(
+            estimated_mode_cutoff=1.0),
+        'est mode + end-stop': load_params_file(preset('estimated')).replace(skyhook_gain=60e3),
+        'est end-stop, gate 2.0 deg': load_params_file(preset('estimated')).replace(
+            **PREVIOUS, estimated_gate_angle=math.radians(2.0)),
+        'est end-stop, no gate': load_params_file(preset('estimated')).replace(
+            **PREVIOUS, estimated_gate_angle=0.0),
     }
     if not quick:
         out.update({
