@@ -57,9 +57,11 @@ def experiment_id(name: str) -> list[str]:
 
 
 def assemble(docs_dir: Path) -> Path:
-    """docs/results.md from the header and every docs/results/exp<N>.md present."""
+    """docs/results.md from the header and every docs/results/exp<N>.md present (and the
+    issue 15 section, expissue15.md, written from boom_roll_study.experiments.estimated's
+    tables: docs/controller2.md)."""
     parts = [block('header')]
-    for k in [*NAMES, 'graph']:
+    for k in [*NAMES, 'graph', 'issue15']:
         f = docs_dir / 'results' / f'exp{k}.md'
         if f.is_file():
             parts.append(f.read_text(encoding='utf-8'))

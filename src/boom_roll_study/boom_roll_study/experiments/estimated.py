@@ -4,6 +4,8 @@ default plant and an ensemble of perturbed plants (docs/controller2.md).
 
     python -m boom_roll_study.experiments.estimated accuracy           # estimator vs truth
     python -m boom_roll_study.experiments.estimated bench [--ensemble 20] [--seeds 2] [--quick]
+    python -m boom_roll_study.experiments.estimated cost             # per-tick p50/p99 vs style 5
+    python -m boom_roll_study.experiments.estimated sweep 'estimated_mode_cutoff=1.0' ...
 
 Runs from its own main (run_cases on all cores); writes nothing but the PNG given by --png.
 """
@@ -289,10 +291,91 @@ def best_lag(est: np.ndarray, true: np.ndarray, per: float, max_lag: float = 1.2
     return best[0] * per
 
 
+# ---------------------------------------------------------------------- quick sweep
+def sweep(specs: Sequence[str], seeds: int, workers: int | None) -> str:
+    """Default plant, GPS machine: constant 0 A, the preset and the preset with each spec's
+    changes (`name=value,name=value`); one line per candidate, family changes vs 0 A."""
+    from boom_roll_controller.params import parse_assignments
+    base = load_params_file(preset('estimated'))
+    cands = {'constant 0 A': ControllerParams(style='constant', default_current=0.0),
+             'preset': base}
+    for spec in specs:
+        cands[spec] = base.replace(**parse_assignments(spec.split(',')))
+    keys, cases = [], []
+    for cn, p in cands.items():
+        for fam, scens in FAMILIES.items():
+            for sc in scens:
+                for seed in (range(seeds) if fam not in ('sine', 'ramp') else range(1)):
+                    keys.append((cn, fam, sc))
+                    cases.append(Case(scenario=sc, controller=p, seed=seed))
+    acc: dict[tuple[str, str], list[dict[str, float]]] = {}
+    for k, r in zip(keys, run_cases(cases, workers=workers, truth=True)):
+        m = metrics(r)
+        acc.setdefault(k[:2], []).append(m)
+        if k[1] == 'sine':
+            acc.setdefault((k[0], k[2]), []).append(m)
+    rows = {k: {m: float(np.mean([d[m] for d in v if m in d])) for m in v[0]} for k, v in acc.items()}
+    lines = []
+    for cn in cands:
+        cells = []
+        for f in FAMILIES:
+            key = 'ramp_angle' if f == 'ramp' else 'r2'
+            cells.append(f'{f} {100 * (rows[(cn, f)][key] / rows[("constant 0 A", f)][key] - 1):+.0f} %')
+        worse = [s[len('sine_'):] for s in SINES if rows[(cn, s)]['r2'] > 1.005 * rows[('constant 0 A', s)]['r2']]
+        duty = np.mean([rows[(cn, f)]['duty'] for f in FAMILIES])
+        lines.append(f'{cn}: ' + ', '.join(cells) + f'; duty {duty:.2f}; sines worse than 0 A: '
+                     + (', '.join(worse) or 'none'))
+    return '\n'.join(lines)
+
+
+# ---------------------------------------------------------------------- per-tick cost
+def tick_cost(ticks: int = 5000, repeats: int = 3) -> dict[str, tuple[float, float]]:
+    """p50 and p99 (s) of one control tick of one case, its share of the samples included (2 pot,
+    0.2 GPS, 0.4 heights per 50 Hz tick), for style 5 (field preset), the previous preset and
+    the preset, interleaved in the same run (best p50/p99 of `repeats` passes each)."""
+    import time
+
+    from boom_roll_common.samples import BoomSample, ChassisSample, ChassisSource, HeightsSample
+    ctls = {'style 5 field': load_params_file(preset('style5_field')),
+            'est end-stop (previous preset)': load_params_file(preset('estimated')).replace(**PREVIOUS),
+            'estimated (preset)': load_params_file(preset('estimated'))}
+    names = ('L2', 'L1', 'R1', 'R2')
+    pos = np.array([12.5, 7.0, -7.0, -12.5])
+    best: dict[str, list[float]] = {c: [math.inf, math.inf] for c in ctls}
+    for _ in range(repeats):
+        for name, p in ctls.items():
+            ctl = Controller(p)
+            dts = np.empty(ticks)
+            for k in range(ticks):
+                t0 = time.perf_counter()
+                for j in (1, 2):
+                    t = k * 0.02 + j * 0.01
+                    ctl.on_boom(BoomSample(stamp=t, roll=0.01 * math.sin(t), roll_rate=math.nan,
+                                           left_cylinder_extension=0.2, right_cylinder_extension=0.2,
+                                           left_cylinder_rate=math.nan, right_cylinder_rate=math.nan,
+                                           roll_valid=True, cylinders_valid=True))
+                t = (k + 1) * 0.02
+                if k % 5 == 0:
+                    ctl.on_chassis(ChassisSample(stamp=t, roll=0.02 * math.sin(t), roll_rate=math.nan,
+                                                 pitch=0.0, yaw_rate=0.0, speed=5.0,
+                                                 source=ChassisSource.GPS, valid=True))
+                if k % 5 in (0, 2):
+                    ctl.on_heights(HeightsSample(stamp=t, names=names, positions=pos,
+                                                 heights=np.full(4, 1.0), valid=np.ones(4, bool),
+                                                 target_height=1.0))
+                ctl.step(t)
+                dts[k] = time.perf_counter() - t0
+            p50, p99 = float(np.percentile(dts, 50)), float(np.percentile(dts, 99))
+            best[name] = [min(best[name][0], p50), min(best[name][1], p99)]
+    return {c: (v[0], v[1]) for c, v in best.items()}
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='boom_roll_study.experiments.estimated', description=__doc__)
-    ap.add_argument('what', choices=('accuracy', 'bench'))
+    ap.add_argument('what', choices=('accuracy', 'bench', 'cost', 'sweep'))
+    ap.add_argument('specs', nargs='*', help="sweep: candidates as 'name=value,name=value'")
     ap.add_argument('--ensemble', type=int, default=20)
+    ap.add_argument('--ticks', type=int, default=5000, help='cost: ticks per pass')
     ap.add_argument('--seeds', type=int, default=2)
     ap.add_argument('--machines', default='30m,30m_imu')
     ap.add_argument('--quick', action='store_true', help='baselines and the preset only')
@@ -312,6 +395,16 @@ def main(argv: Sequence[str] | None = None) -> int:
                 print(f'{mach} {sc}: ' + '; '.join(
                     f'{k} rms {v["rms"]:.4f} (truth StDev {v["std_truth"]:.4f}) lag {v["lag"]:.2f} s'
                     for k, v in r.items()))
+        return 0
+    if a.what == 'sweep':
+        print(sweep(a.specs, a.seeds, a.workers))
+        return 0
+    if a.what == 'cost':
+        res = tick_cost(ticks=a.ticks)
+        ref = res['style 5 field']
+        for c, (p50, p99) in res.items():
+            print(f'{c}: per tick p50 {p50 * 1e6:.0f} us, p99 {p99 * 1e6:.0f} us '
+                  f'({p50 / ref[0]:.2f} / {p99 / ref[1]:.2f} x style 5)')
         return 0
     if a.load:
         import json

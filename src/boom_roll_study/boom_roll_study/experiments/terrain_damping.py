@@ -30,7 +30,7 @@ from boom_roll_sim.model import IQL, IQR
 from boom_roll_sim.scenarios import load_scenario
 from boom_roll_sim.simulation import Simulation
 
-from .estimated import preset
+from .estimated import PREVIOUS, preset
 
 BANDS = ((0.0, 0.1), (0.1, 0.3), (0.3, 0.7), (0.7, 1.3), (1.3, 2.5), (2.5, 25.0))
 
@@ -167,9 +167,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument('--extra', action='append', default=[],
                     help='NAME=preset: another controller (config/controller_<preset>.yaml)')
     a = ap.parse_args(argv)
+    est = load_params_file(preset('estimated'))
     ctls = {'0 A': ControllerParams(style='constant', default_current=0.0),
             '2 A': ControllerParams(style='constant', default_current=2.0),
-            'estimated': load_params_file(preset('estimated'))}
+            'end-stop (previous preset)': est.replace(**PREVIOUS),
+            'mode (preset)': est}
     for e in a.extra:
         name, _, p = e.partition('=')
         ctls[name] = load_params_file(preset(p))
