@@ -95,13 +95,13 @@ install/.built: $(VENV)/.installed $(BUILD_INPUTS)
 	touch $@
 
 # The ROS convention's per-package tests (each package's test/: its linter, its manifest, its
-# config install; boom_roll_msgs' CTest of its generated interfaces). Not part of `make test`.
-# boom_roll_msgs is reconfigured with BUILD_TESTING=ON first (the build keeps it OFF). colcon
+# config install; the interface packages' CTests of their generated interfaces). Not part of `make test`.
+# boom_roll_msgs and can_msgs are reconfigured with BUILD_TESTING=ON first (the build keeps it OFF). colcon
 # test itself exits 0 on failed tests; test-result's exit code is the verdict.
 .PHONY: colcon-test
 colcon-test: build
 	$(ROS_ENV) && flock install.lock colcon --log-base log build --symlink-install \
-	  --packages-select boom_roll_msgs \
+	  --packages-select boom_roll_msgs can_msgs \
 	  --cmake-args -DPython3_EXECUTABLE=$(ROOT)/$(VENV_PY) -DBUILD_TESTING=ON && \
 	  colcon --log-base log test $(COLCON_TEST_ARGS) && colcon test-result --verbose
 

@@ -13,5 +13,15 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   DEPENDENCIES std_msgs
 )
 
+if(BUILD_TESTING)
+  find_package(ament_cmake_pytest REQUIRED)
+  # As boom_roll_msgs' CTest: the package's own install prefix on the paths colcon test gives.
+  ament_add_pytest_test(test_frame test/test_frame.py
+    APPEND_ENV PYTHONPATH=${CMAKE_INSTALL_PREFIX}/${PYTHON_INSTALL_DIR}
+      AMENT_PREFIX_PATH=${CMAKE_INSTALL_PREFIX}
+    APPEND_LIBRARY_DIRS ${CMAKE_INSTALL_PREFIX}/lib
+    TIMEOUT 60)
+endif()
+
 ament_export_dependencies(rosidl_default_runtime)
 ament_package()
