@@ -96,8 +96,9 @@ def test_other_styles_publish_no_estimates() -> None:
 
 @pytest.mark.parametrize('what', ['gps', 'pot'])
 def test_estimated_falls_back_to_passive_on_stale_or_invalid_input(what: str) -> None:
+    # the terrain gate off: the scripted sine is a forced roll, where the gate keeps it passive
     p = load_params_file(REPO / 'config' / 'controller_estimated.yaml').replace(
-        estimated_gate_angle=0.0)
+        estimated_gate_angle=0.0, estimated_terrain_ratio=0.0)
     ctl = Controller(p)
     raised = False
     for k in range(1, 1001):
@@ -222,10 +223,10 @@ def test_mode_term_leaves_a_still_boom_alone_under_a_rolling_chassis() -> None:
 
 def test_mode_term_off_is_the_end_stop_law() -> None:
     p = load_params_file(REPO / 'config' / 'controller_estimated.yaml').replace(
-        skyhook_gain=60e3)
+        skyhook_gain=60e3, estimated_terrain_ratio=0.0)
     a = run_script(p.replace(estimated_mode_gain=0.0))
     b = run_script(p.replace(estimated_mode_gain=0.0, estimated_mode_cutoff=3.0,
-                             estimated_mode_max_current=0.2))
+                             estimated_mode_filter='lowpass', estimated_mode_max_current=0.2))
     c = run_script(p)
     assert [o.current[0] for _, o in a] == [o.current[0] for _, o in b]
     assert [o.current[0] for _, o in a] != [o.current[0] for _, o in c]

@@ -143,7 +143,8 @@ class TickState(NamedTuple):
     trigger_count: Ints  # ticks that went to triggered from default or fail-safe
     failsafe_count: Ints  # ticks that entered fail-safe
     est_rate: F | None = None  # style 'estimated': the smoothed damping rate of the last tick
-    est_lf: F | None = None  # style 'estimated': (2, n) two-pole low-pass of the rate to ground
+    est_lf: F | None = None  # style 'estimated': (2, n) the mode term's filter (low- or band-pass)
+    est_gate: F | None = None  # style 'estimated': (11, n) the terrain gate's filters and powers
 
 
 def _health(a: Arrival, now: float, stale_timeout: F) -> tuple[Ints, Ints | None]:
@@ -165,6 +166,28 @@ def _health(a: Arrival, now: float, stale_timeout: F) -> tuple[Ints, Ints | None
         return code, ahead_code
     never = np.isneginf(last_good)
     return np.where(stale, np.where(never, _NO_SAMPLE, _STALE), code), ahead_code
+
+
+# The terrain gate's bands as resonators (centre sqrt(f1 f2), k = (f2 - f1) / centre): 1-3 Hz
+# around the chassis' roll mode (1.7 Hz), 0.1-0.7 Hz the boom's band (pendulum mode and the
+# forced motion the mode term would damp).
+_GATE_HI_HZ, _GATE_HI_K = math.sqrt(1.0 * 3.0), 2.0 / math.sqrt(3.0)
+_GATE_LO_HZ, _GATE_LO_K = math.sqrt(0.1 * 0.7), 0.6 / math.sqrt(0.07)
+
+
+def _resonator(state: F, x: F, f_dt: F | float, k: F | float) -> tuple[F, F]:
+    """One step of a second-order band-pass, H(s) = k w0 s / (s^2 + k w0 s + w0^2) (k = 1/Q):
+    unit gain and zero phase at w0, -20 dB/decade either side. Trapezoidal state-variable form
+    (the integrators' states in `state` (2, n)), pre-warped so that the discrete centre is w0
+    exactly whatever the tick; f_dt = f0 * dt (0 holds the state). Returns (new state, output)."""
+    g = np.tan(np.pi * np.minimum(f_dt, 0.45))  # below Nyquist: a slow tick cannot blow it up
+    a1 = 1.0 / (1.0 + g * (g + k))
+    a2 = g * a1
+    ic1, ic2 = state
+    v3 = x - ic2
+    v1 = a1 * ic1 + a2 * v3
+    v2 = ic2 + a2 * ic1 + g * a2 * v3
+    return np.stack([2.0 * v1 - ic1, 2.0 * v2 - ic2]), k * v1
 
 
 class Controller:
@@ -200,6 +223,7 @@ class Controller:
         self._filters_key: tuple[str, ...] = ()
         self._window_key: tuple[float, ...] = ()
         self._est: RollEstimator | None = None
+        self._chassis_last = np.zeros(n)  # rad, the latest valid chassis roll (terrain gate)
         self.set_params(plist)
         zi = np.zeros(n, dtype=np.int64)
         self._state = TickState(
@@ -276,6 +300,12 @@ class Controller:
         self._est_smooth = arr('estimated_smoothing')
         self._est_mode_gain = arr('estimated_mode_gain')
         self._est_mode_w = 2.0 * math.pi * arr('estimated_mode_cutoff')
+        self._est_mode_bp = np.array([p.estimated_mode_filter == 'bandpass' for p in plist])
+        self._est_mode_f0 = arr('estimated_mode_frequency')
+        self._est_mode_k = 1.0 / arr('estimated_mode_q')
+        self._est_terrain_ratio = arr('estimated_terrain_ratio')
+        self._est_terrain_tau = arr('estimated_terrain_window')
+        self._est_free_ratio = arr('estimated_free_ratio')
         self._est_mode_max = np.maximum(
             np.asarray(current_to_rate(arr('estimated_mode_max_current')), dtype=np.float64),
             self._default_rate)
@@ -414,6 +444,7 @@ class Controller:
             self._f_chassis.update(stamp, roll, rate, good, self._stale)
             if self._est is not None:
                 self._est.on_gps(stamp, roll, good, self._stale)
+                self._chassis_last = np.where(good, roll, self._chassis_last)
             self._chassis_measured = np.where(good, np.isfinite(rate), self._chassis_measured)
 
     def on_boom(self, s: BoomSample) -> None:
@@ -524,12 +555,14 @@ class Controller:
         r_d = self._boom_hist.at(t_ch - lag_c_rate + lag_b_rate, 1)
         return np.where(self._lag_match, a_d, angle), np.where(self._lag_match, r_d, rate)
 
-    def _mode_term(self, now: float, st: TickState, e_rate: F, wb: F, ok_e: B,
-                   er: F) -> tuple[F, F]:
+    def _mode_term(self, now: float, st: TickState, e_rate: F, e_ang: F, wb: F, ok_e: B,
+                   er: F) -> tuple[F, F, F | None]:
         """Pendulum-mode skyhook (docs/controller2.md): the force law on the boom's rate to
-        ground low-passed (two first-order stages at estimated_mode_cutoff), where the GPS
+        ground low-passed (two first-order stages at estimated_mode_cutoff) or band-passed
+        (a resonator at estimated_mode_frequency), where the GPS
         estimate is good and the boom's 0.14 Hz mode is what amplifies the chassis roll; the
-        larger of it and the end-stop term `er`. Returns (rate, the low-pass state (2, n))."""
+        larger of it and the end-stop term `er`. Returns (rate, the filter state (2, n), the
+        terrain gate's state (11, n) or None when no case gates)."""
         lf = st.est_lf
         dt = now - st.last_now if math.isfinite(st.last_now) and now > st.last_now else 0.0
         x = np.where(ok_e, e_rate, 0.0)
@@ -537,14 +570,48 @@ class Controller:
             lf = np.zeros((2, self.n_cases))
         # restart from zero where the estimate is not usable: a fail-safe leaves nothing behind
         k = 1.0 - np.exp(-self._est_mode_w * dt)
-        s1 = np.where(ok_e, lf[0] + (x - lf[0]) * k, 0.0)
-        s2 = np.where(ok_e, lf[1] + (s1 - lf[1]) * k, 0.0)
+        s1 = lf[0] + (x - lf[0]) * k
+        s2 = lf[1] + (s1 - lf[1]) * k
         v = s2
+        if self._est_mode_bp.any():
+            bp, v_bp = _resonator(lf, x, self._est_mode_f0 * dt, self._est_mode_k)
+            s1, s2 = np.where(self._est_mode_bp, bp, np.stack([s1, s2]))
+            v = np.where(self._est_mode_bp, v_bp, v)
+        s1, s2, v = (np.where(ok_e, a, 0.0) for a in (s1, s2, v))
+        gate, terrain = st.est_gate, ok_e
+        if (self._est_terrain_ratio > 0.0).any():
+            gate, terrain = self._terrain_gate(gate, dt, ok_e, e_ang)
         with np.errstate(invalid='ignore'):
             c = np.clip(self._est_mode_gain * np.abs(v) / self._est_ref, self._default_rate,
                         self._est_mode_max)
-            c = np.where(ok_e & (v * wb > 0.0) & (self._est_mode_gain > 0.0), c, self._default_rate)
-        return np.maximum(er, np.nan_to_num(c, nan=0.0)), np.stack([s1, s2])
+            c = np.where(ok_e & terrain & (v * wb > 0.0) & (self._est_mode_gain > 0.0), c,
+                         self._default_rate)
+        return np.maximum(er, np.nan_to_num(c, nan=0.0)), np.stack([s1, s2]), gate
+
+    def _terrain_gate(self, gate: F | None, dt: float, ok_e: B, e_ang: F) -> tuple[F, B]:
+        """Whether the boom's slow motion is one the mode term should damp (docs/controller2.md):
+        (a) natural ground excites the chassis' own 1.7 Hz roll mode through the wheels, a
+        scripted or slope-driven roll moves the chassis only slowly: the latest chassis roll's
+        RMS at 1-3 Hz against its RMS at 0.1-0.7 Hz, above estimated_terrain_ratio; or (b) the
+        boom moves on its own: its angle to ground at 0.1-0.7 Hz exceeds estimated_free_ratio
+        times the chassis roll there (amplified, the pendulum mode; after a bump the chassis is
+        still and the boom swings). A steady forced roll above the mode meets neither: there the
+        passive boom is isolated. Powers are first-order means over estimated_terrain_window;
+        all restart from zero where the estimate is not usable. Returns (state (11, n), open)."""
+        if gate is None:
+            gate = np.zeros((11, self.n_cases))
+        x = np.where(ok_e, self._chassis_last, 0.0)
+        hi1, y = _resonator(gate[0:2], x, _GATE_HI_HZ * dt, _GATE_HI_K)
+        hi2, y_hi = _resonator(gate[2:4], y, _GATE_HI_HZ * dt, _GATE_HI_K)  # steeper skirts
+        lo, y_lo = _resonator(gate[4:6], x, _GATE_LO_HZ * dt, _GATE_LO_K)
+        bo, y_bo = _resonator(gate[6:8], np.where(ok_e, e_ang, 0.0), _GATE_LO_HZ * dt, _GATE_LO_K)
+        k = 1.0 - np.exp(-dt / self._est_terrain_tau)
+        p = gate[8:11] + (np.stack([y_hi, y_lo, y_bo]) ** 2 - gate[8:11]) * k
+        new = np.where(ok_e, np.concatenate([hi1, hi2, lo, bo, p]), 0.0)
+        p_hi, p_lo, p_bo = new[8:11]
+        ratio, free = self._est_terrain_ratio, self._est_free_ratio
+        return new, ((ratio <= 0.0) | (p_hi > ratio ** 2 * p_lo)
+                     | ((free > 0.0) & (p_bo > free ** 2 * p_lo)))
 
     def peek(self, now: float) -> ControlOutput:
         """What step(now) would output, computed from the current state, which it leaves as is.
@@ -626,7 +693,7 @@ class Controller:
 
         est = None
         est_rate = st.est_rate
-        est_lf = st.est_lf
+        est_lf, est_gate = st.est_lf, st.est_gate
         if self._est is not None:
             est = self._est.estimate(now)
             _, _, e_ang, e_rate = est
@@ -653,7 +720,7 @@ class Controller:
             e_on = self._is_est & gate_open & ~failsafe & ok_e & near & (er > self._default_rate)
             er = np.where(e_on, er, self._default_rate)
             if self._any_mode:
-                er, est_lf = self._mode_term(now, st, e_rate, wb, ok_e, er)
+                er, est_lf, est_gate = self._mode_term(now, st, e_rate, e_ang, wb, ok_e, er)
                 e_on = self._is_est & gate_open & ~failsafe & (er > self._default_rate)
             if st.est_rate is not None and (self._est_smooth > 0.0).any():
                 dt = now - st.last_now if math.isfinite(st.last_now) and now > st.last_now else 0.0
@@ -695,7 +762,7 @@ class Controller:
         failsafe_count = st.failsafe_count + (failsafe & ~st.prev_failsafe)
         raised_ticks = st.raised_ticks + raised
         new = TickState(arrival, ticks, now, last_dir, chassis_sm, wing_sm, sev_state, mode, failsafe,
-                        raised_ticks, trigger_count, failsafe_count, est_rate, est_lf)
+                        raised_ticks, trigger_count, failsafe_count, est_rate, est_lf, est_gate)
 
         if n == 1:
             trigger: tuple[str, ...] = (TRIGGER_NAMES[trig_code[0]],)

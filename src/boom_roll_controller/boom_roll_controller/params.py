@@ -21,6 +21,7 @@ CHASSIS_STYLES = ('2', '3', '4', '5', '6', 'skyhook')
 FILTERS = ('ma5', 'lowlag')
 SKYHOOK_MODES = ('onoff', 'continuous')
 ESTIMATOR_TRACKS = ('boom', 'chassis')
+MODE_FILTERS = ('lowpass', 'bandpass')
 # Names a ROS params file may carry that belong to rclpy itself, not to the controller.
 ROS_OWN_PARAMETERS = ('use_sim_time', 'start_type_description_service')
 
@@ -146,6 +147,25 @@ PARAMETERS: tuple[ParamSpec, ...] = (
               'and the lightly damped 0.14 Hz boom mode amplifies the chassis roll); 0 = off'),
     ParamSpec('estimated_mode_cutoff', float, 0.6, 0.02, 5.0, 'Hz',
               "style 'estimated': corner of the two-pole low-pass on the rate of the mode term"),
+    ParamSpec('estimated_mode_filter', str, 'lowpass', choices=MODE_FILTERS,
+              description="style 'estimated': the mode term's filter on the boom rate to ground: "
+              "'lowpass' (two poles at estimated_mode_cutoff) or 'bandpass' (a resonator at "
+              'estimated_mode_frequency: zero phase there, attenuating the forced motion above it)'),
+    ParamSpec('estimated_mode_frequency', float, 0.14, 0.02, 2.0, 'Hz',
+              "style 'estimated', bandpass: centre of the resonator (the boom's pendulum mode)"),
+    ParamSpec('estimated_mode_q', float, 1.0, 0.3, 10.0, '1',
+              "style 'estimated', bandpass: quality factor of the resonator (bandwidth = "
+              'estimated_mode_frequency / this)'),
+    ParamSpec('estimated_terrain_ratio', float, 0.0, 0.0, 10.0, '1',
+              "style 'estimated': the mode term acts only while the chassis roll's RMS at 1-3 Hz "
+              '(its own roll mode, excited by natural ground) exceeds this times its RMS at '
+              '0.1-0.7 Hz (a slow, forced roll the passive boom is isolated from); 0 = always'),
+    ParamSpec('estimated_free_ratio', float, 1.0, 0.0, 10.0, '1',
+              "style 'estimated', with estimated_terrain_ratio > 0: the gate opens also while the "
+              "boom's angle to ground at 0.1-0.7 Hz exceeds this times the chassis roll there (the "
+              'boom amplifies it: its own mode, or a swing after a bump); 0 = only the terrain test'),
+    ParamSpec('estimated_terrain_window', float, 5.0, 0.5, 60.0, 's',
+              "style 'estimated': time constant of the terrain gate's power estimates"),
     ParamSpec('estimated_mode_max_current', float, 2.0, 0.0, 2.0, 'A',
               "style 'estimated': the mode term's largest current per damper (small, continuous "
               'torques instead of 2 A pulses that ring the 1 Hz wing flex)'),
@@ -245,6 +265,12 @@ class ControllerParams:
     estimated_smoothing: float = _d('estimated_smoothing')
     estimated_mode_gain: float = _d('estimated_mode_gain')
     estimated_mode_cutoff: float = _d('estimated_mode_cutoff')
+    estimated_mode_filter: str = _d('estimated_mode_filter')
+    estimated_mode_frequency: float = _d('estimated_mode_frequency')
+    estimated_mode_q: float = _d('estimated_mode_q')
+    estimated_terrain_ratio: float = _d('estimated_terrain_ratio')
+    estimated_free_ratio: float = _d('estimated_free_ratio')
+    estimated_terrain_window: float = _d('estimated_terrain_window')
     estimated_mode_max_current: float = _d('estimated_mode_max_current')
     severity_gate: float = _d('severity_gate')
     severity_window: float = _d('severity_window')

@@ -49,10 +49,11 @@ def preset(name: str) -> Path:
 
 
 # the ensemble runs these; the default plant runs every candidate
-ENSEMBLE_CONTROLLERS = ('constant 0 A', 'estimated (preset)', 'est end-stop (previous preset)',
-                        'est mode, cutoff 1.0 Hz')
-# the previous preset (commit 0866222): the end-stop term alone
-PREVIOUS = dict(skyhook_gain=60e3, estimated_mode_gain=0.0)
+ENSEMBLE_CONTROLLERS = ('constant 0 A', 'estimated (preset)', 'est mode LP2, ungated (round-2 preset)')
+# the second round's preset (commit 6557f1f): the mode term low-passed at 0.6 Hz, always on
+ROUND2 = dict(estimated_mode_filter='lowpass', estimated_terrain_ratio=0.0)
+# the first round's preset (commit 0866222): the end-stop term alone
+PREVIOUS = dict(ROUND2, skyhook_gain=60e3, estimated_mode_gain=0.0)
 
 
 def candidates(quick: bool = False) -> dict[str, ControllerParams]:
@@ -65,8 +66,12 @@ def candidates(quick: bool = False) -> dict[str, ControllerParams]:
         'skyhook': load_params_file(preset('skyhook')),
         'estimated (preset)': load_params_file(preset('estimated')),
         'est end-stop (previous preset)': load_params_file(preset('estimated')).replace(**PREVIOUS),
-        'est mode, cutoff 1.0 Hz': load_params_file(preset('estimated')).replace(
-            estimated_mode_cutoff=1.0),
+        'est mode LP2, ungated (round-2 preset)': load_params_file(preset('estimated')).replace(
+            **ROUND2),
+        'est mode band-pass, ungated': load_params_file(preset('estimated')).replace(
+            estimated_terrain_ratio=0.0),
+        'est mode LP2 + gate': load_params_file(preset('estimated')).replace(
+            estimated_mode_filter='lowpass'),
         'est mode + end-stop': load_params_file(preset('estimated')).replace(skyhook_gain=60e3),
         'est end-stop, gate 2.0 deg': load_params_file(preset('estimated')).replace(
             **PREVIOUS, estimated_gate_angle=math.radians(2.0)),
@@ -167,6 +172,12 @@ def bench(machines: Sequence[str], n_ens: int, seeds: int, quick: bool, workers:
     return Table(rows)
 
 
+def _chassis(t: Table, mach: str, plant: str, ctl: str, key: str) -> float:
+    """StDev of the chassis roll (or its rate), mean over the families; NaN if not run."""
+    rows = [t.rows.get((mach, plant, ctl, f)) for f in FAMILIES]
+    return math.nan if None in rows else float(np.mean([r[key] for r in rows if r is not None]))
+
+
 def summarise(t: Table) -> str:
     lines = []
     machs = sorted({k[0] for k in t.rows})
@@ -176,7 +187,8 @@ def summarise(t: Table) -> str:
         plants = sorted({k[1] for k in t.rows if k[0] == mach})
         lines.append(f'\n### machine {mach}: StDev R2 exact (m; ramp: StDev boom angle to ground '
                      'after the ramp, deg) on the default plant (change vs constant 0 A) / over the '
-                     f'{len(plants)} plants (default + ensemble): mean change / worst change')
+                     f'{len(plants)} plants (default + ensemble): mean change / worst change; '
+                     'chassis roll and rate: StDev, mean over the families, the same way')
         lines.append('| controller | ' + ' | '.join(fams)
                      + ' | chassis roll (deg) | chassis rate (deg/s) | duty | mean A |')
         lines.append('|' + ' --- |' * (len(fams) + 5))
@@ -193,11 +205,16 @@ def summarise(t: Table) -> str:
                        else '')
                 cells.append(f'{val * scale:.3f} ({100 * (val / base0 - 1):+.0f} %){ens}')
             d = [t.rows[(mach, 'default', c, f)] for f in fams]
-            cr = np.mean([x['chassis_roll'] for x in d]) * 180 / math.pi
-            crr = np.mean([x['chassis_rate'] for x in d]) * 180 / math.pi
-            cr0 = np.mean([t.rows[(mach, 'default', 'constant 0 A', f)]['chassis_roll'] for f in fams]) * 180 / math.pi
-            lines.append(f'| {c} | ' + ' | '.join(cells) +
-                         f' | {cr:.3f} ({100 * (cr / cr0 - 1):+.0f} %) | {crr:.3f} | '
+            chassis = []
+            for key in ('chassis_roll', 'chassis_rate'):
+                by_plant = {p: _chassis(t, mach, p, c, key) / _chassis(t, mach, p, 'constant 0 A', key) - 1
+                            for p in plants}
+                ch = [v for v in by_plant.values() if not math.isnan(v)]
+                ens = (f' / {100 * np.mean(ch):+.1f} % / {100 * max(ch):+.1f} %' if len(ch) > 1
+                       else '')
+                val = _chassis(t, mach, 'default', c, key) * 180 / math.pi
+                chassis.append(f'{val:.3f} ({100 * by_plant["default"]:+.1f} %){ens}')
+            lines.append(f'| {c} | ' + ' | '.join(cells) + f' | {chassis[0]} | {chassis[1]} | '
                          f'{np.mean([x["duty"] for x in d]):.2f} | {np.mean([x["mean_current"] for x in d]):.2f} |')
     for mach in machs:
         plants = sorted({k[1] for k in t.rows if k[0] == mach})
@@ -318,10 +335,13 @@ def sweep(specs: Sequence[str], seeds: int, workers: int | None) -> str:
         for f in FAMILIES:
             key = 'ramp_angle' if f == 'ramp' else 'r2'
             cells.append(f'{f} {100 * (rows[(cn, f)][key] / rows[("constant 0 A", f)][key] - 1):+.0f} %')
-        worse = [s[len('sine_'):] for s in SINES if rows[(cn, s)]['r2'] > 1.005 * rows[('constant 0 A', s)]['r2']]
+        each = {s[len('sine_'):]: 100 * (rows[(cn, s)]['r2'] / rows[('constant 0 A', s)]['r2'] - 1)
+                for s in SINES}
+        worse = [f'{s} {c:+.0f} %' for s, c in each.items() if c > 0.5]
         duty = np.mean([rows[(cn, f)]['duty'] for f in FAMILIES])
         lines.append(f'{cn}: ' + ', '.join(cells) + f'; duty {duty:.2f}; sines worse than 0 A: '
-                     + (', '.join(worse) or 'none'))
+                     + (', '.join(worse) or 'none') + '; each sine: '
+                     + ' '.join(f'{s} {c:+.0f}' for s, c in each.items()))
     return '\n'.join(lines)
 
 

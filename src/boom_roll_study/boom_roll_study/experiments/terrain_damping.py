@@ -30,7 +30,7 @@ from boom_roll_sim.model import IQL, IQR
 from boom_roll_sim.scenarios import load_scenario
 from boom_roll_sim.simulation import Simulation
 
-from .estimated import PREVIOUS, preset
+from .estimated import PREVIOUS, ROUND2, preset
 
 BANDS = ((0.0, 0.1), (0.1, 0.3), (0.3, 0.7), (0.7, 1.3), (1.3, 2.5), (2.5, 25.0))
 
@@ -171,6 +171,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ctls = {'0 A': ControllerParams(style='constant', default_current=0.0),
             '2 A': ControllerParams(style='constant', default_current=2.0),
             'end-stop (previous preset)': est.replace(**PREVIOUS),
+            'mode, LP2 ungated (round-2 preset)': est.replace(**ROUND2),
             'mode (preset)': est}
     for e in a.extra:
         name, _, p = e.partition('=')
