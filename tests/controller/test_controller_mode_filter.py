@@ -163,3 +163,13 @@ def test_batch_equals_one_by_one_with_mixed_filters() -> None:
 def test_mode_filter_parameters_are_range_checked(name: str, value: object) -> None:
     with pytest.raises(ParameterError, match=name):
         ControllerParams(style='estimated', **{name: value})
+
+
+def test_a_change_of_filter_restarts_the_mode_term() -> None:
+    ctl = Controller(GATED)
+    _scripted(ctl, 10.0, 0.01)
+    assert ctl.state.est_lf is not None and ctl.state.est_lf.any()
+    ctl.set_params(GATED.replace(estimated_mode_q=2.0))  # same filter: kept
+    assert ctl.state.est_lf is not None and ctl.state.est_lf.any()
+    ctl.set_params(GATED.replace(estimated_mode_filter='lowpass'))
+    assert ctl.state.est_lf is None

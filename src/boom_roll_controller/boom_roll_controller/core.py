@@ -222,6 +222,7 @@ class Controller:
         self.messages_rejected = np.zeros(n, dtype=np.int64)
         self._filters_key: tuple[str, ...] = ()
         self._window_key: tuple[float, ...] = ()
+        self._mode_key: tuple[str, ...] = ()
         self._est: RollEstimator | None = None
         self._chassis_last = np.zeros(n)  # rad, the latest valid chassis roll (terrain gate)
         self.set_params(plist)
@@ -252,7 +253,8 @@ class Controller:
     def set_params(self, params: ControllerParams | Sequence[ControllerParams]) -> None:
         """Apply new parameters, keeping filter and trigger state where they still apply.
 
-        A change of `filter` restarts the filters, of `severity_window` the severity estimate.
+        A change of `filter` restarts the filters, of `severity_window` the severity estimate,
+        of `estimated_mode_filter` the mode term's filter.
         """
         plist = [params] if isinstance(params, ControllerParams) else list(params)
         if len(plist) != self.n_cases:
@@ -350,6 +352,11 @@ class Controller:
             self._window_key = window_key
             if hasattr(self, '_state'):
                 self._state = self._state._replace(severity=self._severity.initial())
+        mode_key = tuple(p.estimated_mode_filter for p in plist)
+        if hasattr(self, '_state') and mode_key != self._mode_key:
+            # the other filter's state means something else: restart the mode term's
+            self._state = self._state._replace(est_lf=None)
+        self._mode_key = mode_key
         self._heights_map.clear()
 
     # ----------------------------------------------------------------- samples
