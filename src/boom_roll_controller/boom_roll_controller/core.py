@@ -173,12 +173,14 @@ def _health(a: Arrival, now: float, stale_timeout: F) -> tuple[Ints, Ints | None
 # forced motion the mode term would damp).
 _GATE_HI_HZ, _GATE_HI_K = math.sqrt(1.0 * 3.0), 2.0 / math.sqrt(3.0)
 _GATE_LO_HZ, _GATE_LO_K = math.sqrt(0.1 * 0.7), 0.6 / math.sqrt(0.07)
+_GATE_F = np.array([[_GATE_HI_HZ], [_GATE_LO_HZ], [_GATE_LO_HZ]])
+_GATE_K = np.array([[_GATE_HI_K], [_GATE_LO_K], [_GATE_LO_K]])
 
 
 def _resonator(state: F, x: F, f_dt: F | float, k: F | float) -> tuple[F, F]:
     """One step of a second-order band-pass, H(s) = k w0 s / (s^2 + k w0 s + w0^2) (k = 1/Q):
     unit gain and zero phase at w0, -20 dB/decade either side. Trapezoidal state-variable form
-    (the integrators' states in `state` (2, n)), pre-warped so that the discrete centre is w0
+    (the integrators' states in `state` (2, ...)), pre-warped so that the discrete centre is w0
     exactly whatever the tick; f_dt = f0 * dt (0 holds the state). Returns (new state, output)."""
     g = np.tan(np.pi * np.minimum(f_dt, 0.45))  # below Nyquist: a slow tick cannot blow it up
     a1 = 1.0 / (1.0 + g * (g + k))
@@ -576,14 +578,17 @@ class Controller:
         if lf is None:
             lf = np.zeros((2, self.n_cases))
         # restart from zero where the estimate is not usable: a fail-safe leaves nothing behind
-        k = 1.0 - np.exp(-self._est_mode_w * dt)
-        s1 = lf[0] + (x - lf[0]) * k
-        s2 = lf[1] + (s1 - lf[1]) * k
-        v = s2
-        if self._est_mode_bp.any():
-            bp, v_bp = _resonator(lf, x, self._est_mode_f0 * dt, self._est_mode_k)
-            s1, s2 = np.where(self._est_mode_bp, bp, np.stack([s1, s2]))
-            v = np.where(self._est_mode_bp, v_bp, v)
+        if self._est_mode_bp.all():
+            (s1, s2), v = _resonator(lf, x, self._est_mode_f0 * dt, self._est_mode_k)
+        else:
+            k = 1.0 - np.exp(-self._est_mode_w * dt)
+            s1 = lf[0] + (x - lf[0]) * k
+            s2 = lf[1] + (s1 - lf[1]) * k
+            v = s2
+            if self._est_mode_bp.any():
+                bp, v_bp = _resonator(lf, x, self._est_mode_f0 * dt, self._est_mode_k)
+                s1, s2 = np.where(self._est_mode_bp, bp, np.stack([s1, s2]))
+                v = np.where(self._est_mode_bp, v_bp, v)
         s1, s2, v = (np.where(ok_e, a, 0.0) for a in (s1, s2, v))
         gate, terrain = st.est_gate, ok_e
         if (self._est_terrain_ratio > 0.0).any():
@@ -605,16 +610,18 @@ class Controller:
         still and the boom swings). A steady forced roll above the mode meets neither: there the
         passive boom is isolated. Powers are first-order means over estimated_terrain_window;
         all restart from zero where the estimate is not usable. Returns (state (11, n), open)."""
+        n = self.n_cases
         if gate is None:
-            gate = np.zeros((11, self.n_cases))
+            gate = np.zeros((11, n))
         x = np.where(ok_e, self._chassis_last, 0.0)
-        hi1, y = _resonator(gate[0:2], x, _GATE_HI_HZ * dt, _GATE_HI_K)
-        hi2, y_hi = _resonator(gate[2:4], y, _GATE_HI_HZ * dt, _GATE_HI_K)  # steeper skirts
-        lo, y_lo = _resonator(gate[4:6], x, _GATE_LO_HZ * dt, _GATE_LO_K)
-        bo, y_bo = _resonator(gate[6:8], np.where(ok_e, e_ang, 0.0), _GATE_LO_HZ * dt, _GATE_LO_K)
+        # rows 0-5: the chassis 1-3 Hz (first stage), chassis and boom 0.1-0.7 Hz resonators,
+        # stepped together; 6-7 the 1-3 Hz second stage (steeper skirts); 8-10 the powers
+        three, y3 = _resonator(gate[0:6].reshape(2, 3, n), np.stack([x, x, np.where(ok_e, e_ang, 0.0)]),
+                               _GATE_F * dt, _GATE_K)
+        hi2, y_hi = _resonator(gate[6:8], y3[0], _GATE_HI_HZ * dt, _GATE_HI_K)
         k = 1.0 - np.exp(-dt / self._est_terrain_tau)
-        p = gate[8:11] + (np.stack([y_hi, y_lo, y_bo]) ** 2 - gate[8:11]) * k
-        new = np.where(ok_e, np.concatenate([hi1, hi2, lo, bo, p]), 0.0)
+        p = gate[8:11] + (np.stack([y_hi, y3[1], y3[2]]) ** 2 - gate[8:11]) * k
+        new = np.where(ok_e, np.concatenate([three.reshape(6, n), hi2, p]), 0.0)
         p_hi, p_lo, p_bo = new[8:11]
         ratio, free = self._est_terrain_ratio, self._est_free_ratio
         return new, ((ratio <= 0.0) | (p_hi > ratio ** 2 * p_lo)

@@ -348,13 +348,15 @@ def sweep(specs: Sequence[str], seeds: int, workers: int | None) -> str:
 # ---------------------------------------------------------------------- per-tick cost
 def tick_cost(ticks: int = 5000, repeats: int = 3) -> dict[str, tuple[float, float]]:
     """p50 and p99 (s) of one control tick of one case, its share of the samples included (2 pot,
-    0.2 GPS, 0.4 heights per 50 Hz tick), for style 5 (field preset), the previous preset and
-    the preset, interleaved in the same run (best p50/p99 of `repeats` passes each)."""
+    0.2 GPS, 0.4 heights per 50 Hz tick), for style 5 (field preset), the first and second
+    rounds' presets and the preset, interleaved in the same run (best p50/p99 of `repeats` passes each)."""
     import time
 
     from boom_roll_common.samples import BoomSample, ChassisSample, ChassisSource, HeightsSample
     ctls = {'style 5 field': load_params_file(preset('style5_field')),
             'est end-stop (previous preset)': load_params_file(preset('estimated')).replace(**PREVIOUS),
+            'est mode LP2, ungated (round-2 preset)': load_params_file(preset('estimated')).replace(
+                **ROUND2),
             'estimated (preset)': load_params_file(preset('estimated'))}
     names = ('L2', 'L1', 'R1', 'R2')
     pos = np.array([12.5, 7.0, -7.0, -12.5])
