@@ -1,9 +1,10 @@
 # Issue 15 (docs/controller2.md): pendulum-mode skyhook on the lag-compensating estimator
 # (Kalman filter of the boom's angle to ground from the late 10 Hz GPS and the 100 Hz pot).
-# The boom's absolute rate, band-passed at its 0.14 Hz pendulum mode (where the GPS estimate
-# is good; zero phase there), is damped against the sky by the force law whenever the relative
-# motion lets the damper push that way; the mode, which amplifies the chassis roll on natural
-# terrain (|theta/phi| 1.3-1.4 at 0.05-0.2 Hz at 0 A), is what it damps. A gate keeps it
+# The boom's absolute rate, low-passed at 0.6 Hz (where the GPS estimate is good), is damped
+# against the sky by the force law whenever the relative motion lets the damper push that
+# way; the 0.14 Hz boom mode, which amplifies the chassis roll on natural terrain (|theta/phi|
+# 1.3-1.4 at 0.05-0.2 Hz at 0 A), is what it damps (a band-pass at the mode instead lost on
+# mild terrain, where friction holds the boom and the useful band is wider). A gate keeps it
 # passive under a steady forced roll above the mode (a scripted sine: there the passive boom
 # is isolated): it acts where the chassis has its own 1.7 Hz roll (natural ground) or where
 # the boom swings more than the chassis rolls (its own mode, a swing after a bump). The earlier end-stop term (skyhook_gain
@@ -12,10 +13,10 @@
   ros__parameters:
     style: 'estimated'            # trigger style (string): law on the estimator's outputs
     estimated_mode_gain: 90000.0  # N*s/m, force-law gain on the low-passed boom rate to ground
-    estimated_mode_filter: 'bandpass'  # mode term's filter (string): resonator at the boom mode
-    estimated_mode_frequency: 0.14  # Hz, the boom's pendulum mode (zero phase there)
-    estimated_mode_q: 1.0         # resonator quality factor (gain 0.29 at 0.5 Hz)
-    estimated_mode_cutoff: 0.6    # Hz, the 'lowpass' filter's corner (unused with 'bandpass')
+    estimated_mode_filter: 'lowpass'  # mode term's filter (string): two poles at the cutoff
+    estimated_mode_cutoff: 0.6    # Hz, two-pole low-pass of the mode term's rate
+    estimated_mode_frequency: 0.14  # Hz, 'bandpass' resonator's centre (unused with 'lowpass')
+    estimated_mode_q: 1.0         # 'bandpass' resonator's quality factor (unused)
     estimated_terrain_ratio: 0.3  # mode term only while chassis roll RMS 1-3 Hz > 0.3 x 0.1-0.7 Hz
     estimated_free_ratio: 1.0     # ... or the boom's angle to ground 0.1-0.7 Hz > 1.0 x chassis roll
     estimated_terrain_window: 5.0 # s, the gate's power estimates

@@ -69,9 +69,9 @@ def candidates(quick: bool = False) -> dict[str, ControllerParams]:
         'est mode LP2, ungated (round-2 preset)': load_params_file(preset('estimated')).replace(
             **ROUND2),
         'est mode band-pass, ungated': load_params_file(preset('estimated')).replace(
-            estimated_terrain_ratio=0.0),
-        'est mode LP2 + gate': load_params_file(preset('estimated')).replace(
-            estimated_mode_filter='lowpass'),
+            estimated_mode_filter='bandpass', estimated_terrain_ratio=0.0),
+        'est mode band-pass + gate': load_params_file(preset('estimated')).replace(
+            estimated_mode_filter='bandpass'),
         'est mode + end-stop': load_params_file(preset('estimated')).replace(skyhook_gain=60e3),
         'est end-stop, gate 2.0 deg': load_params_file(preset('estimated')).replace(
             **PREVIOUS, estimated_gate_angle=math.radians(2.0)),
