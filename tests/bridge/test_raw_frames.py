@@ -89,3 +89,26 @@ def test_a_frame_no_bus_carries_is_refused_naming_the_field(changes, match) -> N
 def test_dlc_below_eight_takes_only_its_bytes() -> None:
     frame = from_frame(as_msg(GOOD, data=[1, 2, 3, 9, 9, 9, 9, 9]))
     assert bytes(frame.data) == b'\1\2\3' and frame.dlc == 3
+
+
+@pytest.mark.parametrize('frame, match', [
+    # rclpy publishes these without an error, cast to 32 bits: the bag would hold another value.
+    (can.Message(timestamp=2459565876.0, arbitration_id=0x123, is_extended_id=False),
+     r"frame 0x123: stamp 2459565876.0 s is outside ROS time's int32 seconds"),
+    (can.Message(timestamp=-2.0**31 - 1, arbitration_id=0x123, is_extended_id=False),
+     r"outside ROS time's int32 seconds"),
+    (can.Message(timestamp=float('nan'), arbitration_id=0x123, is_extended_id=False),
+     r'frame 0x123: stamp nan s is not a finite time'),
+    (can.Message(arbitration_id=0x800, is_extended_id=False, check=False),
+     r'^id 0x800: a standard id is 0\.\.0x7ff$'),
+    (can.Message(arbitration_id=0x20000000, is_extended_id=True, check=False),
+     r'^id 0x20000000: an extended id is 0\.\.0x1fffffff$'),
+])
+def test_a_frame_the_message_would_silently_cast_is_refused(frame, match) -> None:
+    with pytest.raises(FrameError, match=match):
+        to_fields(frame, 'can0')
+
+
+def test_the_last_second_of_int32_time_is_kept() -> None:
+    fields = to_fields(can.Message(timestamp=2.0**31 - 0.5, arbitration_id=0x1), 'can0')
+    assert fields.stamp == (2**31 - 1, 500_000_000)

@@ -56,7 +56,7 @@ from boom_roll_bridge.j1939_link import RECEIVE_FILTERS, AddressLink
 from boom_roll_bridge.j1939_params import HELP as J1939_HELP
 from boom_roll_bridge.j1939_params import Table, j1939_config, j1939_parameters
 from boom_roll_bridge.mapping import load_bridge_config
-from boom_roll_bridge.raw_frames import RX_TOPIC, TX_TOPIC, to_fields
+from boom_roll_bridge.raw_frames import RX_TOPIC, TX_TOPIC, FrameError, to_fields
 from boom_roll_bridge.replay import ReplaySource, open_log_writer
 from boom_roll_common import conversions as conv
 from boom_roll_common.config_files import ConfigNotFoundError, config_file
@@ -579,7 +579,7 @@ class BridgeNode(LifecycleNode):
             sec, nanosec = f.stamp
             msg = Frame(header=Header(stamp=Time(sec=sec, nanosec=nanosec), frame_id=f.frame_id),
                         **f.as_kwargs())
-        except Exception as exc:  # FrameError (CAN FD), a stamp outside ROS time: never a crash
+        except FrameError as exc:  # what Frame cannot hold: counted and logged, never a crash
             self.raw_unpublishable += 1
             self.get_logger().warning(f'frame {frame.arbitration_id:#x} not published raw: {exc}',
                                       throttle_duration_sec=LOG_THROTTLE_S)

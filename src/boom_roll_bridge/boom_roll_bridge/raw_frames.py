@@ -21,6 +21,10 @@ FRAME_TYPE = 'can_msgs/msg/Frame'
 DATA_BYTES = 8  # can_msgs/Frame.data is uint8[8]: classic CAN only (no CAN FD)
 STANDARD_ID_MAX = 0x7FF
 EXTENDED_ID_MAX = 0x1FFFFFFF
+# builtin_interfaces/Time.sec is int32. rclpy publishes a larger value without an error, cast
+# to 32 bits: a wrong stamp in the bag, so such a frame is refused here instead.
+STAMP_SEC_MIN = -(2**31)
+STAMP_SEC_MAX = 2**31 - 1
 
 
 class FrameError(ValueError):
@@ -51,14 +55,27 @@ def to_fields(frame: can.Message, channel: str) -> FrameFields:
     (``timestamp``: the bus driver's receive time, a log's recorded time, or the bridge's
     wall clock when it built a frame to send), the same time its decoded samples carry;
     frame_id the frame's channel where python-can names one, else ``channel``. FrameError
-    for a frame that Frame cannot hold (CAN FD with more than 8 bytes)."""
+    for a frame that Frame cannot hold: CAN FD with more than 8 bytes, an id beyond its
+    format's range, a stamp that is not finite or outside int32 seconds. rclpy would publish
+    the last two without an error, cast to the field's width."""
     payload = bytes(frame.data or b'')
     if frame.dlc > DATA_BYTES or len(payload) > DATA_BYTES:
         raise FrameError(f'frame {frame.arbitration_id:#x}: {max(frame.dlc, len(payload))} data '
                          f'bytes; can_msgs/Frame holds at most {DATA_BYTES} (no CAN FD)')
+    limit = EXTENDED_ID_MAX if frame.is_extended_id else STANDARD_ID_MAX
+    if not 0 <= int(frame.arbitration_id) <= limit:
+        kind = 'an extended' if frame.is_extended_id else 'a standard'
+        raise FrameError(f'id {int(frame.arbitration_id):#x}: {kind} id is 0..{limit:#x}')
+    try:
+        stamp = split_ns(seconds_to_ns(frame.timestamp))
+    except ValueError as exc:
+        raise FrameError(f'frame {frame.arbitration_id:#x}: {exc}') from exc
+    if not STAMP_SEC_MIN <= stamp[0] <= STAMP_SEC_MAX:
+        raise FrameError(f'frame {frame.arbitration_id:#x}: stamp {frame.timestamp!r} s is '
+                         f'outside ROS time\'s int32 seconds ({STAMP_SEC_MIN}..{STAMP_SEC_MAX})')
     own = frame.channel if isinstance(frame.channel, str) and frame.channel else channel
     return FrameFields(
-        stamp=split_ns(seconds_to_ns(frame.timestamp)), frame_id=own,
+        stamp=stamp, frame_id=own,
         id=int(frame.arbitration_id), is_rtr=bool(frame.is_remote_frame),
         is_extended=bool(frame.is_extended_id), is_error=bool(frame.is_error_frame),
         dlc=int(frame.dlc), data=payload.ljust(DATA_BYTES, b'\0'))
