@@ -296,3 +296,17 @@ def test_a_broken_drive_file_is_reported_before_its_ground_file(tmp_path):
     d.write_text('t,roll\n0,1\n')
     with pytest.raises(ScenarioError, match=r"drive file .*drive.csv, line 1: no field 'chassis_roll'"):
         load_scenario(f'drive_file:{d},ground_file:{tmp_path / "none.csv"}', M30)
+
+
+def test_sensor_ground_is_the_surface_under_each_sensor_at_sim_time():
+    scenario = load_scenario('terrain_medium', M30)
+    sim = Simulation(M30, [scenario] * 2, seed=[3, 4], n_cases=2)
+    for t in (2.0, 2.5, 7.3):
+        sim.advance(t, np.zeros(2))
+        ground = sim.sensor_ground()
+        assert ground.shape == (2, M30.n_sensors)
+        for case, seed in enumerate((3, 4)):
+            expected = scenario.sensor_ground(np.array([sim.t]), seed)[0]
+            np.testing.assert_allclose(ground[case], expected, rtol=0, atol=1e-12)
+        assert not np.allclose(ground[0], ground[1])  # each case its own seed's surface
+    assert np.ptp(ground[0]) > 1e-3  # the surface differs across the boom, not one line

@@ -348,11 +348,20 @@ class Simulation:
 
     def _true_heights(self) -> F:
         y, z = self.plant.boom_points(self._X, self._positions)
+        return z - self._sensor_drop - self._ground_under(y)
+
+    def _ground_under(self, y: F) -> F:
         zl, zr = self._ground_now
         under = (self._sg_tab[self._step - self._table_start] if self.boom_ground == 'surface'
                  else None)
-        return (z - self._sensor_drop
-                - ground_under_boom(self.boom_ground, y, zl, zr, self.machine.track_width, under))
+        return ground_under_boom(self.boom_ground, y, zl, zr, self.machine.track_width, under)
+
+    def sensor_ground(self) -> F:
+        """Ground height under each ultrasonic sensor at sim.t, (n_cases, n_sensors): the
+        ground the true heights are measured to (the boom_ground model's, 2D surface or the
+        line between the wheel tracks)."""
+        y, _ = self.plant.boom_points(self._X, self._positions)
+        return np.asarray(self._ground_under(y), dtype=float).reshape(self.n, -1)
 
     def _height_control(self, meas: F) -> None:
         """Production boom height control: each wing's cylinder driven from its outer sensor,

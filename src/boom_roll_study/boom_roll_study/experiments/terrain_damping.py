@@ -62,7 +62,7 @@ def record(machine: str, scenario: str, controllers: dict[str, ControllerParams]
         if t < t0:
             continue
         tr = sim.truth()
-        g = sim._sg_tab[sim._step - sim._table_start]  # ground under each sensor (n, k)
+        g = sim.sensor_ground()  # (n, k)
         X = sim.state()
         rec['phi'].append(np.asarray(tr.chassis_roll))
         rec['theta'].append(np.asarray(tr.boom_angle_to_ground))
