@@ -40,6 +40,7 @@ from .inputs import (
     reason_texts,
 )
 from .params import STYLES, ControllerParams
+from .pendulum_estimator import estimator_for
 from .state_machine import MachineState, TriggerStateMachine
 
 F = npt.NDArray[np.float64]
@@ -280,10 +281,8 @@ class Controller:
             np.asarray(current_to_rate(arr('estimated_mode_max_current')), dtype=np.float64),
             self._default_rate)
         self._any_mode = bool((self._is_est & (self._est_mode_gain > 0.0)).any())
-        if self._est is not None:
-            self._est.set_params(*est_args)
-        elif self._any_est:  # created once some case runs the style (costs nothing otherwise)
-            self._est = RollEstimator(len(plist), *est_args)
+        # created once some case runs the style (costs nothing otherwise)
+        self._est = estimator_for(self._est, self._any_est, plist, est_args)
         self._styles_present = frozenset(int(x) for x in np.unique(s))
         self._any_wing = bool(self._uses_wing.any())
         self._no_reasons = ('',) * self.n_cases
@@ -558,6 +557,8 @@ class Controller:
         """One control tick at `now` (s): the command from every sample passed in so far."""
         out, state = self._tick(float(now), self._state)
         self._severity.store(state.severity)
+        if self._est is not None:  # the model estimator's torque input (the others ignore it)
+            self._est.on_command(out.current)
         self._state = state
         return out
 

@@ -33,6 +33,27 @@ TRACKS = ('boom', 'chassis')
 _HIST = 64  # pot samples kept (0.64 s at 100 Hz: covers the GPS latency plus a period)
 
 
+def alpha_beta(angle: F, rate: F, dt: F, roll: F, meas_rate: F, good: B, stale: F,
+               w: F) -> tuple[F, F]:
+    """One sample of the pot's alpha-beta tracker at bandwidth w (rad/s): the new (angle, rate)
+    from the last ones dt ago; it restarts (the value taken, rate 0 or the measured one) on
+    the first sample, a gap longer than `stale` or a stamp that does not increase."""
+    restart = good & (~np.isfinite(angle) | (dt <= 0.0) | (dt > stale))
+    upd = good & ~restart
+    # alpha-beta gains of a critically damped second-order tracker at bandwidth w
+    # (continuous poles at -w, discretised for this dt): a = 1 - e^{-2wdt}, b = ...
+    dts = np.where(upd, dt, 0.01)
+    z = np.exp(-w * dts)
+    alpha = 1.0 - z * z
+    beta = (1.0 - z) ** 2 / dts
+    pred = angle + rate * dts
+    res = roll - pred
+    measured = np.isfinite(meas_rate)
+    new_rate = np.where(measured, meas_rate, rate + beta * res)
+    return (np.where(restart, roll, np.where(upd, pred + alpha * res, angle)),
+            np.where(restart, np.where(measured, meas_rate, 0.0), np.where(upd, new_rate, rate)))
+
+
 class RollEstimator:
     """See the module docstring. Parameters are (n,) arrays; `track_boom` (n,) bools."""
 
@@ -68,23 +89,8 @@ class RollEstimator:
     # ------------------------------------------------------------------ pot (relative roll)
     def on_pot(self, stamp: float, roll: F, rate: F, good: B, stale: F) -> None:
         """A boom pot sample (relative roll rad, its rate rad/s or NaN = not measured)."""
-        dt = stamp - self.b_stamp
-        restart = good & (~np.isfinite(self.b_angle) | (dt <= 0.0) | (dt > stale))
-        upd = good & ~restart
-        # alpha-beta gains of a critically damped second-order tracker at bandwidth w
-        # (continuous poles at -w, discretised for this dt): a = 1 - e^{-2wdt}, b = ...
-        dts = np.where(upd, dt, 0.01)
-        w = self.pot_bw
-        z = np.exp(-w * dts)
-        alpha = 1.0 - z * z
-        beta = (1.0 - z) ** 2 / dts
-        pred = self.b_angle + self.b_rate * dts
-        res = roll - pred
-        measured = np.isfinite(rate)
-        new_rate = np.where(measured, rate, self.b_rate + beta * res)
-        self.b_angle = np.where(restart, roll, np.where(upd, pred + alpha * res, self.b_angle))
-        self.b_rate = np.where(restart, np.where(measured, rate, 0.0),
-                               np.where(upd, new_rate, self.b_rate))
+        self.b_angle, self.b_rate = alpha_beta(self.b_angle, self.b_rate, stamp - self.b_stamp,
+                                               roll, rate, good, stale, self.pot_bw)
         self.b_stamp = np.where(good, stamp, self.b_stamp)
         if self._hcount and stamp <= self._ht[(self._hpos - 1) % _HIST]:
             self._hcount = 0
@@ -103,6 +109,11 @@ class RollEstimator:
         no sample is kept; clamped to the oldest/newest kept)."""
         if not self._hcount:
             return np.full(self.n, np.nan)
+        return self._hist_at(self._hv, t)
+
+    def _hist_at(self, v: F, t: F) -> F:
+        """A history kept beside the pot's stamps, (n, _HIST), at times t (n,): linear between
+        samples, clamped to the oldest/newest kept (at least one sample must be kept)."""
         order = (self._hpos - self._hcount + np.arange(self._hcount)) % _HIST
         ts = self._ht[order]
         k = np.searchsorted(ts, t, side='right')
@@ -112,9 +123,11 @@ class RollEstimator:
         with np.errstate(invalid='ignore', divide='ignore'):
             wgt = np.where(hi > lo, (t - t_lo) / (t_hi - t_lo), 0.0)
         wgt = np.clip(np.nan_to_num(wgt), 0.0, 1.0)
-        v = self._hv
         out: F = v[self._rows, order[lo]] * (1.0 - wgt) + v[self._rows, order[hi]] * wgt
         return out
+
+    def on_command(self, current: F) -> None:
+        """The damper current of a tick (A): the kinematic model has no use for it."""
 
     # ------------------------------------------------------------------ GPS (chassis roll)
     def on_gps(self, stamp: float, roll: F, good: B, stale: F) -> None:

@@ -1,0 +1,365 @@
+"""Model-based roll estimator (issue 15, `estimator_model: pendulum`): a Kalman filter over a
+roll-plane model of the boom, driven by the suspension torque that the 100 Hz pot (and the
+damper command) make nearly known, corrected by the late 10 Hz GPS (docs/estimator_model.md).
+
+Vectorised over cases (arrays (n,)), causal, no ROS. Model, small angles, wings level:
+
+    I_e theta'' = tau_s(phi_b, w_b, I_cmd) - k_g theta + J_q (w_q^2 eta + 2 z_q w_q eta')
+                  + M12 phi_b'' + I_e d
+    eta''       = -w_q^2 eta - 2 z_q w_q eta' - theta''       (antisymmetric wing flex, rad)
+    d'          = white noise (unmodelled angular acceleration, density q)
+
+`I_e = I + M12` (the rigid boom about the pivot, plus the pivot's lateral acceleration coupling
+M12 = m_b h_p z_G < 0 with phi'' = theta'' - phi_b''), `eta` the two wings' antisymmetric first
+bending mode as an angle (modal inertia J_q = 2 m_q L_q^2 about the pivot), and the suspension
+torque from the pot tracker's relative roll phi_b and rate w_b:
+
+    tau_s = -k_c phi_b - c_s w_b - r_d F_MR - T_f - k_stop pen - c_stop w_b [pen != 0]
+    F_MR  = F_y(i) w + c0(i) r_d w_b   (Bouc-Wen yield state w, coil current i lagging I_cmd)
+    T_f   = sigma0 z + sigma1 z'        (LuGre bristle state z)
+
+Every sample of the pot advances the hysteretic states (exactly, for a rate held over the
+interval), stores the torque in a history beside the pot's, and advances the state "now".
+A GPS value stamped s measures theta at s - L (GPS roll + pot at that instant); the filter's
+posterior, kept at the last measurement instant, is propagated through the torque history to
+s - L, updated, and the state "now" is re-run from there through the history: the delay is
+handled exactly, nothing late is treated as fresh. The kinematic filter of the base class
+keeps running beside it; cases with `estimator_model: kinematic` take its output.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+import numpy.typing as npt
+
+from boom_roll_common.damper import current_to_rate
+
+from .estimator import _HIST, RollEstimator, alpha_beta
+
+if TYPE_CHECKING:
+    from .params import ControllerParams
+
+F = npt.NDArray[np.float64]
+B = npt.NDArray[np.bool_]
+
+MODELS = ('kinematic', 'pendulum')
+V_REF = 0.075  # m/s, the damper velocity at which the study's current/rate table holds
+_NX = 5  # theta, theta', eta, eta', d
+_EPS_T = 1e-7  # s, instants closer than this are one (float stamps minus float latencies)
+_CACHE_MAX = 64
+
+# the ControllerParams fields of the model, in PlantModel order
+PLANT_FIELDS = (
+    'estimator_boom_inertia', 'estimator_pivot_coupling', 'estimator_gravity_stiffness',
+    'estimator_flex_inertia', 'estimator_flex_frequency', 'estimator_flex_damping_ratio',
+    'estimator_centering_stiffness', 'estimator_suspension_damping', 'estimator_friction',
+    'estimator_friction_breakaway', 'estimator_bristle_stiffness', 'estimator_bristle_damping',
+    'estimator_stribeck_velocity', 'estimator_damper_lever_arm', 'estimator_yield_fraction_0A',
+    'estimator_yield_fraction_2A', 'estimator_preyield_displacement',
+    'estimator_coil_time_constant', 'estimator_stop_angle', 'estimator_stop_stiffness',
+    'estimator_stop_damping', 'estimator_model_noise', 'estimator_pot_bandwidth_model')
+
+
+def plant_arrays(plist: Sequence[ControllerParams]) -> dict[str, F]:
+    """The model constants of every case, (n,) arrays keyed by the parameter name without the
+    `estimator_` prefix."""
+    return {f[len('estimator_'):].removesuffix('_model'): np.array([getattr(p, f) for p in plist], dtype=np.float64)
+            for f in PLANT_FIELDS}
+
+
+def _expm(A: F) -> F:
+    """exp(A) of a stack of small matrices (..., k, k): scaling and squaring, Taylor order 10
+    (the arguments here are a 10 ms step of modes below 10 Hz: |A| < 1, no squaring)."""
+    norm = float(np.max(np.abs(A).sum(axis=-1))) if A.size else 0.0
+    s = max(0, int(math.ceil(math.log2(norm / 0.5))) if norm > 0.5 else 0)
+    X = A / (2.0 ** s)
+    eye = np.broadcast_to(np.eye(A.shape[-1]), A.shape)
+    term = eye.copy()
+    out = eye.copy()
+    for k in range(1, 11):
+        term = term @ X / k
+        out = out + term
+    for _ in range(s):
+        out = out @ out
+    return out
+
+
+def _phi1(x: F) -> F:
+    """(1 - e^-x) / x, 1 at 0 (the exact gain of a first-order state over a step)."""
+    with np.errstate(invalid='ignore', divide='ignore'):
+        return np.where(x > 1e-9, -np.expm1(-x) / np.where(x > 1e-9, x, 1.0), 1.0)
+
+
+class PendulumEstimator(RollEstimator):
+    """See the module docstring. `pendulum` (n,) bools: the cases whose estimate is the model's
+    (the others get the kinematic filter's)."""
+
+    def __init__(self, n: int, latency: F, process_noise: F, meas_noise: F, pot_bandwidth: F,
+                 track_boom: B, plant: dict[str, F], pendulum: B) -> None:
+        super().__init__(n, latency, process_noise, meas_noise, pot_bandwidth, track_boom)
+        self.set_plant(plant, pendulum)
+        # suspension model states: coil current, Bouc-Wen yield state, LuGre bristle state
+        self.i_cmd = np.zeros(n)
+        self.i_mr = np.zeros(n)
+        self.w_mr = np.zeros(n)
+        self.z_f = np.zeros(n)
+        self._tau = np.full(n, np.nan)  # torque at the last pot sample
+        # a faster pot tracker for the torque and the chassis rate (the lag matters, not noise)
+        self.f_angle = np.full(n, np.nan)
+        self.f_rate = np.full(n, np.nan)
+        self._hu = np.zeros((n, _HIST))  # torque history beside the pot's
+        self._hw = np.zeros((n, _HIST))  # pot tracker rate history
+        # filter posterior at the last measurement instant, and the state "now"
+        self.xm = np.full((n, _NX), np.nan)
+        self.Pm = np.zeros((n, _NX, _NX))
+        self.tm = np.full(n, -np.inf)
+        self.xn = np.full((n, _NX), np.nan)
+        self.tn = np.full(n, -np.inf)
+
+    def set_plant(self, plant: dict[str, F], pendulum: B) -> None:
+        self.pendulum = np.asarray(pendulum, dtype=bool)
+        self.c = {k: np.asarray(v, dtype=np.float64) for k, v in plant.items()}
+        c = self.c
+        n = self.n
+        ie = c['boom_inertia'] + c['pivot_coupling']
+        wq = 2.0 * math.pi * c['flex_frequency']
+        wq2, cq = wq * wq, 2.0 * c['flex_damping_ratio'] * wq
+        jq = c['flex_inertia'] / ie
+        kg = c['gravity_stiffness'] / ie
+        # continuous model x' = A x + G tau / I_e (+ the phi_b'' impulse, see _advance)
+        A = np.zeros((n, _NX, _NX))
+        A[:, 0, 1] = 1.0
+        A[:, 1, 0] = -kg
+        A[:, 1, 2] = jq * wq2
+        A[:, 1, 3] = jq * cq
+        A[:, 1, 4] = 1.0
+        A[:, 2, 3] = 1.0
+        A[:, 3, :] = -A[:, 1, :]  # eta'' = -w_q^2 eta - c eta' - theta''
+        A[:, 3, 2] -= wq2
+        A[:, 3, 3] -= cq
+        self._A = A
+        self._inv_ie = 1.0 / ie
+        self._kappa = c['pivot_coupling'] / ie  # theta' jump per unit jump of w_b
+        self._cache: dict[float, tuple[F, F, F]] = {}
+
+    def set_params(self, latency: F, process_noise: F, meas_noise: F, pot_bandwidth: F,
+                   track_boom: B) -> None:
+        super().set_params(latency, process_noise, meas_noise, pot_bandwidth, track_boom)
+        self._cache = {}
+
+    # ------------------------------------------------------------------ discretisation
+    def _disc(self, h: float) -> tuple[F, F, F]:
+        """(Phi (n,5,5), Gamma (n,5) per unit torque, Qd (n,5,5)) over a step h (s), cached."""
+        key = round(h, 7)
+        got = self._cache.get(key)
+        if got is not None:
+            return got
+        n = self.n
+        # Gamma: exp of the augmented [[A, g], [0, 0]]; Qd: Van Loan on the noise of d
+        M = np.zeros((n, _NX + 1, _NX + 1))
+        M[:, :_NX, :_NX] = self._A * key
+        M[:, 1, _NX] = self._inv_ie * key
+        M[:, 3, _NX] = -self._inv_ie * key
+        E = _expm(M)
+        Phi, Gam = E[:, :_NX, :_NX], E[:, :_NX, _NX]
+        W = np.zeros((n, 2 * _NX, 2 * _NX))
+        W[:, :_NX, :_NX] = -self._A * key
+        W[:, 4, _NX + 4] = self.c['model_noise'] * key
+        W[:, _NX:, _NX:] = np.transpose(self._A, (0, 2, 1)) * key
+        V = _expm(W)
+        Qd = np.einsum('nji,njk->nik', V[:, _NX:, _NX:], V[:, :_NX, _NX:])
+        Qd = 0.5 * (Qd + np.transpose(Qd, (0, 2, 1)))
+        if len(self._cache) >= _CACHE_MAX:
+            self._cache.clear()
+        self._cache[key] = (Phi, Gam, Qd)
+        return Phi, Gam, Qd
+
+    def _advance(self, x: F, P: F | None, h: F, tau_bar: F, dw: F, mask: B) -> tuple[F, F | None]:
+        """Propagate the rows in `mask` over their own steps h (n,), torque tau_bar held, the
+        pot rate jumping by dw at the end (the pivot coupling's impulse)."""
+        x = x.copy()
+        P = None if P is None else P.copy()
+        mask = mask & (h > _EPS_T)
+        if not mask.any():
+            return x, P
+        keys = np.round(np.where(mask, h, 0.0), 7)
+        for key in np.unique(keys[mask]):
+            rows = mask & (keys == key)
+            Phi, Gam, Qd = self._disc(float(key))
+            xr = np.einsum('nij,nj->ni', Phi[rows], x[rows]) + Gam[rows] * tau_bar[rows, None]
+            k = self._kappa[rows] * dw[rows]
+            xr[:, 1] += k
+            xr[:, 3] -= k
+            x[rows] = xr
+            if P is not None:
+                P[rows] = np.einsum('nij,njk,nlk->nil', Phi[rows], P[rows], Phi[rows]) + Qd[rows]
+        return x, P
+
+    # ------------------------------------------------------------------ suspension torque
+    def on_command(self, current: F) -> None:
+        """The damper current commanded at a tick (A per damper): in force until the next."""
+        self.i_cmd = np.nan_to_num(np.asarray(current, dtype=np.float64), nan=0.0)
+
+    def _torque(self, dt: F, dphi: F, restart: B) -> F:
+        """Advance the coil current over dt and the damper's and the friction's hysteretic
+        states over the relative roll's increment dphi, and return the suspension torque on the
+        boom (N*m) at the new pot sample. Both hysteretic laws are Dahl-type, rate-independent
+        but for the Stribeck curve: driven by the displacement, they need no differentiated
+        pot (whose lag and noise the rate has), only its increments."""
+        c = self.c
+        v = np.nan_to_num(self.f_rate)
+        phi = np.nan_to_num(self.f_angle)
+        h = np.where(restart | ~np.isfinite(dt), 0.0, np.maximum(dt, 0.0))
+        dphi = np.where(restart, 0.0, np.nan_to_num(dphi))
+        tmr = c['coil_time_constant']
+        with np.errstate(divide='ignore', invalid='ignore'):
+            a = np.where(tmr > 0.0, np.exp(-h / np.where(tmr > 0.0, tmr, 1.0)), 0.0)
+        self.i_mr = np.where(restart, self.i_cmd, self.i_cmd + (self.i_mr - self.i_cmd) * a)
+        rd = c['damper_lever_arm']
+        # Bouc-Wen (Dahl): dw = (dx - |dx| w) / delta, exact for a monotone increment dx
+        dx = rd * dphi
+        e = np.exp(-np.abs(dx) / c['preyield_displacement'])
+        self.w_mr = np.where(restart, 0.0, np.sign(dx) + (self.w_mr - np.sign(dx)) * e)
+        rate = np.asarray(current_to_rate(self.i_mr), dtype=np.float64)
+        fy = c['yield_fraction_0A'] + (c['yield_fraction_2A'] - c['yield_fraction_0A']) \
+            * np.clip(self.i_mr, 0.0, 2.0) * 0.5
+        f_mr = fy * rate * V_REF * self.w_mr + (1.0 - fy) * rate * rd * v
+        # LuGre: dz = dphi - sigma0 |dphi| z / g(v), exact for a monotone increment
+        tc, ts, s0 = c['friction'], c['friction_breakaway'], c['bristle_stiffness']
+        g = np.maximum(tc + (ts - tc) * np.exp(-(v / c['stribeck_velocity']) ** 2), 1e-9)
+        z_ss = np.sign(dphi) * g / s0
+        z_old = self.z_f
+        self.z_f = np.where(restart, 0.0, z_ss + (z_old - z_ss) * np.exp(-s0 * np.abs(dphi) / g))
+        with np.errstate(divide='ignore', invalid='ignore'):
+            dz = np.where(h > 0.0, (self.z_f - z_old) / np.where(h > 0.0, h, 1.0), 0.0)
+        t_f = s0 * self.z_f + c['bristle_damping'] * dz
+        s = c['stop_angle']
+        pen = np.maximum(phi - s, 0.0) + np.minimum(phi + s, 0.0)
+        tau: F = (-c['centering_stiffness'] * phi - c['suspension_damping'] * v - rd * f_mr - t_f
+                  - c['stop_stiffness'] * pen - c['stop_damping'] * v * (pen != 0.0))
+        return tau
+
+    def on_pot(self, stamp: float, roll: F, rate: F, good: B, stale: F) -> None:
+        dt = stamp - self.b_stamp
+        fresh = ~np.isfinite(self.b_angle)
+        w_prev, tau_prev, phi_prev = self.f_rate, self._tau, self.f_angle
+        super().on_pot(stamp, roll, rate, good, stale)
+        self.f_angle, self.f_rate = alpha_beta(self.f_angle, self.f_rate, dt, roll, rate, good, stale,
+                                               self.c['pot_bandwidth'])
+        restart = good & (fresh | (dt <= 0.0) | (dt > stale))
+        upd = good & ~restart
+        tau = self._torque(np.where(good, dt, 0.0), self.f_angle - phi_prev, restart)
+        self._tau = np.where(good, tau, self._tau)
+        slot = (self._hpos - 1) % _HIST
+        prev = (self._hpos - 2) % _HIST
+        keep = ~good & (self._hcount > 1)
+        self._hu[:, slot] = np.where(keep, self._hu[:, prev], np.nan_to_num(self._tau))
+        self._hw[:, slot] = np.where(keep, self._hw[:, prev], np.nan_to_num(self.f_rate))
+        # the state "now" follows the pot (a restarted pot leaves the boom where it was)
+        live = upd & np.isfinite(self.xn[:, 0]) & (stamp > self.tn)
+        h = np.where(live, stamp - self.tn, 0.0)
+        self.xn, _ = self._advance(self.xn, None, h, 0.5 * (tau_prev + tau),
+                                   np.nan_to_num(self.f_rate - w_prev), live)
+        self.tn = np.where(live, stamp, self.tn)
+
+    def _run(self, x: F, P: F | None, t0: F, t1: F, mask: B) -> tuple[F, F | None]:
+        """Propagate from t0 to t1 (n,) through the torque history (its samples as steps;
+        beyond the newest sample the last torque is held)."""
+        if not self._hcount:
+            return x, P
+        order = (self._hpos - self._hcount + np.arange(self._hcount)) % _HIST
+        ts = self._ht[order]
+        lo, hi = float(np.min(np.where(mask, t0, np.inf))), float(np.max(np.where(mask, t1, -np.inf)))
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            return x, P
+        inner = ts[(ts > lo + _EPS_T) & (ts < hi - _EPS_T)]
+        pos = t0.copy()
+        u0, w0 = self._hist_at(self._hu, pos), self._hist_at(self._hw, pos)
+        for b in list(inner) + [None]:
+            end = t1 if b is None else np.minimum(np.full(self.n, b), t1)
+            m = mask & (end > pos + _EPS_T)
+            if m.any():
+                u1, w1 = self._hist_at(self._hu, end), self._hist_at(self._hw, end)
+                x, P = self._advance(x, P, end - pos, 0.5 * (u0 + u1), w1 - w0, m)
+                pos = np.where(m, end, pos)
+                u0, w0 = np.where(m, u1, u0), np.where(m, w1, w0)
+        return x, P
+
+    # ------------------------------------------------------------------ GPS
+    def on_gps(self, stamp: float, roll: F, good: B, stale: F) -> None:
+        g_prev = self.g_stamp.copy()
+        super().on_gps(stamp, roll, good, stale)  # the kinematic filter runs beside
+        if not self.pendulum.any():
+            return
+        tm = stamp - self.latency
+        z = roll + self.pot_at(tm)
+        good = good & np.isfinite(z) & self.pendulum
+        oldest = self._ht[(self._hpos - self._hcount) % _HIST] if self._hcount else np.inf
+        # (a previous instant older than the kept torque history cannot be run forward)
+        restart = good & (~np.isfinite(self.xm[:, 0]) | (tm - self.tm <= 0.0)
+                          | (stamp - g_prev > stale) | (self.tm < oldest))
+        upd = good & ~restart
+        x, P_ = self._run(np.nan_to_num(self.xm), self.Pm, self.tm, tm, upd)
+        assert P_ is not None
+        P = P_
+        S = P[:, 0, 0] + self.r
+        K = P[:, :, 0] / S[:, None]
+        res = z - x[:, 0]
+        xu = x + K * res[:, None]
+        Pu = P - K[:, :, None] * P[:, 0, None, :]
+        Pu = 0.5 * (Pu + np.transpose(Pu, (0, 2, 1)))
+        x0 = np.zeros((self.n, _NX))
+        x0[:, 0] = z
+        P0 = np.zeros((self.n, _NX, _NX))
+        P0[:, 0, 0] = self.r
+        P0[:, 1, 1] = 0.05 ** 2
+        P0[:, 2, 2] = 0.01 ** 2
+        P0[:, 3, 3] = 0.06 ** 2
+        P0[:, 4, 4] = 0.3 ** 2
+        self.xm = np.where(restart[:, None], x0, np.where(upd[:, None], xu, self.xm))
+        self.Pm = np.where(restart[:, None, None], P0, np.where(upd[:, None, None], Pu, self.Pm))
+        self.tm = np.where(good, tm, self.tm)
+        # the state "now": re-run from the measurement instant to the newest pot sample
+        t_last = self._ht[(self._hpos - 1) % _HIST] if self._hcount else -np.inf
+        t1 = np.maximum(np.full(self.n, t_last), tm)
+        xn, _ = self._run(np.nan_to_num(self.xm), None, tm, t1, good)
+        self.xn = np.where(good[:, None], xn, self.xn)
+        self.tn = np.where(good, t1, self.tn)
+
+    # ------------------------------------------------------------------ estimates at a tick
+    def estimate(self, now: float) -> tuple[F, F, F, F]:
+        kin = super().estimate(now)
+        if not self.pendulum.any():
+            return kin
+        tau = np.where(np.isfinite(self.tn), np.maximum(now - self.tn, 0.0), np.nan)
+        x = self.xn
+        acc = np.einsum('nj,nj->n', self._A[:, 1, :], x) + np.nan_to_num(self._tau) * self._inv_ie
+        a = x[:, 0] + x[:, 1] * tau + 0.5 * acc * tau * tau
+        w = x[:, 1] + acc * tau
+        tb = np.maximum(now - self.b_stamp, 0.0)
+        pb = self.f_angle + self.f_rate * np.where(np.isfinite(tb), tb, 0.0)
+        wb = self.f_rate
+        pend = (a - pb, w - wb, a, w)
+        m = self.pendulum
+        return tuple(np.where(m, p, k) for p, k in zip(pend, kin))  # type: ignore[return-value]
+
+
+def estimator_for(existing: RollEstimator | None, wanted: bool, plist: Sequence[ControllerParams],
+                  est_args: tuple[F, F, F, F, B]) -> RollEstimator | None:
+    """The estimator the core should run for these parameters: the existing one updated where
+    its kind still fits, a new one otherwise (a case switched to the model restarts); None
+    while no case runs style 'estimated' and none ran it before."""
+    pend = np.array([p.estimator_model == 'pendulum' for p in plist])
+    if isinstance(existing, PendulumEstimator):
+        existing.set_params(*est_args)
+        existing.set_plant(plant_arrays(plist), pend)
+        return existing
+    if pend.any() and (wanted or existing is not None):
+        return PendulumEstimator(len(plist), *est_args, plant=plant_arrays(plist), pendulum=pend)
+    if existing is not None:
+        existing.set_params(*est_args)
+        return existing
+    return RollEstimator(len(plist), *est_args) if wanted else None
