@@ -176,6 +176,9 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('estimator_model_noise', float, 0.01, 0.0001, 10000.0, 'rad^2/s^5',
               "estimator_model pendulum: density of the rate of the model's unmodelled angular acceleration (a "
               'random-walk state)'),
+    ParamSpec('estimator_flex_noise', float, 0.003, 0.0, 1e4, 'rad^2/s^3',
+              "estimator_model pendulum: density of a white angular acceleration on the flex mode "
+              '(lets the GPS correct a flex frequency or damping the model has wrong); 0 = none'),
     ParamSpec('estimator_pot_bandwidth_model', float, 200.0, 1.0, 1000.0, 'rad/s',
               "estimator_model pendulum: bandwidth of its own pot tracker (the relative roll and rate "
               'of the torque model and of the chassis rate: lag costs more there than noise)'),
@@ -321,6 +324,7 @@ class ControllerParams:
     estimator_stop_stiffness: float = _d('estimator_stop_stiffness')
     estimator_stop_damping: float = _d('estimator_stop_damping')
     estimator_model_noise: float = _d('estimator_model_noise')
+    estimator_flex_noise: float = _d('estimator_flex_noise')
     estimator_pot_bandwidth_model: float = _d('estimator_pot_bandwidth_model')
     estimated_angle_gain: float = _d('estimated_angle_gain')
     estimated_gate_angle: float = _d('estimated_gate_angle')

@@ -60,7 +60,7 @@ PLANT_FIELDS = (
     'estimator_stribeck_velocity', 'estimator_damper_lever_arm', 'estimator_yield_fraction_0A',
     'estimator_yield_fraction_2A', 'estimator_preyield_displacement',
     'estimator_coil_time_constant', 'estimator_stop_angle', 'estimator_stop_stiffness',
-    'estimator_stop_damping', 'estimator_model_noise', 'estimator_pot_bandwidth_model')
+    'estimator_stop_damping', 'estimator_model_noise', 'estimator_flex_noise', 'estimator_pot_bandwidth_model')
 
 
 def plant_arrays(plist: Sequence[ControllerParams]) -> dict[str, F]:
@@ -71,19 +71,20 @@ def plant_arrays(plist: Sequence[ControllerParams]) -> dict[str, F]:
 
 
 def _expm(A: F) -> F:
-    """exp(A) of a stack of small matrices (..., k, k): scaling and squaring, Taylor order 10
-    (the arguments here are a 10 ms step of modes below 10 Hz: |A| < 1, no squaring)."""
-    norm = float(np.max(np.abs(A).sum(axis=-1))) if A.size else 0.0
-    s = max(0, int(math.ceil(math.log2(norm / 0.5))) if norm > 0.5 else 0)
-    X = A / (2.0 ** s)
+    """exp(A) of a stack of small matrices (n, k, k): scaling and squaring, Taylor order 10.
+    The scaling is each matrix's own, so a case's result does not depend on its batch."""
+    norm = np.abs(A).sum(axis=-1).max(axis=-1)
+    with np.errstate(divide='ignore'):
+        s = np.where(norm > 0.5, np.ceil(np.log2(np.maximum(norm, 1e-300) / 0.5)), 0.0).astype(np.int64)
+    X = A / (2.0 ** s)[:, None, None]
     eye = np.broadcast_to(np.eye(A.shape[-1]), A.shape)
     term = eye.copy()
     out = eye.copy()
     for k in range(1, 11):
         term = term @ X / k
         out = out + term
-    for _ in range(s):
-        out = out @ out
+    for j in range(int(s.max()) if s.size else 0):
+        out = np.where((s > j)[:, None, None], out @ out, out)
     return out
 
 
@@ -168,6 +169,7 @@ class PendulumEstimator(RollEstimator):
         W = np.zeros((n, 2 * _NX, 2 * _NX))
         W[:, :_NX, :_NX] = -self._A * key
         W[:, 4, _NX + 4] = self.c['model_noise'] * key
+        W[:, 3, _NX + 3] = self.c['flex_noise'] * key
         W[:, _NX:, _NX:] = np.transpose(self._A, (0, 2, 1)) * key
         V = _expm(W)
         Qd = np.einsum('nji,njk->nik', V[:, _NX:, _NX:], V[:, :_NX, _NX:])

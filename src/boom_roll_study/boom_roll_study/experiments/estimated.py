@@ -2,7 +2,7 @@
 constant 0 A / 2 A, style 5 (field preset) and skyhook on the GPS and IMU machines, over the
 default plant and an ensemble of perturbed plants (docs/controller2.md).
 
-    python -m boom_roll_study.experiments.estimated accuracy           # estimator vs truth
+    python -m boom_roll_study.experiments.estimated accuracy [--models kinematic,pendulum] [--markdown]
     python -m boom_roll_study.experiments.estimated bench [--ensemble 20] [--seeds 2] [--quick]
     python -m boom_roll_study.experiments.estimated cost             # per-tick p50/p99 vs style 5
     python -m boom_roll_study.experiments.estimated sweep 'estimated_mode_cutoff=1.0' ...
@@ -328,14 +328,17 @@ def sweep(specs: Sequence[str], seeds: int, workers: int | None) -> str:
 # ---------------------------------------------------------------------- per-tick cost
 def tick_cost(ticks: int = 5000, repeats: int = 3) -> dict[str, tuple[float, float]]:
     """p50 and p99 (s) of one control tick of one case, its share of the samples included (2 pot,
-    0.2 GPS, 0.4 heights per 50 Hz tick), for style 5 (field preset), the previous preset and
-    the preset, interleaved in the same run (best p50/p99 of `repeats` passes each)."""
+    0.2 GPS, 0.4 heights per 50 Hz tick), for style 5 (field preset), the previous preset, the
+    preset and the preset on the pendulum model, interleaved in the same run (best p50/p99 of
+    `repeats` passes each)."""
     import time
 
     from boom_roll_common.samples import BoomSample, ChassisSample, ChassisSource, HeightsSample
     ctls = {'style 5 field': load_params_file(preset('style5_field')),
             'est end-stop (previous preset)': load_params_file(preset('estimated')).replace(**PREVIOUS),
-            'estimated (preset)': load_params_file(preset('estimated'))}
+            'estimated (preset)': load_params_file(preset('estimated')),
+            'estimated (preset), pendulum model': load_params_file(preset('estimated')).replace(
+                estimator_model='pendulum')}
     names = ('L2', 'L1', 'R1', 'R2')
     pos = np.array([12.5, 7.0, -7.0, -12.5])
     best: dict[str, list[float]] = {c: [math.inf, math.inf] for c in ctls}
@@ -370,7 +373,11 @@ def tick_cost(ticks: int = 5000, repeats: int = 3) -> dict[str, tuple[float, flo
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='boom_roll_study.experiments.estimated', description=__doc__)
     ap.add_argument('what', choices=('accuracy', 'bench', 'cost', 'sweep'))
-    ap.add_argument('specs', nargs='*', help="sweep: candidates as 'name=value,name=value'")
+    ap.add_argument('specs', nargs='*', help="sweep: candidates as 'name=value,name=value'; "
+                    'accuracy: changes to the preset, the same way')
+    ap.add_argument('--models', default='kinematic,pendulum',
+                    help='accuracy: the estimator_model values run side by side')
+    ap.add_argument('--markdown', action='store_true', help='accuracy: one table row per run')
     ap.add_argument('--ensemble', type=int, default=20)
     ap.add_argument('--ticks', type=int, default=5000, help='cost: ticks per pass')
     ap.add_argument('--seeds', type=int, default=2)
@@ -383,15 +390,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     a = ap.parse_args(argv)
     if a.what == 'accuracy':
         p = load_params_file(preset('estimated'))
+        if a.specs:
+            from boom_roll_controller.params import parse_assignments
+            p = p.replace(**parse_assignments(','.join(a.specs).split(',')))
         for mach in a.machines.split(','):
             pm = p.replace(estimator_latency=0.01 if load_machine(mach).imu_enabled else
                            load_machine(mach).gps_latency)
             for sc in ('sine_3.5deg_4s', 'sine_1deg_2s', 'ramp', 'terrain_medium'):
                 dur = 12.0 if sc == 'ramp' else 30.0
-                r = accuracy(mach, sc, pm, duration=dur, t0=0.5 if sc == 'ramp' else 10.0)
-                print(f'{mach} {sc}: ' + '; '.join(
-                    f'{k} rms {v["rms"]:.4f} (truth StDev {v["std_truth"]:.4f}) lag {v["lag"]:.2f} s'
-                    for k, v in r.items()))
+                for model in a.models.split(','):
+                    r = accuracy(mach, sc, pm.replace(estimator_model=model), duration=dur,
+                                 t0=0.5 if sc == 'ramp' else 10.0)
+                    if a.markdown:
+                        print(f'| {mach} {sc} | {model} | ' + ' | '.join(
+                            f'{v["rms"]:.4f} / {v["std_truth"]:.4f}, {v["lag"]:.2f} s'
+                            for v in r.values()) + ' |')
+                        continue
+                    print(f'{mach} {sc} ({model}): ' + '; '.join(
+                        f'{k} rms {v["rms"]:.4f} (truth StDev {v["std_truth"]:.4f}) lag {v["lag"]:.2f} s'
+                        for k, v in r.items()))
         return 0
     if a.what == 'sweep':
         print(sweep(a.specs, a.seeds, a.workers))
