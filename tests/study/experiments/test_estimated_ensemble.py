@@ -28,3 +28,13 @@ def test_candidates_cover_the_baselines() -> None:
     for name in ('constant 0 A', 'constant 2 A', 'style 5 field', 'skyhook', *ENSEMBLE_CONTROLLERS):
         assert name in c
     assert c['style 5 field'].style == '5' and c['estimated (preset)'].style == 'estimated'
+
+
+def test_accuracy_runs_both_estimator_models_side_by_side(capsys) -> None:
+    from boom_roll_study.experiments.estimated import main
+    assert main(['accuracy', '--machines', '30m', '--scenarios', 'ramp', '--markdown']) == 0
+    rows = [r for r in capsys.readouterr().out.splitlines() if r.startswith('| 30m ramp |')]
+    assert [r.split('|')[2].strip() for r in rows] == ['kinematic', 'pendulum']
+    # column 6: the boom rate to ground, 'rms / truth StDev, lag'
+    rms = [float(r.split('|')[6].split('/')[0]) for r in rows]
+    assert rms[1] < 0.5 * rms[0], rows

@@ -5,7 +5,7 @@ default plant and an ensemble of perturbed plants (docs/controller2.md).
     python -m boom_roll_study.experiments.estimated accuracy [--models kinematic,pendulum] [--markdown]
     python -m boom_roll_study.experiments.estimated bench [--ensemble 20] [--seeds 2] [--quick]
     python -m boom_roll_study.experiments.estimated cost             # per-tick p50/p99 vs style 5
-    python -m boom_roll_study.experiments.estimated sweep 'estimated_mode_cutoff=1.0' ...
+    python -m boom_roll_study.experiments.estimated sweep 'estimated_mode_cutoff=1.0' ... [--plants 5]
 
 Runs from its own main (run_cases on all cores); writes nothing but the PNG given by --png.
 """
@@ -289,39 +289,58 @@ def best_lag(est: np.ndarray, true: np.ndarray, per: float, max_lag: float = 1.2
 
 
 # ---------------------------------------------------------------------- quick sweep
-def sweep(specs: Sequence[str], seeds: int, workers: int | None) -> str:
-    """Default plant, GPS machine: constant 0 A, the preset and the preset with each spec's
-    changes (`name=value,name=value`); one line per candidate, family changes vs 0 A."""
+def sweep(specs: Sequence[str], seeds: int, workers: int | None, plants: int = 0) -> str:
+    """GPS machine: constant 0 A, the preset and the preset with each spec's changes
+    (`name=value,name=value`); one line per candidate, family changes vs 0 A on the default
+    plant; with `plants` > 0 also the mean / worst change over the default and that many of
+    bench's perturbed plants (estimator_latency set to each plant's gps_latency, as bench)."""
     from boom_roll_controller.params import parse_assignments
     base = load_params_file(preset('estimated'))
     cands = {'constant 0 A': ControllerParams(style='constant', default_current=0.0),
              'preset': base}
     for spec in specs:
         cands[spec] = base.replace(**parse_assignments(spec.split(',')))
+    rng = np.random.default_rng(15)  # the ensemble members of `bench`
+    tmp = Path(tempfile.mkdtemp(prefix='boom_roll_ens_'))
+    plist: list[tuple[str, str | None]] = [('default', None)] + [
+        (f'ens{i}', machine_file(tmp, '30m', i, rng)) for i in range(plants)]
     keys, cases = [], []
-    for cn, p in cands.items():
-        for fam, scens in FAMILIES.items():
-            for sc in scens:
-                for seed in (range(seeds) if fam not in ('sine', 'ramp') else range(1)):
-                    keys.append((cn, fam, sc))
-                    cases.append(Case(scenario=sc, controller=p, seed=seed))
-    acc: dict[tuple[str, str], list[dict[str, float]]] = {}
+    for pn, mfile in plist:
+        lat = load_machine(mfile).gps_latency if mfile else None
+        for cn, p in cands.items():
+            if lat is not None and p.style == 'estimated':
+                p = p.replace(estimator_latency=lat)
+            for fam, scens in FAMILIES.items():
+                for sc in scens:
+                    for seed in (range(seeds) if fam not in ('sine', 'ramp') else range(1)):
+                        keys.append((pn, cn, fam, sc))
+                        cases.append(Case(scenario=sc, controller=p, seed=seed)
+                                     if mfile is None else
+                                     Case(scenario=sc, controller=p, seed=seed, machine=mfile))
+    acc: dict[tuple[str, str, str], list[dict[str, float]]] = {}
     for k, r in zip(keys, run_cases(cases, workers=workers, truth=True)):
         m = metrics(r)
-        acc.setdefault(k[:2], []).append(m)
-        if k[1] == 'sine':
-            acc.setdefault((k[0], k[2]), []).append(m)
+        acc.setdefault(k[:3], []).append(m)
+        if k[2] == 'sine':
+            acc.setdefault((k[0], k[1], k[3]), []).append(m)
     rows = {k: {m: float(np.mean([d[m] for d in v if m in d])) for m in v[0]} for k, v in acc.items()}
+
+    def change(pn: str, cn: str, f: str) -> float:
+        key = 'ramp_angle' if f == 'ramp' else 'r2'
+        return 100 * (rows[(pn, cn, f)][key] / rows[(pn, 'constant 0 A', f)][key] - 1)
+
     lines = []
     for cn in cands:
-        cells = []
-        for f in FAMILIES:
-            key = 'ramp_angle' if f == 'ramp' else 'r2'
-            cells.append(f'{f} {100 * (rows[(cn, f)][key] / rows[("constant 0 A", f)][key] - 1):+.0f} %')
-        worse = [s[len('sine_'):] for s in SINES if rows[(cn, s)]['r2'] > 1.005 * rows[('constant 0 A', s)]['r2']]
-        duty = np.mean([rows[(cn, f)]['duty'] for f in FAMILIES])
+        cells = [f'{f} {change("default", cn, f):+.0f} %' for f in FAMILIES]
+        worse = [s[len('sine_'):] for s in SINES
+                 if rows[('default', cn, s)]['r2'] > 1.005 * rows[('default', 'constant 0 A', s)]['r2']]
+        duty = np.mean([rows[('default', cn, f)]['duty'] for f in FAMILIES])
         lines.append(f'{cn}: ' + ', '.join(cells) + f'; duty {duty:.2f}; sines worse than 0 A: '
                      + (', '.join(worse) or 'none'))
+        if plants:
+            ch = {f: [change(pn, cn, f) for pn, _ in plist] for f in FAMILIES}
+            lines.append(f'    over {len(plist)} plants, mean / worst: ' + ', '.join(
+                f'{f} {np.mean(v):+.0f} / {max(v):+.0f} %' for f, v in ch.items()))
     return '\n'.join(lines)
 
 
@@ -370,6 +389,22 @@ def tick_cost(ticks: int = 5000, repeats: int = 3) -> dict[str, tuple[float, flo
     return {c: (v[0], v[1]) for c, v in best.items()}
 
 
+def _accuracy_rows(name: str, mach: str, pm: ControllerParams, scenarios: Sequence[str],
+                   models: Sequence[str], markdown: bool) -> None:
+    for sc in scenarios:
+        dur = 12.0 if sc == 'ramp' else 30.0
+        for model in models:
+            r = accuracy(mach, sc, pm.replace(estimator_model=model), duration=dur,
+                         t0=0.5 if sc == 'ramp' else 10.0)
+            if markdown:
+                print(f'| {name} {sc} | {model} | ' + ' | '.join(
+                    f'{v["rms"]:.4f} / {v["std_truth"]:.4f}, {v["lag"]:.2f} s' for v in r.values()) + ' |')
+                continue
+            print(f'{name} {sc} ({model}): ' + '; '.join(
+                f'{k} rms {v["rms"]:.4f} (truth StDev {v["std_truth"]:.4f}) lag {v["lag"]:.2f} s'
+                for k, v in r.items()))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='boom_roll_study.experiments.estimated', description=__doc__)
     ap.add_argument('what', choices=('accuracy', 'bench', 'cost', 'sweep'))
@@ -378,6 +413,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument('--models', default='kinematic,pendulum',
                     help='accuracy: the estimator_model values run side by side')
     ap.add_argument('--markdown', action='store_true', help='accuracy: one table row per run')
+    ap.add_argument('--plants', type=int, default=0,
+                    help="accuracy, sweep: also this many of bench's perturbed plants per machine")
+    ap.add_argument('--scenarios', default='sine_3.5deg_4s,sine_1deg_2s,ramp,terrain_medium',
+                    help='accuracy: the scenarios')
     ap.add_argument('--ensemble', type=int, default=20)
     ap.add_argument('--ticks', type=int, default=5000, help='cost: ticks per pass')
     ap.add_argument('--seeds', type=int, default=2)
@@ -393,25 +432,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         if a.specs:
             from boom_roll_controller.params import parse_assignments
             p = p.replace(**parse_assignments(','.join(a.specs).split(',')))
-        for mach in a.machines.split(','):
-            pm = p.replace(estimator_latency=0.01 if load_machine(mach).imu_enabled else
-                           load_machine(mach).gps_latency)
-            for sc in ('sine_3.5deg_4s', 'sine_1deg_2s', 'ramp', 'terrain_medium'):
-                dur = 12.0 if sc == 'ramp' else 30.0
-                for model in a.models.split(','):
-                    r = accuracy(mach, sc, pm.replace(estimator_model=model), duration=dur,
-                                 t0=0.5 if sc == 'ramp' else 10.0)
-                    if a.markdown:
-                        print(f'| {mach} {sc} | {model} | ' + ' | '.join(
-                            f'{v["rms"]:.4f} / {v["std_truth"]:.4f}, {v["lag"]:.2f} s'
-                            for v in r.values()) + ' |')
-                        continue
-                    print(f'{mach} {sc} ({model}): ' + '; '.join(
-                        f'{k} rms {v["rms"]:.4f} (truth StDev {v["std_truth"]:.4f}) lag {v["lag"]:.2f} s'
-                        for k, v in r.items()))
+        rng = np.random.default_rng(15)  # the ensemble members of `bench`
+        tmp = Path(tempfile.mkdtemp(prefix='boom_roll_ens_'))
+        for base_m in a.machines.split(','):
+            for i, mach in enumerate([base_m] + [machine_file(tmp, base_m, j, rng)
+                                                 for j in range(a.plants)]):
+                name = base_m if i == 0 else f'{base_m} ens{i - 1}'
+                lm = load_machine(mach)
+                pm = p.replace(estimator_latency=0.01 if lm.imu_enabled else lm.gps_latency)
+                _accuracy_rows(name, mach, pm, a.scenarios.split(','), a.models.split(','), a.markdown)
         return 0
     if a.what == 'sweep':
-        print(sweep(a.specs, a.seeds, a.workers))
+        print(sweep(a.specs, a.seeds, a.workers, a.plants))
         return 0
     if a.what == 'cost':
         res = tick_cost(ticks=a.ticks)
