@@ -112,8 +112,8 @@ class RollEstimator:
         return self._hist_at(self._hv, t)
 
     def _hist_at(self, v: F, t: F) -> F:
-        """A history kept beside the pot's stamps, (n, _HIST), at times t (n,): linear between
-        samples, clamped to the oldest/newest kept (at least one sample must be kept)."""
+        """A history kept beside the pot's stamps, (n, _HIST), at times t (n,) or (n, m):
+        linear between samples, clamped to the oldest/newest kept (at least one sample kept)."""
         order = (self._hpos - self._hcount + np.arange(self._hcount)) % _HIST
         ts = self._ht[order]
         k = np.searchsorted(ts, t, side='right')
@@ -123,7 +123,8 @@ class RollEstimator:
         with np.errstate(invalid='ignore', divide='ignore'):
             wgt = np.where(hi > lo, (t - t_lo) / (t_hi - t_lo), 0.0)
         wgt = np.clip(np.nan_to_num(wgt), 0.0, 1.0)
-        out: F = v[self._rows, order[lo]] * (1.0 - wgt) + v[self._rows, order[hi]] * wgt
+        rows = self._rows if t.ndim == 1 else self._rows[:, None]
+        out: F = v[rows, order[lo]] * (1.0 - wgt) + v[rows, order[hi]] * wgt
         return out
 
     def on_command(self, current: F) -> None:

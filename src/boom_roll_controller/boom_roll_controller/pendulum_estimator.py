@@ -188,7 +188,8 @@ class PendulumEstimator(RollEstimator):
         if not mask.any():
             return x, P
         keys = np.round(np.where(mask, h, 0.0), 7)
-        for key in np.unique(keys[mask]):
+        km = keys[mask]
+        for key in (km[:1] if (km == km[0]).all() else np.unique(km)):
             rows = mask & (keys == key)
             Phi, Gam, Qd = self._disc(float(key))
             xr = np.einsum('nij,nj->ni', Phi[rows], x[rows]) + Gam[rows] * tau_bar[rows, None]
@@ -268,26 +269,27 @@ class PendulumEstimator(RollEstimator):
         self.tn = np.where(live, stamp, self.tn)
 
     def _run(self, x: F, P: F | None, t0: F, t1: F, mask: B) -> tuple[F, F | None]:
-        """Propagate from t0 to t1 (n,) through the torque history (its samples as steps;
-        beyond the newest sample the last torque is held)."""
-        if not self._hcount:
+        """Propagate the rows in `mask` from t0 to t1 (n,) through the torque history (its
+        samples as steps; beyond the newest sample the last torque is held). The covariance
+        does not depend on the input: one step over the whole interval gives it exactly."""
+        if not self._hcount or not mask.any():
             return x, P
         order = (self._hpos - self._hcount + np.arange(self._hcount)) % _HIST
         ts = self._ht[order]
-        lo, hi = float(np.min(np.where(mask, t0, np.inf))), float(np.max(np.where(mask, t1, -np.inf)))
-        if not (math.isfinite(lo) and math.isfinite(hi)):
-            return x, P
+        lo, hi = float(np.min(t0[mask])), float(np.max(t1[mask]))
         inner = ts[(ts > lo + _EPS_T) & (ts < hi - _EPS_T)]
-        pos = t0.copy()
-        u0, w0 = self._hist_at(self._hu, pos), self._hist_at(self._hw, pos)
-        for b in list(inner) + [None]:
-            end = t1 if b is None else np.minimum(np.full(self.n, b), t1)
-            m = mask & (end > pos + _EPS_T)
+        # every step's end for every case, and the history there, in one interpolation
+        ends = np.concatenate([np.minimum(inner[None, :], t1[:, None]), t1[:, None]], axis=1)
+        ends = np.maximum(ends, t0[:, None])
+        pts = np.concatenate([t0[:, None], ends], axis=1)
+        u, w = self._hist_at(self._hu, pts), self._hist_at(self._hw, pts)
+        for j in range(ends.shape[1]):
+            h = pts[:, j + 1] - pts[:, j]
+            m = mask & (h > _EPS_T)
             if m.any():
-                u1, w1 = self._hist_at(self._hu, end), self._hist_at(self._hw, end)
-                x, P = self._advance(x, P, end - pos, 0.5 * (u0 + u1), w1 - w0, m)
-                pos = np.where(m, end, pos)
-                u0, w0 = np.where(m, u1, u0), np.where(m, w1, w0)
+                x, _ = self._advance(x, None, h, 0.5 * (u[:, j] + u[:, j + 1]), w[:, j + 1] - w[:, j], m)
+        if P is not None:
+            _, P = self._advance(x, P, np.where(mask, t1 - t0, 0.0), np.zeros(self.n), np.zeros(self.n), mask)
         return x, P
 
     # ------------------------------------------------------------------ GPS
