@@ -18,8 +18,8 @@ torque from the pot tracker's relative roll phi_b and rate w_b:
     F_MR  = F_y(i) w + c0(i) r_d w_b   (Bouc-Wen yield state w, coil current i lagging I_cmd)
     T_f   = sigma0 z + sigma1 z'        (LuGre bristle state z)
 
-Every sample of the pot advances the hysteretic states (exactly, for a rate held over the
-interval), stores the torque in a history beside the pot's, and advances the state "now".
+Every sample of the pot advances the hysteretic states (exactly, on the pot's increment),
+stores the torque in a history beside the pot's, and advances the state "now".
 A GPS value stamped s measures theta at s - L (GPS roll + pot at that instant); the filter's
 posterior, kept at the last measurement instant, is propagated through the torque history to
 s - L, updated, and the state "now" is re-run from there through the history: the delay is
@@ -45,7 +45,6 @@ if TYPE_CHECKING:
 F = npt.NDArray[np.float64]
 B = npt.NDArray[np.bool_]
 
-MODELS = ('kinematic', 'pendulum')
 V_REF = 0.075  # m/s, the damper velocity at which the study's current/rate table holds
 _NX = 5  # theta, theta', eta, eta', d
 _EPS_T = 1e-7  # s, instants closer than this are one (float stamps minus float latencies)
@@ -86,12 +85,6 @@ def _expm(A: F) -> F:
     for j in range(int(s.max()) if s.size else 0):
         out = np.where((s > j)[:, None, None], out @ out, out)
     return out
-
-
-def _phi1(x: F) -> F:
-    """(1 - e^-x) / x, 1 at 0 (the exact gain of a first-order state over a step)."""
-    with np.errstate(invalid='ignore', divide='ignore'):
-        return np.where(x > 1e-9, -np.expm1(-x) / np.where(x > 1e-9, x, 1.0), 1.0)
 
 
 class PendulumEstimator(RollEstimator):
