@@ -13,9 +13,10 @@ messages expected against those in the bag) and tick misses (/clock ticks withou
 ticks from the program's own summary), the wall time and the machine's load average.
 Targets: no loss, no missed tick, RSS growth < 10 %.
 
-The bench keeps every sample of the run in memory for its metrics (SeriesCollector); its growth
-is set beside the size of that series, measured by feeding the bag's messages to the same
-SeriesBuilder under tracemalloc (--no-series skips that).
+The bench keeps what its metrics read in memory (SeriesCollector with a MetricSeriesBuilder:
+numpy blocks, the boom stream at the 10 Hz the metrics hold); its growth is set beside the
+size of that store, measured by feeding the bag's messages to the same builder under
+tracemalloc (--no-series skips that).
 
   source .venv/ros_env.sh && python tests/benchmarks/bench_soak.py [--duration 3600]
       [--part vehicle,bench] [--sample-s 1] [--warmup 0.1] [--workdir DIR]
@@ -173,15 +174,15 @@ class BagTicks:
 
 def read_bag(bag: Path, series: bool) -> BagTicks:
     """Messages per topic (the bag's index), the stamps of /clock, status and command, and
-    (series) the tracemalloc size of a SeriesBuilder fed the bag's series topics."""
+    (series) the tracemalloc size of the bench's MetricSeriesBuilder fed the bag's series topics."""
     from rosbags.highlevel import AnyReader
 
     from boom_roll_common.stamps import stamp_ns
-    from boom_roll_sim.series_io import SERIES_TOPICS, SeriesBuilder
+    from boom_roll_sim.series_io import SERIES_TOPICS, MetricSeriesBuilder
     from boom_roll_study.report.bagio import project_typestore
 
     stamps: dict[str, list[int]] = {CLOCK: [], STATUS: [], COMMAND: []}
-    builder = SeriesBuilder() if series else None
+    builder = MetricSeriesBuilder() if series else None
     with AnyReader([bag], default_typestore=project_typestore()) as reader:
         counts = Counter({c.topic: c.msgcount for c in reader.connections})
         wanted = set(stamps) | (set(SERIES_TOPICS) if series else set())

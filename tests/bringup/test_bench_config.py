@@ -63,8 +63,10 @@ def test_the_cli_turns_argv_into_configs(tmp_path: Path):
     assert [c.bag for c in configs] == [tmp_path / 'b' / 'b_wing', tmp_path / 'b' / 'b_5']
     assert all(c.scenario == 'wing_raise' and c.seed == 3 and c.duration == 2.0
                and c.overrides == ('hold_time=1',) and c.through_can for c in configs)
+    # The command prints metrics only: its runs keep no series (memory bounded over hours).
+    assert not any(c.keep_series for c in configs)
     one = configs_from_args(build_parser().parse_args([]))
-    assert one == [BenchConfig()]
+    assert one == [BenchConfig(keep_series=False)]
 
 
 def test_building_a_config_loads_no_ros():

@@ -61,11 +61,16 @@ def test_bag_of_a_run_reads_back_to_the_same_metrics(tmp_path: Path) -> None:
     from boom_roll_sim.metrics import study_metrics
     from boom_roll_study.report.bagio import read_bag
 
-    run = _graph('wing', 'wing_raise', 3.0, bag=tmp_path / 'bag')
+    # keep_series=False, as the bench command runs: the metrics come from the compact
+    # metrics-only collector, the bag's from the whole series; they agree bit for bit.
+    run = _graph('wing', 'wing_raise', 3.0, bag=tmp_path / 'bag', keep_series=False)
+    assert run.series is None
     bag = read_bag(tmp_path / 'bag')
     assert bag.counts['/damper/command'] >= round(3.0 / 0.02)
     assert bag.counts['/boom/state'] == round(3.0 / 0.01)
     again = study_metrics(bag.series, (0.0, 3.0))
-    for key in ('std_r2_height_m', 'std_boom_roll_rad', 'trigger_duty_cycle'):
-        assert again[key] == pytest.approx(run.metrics[key], rel=1e-9), key
+    assert again.keys() == run.metrics.keys()
+    differ = {k: (v, run.metrics[k]) for k, v in again.items()
+              if v != run.metrics[k] and not (math.isnan(v) and math.isnan(run.metrics[k]))}
+    assert not differ, differ
     assert not math.isnan(again['std_r2_height_m'])

@@ -54,6 +54,9 @@ class BenchConfig:
     through_can: bool = False  # close the loop through the bridge on a virtual CAN bus
     realtime: bool = False  # pace sim time by the wall clock instead of lock-step
     ros_domain: str | int = 'auto'  # 'auto', 'env' or a domain id (reserved like 'auto')
+    # False: keep only what the metrics read (memory bounded for runs of hours); the result's
+    # series is None then.
+    keep_series: bool = True
 
     def __post_init__(self) -> None:
         _check(isinstance(self.scenario, str) and bool(self.scenario), 'scenario', self.scenario,
@@ -88,7 +91,7 @@ class BenchConfig:
             isinstance(self.ros_domain, int) and not isinstance(self.ros_domain, bool)
             and 0 <= self.ros_domain <= MAX_DOMAIN_ID), 'ros_domain', self.ros_domain,
             f"'auto', 'env' or a domain id in [0, {MAX_DOMAIN_ID}]")
-        for name in ('through_can', 'realtime'):
+        for name in ('through_can', 'realtime', 'keep_series'):
             _check(isinstance(getattr(self, name), bool), name, getattr(self, name), 'True or False')
 
     def controller_params(self) -> tuple[ControllerParams, Path | None]:
@@ -107,7 +110,8 @@ def _check(ok: bool, name: str, value: Any, rule: str) -> None:
 @dataclass(frozen=True)
 class BenchResult:
     """What one bench run gave: the study's metrics (SI keys, metrics['interrupted'] = 1.0
-    after SIGINT/SIGTERM), sim and wall time (s), and the topics' series."""
+    after SIGINT/SIGTERM), sim and wall time (s), and the topics' series (None when the config
+    did not keep it)."""
 
     style: str
     scenario: str

@@ -75,11 +75,12 @@ def configs_from_args(opts: argparse.Namespace) -> list[BenchConfig]:
     """The bench runs the options ask for: one, or one per --compare style (BenchConfigError
     names the field)."""
     styles = [s.strip() for s in opts.compare.split(',')] if opts.compare else [opts.style]
+    # The command prints metrics only: its runs keep no series, so an hour's run stays small.
     base = BenchConfig(scenario=opts.scenario, style=styles[0], params_file=opts.params,
                        overrides=tuple(opts.overrides), machine=opts.machine, seed=opts.seed,
                        duration=opts.duration, bag=opts.bag, storage=opts.storage,
                        through_can=opts.through_can, realtime=opts.realtime,
-                       ros_domain=opts.ros_domain)
+                       ros_domain=opts.ros_domain, keep_series=False)
     if len(styles) == 1:
         configs = [base]
     else:

@@ -28,7 +28,7 @@ from boom_roll_controller.ros_conversions import params_to_ros
 from boom_roll_recorder.errors import RecordingError
 from boom_roll_sim.errors import SimError
 from boom_roll_sim.metrics import RunSeries, study_metrics
-from boom_roll_sim.series_io import SERIES_TOPICS, SeriesBuilder
+from boom_roll_sim.series_io import SERIES_TOPICS, MetricSeriesBuilder, SeriesBuilder
 
 START_TIMEOUT_S = 20.0  # wall time for the graph's endpoints to find each other
 
@@ -53,6 +53,8 @@ class GraphSettings(Protocol):
     def through_can(self) -> bool: ...
     @property
     def realtime(self) -> bool: ...
+    @property
+    def keep_series(self) -> bool: ...
 
 
 class GraphRun(NamedTuple):
@@ -71,9 +73,10 @@ class GraphRun(NamedTuple):
 
 
 class SeriesCollector(Node):
-    """Keeps what the metrics need from the run's topics, in memory."""
+    """Keeps the run's topics in memory: the whole series (keep_series), or only what the
+    metrics read."""
 
-    def __init__(self, **kwargs: Any) -> None:
+    def __init__(self, keep_series: bool = True, **kwargs: Any) -> None:
         super().__init__('bench_collector', **kwargs)
         from boom_roll_msgs.msg import (
             BoomHeights,
@@ -84,7 +87,9 @@ class SeriesCollector(Node):
             SimTruth,
         )
 
-        self.builder = SeriesBuilder()
+        self.builder: SeriesBuilder | MetricSeriesBuilder = (
+            SeriesBuilder() if keep_series else MetricSeriesBuilder())
+        self.keep_series = keep_series
         self.failsafe = FailsafeTally()
         self.last_command_stamp = -1.0
         self.create_subscription(ControllerStatus, '/controller/status', self._on_status, 1000)
@@ -137,7 +142,7 @@ def _run_graph(config: GraphSettings, params: ControllerParams, domain: int) -> 
         if config.through_can:
             sim_kwargs, bridge = _through_can(context, buses)
             nodes.append(bridge)
-        collector = SeriesCollector(context=context)
+        collector = SeriesCollector(keep_series=config.keep_series, context=context)
         nodes.append(collector)
         if config.bag is not None:
             recorder = _recorder(context, config.bag, config.storage)
@@ -188,8 +193,9 @@ def _run_graph(config: GraphSettings, params: ControllerParams, domain: int) -> 
     metrics: dict[str, float] = {}
     series = None
     if sim_node is not None and not collector.builder.empty:
-        series = collector.builder.series()
-        metrics = study_metrics(series, sim_node.metric_window)
+        collected = collector.builder.series()
+        metrics = study_metrics(collected, sim_node.metric_window)
+        series = collected if collector.keep_series else None  # metrics-only: not the run's series
     start = ns_to_seconds(sim_node.driver.origin_ns) if sim_node is not None else 0.0
     return GraphRun(metrics=metrics, series=series, sim_seconds=sim_seconds, wall_seconds=wall,
                     interrupted=interrupted, domain_id=domain, start_seconds=start,

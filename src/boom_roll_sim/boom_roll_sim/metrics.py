@@ -16,6 +16,8 @@ import numpy.typing as npt
 F = npt.NDArray[np.float64]
 LOG_PERIOD = 0.1  # s, the study's 10 Hz signals
 RAISED_MODES = (1, 2, 3)  # DamperMode TRIGGERED, HOLD, RAMP
+HOLD_TOLERANCE_S = 1e-9  # a sample stamped this much after a log instant still counts for it
+METRIC_HEIGHTS = ('L2', 'R2')  # the height sensors the metrics read
 
 
 @dataclass(frozen=True)
@@ -60,7 +62,7 @@ def resample_hold(t: F, x: F, grid: F) -> F:
     t = np.asarray(t, dtype=float)
     if t.size == 0:
         return np.full(grid.shape, np.nan)
-    idx = np.searchsorted(t, grid + 1e-9, side='right') - 1
+    idx = np.searchsorted(t, grid + HOLD_TOLERANCE_S, side='right') - 1
     out = np.asarray(x, dtype=float)[np.clip(idx, 0, None)]
     return np.where(idx >= 0, out, np.nan)
 
@@ -108,7 +110,7 @@ def study_metrics(s: RunSeries, window: tuple[float, float]) -> dict[str, float]
     }
     hw = (s.heights_t >= t0 - 1e-9) & (s.heights_t <= t1 + 1e-9)
     errors = []
-    for name in ('L2', 'R2'):
+    for name in METRIC_HEIGHTS:
         key = name.lower()
         if name in s.height_names:
             h = s.heights[hw, s.height_names.index(name)]
