@@ -14,9 +14,9 @@ ticks from the program's own summary), the wall time and the machine's load aver
 Targets: no loss, no missed tick, RSS growth < 10 %.
 
 The bench keeps what its metrics read in memory (SeriesCollector with a MetricSeriesBuilder:
-numpy blocks, the boom stream at the 10 Hz the metrics hold); its growth is set beside the
-size of that store, measured by feeding the bag's messages to the same builder under
-tracemalloc (--no-series skips that).
+numpy blocks, the boom stream at the 10 Hz the metrics hold, nothing after the metric
+window); its growth is set beside the size of that store, measured by feeding the bag's
+messages to the same builder under tracemalloc (--no-series skips that).
 
   source .venv/ros_env.sh && python tests/benchmarks/bench_soak.py [--duration 3600]
       [--part vehicle,bench] [--sample-s 1] [--warmup 0.1] [--workdir DIR]
@@ -172,9 +172,11 @@ class BagTicks:
     series_mb: float | None = None  # the bench collector's series rebuilt from the bag
 
 
-def read_bag(bag: Path, series: bool) -> BagTicks:
+def read_bag(bag: Path, window_end: float | None) -> BagTicks:
     """Messages per topic (the bag's index), the stamps of /clock, status and command, and
-    (series) the tracemalloc size of the bench's MetricSeriesBuilder fed the bag's series topics."""
+    (window_end, s: the end of the run's metric window; None: skip it) the tracemalloc size of
+    the bench's MetricSeriesBuilder, keeping until window_end as the bench does, fed the bag's
+    series topics."""
     from rosbags.highlevel import AnyReader
 
     from boom_roll_common.stamps import stamp_ns
@@ -182,14 +184,15 @@ def read_bag(bag: Path, series: bool) -> BagTicks:
     from boom_roll_study.report.bagio import project_typestore
 
     stamps: dict[str, list[int]] = {CLOCK: [], STATUS: [], COMMAND: []}
-    builder = MetricSeriesBuilder() if series else None
+    builder = None
+    if window_end is not None:
+        builder = MetricSeriesBuilder()
+        builder.keep_until(window_end)
+        tracemalloc.start()
     with AnyReader([bag], default_typestore=project_typestore()) as reader:
         counts = Counter({c.topic: c.msgcount for c in reader.connections})
-        wanted = set(stamps) | (set(SERIES_TOPICS) if series else set())
+        wanted = set(stamps) | (set(SERIES_TOPICS) if builder is not None else set())
         conns = [c for c in reader.connections if c.topic in wanted]
-        if series:
-            tracemalloc.start()
-        base = tracemalloc.get_traced_memory()[0] if series else 0
         for conn, _, raw in reader.messages(connections=conns):
             msg = reader.deserialize(raw, conn.msgtype)
             if conn.topic in stamps:
@@ -197,12 +200,24 @@ def read_bag(bag: Path, series: bool) -> BagTicks:
                                                    else msg.header.stamp))
             if builder is not None and conn.topic in SERIES_TOPICS:
                 builder.add(conn.topic, msg)
-        series_mb = None
-        if series:
-            series_mb = (tracemalloc.get_traced_memory()[0] - base) / 2**20
-            tracemalloc.stop()
+    series_mb = None
+    if builder is not None:
+        # Only what the builder's modules allocated: not the stamp lists above, not the reader.
+        own = tracemalloc.take_snapshot().filter_traces(
+            [tracemalloc.Filter(True, '*boom_roll_sim/series_*')])
+        series_mb = sum(stat.size for stat in own.statistics('filename')) / 2**20
+        tracemalloc.stop()
     return BagTicks(dict(counts), *(np.array(stamps[t], dtype=np.int64)
                                     for t in (CLOCK, STATUS, COMMAND)), series_mb)
+
+
+def metric_window_end(args: argparse.Namespace) -> float:
+    """Where the bench's metric window ends (s): the scenario's, cut at the run's duration."""
+    from boom_roll_sim.machine import load_machine
+    from boom_roll_sim.scenarios import load_scenario
+
+    scenario = load_scenario(args.scenario, load_machine('30m'))
+    return min(float(scenario.metric_window[1]), args.duration)
 
 
 def ticks_without(clock_ns: np.ndarray, answer_ns: np.ndarray) -> int:
@@ -246,14 +261,9 @@ def report(run: Run, ticks: BagTicks, expected: dict[str, int], expected_ticks: 
               f'{g.slope_mb_per_h:+.1f} MB per wall hour ({g.n} samples over '
               f'{window[-1].wall_s - window[0].wall_s:.0f} s)')
     if ticks.series_mb is not None and g is not None:
-        # The series grows with sim time, evenly over the run window; the two quarters' means
-        # sit 3/4 of the kept part (1 - warmup of the window) apart.
-        between = ticks.series_mb * (1.0 - warmup) * 0.75
-        grown = g.last_mb - g.first_mb
-        print(f'  the run\'s series (what the bench keeps for its metrics, rebuilt from the bag '
-              f'under tracemalloc): {ticks.series_mb:.1f} MB for the whole run, '
-              f'~{between:.1f} MB of it between the two quarters; RSS grew {grown:.1f} MB '
-              f'between them ({grown - between:+.1f} MB besides the series)')
+        print(f'  what the bench keeps for its metrics (its MetricSeriesBuilder rebuilt from the '
+              f'bag under tracemalloc): {ticks.series_mb:.2f} MB at the end of the run; RSS grew '
+              f'{g.last_mb - g.first_mb:.1f} MB from the first to the last quarter')
     lost = 0
     for topic in (*SENSOR_TOPICS, *(t for t in expected if t not in SENSOR_TOPICS)):
         want, got = expected.get(topic), ticks.counts.get(topic, 0)
@@ -326,7 +336,7 @@ def main() -> None:
             run = monitor('vehicle', [program('boom_roll_bringup', 'vehicle'), '--replay', str(log),
                                       '--replay-rate', '0', '--params', str(STYLE5_FIELD),
                                       '--bag', str(bag)], bag, args.sample_s, env, work)
-        ticks = read_bag(bag, series=False)
+        ticks = read_bag(bag, None)
         # The replay's ticks run from its first frame until one reaches the last frame.
         span_ns = round((contents.last_s - contents.first_s) * 1e9)
         replay_ticks = max(1, -(-span_ns // PERIOD_NS))
@@ -341,7 +351,7 @@ def main() -> None:
                                 '--duration', f'{args.duration:g}', '--bag', str(bag)],
                       bag, args.sample_s, env, work)
         started = time.monotonic()
-        ticks = read_bag(bag, series=not args.no_series)
+        ticks = read_bag(bag, None if args.no_series else metric_window_end(args))
         print(f'(bench bag read in {time.monotonic() - started:.0f} s)')
         expected = dict(samples)
         for topic in (CLOCK, STATUS, COMMAND, '/sim/truth'):

@@ -20,7 +20,7 @@ from boom_roll_sim import series_columns
 from boom_roll_sim.batch import Case, run_batch
 from boom_roll_sim.metrics import HOLD_TOLERANCE_S, LOG_PERIOD, RunSeries, resample_hold, study_metrics
 from boom_roll_sim.series_columns import Columns, HoldSamples, hold_instant
-from boom_roll_sim.series_io import MetricSeriesBuilder, SeriesBuilder
+from boom_roll_sim.series_io import TAIL_S, MetricSeriesBuilder, SeriesBuilder
 
 WINDOW = (0.5, 3.5)
 
@@ -128,6 +128,21 @@ def test_metric_builder_gives_the_same_metrics_bit_for_bit(run: RunSeries, order
         assert_same_metrics(study_metrics(compact, window), study_metrics(full, window))
 
 
+@pytest.mark.parametrize('order', ['stamp', 'shuffled'])
+@pytest.mark.parametrize('window', [(0.5, 2.0), (0.0, 0.8), (1.0, 2.9)])
+def test_metric_builder_keeping_only_the_window_gives_the_same_metrics(
+        run: RunSeries, window: tuple[float, float], order: str) -> None:
+    msgs = list(messages(run))
+    if order == 'shuffled':
+        msgs = [msgs[i] for i in np.random.default_rng(5).permutation(len(msgs))]
+    full = SeriesBuilder().add_all(msgs).series()
+    b = MetricSeriesBuilder()
+    b.keep_until(window[1])
+    compact = b.add_all(msgs).series()
+    assert compact.heights_t.max() <= window[1] + TAIL_S < full.heights_t.max()  # a real cut
+    assert_same_metrics(study_metrics(compact, window), study_metrics(full, window))
+
+
 def test_metric_builder_with_stamps_off_the_log_grid_and_ties() -> None:
     """Stamps jittered around the 10 Hz instants (within the hold tolerance and just outside
     it) and repeated stamps: the hold picks what a full series' hold picks."""
@@ -192,6 +207,15 @@ def hour_rates(seconds: float) -> Iterator[tuple[str, Any]]:
 # 10 Hz * 16 after the hold, chassis 10 * 16, heights 20 * (8 + 2 * 8), command 50 * (16 + 2),
 # truth 50 * 16 -> 2500 B/s, 9 MB per sim hour.
 METRIC_BYTES_PER_S = 10 * 16 + 10 * 16 + 20 * 24 + 50 * 18 + 50 * 16
+
+
+def test_metric_builder_keeping_a_window_stops_growing_after_it() -> None:
+    short, long = MetricSeriesBuilder(), MetricSeriesBuilder()
+    for b in (short, long):
+        b.keep_until(20.0)
+    short.add_all(hour_rates(22.0))
+    long.add_all(hour_rates(200.0))
+    assert long.nbytes == short.nbytes
 
 
 @pytest.mark.parametrize('builder,bound', [(MetricSeriesBuilder, METRIC_BYTES_PER_S),

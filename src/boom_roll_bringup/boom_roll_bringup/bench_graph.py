@@ -100,6 +100,12 @@ class SeriesCollector(Node):
             self.create_subscription(types[topic], topic,
                                      lambda msg, topic=topic: self._on_msg(topic, msg), 1000)
 
+    def metrics_until(self, window_end: float) -> None:
+        """The run's metric window ends at `window_end` (s): without keep_series, what comes
+        after it is not kept (MetricSeriesBuilder.keep_until)."""
+        if isinstance(self.builder, MetricSeriesBuilder):
+            self.builder.keep_until(window_end)
+
     def _on_status(self, msg: Any) -> None:
         self.failsafe.add(stamp_ns(msg.header.stamp), bool(msg.failsafe), str(msg.failsafe_reason))
 
@@ -157,6 +163,7 @@ def _run_graph(config: GraphSettings, params: ControllerParams, domain: int) -> 
         sim_node = SimNode(context=context, parameter_overrides=sim_parameters, autostart=False,
                            **sim_kwargs)
         nodes.append(sim_node)
+        collector.metrics_until(sim_node.metric_window[1])
         for node in nodes:
             executor.add_node(node)
         _wait_for_graph(executor, context, sim_node, controller, expected_subscribers, recorder,

@@ -72,15 +72,23 @@ class HoldSamples:
     log instant the latest sample stamped before it (a tie: the one added last, as a stable
     sort by time gives). resample_hold of the kept samples equals resample_hold of them all at
     every grid instant, and the last sample is always kept; a 100 Hz stream shrinks tenfold.
-    Samples may come in any order."""
+    Samples may come in any order. Samples stamped after `until` are dropped but for the
+    latest one: resample_hold of the rest is the same up to `until`, and its grid ends where
+    it ended."""
 
-    def __init__(self) -> None:
+    def __init__(self, until: float = math.inf) -> None:
+        self.until = until
+        self._beyond: tuple[float, float] | None = None  # the latest sample after `until`
         self._kept = Columns(2)
         self._instant: int | None = None  # the instant of the newest one, still replaceable
         self._t = self._x = math.nan
         self._late: dict[int, tuple[float, float]] = {}  # instants already passed (rare)
 
     def add(self, t: float, x: float) -> None:
+        if t > self.until:
+            if self._beyond is None or t >= self._beyond[0]:
+                self._beyond = (t, x)
+            return
         k = hold_instant(t)
         if self._instant is None or k > self._instant:
             if self._instant is not None:
@@ -96,7 +104,8 @@ class HoldSamples:
 
     def __len__(self) -> int:
         """Samples stored (late ones counted apart: arrays() may give fewer)."""
-        return len(self._kept) + (self._instant is not None) + len(self._late)
+        return (len(self._kept) + (self._instant is not None) + len(self._late)
+                + (self._beyond is not None))
 
     @property
     def nbytes(self) -> int:
@@ -113,4 +122,6 @@ class HoldSamples:
                 if k not in by_instant or t >= by_instant[k][0]:
                     by_instant[k] = (t, x)
             rows = np.array([by_instant[k] for k in sorted(by_instant)], dtype=float).reshape(-1, 2)
+        if self._beyond is not None:
+            rows = np.vstack([rows, [self._beyond]])
         return rows[:, 0].copy(), rows[:, 1].copy()

@@ -20,6 +20,9 @@ from boom_roll_common.stamps import header_seconds
 from boom_roll_sim.metrics import METRIC_HEIGHTS, RunSeries
 from boom_roll_sim.series_columns import Columns, HoldSamples
 
+# s kept after the end of the metric window: the study filter's moving averages reach 0.4 s
+# past an instant (metrics.filtered_angle_rate).
+TAIL_S = 1.0
 SERIES_TOPICS = ('/chassis/state', '/boom/state', '/boom/heights', '/damper/command',
                  '/sim/truth')
 NAN = float('nan')
@@ -178,10 +181,17 @@ class MetricSeriesBuilder(_MessageReader):
     samples its 10 Hz hold sees (HoldSamples), the metric heights (L2, R2), the commands'
     time, mean current and mode, and the truth's boom angle to ground. `series()` is a
     RunSeries for study_metrics only: the fields it does not read are NaN, the other heights
-    and the rest of the truth are left out. The metrics equal those of SeriesBuilder's series."""
+    and the rest of the truth are left out. The metrics equal those of SeriesBuilder's series.
+
+    `keep_until(t1)`: only the metric windows that end by t1 are asked for; what is stamped
+    more than TAIL_S later is not kept (a run of an hour with a 30 s window keeps 31 s), but
+    for what their metrics still read of it: the latest chassis and boom sample (where the
+    10 Hz grid ends) and the first command after (how long the last one held)."""
 
     def __init__(self) -> None:
         super().__init__()
+        self._until = math.inf
+        self._after: tuple[float, float, int] | None = None  # the first command after _until
         self._chassis = HoldSamples()
         self._boom = HoldSamples()
         self._columns: list[int] = []  # of the metric heights in the message's names
@@ -189,6 +199,11 @@ class MetricSeriesBuilder(_MessageReader):
         self._command = Columns(2)
         self._mode = Columns(1, np.int16)
         self._truth = Columns(2)
+
+    def keep_until(self, window_end: float) -> None:
+        """Before the first sample: the metric windows end by `window_end` (s)."""
+        self._until = window_end + TAIL_S
+        self._chassis.until = self._boom.until = self._until
 
     def _first_names(self, names: tuple[str, ...]) -> None:
         self._columns = [names.index(n) for n in METRIC_HEIGHTS if n in names]
@@ -202,14 +217,19 @@ class MetricSeriesBuilder(_MessageReader):
         self._boom.add(t, roll)
 
     def _heights_row(self, t: float, heights: list[float]) -> None:
-        self._heights.append((t, *(heights[j] for j in self._columns)))
+        if t <= self._until:
+            self._heights.append((t, *(heights[j] for j in self._columns)))
 
     def _command_row(self, t: float, current: float, mode: int) -> None:
-        self._command.append((t, current))
-        self._mode.append(mode)
+        if t <= self._until:
+            self._command.append((t, current))
+            self._mode.append(mode)
+        elif self._after is None or t < self._after[0]:
+            self._after = (t, current, mode)
 
     def _truth_row(self, t: float, msg: Any) -> None:
-        self._truth.append((t, float(msg.boom_angle_to_ground)))
+        if t <= self._until:
+            self._truth.append((t, float(msg.boom_angle_to_ground)))
 
     @property
     def empty(self) -> bool:
@@ -225,7 +245,10 @@ class MetricSeriesBuilder(_MessageReader):
         ct, cr = self._chassis.arrays()
         bt, br = self._boom.arrays()
         h = _by_time(self._heights.array())
-        command = self._command.array()
+        command, mode = self._command.array(), self._mode.array()[:, 0]
+        if self._after is not None:
+            command = np.vstack([command, self._after[:2]])
+            mode = np.append(mode, np.int16(self._after[2]))
         order = np.argsort(command[:, 0], kind='stable')
         truth: dict[str, np.ndarray] = {}
         if len(self._truth):
@@ -239,4 +262,4 @@ class MetricSeriesBuilder(_MessageReader):
             heights_t=h[:, 0].copy(), heights=h[:, 1:].copy(),
             height_names=tuple(self._names[j] for j in self._columns),
             target_height=self._target, command_t=command[order, 0], current=command[order, 1],
-            mode=self._mode.array()[:, 0][order].astype(np.int64), **truth)
+            mode=mode[order].astype(np.int64), **truth)
