@@ -8,7 +8,9 @@
 # passive under a steady forced roll above the mode (a scripted sine: there the passive boom
 # is isolated): it acts where the chassis has its own 1.7 Hz roll (natural ground) or where
 # the boom swings more than the chassis rolls (its own mode, a swing after a bump). The earlier end-stop term (skyhook_gain
-# on the unfiltered estimate, gated near the stops) is off: skyhook_gain 0.
+# on the unfiltered estimate, gated near the stops) is off: skyhook_gain 0. The rates come from the
+# model-based estimator (estimator_model pendulum): the suspension torque the 100 Hz pot gives
+# drives a model of the boom and its wing flex between the late GPS samples.
 /**/controller:
   ros__parameters:
     style: 'estimated'            # trigger style (string): law on the estimator's outputs
@@ -28,6 +30,8 @@
     estimated_gate_angle: 0.02618 # rad (1.5 deg): end-stop term's gate (unused with skyhook_gain 0)
     estimated_gate_lookahead: 0.1 # s, look-ahead T of the gate
     estimated_angle_gain: 0.0     # 1/s, angle-to-ground term of the end-stop term
+    estimator_model: 'pendulum'   # estimator (string): Kalman filter of the boom's roll-plane model
+                                  # (docs/estimator_model.md); 'kinematic' is the round-2/3 one
     estimator_track: 'boom'       # tracked angle (string): the boom's angle to ground
     estimator_latency: 0.1        # s, the machine's gps_latency (IMU machine: 0.01)
     estimator_process_noise: 2.0  # rad^2/s^5, white jerk of the tracked angle

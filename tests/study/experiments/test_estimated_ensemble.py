@@ -38,3 +38,26 @@ def test_accuracy_runs_both_estimator_models_side_by_side(capsys) -> None:
     # column 6: the boom rate to ground, 'rms / truth StDev, lag'
     rms = [float(r.split('|')[6].split('/')[0]) for r in rows]
     assert rms[1] < 0.5 * rms[0], rows
+
+
+def _table(rms: bool):
+    from boom_roll_study.experiments.estimated import FAMILIES, SINES, Table
+    rows = {}
+    for ctl, scale in (('constant 0 A', 1.0), ('estimated (preset)', 0.5)):
+        for fam in (*FAMILIES, *SINES):
+            row = {'r2': 0.2 * scale, 'ramp_angle': 0.02 * scale, 'chassis_roll': 0.01,
+                   'chassis_rate': 0.02, 'duty': 0.0, 'mean_current': 0.0}
+            if rms:
+                row['rms_l2_r2'] = 0.1 * (0.8 if ctl != 'constant 0 A' else 1.0)
+            rows[('30m', 'default', ctl, fam)] = row
+    return Table(rows)
+
+
+def test_the_summary_reports_the_rms_height_error_at_l2_and_r2_against_0_a() -> None:
+    from boom_roll_study.experiments.estimated import summarise
+    text = summarise(_table(rms=True))
+    head = next(i for i, line in enumerate(text.splitlines()) if 'RMS height error at L2 and R2' in line)
+    row = next(line for line in text.splitlines()[head:] if line.startswith('| estimated (preset) |'))
+    assert row.count('0.080 (-20 %)') == 5  # every family, against 0 A's 0.100
+    # a table saved before the column existed still summarises, without that table
+    assert 'RMS height error' not in summarise(_table(rms=False))

@@ -49,9 +49,12 @@ def preset(name: str) -> Path:
 
 
 # the ensemble runs these; the default plant runs every candidate
-ENSEMBLE_CONTROLLERS = ('constant 0 A', 'estimated (preset)', 'est mode LP2, ungated (round-2 preset)')
+ENSEMBLE_CONTROLLERS = ('constant 0 A', 'estimated (preset)', 'est gate, kinematic estimator (round-3)',
+                        'est mode LP2, ungated (round-2 preset)')
+# the third round's preset (commit bb1dd67): the gate on the kinematic estimator
+ROUND3 = dict(estimator_model='kinematic')
 # the second round's preset (commit 6557f1f): the mode term low-passed at 0.6 Hz, always on
-ROUND2 = dict(estimated_mode_filter='lowpass', estimated_terrain_ratio=0.0)
+ROUND2 = dict(ROUND3, estimated_mode_filter='lowpass', estimated_terrain_ratio=0.0)
 # the first round's preset (commit 0866222): the end-stop term alone
 PREVIOUS = dict(ROUND2, skyhook_gain=60e3, estimated_mode_gain=0.0)
 
@@ -66,6 +69,8 @@ def candidates(quick: bool = False) -> dict[str, ControllerParams]:
         'skyhook': load_params_file(preset('skyhook')),
         'estimated (preset)': load_params_file(preset('estimated')),
         'est end-stop (previous preset)': load_params_file(preset('estimated')).replace(**PREVIOUS),
+        'est gate, kinematic estimator (round-3)': load_params_file(preset('estimated')).replace(
+            **ROUND3),
         'est mode LP2, ungated (round-2 preset)': load_params_file(preset('estimated')).replace(
             **ROUND2),
         'est mode band-pass, ungated': load_params_file(preset('estimated')).replace(
@@ -128,7 +133,8 @@ def metrics(res: RunResult) -> dict[str, float]:
     s = res.series
     t0, t1 = res.window
     w = (s.command_t >= t0) & (s.command_t <= t1)
-    out = {'r2': _r2(res), 'chassis_roll': m.get('std_chassis_roll_rad', math.nan),
+    out = {'r2': _r2(res), 'rms_l2_r2': m.get('rms_height_error_m', math.nan),
+           'chassis_roll': m.get('std_chassis_roll_rad', math.nan),
            'chassis_rate': m.get('std_chassis_roll_rate_rad_s', math.nan),
            'duty': float(np.mean(s.current[w] > 1e-3)), 'mean_current': float(np.mean(s.current[w]))}
     if res.case.scenario == 'ramp':
@@ -216,6 +222,20 @@ def summarise(t: Table) -> str:
                 chassis.append(f'{val:.3f} ({100 * by_plant["default"]:+.1f} %){ens}')
             lines.append(f'| {c} | ' + ' | '.join(cells) + f' | {chassis[0]} | {chassis[1]} | '
                          f'{np.mean([x["duty"] for x in d]):.2f} | {np.mean([x["mean_current"] for x in d]):.2f} |')
+    for mach in machs:
+        if not all('rms_l2_r2' in t.rows[(mach, 'default', c, f)] for c in ctls for f in fams):
+            continue  # a table saved before the column existed
+        lines.append(f'\n### machine {mach}: RMS height error at L2 and R2 as the ultrasonic '
+                     'sensors read it (m), default plant (change vs constant 0 A)')
+        lines.append('| controller | ' + ' | '.join(fams) + ' |')
+        lines.append('|' + ' --- |' * (len(fams) + 1))
+        for c in ctls:
+            cells = []
+            for f in fams:
+                val = t.rows[(mach, 'default', c, f)]['rms_l2_r2']
+                base0 = t.rows[(mach, 'default', 'constant 0 A', f)]['rms_l2_r2']
+                cells.append(f'{val:.3f} ({100 * (val / base0 - 1):+.0f} %)')
+            lines.append(f'| {c} | ' + ' | '.join(cells) + ' |')
     for mach in machs:
         plants = sorted({k[1] for k in t.rows if k[0] == mach})
         lines.append(f'\n### machine {mach}: each sine, StDev R2 exact (m), default plant; '
@@ -367,8 +387,8 @@ def sweep(specs: Sequence[str], seeds: int, workers: int | None, plants: int = 0
 # ---------------------------------------------------------------------- per-tick cost
 def tick_cost(ticks: int = 5000, repeats: int = 3) -> dict[str, tuple[float, float]]:
     """p50 and p99 (s) of one control tick of one case, its share of the samples included (2 pot,
-    0.2 GPS, 0.4 heights per 50 Hz tick), for style 5 (field preset), the first and second
-    rounds' presets, the preset and the preset on the pendulum model, interleaved in the same run
+    0.2 GPS, 0.4 heights per 50 Hz tick), for style 5 (field preset), the first, second and
+    third rounds' presets and the preset (on the pendulum model), interleaved in the same run
     (best p50/p99 of `repeats` passes each)."""
     import time
 
@@ -377,9 +397,9 @@ def tick_cost(ticks: int = 5000, repeats: int = 3) -> dict[str, tuple[float, flo
             'est end-stop (previous preset)': load_params_file(preset('estimated')).replace(**PREVIOUS),
             'est mode LP2, ungated (round-2 preset)': load_params_file(preset('estimated')).replace(
                 **ROUND2),
-            'estimated (preset)': load_params_file(preset('estimated')),
-            'estimated (preset), pendulum model': load_params_file(preset('estimated')).replace(
-                estimator_model='pendulum')}
+            'est gate, kinematic estimator (round-3)': load_params_file(preset('estimated')).replace(
+                **ROUND3),
+            'estimated (preset)': load_params_file(preset('estimated'))}
     names = ('L2', 'L1', 'R1', 'R2')
     pos = np.array([12.5, 7.0, -7.0, -12.5])
     best: dict[str, list[float]] = {c: [math.inf, math.inf] for c in ctls}
