@@ -7,6 +7,7 @@ the metrics' 10 Hz zero-order hold (metrics.resample_hold on the LOG_PERIOD grid
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -30,7 +31,7 @@ class Columns:
         self.width = width
         self.block_rows = block_rows
         self._dtype = np.dtype(dtype)
-        self._full: list[np.ndarray] = []
+        self._full: list[npt.NDArray[Any]] = []
         self._block = np.empty((block_rows, width), self._dtype)
         self._n = 0  # rows used in _block
 
@@ -50,7 +51,7 @@ class Columns:
         """Bytes of the blocks (the full ones and the one being filled)."""
         return (len(self._full) + 1) * self._block.nbytes
 
-    def array(self) -> np.ndarray:
+    def array(self) -> npt.NDArray[Any]:
         """The rows so far, (n, width), a new array."""
         return np.concatenate([*self._full, self._block[:self._n]])
 

@@ -15,6 +15,7 @@ from collections.abc import Iterable
 from typing import Any, Self
 
 import numpy as np
+import numpy.typing as npt
 
 from boom_roll_common.stamps import header_seconds
 from boom_roll_sim.metrics import METRIC_HEIGHTS, RunSeries
@@ -92,7 +93,7 @@ class _MessageReader:
     def _truth_row(self, t: float, msg: Any) -> None: ...
 
 
-def _by_time(rows: np.ndarray) -> np.ndarray:
+def _by_time(rows: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     """`rows` (n, w) with column 0 the time, in time order (stable: ties keep arrival order)."""
     return rows[np.argsort(rows[:, 0], kind='stable')]
 
@@ -157,7 +158,7 @@ class SeriesBuilder(_MessageReader):
         command = self._command.array()
         order = np.argsort(command[:, 0], kind='stable')
         mode = self._mode.array()[:, 0][order].astype(np.int64)
-        truth: dict[str, np.ndarray | None] = {}
+        truth: dict[str, npt.NDArray[Any] | None] = {}
         if len(self._truth):
             tr = self._truth.array()
             order_t = np.argsort(tr[:, 0], kind='stable')
@@ -250,7 +251,7 @@ class MetricSeriesBuilder(_MessageReader):
             command = np.vstack([command, self._after[:2]])
             mode = np.append(mode, np.int16(self._after[2]))
         order = np.argsort(command[:, 0], kind='stable')
-        truth: dict[str, np.ndarray] = {}
+        truth: dict[str, npt.NDArray[Any]] = {}
         if len(self._truth):
             tr = _by_time(self._truth.array())
             truth = dict(truth_t=tr[:, 0].copy(), truth_boom_angle_to_ground=tr[:, 1].copy())
