@@ -106,7 +106,10 @@ def _duty(outs: list[tuple[float, object]], after: float = 20.0) -> float:
 def test_gate_keeps_an_isolated_boom_under_a_forced_roll_passive() -> None:
     # 1 deg at 0.5 Hz, the boom isolated (angle to ground a quarter of the chassis roll)
     forced = dict(jiggle=0.0, chassis_amp=0.017, boom=(0.004, 0.5))
-    assert _duty(_scripted(Controller(GATED), 40.0, **forced)) < 0.02
+    gated = _scripted(Controller(GATED), 40.0, **forced)
+    assert _duty(gated) < 0.02
+    # /controller/status says why: the gate held the term, not the damper's motion
+    assert not any(bool(o.est_mode_gate_open[0]) for t, o in gated if t > 20.0)
     # ungated, the same term acts on the forced motion (what drags the boom along)
     assert _duty(_scripted(Controller(GATED.replace(estimated_terrain_ratio=0.0)), 40.0,
                            **forced)) > 0.1
@@ -119,6 +122,7 @@ def test_gate_lets_the_term_damp_the_mode(case: str) -> None:
     else:  # the chassis still, the boom swinging on its own (after a bump)
         outs = _scripted(Controller(GATED), 40.0, jiggle=0.0, chassis_amp=0.0, boom=(0.02, 0.14))
     assert _duty(outs) > 0.3
+    assert np.mean([bool(o.est_mode_gate_open[0]) for t, o in outs if t > 20.0]) > 0.9
     # and not through the second path where it is off
     if case == 'swing':
         off = GATED.replace(estimated_free_ratio=0.0)

@@ -93,6 +93,10 @@ class ControlOutput:
     est_chassis_rate: F | None = None
     est_boom_angle_to_ground: F | None = None
     est_boom_rate_to_ground: F | None = None
+    # Style 'estimated': the mode term may act now (its estimate usable, its terrain gate open
+    # or off, its gain on); False for the other styles. What an operator reads in a bag to
+    # tell "the gate held it passive" from "the damper's motion did not let it push".
+    est_mode_gate_open: B | None = None
 
     @property
     def n_cases(self) -> int:
@@ -564,13 +568,14 @@ class Controller:
         return np.where(self._lag_match, a_d, angle), np.where(self._lag_match, r_d, rate)
 
     def _mode_term(self, now: float, st: TickState, e_rate: F, e_ang: F, wb: F, ok_e: B,
-                   er: F) -> tuple[F, F, F | None]:
+                   er: F) -> tuple[F, F, F | None, B]:
         """Pendulum-mode skyhook (docs/controller2.md): the force law on the boom's rate to
         ground low-passed (two first-order stages at estimated_mode_cutoff) or band-passed
         (a resonator at estimated_mode_frequency), where the GPS
         estimate is good and the boom's 0.14 Hz mode is what amplifies the chassis roll; the
         larger of it and the end-stop term `er`. Returns (rate, the filter state (2, n), the
-        terrain gate's state (11, n) or None when no case gates)."""
+        terrain gate's state (11, n) or None when no case gates, where the term may act: its
+        estimate usable and its gate open or off (n,))."""
         lf = st.est_lf
         dt = now - st.last_now if math.isfinite(st.last_now) and now > st.last_now else 0.0
         x = np.where(ok_e, e_rate, 0.0)
@@ -597,7 +602,7 @@ class Controller:
                         self._est_mode_max)
             c = np.where(ok_e & terrain & (v * wb > 0.0) & (self._est_mode_gain > 0.0), c,
                          self._default_rate)
-        return np.maximum(er, np.nan_to_num(c, nan=0.0)), np.stack([s1, s2]), gate
+        return np.maximum(er, np.nan_to_num(c, nan=0.0)), np.stack([s1, s2]), gate, ok_e & terrain
 
     def _terrain_gate(self, gate: F | None, dt: float, ok_e: B, e_ang: F) -> tuple[F, B]:
         """Whether the boom's slow motion is one the mode term should damp (docs/controller2.md):
@@ -709,6 +714,7 @@ class Controller:
         est = None
         est_rate = st.est_rate
         est_lf, est_gate = st.est_lf, st.est_gate
+        mode_open: B | None = None
         if self._est is not None:
             est = self._est.estimate(now)
             _, _, e_ang, e_rate = est
@@ -735,7 +741,7 @@ class Controller:
             e_on = self._is_est & gate_open & ~failsafe & ok_e & near & (er > self._default_rate)
             er = np.where(e_on, er, self._default_rate)
             if self._any_mode:
-                er, est_lf, est_gate = self._mode_term(now, st, e_rate, e_ang, wb, ok_e, er)
+                er, est_lf, est_gate, mode_open = self._mode_term(now, st, e_rate, e_ang, wb, ok_e, er)
                 e_on = self._is_est & gate_open & ~failsafe & (er > self._default_rate)
             if st.est_rate is not None and (self._est_smooth > 0.0).any():
                 dt = now - st.last_now if math.isfinite(st.last_now) and now > st.last_now else 0.0
@@ -798,5 +804,7 @@ class Controller:
             m = self._is_est
             chassis_roll, chassis_rate, boom_angle, boom_rate = (np.where(m, v, np.nan) for v in est)
             out = dataclasses.replace(out, est_chassis_roll=chassis_roll, est_chassis_rate=chassis_rate,
-                                      est_boom_angle_to_ground=boom_angle, est_boom_rate_to_ground=boom_rate)
+                                      est_boom_angle_to_ground=boom_angle, est_boom_rate_to_ground=boom_rate,
+                                      est_mode_gate_open=np.zeros(n, bool) if mode_open is None
+                                      else m & (self._est_mode_gain > 0.0) & ~failsafe & mode_open)
         return out, new

@@ -38,7 +38,8 @@ def status_msg(out: ControlOutput, style: str, i: int = 0, frame_id: str = '') -
         messages_received=u32(out.messages_received), messages_rejected=u32(out.messages_rejected),
         est_chassis_roll=est(out.est_chassis_roll), est_chassis_roll_rate=est(out.est_chassis_rate),
         est_boom_angle_to_ground=est(out.est_boom_angle_to_ground),
-        est_boom_rate_to_ground=est(out.est_boom_rate_to_ground))
+        est_boom_rate_to_ground=est(out.est_boom_rate_to_ground),
+        est_mode_gate_open=out.est_mode_gate_open is not None and bool(out.est_mode_gate_open[i]))
     return _header(msg, out.stamp, frame_id)
 
 

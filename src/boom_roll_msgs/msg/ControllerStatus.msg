@@ -32,3 +32,4 @@ float64 est_chassis_roll            # rad
 float64 est_chassis_roll_rate       # rad/s
 float64 est_boom_angle_to_ground    # rad, chassis roll + boom relative roll
 float64 est_boom_rate_to_ground     # rad/s
+bool est_mode_gate_open             # the mode term may act: estimate usable, its terrain gate open
