@@ -34,10 +34,10 @@ _HIST = 64  # pot samples kept (0.64 s at 100 Hz: covers the GPS latency plus a 
 
 
 def alpha_beta(angle: F, rate: F, dt: F, roll: F, meas_rate: F, good: B, stale: F,
-               w: F) -> tuple[F, F]:
+               w: F) -> tuple[F, F, B]:
     """One sample of the pot's alpha-beta tracker at bandwidth w (rad/s): the new (angle, rate)
-    from the last ones dt ago; it restarts (the value taken, rate 0 or the measured one) on
-    the first sample, a gap longer than `stale` or a stamp that does not increase."""
+    from the last ones dt ago, and where it restarted (the value taken, rate 0 or the measured
+    one): on the first sample, a gap longer than `stale` or a stamp that does not increase."""
     restart = good & (~np.isfinite(angle) | (dt <= 0.0) | (dt > stale))
     upd = good & ~restart
     # alpha-beta gains of a critically damped second-order tracker at bandwidth w
@@ -51,7 +51,8 @@ def alpha_beta(angle: F, rate: F, dt: F, roll: F, meas_rate: F, good: B, stale: 
     measured = np.isfinite(meas_rate)
     new_rate = np.where(measured, meas_rate, rate + beta * res)
     return (np.where(restart, roll, np.where(upd, pred + alpha * res, angle)),
-            np.where(restart, np.where(measured, meas_rate, 0.0), np.where(upd, new_rate, rate)))
+            np.where(restart, np.where(measured, meas_rate, 0.0), np.where(upd, new_rate, rate)),
+            restart)
 
 
 class RollEstimator:
@@ -89,8 +90,8 @@ class RollEstimator:
     # ------------------------------------------------------------------ pot (relative roll)
     def on_pot(self, stamp: float, roll: F, rate: F, good: B, stale: F) -> None:
         """A boom pot sample (relative roll rad, its rate rad/s or NaN = not measured)."""
-        self.b_angle, self.b_rate = alpha_beta(self.b_angle, self.b_rate, stamp - self.b_stamp,
-                                               roll, rate, good, stale, self.pot_bw)
+        self.b_angle, self.b_rate, _ = alpha_beta(self.b_angle, self.b_rate, stamp - self.b_stamp,
+                                                  roll, rate, good, stale, self.pot_bw)
         self.b_stamp = np.where(good, stamp, self.b_stamp)
         if self._hcount and stamp <= self._ht[(self._hpos - 1) % _HIST]:
             self._hcount = 0
@@ -111,10 +112,14 @@ class RollEstimator:
             return np.full(self.n, np.nan)
         return self._hist_at(self._hv, t)
 
+    def _hist_order(self) -> npt.NDArray[np.int64]:
+        """The history's slots, oldest first."""
+        return (self._hpos - self._hcount + np.arange(self._hcount)) % _HIST
+
     def _hist_at(self, v: F, t: F) -> F:
         """A history kept beside the pot's stamps, (n, _HIST), at times t (n,) or (n, m):
         linear between samples, clamped to the oldest/newest kept (at least one sample kept)."""
-        order = (self._hpos - self._hcount + np.arange(self._hcount)) % _HIST
+        order = self._hist_order()
         ts = self._ht[order]
         k = np.searchsorted(ts, t, side='right')
         lo = np.clip(k - 1, 0, self._hcount - 1)

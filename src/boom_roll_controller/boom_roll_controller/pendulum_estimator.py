@@ -240,12 +240,11 @@ class PendulumEstimator(RollEstimator):
 
     def on_pot(self, stamp: float, roll: F, rate: F, good: B, stale: F) -> None:
         dt = stamp - self.b_stamp
-        fresh = ~np.isfinite(self.b_angle)
         w_prev, tau_prev, phi_prev = self.f_rate, self._tau, self.f_angle
         super().on_pot(stamp, roll, rate, good, stale)
-        self.f_angle, self.f_rate = alpha_beta(self.f_angle, self.f_rate, dt, roll, rate, good, stale,
-                                               self.c['pot_bandwidth'])
-        restart = good & (fresh | (dt <= 0.0) | (dt > stale))
+        # it restarts where the kinematic tracker does: both start unset and see the same samples
+        self.f_angle, self.f_rate, restart = alpha_beta(self.f_angle, self.f_rate, dt, roll, rate,
+                                                        good, stale, self.c['pot_bandwidth'])
         upd = good & ~restart
         tau = self._torque(np.where(good, dt, 0.0), self.f_angle - phi_prev, restart)
         self._tau = np.where(good, tau, self._tau)
@@ -267,8 +266,7 @@ class PendulumEstimator(RollEstimator):
         does not depend on the input: one step over the whole interval gives it exactly."""
         if not self._hcount or not mask.any():
             return x, P
-        order = (self._hpos - self._hcount + np.arange(self._hcount)) % _HIST
-        ts = self._ht[order]
+        ts = self._ht[self._hist_order()]
         lo, hi = float(np.min(t0[mask])), float(np.max(t1[mask]))
         inner = ts[(ts > lo + _EPS_T) & (ts < hi - _EPS_T)]
         # every step's end for every case, and the history there, in one interpolation
