@@ -113,6 +113,13 @@ def machine_file(tmp: Path, base: str, i: int, rng: np.random.Generator) -> str:
     return str(path)
 
 
+def estimator_latency(machine: str) -> float:
+    """The age of the chassis roll the estimator is told for `machine` (a name or a file):
+    its GPS latency, or the IMU's 0.01 s where the machine rolls on an IMU."""
+    m = load_machine(machine)
+    return 0.01 if m.imu_enabled else m.gps_latency
+
+
 def _r2(res: RunResult) -> float:
     s = res.series
     t0, t1 = res.window
@@ -160,8 +167,7 @@ def bench(machines: Sequence[str], n_ens: int, seeds: int, quick: bool, workers:
                 if pname != 'default' and cname not in ENSEMBLE_CONTROLLERS:
                     continue
                 if cname.startswith('estimated') or cname.startswith('est '):
-                    lat = load_machine(mfile)
-                    p = p.replace(estimator_latency=0.01 if lat.imu_enabled else lat.gps_latency)
+                    p = p.replace(estimator_latency=estimator_latency(mfile))
                 for fam, scens in FAMILIES.items():
                     for sc in scens:
                         for seed in (range(seeds) if fam not in ('sine', 'ramp') else range(1)):
@@ -330,7 +336,7 @@ def sweep(specs: Sequence[str], seeds: int, workers: int | None, plants: int = 0
     """GPS machine: constant 0 A, the preset and the preset with each spec's changes
     (`name=value,name=value`); one line per candidate, family changes vs 0 A on the default
     plant; with `plants` > 0 also the mean / worst change over the default and that many of
-    bench's perturbed plants (estimator_latency set to each plant's gps_latency, as bench)."""
+    bench's perturbed plants (estimator_latency set to each plant's, as bench)."""
     from boom_roll_controller.params import parse_assignments
     base = load_params_file(preset('estimated'))
     cands = {'constant 0 A': ControllerParams(style='constant', default_current=0.0),
@@ -343,7 +349,7 @@ def sweep(specs: Sequence[str], seeds: int, workers: int | None, plants: int = 0
         (f'ens{i}', machine_file(tmp, '30m', i, rng)) for i in range(plants)]
     keys, cases = [], []
     for pn, mfile in plist:
-        lat = load_machine(mfile).gps_latency if mfile else None
+        lat = estimator_latency(mfile) if mfile else None
         for cn, p in cands.items():
             if lat is not None and p.style == 'estimated':
                 p = p.replace(estimator_latency=lat)
@@ -480,8 +486,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             for i, mach in enumerate([base_m] + [machine_file(tmp, base_m, j, rng)
                                                  for j in range(a.plants)]):
                 name = base_m if i == 0 else f'{base_m} ens{i - 1}'
-                lm = load_machine(mach)
-                pm = p.replace(estimator_latency=0.01 if lm.imu_enabled else lm.gps_latency)
+                pm = p.replace(estimator_latency=estimator_latency(mach))
                 _accuracy_rows(name, mach, pm, a.scenarios.split(','), a.models.split(','), a.markdown)
         return 0
     if a.what == 'sweep':
