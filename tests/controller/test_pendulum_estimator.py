@@ -170,3 +170,19 @@ def test_default_is_the_kinematic_filter_and_switching_restarts_with_the_model()
     ctl.set_params(p)  # back: the model object stays, its cases take the kinematic output
     assert isinstance(ctl._est, PendulumEstimator) and not ctl._est.pendulum.any()
     assert Controller(ControllerParams(style='constant', estimator_model='pendulum'))._est is None
+
+
+def test_the_defaults_named_after_a_machine_parameter_are_the_30m_machines_values() -> None:
+    # The controller does not read the simulator's machine files, so its defaults copy them; a
+    # change of the machine file must not leave the model's constants silently behind.
+    import re
+
+    from boom_roll_controller.params import PARAMETERS
+    from boom_roll_sim.machine import load_machine
+
+    machine = load_machine('30m')
+    named = {spec.name: (spec.default, m.group(1)) for spec in PARAMETERS
+             if (m := re.search(r'\(30m: ([A-Za-z_0-9]+)\)', spec.description or ''))}
+    assert len(named) >= 15
+    for name, (default, field) in named.items():
+        assert default == pytest.approx(getattr(machine, field), rel=1e-9), (name, field)
