@@ -50,6 +50,13 @@ class FrameFields:
                 'is_error': self.is_error, 'dlc': self.dlc, 'data': list(self.data)}
 
 
+def _check_id(arbitration_id: int, is_extended: bool) -> None:
+    limit = EXTENDED_ID_MAX if is_extended else STANDARD_ID_MAX
+    if not 0 <= arbitration_id <= limit:
+        kind = 'an extended' if is_extended else 'a standard'
+        raise FrameError(f'id {arbitration_id:#x}: {kind} id is 0..{limit:#x}')
+
+
 def to_fields(frame: can.Message, channel: str) -> FrameFields:
     """A python-can frame as can_msgs/Frame fields. The stamp is the frame's own time
     (``timestamp``: the bus driver's receive time, a log's recorded time, or the bridge's
@@ -62,10 +69,7 @@ def to_fields(frame: can.Message, channel: str) -> FrameFields:
     if frame.dlc > DATA_BYTES or len(payload) > DATA_BYTES:
         raise FrameError(f'frame {frame.arbitration_id:#x}: {max(frame.dlc, len(payload))} data '
                          f'bytes; can_msgs/Frame holds at most {DATA_BYTES} (no CAN FD)')
-    limit = EXTENDED_ID_MAX if frame.is_extended_id else STANDARD_ID_MAX
-    if not 0 <= int(frame.arbitration_id) <= limit:
-        kind = 'an extended' if frame.is_extended_id else 'a standard'
-        raise FrameError(f'id {int(frame.arbitration_id):#x}: {kind} id is 0..{limit:#x}')
+    _check_id(int(frame.arbitration_id), bool(frame.is_extended_id))
     try:
         stamp = split_ns(seconds_to_ns(frame.timestamp))
     except ValueError as exc:
@@ -91,11 +95,8 @@ def from_frame(msg: Any, channel: str | None = None) -> can.Message:
     if len(data) != DATA_BYTES:
         raise FrameError(f'data has {len(data)} bytes: can_msgs/Frame.data has {DATA_BYTES}')
     is_extended = bool(msg.is_extended)
-    limit = EXTENDED_ID_MAX if is_extended else STANDARD_ID_MAX
     arbitration_id = int(msg.id)
-    if not 0 <= arbitration_id <= limit:
-        kind = 'an extended' if is_extended else 'a standard'
-        raise FrameError(f'id {arbitration_id:#x}: {kind} id is 0..{limit:#x}')
+    _check_id(arbitration_id, is_extended)
     is_rtr = bool(msg.is_rtr)
     return can.Message(
         timestamp=ns_to_seconds(stamp_ns(msg.header.stamp)), arbitration_id=arbitration_id,
