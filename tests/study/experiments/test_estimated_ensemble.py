@@ -3,6 +3,7 @@ each perturbed value within its spread, and the candidates include every baselin
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from boom_roll_sim.machine import load_machine
 from boom_roll_study.experiments.estimated import ENSEMBLE_CONTROLLERS, PERTURB, candidates, machine_file
@@ -61,3 +62,39 @@ def test_the_summary_reports_the_rms_height_error_at_l2_and_r2_against_0_a() -> 
     assert row.count('0.080 (-20 %)') == 5  # every family, against 0 A's 0.100
     # a table saved before the column existed still summarises, without that table
     assert 'RMS height error' not in summarise(_table(rms=False))
+
+
+@pytest.mark.parametrize('argv, says', [
+    (['accuracy', '--machines', '30m', '--scenarios', 'ramp', '--models', 'foo'],
+     "estimated: parameter 'estimator_model' = 'foo' invalid: allowed one of 'kinematic', 'pendulum'"),
+    (['accuracy', '--machines', '30m', '--scenarios', 'nope'], "estimated: unknown scenario 'nope'"),
+    (['sweep', 'bogus=1'], "estimated: --set 'bogus=1': expected NAME=VALUE"),
+    (['bench', '--load', '/nonexistent/table.json'], 'estimated: --load /nonexistent/table.json: '
+     'not a table written by --save'),
+])
+def test_bad_input_is_one_line_and_exit_2(argv, says, capsys) -> None:
+    from boom_roll_study.experiments.estimated import main
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(says), err
+
+
+@pytest.mark.parametrize('option', ['--plants=-1', '--ensemble=x', '--seeds=0', '--ticks=0'])
+def test_counts_out_of_range_are_refused_by_argparse(option, capsys) -> None:
+    from boom_roll_study.experiments.estimated import main
+    with pytest.raises(SystemExit) as done:
+        main(['sweep', option])
+    assert done.value.code == 2
+    name, value = option.split('=')
+    assert f"argument {name}: '{value}': allowed an integer >= " in capsys.readouterr().err
+
+
+@pytest.mark.parametrize('argv, says', [
+    (['--scenario', 'nope'], "terrain_damping: unknown scenario 'nope'"),
+    (['--machine', 'zz'], "terrain_damping: unknown machine 'zz'"),
+])
+def test_terrain_damping_answers_bad_input_in_one_line_and_exit_2(argv, says, capsys) -> None:
+    from boom_roll_study.experiments.terrain_damping import main
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(says), err

@@ -12,9 +12,11 @@ Runs from its own main (run_cases on all cores); writes nothing but the PNG give
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import sys
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -22,9 +24,11 @@ import numpy as np
 import yaml
 
 from boom_roll_controller.core import Controller
+from boom_roll_controller.errors import ControllerError
 from boom_roll_controller.params import ControllerParams, load_params_file
 from boom_roll_controller.presets import config_file as preset_file
 from boom_roll_sim.batch import Case, RunResult
+from boom_roll_sim.errors import SimError
 from boom_roll_sim.machine import config_dir, load_machine
 from boom_roll_sim.scenarios import load_scenario
 from boom_roll_sim.simulation import Simulation
@@ -453,6 +457,23 @@ def _accuracy_rows(name: str, mach: str, pm: ControllerParams, scenarios: Sequen
                 for k, v in r.items()))
 
 
+class TableFileError(Exception):
+    """A --load or --save file that cannot be read or written as a table."""
+
+
+def count_arg(minimum: int) -> Callable[[str], int]:
+    """An argparse type: an integer >= `minimum`, else argparse's one-line error, exit 2."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = None
+        if value is None or value < minimum:
+            raise argparse.ArgumentTypeError(f'{text!r}: allowed an integer >= {minimum}')
+        return value
+    return parse
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='boom_roll_study.experiments.estimated', description=__doc__)
     ap.add_argument('what', choices=('accuracy', 'bench', 'cost', 'sweep'))
@@ -461,13 +482,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument('--models', default='kinematic,pendulum',
                     help='accuracy: the estimator_model values run side by side')
     ap.add_argument('--markdown', action='store_true', help='accuracy: one table row per run')
-    ap.add_argument('--plants', type=int, default=0,
+    ap.add_argument('--plants', type=count_arg(0), default=0,
                     help="accuracy, sweep: also this many of bench's perturbed plants per machine")
     ap.add_argument('--scenarios', default='sine_3.5deg_4s,sine_1deg_2s,ramp,terrain_medium',
                     help='accuracy: the scenarios')
-    ap.add_argument('--ensemble', type=int, default=20)
-    ap.add_argument('--ticks', type=int, default=5000, help='cost: ticks per pass')
-    ap.add_argument('--seeds', type=int, default=2)
+    ap.add_argument('--ensemble', type=count_arg(0), default=20)
+    ap.add_argument('--ticks', type=count_arg(1), default=5000, help='cost: ticks per pass')
+    ap.add_argument('--seeds', type=count_arg(1), default=2)
     ap.add_argument('--machines', default='30m,30m_imu')
     ap.add_argument('--quick', action='store_true', help='baselines and the preset only')
     ap.add_argument('--workers', type=int, default=None)
@@ -475,6 +496,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument('--save', default=None, help='write the table (JSON) here before summarising')
     ap.add_argument('--load', default=None, help='summarise a table written by --save')
     a = ap.parse_args(argv)
+    try:
+        return _run(a)
+    except (SimError, ControllerError, TableFileError) as e:
+        print(f'estimated: {e}', file=sys.stderr)
+        return 2
+
+
+def _run(a: argparse.Namespace) -> int:
     if a.what == 'accuracy':
         p = load_params_file(preset('estimated'))
         if a.specs:
@@ -500,13 +529,18 @@ def main(argv: Sequence[str] | None = None) -> int:
                   f'({p50 / ref[0]:.2f} / {p99 / ref[1]:.2f} x style 5)')
         return 0
     if a.load:
-        import json
-        t = Table({tuple(k.split('|')): v for k, v in json.loads(Path(a.load).read_text()).items()})
+        try:
+            rows = json.loads(Path(a.load).read_text(encoding='utf-8'))
+            t = Table({tuple(k.split('|')): v for k, v in rows.items()})
+        except (OSError, ValueError, AttributeError) as e:
+            raise TableFileError(f'--load {a.load}: not a table written by --save ({e})') from e
     else:
         t = bench(a.machines.split(','), a.ensemble, a.seeds, a.quick, a.workers)
     if a.save:
-        import json
-        Path(a.save).write_text(json.dumps({'|'.join(k): v for k, v in t.rows.items()}))
+        try:
+            Path(a.save).write_text(json.dumps({'|'.join(k): v for k, v in t.rows.items()}))
+        except OSError as e:
+            raise TableFileError(f'--save {a.save}: {e}') from e
     print(summarise(t))
     if a.png:
         pareto(t, Path(a.png))

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from collections.abc import Sequence
 
 import numpy as np
@@ -24,13 +25,15 @@ from scipy import signal
 
 from boom_roll_common.samples import BoomSample, ChassisSample
 from boom_roll_controller.core import Controller
+from boom_roll_controller.errors import ControllerError
 from boom_roll_controller.params import ControllerParams, load_params_file
+from boom_roll_sim.errors import SimError
 from boom_roll_sim.machine import load_machine
 from boom_roll_sim.model import IQL, IQR
 from boom_roll_sim.scenarios import load_scenario
 from boom_roll_sim.simulation import Simulation
 
-from .estimated import PREVIOUS, ROUND2, preset
+from .estimated import PREVIOUS, ROUND2, count_arg, preset
 
 BANDS = ((0.0, 0.1), (0.1, 0.3), (0.3, 0.7), (0.7, 1.3), (1.3, 2.5), (2.5, 25.0))
 
@@ -163,10 +166,18 @@ def main(argv: Sequence[str] | None = None) -> int:
                                  description=__doc__)
     ap.add_argument('--machine', default='30m')
     ap.add_argument('--scenario', default='terrain_medium')
-    ap.add_argument('--seeds', type=int, default=4)
+    ap.add_argument('--seeds', type=count_arg(1), default=4)
     ap.add_argument('--extra', action='append', default=[],
                     help='NAME=preset: another controller (config/controller_<preset>.yaml)')
     a = ap.parse_args(argv)
+    try:
+        return _run(a)
+    except (SimError, ControllerError) as e:
+        print(f'terrain_damping: {e}', file=sys.stderr)
+        return 2
+
+
+def _run(a: argparse.Namespace) -> int:
     est = load_params_file(preset('estimated'))
     ctls = {'0 A': ControllerParams(style='constant', default_current=0.0),
             '2 A': ControllerParams(style='constant', default_current=2.0),
