@@ -137,12 +137,8 @@ class PendulumEstimator(RollEstimator):
         self._A = A
         self._inv_ie = 1.0 / ie
         self._kappa = c['pivot_coupling'] / ie  # theta' jump per unit jump of w_b
+        # the discretisations depend on the plant only (A, I_e, the noises): set_plant clears them
         self._cache: dict[float, tuple[F, F, F]] = {}
-
-    def set_params(self, latency: F, process_noise: F, meas_noise: F, pot_bandwidth: F,
-                   track_boom: B) -> None:
-        super().set_params(latency, process_noise, meas_noise, pot_bandwidth, track_boom)
-        self._cache = {}
 
     # ------------------------------------------------------------------ discretisation
     def _disc(self, h: float) -> tuple[F, F, F]:
