@@ -53,7 +53,7 @@ PURE: dict[str, frozenset[str]] = {
     **{f'boom_roll_study.{m}': ROS | {'can'} for m in (
         'stationary', 'validate', 'experiments', 'experiments.cli', 'experiments.common',
         'experiments.constant_current', 'experiments.estimated', 'experiments.ramp', 'experiments.skyhook',
-        'experiments.styles', 'experiments.timing', 'experiments.verdicts', 'experiments.wing_trigger',
+        'experiments.styles', 'experiments.terrain_damping', 'experiments.timing', 'experiments.verdicts', 'experiments.wing_trigger',
         'report', 'report.analysis', 'report.bagio', 'report.cli', 'report.errors', 'report.events',
         'report.plots', 'report.render', 'report.settings', 'report.stats', 'report.tables',
         'tuning', 'tuning.cache', 'tuning.cli', 'tuning.design', 'tuning.errors', 'tuning.evaluate',
