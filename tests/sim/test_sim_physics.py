@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from boom_roll_common.damper import CURRENT_TABLE_A, RATE_TABLE_NS_M
+from boom_roll_common.suspension import ARRAY
 from boom_roll_sim.machine import load_machine
-from boom_roll_sim.model import ARRAY_OPS, IIMR, IPHI, IPSI, IQL, IQR, ITH, IWMR, MRDamper, Plant, bouc_wen_rate, lugre
+from boom_roll_sim.model import IIMR, IPHI, IPSI, IQL, IQR, ITH, IWMR, MRDamper, Plant
 from boom_roll_sim.scenarios import load_scenario
 from boom_roll_sim.simulation import Simulation
 
@@ -21,7 +22,7 @@ def _steady_bouc_wen(d: MRDamper, v: float, i: float, t: float = 2.0, h: float =
     """Force after driving the damper at constant velocity v from w = 0 (integrates w)."""
     w = np.zeros(1)
     for _ in range(round(t / h)):
-        w = w + h * bouc_wen_rate(np.full(1, v), w, 1.0 / d.delta, 1.0 / 150.0, ARRAY_OPS)
+        w = w + h * ARRAY.bouc_wen_rate(np.full(1, v), w, 1.0 / d.delta, 1.0 / 150.0)
     return float(d.force(np.full(1, v), np.full(1, i), w)[0])
 
 
@@ -68,7 +69,7 @@ def test_mr_bouc_wen_is_hysteretic():
         v = 2 * d.delta * om * math.cos(om * k * h)
         f = float(d.force(np.full(1, v), np.zeros(1), w)[0])
         work += f * v * h
-        w = w + h * bouc_wen_rate(np.full(1, v), w, 1.0 / d.delta, 1.0 / 150.0, ARRAY_OPS)
+        w = w + h * ARRAY.bouc_wen_rate(np.full(1, v), w, 1.0 / d.delta, 1.0 / 150.0)
         x += v * h
     assert work > 0.5 * d.split(0.0)[0] * 2 * d.delta  # dissipated, not stored
 
@@ -96,7 +97,7 @@ def test_lugre_sticks_below_breakaway_and_slides_above():
     for k in range(round(40.0 / h)):
         t = k * h
         torque = 100.0 * t  # N*m, reaches Ts at 20 s
-        T, dz = lugre(np.full(1, v), z, Tc, Ts - Tc, 1.0 / vs, s0, s1, 1.0 / 150.0, ARRAY_OPS)
+        T, dz = ARRAY.lugre(np.full(1, v), z, Tc, Ts - Tc, 1.0 / vs, s0, s1, 1.0 / 150.0)
         a = (torque - float(T[0])) / J
         v += a * h
         x += v * h

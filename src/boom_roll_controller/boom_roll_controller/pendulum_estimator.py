@@ -35,7 +35,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from boom_roll_common.damper import current_to_rate
+from boom_roll_common.suspension import ARRAY as S
+from boom_roll_common.suspension import table_rate_array
 
 from .estimator import _HIST, RollEstimator, alpha_beta
 
@@ -198,9 +199,11 @@ class PendulumEstimator(RollEstimator):
     def _torque(self, dt: F, dphi: F, restart: B) -> F:
         """Advance the coil current over dt and the damper's and the friction's hysteretic
         states over the relative roll's increment dphi, and return the suspension torque on the
-        boom (N*m) at the new pot sample. Both hysteretic laws are Dahl-type, rate-independent
+        boom (N*m) at the new pot sample, with the plant's suspension physics
+        (boom_roll_common.suspension). Both hysteretic laws are Dahl-type, rate-independent
         but for the Stribeck curve: driven by the displacement, they need no differentiated
-        pot (whose lag and noise the rate has), only its increments."""
+        pot (whose lag and noise the rate has), only its increments, each step exact for a
+        monotone increment."""
         c = self.c
         v = np.nan_to_num(self.f_rate)
         phi = np.nan_to_num(self.f_angle)
@@ -209,29 +212,23 @@ class PendulumEstimator(RollEstimator):
         tmr = c['coil_time_constant']
         with np.errstate(divide='ignore', invalid='ignore'):
             a = np.where(tmr > 0.0, np.exp(-h / np.where(tmr > 0.0, tmr, 1.0)), 0.0)
-        self.i_mr = np.where(restart, self.i_cmd, self.i_cmd + (self.i_mr - self.i_cmd) * a)
+        self.i_mr = np.where(restart, self.i_cmd, S.coil_step(self.i_mr, self.i_cmd, a))
         rd = c['damper_lever_arm']
-        # Bouc-Wen (Dahl): dw = (dx - |dx| w) / delta, exact for a monotone increment dx
-        dx = rd * dphi
-        e = np.exp(-np.abs(dx) / c['preyield_displacement'])
-        self.w_mr = np.where(restart, 0.0, np.sign(dx) + (self.w_mr - np.sign(dx)) * e)
-        rate = np.asarray(current_to_rate(self.i_mr), dtype=np.float64)
-        fy = c['yield_fraction_0A'] + (c['yield_fraction_2A'] - c['yield_fraction_0A']) \
-            * np.clip(self.i_mr, 0.0, 2.0) * 0.5
-        f_mr = fy * rate * V_REF * self.w_mr + (1.0 - fy) * rate * rd * v
-        # LuGre: dz = dphi - sigma0 |dphi| z / g(v), exact for a monotone increment
-        tc, ts, s0 = c['friction'], c['friction_breakaway'], c['bristle_stiffness']
-        g = np.maximum(tc + (ts - tc) * np.exp(-(v / c['stribeck_velocity']) ** 2), 1e-9)
-        z_ss = np.sign(dphi) * g / s0
+        self.w_mr = np.where(restart, 0.0, S.bouc_wen_step(self.w_mr, rd * dphi, c['preyield_displacement']))
+        f0 = c['yield_fraction_0A']
+        f_y, c0 = S.yield_split(table_rate_array(self.i_mr), np.clip(self.i_mr, 0.0, 2.0), f0,
+                                (c['yield_fraction_2A'] - f0) * 0.5, V_REF)
+        f_mr = S.mr_force(f_y, self.w_mr, c0, rd * v)
+        tc, s0 = c['friction'], c['bristle_stiffness']
+        g = np.maximum(S.lugre_g(v, tc, c['friction_breakaway'] - tc, 1.0 / c['stribeck_velocity']), 1e-9)
         z_old = self.z_f
-        self.z_f = np.where(restart, 0.0, z_ss + (z_old - z_ss) * np.exp(-s0 * np.abs(dphi) / g))
+        self.z_f = np.where(restart, 0.0, S.lugre_step(z_old, dphi, g, s0))
         with np.errstate(divide='ignore', invalid='ignore'):
             dz = np.where(h > 0.0, (self.z_f - z_old) / np.where(h > 0.0, h, 1.0), 0.0)
-        t_f = s0 * self.z_f + c['bristle_damping'] * dz
-        s = c['stop_angle']
-        pen = np.maximum(phi - s, 0.0) + np.minimum(phi + s, 0.0)
-        tau: F = (-c['centering_stiffness'] * phi - c['suspension_damping'] * v - rd * f_mr - t_f
-                  - c['stop_stiffness'] * pen - c['stop_damping'] * v * (pen != 0.0))
+        t_f = S.friction_torque(self.z_f, dz, s0, c['bristle_damping'])
+        pen = S.stop_penetration(phi, c['stop_angle'])
+        tau: F = S.suspension_torque(phi, v, f_mr, t_f, pen, c['centering_stiffness'], c['suspension_damping'],
+                                     rd, c['stop_stiffness'], c['stop_damping'])
         return tau
 
     def on_pot(self, stamp: float, roll: F, rate: F, good: B, stale: F) -> None:

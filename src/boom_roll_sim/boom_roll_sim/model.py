@@ -7,22 +7,24 @@ and two wings hinged to the boom's center section whose fold angles follow their
 cylinders kinematically (the cylinder supplies whatever force the motion needs, so the
 reaction torques on the boom are real). Equations: docs/model.md.
 
-State (11 components, each a float for one case or an array (n,)):
-    z, z_dot, phi, phi_dot, theta, theta_dot, c_mr, x_left, v_left, x_right, v_right
+State (19 components, STATE_NAMES, each a float for one case or an array (n,)): chassis heave
+and roll, boom roll (absolute) and their rates; the coil current i_mr; both wing cylinders'
+extension and rate; the MR damper's Bouc-Wen state w_mr and the friction's LuGre bristle
+state z_fric; both wings' flex mode q and its rate; the cab's roll on its mounts and its rate.
 The same right-hand side runs on Python floats (one case: no numpy call overhead) and on
-numpy arrays (a batch): only +-*/ and the `ops` functions are used.
+numpy arrays (a batch): only +-*/ and the `ops` functions are used; the suspension's physics
+(damper, friction, stops, coil lag) is boom_roll_common.suspension's.
 """
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from boom_roll_common.damper import CURRENT_TABLE_A, RATE_TABLE_NS_M
+from boom_roll_common.suspension import ARRAY, ARRAY_OPS, SCALAR, SCALAR_OPS, table_rate_array
 
 from .errors import MachineError
 from .machine import MachineParams
@@ -37,51 +39,28 @@ N_STATE = len(STATE_NAMES)
 ICMR = IIMR  # the MR state: the damper coil current (A), first-order lag of the command
 
 
-@dataclass(frozen=True)
-class Ops:
-    """The elementwise functions the right-hand side needs (floats or numpy)."""
-
-    sin: Callable[[Any], Any]
-    cos: Callable[[Any], Any]
-    pos: Callable[[Any], Any]  # max(x, 0)
-    neg: Callable[[Any], Any]  # min(x, 0)
-    tanh: Callable[[Any], Any]
-    abs: Callable[[Any], Any]
-    exp: Callable[[Any], Any]
-
-
-SCALAR_OPS = Ops(math.sin, math.cos, lambda x: x if x > 0.0 else 0.0,
-                 lambda x: x if x < 0.0 else 0.0, math.tanh, abs, math.exp)
-ARRAY_OPS = Ops(np.sin, np.cos, lambda x: np.maximum(x, 0.0), lambda x: np.minimum(x, 0.0),
-                np.tanh, np.abs, np.exp)
-
-_TABLE_I = tuple(float(x) for x in CURRENT_TABLE_A)
-_TABLE_C = tuple(float(x) for x in RATE_TABLE_NS_M)
-
-
-def table_rate_scalar(i: float) -> float:
-    """N*s/m, the MR table rate at coil current i (A), piecewise linear, clamped."""
-    if i <= _TABLE_I[0]:
-        return _TABLE_C[0]
-    if i >= _TABLE_I[-1]:
-        return _TABLE_C[-1]
-    k = bisect_right(_TABLE_I, i) - 1
-    i0, i1 = _TABLE_I[k], _TABLE_I[k + 1]
-    return _TABLE_C[k] + (_TABLE_C[k + 1] - _TABLE_C[k]) * (i - i0) / (i1 - i0)
-
-
-_TI, _TC = np.asarray(_TABLE_I), np.asarray(_TABLE_C)
-
-
-def table_rate_array(i: Any) -> Any:
-    return np.interp(i, _TI, _TC)
-
-
 def cantilever_mode(xi: Any) -> Any:
     """First bending mode shape of a uniform cantilever at xi = s / L (0 root, 1 tip)."""
     b, sg = 1.87510407, 0.734095514
     x = b * np.asarray(xi, dtype=float)
     return np.cosh(x) - np.cos(x) - sg * (np.sinh(x) - np.sin(x))
+
+
+def chassis_roll_inertia(m: MachineParams, boom_mass: float) -> float:
+    """kg*m^2, the chassis' roll inertia about the roll axis O, the boom's mass (kg) carried
+    at the pivot P."""
+    return (m.chassis_roll_inertia + m.chassis_mass * m.chassis_cg_height ** 2
+            + boom_mass * m.pivot_height ** 2)
+
+
+def chassis_roll_mode(m: MachineParams) -> tuple[float, float, float, float]:
+    """(roll stiffness N*m/rad, roll damping N*m*s/rad, gravity's negative stiffness N*m/rad,
+    roll inertia kg*m^2) of the chassis roll mode alone, the whole boom rigid at P: the
+    wheels' springs and dampers at +-track/2 and the weights above O."""
+    a = m.track_width / 2
+    kg = (m.chassis_mass * m.chassis_cg_height + m.boom_mass * m.pivot_height) * GRAVITY
+    return (2 * m.wheel_stiffness * a * a, 2 * m.wheel_damping * a * a, kg,
+            chassis_roll_inertia(m, m.boom_mass))
 
 
 @dataclass(frozen=True)
@@ -90,7 +69,7 @@ class MRDamper:
     force (N) of the set: F = F_y(I) s + c0(I) v with s = tanh(v / v0) (Bingham) or the
     Bouc-Wen (Dahl) state w (steady sliding: w = sign v). The split of the table's equivalent
     rate c(I) at the reference velocity v_ref: yield fraction f(I), linear in I between the
-    0 A and 2 A values, c0 = (1 - f) c(I), F_y = f c(I) v_ref / s_ref (s_ref = tanh(v_ref/v0)
+    0 A and 2 A values, c0 = c(I) - f c(I), F_y = f c(I) v_ref / s_ref (s_ref = tanh(v_ref/v0)
     for Bingham, 1 for Bouc-Wen), so that F(v_ref) / v_ref = c(I) at every current."""
 
     kind: str
@@ -114,8 +93,8 @@ class MRDamper:
         c = table_rate_array(i)
         if self.kind == 'linear':
             return 0.0 * c, c
-        f = self.f0 + (self.f2 - self.f0) * np.clip(i, 0.0, 2.0) * 0.5
-        return f * c * self.v_ref / self.s_ref, (1.0 - f) * c
+        return ARRAY.yield_split(c, np.clip(i, 0.0, 2.0), self.f0, (self.f2 - self.f0) * 0.5,
+                                 self.v_ref / self.s_ref)
 
     def force(self, v: Any, i: Any, w: Any = None) -> Any:
         """N, total damper force at velocity v (m/s), current i (A); Bouc-Wen: state w
@@ -124,30 +103,8 @@ class MRDamper:
         if self.kind == 'linear':
             return c0 * v
         if self.kind == 'bingham':
-            return fy * np.tanh(v / self.v0) + c0 * v
-        s = np.sign(v) if w is None else w
-        return fy * s + c0 * v
-
-
-def hysteretic_rate(v: Any, lam: Any, x: Any, gain: Any, inv_lmax: float, pos: Callable[[Any], Any]) -> Any:
-    """d/dt of a Dahl-type hysteretic state x: gain v - lam x (steady sliding x = gain v / lam),
-    relaxing no faster than 1 / inv_lmax (the whole rate is scaled down above it)."""
-    return (gain * v - lam * x) / (1.0 + pos(lam * inv_lmax - 1.0))
-
-
-def lugre(v: Any, z: Any, Tc: float, dTs: float, inv_vs: float, s0: float, s1: float,
-          inv_lmax: float, o: Ops) -> tuple[Any, Any]:
-    """LuGre friction (torque, dz/dt) at relative rate v with bristle state z:
-    g(v) = Tc + (Ts - Tc) exp(-(v/vs)^2), dz/dt = v - s0 |v| z / g(v), T = s0 z + s1 dz/dt."""
-    gv = Tc + dTs * o.exp(-(v * inv_vs) * (v * inv_vs))
-    dz = hysteretic_rate(v, s0 * o.abs(v) / gv, z, 1.0, inv_lmax, o.pos)
-    return s0 * z + s1 * dz, dz
-
-
-def bouc_wen_rate(v: Any, w: Any, inv_delta: float, inv_lmax: float, o: Ops) -> Any:
-    """dw/dt of the MR yield state (Bouc-Wen, n = 1, beta = 1, gamma = 0, i.e. Dahl):
-    (v - |v| w) / delta; steady sliding w = sign v."""
-    return hysteretic_rate(v, o.abs(v) * inv_delta, w, inv_delta, inv_lmax, o.pos)
+            return ARRAY.mr_force(fy, ARRAY.bingham_shape(v, 1.0 / self.v0), c0, v)
+        return ARRAY.mr_force(fy, np.sign(v) if w is None else w, c0, v)
 
 
 class Plant:
@@ -158,6 +115,8 @@ class Plant:
     def __init__(self, m: MachineParams, scalar: bool, roll_stops: bool = True) -> None:
         self.m = m
         self.ops = SCALAR_OPS if scalar else ARRAY_OPS
+        self.phys = SCALAR if scalar else ARRAY
+        self.table_rate = self.ops.table_rate
         self.scalar = scalar
         self.flex = bool(m.wing_flex_enabled)
         mw, l, yh, dh = m.wing_mass, m.wing_cg_from_hinge, m.hinge_lateral, m.hinge_below_pivot
@@ -192,11 +151,7 @@ class Plant:
         self.I0 = (m.center_inertia + m.center_mass * m.center_cg_below_pivot ** 2
                    + 2.0 * (mw_r * (yh * yh + dh * dh + l_r * l_r) + jw_r))
         self.sGz0 = (-m.center_mass * m.center_cg_below_pivot - 2.0 * mw_r * dh) / self.mb
-        self.M11 = (m.chassis_roll_inertia + m.chassis_mass * m.chassis_cg_height ** 2
-                    + self.mb * m.pivot_height ** 2)
-        self.k_gravity = (m.chassis_mass * m.chassis_cg_height + m.boom_mass * m.pivot_height) * GRAVITY
-        self.roll_stiffness = 2.0 * m.wheel_stiffness * (m.track_width / 2) ** 2
-        self.roll_damping = 2.0 * m.wheel_damping * (m.track_width / 2) ** 2
+        self.M11 = chassis_roll_inertia(m, self.mb)
         self.inv_mtot = 1.0 / (m.chassis_mass + self.mb)
         self.inv_rc = 1.0 / m.cylinder_lever_arm
         self.inv_tau_cyl = 1.0 / m.cylinder_time_constant
@@ -210,7 +165,6 @@ class Plant:
         wc = 2.0 * math.pi * m.cab_roll_frequency
         self.cab_w2, self.cab_c = wc * wc, 2.0 * m.cab_damping_ratio * wc
         self.cab_g, self.cab_e = m.cab_gravity_rate, m.cab_inertia_ratio
-        self.table_rate = table_rate_scalar if scalar else table_rate_array
         self.rhs = self._make_rhs()
 
     def wing_angle(self, x: Any) -> Any:
@@ -255,8 +209,11 @@ class Plant:
         return self.mr.force(v, np.asarray(X[IIMR], dtype=float), np.asarray(X[IWMR], dtype=float))
 
     def _make_rhs(self) -> Callable[..., tuple[Any, ...]]:
-        m, o = self.m, self.ops
-        sin, cos, pos, neg, tanh = o.sin, o.cos, o.pos, o.neg, o.tanh
+        m, o, ph_ = self.m, self.ops, self.phys
+        sin, cos, rate = o.sin, o.cos, self.table_rate
+        stop_penetration, yield_split, mr_force = ph_.stop_penetration, ph_.yield_split, ph_.mr_force
+        bingham_shape, bouc_wen_rate, lugre, coulomb = ph_.bingham_shape, ph_.bouc_wen_rate, ph_.lugre, ph_.coulomb
+        suspension_torque, coil_rate = ph_.suspension_torque, ph_.coil_rate
         mb, mwl, I0, sGz0, M11 = self.mb, self.mwl, self.I0, self.sGz0, self.M11
         mwl_mb, two_mwl = mwl / mb, 2.0 * mwl
         _, l, Jw = self.wing_rigid
@@ -267,9 +224,7 @@ class Plant:
         mbhp_mchc = mb * hp + m.chassis_mass * m.chassis_cg_height
         kc, cs_, rd = m.centering_stiffness, m.suspension_damping, m.damper_lever_arm
         stop, ks, cst = m.roll_stop_angle, self.k_stop, self.c_stop
-        rate = self.table_rate
-        # Coulomb friction of the suspension, smoothed over +-friction_velocity so RK4 stays
-        # smooth: below that relative rate it acts as a viscous damper of tf / vf.
+        # Coulomb friction of the suspension, smoothed over +-friction_velocity
         tf, inv_vf = m.suspension_friction, 1.0 / m.friction_velocity
         # MR damper (docs/model.md): linear table rate, Bingham or Bouc-Wen (Dahl, n = 1)
         mr = self.mr
@@ -336,29 +291,26 @@ class Plant:
             # boom-chassis: centering springs, dampers, friction, roll stops (on both bodies)
             rel = th - ph
             reld = thd - phd
-            pen = pos(rel - stop) + neg(rel + stop)
+            pen = stop_penetration(rel, stop)
             vd = reld * rd
             c_eq = rate(imr)
             if mr_kind == 'linear':
                 Fmr = c_eq * vd
                 dw = 0.0 * wmr
             else:
-                fy = f0 + dfi * imr
-                Fy = fy * c_eq * vy
-                c0 = c_eq - fy * c_eq
+                Fy, c0 = yield_split(c_eq, imr, f0, dfi, vy)
                 if mr_kind == 'bingham':
-                    Fmr = Fy * tanh(vd * inv_v0) + c0 * vd
+                    Fmr = mr_force(Fy, bingham_shape(vd, inv_v0), c0, vd)
                     dw = 0.0 * wmr
                 else:
-                    dw = bouc_wen_rate(vd, wmr, inv_delta, inv_lmax, o)
-                    Fmr = Fy * wmr + c0 * vd
+                    dw = bouc_wen_rate(vd, wmr, inv_delta, inv_lmax)
+                    Fmr = mr_force(Fy, wmr, c0, vd)
             if use_lugre:
-                Tf, dzf = lugre(reld, zf, Tc, dTs, inv_vs, s0, s1, inv_lmax, o)
+                Tf, dzf = lugre(reld, zf, Tc, dTs, inv_vs, s0, s1, inv_lmax)
             else:
-                Tf = tf * tanh(reld * inv_vf)
+                Tf = coulomb(reld, tf, inv_vf)
                 dzf = 0.0 * zf
-            tau = (-kc * rel - cs_ * reld - Fmr * rd - Tf
-                   - ks * pen - cst * reld * (pen != 0.0))
+            tau = suspension_torque(rel, reld, Fmr, Tf, pen, kc, cs_, rd, ks, cst)
             gz = zdd + g
             phd2 = phd * phd
             R2 = (tau + tau_flex - inertia_dot * thd - wing_torque
@@ -383,7 +335,7 @@ class Plant:
                 psidd = -cab_w2 * psi - cab_c * psid + cab_g * ph - cab_e * phdd
             else:
                 psidd = 0.0 * psi
-            return (zd, zdd, phd, phdd, thd, thdd, (icmd - imr) * inv_tmr, vL, aL, vR, aR,
+            return (zd, zdd, phd, phdd, thd, thdd, coil_rate(imr, icmd, inv_tmr), vL, aL, vR, aR,
                     dw, dzf, qdL, qddL, qdR, qddR, psid, psidd)
 
         return rhs
@@ -470,7 +422,7 @@ class Plant:
             + 0.5 / self.inv_mtot * zd ** 2
         a = m.track_width / 2
         rel = th - ph
-        pen = np.maximum(rel - m.roll_stop_angle, 0) + np.minimum(rel + m.roll_stop_angle, 0)
+        pen = ARRAY.stop_penetration(rel, m.roll_stop_angle)
         pot = (0.5 * m.wheel_stiffness * ((z + a * np.sin(ph)) ** 2 + (z - a * np.sin(ph)) ** 2)
                + 0.5 * m.centering_stiffness * rel ** 2 + 0.5 * self.k_stop * pen ** 2
                + GRAVITY * (m.chassis_mass * m.chassis_cg_height + self.mb * hp) * np.cos(ph)

@@ -23,7 +23,7 @@ import yaml
 from . import terrain
 from .errors import ScenarioError
 from .machine import MachineParams, config_dir
-from .model import GRAVITY
+from .model import chassis_roll_mode
 
 F = npt.NDArray[np.float64]
 KINDS = ('wing_raise', 'sine', 'step', 'release', 'ramp', 'terrain', 'drive_file')
@@ -73,14 +73,7 @@ class Scenario:
     def _differential_gain(self, omega: float) -> float:
         """|chassis roll / (wheel height difference / track)| of the chassis roll mode alone
         (springs, dampers, gravity); used to set wheel amplitudes for a wanted roll."""
-        m = self.machine
-        a = m.track_width / 2
-        k = 2 * m.wheel_stiffness * a * a
-        c = 2 * m.wheel_damping * a * a
-        mb = m.center_mass + 2 * m.wing_mass
-        kg = (m.chassis_mass * m.chassis_cg_height + mb * m.pivot_height) * GRAVITY
-        J = (m.chassis_roll_inertia + m.chassis_mass * m.chassis_cg_height ** 2
-             + mb * m.pivot_height ** 2)
+        k, c, kg, J = chassis_roll_mode(self.machine)
         return abs(complex(k, c * omega) / complex(k - kg - J * omega ** 2, c * omega))
 
     def wheel_ground(self, t: F, seed: int = 0) -> tuple[F, F]:

@@ -19,6 +19,7 @@ import numpy.typing as npt
 
 from boom_roll_common.damper import CURRENT_MAX_A
 from boom_roll_common.samples import BoomSample, ChassisSample, ChassisSource, HeightsSample, SensorSample
+from boom_roll_common.suspension import ARRAY
 
 from .errors import SimulationError
 from .machine import MachineParams
@@ -384,9 +385,8 @@ class Simulation:
         """Ground truth at sim.t (no noise, range limits or latency)."""
         m, X = self.machine, self._X
         rel, reld = X[ITH] - X[IPHI], X[ITHD] - X[IPHID]
-        pen = np.maximum(np.asarray(rel) - m.roll_stop_angle, 0) + np.minimum(
-            np.asarray(rel) + m.roll_stop_angle, 0)
-        stop = -self.plant.k_stop * pen - self.plant.c_stop * np.asarray(reld) * (pen != 0)
+        pen = ARRAY.stop_penetration(np.asarray(rel), m.roll_stop_angle)
+        stop = ARRAY.stop_torque(pen, np.asarray(reld), self.plant.k_stop, self.plant.c_stop)
         heights = self._true_heights()
         f = (lambda a: float(np.asarray(a).reshape(-1)[0])) if self.scalar else np.asarray
         return SimTruthSample(
