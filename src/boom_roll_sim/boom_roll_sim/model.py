@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -28,6 +29,7 @@ from boom_roll_common.suspension import ARRAY, ARRAY_OPS, SCALAR, SCALAR_OPS, ta
 
 from .errors import MachineError
 from .machine import MachineParams
+from .plant_rhs import MR_CODES, RhsParams, make_rhs
 
 GRAVITY = 9.81  # m/s^2
 STATE_NAMES = ('z', 'z_dot', 'phi', 'phi_dot', 'theta', 'theta_dot', 'i_mr',
@@ -208,137 +210,36 @@ class Plant:
             * self.m.damper_lever_arm
         return self.mr.force(v, np.asarray(X[IIMR], dtype=float), np.asarray(X[IWMR], dtype=float))
 
-    def _make_rhs(self) -> Callable[..., tuple[Any, ...]]:
-        m, o, ph_ = self.m, self.ops, self.phys
-        sin, cos, rate = o.sin, o.cos, self.table_rate
-        stop_penetration, yield_split, mr_force = ph_.stop_penetration, ph_.yield_split, ph_.mr_force
-        bingham_shape, bouc_wen_rate, lugre, coulomb = ph_.bingham_shape, ph_.bouc_wen_rate, ph_.lugre, ph_.coulomb
-        suspension_torque, coil_rate = ph_.suspension_torque, ph_.coil_rate
-        mb, mwl, I0, sGz0, M11 = self.mb, self.mwl, self.I0, self.sGz0, self.M11
-        mwl_mb, two_mwl = mwl / mb, 2.0 * mwl
+    def rhs_params(self) -> RhsParams:
+        """The machine's constants as the right-hand side reads them (plant_rhs)."""
+        m, mr = self.m, self.mr
+        mb, mwl = self.mb, self.mwl
         _, l, Jw = self.wing_rigid
-        yh, dh = m.hinge_lateral, m.hinge_below_pivot
-        x0, inv_rc, inv_tc, inv_tmr = m.cylinder_rest_extension, self.inv_rc, self.inv_tau_cyl, self.inv_tau_mr
-        a, kw, cw, inv_mtot = m.track_width / 2, m.wheel_stiffness, m.wheel_damping, self.inv_mtot
-        hp, g = m.pivot_height, GRAVITY
-        mbhp_mchc = mb * hp + m.chassis_mass * m.chassis_cg_height
-        kc, cs_, rd = m.centering_stiffness, m.suspension_damping, m.damper_lever_arm
-        stop, ks, cst = m.roll_stop_angle, self.k_stop, self.c_stop
-        # Coulomb friction of the suspension, smoothed over +-friction_velocity
-        tf, inv_vf = m.suspension_friction, 1.0 / m.friction_velocity
-        # MR damper (docs/model.md): linear table rate, Bingham or Bouc-Wen (Dahl, n = 1)
-        mr = self.mr
-        mr_kind = mr.kind
-        f0, dfi = mr.f0, (mr.f2 - mr.f0) * 0.5
-        vy = mr.v_ref / mr.s_ref
-        inv_v0, inv_delta = 1.0 / mr.v0, 1.0 / mr.delta
-        # hysteretic states relax no faster than this (keeps RK4 at dt = 0.01 s stable)
-        inv_lmax = 1.0 / m.relaxation_rate_max
-        # LuGre friction of the suspension
-        use_lugre = m.friction_model == 'lugre'
-        Tc, dTs = m.suspension_friction, m.friction_breakaway - m.suspension_friction
-        inv_vs, s0, s1 = 1.0 / m.stribeck_velocity, m.bristle_stiffness, m.bristle_damping
-        # wing flex
-        flex, kq, cq, lq = self.flex, self.kq, self.cq, self.lq
-        inv_mq = 1.0 / self.mq if flex else 0.0
-        w_modal = 2.0 * self.mq * g  # the modal masses' weight, carried by the wheel preload
-        cab, cab_w2, cab_c, cab_g, cab_e = self.cab, self.cab_w2, self.cab_c, self.cab_g, self.cab_e
+        hp, g, flex = m.pivot_height, GRAVITY, self.flex
+        # MR damper (docs/model.md): linear table rate, Bingham or Bouc-Wen (Dahl, n = 1); the
+        # hysteretic states relax no faster than relaxation_rate_max (keeps RK4 at dt = 0.01 s
+        # stable); Coulomb friction smoothed over +-friction_velocity, or LuGre
+        return RhsParams(
+            wing=(m.cylinder_rest_extension, self.inv_rc, self.inv_tau_cyl, m.hinge_lateral,
+                  m.hinge_below_pivot, self.I0, 2.0 * mwl, mwl, l, Jw, mwl / mb, self.sGz0),
+            chassis=(m.track_width / 2, m.wheel_stiffness, m.wheel_damping, self.inv_mtot, hp, g, mb,
+                     self.M11, mb * hp + m.chassis_mass * m.chassis_cg_height, float(flex), float(self.cab)),
+            suspension=(m.roll_stop_angle, m.damper_lever_arm, MR_CODES[mr.kind], mr.f0,
+                        (mr.f2 - mr.f0) * 0.5, mr.v_ref / mr.s_ref, 1.0 / mr.v0, 1.0 / mr.delta,
+                        1.0 / m.relaxation_rate_max, float(m.friction_model == 'lugre'),
+                        m.suspension_friction, m.friction_breakaway - m.suspension_friction,
+                        1.0 / m.stribeck_velocity, m.bristle_stiffness, m.bristle_damping,
+                        m.suspension_friction, 1.0 / m.friction_velocity, m.centering_stiffness,
+                        m.suspension_damping, self.k_stop, self.c_stop, self.inv_tau_mr),
+            flex=(self.kq, self.cq, self.lq, 1.0 / self.mq if flex else 0.0,
+                  2.0 * self.mq * g,  # the modal masses' weight, carried by the wheel preload
+                  self.inv_rc),
+            cab=(self.cab_w2, self.cab_c, self.cab_g, self.cab_e))
 
-        def rhs(z: Any, zd: Any, ph: Any, phd: Any, th: Any, thd: Any, imr: Any,
-                xL: Any, vL: Any, xR: Any, vR: Any, wmr: Any, zf: Any,
-                qL: Any, qdL: Any, qR: Any, qdR: Any, psi: Any, psid: Any,
-                zgl: Any, zgr: Any, vgl: Any, vgr: Any,
-                icmd: Any, uL: Any, uR: Any) -> tuple[Any, ...]:
-            # wings: angle, rate, acceleration from the cylinder (first-order velocity lag)
-            bL = (xL - x0) * inv_rc
-            bR = (xR - x0) * inv_rc
-            aL = (uL - vL) * inv_tc
-            aR = (uR - vR) * inv_tc
-            bdL, bdR = vL * inv_rc, vR * inv_rc
-            cL, sL, cR, sR = cos(bL), sin(bL), cos(bR), sin(bR)
-            huL = yh * cL - dh * sL
-            huR = yh * cR - dh * sR
-            dhuL = -yh * sL - dh * cL
-            dhuR = -yh * sR - dh * cR
-            inertia = I0 + two_mwl * (huL + huR)
-            inertia_dot = two_mwl * (dhuL * bdL + dhuR * bdR)
-            wing_torque = ((mwl * (huL + l) + Jw) * (aL * inv_rc) + mwl * dhuL * bdL * bdL
-                           - (mwl * (huR + l) + Jw) * (aR * inv_rc) - mwl * dhuR * bdR * bdR)
-            # boom CG relative to P, absolute frame
-            sGy = mwl_mb * (cL - cR)
-            sGz = sGz0 + mwl_mb * (sL + sR)
-            cth, sth, cph, sph = cos(th), sin(th), cos(ph), sin(ph)
-            rGy = sGy * cth - sGz * sth
-            rGz = sGy * sth + sGz * cth
-            # chassis suspension
-            FL = -kw * (z + a * sph - zgl) - cw * (zd + a * cph * phd - vgl)
-            FR = -kw * (z - a * sph - zgr) - cw * (zd - a * cph * phd - vgr)
-            if flex:
-                # modal spring/damper forces on the wings along each wing's normal (absolute
-                # angle th + bL left, pointing up; bR - th right)
-                sgL, cgL = sth * cL + cth * sL, cth * cL - sth * sL
-                sgR, cgR = sR * cth - cR * sth, cR * cth + sR * sth
-                FqL = kq * qL + cq * qdL
-                FqR = kq * qR + cq * qdR
-                Fsy = -FqL * sgL + FqR * sgR
-                Fsz = FqL * cgL + FqR * cgR
-                zdd = (FL + FR + Fsz + w_modal) * inv_mtot
-                tau_flex = (huL + lq) * FqL - (huR + lq) * FqR
-                chassis_flex = -hp * (sph * Fsz + cph * Fsy)
-            else:
-                zdd = (FL + FR) * inv_mtot
-                tau_flex = chassis_flex = 0.0
-            # boom-chassis: centering springs, dampers, friction, roll stops (on both bodies)
-            rel = th - ph
-            reld = thd - phd
-            pen = stop_penetration(rel, stop)
-            vd = reld * rd
-            c_eq = rate(imr)
-            if mr_kind == 'linear':
-                Fmr = c_eq * vd
-                dw = 0.0 * wmr
-            else:
-                Fy, c0 = yield_split(c_eq, imr, f0, dfi, vy)
-                if mr_kind == 'bingham':
-                    Fmr = mr_force(Fy, bingham_shape(vd, inv_v0), c0, vd)
-                    dw = 0.0 * wmr
-                else:
-                    dw = bouc_wen_rate(vd, wmr, inv_delta, inv_lmax)
-                    Fmr = mr_force(Fy, wmr, c0, vd)
-            if use_lugre:
-                Tf, dzf = lugre(reld, zf, Tc, dTs, inv_vs, s0, s1, inv_lmax)
-            else:
-                Tf = coulomb(reld, tf, inv_vf)
-                dzf = 0.0 * zf
-            tau = suspension_torque(rel, reld, Fmr, Tf, pen, kc, cs_, rd, ks, cst)
-            gz = zdd + g
-            phd2 = phd * phd
-            R2 = (tau + tau_flex - inertia_dot * thd - wing_torque
-                  - mb * (rGy * (zdd - hp * cph * phd2 + g) - rGz * hp * sph * phd2))
-            R1 = (a * cph * (FL - FR) - tau + chassis_flex + mbhp_mchc * sph * gz
-                  - mb * hp * thd * thd * (sph * rGz + cph * rGy))
-            M12 = mb * hp * (cph * rGz - sph * rGy)
-            inv_det = 1.0 / (M11 * inertia - M12 * M12)
-            phdd = (inertia * R1 - M12 * R2) * inv_det
-            thdd = (M11 * R2 - M12 * R1) * inv_det
-            if flex:
-                # modal masses: base acceleration of their points along the wing normals
-                aPy = hp * (sph * phd2 - cph * phdd)
-                aPz = zdd - hp * (sph * phdd + cph * phd2)
-                qddL = (-FqL * inv_mq - g * cgL + sgL * aPy - cgL * aPz
-                        - (huL + lq) * thdd - lq * aL * inv_rc)
-                qddR = (-FqR * inv_mq - g * cgR - sgR * aPy - cgR * aPz
-                        + (huR + lq) * thdd - lq * aR * inv_rc)
-            else:
-                qddL = qddR = 0.0 * qL
-            if cab:
-                psidd = -cab_w2 * psi - cab_c * psid + cab_g * ph - cab_e * phdd
-            else:
-                psidd = 0.0 * psi
-            return (zd, zdd, phd, phdd, thd, thdd, coil_rate(imr, icmd, inv_tmr), vL, aL, vR, aR,
-                    dw, dzf, qdL, qddL, qdR, qddR, psid, psidd)
-
-        return rhs
+    def _make_rhs(self) -> Callable[..., tuple[Any, ...]]:
+        """The rhs of the state and inputs alone (the constants bound), with this plant's
+        elementwise functions and table rate."""
+        return partial(make_rhs(self.ops._replace(table_rate=self.table_rate), self.phys), self.rhs_params())
 
     def step(self, X: Sequence[Any], h: float, g0: Sequence[Any], g1: Sequence[Any],
              g2: Sequence[Any], ccmd: Any, uL: Any, uR: Any) -> list[Any]:
