@@ -14,6 +14,7 @@
   <exec_depend>boom_roll_common</exec_depend>
   <exec_depend>boom_roll_controller</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

@@ -45,7 +45,8 @@ PURE: dict[str, frozenset[str]] = {
         'codec', 'mapping', 'bus', 'replay', 'damper_ecu', 'command', 'diagnostics', 'errors', 'imu_math',
         'j1939', 'j1939_link', 'raw_frames')},
     **{f'boom_roll_sim.{m}': ROS | {'can'} for m in (
-        'simulation', 'batch', 'batch_cli', 'metrics', 'model', 'machine', 'scenarios', 'terrain',
+        'simulation', 'batch', 'batch_cli', 'metrics', 'model', 'plant_rhs', 'compiled_plant', 'machine',
+        'scenarios', 'terrain',
         'sensors', 'series_io', 'series_columns', 'errors', 'sweep', 'identify', 'model_card')},
     **{f'boom_roll_recorder.{m}': ROS for m in ('typestore', 'writer', 'background', 'recover', 'errors')},
     **{f'boom_roll_bringup.{m}': ROS | {'can'} for m in ('bench_report',)},

@@ -26,6 +26,7 @@ ROSDEP_KEY: dict[str, str | None] = {
     'can': 'python3-can',
     'cantools': 'python3-cantools-pip',
     'numpy': 'python3-numpy',
+    'numba': 'python3-numba',  # boom_roll_sim's compiled plant; without it the numpy path runs
     'scipy': 'python3-scipy',
     'matplotlib': 'python3-matplotlib',
     'yaml': 'python3-yaml',

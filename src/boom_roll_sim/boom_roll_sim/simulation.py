@@ -21,6 +21,7 @@ from boom_roll_common.damper import CURRENT_MAX_A
 from boom_roll_common.samples import BoomSample, ChassisSample, ChassisSource, HeightsSample, SensorSample
 from boom_roll_common.suspension import ARRAY
 
+from .compiled_plant import CompiledStepper, resolve_backend
 from .errors import SimulationError
 from .machine import MachineParams
 from .model import IPHI, IPHID, IPSI, ITH, ITHD, IXL, IXR, N_STATE, Plant
@@ -63,11 +64,12 @@ class Simulation:
     """One machine, one scenario per case (or one for all), n_cases run in lock-step.
 
     dt: integration step (s, default 0.01); every sensor period and latency, and every
-    t_end passed to advance(), must be a multiple of it."""
+    t_end passed to advance(), must be a multiple of it. plant: 'numpy' (the reference),
+    'compiled' (numba) or 'auto' (compiled if numba imports); None: $BOOM_ROLL_PLANT, else auto."""
 
     def __init__(self, machine: MachineParams, scenario: Scenario | Sequence[Scenario],
                  seed: int | Sequence[int] = 0, n_cases: int = 1,
-                 dt: float | None = None) -> None:
+                 dt: float | None = None, plant: str | None = None) -> None:
         scen = [scenario] * n_cases if isinstance(scenario, Scenario) else list(scenario)
         if len(scen) != n_cases:
             if n_cases == 1 and len(scen) > 1:
@@ -87,6 +89,9 @@ class Simulation:
             raise SimulationError(f'dt = {self.dt!r} s out of range [0.0001, 0.05]')
         self.scalar = n_cases == 1
         self.plant = Plant(machine, self.scalar, roll_stops=scen[0].roll_stops)
+        self.backend = resolve_backend(plant)
+        self._compiled = (CompiledStepper(self.plant.rhs_params(), n_cases, machine.cylinder_stroke)
+                          if self.backend == 'compiled' else None)
         self.duration = max(s.duration for s in scen)
         self.metric_window = scen[0].metric_window
         self.boom_ground = scen[0].boom_ground
@@ -165,6 +170,8 @@ class Simulation:
         vl[before], vr[before] = 0.0, 0.0
         cols = slice(None) if self._trivial_map else self._case_src
         tabs = [a[1:-1][:, cols] for a in (zl, zr, vl, vr)]
+        if self._compiled is not None:
+            self._G = np.ascontiguousarray(np.stack(tabs))
         self._u_tab = [a[:, cols] for a in (ul, ur)]
         self._any_script = bool(np.any(ul) or np.any(ur))
         if self.boom_ground == 'surface':
@@ -251,7 +258,9 @@ class Simulation:
             g = self._g_tab
             uL, uR = self._commands(i)
             X = self._X
-            if self.scalar:
+            if self._compiled is not None:
+                self._X = self._compiled_step(X, dt, i, ccmd, uL, uR)
+            elif self.scalar:
                 if (X[IXL] >= stroke and uL > 0) or (X[IXL] <= 0 and uL < 0):
                     uL = 0.0
                 if (X[IXR] >= stroke and uR > 0) or (X[IXR] <= 0 and uR < 0):
@@ -268,6 +277,13 @@ class Simulation:
         self._pending = [p for p in self._pending if p[0] > t_end + 1e-9]
         out.sort(key=lambda p: (p[0], p[1]))
         return [p[2] for p in out]
+
+    def _compiled_step(self, X: Any, dt: float, i: int, ccmd: Any, uL: Any, uR: Any) -> Any:
+        assert self._compiled is not None
+        if self.scalar:
+            out = self._compiled.step(np.array(X).reshape(N_STATE, 1), dt, self._G, 2 * i, ccmd, uL, uR)
+            return out[:, 0].tolist()
+        return self._compiled.step(X, dt, self._G, 2 * i, ccmd, uL, uR)
 
     def _commands(self, i: int) -> tuple[Any, Any]:
         if self.scalar:

@@ -1,0 +1,171 @@
+"""The compiled plant: plant_rhs's right-hand side and the classical RK4 step compiled by
+numba, with the loop over cases inside the compiled code. It compiles the very definitions the
+numpy path runs (plant_rhs.make_rhs and boom_roll_common.suspension, on float ops), so the two
+paths differ only by rounding (the numpy path stays the reference, tests hold them to 1e-9).
+
+Which path a Simulation takes: its `plant` argument, else $BOOM_ROLL_PLANT (`numpy`,
+`compiled`, `auto`), else `auto` = compiled when numba imports, numpy (said once, as a
+warning) when it does not. Compiled code is cached on disk (numba's cache=True): the first
+process compiles, the next ones load it; the cache key includes a hash of the physics sources,
+so a change there compiles anew.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from boom_roll_common import suspension
+
+from . import plant_rhs
+from .errors import SimulationError
+
+F = npt.NDArray[np.float64]
+ENV_VAR = 'BOOM_ROLL_PLANT'
+BACKENDS = ('numpy', 'compiled', 'auto')
+N_STATE = 19  # model.N_STATE (model imports this module's users, not the other way)
+IXL, IXR = 7, 9
+
+numba: Any
+try:
+    import numba
+    from numba.extending import register_jitable
+except ImportError:  # the noble lock has no numba: the numpy path runs
+    numba = None
+
+_warned = False
+
+
+def available() -> bool:
+    """Whether numba imports here (the compiled path can run)."""
+    return numba is not None
+
+
+def resolve_backend(choice: str | None = None) -> str:
+    """'numpy' or 'compiled' for a Simulation's `plant` argument (None: $BOOM_ROLL_PLANT,
+    else auto)."""
+    global _warned
+    raw = choice if choice is not None else os.environ.get(ENV_VAR, 'auto')
+    name = raw.strip().lower() or 'auto'
+    if name not in BACKENDS:
+        where = f'${ENV_VAR}' if choice is None else 'plant'
+        raise SimulationError(f'{where} = {raw!r} must be one of {", ".join(BACKENDS)}')
+    if name == 'compiled' and numba is None:
+        raise SimulationError('plant = compiled needs numba, which does not import here '
+                              '(use numpy, or auto to fall back)')
+    if name == 'auto':
+        if numba is None:
+            if not _warned:
+                warnings.warn('numba does not import: the plant runs on the numpy path (slower)',
+                              RuntimeWarning, stacklevel=2)
+                _warned = True
+            return 'numpy'
+        return 'compiled'
+    return name
+
+
+def _source_stamp() -> str:
+    files = [Path(suspension.__file__), Path(plant_rhs.__file__)]
+    return hashlib.sha256(b''.join(f.read_bytes() for f in files)).hexdigest()
+
+
+def _build() -> Any:
+    """The compiled RK4 kernel (numba dispatcher)."""
+    ops, phys = suspension.SCALAR_OPS, suspension.SCALAR
+    rhs = plant_rhs.make_rhs(ops, phys)
+    # every Python function the kernel reaches becomes callable from compiled code
+    todo, seen = [rhs], set()
+    while todo:
+        f = todo.pop()
+        if id(f) in seen or not hasattr(f, '__code__'):
+            continue  # math's builtins numba knows itself
+        seen.add(id(f))
+        register_jitable(error_model='numpy')(f)
+        cells = [c.cell_contents for c in f.__closure__ or ()]
+        todo += [c for c in cells if callable(c)]
+        todo += [v for k, v in f.__globals__.items() if k in f.__code__.co_names and callable(v)
+                 and getattr(v, '__module__', '') in (suspension.__name__, plant_rhs.__name__)]
+    return _kernel(rhs, _source_stamp())
+
+
+def _kernel(rhs: Any, stamp: str) -> Any:
+    # `stamp` is a closure cell: numba's cache key hashes the cells, so the compiled code is
+    # keyed by the physics sources as well as by this file
+    def rk4(X: F, h: float, G: F, row: int, ccmd: F, uL: F, uR: F, stroke: float, p: Any) -> F:
+        """One RK4 step of every case j of X (N_STATE, n): ground rows row, row + 1, row + 2
+        of G (4, rows, n) at t, t + h/2, t + h; the cylinders stop at their stroke ends."""
+        if len(stamp) == 0:
+            raise ValueError('no source stamp')
+        n = X.shape[1]
+        out = np.empty_like(X)
+        x = np.empty(N_STATE)
+        xs = np.empty(N_STATE)
+        acc = np.empty(N_STATE)
+        h2, h6 = 0.5 * h, h / 6.0
+        for j in range(n):
+            for q in range(N_STATE):
+                x[q] = X[q, j]
+            ul, ur = uL[j], uR[j]
+            if (x[IXL] >= stroke and ul > 0) or (x[IXL] <= 0 and ul < 0):
+                ul = 0.0
+            if (x[IXR] >= stroke and ur > 0) or (x[IXR] <= 0 and ur < 0):
+                ur = 0.0
+            c = ccmd[j]
+            for stage in range(4):
+                r = row if stage == 0 else (row + 2 if stage == 3 else row + 1)
+                s = x if stage == 0 else xs
+                k = rhs(p, s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11],
+                        s[12], s[13], s[14], s[15], s[16], s[17], s[18],
+                        G[0, r, j], G[1, r, j], G[2, r, j], G[3, r, j], c, ul, ur)
+                w = 1.0 if stage == 0 or stage == 3 else 2.0
+                step = h if stage == 2 else h2
+                for q in range(N_STATE):
+                    kq = k[q]
+                    acc[q] = kq if stage == 0 else acc[q] + w * kq
+                    xs[q] = x[q] + step * kq
+            for q in range(N_STATE):
+                out[q, j] = x[q] + h6 * acc[q]
+        return out
+
+    return numba.njit(cache=True, error_model='numpy')(rk4)
+
+
+_RK4: Any = None
+
+
+def rk4_kernel() -> Any:
+    """The compiled RK4 kernel, built on first use (numba must import)."""
+    global _RK4
+    if _RK4 is None:
+        if numba is None:
+            raise SimulationError('the compiled plant needs numba, which does not import here')
+        _RK4 = _build()
+    return _RK4
+
+
+class CompiledStepper:
+    """RK4 steps of one plant's cases through the compiled kernel (state (N_STATE, n))."""
+
+    def __init__(self, params: plant_rhs.RhsParams, n: int, stroke: float) -> None:
+        self.kernel = rk4_kernel()
+        self.p = tuple(tuple(float(v) for v in part) for part in params)
+        self.n, self.stroke = n, float(stroke)
+        self._zeros = np.zeros(n)
+
+    def _arr(self, v: Any) -> F:
+        if isinstance(v, np.ndarray) and v.shape == (self.n,) and v.dtype == np.float64:
+            return v
+        if isinstance(v, float | int) and v == 0.0:
+            return self._zeros
+        return np.broadcast_to(np.asarray(v, dtype=np.float64), (self.n,)).copy()
+
+    def step(self, X: F, h: float, G: F, row: int, ccmd: Any, uL: Any, uR: Any) -> F:
+        """X after one step of h (s); G: the ground table (4, rows, n), rows row..row + 2."""
+        out: F = self.kernel(X, h, G, row, self._arr(ccmd), self._arr(uL), self._arr(uR),
+                             self.stroke, self.p)
+        return out
