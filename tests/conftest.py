@@ -87,3 +87,13 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) ->
         report = outcome.get_result()  # type: ignore[attr-defined]
         report.outcome = 'skipped'
         report.longrepr = (str(item.path), item.location[1] or 0, f'Skipped: needs {name} (ROS), absent here')
+
+
+@pytest.fixture(scope='session', autouse=True)
+def compiled_plant_ready() -> None:
+    """Compile (or load from numba's cache) the compiled plant once per test process, before
+    the first test, so no test's time holds it; nothing where numba is absent (noble)."""
+    from boom_roll_sim import compiled_plant
+
+    if compiled_plant.available() and os.environ.get(compiled_plant.ENV_VAR, 'auto') != 'numpy':
+        compiled_plant.warm_up()

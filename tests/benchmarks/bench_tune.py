@@ -2,15 +2,18 @@
 (default 1,000: the target is under 2 minutes), through the tuning Evaluator (chunked
 run_batch, no cache), beside a reference measured in the same run (one run_batch call of 50
 cases), and where the time goes (cProfile of one 250-case chunk: plant vs controller core vs
-recording and metrics). Times each chunk size given (default the tuning default and 250).
-Prints numbers only."""
+recording and metrics). Times each chunk size given (default the tuning default and 250), on
+each plant path given (default the numpy reference, then the compiled plant). Prints numbers
+only."""
 from __future__ import annotations
 
 import argparse
 import cProfile
+import os
 import pstats
 import time
 
+from boom_roll_sim import compiled_plant
 from boom_roll_sim.batch import Case, run_batch
 from boom_roll_study.tuning.design import latin_hypercube, search_space
 from boom_roll_study.tuning.evaluate import DEFAULT_CHUNK, Evaluator
@@ -23,6 +26,7 @@ PARTS = (
     ('Simulation set-up (ground tables, equilibrium)', 'simulation.py', '__init__'),
     ('plant stepping (Simulation.advance)', 'simulation.py', 'advance'),
     ('  of it: RK4 of the model (Plant.step_array)', 'model.py', 'step_array'),
+    ('  of it: RK4 of the model (compiled)', 'compiled_plant.py', 'step'),
     ('controller core (on_* + step, every entry)', 'core.py', None),
     ('recording (_Recorder.add)', 'batch.py', 'add'),
     ('per-case series (_Recorder.series)', 'batch.py', 'series'),
@@ -68,28 +72,34 @@ def main() -> None:
     ap.add_argument('--chunks', default=f'{DEFAULT_CHUNK},250',
                     help=f'comma-separated chunk sizes to time (default {DEFAULT_CHUNK},250)')
     ap.add_argument('--no-profile', action='store_true')
+    ap.add_argument('--paths', default='numpy,compiled', help='plant paths, in this order')
     ns = ap.parse_args()
-
-    ref = study_cases(50, ns.duration, seed=99)
-    t0 = time.perf_counter()
-    run_batch(ref)
-    ref_wall = time.perf_counter() - t0
-    print(f'reference: run_batch of 50 cases x {ns.duration:g} s: {ref_wall:.1f} s, '
-          f'{50 / ref_wall:.1f} cases/s')
-
+    paths = ns.paths.split(',')
+    if 'compiled' in paths:
+        t0 = time.perf_counter()
+        compiled_plant.rk4_kernel()
+        print(f'compiled plant kernel ready (compile or cache load): {time.perf_counter() - t0:.1f} s')
     cases = study_cases(ns.cases, ns.duration)
     chunks = [int(c) for c in ns.chunks.split(',') if c]
-    for chunk in chunks:
-        ev = Evaluator(chunk_size=chunk)
+    for path in paths:
+        os.environ[compiled_plant.ENV_VAR] = path
+        ref = study_cases(50, ns.duration, seed=99)
         t0 = time.perf_counter()
-        ev.metrics(cases)
-        wall = time.perf_counter() - t0
-        print(f'study: {ev.evaluated} cases x {ns.duration:g} s in chunks of {chunk}: '
-              f'{wall:.1f} s, {ev.evaluated / wall:.1f} cases/s, '
-              f'{ev.evaluated * ns.duration / wall:.0f} sim-s/s '
-              '(target 1,000 x 30 s in 120 s = 8.3 cases/s)')
-    if not ns.no_profile:
-        profile(cases[:min(chunks)])
+        run_batch(ref)
+        ref_wall = time.perf_counter() - t0
+        print(f'[{path}] reference: run_batch of 50 cases x {ns.duration:g} s: {ref_wall:.1f} s, '
+              f'{50 / ref_wall:.1f} cases/s')
+        for chunk in chunks:
+            ev = Evaluator(chunk_size=chunk)
+            t0 = time.perf_counter()
+            ev.metrics(cases)
+            wall = time.perf_counter() - t0
+            print(f'[{path}] study: {ev.evaluated} cases x {ns.duration:g} s in chunks of {chunk}: '
+                  f'{wall:.1f} s, {ev.evaluated / wall:.1f} cases/s, '
+                  f'{ev.evaluated * ns.duration / wall:.0f} sim-s/s '
+                  '(target 1,000 x 30 s in 120 s = 8.3 cases/s)')
+        if not ns.no_profile:
+            profile(cases[:min(chunks)])
 
 
 if __name__ == '__main__':

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import time
 import warnings
 from pathlib import Path
 from typing import Any
@@ -24,12 +25,12 @@ from boom_roll_common import suspension
 
 from . import plant_rhs
 from .errors import SimulationError
+from .machine import load_machine
+from .model import IXL, IXR, N_STATE, Plant
 
 F = npt.NDArray[np.float64]
 ENV_VAR = 'BOOM_ROLL_PLANT'
 BACKENDS = ('numpy', 'compiled', 'auto')
-N_STATE = 19  # model.N_STATE (model imports this module's users, not the other way)
-IXL, IXR = 7, 9
 
 numba: Any
 try:
@@ -90,12 +91,17 @@ def _build() -> Any:
         todo += [c for c in cells if callable(c)]
         todo += [v for k, v in f.__globals__.items() if k in f.__code__.co_names and callable(v)
                  and getattr(v, '__module__', '') in (suspension.__name__, plant_rhs.__name__)]
-    return _kernel(rhs, _source_stamp())
+    global _RHS
+    _RHS = rhs
+    return _kernel(_source_stamp())
 
 
-def _kernel(rhs: Any, stamp: str) -> Any:
-    # `stamp` is a closure cell: numba's cache key hashes the cells, so the compiled code is
-    # keyed by the physics sources as well as by this file
+_RHS: Any = None  # the rhs the kernel calls, a global: numba resolves it when it compiles
+
+
+def _kernel(stamp: str) -> Any:
+    # `stamp` is the kernel's one closure cell: numba's cache key hashes the cells, so the
+    # compiled code is keyed by the physics sources as well as by this file
     def rk4(X: F, h: float, G: F, row: int, ccmd: F, uL: F, uR: F, stroke: float, p: Any) -> F:
         """One RK4 step of every case j of X (N_STATE, n): ground rows row, row + 1, row + 2
         of G (4, rows, n) at t, t + h/2, t + h; the cylinders stop at their stroke ends."""
@@ -119,7 +125,7 @@ def _kernel(rhs: Any, stamp: str) -> Any:
             for stage in range(4):
                 r = row if stage == 0 else (row + 2 if stage == 3 else row + 1)
                 s = x if stage == 0 else xs
-                k = rhs(p, s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11],
+                k = _RHS(p, s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11],
                         s[12], s[13], s[14], s[15], s[16], s[17], s[18],
                         G[0, r, j], G[1, r, j], G[2, r, j], G[3, r, j], c, ul, ur)
                 w = 1.0 if stage == 0 or stage == 3 else 2.0
@@ -146,6 +152,17 @@ def rk4_kernel() -> Any:
             raise SimulationError('the compiled plant needs numba, which does not import here')
         _RK4 = _build()
     return _RK4
+
+
+def warm_up() -> float:
+    """Compile the kernel (or load it from numba's cache) by one step of a level machine at
+    rest; returns the wall time it took (s)."""
+    t0 = time.perf_counter()
+    m = load_machine('30m')
+    plant = Plant(m, scalar=False)
+    X = np.asarray(plant.nominal_state(), dtype=np.float64).reshape(N_STATE, 1)
+    CompiledStepper(plant.rhs_params(), 1, m.cylinder_stroke).step(X, 0.01, np.zeros((4, 3, 1)), 0, 0.0, 0.0, 0.0)
+    return time.perf_counter() - t0
 
 
 class CompiledStepper:

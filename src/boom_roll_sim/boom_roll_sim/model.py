@@ -168,6 +168,7 @@ class Plant:
         self.cab_w2, self.cab_c = wc * wc, 2.0 * m.cab_damping_ratio * wc
         self.cab_g, self.cab_e = m.cab_gravity_rate, m.cab_inertia_ratio
         self.rhs = self._make_rhs()
+        self._geometry: dict[bytes, tuple[Any, ...]] = {}
 
     def wing_angle(self, x: Any) -> Any:
         """rad, fold angle (positive raised) for cylinder extension x (m)."""
@@ -277,6 +278,22 @@ class Plant:
         return (-m.pivot_height * np.sin(ph),
                 m.roll_axis_height + z + m.pivot_height * np.cos(ph))
 
+    def _boom_geometry(self, y_boom: np.ndarray) -> tuple[Any, ...]:
+        """The parts of boom_points that depend on the points alone (kept per point set: the
+        sensors ask at every ultrasonic sample): distance outboard of each hinge, the position
+        on the center section, the mode shape there and its normalisation."""
+        y = np.asarray(y_boom, dtype=float).reshape(1, -1)
+        key = y.tobytes()
+        got = self._geometry.get(key)
+        if got is None:
+            yh, L = self.m.hinge_lateral, self.m.wing_length
+            aL = np.maximum(y - yh, 0.0)
+            aR = np.maximum(-y - yh, 0.0)
+            modes = ((cantilever_mode(np.minimum(aL / L, 1.0)), cantilever_mode(np.minimum(aR / L, 1.0)),
+                      1.0 / float(cantilever_mode(self.lq / L))) if self.flex else (None, None, 1.0))
+            got = self._geometry[key] = (aL, aR, np.clip(y, -yh, yh), *modes)
+        return got
+
     def boom_points(self, X: Sequence[Any], y_boom: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Absolute (y, height) of boom points given by their lateral position on the unfolded
         boom (left positive), shape (n, k): points outboard of a hinge ride on that wing, and
@@ -286,19 +303,13 @@ class Plant:
         z, ph, th = (np.asarray(X[i], dtype=float).reshape(-1, 1) for i in (IZ, IPHI, ITH))
         bL = np.asarray(self.wing_angle(X[IXL]), dtype=float).reshape(-1, 1)
         bR = np.asarray(self.wing_angle(X[IXR]), dtype=float).reshape(-1, 1)
-        y = np.asarray(y_boom, dtype=float).reshape(1, -1)
-        yh, dh = m.hinge_lateral, m.hinge_below_pivot
-        aL = np.maximum(y - yh, 0.0)
-        aR = np.maximum(-y - yh, 0.0)
-        py = np.clip(y, -yh, yh) + aL * np.cos(bL) - aR * np.cos(bR)
+        aL, aR, center, modeL, modeR, norm = self._boom_geometry(y_boom)
+        dh = m.hinge_below_pivot
+        py = center + aL * np.cos(bL) - aR * np.cos(bR)
         pz = -dh + aL * np.sin(bL) + aR * np.sin(bR)
         if self.flex:
-            L = m.wing_length
-            norm = 1.0 / float(cantilever_mode(self.lq / L))
-            dL = (np.asarray(X[IQL], dtype=float).reshape(-1, 1) - self.q_ref) \
-                * cantilever_mode(np.minimum(aL / L, 1.0)) * norm
-            dR = (np.asarray(X[IQR], dtype=float).reshape(-1, 1) - self.q_ref) \
-                * cantilever_mode(np.minimum(aR / L, 1.0)) * norm
+            dL = (np.asarray(X[IQL], dtype=float).reshape(-1, 1) - self.q_ref) * modeL * norm
+            dR = (np.asarray(X[IQR], dtype=float).reshape(-1, 1) - self.q_ref) * modeR * norm
             py = py - dL * np.sin(bL) + dR * np.sin(bR)
             pz = pz + dL * np.cos(bL) + dR * np.cos(bR)
         Py, Pz = self.pivot(z, ph)

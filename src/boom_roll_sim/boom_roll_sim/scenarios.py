@@ -147,13 +147,15 @@ class Scenario:
         ts = np.asarray(self.ground_profile[0])
         return np.stack([np.interp(t, ts, np.asarray(h)) for h in self.ground_profile[1]], axis=1)
 
-    def cylinder_command(self, t: float) -> tuple[float, float]:
+    def cylinder_commands(self, t: F) -> tuple[F, F]:
         """Scripted valve speed commands (m/s, positive raising) for the left/right cylinder,
-        held over the integration step starting at t."""
-        if self.kind == 'wing_raise' and 0.0 <= t < self.opt('raise_time') - 1e-9:
-            v = self.machine.cylinder_max_speed
-            return (v, 0.0) if self.opt('side') == 'left' else (0.0, v)
-        return 0.0, 0.0
+        each held over the integration step starting at its t (s)."""
+        t = np.asarray(t, dtype=float)
+        zero = np.zeros_like(t)
+        if self.kind != 'wing_raise':
+            return zero, zero.copy()
+        v = np.where((0.0 <= t) & (t < self.opt('raise_time') - 1e-9), self.machine.cylinder_max_speed, 0.0)
+        return (v, zero) if self.opt('side') == 'left' else (zero, v)
 
 
 @functools.lru_cache(maxsize=64)

@@ -156,10 +156,10 @@ class Simulation:
         zr = np.empty_like(zl)
         ul = np.zeros((TABLE_CHUNK + 1, len(self._srcs)))
         ur = np.zeros_like(ul)
+        t_steps = (step0 + np.arange(TABLE_CHUNK + 1)) * self.dt
         for k, (s, sd) in enumerate(self._srcs):
             zl[:, k], zr[:, k] = s.wheel_ground(t, sd)
-            for i in range(TABLE_CHUNK + 1):
-                ul[i, k], ur[i, k] = s.cylinder_command((step0 + i) * self.dt)
+            ul[:, k], ur[:, k] = s.cylinder_commands(t_steps)
         # a scenario's ground is at rest before t = 0 (equilibrium); velocity by central
         # differences of the half-step table
         vl = np.zeros_like(zl)
