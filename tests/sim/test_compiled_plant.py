@@ -66,7 +66,7 @@ def test_compiled_equals_numpy_over_30_s_every_term_on(name, tmp_path):
 
 @needs_numba
 @pytest.mark.slow
-@pytest.mark.parametrize('variant', [dict(mr_model='bingham', friction_model='tanh'),
+@pytest.mark.parametrize('variant', [{}, dict(mr_model='bingham', friction_model='tanh'),
                                      dict(mr_model='linear', wing_flex_enabled=False, cab_enabled=False)])
 def test_compiled_equals_the_numpy_batch_path(variant):
     m = ALL_ON.replace(**variant)
