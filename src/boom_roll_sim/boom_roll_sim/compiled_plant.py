@@ -32,12 +32,18 @@ F = npt.NDArray[np.float64]
 ENV_VAR = 'BOOM_ROLL_PLANT'
 BACKENDS = ('numpy', 'compiled', 'auto')
 
-numba: Any
-try:
-    import numba
-    from numba.extending import register_jitable
-except ImportError:  # the noble lock has no numba: the numpy path runs
-    numba = None
+
+
+def _import_numba() -> Any:
+    try:
+        import numba
+        import numba.extending
+    except ImportError:  # the noble lock has no numba: the numpy path runs
+        return None
+    return numba
+
+
+numba: Any = _import_numba()
 
 _warned = False
 
@@ -86,7 +92,7 @@ def _build() -> Any:
         if id(f) in seen or not hasattr(f, '__code__'):
             continue  # math's builtins numba knows itself
         seen.add(id(f))
-        register_jitable(error_model='numpy')(f)
+        numba.extending.register_jitable(error_model='numpy')(f)
         cells = [c.cell_contents for c in f.__closure__ or ()]
         todo += [c for c in cells if callable(c)]
         todo += [v for k, v in f.__globals__.items() if k in f.__code__.co_names and callable(v)
@@ -173,16 +179,22 @@ class CompiledStepper:
         self.p = tuple(tuple(float(v) for v in part) for part in params)
         self.n, self.stroke = n, float(stroke)
         self._zeros = np.zeros(n)
+        self._one = [np.zeros(1) for _ in range(3)]  # one case: the inputs' buffers
 
-    def _arr(self, v: Any) -> F:
+    def _arr(self, v: Any, slot: int) -> F:
+        """v as an (n,) float array: arrays as they are, a float broadcast."""
         if isinstance(v, np.ndarray) and v.shape == (self.n,) and v.dtype == np.float64:
             return v
-        if isinstance(v, float | int) and v == 0.0:
+        if self.n == 1:
+            b = self._one[slot]
+            b[0] = v
+            return b
+        if isinstance(v, float) and v == 0.0:
             return self._zeros
         return np.broadcast_to(np.asarray(v, dtype=np.float64), (self.n,)).copy()
 
     def step(self, X: F, h: float, G: F, row: int, ccmd: Any, uL: Any, uR: Any) -> F:
         """X after one step of h (s); G: the ground table (4, rows, n), rows row..row + 2."""
-        out: F = self.kernel(X, h, G, row, self._arr(ccmd), self._arr(uL), self._arr(uR),
+        out: F = self.kernel(X, h, G, row, self._arr(ccmd, 0), self._arr(uL, 1), self._arr(uR, 2),
                              self.stroke, self.p)
         return out
