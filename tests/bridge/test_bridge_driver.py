@@ -169,8 +169,8 @@ def test_qos_overrides_honoured(rig: Any) -> None:
 
 
 @pytest.mark.parametrize('name,value,match', [
-    ('replay_rate', -1.0, r"parameter 'replay_rate' = -1.0 invalid: allowed a number in \[0, 1000\]"),
-    ('command_timeout', 'x', r"parameter 'command_timeout' = 'x' invalid: allowed a number in \[0, 10\]"),
+    ('replay_rate', -1.0, r"parameter 'replay_rate' = -1.0 invalid: allowed \[0, 1000\]"),
+    ('command_timeout', 'x', r"parameter 'command_timeout' = 'x' invalid: allowed \[0, 10\]"),
     ('bitrate', 9_000_000, r"parameter 'bitrate' = 9000000 invalid: allowed an integer in \[0, 8000000\]"),
     ('publish_range', 1, r"parameter 'publish_range' = 1 invalid: allowed true or false"),
     ('boom_frame_id', '', r"parameter 'boom_frame_id' = '' invalid: allowed a non-empty tf2 frame"),

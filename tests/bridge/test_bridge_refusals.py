@@ -23,14 +23,14 @@ def run_bridge(env: dict[str, str], *ros_args: str) -> tuple[int, list[str]]:
     return done.returncode, done.stderr.strip().splitlines()
 
 
-@pytest.mark.parametrize('value, shown, why', [('-5.0', '-5.0', 'InvalidParameterValueException'),
-                                               ('5', '5', 'InvalidParameterTypeException'),
-                                               ('fast', "'fast'", 'InvalidParameterTypeException')])
+@pytest.mark.parametrize('value, shown, why', [
+    ('-5.0', '-5.0', 'allowed [0, 1000] Hz'),
+    ('5', '5', 'an integer where ROS needs a double: write 5.0 (allowed [0, 1000] Hz)'),
+    ('fast', "'fast'", 'allowed [0, 1000] Hz')])
 def test_command_rate_out_of_range_or_not_a_double(ros_subprocess_env, value, shown, why):
     rc, err = run_bridge(ros_subprocess_env(1), '-p', f'command_rate:={value}', '-p', 'interface:=virtual')
     assert rc == 2
-    assert err == [f"bridge: refusing to start: parameter 'command_rate' = {shown} invalid: allowed a number "
-                   f'in [0, 1000] ({why})']
+    assert err == [f"bridge: refusing to start: parameter 'command_rate' = {shown} invalid: {why}"]
 
 
 def test_an_unknown_interface_type_is_refused_at_once(ros_subprocess_env):

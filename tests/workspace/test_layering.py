@@ -37,13 +37,13 @@ ROS = frozenset({'rclpy', 'rosidl_runtime_py', 'rpyutils', 'boom_roll_msgs', 'ca
 PURE: dict[str, frozenset[str]] = {
     **{f'boom_roll_common.{m}': ROS | {'can'} for m in (
         'samples', 'damper', 'stamps', 'config_files', 'lockstep', 'domains', 'failsafe_tally',
-        'graph_guard', 'package_checks')},
+        'graph_guard', 'package_checks', 'param_specs')},
     **{f'boom_roll_controller.{m}': ROS | {'can'} for m in (
         'errors', 'params', 'filters', 'triggers', 'state_machine', 'inputs', 'core', 'presets', 'estimator',
         'pendulum_estimator')},
     **{f'boom_roll_bridge.{m}': ROS for m in (
         'codec', 'mapping', 'bus', 'replay', 'damper_ecu', 'command', 'diagnostics', 'errors', 'imu_math',
-        'j1939', 'j1939_link', 'raw_frames')},
+        'j1939', 'j1939_link', 'j1939_params', 'bridge_params', 'raw_frames')},
     **{f'boom_roll_sim.{m}': ROS | {'can'} for m in (
         'simulation', 'batch', 'batch_cli', 'metrics', 'model', 'machine', 'scenarios', 'terrain',
         'sensors', 'series_io', 'series_columns', 'errors', 'sweep', 'identify', 'model_card')},

@@ -1,5 +1,5 @@
 """The bridge's J1939 ROS parameters: the address-claim switch, the preferred source address
-and the NAME fields, each with a descriptor and its range.
+and the NAME fields, each a ParamSpec with its range (no rclpy here).
 
 Their defaults are the mapping file's ``j1939:`` section (and, for the switch, whether the
 command frame has a 29-bit J1939 identifier), so ``ros2 param get`` shows what the bridge
@@ -8,19 +8,17 @@ claims with and a launch file overrides one field (two bridges on one bus: their
 """
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from typing import Any
-
-from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 
 from boom_roll_bridge.errors import BridgeConfigError
 from boom_roll_bridge.j1939 import NAME_LAYOUT, J1939Config, J1939Name
+from boom_roll_common.param_specs import ParamSpec
 
 PREFIX = 'j1939.'
 CLAIM = PREFIX + 'address_claim'
 ADDRESS = PREFIX + 'preferred_address'
 AAC = 'arbitrary_address_capable'
-Table = dict[str, tuple[Any, Callable[[], ParameterDescriptor]]]
 
 HELP = [
     f'  {CLAIM} (default: true when the command frame has a 29-bit ID): claim a J1939-81 source '
@@ -31,33 +29,27 @@ HELP = [
 ]
 
 
-def _integer(description: str, hi: int) -> Callable[[], ParameterDescriptor]:
-    return lambda: ParameterDescriptor(description=description, read_only=True, integer_range=[
-        IntegerRange(from_value=0, to_value=hi, step=1)])
-
-
-def j1939_parameters(config: J1939Config, j1939_bus: bool) -> Table:
-    """Name -> (default, descriptor) of every J1939 parameter, defaults from ``config``."""
-    table: Table = {
-        CLAIM: (bool(j1939_bus), lambda: ParameterDescriptor(
-            description='claim a J1939-81 source address (NAME and preferred address below) '
-                        'before the command frame goes out; default true when the command '
-                        'frame has a 29-bit ID; false: send from the DBC\'s ID at once',
-            read_only=True)),
-        ADDRESS: (config.preferred_address, _integer(
+def j1939_parameters(config: J1939Config, j1939_bus: bool) -> tuple[ParamSpec, ...]:
+    """The spec of every J1939 parameter, defaults from ``config``."""
+    specs = [
+        ParamSpec(CLAIM, bool, bool(j1939_bus), description=(
+            'claim a J1939-81 source address (NAME and preferred address below) before the '
+            'command frame goes out; default true when the command frame has a 29-bit ID; '
+            'false: send from the DBC\'s ID at once'), read_only=True),
+        ParamSpec(ADDRESS, int, config.preferred_address, 0, 253, description=(
             'source address claimed first; lost to a lower NAME: the next free of 128-247 '
-            f'if {PREFIX}{AAC}, else Cannot Claim (nothing sent)', 253)),
-    }
+            f'if {PREFIX}{AAC}, else Cannot Claim (nothing sent)'), read_only=True),
+    ]
     name = config.name
     for field, _, width in NAME_LAYOUT:
         if field == AAC:
-            table[PREFIX + field] = (bool(name.arbitrary_address_capable), lambda: ParameterDescriptor(
-                description='NAME bit 63: may move to another address after losing its own',
-                read_only=True))
+            specs.append(ParamSpec(PREFIX + field, bool, bool(name.arbitrary_address_capable),
+                                   description='NAME bit 63: may move to another address after '
+                                   'losing its own', read_only=True))
         else:
-            table[PREFIX + field] = (int(getattr(name, field)), _integer(
-                f'NAME field {field} ({width} bit)', (1 << width) - 1))
-    return table
+            specs.append(ParamSpec(PREFIX + field, int, int(getattr(name, field)), 0, (1 << width) - 1,
+                                   description=f'NAME field {field} ({width} bit)', read_only=True))
+    return tuple(specs)
 
 
 def j1939_config(values: Mapping[str, Any]) -> J1939Config | None:

@@ -31,14 +31,13 @@ import can
 from builtin_interfaces.msg import Time
 from can_msgs.msg import Frame
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
-from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Range
 from std_msgs.msg import Header
 
+from boom_roll_bridge.bridge_params import FRAME_PARAMETERS, PARAMETERS
 from boom_roll_bridge.bus import BoundedQueueListener, ManagedBus, check_interface, open_bus
 from boom_roll_bridge.codec import Codec
 from boom_roll_bridge.command import CommandScheduler, Transmission, passive_command
@@ -54,12 +53,15 @@ from boom_roll_bridge.diagnostics import (
 from boom_roll_bridge.errors import BridgeConfigError, BridgeError
 from boom_roll_bridge.j1939_link import RECEIVE_FILTERS, AddressLink
 from boom_roll_bridge.j1939_params import HELP as J1939_HELP
-from boom_roll_bridge.j1939_params import Table, j1939_config, j1939_parameters
+from boom_roll_bridge.j1939_params import j1939_config, j1939_parameters
 from boom_roll_bridge.mapping import load_bridge_config
 from boom_roll_bridge.raw_frames import RX_TOPIC, TX_TOPIC, FrameError, to_fields
 from boom_roll_bridge.replay import ReplaySource, open_log_writer
 from boom_roll_common import conversions as conv
 from boom_roll_common.config_files import ConfigNotFoundError, config_file
+from boom_roll_common.managed_node import AUTOSTART_HELP, ManagedNode
+from boom_roll_common.node_params import declare_table
+from boom_roll_common.param_specs import ParamSpec
 from boom_roll_common.program import run_node
 from boom_roll_common.ros_qos import QosOverrideError, check_frame_id, check_qos_overrides, publisher, subscription
 from boom_roll_common.samples import BoomSample, ChassisSample, HeightsSample
@@ -84,103 +86,35 @@ def default_config_file() -> str:
         return ''
 
 
-def _string(description: str) -> ParameterDescriptor:
-    return ParameterDescriptor(description=description, read_only=True)
-
-
-def _float(description: str, lo: float, hi: float) -> ParameterDescriptor:
-    return ParameterDescriptor(description=description, read_only=True, floating_point_range=[
-        FloatingPointRange(from_value=lo, to_value=hi, step=0.0)])
-
-
-PARAMETERS: Table = {
-    'config_file': ('', lambda: _string(
-        'mapping file (bridge.yaml); empty: share/boom_roll_bridge/config/bridge.yaml')),
-    'dbc_file': ('', lambda: _string('DBC file; empty: the one the mapping file names')),
-    'interface': ('', lambda: _string(
-        'python-can interface (socketcan, virtual, pcan, ...); empty: the mapping file\'s')),
-    'channel': ('', lambda: _string('CAN channel (can0, ...); empty: the mapping file\'s')),
-    'bitrate': (0, lambda: ParameterDescriptor(
-        description='bit/s for interfaces that set it; 0: the mapping file\'s', read_only=True,
-        integer_range=[IntegerRange(from_value=0, to_value=8_000_000, step=1)])),
-    'replay_file': ('', lambda: _string(
-        'CAN log (.asc .blf .log .trc .csv) or rosbag2 bag (directory, .mcap, .db3: its can/rx '
-        'frames) to replay instead of a bus; empty: live bus')),
-    'replay_topic': ('', lambda: _string(
-        'a bag\'s can_msgs/Frame topic to replay; empty: its one can/rx (any namespace)')),
-    'replay_rate': (1.0, lambda: _float(
-        'replay speed: 1.0 recorded timing, 2.0 twice as fast, 0 as fast as possible', 0.0, 1000.0)),
-    'log_file': ('', lambda: _string(
-        'write every received and transmitted frame to this CAN log; empty: no log')),
-    'command_rate': (0.0, lambda: _float(
-        'Hz, command frame rate; 0: the mapping file\'s (50 Hz)', 0.0, 1000.0)),
-    'command_timeout': (0.0, lambda: _float(
-        's without a fresh damper/command before 0 A is sent, and the oldest command stamp '
-        'forwarded; 0: the mapping file\'s (0.2 s)', 0.0, 10.0)),
-    'chassis_frame_id': ('base_link', lambda: _string('header.frame_id of chassis/state (REP 105)')),
-    'boom_frame_id': ('boom_link', lambda: _string('header.frame_id of boom/state and boom/heights')),
-    'publish_range': (False, lambda: ParameterDescriptor(
-        description='also publish sensor_msgs/Range per ultrasonic sensor on boom/range/<name> '
-                    '(frame <name>_link), for RViz/Foxglove', read_only=True)),
-    'range_field_of_view': (0.35, lambda: _float(
-        'rad, Range.field_of_view of the ultrasonic sensors', 0.0, 3.14159)),
-    'publish_raw_frames': (True, lambda: ParameterDescriptor(
-        description='publish every frame received on can/rx and every frame sent on can/tx '
-                    '(can_msgs/Frame, stamped with the frame time, frame_id the channel)',
-        read_only=True)),
-}
-_FRAME_PARAMETERS = ('chassis_frame_id', 'boom_frame_id')
-
-
-def allowed(name: str, table: Table = PARAMETERS) -> str:
-    """A parameter's allowed values in words, for the one-line refusal."""
-    default, make = table[name]
-    d = make()
-    if d.floating_point_range:
-        r = d.floating_point_range[0]
-        return f'a number in [{r.from_value:g}, {r.to_value:g}]'
-    if d.integer_range:
-        r = d.integer_range[0]
-        return f'an integer in [{r.from_value}, {r.to_value}]'
-    if isinstance(default, bool):
-        return 'true or false'
-    return 'a string'
-
-
-def _declare(node: Node, name: str, table: Table = PARAMETERS) -> Any:
-    default, make = table[name]
+def _parameters(node: Node, specs: Sequence[ParamSpec]) -> dict[str, Any]:
+    """The values of ``specs``, declared the first time (a re-configure keeps them);
+    BridgeConfigError names a bad one and its rule."""
     try:
-        value = node.declare_parameter(name, default, make()).value
-    except Exception as error:  # rclpy's type/range refusal: one line, no traceback
-        given = getattr(node, '_parameter_overrides', {}).get(name)
-        shown = f' = {given.value!r}' if given is not None else ''
-        raise BridgeConfigError(f'parameter {name!r}{shown} invalid: allowed {allowed(name, table)} '
-                                f'({type(error).__name__})') from None
-    if name in _FRAME_PARAMETERS:
-        try:
-            check_frame_id(name, value)
-        except ValueError as error:
-            raise BridgeConfigError(str(error)) from None
-    return value
+        values = declare_table(node, specs)
+        for name in FRAME_PARAMETERS:
+            if name in values:
+                check_frame_id(name, values[name])
+    except ValueError as error:  # ParamSpecError, check_frame_id's
+        raise BridgeConfigError(str(error)) from None
+    return values
 
 
-def _parameters(node: Node, table: Table) -> dict[str, Any]:
-    """The values of ``table``'s parameters: declared the first time (a re-configure keeps them)."""
-    return {name: (node.get_parameter(name).value if node.has_parameter(name)
-                   else _declare(node, name, table)) for name in table}
-
-
-class BridgeNode(LifecycleNode):
-    """CAN <-> ROS bridge, a managed (lifecycle) node. ``bus``: an open python-can bus to use
-    (not shut down by the node); ``bus_opener``: a callable returning a new bus, called again
-    after every fault. Without either, the interface in the parameters/mapping file is opened.
-    Node kwargs (context, parameter_overrides, ...) pass through.
+class BridgeNode(ManagedNode):
+    """CAN <-> ROS bridge, a managed (lifecycle) node (boom_roll_common.managed_node).
+    ``bus``: an open python-can bus to use (not shut down by the node); ``bus_opener``: a
+    callable returning a new bus, called again after every fault. Without either, the interface
+    in the parameters/mapping file is opened. Node kwargs (context, parameter_overrides, ...)
+    pass through.
 
     configure loads the mapping/DBC and opens the bus; activate starts publishing and the
     command frames; deactivate sends one 0 A frame and stops them; cleanup closes the bus.
     With ``autostart`` (parameter, default true; the keyword wins) the constructor configures
     and activates, raising BridgeConfigError on a bad mapping/DBC; otherwise the node waits,
-    unconfigured, for a manager (the composer or ``ros2 lifecycle set``)."""
+    unconfigured, for a manager (the composer or ``ros2 lifecycle set``). A lifecycle request
+    for a transition the state does not have is answered success false and changes nothing."""
+
+    refusals = (BridgeError,)
+    config_error = BridgeConfigError
 
     def __init__(self, node_name: str = 'bridge', *, bus: can.BusABC | None = None,
                  bus_opener: Callable[[], can.BusABC] | None = None,
@@ -188,47 +122,18 @@ class BridgeNode(LifecycleNode):
                  **kwargs: Any) -> None:
         """``autostart_replay=False``: a replay waits for start_replay(), so a composer can
         first let its other nodes connect (nothing of a fast replay is published unheard)."""
-        super().__init__(node_name, **kwargs)
+        super().__init__(node_name, autostart=autostart, **kwargs)
         self._given_bus, self._given_opener = bus, bus_opener
         self._autostart_replay = autostart_replay
-        self.transition_error: Exception | None = None  # why the last transition failed
         self.bus: ManagedBus | None = None
         self._replay: ReplaySource | None = None
         self._log_writer: can.Listener | None = None
         self._link: AddressLink | None = None  # the J1939 address claim (live bus, claiming on)
-        self._active = False
         self._ros_made = False
         self.commands_rejected = self.frames_transmitted = self.published = self.commands_stale = 0
         self.raw_unpublishable = 0  # frames can_msgs/Frame cannot hold (CAN FD, a bad stamp)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-        declared = self.declare_parameter('autostart', True, ParameterDescriptor(
-            description='configure and activate at start; false: wait for a lifecycle manager',
-            read_only=True)).value
-        self._managed = not (autostart if autostart is not None else bool(declared))
-        self.report_transition_errors = self._managed  # a composer reporting them sets False
-        if not self._managed:
-            self._start()
-
-    def _start(self) -> None:
-        for name, trigger in (('configure', self.trigger_configure), ('activate', self.trigger_activate)):
-            if trigger() != TransitionCallbackReturn.SUCCESS:
-                raise self.transition_error or BridgeError(f'bridge: {name} failed')
-
-    @property
-    def active(self) -> bool:
-        return self._active
-
-    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self.transition_error = None
-        try:
-            self._configure()
-        except Exception as error:  # kept for the composer; the node stays unconfigured
-            self.transition_error = error
-            if self.report_transition_errors:  # autostart or a composer raise it: one line
-                self.get_logger().error(f'configure failed: {error}')
-            self._release()
-            return TransitionCallbackReturn.FAILURE
-        return TransitionCallbackReturn.SUCCESS
+        self._autostart()
 
     def _configure(self) -> None:
         p = _parameters(self, PARAMETERS)
@@ -329,25 +234,10 @@ class BridgeNode(LifecycleNode):
         self.create_timer(1.0, self._publish_diagnostics, clock=self._steady)
         self._ros_made = True
 
-    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self._active = True
+    def _activate(self) -> None:
         self._poll_address()  # the claim goes out now, not at the next timer
         if self._replay is not None and self._autostart_replay:
             self._replay.start()
-        return TransitionCallbackReturn.SUCCESS
-
-    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self._stop()
-        return TransitionCallbackReturn.SUCCESS
-
-    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self._release()
-        return TransitionCallbackReturn.SUCCESS
-
-    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self._stop()
-        self._release()
-        return TransitionCallbackReturn.SUCCESS
 
     def _stop(self) -> None:
         """Leave the dampers passive: one 0 A frame, then nothing more is sent or published."""
@@ -666,8 +556,7 @@ class BridgeNode(LifecycleNode):
 
 
 def _parser() -> argparse.ArgumentParser:
-    lines = [f'  {name} (default {default!r}): {make().description}'
-             for name, (default, make) in PARAMETERS.items()]
+    lines = [spec.help_line() for spec in PARAMETERS]
     return argparse.ArgumentParser(
         prog='bridge', formatter_class=argparse.RawDescriptionHelpFormatter,
         description='CAN bridge: CAN frames -> chassis/state boom/state boom/heights (relative names: '
@@ -676,7 +565,7 @@ def _parser() -> argparse.ArgumentParser:
                     'every frame received raw on can/rx, every frame sent on can/tx (can_msgs/Frame). '
                     'QoS: qos_overrides.<topic>.<publisher|subscription>.<history|depth|reliability>.',
         epilog='ROS parameters (--ros-args -p name:=value or --params-file):\n'
-               + '\n'.join(lines + J1939_HELP))
+               + '\n'.join([*lines, *J1939_HELP, AUTOSTART_HELP]))
 
 
 def main(args: Sequence[str] | None = None) -> int:

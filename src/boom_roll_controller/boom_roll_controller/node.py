@@ -21,12 +21,14 @@ from typing import Any
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.exceptions import ParameterException
-from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.parameter import Parameter
 
 from boom_roll_common import conversions as conv
+from boom_roll_common.managed_node import AUTOSTART, AUTOSTART_HELP, ManagedNode
+from boom_roll_common.node_params import descriptor
+from boom_roll_common.param_specs import ParamSpecError, check_params_files, params_files, refuse_unknown
 from boom_roll_common.program import run_node
 from boom_roll_common.ros_qos import (
     QosOverrideError,
@@ -45,10 +47,7 @@ from .core import Controller, ControlOutput
 from .errors import ParameterError
 from .params import (
     PARAMETERS,
-    ROS_OWN_PARAMETERS,
-    ParamSpec,
     check_value,
-    entries_for_node,
     params_from_mapping,
 )
 
@@ -61,8 +60,6 @@ names; best effort live, reliable on sim time); publishes damper/command and con
 /**/controller (any namespace). QoS: qos_overrides.<topic>.<publisher|subscription>.<history|
 depth|reliability>. Parameters:
 """
-_ROS_TYPES = {bool: ParameterType.PARAMETER_BOOL, float: ParameterType.PARAMETER_DOUBLE,
-              str: ParameterType.PARAMETER_STRING}
 _DIAG_PERIOD_S = 1.0
 N_DAMPERS = 4
 # Node parameters beyond the controller core's: REP 105 frames of what the node publishes.
@@ -71,108 +68,42 @@ FRAME_PARAMETERS = {
 }
 
 
-def params_files(argv: Sequence[str]) -> list[str]:
-    """The `--params-file FILE` arguments inside `--ros-args ... [--]` blocks of argv."""
-    files, in_ros, i = [], False, 0
-    while i < len(argv):
-        arg = argv[i]
-        if arg == '--ros-args':
-            in_ros = True
-        elif arg == '--':
-            in_ros = False
-        elif in_ros and arg == '--params-file' and i + 1 < len(argv):
-            files.append(argv[i + 1])
-            i += 1
-        i += 1
-    return files
-
-
-def descriptor(spec: ParamSpec) -> ParameterDescriptor:
-    """The ParameterDescriptor of one parameter spec (description with unit, range, read-only)."""
-    unit = f' [{spec.unit}]' if spec.unit else ''
-    d = ParameterDescriptor(name=spec.name, type=_ROS_TYPES[spec.type],
-                            description=spec.description + unit, read_only=spec.read_only)
-    if spec.type is float:
-        d.floating_point_range = [FloatingPointRange(from_value=float(spec.min), to_value=float(spec.max),
-                                                     step=0.0)]
-    if spec.choices:
-        d.additional_constraints = 'one of: ' + ', '.join(spec.choices)
-    return d
-
-
 def usage() -> str:
     lines = [f'  {s.name} ({s.type.__name__}, default {s.default!r}, {s.allowed()}'
              f'{", read-only" if s.read_only else ""}): {s.description}' for s in PARAMETERS]
     lines += [f'  {name} (str, default {default!r}, read-only): {text}'
               for name, (default, text) in FRAME_PARAMETERS.items()]
+    lines.append(AUTOSTART_HELP)
     return USAGE + '\n'.join(lines) + '\n'
 
 
-class ControllerNode(LifecycleNode):
-    """The `controller` node, a managed (lifecycle) node. Raises ParameterError (naming
-    parameter and range) on bad parameters.
+class ControllerNode(ManagedNode):
+    """The `controller` node, a managed (lifecycle) node (boom_roll_common.managed_node).
+    Raises ParameterError (naming parameter and range) on bad parameters.
 
     configure checks the parameters and builds the core; activate starts the ticks and the
     publishing; deactivate publishes one fail-safe command (0 A) and stops. With ``autostart``
     (parameter, default true; the keyword wins) the constructor configures and activates;
-    otherwise the node waits, unconfigured, for a manager.
+    otherwise the node waits, unconfigured, for a manager. A lifecycle request for a
+    transition the state does not have is answered success false and changes nothing.
 
     ``params_files``: the --params-file paths of the process's global ROS arguments (rclpy
     does not expose them; main() passes them); those of ``cli_args`` are found here. Each must
     have an entry for this node, so a preset is never silently replaced by the defaults."""
 
+    refusals = (ParameterError,)
+    config_error = ParameterError
+
     def __init__(self, *, params_files: Sequence[str] = (), autostart: bool | None = None,
                  **kwargs: Any) -> None:
-        super().__init__(NODE_NAME, **kwargs)
+        super().__init__(NODE_NAME, autostart=autostart, **kwargs)
         self._files, self._kwargs = [*params_files, *_cli_params_files(kwargs)], kwargs
-        self.transition_error: Exception | None = None  # why the last transition failed
-        self._active = False
         self._made = False
-        overrides = {p.name: p.value for p in getattr(self, '_parameter_overrides', {}).values()}
-        given = overrides.get('autostart', True)
-        if not isinstance(given, bool):
-            raise ParameterError(f'parameter \'autostart\' = {given!r}: allowed true or false')
-        self.declare_parameter('autostart', given, ParameterDescriptor(
-            description='configure and activate at start; false: wait for a lifecycle manager',
-            read_only=True))
-        self._managed = not (autostart if autostart is not None else given)
-        self.report_transition_errors = self._managed  # a composer reporting them sets False
-        if not self._managed:
-            for name, trigger in (('configure', self.trigger_configure), ('activate', self.trigger_activate)):
-                if trigger() != TransitionCallbackReturn.SUCCESS:
-                    raise self.transition_error or ParameterError(f'controller: {name} failed')
+        self._autostart()
 
-    @property
-    def active(self) -> bool:
-        return self._active
-
-    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self.transition_error = None
-        try:
-            if not self._made:  # parameters, core, publishers and the timer: once (read-only
-                self._configure()  # parameters: a re-configure would build the same)
-        except Exception as error:  # kept for the composer; the node stays unconfigured
-            self.transition_error = error
-            if self.report_transition_errors:
-                self.get_logger().error(f'configure failed: {error}')
-            return TransitionCallbackReturn.FAILURE
-        return TransitionCallbackReturn.SUCCESS
-
-    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self._active = True
-        return TransitionCallbackReturn.SUCCESS
-
-    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self._stop()
-        return TransitionCallbackReturn.SUCCESS
-
-    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self._active = False
-        return TransitionCallbackReturn.SUCCESS
-
-    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self._stop()
-        return TransitionCallbackReturn.SUCCESS
+    def _configure(self) -> None:
+        if not self._made:  # parameters, core, publishers and the timer: once (read-only
+            self._make()  # parameters: a re-configure would build the same)
 
     def _stop(self) -> None:
         """One fail-safe command (0 A, passive dampers) and no more ticks or publishing."""
@@ -184,15 +115,15 @@ class ControllerNode(LifecycleNode):
                                       mode=DamperMode.FAILSAFE, trigger='')
         self._pub_cmd.publish(conv.command_to_msg(command, self._frame_id))
 
-    def _configure(self) -> None:
+    def _make(self) -> None:
         kwargs = self._kwargs
         overrides = {p.name: p.value for p in getattr(self, '_parameter_overrides', {}).values()}
         self._source = self._check_params_files(self._files, kwargs)
-        known = {s.name for s in PARAMETERS} | set(ROS_OWN_PARAMETERS) | set(FRAME_PARAMETERS) | {'autostart'}
-        unknown = sorted(n for n in overrides if n not in known and not n.startswith('qos_overrides.'))
-        if unknown:  # rclpy would ignore them silently; a typo in a preset must not pass
-            raise ParameterError(f'unknown parameter {unknown[0]!r}; '
-                                 f'known: {", ".join(s.name for s in PARAMETERS)}')
+        try:  # rclpy would ignore unknown names silently; a typo in a preset must not pass
+            refuse_unknown(self.get_fully_qualified_name(), overrides,
+                           [*(s.name for s in PARAMETERS), *FRAME_PARAMETERS, AUTOSTART], ('qos_overrides.',))
+        except ParamSpecError as e:
+            raise ParameterError(str(e)) from None
         values = {}
         for spec in PARAMETERS:
             if spec.name in overrides:
@@ -255,16 +186,10 @@ class ControllerNode(LifecycleNode):
 
     def _check_params_files(self, files: Sequence[str], kwargs: dict[str, Any]) -> str:
         """Refuse a params file with no entry for this node; return where the values came from."""
-        fqn = self.get_fully_qualified_name()
-        sources = []
-        for path in files:
-            keys, every_key = entries_for_node(path, fqn)
-            if not keys:
-                found = ', '.join(map(repr, every_key)) or 'none'
-                raise ParameterError(
-                    f'params file {path}: no entry for node {fqn} (keys: {found}); key it '
-                    f"'/**/{NODE_NAME}:' (any namespace) or '{fqn}:'")
-            sources.append(f'{path} (entry {", ".join(map(repr, keys))})')
+        try:
+            sources = check_params_files(files, self.get_fully_qualified_name())
+        except ParamSpecError as e:
+            raise ParameterError(str(e)) from None
         given = [p.name for p in kwargs.get('parameter_overrides') or ()]
         if given:
             sources.append('overrides ' + ', '.join(given))
