@@ -10,6 +10,8 @@ import pytest
 from boom_roll_bridge.bus import check_interface
 from boom_roll_bridge.errors import BridgeConfigError
 
+REPO = Path(__file__).resolve().parents[2]
+
 
 def bridge_exe() -> str:
     from ament_index_python.packages import get_package_prefix
@@ -65,3 +67,40 @@ def test_a_typo_in_the_mapping_file_interface_is_refused(ros_context, tmp_path):
     path.write_text(yaml.safe_dump(config))
     with pytest.raises(BridgeConfigError, match=f"{path}: bus.interface: unknown CAN interface type 'pcann'"):
         BridgeNode(context=ros_context, parameter_overrides=[Parameter('config_file', value=str(path))])
+
+
+REPLAY_RATE_INT = ("bridge: refusing to start: parameter 'replay_rate' = 0 invalid: an integer where ROS "
+                   'needs a double: write 0.0 (allowed [0, 1000])')
+
+
+@pytest.mark.parametrize('args, expected', [
+    (['-p', 'bogus_param:=3'], "bridge: refusing to start: unknown parameter 'bogus_param'; known: "),
+    (['-p', 'replay_rate:=0'], REPLAY_RATE_INT),
+    (['--params-file', str(REPO / 'config' / 'controller_tuned.yaml')],
+     f"bridge: refusing to start: params file {REPO / 'config' / 'controller_tuned.yaml'}: no entry for "
+     "node /bridge (keys: '/**/controller'); key it '/**/bridge:'"),
+])
+def test_unknown_mistyped_and_foreign_parameters_refused_by_name(ros_subprocess_env, args, expected):
+    rc, err = run_bridge(ros_subprocess_env(3), '-p', 'interface:=virtual', *args)
+    assert rc == 2 and len(err) == 1, err
+    assert err[0].startswith(expected), err
+
+
+def test_a_managed_bridge_fails_configure_on_an_unknown_parameter(ros_context, channel):
+    from rclpy.lifecycle import TransitionCallbackReturn as R
+    from rclpy.parameter import Parameter
+    from tests.bridge.conftest import BRIDGE_YAML
+
+    from boom_roll_bridge.node import BridgeNode
+
+    values = {'config_file': str(BRIDGE_YAML), 'interface': 'virtual', 'channel': channel, 'bogus': 1}
+    node = BridgeNode(context=ros_context, autostart=False,
+                      parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
+    try:
+        node.report_transition_errors = False
+        assert node.trigger_configure() == R.FAILURE and node.state_label == 'unconfigured'
+        assert isinstance(node.transition_error, BridgeConfigError)
+        assert "unknown parameter 'bogus'" in str(node.transition_error)
+        assert node.bus is None  # nothing left open
+    finally:
+        node.destroy_node()

@@ -15,6 +15,7 @@ from boom_roll_bridge.imu_math import body_rates_from_euler_rates, quaternion_fr
 
 REPO = Path(__file__).resolve().parents[2]
 EXE = REPO / 'install' / 'boom_roll_bridge' / 'lib' / 'boom_roll_bridge' / 'imu_adapter'
+CONTROLLER_PRESET = REPO / 'config' / 'controller_tuned.yaml'
 D = math.pi / 180.0
 
 
@@ -127,8 +128,11 @@ def test_namespace_moves_both_topics(ros_context: Any, spin: Any) -> None:
 
 
 @pytest.mark.parametrize('name,value,match', [
-    ('mounting_roll', 4.0, r"parameter 'mounting_roll' = 4.0 invalid: allowed a number in \[-3.14159, 3.14159\] rad"),
-    ('mounting_yaw', 'x', r"parameter 'mounting_yaw' = 'x' invalid: allowed a number in"),
+    ('mounting_roll', 4.0, r"parameter 'mounting_roll' = 4.0 invalid: allowed \[-3.14159, 3.14159\] rad"),
+    ('mounting_roll', 1, r"parameter 'mounting_roll' = 1 invalid: an integer where ROS needs a double: "
+                         r"write 1.0 \(allowed \[-3.14159, 3.14159\] rad\)"),
+    ('mounting_yaw', 'x', r"parameter 'mounting_yaw' = 'x' invalid: allowed \[-3.14159"),
+    ('bogus', 1, r"unknown parameter 'bogus'; known: .*mounting_roll.* \(node /imu_adapter\)"),
     ('frame_id', '/base link', r"parameter 'frame_id' = '/base link' invalid: allowed a non-empty tf2 frame"),
     ('qos_overrides./imu/data.subscription.depht', 3, r"parameter 'qos_overrides./imu/data.subscription.depht' "
                                                       r"overrides no QoS of node /imu_adapter"),
@@ -152,3 +156,7 @@ def test_executable_help_and_refusal(ros_subprocess_env: Any) -> None:
                          env=env, timeout=60)
     assert bad.returncode == 2 and 'Traceback' not in bad.stderr
     assert "refusing to start: parameter 'mounting_pitch' = 9.0 invalid" in bad.stderr
+    for args in (['-p', 'bogus:=1'], ['--params-file', str(CONTROLLER_PRESET)]):
+        bad = subprocess.run([str(EXE), '--ros-args', *args], capture_output=True, text=True, env=env, timeout=60)
+        assert bad.returncode == 2 and len(bad.stderr.splitlines()) == 1, bad.stderr
+        assert ("unknown parameter 'bogus'" if args[0] == '-p' else 'no entry for node /imu_adapter') in bad.stderr

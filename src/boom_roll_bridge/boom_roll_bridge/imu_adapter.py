@@ -13,59 +13,49 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import Imu
 
 from boom_roll_bridge.errors import BridgeConfigError, BridgeError
 from boom_roll_bridge.imu_math import chassis_attitude, invalid_attitude, rotation_rpy
+from boom_roll_common.node_params import declare_table, refuse_undeclared
+from boom_roll_common.param_specs import ParamSpec, ParamSpecError, check_params_files
+from boom_roll_common.param_specs import params_files as find_params_files
 from boom_roll_common.program import run_node
 from boom_roll_common.ros_qos import (
     SENSOR_SUB_QOS,
     QosOverrideError,
     check_frame_id,
     check_qos_overrides,
-    frame_descriptor,
     publisher,
     subscription,
 )
 from boom_roll_msgs.msg import ChassisState
 
 LOG_THROTTLE_S = 5.0
-_ANGLE = ('rad, {} of the IMU axes in the chassis frame (REP 103; e.g. 3.14159 for an IMU '
-          'mounted back to front)')
-PARAMETERS: dict[str, tuple[Any, ParameterDescriptor]] = {
-    **{f'mounting_{axis}': (0.0, ParameterDescriptor(
-        description=_ANGLE.format(axis), read_only=True,
-        floating_point_range=[FloatingPointRange(from_value=-math.pi, to_value=math.pi, step=0.0)]))
-       for axis in ('roll', 'pitch', 'yaw')},
-    'frame_id': ('base_link', frame_descriptor('header.frame_id of chassis/state')),
-}
-
-
-def _allowed(name: str) -> str:
-    if name == 'frame_id':
-        return 'a tf2 frame name'
-    return f'a number in [{-math.pi:.5f}, {math.pi:.5f}] rad'
+_ANGLE = ('{} of the IMU axes in the chassis frame (REP 103; e.g. 3.14159 for an IMU mounted '
+          'back to front; a double: write 0.0, not 0)')
+PARAMETERS: tuple[ParamSpec, ...] = (
+    *(ParamSpec(f'mounting_{axis}', float, 0.0, -math.pi, math.pi, 'rad', _ANGLE.format(axis),
+                read_only=True) for axis in ('roll', 'pitch', 'yaw')),
+    ParamSpec('frame_id', str, 'base_link', description='header.frame_id of chassis/state (a tf2 '
+              'frame name)', read_only=True),
+)
 
 
 class ImuAdapterNode(Node):
-    """imu/data -> chassis/state. Raises BridgeConfigError naming a bad parameter."""
+    """imu/data -> chassis/state. Raises BridgeConfigError naming a bad or unknown parameter,
+    or a params file (``params_files``, and those of ``cli_args``) with no entry for it."""
 
-    def __init__(self, node_name: str = 'imu_adapter', **kwargs: Any) -> None:
+    def __init__(self, node_name: str = 'imu_adapter', *, params_files: Sequence[str] = (),
+                 **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
-        p = {}
-        for name, (default, descriptor) in PARAMETERS.items():
-            try:
-                p[name] = self.declare_parameter(name, default, descriptor).value
-            except Exception as error:  # rclpy's type/range refusal, as one line
-                given = getattr(self, '_parameter_overrides', {}).get(name)
-                shown = f' = {given.value!r}' if given is not None else ''
-                raise BridgeConfigError(f'parameter {name!r}{shown} invalid: allowed {_allowed(name)} '
-                                        f'({type(error).__name__})') from None
+        files = [*params_files, *find_params_files(kwargs.get('cli_args') or [])]
         try:
+            check_params_files(files, self.get_fully_qualified_name())
+            p = declare_table(self, PARAMETERS)
             self._frame_id = check_frame_id('frame_id', p['frame_id'])
-        except ValueError as error:
+        except ValueError as error:  # ParamSpecError, check_frame_id's
             raise BridgeConfigError(str(error)) from None
         self._mounting = rotation_rpy(p['mounting_roll'], p['mounting_pitch'], p['mounting_yaw'])
         self.received = 0
@@ -74,7 +64,8 @@ class ImuAdapterNode(Node):
             self._pub = publisher(self, ChassisState, 'chassis/state', 10)
             self._sub = subscription(self, Imu, 'imu/data', self._on_imu, SENSOR_SUB_QOS)
             check_qos_overrides(self, {n: None for n in getattr(self, '_parameter_overrides', {})})
-        except QosOverrideError as error:
+            refuse_undeclared(self)
+        except (QosOverrideError, ParamSpecError) as error:
             raise BridgeConfigError(str(error)) from None
         self.get_logger().info(
             f'{self.resolve_topic_name("imu/data")} -> {self.resolve_topic_name("chassis/state")}, '
@@ -109,12 +100,13 @@ def main(args: Sequence[str] | None = None) -> int:
         print(f'imu_adapter: cannot start ROS: {error}', file=sys.stderr)
         return 2
     if user_args:
-        lines = [f'  {name} (default {default!r}): {d.description}' for name, (default, d) in PARAMETERS.items()]
+        lines = [spec.help_line() for spec in PARAMETERS]
         print('usage: imu_adapter [--ros-args -p NAME:=VALUE -r __ns:=/NS -r imu/data:=TOPIC]\n'
               'sensor_msgs/Imu on imu/data -> boom_roll_msgs/ChassisState on chassis/state.\n'
               'Parameters:\n' + '\n'.join(lines), file=sys.stdout if user_args in (['-h'], ['--help']) else sys.stderr)
         return 0 if user_args in (['-h'], ['--help']) else 2
-    return run_node('imu_adapter', argv, ImuAdapterNode, (BridgeError,))
+    files = find_params_files(argv)
+    return run_node('imu_adapter', argv, lambda: ImuAdapterNode(params_files=files), (BridgeError,))
 
 
 if __name__ == '__main__':

@@ -60,8 +60,9 @@ from boom_roll_bridge.replay import ReplaySource, open_log_writer
 from boom_roll_common import conversions as conv
 from boom_roll_common.config_files import ConfigNotFoundError, config_file
 from boom_roll_common.managed_node import AUTOSTART_HELP, ManagedNode
-from boom_roll_common.node_params import declare_table
-from boom_roll_common.param_specs import ParamSpec
+from boom_roll_common.node_params import declare_table, refuse_undeclared
+from boom_roll_common.param_specs import ParamSpec, ParamSpecError, check_params_files
+from boom_roll_common.param_specs import params_files as find_params_files
 from boom_roll_common.program import run_node
 from boom_roll_common.ros_qos import QosOverrideError, check_frame_id, check_qos_overrides, publisher, subscription
 from boom_roll_common.samples import BoomSample, ChassisSample, HeightsSample
@@ -119,10 +120,14 @@ class BridgeNode(ManagedNode):
     def __init__(self, node_name: str = 'bridge', *, bus: can.BusABC | None = None,
                  bus_opener: Callable[[], can.BusABC] | None = None,
                  autostart_replay: bool = True, autostart: bool | None = None,
-                 **kwargs: Any) -> None:
+                 params_files: Sequence[str] = (), **kwargs: Any) -> None:
         """``autostart_replay=False``: a replay waits for start_replay(), so a composer can
-        first let its other nodes connect (nothing of a fast replay is published unheard)."""
+        first let its other nodes connect (nothing of a fast replay is published unheard).
+        ``params_files``: the --params-file paths of the process's global ROS arguments (rclpy
+        does not expose them); those of ``cli_args`` are found here. Each must have an entry
+        for this node: a file meant for another node (a controller preset) is refused."""
         super().__init__(node_name, autostart=autostart, **kwargs)
+        self._files = [*params_files, *find_params_files(kwargs.get('cli_args') or [])]
         self._given_bus, self._given_opener = bus, bus_opener
         self._autostart_replay = autostart_replay
         self.bus: ManagedBus | None = None
@@ -136,6 +141,10 @@ class BridgeNode(ManagedNode):
         self._autostart()
 
     def _configure(self) -> None:
+        try:
+            self._sources = check_params_files(self._files, self.get_fully_qualified_name())
+        except ParamSpecError as error:
+            raise BridgeConfigError(str(error)) from None
         p = _parameters(self, PARAMETERS)
         config_file = p['config_file'] or default_config_file()
         if not config_file:
@@ -160,7 +169,13 @@ class BridgeNode(ManagedNode):
         self._replay_now = 0.0  # the latest replayed frame's time (_scheduler_now)
         self._replay = None
         # A log file has no bus to claim an address on.
-        self._link = None if p['replay_file'] else self._address_link()
+        j1939 = j1939_config(_parameters(self, j1939_parameters(
+            self.config.j1939, self.codec.command_frame_id[1])))  # declared in replay too
+        try:  # every parameter and QoS override is declared now: the rest are typos
+            refuse_undeclared(self)
+        except ParamSpecError as error:
+            raise BridgeConfigError(str(error)) from None
+        self._link = None if p['replay_file'] or j1939 is None else AddressLink(j1939, self._send)
         if p['replay_file']:
             self._listener = BoundedQueueListener(bus_spec.receive_queue_size, self._wake.trigger)
             self._source = p['replay_file']
@@ -200,12 +215,6 @@ class BridgeNode(ManagedNode):
                 'no J1939 address claim' if self._link is None else
                 f'J1939 address claim: 0x{self._link.claimer.config.preferred_address:02X}, '
                 f'NAME 0x{self._link.claimer.name.value:016X}'))
-
-    def _address_link(self) -> AddressLink | None:
-        """The J1939 address claim as the j1939.* parameters say; None: claiming off."""
-        table = j1939_parameters(self.config.j1939, self.codec.command_frame_id[1])
-        config = j1939_config(_parameters(self, table))
-        return None if config is None else AddressLink(config, self._send)
 
     def _make_ros_entities(self, p: dict[str, Any], db: Any) -> None:
         self._ranges: list[tuple[Any, Range]] = []
@@ -578,8 +587,9 @@ def main(args: Sequence[str] | None = None) -> int:
         print(f'bridge: cannot start ROS: {error}', file=sys.stderr)
         return 2
     _parser().parse_args(user_args)
-    # BridgeError: a bad mapping, DBC or log file
-    return run_node('bridge', argv, BridgeNode, (BridgeError,))
+    files = find_params_files(argv)
+    # BridgeError: a bad mapping, DBC or log file, a parameter or params file it cannot use
+    return run_node('bridge', argv, lambda: BridgeNode(params_files=files), (BridgeError,))
 
 
 if __name__ == '__main__':

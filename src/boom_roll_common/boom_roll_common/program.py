@@ -101,13 +101,15 @@ def spin_or_raise(executor: Any, context: Any, timeout_sec: float) -> None:
 
 def run_node(prog: str, ros_argv: Sequence[str], make_node: Callable[[], Any],
              refusals: tuple[type[Exception], ...],
-             done: Callable[[Any], bool] = lambda node: False) -> int:
+             done: Callable[[Any], bool] = lambda node: False,
+             outcome: Callable[[Any], tuple[int, str]] | None = None) -> int:
     """The life of a one-node program (bridge, controller, sim): ROS up without rclpy's signal
     handlers, the node, spin until `done(node)` or a stop signal, then teardown in order.
 
-    Returns 0, or 2 when ROS or the node refuses to start (a broken --params-file or
-    --ros-args, or one of `refusals` from the node) or a lock-step driver finds another graph
-    in its domain (LockstepConflict); the reason goes to stderr as
+    Returns 2 when ROS or the node refuses to start (a broken --params-file or --ros-args, or
+    one of `refusals` from the node) or a lock-step driver finds another graph in its domain
+    (LockstepConflict); otherwise what `outcome(node)` says once the spin ends, (exit code,
+    what was lost: printed when not empty), else 0. Every reason goes to stderr as
     `prog: ...`, never as a traceback."""
     with stop_on_signals():
         try:
@@ -122,6 +124,7 @@ def run_node(prog: str, ros_argv: Sequence[str], make_node: Callable[[], Any],
             executor.add_node(node)
             while not done(node) and spin_once(executor, node.context):
                 pass
+            code, lost = outcome(node) if outcome is not None else (0, '')
         except refusals as error:
             print(f'{prog}: refusing to start: {error}', file=sys.stderr)
             return 2
@@ -133,4 +136,6 @@ def run_node(prog: str, ros_argv: Sequence[str], make_node: Callable[[], Any],
             if node is not None:
                 node.destroy_node()
             rclpy.try_shutdown()
-    return 0
+    if lost:
+        print(f'{prog}: {lost}', file=sys.stderr)
+    return code

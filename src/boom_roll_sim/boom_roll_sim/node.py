@@ -19,16 +19,15 @@ from __future__ import annotations
 import math
 import sys
 import time
-from collections.abc import Sequence
 from typing import Any
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from boom_roll_common.lockstep import LockstepDriver
 from boom_roll_common.lockstep_node import LockstepEdge
+from boom_roll_common.node_params import declare_table, refuse_undeclared
+from boom_roll_common.param_specs import ParamSpec, ParamSpecError
 from boom_roll_common.program import run_node
 from boom_roll_common.stamps import ns_to_seconds, seconds_to_ns, stamp_ns
 from boom_roll_msgs.msg import DamperCommand, SimTruth
@@ -41,15 +40,24 @@ from boom_roll_sim.simulation import Simulation
 PASSIVE_CURRENT_A = 0.0
 
 
-def _descriptor(description: str, *, low: float | None = None, high: float | None = None,
-                integer: bool = False, read_only: bool = True) -> ParameterDescriptor:
-    descriptor = ParameterDescriptor(description=description, read_only=read_only)
-    if low is not None and high is not None:
-        if integer:
-            descriptor.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=1)]
-        else:
-            descriptor.floating_point_range = [FloatingPointRange(from_value=low, to_value=high)]
-    return descriptor
+def _ro(name: str, type_: type, default: Any, description: str, lo: float | None = None,
+        hi: float | None = None, unit: str = '') -> ParamSpec:
+    return ParamSpec(name, type_, default, lo, hi, unit, description, read_only=True)
+
+
+PARAMETERS: tuple[ParamSpec, ...] = (
+    _ro('machine', str, '30m', 'machine: 30m (10 Hz GPS, the test machine), 30m_imu (100 Hz '
+        'IMU), 36m, or a machine YAML path'),
+    _ro('scenario', str, 'wing_raise', 'scenario name: wing_raise, sine_<A>deg_<P>s, step_5deg, '
+        'release_5deg, ramp, terrain_mild|medium|aggressive, drive_file:<path>'),
+    _ro('seed', int, 0, 'noise and terrain seed', 0, 2**31 - 1),
+    _ro('duration', float, 0.0, 'sim time to run; 0.0 = the scenario default', 0.0, 86400.0, 's'),
+    _ro('step_period', float, 0.02, 'per lock-step period; match the controller period '
+        '(1/control_rate)', 0.001, 1.0, 's'),
+    _ro('realtime', bool, False, 'run against the wall clock instead of lock-step'),
+    _ro('command_timeout', float, 2.0, 'of wall time lock-step waits for a command before '
+        'applying 0 A', 0.01, 60.0, 's'),
+)
 
 
 class SimNode(Node):
@@ -101,39 +109,32 @@ class SimNode(Node):
             # Standalone (`ros2 run`): start once a controller is there, or alone after the
             # timeout; the bench starts the run itself once the whole graph is connected.
             self._start_timer = self.create_timer(0.05, self._on_start_timer)
+        try:  # every parameter is declared now: the rest are typos
+            refuse_undeclared(self)
+        except ParamSpecError as error:
+            raise SimError(str(error)) from None
         self.get_logger().info(
             f'sim: machine {p["machine"]}, scenario {p["scenario"]}, seed {p["seed"]}, '
             f'{self.duration:.1f} s, {"lock-step" if self.lockstep else "real time"}, '
             f'step {self.step_period * 1e3:.0f} ms')
 
     def _declare_parameters(self) -> dict[str, Any]:
-        specs: Sequence[tuple[str, Any, ParameterDescriptor]] = (
-            ('machine', '30m', _descriptor(
-                'machine: 30m (10 Hz GPS, the test machine), 30m_imu (100 Hz IMU), 36m, or a '
-                'machine YAML path')),
-            ('scenario', 'wing_raise', _descriptor(
-                'scenario name: wing_raise, sine_<A>deg_<P>s, step_5deg, release_5deg, ramp, '
-                'terrain_mild|medium|aggressive, drive_file:<path>')),
-            ('seed', 0, _descriptor('noise and terrain seed', low=0, high=2**31 - 1, integer=True)),
-            ('duration', 0.0, _descriptor('s of sim time to run; 0 = the scenario default',
-                                          low=0.0, high=86400.0)),
-            ('step_period', 0.02, _descriptor(
-                's per lock-step period; match the controller period (1/control_rate)',
-                low=0.001, high=1.0)),
-            ('realtime', False, _descriptor('run against the wall clock instead of lock-step')),
-            ('command_timeout', 2.0, _descriptor(
-                's of wall time lock-step waits for a command before applying 0 A',
-                low=0.01, high=60.0)),
-        )
-        values: dict[str, Any] = {}
-        for name, default, descriptor in specs:
-            try:
-                values[name] = self.declare_parameter(name, default, descriptor).value
-            except (InvalidParameterValueException, InvalidParameterTypeException) as error:
-                allowed = _allowed(descriptor, default)
-                raise SimError(f'parameter {name!r}: {error} '
-                               f'(allowed: {allowed})') from None
-        return values
+        try:
+            return declare_table(self, PARAMETERS)
+        except ParamSpecError as error:
+            raise SimError(str(error)) from None
+
+    def outcome(self) -> tuple[int, str]:
+        """The run's exit code and, for 1, what was lost: 0 when it ran the whole duration
+        with every tick answered; 1 when commands were missing (0 A applied instead) or it
+        stopped before the end."""
+        t = float(self.sim.t)
+        lost = []
+        if not self.finished:
+            lost.append(f'stopped at t={t:.2f} of {self.duration:.2f} s')
+        if self.driver.misses:
+            lost.append(f'{self.driver.misses} missing commands (0 A applied for them)')
+        return (1, '; '.join(lost)) if lost else (0, '')
 
     def start(self) -> None:
         """Begin the run (with autostart=False; real time starts with the node)."""
@@ -239,13 +240,6 @@ class SimNode(Node):
                                    f'({self.driver.misses} missing commands)')
 
 
-def _allowed(descriptor: ParameterDescriptor, default: Any) -> str:
-    for ranges in (descriptor.floating_point_range, descriptor.integer_range):
-        if ranges:
-            return f'a {type(default).__name__} in [{ranges[0].from_value}, {ranges[0].to_value}]'
-    return f'a {type(default).__name__}'
-
-
 def _command_current(msg: DamperCommand) -> float | None:
     currents = [float(c) for c in msg.currents]
     if not currents or not all(math.isfinite(c) for c in currents):
@@ -260,9 +254,13 @@ def main(args: list[str] | None = None) -> int:
         print('usage: ros2 run boom_roll_sim sim [--ros-args -p scenario:=NAME -p seed:=N '
               '-p duration:=S -p realtime:=true|false -p machine:=30m|30m_imu|36m ...]\n\n'
               'The 2D boom roll simulator node. Publishes /chassis/state, /boom/state, '
-              '/boom/heights, /sim/truth, /clock; subscribes /damper/command.')
+              '/boom/heights, /sim/truth, /clock; subscribes /damper/command. Exit 0: the '
+              'whole duration ran with every tick answered; 1: ticks without a command (0 A '
+              'applied) or stopped early; 2: refused. Parameters:\n'
+              + '\n'.join(spec.help_line() for spec in PARAMETERS))
         return 0
-    return run_node('sim', argv, SimNode, (SimError,), done=lambda node: node.finished)
+    return run_node('sim', argv, SimNode, (SimError,), done=lambda node: node.finished,
+                    outcome=lambda node: node.outcome())
 
 
 if __name__ == '__main__':
