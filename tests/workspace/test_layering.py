@@ -43,7 +43,8 @@ PURE: dict[str, frozenset[str]] = {
         'pendulum_estimator')},
     **{f'boom_roll_bridge.{m}': ROS for m in (
         'codec', 'mapping', 'bus', 'replay', 'damper_ecu', 'command', 'diagnostics', 'errors', 'imu_math',
-        'j1939', 'j1939_link', 'j1939_params', 'bridge_params', 'raw_frames')},
+        'j1939', 'j1939_link', 'j1939_params', 'bridge_params', 'raw_frames', 'pipeline', 'frame_source',
+        'replay_feed', 'sources')},
     **{f'boom_roll_sim.{m}': ROS | {'can'} for m in (
         'simulation', 'batch', 'batch_cli', 'metrics', 'model', 'machine', 'scenarios', 'terrain',
         'sensors', 'series_io', 'series_columns', 'errors', 'sweep', 'identify', 'model_card')},

@@ -12,37 +12,35 @@ value, not a backlog), and a command stamped longer ago than the command timeout
 (counted) rather than sent: with none fresh the scheduler falls back to 0 A. `qos_overrides.*`
 parameters apply to every publisher and subscription.
 
-Frames arrive on python-can's Notifier thread (or a replay thread), wait in a bounded queue
-and are decoded and published on the executor thread, woken by a guard condition. A composer
-can put BridgeNode on its own executor beside other nodes, and hand it an open bus.
+Frames arrive from one frame source (frame_source: the live bus on python-can's Notifier
+thread, or a replayed log on its thread), wait in a bounded queue and are drained on the
+executor thread, woken by a guard condition; each goes through the pure pipeline (pipeline:
+log, raw fields, J1939 link, decode) once and what it gives is published. A command goes the
+other way through the same pipeline (encode, claimed address, TX whitelist) to the source.
+A composer can put BridgeNode on its own executor beside other nodes, and hand it an open bus.
 """
 from __future__ import annotations
 
 import argparse
 import dataclasses
-import math
-import queue
 import sys
 import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
 import can
-from builtin_interfaces.msg import Time
 from can_msgs.msg import Frame
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Range
-from std_msgs.msg import Header
 
 from boom_roll_bridge.bridge_params import FRAME_PARAMETERS, PARAMETERS
-from boom_roll_bridge.bus import BoundedQueueListener, ManagedBus, check_interface, open_bus
+from boom_roll_bridge.bus import ManagedBus
 from boom_roll_bridge.codec import Codec
 from boom_roll_bridge.command import CommandScheduler, Transmission, passive_command
 from boom_roll_bridge.diagnostics import (
-    HARDWARE_ID,
     CommandState,
     StatusReport,
     bus_report,
@@ -51,12 +49,17 @@ from boom_roll_bridge.diagnostics import (
     decode_report,
 )
 from boom_roll_bridge.errors import BridgeConfigError, BridgeError
-from boom_roll_bridge.j1939_link import RECEIVE_FILTERS, AddressLink
+from boom_roll_bridge.frame_source import FrameSource
+from boom_roll_bridge.j1939_link import AddressLink
 from boom_roll_bridge.j1939_params import HELP as J1939_HELP
 from boom_roll_bridge.j1939_params import j1939_config, j1939_parameters
 from boom_roll_bridge.mapping import load_bridge_config
+from boom_roll_bridge.pipeline import Pipeline, sample_dispatch
 from boom_roll_bridge.raw_frames import RX_TOPIC, TX_TOPIC, FrameError, to_fields
-from boom_roll_bridge.replay import ReplaySource, open_log_writer
+from boom_roll_bridge.replay import open_log_writer
+from boom_roll_bridge.replay_feed import ReplayFeed
+from boom_roll_bridge.ros_out import diagnostics_msg, frame_msg, range_msg, range_templates
+from boom_roll_bridge.sources import bus_source, replay_source, source_label
 from boom_roll_common import conversions as conv
 from boom_roll_common.config_files import ConfigNotFoundError, config_file
 from boom_roll_common.managed_node import AUTOSTART_HELP, ManagedNode
@@ -107,12 +110,13 @@ class BridgeNode(ManagedNode):
     in the parameters/mapping file is opened. Node kwargs (context, parameter_overrides, ...)
     pass through.
 
-    configure loads the mapping/DBC and opens the bus; activate starts publishing and the
-    command frames; deactivate sends one 0 A frame and stops them; cleanup closes the bus.
-    With ``autostart`` (parameter, default true; the keyword wins) the constructor configures
-    and activates, raising BridgeConfigError on a bad mapping/DBC; otherwise the node waits,
-    unconfigured, for a manager (the composer or ``ros2 lifecycle set``). A lifecycle request
-    for a transition the state does not have is answered success false and changes nothing."""
+    configure loads the mapping/DBC and opens the frame source (bus or replay); activate starts
+    publishing and the command frames; deactivate sends one 0 A frame and stops them; cleanup
+    closes the source. With ``autostart`` (parameter, default true; the keyword wins) the
+    constructor configures and activates, raising BridgeConfigError on a bad mapping/DBC;
+    otherwise the node waits, unconfigured, for a manager (the composer or ``ros2 lifecycle
+    set``). A lifecycle request for a transition the state does not have is answered success
+    false and changes nothing."""
 
     refusals = (BridgeError,)
     config_error = BridgeConfigError
@@ -130,84 +134,53 @@ class BridgeNode(ManagedNode):
         self._files = [*params_files, *find_params_files(kwargs.get('cli_args') or [])]
         self._given_bus, self._given_opener = bus, bus_opener
         self._autostart_replay = autostart_replay
-        self.bus: ManagedBus | None = None
-        self._replay: ReplaySource | None = None
-        self._log_writer: can.Listener | None = None
+        self.bus: ManagedBus | None = None  # the live bus (None: none, or a replay)
+        self.source: FrameSource | None = None  # where frames come from: the bus or a replay
+        self._replay: ReplayFeed | None = None
         self._link: AddressLink | None = None  # the J1939 address claim (live bus, claiming on)
+        self._pipeline: Pipeline | None = None
         self._ros_made = False
         self.commands_rejected = self.frames_transmitted = self.published = self.commands_stale = 0
         self.raw_unpublishable = 0  # frames can_msgs/Frame cannot hold (CAN FD, a bad stamp)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._autostart()
 
+    # --- lifecycle ----------------------------------------------------------------------------
     def _configure(self) -> None:
-        try:
-            self._sources = check_params_files(self._files, self.get_fully_qualified_name())
-        except ParamSpecError as error:
-            raise BridgeConfigError(str(error)) from None
-        p = _parameters(self, PARAMETERS)
+        p = self._read_parameters()
         config_file = p['config_file'] or default_config_file()
         if not config_file:
             raise BridgeConfigError('parameter config_file: empty and package boom_roll_bridge '
                                     'is not installed (no share/boom_roll_bridge/config)')
         config, db = load_bridge_config(config_file, p['dbc_file'] or None)
-        bus_spec = config.bus
+        spec = config.bus
         for key in ('interface', 'channel', 'bitrate'):
             if p[key]:
-                bus_spec = dataclasses.replace(bus_spec, **{key: p[key]})
-        self.config = dataclasses.replace(config, bus=bus_spec)
+                spec = dataclasses.replace(spec, **{key: p[key]})
+        self.config = dataclasses.replace(config, bus=spec)
         self.codec = Codec(self.config, db)
         cmd = self.config.command
         self.scheduler = CommandScheduler(p['command_rate'] or cmd.rate_hz,
                                           p['command_timeout'] or cmd.timeout_s)
         self._chassis_frame, self._boom_frame = p['chassis_frame_id'], p['boom_frame_id']
-        self._range_fov = p['range_field_of_view']
         if not self._ros_made:  # publishers, subscription, timers: once (a re-configure keeps them)
             self._make_ros_entities(p, db)
-        self._log_writer = open_log_writer(p['log_file']) if p['log_file'] else None
-        self._replay_notes_logged, self._replay_summarized = 0, False
-        self._replay_now = 0.0  # the latest replayed frame's time (_scheduler_now)
-        self._replay = None
-        # A log file has no bus to claim an address on.
         j1939 = j1939_config(_parameters(self, j1939_parameters(
             self.config.j1939, self.codec.command_frame_id[1])))  # declared in replay too
         try:  # every parameter and QoS override is declared now: the rest are typos
             refuse_undeclared(self)
         except ParamSpecError as error:
             raise BridgeConfigError(str(error)) from None
+        # A log file has no bus to claim an address on.
         self._link = None if p['replay_file'] or j1939 is None else AddressLink(j1939, self._send)
-        if p['replay_file']:
-            self._listener = BoundedQueueListener(bus_spec.receive_queue_size, self._wake.trigger)
-            self._source = p['replay_file']
-            self._replay = ReplaySource(p['replay_file'], p['replay_rate'], self._replay_sink,
-                                        topic=p['replay_topic'])
-        else:
-            bus, bus_opener = self._given_bus, self._given_opener
-            if bus is not None:
-                opener, owns = (lambda: bus), False
-            elif bus_opener is not None:
-                opener, owns = bus_opener, True
-            else:
-                where = ('parameter interface' if p['interface']
-                         else f'{config_file}: bus.interface')
-                check_interface(bus_spec.interface, where)
-                filters = self.codec.receive_filters() if bus_spec.receive_filters else None
-                if filters is not None and self._link is not None:
-                    filters += RECEIVE_FILTERS
-                opener, owns = (lambda: open_bus(bus_spec, filters)), True
-            self.bus = ManagedBus(
-                opener, queue_size=bus_spec.receive_queue_size, on_ready=self._wake.trigger,
-                owns_bus=owns, backoff_initial_s=bus_spec.reconnect_initial_s,
-                backoff_max_s=bus_spec.reconnect_max_s,
-                send_failures_before_reconnect=bus_spec.send_failures_before_reconnect,
-                idle_warn_s=bus_spec.idle_warn_s)
-            self._listener = self.bus.listener
-            self._source = f'{bus_spec.interface}:{bus_spec.channel}'
-        self._raw_channel = str(bus_spec.channel)
+        self._open_source(p, spec, config_file)
+        self._pipeline = Pipeline(self.codec, channel=str(spec.channel), link=self._link,
+                                  log=open_log_writer(p['log_file']) if p['log_file'] else None,
+                                  raw=self._pub_rx is not None)
         self._last_levels: tuple[int, ...] = ()
-        if self.bus is not None:
-            self.bus.start()
-            self._log_bus_events()
+        assert self.source is not None
+        self.source.start()
+        self._log_source_events()
         self.get_logger().info(
             f'bridge: {self._source}, mapping {config_file}, DBC {self.config.dbc_path}, '
             f'command {self.codec.command_frame_id[0]:#x} at {1 / self.scheduler.period_s:g} Hz, '
@@ -215,6 +188,26 @@ class BridgeNode(ManagedNode):
                 'no J1939 address claim' if self._link is None else
                 f'J1939 address claim: 0x{self._link.claimer.config.preferred_address:02X}, '
                 f'NAME 0x{self._link.claimer.name.value:016X}'))
+
+    def _read_parameters(self) -> dict[str, Any]:
+        try:
+            self._sources = check_params_files(self._files, self.get_fully_qualified_name())
+        except ParamSpecError as error:
+            raise BridgeConfigError(str(error)) from None
+        return _parameters(self, PARAMETERS)
+
+    def _open_source(self, p: dict[str, Any], spec: Any, config_file: str) -> None:
+        self._replay_summarized = False
+        if p['replay_file']:
+            self._replay = replay_source(p, spec, self._wake.trigger)
+            self.source, self.bus = self._replay, None
+        else:
+            where = 'parameter interface' if p['interface'] else f'{config_file}: bus.interface'
+            self.bus = bus_source(spec, self.codec, claiming=self._link is not None,
+                                  given_bus=self._given_bus, given_opener=self._given_opener,
+                                  where=where, on_ready=self._wake.trigger)
+            self.source, self._replay = self.bus, None
+        self._source = source_label(self.source, spec)
 
     def _make_ros_entities(self, p: dict[str, Any], db: Any) -> None:
         self._ranges: list[tuple[Any, Range]] = []
@@ -224,7 +217,9 @@ class BridgeNode(ManagedNode):
             self._pub_heights = publisher(self, BoomHeights, 'boom/heights', 10)
             self._pub_diag = publisher(self, DiagnosticArray, '/diagnostics', 10)
             if p['publish_range']:
-                self._ranges = self._range_publishers(db)
+                self._ranges = [(publisher(self, Range, f'boom/range/{name}', 10), template)
+                                for name, template in range_templates(self.config, db,
+                                                                      p['range_field_of_view'])]
             self._sub_command = subscription(self, DamperCommand, 'damper/command', self._on_command,
                                              COMMAND_QOS)
             self._pub_rx = self._pub_tx = None
@@ -234,6 +229,10 @@ class BridgeNode(ManagedNode):
             check_qos_overrides(self, {n: None for n in getattr(self, '_parameter_overrides', {})})
         except QosOverrideError as error:
             raise BridgeConfigError(str(error)) from None
+        self._publish_sample = sample_dispatch({
+            ChassisSample: lambda s: self._pub_chassis.publish(conv.chassis_to_msg(s, self._chassis_frame)),
+            BoomSample: lambda s: self._pub_boom.publish(conv.boom_to_msg(s, self._boom_frame)),
+            HeightsSample: self._publish_heights})
         self._wake = self.create_guard_condition(self._drain)
         # /diagnostics is one topic for every namespace: the status names say whose they are.
         ns = self.get_namespace().strip('/')
@@ -246,7 +245,7 @@ class BridgeNode(ManagedNode):
     def _activate(self) -> None:
         self._poll_address()  # the claim goes out now, not at the next timer
         if self._replay is not None and self._autostart_replay:
-            self._replay.start()
+            self._replay.start_replay()
 
     def _stop(self) -> None:
         """Leave the dampers passive: one 0 A frame, then nothing more is sent or published."""
@@ -260,34 +259,63 @@ class BridgeNode(ManagedNode):
     def _release(self) -> None:
         """Stop the replay, close the bus and the CAN log (each at most once)."""
         self._active = False
-        if self._replay is not None:
-            self._replay.stop()
-        if self.bus is not None:
-            self.bus.close()
-            self.bus = None
-        if self._log_writer is not None:
-            self._log_writer.stop()
-            self._log_writer = None
+        if self.source is not None:
+            self.source.close()
+        self.bus = self.source = None
+        if self._pipeline is not None:
+            self._pipeline.close()
 
-    def _range_publishers(self, db: Any) -> list[tuple[Any, Range]]:
-        """One Range publisher and message template per ultrasonic sensor of the mapping; the
-        limits are the DBC signal's minimum and maximum in metres."""
-        spec = self.config.heights
-        out: list[tuple[Any, Range]] = []
-        for sensor in spec.sensors if spec is not None else ():
-            signal = db.get_message_by_name(sensor.ref.message).get_signal_by_name(sensor.ref.signal)
-            lo, hi = (sorted(abs(sensor.ref.to_si) * float(v) for v in (signal.minimum, signal.maximum))
-                      if signal.minimum is not None and signal.maximum is not None else (0.0, float('inf')))
-            template = Range(radiation_type=Range.ULTRASOUND, field_of_view=float(self._range_fov),
-                             min_range=float(lo), max_range=float(hi))
-            template.header.frame_id = f'{sensor.name}_link'
-            out.append((publisher(self, Range, f'boom/range/{sensor.name}', 10), template))
-        return out
+    # --- receive: source -> pipeline -> publish ----------------------------------------------
+    def _drain(self) -> None:
+        if self.source is None:
+            return
+        frames = self.source.drain(DRAIN_BATCH)
+        for frame in frames:
+            self._on_frame(frame)
+        if len(frames) == DRAIN_BATCH:
+            self._wake.trigger()
 
     def feed(self, frame: can.Message) -> None:
         """Handle one frame now, on the caller's thread (a lock-step replay drives the bridge
-        this way instead of through the bus queue)."""
-        self._handle_frame(frame)
+        this way instead of through the source's queue)."""
+        self._on_frame(frame)
+
+    def _on_frame(self, frame: can.Message) -> None:
+        assert self._pipeline is not None
+        out = self._pipeline.receive(frame, publishing=self._active)
+        if out.raw is not None and self._pub_rx is not None:
+            self._pub_rx.publish(frame_msg(out.raw))
+        elif out.raw_error:
+            self._raw_unpublishable(frame, out.raw_error)
+        if out.decode_error:
+            self.get_logger().warning(f'frame {frame.arbitration_id:#x} dropped: {out.decode_error}',
+                                      throttle_duration_sec=LOG_THROTTLE_S)
+        if not self._active or self._pipeline.withhold_samples():  # configured, not active:
+            return  # decoded (counted), not published; J1939 cannot claim: fail safe
+        for sample in out.samples:
+            self._publish_sample(sample)
+            self.published += 1
+
+    def _publish_heights(self, sample: HeightsSample) -> None:
+        msg = conv.heights_to_msg(sample, self._boom_frame)
+        self._pub_heights.publish(msg)
+        for (pub, template), height, valid in zip(self._ranges, sample.heights, sample.valid, strict=False):
+            pub.publish(range_msg(template, msg.header.stamp, height, valid))
+
+    def _publish_raw(self, pub: Any, frame: can.Message) -> None:
+        if pub is None:
+            return
+        try:
+            fields = to_fields(frame, self._pipeline.channel if self._pipeline else '')
+        except FrameError as exc:  # what Frame cannot hold: counted and logged, never a crash
+            self._raw_unpublishable(frame, str(exc))
+            return
+        pub.publish(frame_msg(fields))
+
+    def _raw_unpublishable(self, frame: can.Message, why: str) -> None:
+        self.raw_unpublishable += 1
+        self.get_logger().warning(f'frame {frame.arbitration_id:#x} not published raw: {why}',
+                                  throttle_duration_sec=LOG_THROTTLE_S)
 
     @property
     def sensor_publishers(self) -> list[Any]:
@@ -298,108 +326,46 @@ class BridgeNode(ManagedNode):
         """can/rx and can/tx (none with publish_raw_frames false)."""
         return [p for p in (self._pub_rx, self._pub_tx) if p is not None]
 
+    # --- replay -------------------------------------------------------------------------------
+    @property
+    def replay(self) -> ReplayFeed:
+        """The replay source (parameter replay_file): its summary, exit code and losses()."""
+        assert self._replay is not None, 'no replay_file'
+        return self._replay
+
     def start_replay(self) -> None:
-        if self._replay is not None and not self._replay.started:
-            self._replay.start()
+        if self._replay is not None:
+            self._replay.start_replay()
 
     def replay_frames(self) -> Any:
         """The replay log's frames for a composer that paces them itself (lock-step); what was
         read lands in the same report as a threaded replay's."""
-        assert self._replay is not None, 'no replay_file'
-        return self._replay.frames_of_log()
+        return self.replay.frames_of_log()
 
     def replay_summary(self) -> tuple[str, bool]:
         """The replay's one-line summary, and whether it replayed everything: False when no
         frame decoded or a line/frame of the log was lost."""
-        assert self._replay is not None, 'no replay_file'
-        s, report = self.codec.stats, self._replay.report
-        text = report.summary(s.decoded, s.unknown_id, s.wrong_length + s.undecodable)
-        if self._replay.error is not None:
-            return f'{text}; {self._replay.error}', False
-        if s.decoded == 0:
-            return f'{text}; no usable frame in the log', False
-        return text, not report.lost
+        return self.replay.summary(self.codec.stats)
 
     def finish_replay(self) -> int:
         """At the end of a replay: its summary logged (once), and the exit code it earns:
         0 all replayed, 1 something lost or no usable frame, 2 the log could not be read."""
-        assert self._replay is not None, 'no replay_file'
         self._log_replay(final=True)
-        if self._replay.error is not None:
-            return 2
-        return 0 if self.replay_summary()[1] else 1
+        return self.replay.exit_code(self.codec.stats)
 
     @property
     def replay_finished(self) -> bool:
         """A replayed log has been read to its end and every frame of it handled."""
-        return (self._replay is not None and self._replay.done
-                and self._listener.queue.empty())
-
-    # --- receive ------------------------------------------------------------------------
-
-    def _replay_sink(self, frame: can.Message) -> None:
-        # A file can wait for a stalled consumer: block instead of dropping.
-        q = self._listener.queue
-        while self._replay is not None and not self._replay.stopping:
-            try:
-                q.put(frame, timeout=0.1)
-            except queue.Full:  # look at stopping again, then retry
-                continue
-            self._listener.received += 1
-            self._wake.trigger()
-            return
-
-    def _drain(self) -> None:
-        frames = self._listener.drain(DRAIN_BATCH)
-        for frame in frames:
-            self._handle_frame(frame)
-        if len(frames) == DRAIN_BATCH:
-            self._wake.trigger()
+        return self._replay is not None and self._replay.finished
 
     def _scheduler_now(self) -> float:
         """The command scheduler's time: the steady clock on a bus; in a replay the log's own
         time (its latest frame), so the command timeout and the repeat rate count log seconds.
         On the wall clock a fast or stalled replay timed out between two of the log's frames and
         wrote 0 A frames that no controller decided into the output log."""
-        return self._replay_now if self._replay is not None else time.monotonic()
-
-    def _handle_frame(self, frame: can.Message) -> None:
-        if self._replay is not None and frame.timestamp > self._replay_now:
-            self._replay_now = frame.timestamp
-        if self._log_writer is not None:
-            self._log_writer.on_message_received(frame)
-        if self._active:
-            self._publish_raw(self._pub_rx, frame)
-        if self._link is not None:
-            self._link.on_frame(frame)  # before the codec: a contention is answered first
-        try:
-            for sample in self.codec.decode_all(frame):
-                self._publish(sample)
-        except Exception as exc:  # a node never dies on a frame
-            self.codec.stats.undecodable += 1
-            self.get_logger().warning(f'frame {frame.arbitration_id:#x} dropped: {exc}',
-                                      throttle_duration_sec=LOG_THROTTLE_S)
-
-    def _publish(self, sample: object) -> None:
-        if not self._active:  # configured, not active: decoded (counted), not published
-            return
-        if self._link is not None and self._link.withhold_sample():  # cannot claim: fail safe
-            return
-        if isinstance(sample, ChassisSample):
-            self._pub_chassis.publish(conv.chassis_to_msg(sample, self._chassis_frame))
-        elif isinstance(sample, BoomSample):
-            self._pub_boom.publish(conv.boom_to_msg(sample, self._boom_frame))
-        elif isinstance(sample, HeightsSample):
-            msg = conv.heights_to_msg(sample, self._boom_frame)
-            self._pub_heights.publish(msg)
-            for (pub, template), height, valid in zip(self._ranges, sample.heights, sample.valid, strict=False):
-                # REP 117, as boom/heights carries it: +inf no echo, -inf too close, NaN invalid.
-                h = float(height)
-                pub.publish(Range(header=type(msg.header)(stamp=msg.header.stamp, frame_id=template.header.frame_id),
-                                  radiation_type=template.radiation_type, field_of_view=template.field_of_view,
-                                  min_range=template.min_range, max_range=template.max_range,
-                                  range=h if valid or not math.isfinite(h) else math.nan))
-        self.published += 1
+        if self._replay is not None and self._pipeline is not None:
+            return self._pipeline.latest_stamp
+        return time.monotonic()
 
     # --- transmit -------------------------------------------------------------------------
 
@@ -408,7 +374,7 @@ class BridgeNode(ManagedNode):
             return
         try:
             sample = conv.command_from_msg(msg)
-        except Exception as exc:
+        except (ValueError, TypeError) as exc:  # MessageError, a field numpy cannot take
             self.commands_rejected += 1
             self.get_logger().warning(f'/damper/command rejected: {exc}',
                                       throttle_duration_sec=LOG_THROTTLE_S)
@@ -442,48 +408,27 @@ class BridgeNode(ManagedNode):
             self._publish_diagnostics()
 
     def _transmit(self, tx: Transmission) -> None:
+        if self._pipeline is None:
+            return
         try:
-            frame = self.codec.encode_command(tx.command, timestamp=time.time())
+            frame = self._pipeline.command_frame(tx.command, time.time())
         except BridgeError as exc:
             self.commands_rejected += 1
             self.get_logger().warning(f'/damper/command rejected: {exc}',
                                       throttle_duration_sec=LOG_THROTTLE_S)
             return
-        if self._link is not None:  # from the claimed address, and only once claimed
-            sendable = self._link.outgoing(frame)
-            if sendable is None:
-                return
-            frame = sendable
-        # Defence in depth: nothing but the configured command frame may reach the bus.
-        if not self.codec.is_command_id(frame.arbitration_id, frame.is_extended_id):
-            return
-        if self._send(frame):
+        if frame is not None and self._send(frame):
             self.frames_transmitted += 1
 
     def _send(self, frame: can.Message) -> bool:
         """Log and transmit one frame (the command, or the address claim's own frames)."""
-        if self._log_writer is not None:
-            self._log_writer.on_message_received(frame)
-        if self.bus is None or not self.bus.send(frame):
+        if self._pipeline is not None:
+            self._pipeline.sending(frame)
+        if self.source is None or not self.source.send(frame):
             return False
         # Also the 0 A frame of deactivate and the address claim: the bag shows what went out.
         self._publish_raw(self._pub_tx, frame)
         return True
-
-    def _publish_raw(self, pub: Any, frame: can.Message) -> None:
-        if pub is None:
-            return
-        try:
-            f = to_fields(frame, self._raw_channel)
-            sec, nanosec = f.stamp
-            msg = Frame(header=Header(stamp=Time(sec=sec, nanosec=nanosec), frame_id=f.frame_id),
-                        **f.as_kwargs())
-        except FrameError as exc:  # what Frame cannot hold: counted and logged, never a crash
-            self.raw_unpublishable += 1
-            self.get_logger().warning(f'frame {frame.arbitration_id:#x} not published raw: {exc}',
-                                      throttle_duration_sec=LOG_THROTTLE_S)
-            return
-        pub.publish(msg)
 
     def _poll_address(self) -> None:
         if self._link is not None and self._active and self.bus is not None:
@@ -504,9 +449,9 @@ class BridgeNode(ManagedNode):
     # --- faults and diagnostics -------------------------------------------------------------
 
     def _on_poll(self) -> None:
-        if self.bus is not None:
-            self.bus.poll()
-            self._log_bus_events()
+        if self.source is not None:
+            self.source.poll()
+            self._log_source_events()
         self._drain()
         if self._replay is not None:
             self._log_replay()
@@ -515,23 +460,21 @@ class BridgeNode(ManagedNode):
             self._publish_diagnostics()
 
     def _log_replay(self, final: bool = False) -> None:
-        assert self._replay is not None
-        notes = self._replay.report.notes
-        for note in notes[self._replay_notes_logged:]:
+        replay = self.replay
+        for note in replay.pop_events():
             self.get_logger().warning(note)
-        self._replay_notes_logged = len(notes)
-        if self._replay.error is not None:
-            self.get_logger().error(str(self._replay.error), throttle_duration_sec=60.0)
-        finished = self._replay.report.finished or self._replay.error is not None
-        if not self._replay_summarized and (final or (finished and self._listener.queue.empty())):
+        if replay.error is not None:
+            self.get_logger().error(str(replay.error), throttle_duration_sec=60.0)
+        if not self._replay_summarized and (final or (replay.read_to_end and replay.listener.queue.empty())):
             self._replay_summarized = True
             text, ok = self.replay_summary()
             (self.get_logger().info if ok else self.get_logger().warning)(text)
 
-    def _log_bus_events(self) -> None:
-        assert self.bus is not None
-        for event in self.bus.pop_events():
-            self.get_logger().warning(f'CAN {self._source}: {event}')
+    def _log_source_events(self) -> None:
+        assert self.source is not None
+        prefix = '' if self._replay is not None else f'CAN {self._source}: '
+        for event in self.source.pop_events():
+            self.get_logger().warning(prefix + event)
 
     def reports(self) -> list[StatusReport]:
         now = self._scheduler_now()
@@ -540,7 +483,7 @@ class BridgeNode(ManagedNode):
             since_last_command_s=self.scheduler.since_last_command(now),
             timeout_s=self.scheduler.timeout_s, frames_sent=self.frames_transmitted,
             timeouts=self.scheduler.timeouts, rejected=self.commands_rejected)
-        reports = [bus_report(self.bus.stats() if self.bus else None, self._source),
+        reports = [bus_report(self.source.stats() if self.source else None, self._source),
                    decode_report(self.codec.stats), command_report(state)]
         if self._link is not None:
             reports.append(claim_report(self._link.status()))
@@ -551,13 +494,7 @@ class BridgeNode(ManagedNode):
             return
         reports = self.reports()
         self._last_levels = tuple(int(r.level) for r in reports)
-        array = DiagnosticArray()
-        array.header.stamp = self.get_clock().now().to_msg()
-        array.status = [DiagnosticStatus(
-            level=bytes([int(r.level)]), name=self._diag_prefix + r.name, message=r.message,
-            hardware_id=HARDWARE_ID,
-            values=[KeyValue(key=k, value=v) for k, v in r.values]) for r in reports]
-        self._pub_diag.publish(array)
+        self._pub_diag.publish(diagnostics_msg(reports, self._diag_prefix, self.get_clock().now().to_msg()))
 
     def destroy_node(self) -> None:
         self._release()

@@ -62,8 +62,15 @@ class ReplayReport:
     skipped: list[int] = field(default_factory=list)  # line numbers that gave no frame
     truncated: str = ''  # a binary log that turned corrupt: where and why
     offset_s: int = 0  # subtracted from every stamp (0: the log's own time base)
+    out_of_order: int = 0  # frames stamped before the one replayed before them
     notes: list[str] = field(default_factory=list)
     finished: bool = False
+
+    def losses(self) -> dict[str, int]:
+        """What did not reach the replay, by name: bad and skipped lines, a corrupt or
+        truncated tail (1), frames out of time order."""
+        return {'bad': len(self.bad), 'skipped': len(self.skipped),
+                'truncated': int(bool(self.truncated)), 'out_of_order': self.out_of_order}
 
     @property
     def lost(self) -> bool:
