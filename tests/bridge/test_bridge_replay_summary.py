@@ -53,11 +53,13 @@ def test_a_bad_line_is_skipped_the_rest_replayed_and_rc_1(ros_context, spin, tmp
     assert '19 frames read, 19 decoded' in text and '1 bad (line 5: ValueError' in text
 
 
-def test_an_unreadable_log_is_rc_2(ros_context, spin, tmp_path):
+def test_an_unreadable_log_is_refused_at_configure(ros_context, spin, tmp_path):
+    from boom_roll_bridge.errors import ReplayError
+
     path = tmp_path / 'broken.blf'
     path.write_bytes(b'not a blf file' * 10)
-    code, text, _ = _replay(ros_context, spin, path)
-    assert code == 2 and f'{path}: cannot open CAN log' in text
+    with pytest.raises(ReplayError, match=f'{path}: cannot open CAN log: BLFParseError'):
+        _replay(ros_context, spin, path)
 
 
 def test_stamps_beyond_2038_replay_as_valid_ros_time(ros_context, spin, tmp_path, sim_codec):

@@ -128,3 +128,19 @@ def damaged_bag(draw, storage: str) -> bytes:
 @given(data=st.data())
 def test_damaged_bags_give_frames_and_a_report_or_a_named_error(storage, suffix, data):
     _holds_the_contract(suffix, data.draw(damaged_bag(storage)))
+
+
+@FUZZ
+@given(stamps=st.lists(st.floats(1.0, 30.0), min_size=1, max_size=60), dup=st.integers(0, 5))
+def test_reordered_and_duplicated_frames_come_out_in_time_order_or_are_counted(stamps, dup):
+    """Every frame is replayed in time order (sorted, within the window) or counted as out of
+    order: none is dropped without a count, none goes out before an earlier one."""
+    stamps = stamps + stamps[:dup]  # duplicated frames (same stamp, same content)
+    text = ''.join(f'({t:.6f}) can0 {0x100 + i % 5:03X}#{i % 256:02X}\n' for i, t in enumerate(stamps))
+    with fresh_file('.log', text.encode()) as path:
+        report = ReplayReport(path)
+        got = [m.timestamp for m in read_log(path, report)]
+    assert got == sorted(got)
+    assert len(got) + report.out_of_order == len(stamps)
+    assert report.lost == (report.out_of_order > 0)
+    assert report.losses()['out_of_order'] == report.out_of_order

@@ -66,6 +66,7 @@ class ImuAdapterNode(Node):
             check_qos_overrides(self, {n: None for n in getattr(self, '_parameter_overrides', {})})
             refuse_undeclared(self)
         except (QosOverrideError, ParamSpecError) as error:
+            self.destroy_node()  # the caller gets no node: its entities must leave the graph
             raise BridgeConfigError(str(error)) from None
         self.get_logger().info(
             f'{self.resolve_topic_name("imu/data")} -> {self.resolve_topic_name("chassis/state")}, '

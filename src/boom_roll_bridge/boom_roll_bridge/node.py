@@ -509,7 +509,10 @@ def _parser() -> argparse.ArgumentParser:
                     '-r __ns:=/NS moves them; boom/range/<name> with publish_range), damper/command '
                     '(latest only, stale ones dropped) -> damper command frame; faults on /diagnostics; '
                     'every frame received raw on can/rx, every frame sent on can/tx (can_msgs/Frame). '
-                    'QoS: qos_overrides.<topic>.<publisher|subscription>.<history|depth|reliability>.',
+                    'QoS: qos_overrides.<topic>.<publisher|subscription>.<history|depth|reliability>. '
+                    'With replay_file the program ends with the log: exit 0 all of it replayed, 1 '
+                    'something lost (bad or skipped lines, a log cut short, frames out of time '
+                    'order, stopped early: named in one line), 2 refused (an unreadable file).',
         epilog='ROS parameters (--ros-args -p name:=value or --params-file):\n'
                + '\n'.join([*lines, *J1939_HELP, AUTOSTART_HELP]))
 
@@ -526,7 +529,16 @@ def main(args: Sequence[str] | None = None) -> int:
     _parser().parse_args(user_args)
     files = find_params_files(argv)
     # BridgeError: a bad mapping, DBC or log file, a parameter or params file it cannot use
-    return run_node('bridge', argv, lambda: BridgeNode(params_files=files), (BridgeError,))
+    return run_node('bridge', argv, lambda: BridgeNode(params_files=files), (BridgeError,),
+                    done=lambda node: node.replay_finished, outcome=_outcome)
+
+
+def _outcome(node: BridgeNode) -> tuple[int, str]:
+    """A live bus: 0. A replay: 0 all of the log replayed, 1 a loss (named), 2 unreadable."""
+    if node._replay is None:
+        return 0, ''
+    node.finish_replay()  # the summary, logged once
+    return node.replay.outcome(node.codec.stats)
 
 
 if __name__ == '__main__':

@@ -10,12 +10,18 @@ A log never disappears silently: the readers of the text formats stop for good a
 line they cannot parse, so the file is fed to them through a line counter that records the
 line, skips it and starts the reader again where it was. Every line that gave no frame and
 is not header or comment is listed as skipped; a binary (.blf) log that turns corrupt ends
-there, named with the frame count. `ReplayReport` holds all of it for the one-line summary.
+there, named with the frame count. A log cut short is a loss too, named: a .blf smaller than
+its header says (python-can's reader ends quietly there), a text log whose last line has no
+line end, an .asc without its "End TriggerBlock". Frames out of time order by up to
+REORDER_WINDOW_S are replayed sorted (noted); one older than a frame already replayed stops
+the replay there, the rest counted as lost. `ReplayReport` holds all of it for the one-line
+summary, and `losses()` the counts by name.
 Stamps outside ROS time (int32 seconds from 1970, to 2038) are moved by whole seconds so the
 first frame lands at `SHIFTED_ORIGIN_S`; relative timing stays exact.
 """
 from __future__ import annotations
 
+import heapq
 import io
 import math
 import re
@@ -39,6 +45,12 @@ ROS_TIME_END_S = 2**31  # builtin_interfaces/Time.sec is int32 (and rclpy refuse
 SHIFT_MARGIN_S = 366 * 86400
 SHIFTED_ORIGIN_S = 1_000_000_000  # 2001-09-09T01:46:40Z: an obviously synthetic date
 MAX_LISTED = 10  # line numbers named in a summary; the counts are complete
+# Frames out of time order by at most this much log time are replayed sorted (several
+# channels or writers in one log); one older than a frame already replayed stops the replay.
+REORDER_WINDOW_S = 1.0
+REORDER_MAX_FRAMES = 100_000  # and at most this many frames held for it (memory)
+_ASC_BLOCK_BEGIN = re.compile(r'^\s*begin\s+triggerblock', re.IGNORECASE)
+_ASC_BLOCK_END = re.compile(r'^\s*end\s+triggerblock', re.IGNORECASE)
 _TEXT_READERS: dict[str, Any] = {'.asc': can.ASCReader, '.log': can.CanutilsLogReader,
                                  '.trc': can.TRCReader, '.csv': can.CSVReader}
 
@@ -62,7 +74,9 @@ class ReplayReport:
     skipped: list[int] = field(default_factory=list)  # line numbers that gave no frame
     truncated: str = ''  # a binary log that turned corrupt: where and why
     offset_s: int = 0  # subtracted from every stamp (0: the log's own time base)
-    out_of_order: int = 0  # frames stamped before the one replayed before them
+    missing: int = 0  # frames a truncated binary log's header counts but the file lacks
+    out_of_order: int = 0  # frames not replayed: stamped before one already replayed
+    sorted_frames: int = 0  # frames out of time order within the window, replayed sorted
     notes: list[str] = field(default_factory=list)
     finished: bool = False
 
@@ -70,12 +84,14 @@ class ReplayReport:
         """What did not reach the replay, by name: bad and skipped lines, a corrupt or
         truncated tail (1), frames out of time order."""
         return {'bad': len(self.bad), 'skipped': len(self.skipped),
-                'truncated': int(bool(self.truncated)), 'out_of_order': self.out_of_order}
+                'truncated': int(bool(self.truncated)), 'missing': self.missing,
+                'out_of_order': self.out_of_order}
 
     @property
     def lost(self) -> bool:
-        """Something of the log could not be replayed (bad lines, a corrupt tail)."""
-        return bool(self.bad or self.truncated)
+        """Something of the log could not be replayed (bad lines, a corrupt or truncated
+        tail, frames out of time order beyond the reorder window)."""
+        return bool(self.bad or self.truncated or self.out_of_order)
 
     def summary(self, decoded: int | None = None, unknown: int | None = None,
                 undecodable: int | None = None) -> str:
@@ -94,6 +110,10 @@ class ReplayReport:
             if self.skipped else ''))
         if self.truncated:
             parts.append(f'log corrupt after that: {self.truncated}')
+        if self.out_of_order:
+            parts.append(f'{self.out_of_order} frames out of time order not replayed')
+        if self.sorted_frames:
+            parts.append(f'{self.sorted_frames} frames out of time order sorted')
         if self.offset_s:
             parts.append(f'stamps shifted by {-self.offset_s:+d} s')
         return f'replay {self.path}: ' + ', '.join(parts)
@@ -134,6 +154,8 @@ class _Lines:
         self._text = ''
         self._settled = True
         self.pushed: list[str] = []  # lines handed out before the file's (a restart's header)
+        self.last_line = ''  # the file's last line read, as read (with its line end, if any)
+        self.blocks_open = 0  # .asc: Begin TriggerBlock lines not yet ended
 
     def __iter__(self) -> _Lines:
         return self
@@ -146,7 +168,11 @@ class _Lines:
         if not line:
             raise StopIteration
         self.lineno += 1
-        self._text, self._settled = line, False
+        self._text, self._settled, self.last_line = line, False, line
+        if _ASC_BLOCK_BEGIN.match(line):
+            self.blocks_open += 1
+        elif _ASC_BLOCK_END.match(line):
+            self.blocks_open = max(0, self.blocks_open - 1)
         return line
 
     # python-can before 4.6 (Ubuntu 24.04 ships 4.3.1) takes an object for an open file only
@@ -194,6 +220,7 @@ def _text_frames(path: Path, report: ReplayReport) -> Iterator[tuple[str, can.Me
                     lines.used()
                     yield f'line {lines.lineno}', msg
                 lines.settle()
+                _check_text_end(lines, suffix, report)
                 return
             except Exception as exc:  # the reader is done for: note the line, start it again
                 lines.used()
@@ -207,6 +234,17 @@ def _text_frames(path: Path, report: ReplayReport) -> Iterator[tuple[str, can.Me
                     lines.pushed.append('header\n')  # CSVReader skips one header line per run
     finally:
         lines.close()
+
+
+def _check_text_end(lines: _Lines, suffix: str, report: ReplayReport) -> None:
+    """A text log cut short (``head -c``, a copy that stopped) ends mid-line, or, for .asc,
+    inside its trigger block: that is a loss, named."""
+    if lines.last_line and not lines.last_line.endswith(('\n', '\r')):
+        report.truncated = (f'line {lines.lineno} has no line end: the log ends mid-line '
+                            '(cut short)')
+    elif suffix == '.asc' and lines.blocks_open:
+        report.truncated = (f'no "End TriggerBlock" after line {lines.lineno}: the log ends '
+                            'mid-block (cut short)')
 
 
 def _reason(exc: BaseException) -> str:
@@ -224,10 +262,23 @@ def _blf_frames(path: Path, report: ReplayReport) -> Iterator[tuple[str, can.Mes
         for msg in reader:
             n += 1
             yield f'frame {n}', msg
+        _check_blf_end(path, reader, n, report)
     except Exception as exc:  # binary: no line to resume at; the rest of the file is lost
         report.truncated = f'after frame {n}: {_reason(exc)}'
+        report.missing = max(int(getattr(reader, 'object_count', 0)) - n, 0)
     finally:
         reader.stop()
+
+
+def _check_blf_end(path: Path, reader: Any, n: int, report: ReplayReport) -> None:
+    """python-can's BLFReader ends quietly in a container cut short (``head -c``): the file
+    header's size and object count say what the file should have held."""
+    size, expected = path.stat().st_size, int(getattr(reader, 'file_size', 0) or 0)
+    if expected > size:
+        report.missing = max(int(getattr(reader, 'object_count', 0) or 0) - n, 0)
+        report.truncated = (f'after frame {n}: the file is {size} of the {expected} bytes its '
+                            f'header gives, the log ends mid-block (cut short; {report.missing} '
+                            'frames of its header\'s count missing)')
 
 
 def _open_bag(path: Path) -> Any:
@@ -325,10 +376,11 @@ def _bag_frames(path: Path, report: ReplayReport, topic: str = '') -> Iterator[t
 def read_log(path: str | Path, report: ReplayReport | None = None, *,
              topic: str = '') -> Iterator[can.Message]:
     """Frames of a log file (or of a bag's raw-frame topic: `topic`, default its can/rx) in
-    file order, on a valid ROS time base (see the module doc).
+    time order (see _in_time_order), on a valid ROS time base (see the module doc).
 
     ReplayError (naming the file) only when the file cannot be read at all; everything else
-    (bad lines, skipped lines, a corrupt tail, a shifted time base) goes into ``report``.
+    (bad lines, skipped lines, a corrupt or cut-short tail, frames out of time order, a
+    shifted time base) goes into ``report``.
     """
     path = Path(path)
     report = report if report is not None else ReplayReport(path)
@@ -337,32 +389,86 @@ def read_log(path: str | Path, report: ReplayReport | None = None, *,
     else:
         _check_file(path)
         source = (_blf_frames if path.suffix.lower() == '.blf' else _text_frames)(path, report)
-    shift: int | None = None
     try:
-        for where, msg in source:
-            t = msg.timestamp
-            if not math.isfinite(t):
-                report.bad.append((where, f'timestamp {t!r} is not a time'))
-                continue
-            if shift is None:
-                shift = 0
-                if not 0 <= t < ROS_TIME_END_S - SHIFT_MARGIN_S:
-                    shift = math.floor(t) - SHIFTED_ORIGIN_S
-                    report.offset_s = shift
-                    report.notes.append(
-                        f'replay {path}: stamps from {t:.6f} s are outside ROS time (int32 s, '
-                        f'1970-2038): shifted by {-shift:+d} s, first frame at {t - shift:.6f} s, '
-                        'relative timing unchanged')
-            # Whole seconds off a float of larger magnitude: exact, so frame gaps stay exact.
-            t -= shift
-            if not 0 <= t < ROS_TIME_END_S:
-                report.bad.append((where, f'timestamp {msg.timestamp:.6f} s outside ROS time'))
-                continue
-            msg.timestamp = t
+        for msg in _in_time_order(_on_ros_time(source, path, report), path, report):
             report.frames += 1
             yield msg
     finally:
         report.finished = True
+
+
+def _on_ros_time(source: Iterator[tuple[str, can.Message]], path: Path,
+                 report: ReplayReport) -> Iterator[can.Message]:
+    """The frames whose stamps are times, moved onto ROS time when the log is outside it."""
+    shift: int | None = None
+    for where, msg in source:
+        t = msg.timestamp
+        if not math.isfinite(t):
+            report.bad.append((where, f'timestamp {t!r} is not a time'))
+            continue
+        if shift is None:
+            shift = 0
+            if not 0 <= t < ROS_TIME_END_S - SHIFT_MARGIN_S:
+                shift = math.floor(t) - SHIFTED_ORIGIN_S
+                report.offset_s = shift
+                report.notes.append(
+                    f'replay {path}: stamps from {t:.6f} s are outside ROS time (int32 s, '
+                    f'1970-2038): shifted by {-shift:+d} s, first frame at {t - shift:.6f} s, '
+                    'relative timing unchanged')
+        # Whole seconds off a float of larger magnitude: exact, so frame gaps stay exact.
+        t -= shift
+        if not 0 <= t < ROS_TIME_END_S:
+            report.bad.append((where, f'timestamp {msg.timestamp:.6f} s outside ROS time'))
+            continue
+        msg.timestamp = t
+        yield msg
+
+
+def _in_time_order(frames: Iterator[can.Message], path: Path, report: ReplayReport,
+                   window_s: float = REORDER_WINDOW_S) -> Iterator[can.Message]:
+    """The frames in time order: those out of order by at most ``window_s`` of log time (and
+    REORDER_MAX_FRAMES frames) are sorted (counted, noted); the first one older than a frame already handed on stops the
+    replay there (it and every later frame counted as out of order, noted). Equal stamps keep
+    their file order."""
+    held: list[tuple[float, int, can.Message]] = []
+    newest = handed = -math.inf
+    back = 0.0
+    for seq, msg in enumerate(frames):
+        t = msg.timestamp
+        if report.out_of_order or t < handed:
+            if not report.out_of_order:  # what was read before it still goes out, in order
+                while held:
+                    yield heapq.heappop(held)[2]
+                report.notes.append(
+                    f'replay {path}: a frame at {t:.6f} s comes after one at {handed:.6f} s '
+                    f'already replayed (more than {window_s:g} s out of time order): the '
+                    'replay stops there; the frames from there on are counted as lost')
+            report.out_of_order += 1
+            continue
+        if t < newest:
+            report.sorted_frames += 1
+            back = max(back, newest - t)
+        newest = max(newest, t)
+        heapq.heappush(held, (t, seq, msg))
+        while held and (held[0][0] <= newest - window_s or len(held) > REORDER_MAX_FRAMES):
+            handed = held[0][0]
+            yield heapq.heappop(held)[2]
+    while held:
+        yield heapq.heappop(held)[2]
+    if report.sorted_frames:
+        report.notes.append(f'replay {path}: {report.sorted_frames} frames out of time order by '
+                            f'up to {back:.6f} s: replayed sorted')
+
+
+def probe(path: str | Path, topic: str = '') -> None:
+    """ReplayError now, naming the file, when it cannot be read at all (not a log of its
+    format, a bag without the topic), instead of later from the replay thread. Reads up to
+    the first frame."""
+    frames = read_log(path, ReplayReport(Path(path)), topic=topic)
+    try:
+        next(frames, None)
+    finally:
+        frames.close()
 
 
 def paced(frames: Iterator[can.Message], rate: float, *,

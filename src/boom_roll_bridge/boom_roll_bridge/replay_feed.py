@@ -6,8 +6,12 @@ drains it like the live bus (frame_source.FrameSource). Nothing can be sent: a l
 
 What a composer (``vehicle``) reads at the end: `summary(stats)` (one line, and whether
 everything was replayed), `exit_code(stats)` (0 all replayed, 1 a loss or no usable frame, 2
-unreadable), and `losses()`, the counts by name (bad lines, skipped lines, frames lost to a
-log that ends mid-block, frames out of time order). No rclpy here.
+unreadable), `outcome(stats)` (that code and the line to print, also for a replay stopped
+before its end), and `losses()`, the counts by name: ``bad`` lines or messages, ``skipped``
+lines, ``truncated`` (1: the log ends mid-block, mid-line or corrupt), ``missing`` (frames a
+cut-short .blf's header counts but the file lacks), ``out_of_order`` (frames not replayed
+because the replay stopped at one older than a frame already replayed). A file that cannot be
+read at all is refused when the feed is made (ReplayError). No rclpy here.
 """
 from __future__ import annotations
 
@@ -18,7 +22,7 @@ import can
 
 from boom_roll_bridge.bus import BoundedQueueListener, BusStats
 from boom_roll_bridge.codec import DecodeStats
-from boom_roll_bridge.replay import ReplaySource
+from boom_roll_bridge.replay import ReplaySource, probe
 
 
 class ReplayFeed:
@@ -31,6 +35,7 @@ class ReplayFeed:
         self.listener = BoundedQueueListener(queue_size, on_ready)
         self._on_ready = on_ready
         self.replay = ReplaySource(path, rate, self._put, topic=topic)
+        probe(path, topic)  # an unreadable file is a refusal at configure, not a log line later
         self.label = path
         self._notes_seen = 0
 
@@ -100,6 +105,15 @@ class ReplayFeed:
     def error(self) -> Exception | None:
         """The ReplayError that made the log unreadable, if any."""
         return self.replay.error
+
+    def outcome(self, stats: DecodeStats) -> tuple[int, str]:
+        """The exit code of a replay run and, when it is not 0, the line that says why: the
+        summary, or that it stopped before the end of the log."""
+        if not self.finished and self.error is None:
+            return 1, (f'stopped before the end of the replay: {self.replay.frames} frames of '
+                       f'{self.label} replayed')
+        code = self.exit_code(stats)
+        return code, '' if code == 0 else self.summary(stats)[0]
 
     def losses(self) -> dict[str, int]:
         """What of the log did not reach the bridge, by name (0 for none): ``bad`` lines or

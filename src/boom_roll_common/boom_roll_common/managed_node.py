@@ -74,13 +74,15 @@ class ManagedNode(LifecycleNode):
             service.callback = self._on_change_state
 
     def _autostart(self) -> None:
-        """Configure and activate unless managed; raise why either failed."""
+        """Configure and activate unless managed; raise why either failed, the node destroyed
+        first (the caller gets no node to destroy, and its entities must leave the graph)."""
         if self.managed:
             return
         for name, trigger in (('configure', self.trigger_configure), ('activate', self.trigger_activate)):
             if trigger() != _SUCCESS:
-                raise self.transition_error or self.config_error(
-                    f'{self.get_name()}: {name} failed')
+                error = self.transition_error or self.config_error(f'{self.get_name()}: {name} failed')
+                self.destroy_node()
+                raise error
 
     @property
     def active(self) -> bool:

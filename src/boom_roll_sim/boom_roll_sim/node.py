@@ -109,20 +109,20 @@ class SimNode(Node):
             # Standalone (`ros2 run`): start once a controller is there, or alone after the
             # timeout; the bench starts the run itself once the whole graph is connected.
             self._start_timer = self.create_timer(0.05, self._on_start_timer)
-        try:  # every parameter is declared now: the rest are typos
-            refuse_undeclared(self)
-        except ParamSpecError as error:
-            raise SimError(str(error)) from None
         self.get_logger().info(
             f'sim: machine {p["machine"]}, scenario {p["scenario"]}, seed {p["seed"]}, '
             f'{self.duration:.1f} s, {"lock-step" if self.lockstep else "real time"}, '
             f'step {self.step_period * 1e3:.0f} ms')
 
     def _declare_parameters(self) -> dict[str, Any]:
+        """The table's values; SimError names a bad one, or one the sim does not declare
+        (checked before any publisher exists: a refused node leaves nothing in the graph)."""
         try:
-            return declare_table(self, PARAMETERS)
+            values = declare_table(self, PARAMETERS)
+            refuse_undeclared(self)
         except ParamSpecError as error:
             raise SimError(str(error)) from None
+        return values
 
     def outcome(self) -> tuple[int, str]:
         """The run's exit code and, for 1, what was lost: 0 when it ran the whole duration
