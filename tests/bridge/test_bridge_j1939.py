@@ -403,3 +403,66 @@ def test_the_link_reports_each_claim_change_once() -> None:
     link.poll(2)  # a new connection: the preferred address again, not a loss
     assert link.pop_events() == [] and link.status().address == 0x27
     assert link.outgoing(claim_from(0x27, LOWER)) is None and link.status().frames_held == 1
+
+
+def test_the_placeholder_name_is_refused_on_a_real_bus_in_one_line(ros_subprocess_env) -> None:
+    import subprocess
+
+    from ament_index_python.packages import get_package_prefix
+
+    exe = Path(get_package_prefix('boom_roll_bridge')) / 'lib' / 'boom_roll_bridge' / 'bridge'
+    done = subprocess.run([str(exe), '--ros-args', '-p', 'interface:=socketcan', '-p', 'channel:=can7'],
+                          env=ros_subprocess_env(6), capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == [
+        'bridge: refusing to start: j1939.*: the J1939 NAME is the shipped placeholder (manufacturer_code 0, '
+        'identity_number 0): set j1939.identity_number (unique per unit, e.g. its serial number) and '
+        'j1939.manufacturer_code, or j1939.address_claim:=false on a bus that is not J1939']
+
+
+def test_check_identity_passes_a_set_name_and_the_virtual_bus() -> None:
+    from boom_roll_bridge.errors import BridgeConfigError
+    from boom_roll_bridge.j1939 import J1939Config, J1939Name
+    from boom_roll_bridge.j1939_params import check_identity
+
+    placeholder = J1939Config(J1939Name(), 0x27)
+    check_identity(placeholder, 'virtual')
+    check_identity(None, 'socketcan')  # claiming off
+    check_identity(J1939Config(J1939Name(identity_number=1), 0x27), 'socketcan')
+    check_identity(J1939Config(J1939Name(manufacturer_code=5), 0x27), 'socketcan')
+    with pytest.raises(BridgeConfigError, match=r'set j1939\.identity_number'):
+        check_identity(placeholder, 'socketcan')
+
+
+def test_two_bridges_of_distinct_names_share_one_bus(ros_context, channel, spin) -> None:
+    """Both prefer 0x27: the lower NAME keeps it, the other moves to 128-247; each sends its
+    command frames from its own address."""
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from boom_roll_bridge.node import BridgeNode
+
+    def bridge(name: str, identity: int) -> BridgeNode:
+        values = {'config_file': str(BRIDGE_YAML), 'interface': 'virtual', 'channel': channel,
+                  'j1939.identity_number': identity, 'j1939.manufacturer_code': 1234}
+        return BridgeNode(name, context=ros_context, start_parameter_services=False,
+                          parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
+
+    tap = Tap(channel)
+    low, high = bridge('bridge_a', 100), bridge('bridge_b', 200)
+    executor = SingleThreadedExecutor(context=ros_context)
+    for node in (low, high):
+        executor.add_node(node)
+    try:
+        assert spin(executor, lambda: low.can_transmit and high.can_transmit, 10.0)
+        assert low._link.claimer.name.value < high._link.claimer.name.value
+        assert low._link.claimer.address == 0x27 and 128 <= high._link.claimer.address <= 247
+        def command_sources() -> set[int]:
+            return {f.arbitration_id & 0xFF for f in tap.of(lambda f: f.arbitration_id & 0xFFFF00 == 0xEF5300)}
+
+        assert spin(executor, lambda: {0x27, high._link.claimer.address} <= command_sources(), 10.0)
+    finally:
+        executor.shutdown()
+        low.destroy_node()
+        high.destroy_node()
+        tap.close()

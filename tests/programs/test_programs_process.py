@@ -137,12 +137,13 @@ def test_vehicle_on_a_live_virtual_bus_stops_on_sigint(tmp_path: Path, ros_subpr
     assert seconds < STOP_DEADLINE_S, f'took {seconds:.2f} s to stop'
 
 
-def test_sim_runs_alone_and_finishes(ros_subprocess_env) -> None:
+def test_sim_runs_alone_and_finishes_with_its_missing_commands_a_loss(ros_subprocess_env) -> None:
     done = subprocess.run([exe('boom_roll_sim', 'sim'), '--ros-args', '-p', 'duration:=0.4',
                            '-p', 'command_timeout:=0.1'], capture_output=True, text=True,
                           timeout=60, env=ros_subprocess_env(7))
-    assert done.returncode == 0, done.stderr[-3000:]
+    assert done.returncode == 1, done.stderr[-3000:]  # no controller: every tick went without
     assert 'finished at t=0.40 s' in done.stderr + done.stdout
+    assert done.stderr.strip().splitlines()[-1].endswith(' missing commands (0 A applied for them)')
 
 
 def test_sim_refuses_an_unknown_scenario_listing_known_ones(ros_subprocess_env) -> None:
@@ -156,7 +157,7 @@ def test_sim_refuses_an_out_of_range_parameter_naming_the_range(ros_subprocess_e
     done = subprocess.run([exe('boom_roll_sim', 'sim'), '--ros-args', '-p', 'step_period:=5.0'],
                           capture_output=True, text=True, timeout=60, env=ros_subprocess_env(8))
     assert done.returncode == 2
-    assert "'step_period'" in done.stderr and '[0.001, 1.0]' in done.stderr
+    assert "'step_period'" in done.stderr and '[0.001, 1] s' in done.stderr
     assert 'Traceback' not in done.stderr
 
 
@@ -167,7 +168,7 @@ def test_sim_takes_its_parameters_from_a_params_file(tmp_path: Path, ros_subproc
     done = subprocess.run([exe('boom_roll_sim', 'sim'), '--ros-args', '--params-file',
                            str(params)], capture_output=True, text=True, timeout=60,
                           env=ros_subprocess_env(8))
-    assert done.returncode == 0, done.stderr[-3000:]
+    assert done.returncode == 1, done.stderr[-3000:]  # no controller: missing commands
     out = done.stderr + done.stdout
     assert 'scenario step_5deg' in out and 'finished at t=0.20 s' in out
 
@@ -209,6 +210,9 @@ def test_each_node_alone_stops_cleanly_on_signal(tmp_path: Path, ros_subprocess_
     finally:
         seconds = stop(proc, sig)
     output = log.read_text()
-    assert proc.returncode == 0, output[-3000:]
+    if name == 'sim':  # asked for 600 s, stopped at once: a loss, named
+        assert proc.returncode == 1 and 'sim: stopped at t=' in output, output[-3000:]
+    else:
+        assert proc.returncode == 0, output[-3000:]
     assert 'Traceback' not in output, output[-3000:]
     assert seconds < STOP_DEADLINE_S, f'{name} took {seconds:.2f} s to stop'

@@ -4,7 +4,9 @@ and the NAME fields, each a ParamSpec with its range (no rclpy here).
 Their defaults are the mapping file's ``j1939:`` section (and, for the switch, whether the
 command frame has a 29-bit J1939 identifier), so ``ros2 param get`` shows what the bridge
 claims with and a launch file overrides one field (two bridges on one bus: their own
-``j1939.identity_number``) without a second mapping file.
+``j1939.identity_number``) without a second mapping file. The shipped NAME is a placeholder
+(identity number and manufacturer code 0) that the bridge refuses to claim with on a real
+bus: each unit sets its own (`check_identity`, docs/install.md).
 """
 from __future__ import annotations
 
@@ -26,6 +28,9 @@ HELP = [
     f'  {ADDRESS} (default: the mapping file\'s j1939 section, 0x27): 0-253',
     f'  {PREFIX}<NAME field> (default: the mapping file\'s): {AAC} (true/false), '
     + ', '.join(f'{n} (0-{(1 << w) - 1})' for n, _, w in NAME_LAYOUT if n != AAC),
+    f'  {PREFIX}identity_number, {PREFIX}manufacturer_code: this unit\'s own; the shipped 0 and 0 '
+    'are a placeholder the bridge refuses to claim with on a real bus (set them, see '
+    'docs/install.md, or ' + CLAIM + ':=false)',
 ]
 
 
@@ -50,6 +55,21 @@ def j1939_parameters(config: J1939Config, j1939_bus: bool) -> tuple[ParamSpec, .
             specs.append(ParamSpec(PREFIX + field, int, int(getattr(name, field)), 0, (1 << width) - 1,
                                    description=f'NAME field {field} ({width} bit)', read_only=True))
     return tuple(specs)
+
+
+def check_identity(config: J1939Config | None, interface: str) -> None:
+    """Refuse to claim with the shipped placeholder NAME (manufacturer code 0, identity number
+    0) on a bus the bridge opens itself, other than python-can's in-process ``virtual``: two
+    units with one NAME contend for their address by accident. BridgeConfigError says which
+    parameters to set."""
+    if config is None or interface == 'virtual':
+        return
+    name = config.name
+    if name.manufacturer_code == 0 and name.identity_number == 0:
+        raise BridgeConfigError(
+            f'{PREFIX}*: the J1939 NAME is the shipped placeholder (manufacturer_code 0, '
+            f'identity_number 0): set {PREFIX}identity_number (unique per unit, e.g. its serial '
+            f'number) and {PREFIX}manufacturer_code, or {CLAIM}:=false on a bus that is not J1939')
 
 
 def j1939_config(values: Mapping[str, Any]) -> J1939Config | None:

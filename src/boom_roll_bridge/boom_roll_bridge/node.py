@@ -172,7 +172,8 @@ class BridgeNode(ManagedNode):
         except ParamSpecError as error:
             raise BridgeConfigError(str(error)) from None
         # A log file has no bus to claim an address on.
-        self._link = None if p['replay_file'] or j1939 is None else AddressLink(j1939, self._send)
+        j1939 = None if p['replay_file'] else j1939
+        self._link = None if j1939 is None else AddressLink(j1939, self._send)
         self._open_source(p, spec, config_file)
         self._pipeline = Pipeline(self.codec, channel=str(spec.channel), link=self._link,
                                   log=open_log_writer(p['log_file']) if p['log_file'] else None,
@@ -203,7 +204,7 @@ class BridgeNode(ManagedNode):
             self.source, self.bus = self._replay, None
         else:
             where = 'parameter interface' if p['interface'] else f'{config_file}: bus.interface'
-            self.bus = bus_source(spec, self.codec, claiming=self._link is not None,
+            self.bus = bus_source(spec, self.codec, claim=self._link.claimer.config if self._link else None,
                                   given_bus=self._given_bus, given_opener=self._given_opener,
                                   where=where, on_ready=self._wake.trigger)
             self.source, self._replay = self.bus, None

@@ -10,7 +10,9 @@ import can
 from boom_roll_bridge.bus import ManagedBus, check_interface, open_bus
 from boom_roll_bridge.codec import Codec
 from boom_roll_bridge.frame_source import FrameSource
+from boom_roll_bridge.j1939 import J1939Config
 from boom_roll_bridge.j1939_link import RECEIVE_FILTERS
+from boom_roll_bridge.j1939_params import check_identity
 from boom_roll_bridge.mapping import BusSpec
 from boom_roll_bridge.replay_feed import ReplayFeed
 
@@ -21,12 +23,13 @@ def replay_source(p: Mapping[str, Any], spec: BusSpec, on_ready: Callable[[], No
                       on_ready=on_ready, topic=p['replay_topic'])
 
 
-def bus_source(spec: BusSpec, codec: Codec, *, claiming: bool, given_bus: can.BusABC | None,
+def bus_source(spec: BusSpec, codec: Codec, *, claim: J1939Config | None, given_bus: can.BusABC | None,
                given_opener: Callable[[], can.BusABC] | None, where: str,
                on_ready: Callable[[], None]) -> ManagedBus:
     """The live bus: ``given_bus`` (not shut down by us), else ``given_opener`` (called again
-    after every fault), else the interface of ``spec`` (``where`` names it in a refusal), with
-    kernel receive filters for the mapped ids (and the J1939 claim's when ``claiming``)."""
+    after every fault), else the interface of ``spec`` (``where`` names it in a refusal; the
+    J1939 ``claim`` must not carry the placeholder NAME there, j1939_params.check_identity),
+    with kernel receive filters for the mapped ids (and the claim's when claiming)."""
     if given_bus is not None:
         bus = given_bus
         opener, owns = (lambda: bus), False
@@ -34,8 +37,9 @@ def bus_source(spec: BusSpec, codec: Codec, *, claiming: bool, given_bus: can.Bu
         opener, owns = given_opener, True
     else:
         check_interface(spec.interface, where)
+        check_identity(claim, spec.interface)
         filters = codec.receive_filters() if spec.receive_filters else None
-        if filters is not None and claiming:
+        if filters is not None and claim is not None:
             filters += RECEIVE_FILTERS
         opener, owns = (lambda: open_bus(spec, filters)), True
     return ManagedBus(

@@ -78,5 +78,6 @@ j1939:                            # J1939-81 address claim before the command fr
   function: 255                   # 0-255; 255 not specified
   function_instance: 0            # 0-31
   ecu_instance: 0                 # 0-7
-  manufacturer_code: 0            # 0-2047; no SAE-assigned code
-  identity_number: 0              # 0-2097151; unique per unit (a serial number) on a shared bus
+  manufacturer_code: 0            # 0-2047; SET PER UNIT (with identity_number): 0 and 0 are a placeholder
+  identity_number: 0              # 0-2097151; unique per unit (a serial number); the bridge refuses to
+                                  # claim with the placeholder on a real bus: -p j1939.identity_number:=N
