@@ -148,8 +148,9 @@ def test_range_output_per_ultrasonic_sensor(rig: Any, spin: Any) -> None:
     for name in got:
         m = got[name][-1]
         assert m.header.frame_id == f'{name}_link'
-        assert m.radiation_type == Range.ULTRASOUND and m.min_range == 0.0
-        assert m.max_range == pytest.approx(64.255) and m.field_of_view == pytest.approx(0.35)
+        # the sensors' measuring range (bridge.yaml heights.sensor_range_m), not the DBC scale
+        assert m.radiation_type == Range.ULTRASOUND and m.min_range == pytest.approx(0.25)
+        assert m.max_range == pytest.approx(2.5) and m.field_of_view == pytest.approx(0.35)
     assert got['L2'][-1].range == pytest.approx(1.0)
     # REP 117, the same values as boom/heights: -inf too close, +inf no echo, NaN invalid
     assert got['L1'][-1].range == -math.inf and got['R1'][-1].range == math.inf

@@ -137,3 +137,42 @@ def codec_command():
 
     return DamperCommandSample(stamp=0.0, currents=np.array([3.0, 1.0, 0.0, 0.5]),
                                damping_rate=0.0, mode=DamperMode.DEFAULT, trigger='')
+
+
+def _with_heights(tmp_path, **changes):
+    import yaml
+
+    config = yaml.safe_load(BRIDGE_YAML.read_text())
+    config['dbc'] = str((BRIDGE_YAML.parent / config['dbc']).resolve())
+    for key, value in changes.items():
+        if key == 'sensor0':
+            config['heights']['sensors'][0].update(value)
+        elif value is None:
+            config['heights'].pop(key, None)
+        else:
+            config['heights'][key] = value
+    path = tmp_path / 'bridge.yaml'
+    path.write_text(yaml.safe_dump(config))
+    return path
+
+
+def test_range_limits_come_from_the_sensor_range_not_the_dbc_scale(tmp_path):
+    from boom_roll_bridge.mapping import load_bridge_config
+    from boom_roll_bridge.ros_out import range_templates
+
+    config, db = load_bridge_config(BRIDGE_YAML)
+    assert {(t.min_range, t.max_range) for _, t in range_templates(config, db, 0.35)} == {(0.25, 2.5)}
+    path = _with_heights(tmp_path, sensor0={'range_m': [0.3, 6.0]})
+    config, db = load_bridge_config(path)
+    limits = {name: (t.min_range, t.max_range) for name, t in range_templates(config, db, 0.35)}
+    assert limits['L2'] == pytest.approx((0.3, 6.0)) and limits['R2'] == pytest.approx((0.25, 2.5))
+    config, db = load_bridge_config(_with_heights(tmp_path, sensor_range_m=None))
+    assert [t.max_range for _, t in range_templates(config, db, 0.35)] == pytest.approx([64.255] * 4)
+
+
+@pytest.mark.parametrize('value', [[2.5, 0.25], [0.1], 'far', [0.0, float('nan')], [-1.0, 2.0]])
+def test_a_bad_sensor_range_is_refused_naming_the_key(tmp_path, value):
+    from boom_roll_bridge.mapping import load_bridge_config
+
+    with pytest.raises(BridgeConfigError, match=r'heights\.sensor_range_m: must be \[min, max\] in metres'):
+        load_bridge_config(_with_heights(tmp_path, sensor_range_m=value))

@@ -75,6 +75,7 @@ class HeightSensorSpec:
     name: str
     position_m: float  # lateral, left positive
     ref: SignalRef
+    range_m: tuple[float, float] | None = None  # the sensor's measuring range (datasheet)
 
 
 @dataclass(frozen=True)
@@ -254,18 +255,19 @@ def _sample_spec(r: _Reader, db: Any, dbc_path: Path, names: tuple[str, ...],
 
 
 def _heights_spec(r: _Reader, db: Any, dbc_path: Path) -> HeightsSpec:
-    r.check_keys(('publish_on', 'max_age_s', 'target_height_m', 'sensors'))
+    r.check_keys(('publish_on', 'max_age_s', 'target_height_m', 'sensor_range_m', 'sensors'))
     publish_on = _message_exists(r, 'publish_on', db, dbc_path)
     raw = r.data.get('sensors')
     if not isinstance(raw, list) or not raw:
         raise r.error('sensors', f'must be a non-empty list, got {raw!r}')
+    every = _range_pair(r, 'sensor_range_m')
     sensors = []
     for i, item in enumerate(raw):
         sr = _Reader(r.path, item, f'{r._name("sensors")}[{i}]')
         name, position = sr.str('name'), sr.num('position_m')
-        ref_data = {k: v for k, v in item.items() if k not in ('name', 'position_m')}
+        ref_data = {k: v for k, v in item.items() if k not in ('name', 'position_m', 'range_m')}
         sensors.append(HeightSensorSpec(name, position, _signal_ref(
-            _Reader(r.path, ref_data, sr.where), db, dbc_path)))
+            _Reader(r.path, ref_data, sr.where), db, dbc_path), _range_pair(sr, 'range_m') or every))
     names = [s.name for s in sensors]
     if len(set(names)) != len(names):
         raise r.error('sensors', f'sensor names must be unique, got {names}')
@@ -273,6 +275,19 @@ def _heights_spec(r: _Reader, db: Any, dbc_path: Path) -> HeightsSpec:
         raise r.error('publish_on', f'message {publish_on} feeds none of the sensors')
     return HeightsSpec(publish_on, r.num('max_age_s', 0.5, lo=0.0),
                        r.num('target_height_m', 1.0, lo=0.0), tuple(sensors))
+
+
+def _range_pair(r: _Reader, key: str) -> tuple[float, float] | None:
+    """[min, max] in metres, 0 <= min < max, finite; None when the key is absent."""
+    value = r.data.get(key)
+    if value is None:
+        return None
+    ok = (isinstance(value, list) and len(value) == 2
+          and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
+          and 0 <= value[0] < value[1])
+    if not ok:
+        raise r.error(key, f'must be [min, max] in metres with 0 <= min < max, got {value!r}')
+    return float(value[0]), float(value[1])
 
 
 def _command_spec(r: _Reader, db: Any, dbc_path: Path) -> CommandSpec:

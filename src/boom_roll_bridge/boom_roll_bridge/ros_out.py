@@ -25,13 +25,18 @@ def frame_msg(fields: FrameFields) -> Frame:
 
 def range_templates(config: BridgeConfig, db: Any, field_of_view: float) -> list[tuple[str, Range]]:
     """(sensor name, Range template) per ultrasonic sensor of the mapping; the limits are the
-    DBC signal's minimum and maximum in metres."""
+    sensor's measuring range from the mapping (``heights.sensor_range_m``, or the sensor's own
+    ``range_m``), else the DBC signal's minimum and maximum in metres (its full scale)."""
     spec = config.heights
     out: list[tuple[str, Range]] = []
     for sensor in spec.sensors if spec is not None else ():
         signal = db.get_message_by_name(sensor.ref.message).get_signal_by_name(sensor.ref.signal)
-        lo, hi = (sorted(abs(sensor.ref.to_si) * float(v) for v in (signal.minimum, signal.maximum))
-                  if signal.minimum is not None and signal.maximum is not None else (0.0, float('inf')))
+        if sensor.range_m is not None:
+            lo, hi = sensor.range_m
+        elif signal.minimum is not None and signal.maximum is not None:
+            lo, hi = sorted(abs(sensor.ref.to_si) * float(v) for v in (signal.minimum, signal.maximum))
+        else:
+            lo, hi = 0.0, float('inf')
         template = Range(radiation_type=Range.ULTRASOUND, field_of_view=float(field_of_view),
                          min_range=float(lo), max_range=float(hi))
         template.header.frame_id = f'{sensor.name}_link'

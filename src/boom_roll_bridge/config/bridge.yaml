@@ -48,6 +48,9 @@ heights:                          # -> /boom/heights, sensors left to right
   publish_on: USH
   max_age_s: 0.5
   target_height_m: 1.0
+  sensor_range_m: [0.25, 2.5]     # the ultrasonic sensors' measuring range: Range.min/max_range
+                                  # (estimated, as the sim's machine files; set from the datasheet;
+                                  # per sensor: range_m: [min, max]); absent: the DBC signal's scale
   sensors:
     - {name: L2, position_m: 14.0, message: USH, signal: HeightL2, unit: mm}
     - {name: L1, position_m: 7.0, message: USH, signal: HeightL1, unit: mm}
