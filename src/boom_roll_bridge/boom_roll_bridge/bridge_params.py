@@ -6,6 +6,7 @@ from __future__ import annotations
 from boom_roll_common.param_specs import ParamSpec
 
 FRAME_PARAMETERS = ('chassis_frame_id', 'boom_frame_id')
+TRANSPORTS = ('bus', 'topics')
 
 
 def _ro(name: str, type_: type, default: object, description: str, lo: float | None = None,
@@ -17,6 +18,10 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     _ro('config_file', str, '', 'mapping file (bridge.yaml); empty: '
         'share/boom_roll_bridge/config/bridge.yaml'),
     _ro('dbc_file', str, '', 'DBC file; empty: the one the mapping file names'),
+    _ro('transport', str, 'bus', 'where live frames come from and go to: bus (open the CAN '
+        'interface below), topics (can_msgs/Frame on from_can_bus / to_can_bus, behind '
+        'ros2_socketcan\'s receiver and sender nodes; same codec, timeout and TX whitelist)',
+        choices=TRANSPORTS),
     _ro('interface', str, '', 'python-can interface (socketcan, virtual, pcan, ...); empty: '
         'the mapping file\'s'),
     _ro('channel', str, '', 'CAN channel (can0, ...); empty: the mapping file\'s'),

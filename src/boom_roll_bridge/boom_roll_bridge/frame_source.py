@@ -40,3 +40,9 @@ class FrameSource(Protocol):
 
     def close(self) -> None:
         """Stop receiving and release the bus or file (idempotent)."""
+
+    @property
+    def connection(self) -> int | None:
+        """The number of the current connection (a new one after a reconnect: the J1939 claim
+        starts again); None while not connected or where there is none (a replay)."""
+        ...

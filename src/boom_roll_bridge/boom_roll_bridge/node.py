@@ -52,7 +52,7 @@ from boom_roll_bridge.errors import BridgeConfigError, BridgeError
 from boom_roll_bridge.frame_source import FrameSource
 from boom_roll_bridge.j1939_link import AddressLink
 from boom_roll_bridge.j1939_params import HELP as J1939_HELP
-from boom_roll_bridge.j1939_params import j1939_config, j1939_parameters
+from boom_roll_bridge.j1939_params import check_identity, j1939_config, j1939_parameters
 from boom_roll_bridge.mapping import load_bridge_config
 from boom_roll_bridge.pipeline import Pipeline, sample_dispatch
 from boom_roll_bridge.raw_frames import RX_TOPIC, TX_TOPIC, FrameError, to_fields
@@ -60,6 +60,7 @@ from boom_roll_bridge.replay import open_log_writer
 from boom_roll_bridge.replay_feed import ReplayFeed
 from boom_roll_bridge.ros_out import diagnostics_msg, frame_msg, range_msg, range_templates
 from boom_roll_bridge.sources import bus_source, replay_source, source_label
+from boom_roll_bridge.topic_transport import TopicSource
 from boom_roll_common import conversions as conv
 from boom_roll_common.config_files import ConfigNotFoundError, config_file
 from boom_roll_common.managed_node import AUTOSTART_HELP, ManagedNode
@@ -202,6 +203,11 @@ class BridgeNode(ManagedNode):
         if p['replay_file']:
             self._replay = replay_source(p, spec, self._wake.trigger)
             self.source, self.bus = self._replay, None
+        elif p['transport'] == 'topics':  # the bus is ros2_socketcan's: a real one
+            check_identity(self._link.claimer.config if self._link else None, 'topics')
+            self.source = TopicSource(self, queue_size=spec.receive_queue_size, channel=str(spec.channel),
+                                      idle_warn_s=spec.idle_warn_s, on_ready=self._wake.trigger)
+            self.bus = self._replay = None
         else:
             where = 'parameter interface' if p['interface'] else f'{config_file}: bus.interface'
             self.bus = bus_source(spec, self.codec, claim=self._link.claimer.config if self._link else None,
@@ -380,10 +386,10 @@ class BridgeNode(ManagedNode):
             self.get_logger().warning(f'/damper/command rejected: {exc}',
                                       throttle_duration_sec=LOG_THROTTLE_S)
             return
-        # Only an actuator on a bus is protected this way: a replay has none, and its commands
-        # carry the log's times while the bridge runs on the wall clock.
+        # Only an actuator on a bus (its own or ros2_socketcan's) is protected this way: a replay
+        # has none, and its commands carry the log's times while the bridge runs on the wall clock.
         age = self.get_clock().now().nanoseconds * 1e-9 - conv.stamp_from_msg(msg.header.stamp)
-        if self.bus is not None and self.scheduler.timeout_s < age < CLOCK_MISMATCH_S:
+        if self._replay is None and self.scheduler.timeout_s < age < CLOCK_MISMATCH_S:
             self.commands_stale += 1
             self.get_logger().warning(
                 f'damper/command stamped {age:.3f} s ago (timeout {self.scheduler.timeout_s:g} s): '
@@ -432,10 +438,10 @@ class BridgeNode(ManagedNode):
         return True
 
     def _poll_address(self) -> None:
-        if self._link is not None and self._active and self.bus is not None:
+        if self._link is not None and self._active and self.source is not None:
             if self._link.claiming:  # a contention already received counts before the hold-off ends
                 self._drain()
-            self._link.poll(self.bus.connection)
+            self._link.poll(self.source.connection)
             for problem, text in self._link.pop_events():
                 if problem:  # rclpy wants one severity per call site
                     self.get_logger().error(text)

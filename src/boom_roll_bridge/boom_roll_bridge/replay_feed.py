@@ -82,6 +82,10 @@ class ReplayFeed:
     def stats(self) -> BusStats | None:
         return None
 
+    @property
+    def connection(self) -> int | None:
+        return None  # a log has no bus to claim an address on
+
     def close(self) -> None:
         self.replay.stop()
 

@@ -50,5 +50,7 @@ def bus_source(spec: BusSpec, codec: Codec, *, claim: J1939Config | None, given_
 
 
 def source_label(source: FrameSource, spec: BusSpec) -> str:
-    """How logs and /diagnostics name the source: the log's path, or interface:channel."""
-    return source.label if isinstance(source, ReplayFeed) else f'{spec.interface}:{spec.channel}'
+    """How logs and /diagnostics name the source: its own label (a log's path, the topics),
+    or the bus's interface:channel."""
+    label = getattr(source, 'label', '')
+    return str(label) if label else f'{spec.interface}:{spec.channel}'
