@@ -48,6 +48,9 @@ heights:                          # -> /boom/heights, sensors left to right
   publish_on: USH
   max_age_s: 0.5
   target_height_m: 1.0
+  sensor_range_m: [0.25, 2.5]     # the ultrasonic sensors' measuring range: Range.min/max_range
+                                  # (estimated, as the sim's machine files; set from the datasheet;
+                                  # per sensor: range_m: [min, max]); absent: the DBC signal's scale
   sensors:
     - {name: L2, position_m: 14.0, message: USH, signal: HeightL2, unit: mm}
     - {name: L1, position_m: 7.0, message: USH, signal: HeightL1, unit: mm}
@@ -78,5 +81,6 @@ j1939:                            # J1939-81 address claim before the command fr
   function: 255                   # 0-255; 255 not specified
   function_instance: 0            # 0-31
   ecu_instance: 0                 # 0-7
-  manufacturer_code: 0            # 0-2047; no SAE-assigned code
-  identity_number: 0              # 0-2097151; unique per unit (a serial number) on a shared bus
+  manufacturer_code: 0            # 0-2047; SET PER UNIT (with identity_number): 0 and 0 are a placeholder
+  identity_number: 0              # 0-2097151; unique per unit (a serial number); the bridge refuses to
+                                  # claim with the placeholder on a real bus: -p j1939.identity_number:=N
