@@ -97,9 +97,9 @@ def test_status_carries_the_estimates_of_style_estimated_and_nan_otherwise() -> 
         'est_chassis_roll', 'est_chassis_roll_rate', 'est_boom_angle_to_ground', 'est_boom_rate_to_ground'))
     values = {'est_chassis_roll': 0.01, 'est_chassis_rate': -0.02, 'est_boom_angle_to_ground': 0.03,
               'est_boom_rate_to_ground': -0.04}
-    msg = status_msg(dc.replace(out, **{k: np.array([v]) for k, v in values.items()}), 'estimated')
+    msg = status_msg(dc.replace(out, law_values={k: np.array([v]) for k, v in values.items()}), 'estimated')
     assert (msg.est_chassis_roll, msg.est_chassis_roll_rate, msg.est_boom_angle_to_ground,
             msg.est_boom_rate_to_ground) == (0.01, -0.02, 0.03, -0.04)
     assert plain.est_mode_gate_open is False and msg.est_mode_gate_open is False
-    opened = status_msg(dc.replace(out, est_mode_gate_open=np.array([True])), 'estimated')
+    opened = status_msg(dc.replace(out, law_values={'est_mode_gate_open': np.array([True])}), 'estimated')
     assert opened.est_mode_gate_open is True

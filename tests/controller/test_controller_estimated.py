@@ -116,7 +116,7 @@ def test_estimated_falls_back_to_passive_on_stale_or_invalid_input(what: str) ->
                 assert out.current[0] == 0.0
                 assert out.failsafe_reason[0]
                 # the mode term's low-pass restarts: nothing of before the fault survives it
-                lf = ctl.state.est_lf
+                lf = ctl.state.laws['estimated'].lf
                 assert lf is not None and not lf.any()
     assert raised  # the law did act before the fault
 
@@ -165,7 +165,7 @@ def _mode_run(f_hz: float, t_end: float = 40.0, **changes: float) -> tuple[float
             ctl.on_chassis(_chassis_sample(t, 0.0))
         if k % 2 == 0:
             out = ctl.step(t)
-            lf = ctl.state.est_lf
+            lf = ctl.state.laws['estimated'].lf
             assert lf is not None
             rows.append((t, float(lf[1, 0]), A_B * w * math.cos(w * t), float(out.current[0]),
                          int(out.mode[0])))

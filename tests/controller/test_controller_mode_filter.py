@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from boom_roll_common.samples import BoomSample, ChassisSample, ChassisSource, DamperMode
-from boom_roll_controller.core import Controller, _resonator
+from boom_roll_controller.core import Controller
 from boom_roll_controller.errors import ParameterError
+from boom_roll_controller.laws.estimated import resonator
 from boom_roll_controller.params import ControllerParams, load_params_file
 
 REPO = Path(__file__).resolve().parents[2]
@@ -33,7 +34,7 @@ def _bandpass(f0: float, q: float):
     st = [np.zeros((2, 1))]
 
     def step(x: float) -> float:
-        st[0], y = _resonator(st[0], np.array([x]), np.array([f0 * DT]), np.array([1.0 / q]))
+        st[0], y = resonator(st[0], np.array([x]), np.array([f0 * DT]), np.array([1.0 / q]))
         return float(y[0])
     return step
 
@@ -137,8 +138,8 @@ def test_bandpass_and_gate_restart_on_a_fault() -> None:
     late = [o for t, o in outs if t > 20.5]
     assert all(o.mode[0] == int(DamperMode.FAILSAFE) and o.current[0] == 0.0 for o in late)
     st = ctl.state
-    assert st.est_lf is not None and not st.est_lf.any()
-    assert st.est_gate is not None and not st.est_gate.any()
+    assert st.laws['estimated'].lf is not None and not st.laws['estimated'].lf.any()
+    assert st.laws['estimated'].gate is not None and not st.laws['estimated'].gate.any()
 
 
 def test_batch_equals_one_by_one_with_mixed_filters() -> None:
@@ -172,8 +173,8 @@ def test_mode_filter_parameters_are_range_checked(name: str, value: object) -> N
 def test_a_change_of_filter_restarts_the_mode_term() -> None:
     ctl = Controller(GATED)
     _scripted(ctl, 10.0, 0.01)
-    assert ctl.state.est_lf is not None and ctl.state.est_lf.any()
+    assert ctl.state.laws['estimated'].lf is not None and ctl.state.laws['estimated'].lf.any()
     ctl.set_params(GATED.replace(estimated_mode_q=2.0))  # same filter: kept
-    assert ctl.state.est_lf is not None and ctl.state.est_lf.any()
+    assert ctl.state.laws['estimated'].lf is not None and ctl.state.laws['estimated'].lf.any()
     ctl.set_params(GATED.replace(estimated_mode_filter='lowpass'))
-    assert ctl.state.est_lf is None
+    assert ctl.state.laws['estimated'].lf is None

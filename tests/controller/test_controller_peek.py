@@ -27,6 +27,8 @@ def leaves(x: Any) -> list[Any]:
     """The arrays and scalars of a (nested) state value, in order."""
     if isinstance(x, tuple):
         return [leaf for item in x for leaf in leaves(item)]
+    if isinstance(x, dict):  # the laws' states, by key
+        return [leaf for key in sorted(x) for leaf in [key, *leaves(x[key])]]
     return [x]
 
 

@@ -13,6 +13,7 @@ from boom_roll_common.samples import BoomSample, ChassisSample, ChassisSource
 from boom_roll_controller.core import Controller
 from boom_roll_controller.errors import ParameterError
 from boom_roll_controller.estimator import RollEstimator
+from boom_roll_controller.laws.estimated import EstimatedLaw
 from boom_roll_controller.params import ControllerParams
 from boom_roll_controller.pendulum_estimator import PendulumEstimator, estimator_for
 
@@ -164,12 +165,20 @@ def test_default_is_the_kinematic_filter_and_switching_restarts_with_the_model()
     p = ControllerParams(style='estimated')
     assert p.estimator_model == 'kinematic'
     ctl = Controller(p)
-    assert type(ctl._est) is RollEstimator
+    assert type(_estimator(ctl)) is RollEstimator
     ctl.set_params(p.replace(estimator_model='pendulum'))
-    assert isinstance(ctl._est, PendulumEstimator) and ctl._est.pendulum.all()
+    est = _estimator(ctl)
+    assert isinstance(est, PendulumEstimator) and est.pendulum.all()
     ctl.set_params(p)  # back: the model object stays, its cases take the kinematic output
-    assert isinstance(ctl._est, PendulumEstimator) and not ctl._est.pendulum.any()
-    assert Controller(ControllerParams(style='constant', estimator_model='pendulum'))._est is None
+    est = _estimator(ctl)
+    assert isinstance(est, PendulumEstimator) and not est.pendulum.any()
+    assert Controller(ControllerParams(style='constant', estimator_model='pendulum')).law('estimated') is None
+
+
+def _estimator(ctl: Controller) -> RollEstimator:
+    law = ctl.law('estimated')
+    assert isinstance(law, EstimatedLaw)
+    return law.estimator
 
 
 def test_the_defaults_named_after_a_machine_parameter_are_the_30m_machines_values() -> None:

@@ -40,7 +40,8 @@ PURE: dict[str, frozenset[str]] = {
         'graph_guard', 'package_checks')},
     **{f'boom_roll_controller.{m}': ROS | {'can'} for m in (
         'errors', 'params', 'filters', 'triggers', 'state_machine', 'inputs', 'core', 'presets', 'estimator',
-        'pendulum_estimator')},
+        'pendulum_estimator', 'param_spec', 'output', 'estimator_params', 'laws', 'laws.base', 'laws.constant',
+        'laws.trigger', 'laws.skyhook', 'laws.estimated')},
     **{f'boom_roll_bridge.{m}': ROS for m in (
         'codec', 'mapping', 'bus', 'replay', 'damper_ecu', 'command', 'diagnostics', 'errors', 'imu_math',
         'j1939', 'j1939_link', 'raw_frames')},

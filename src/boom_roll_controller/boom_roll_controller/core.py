@@ -7,24 +7,25 @@ reads a clock. Samples are filtered as they arrive (at the sensor rate); trigger
 and the state machines run at `step(now)`, which uses every sample passed in before it.
 Everything a tick changes is one `TickState` value: `step` computes the next one and keeps it,
 `peek` computes the same from the current one and drops it.
+
+Each case runs its style's control law (laws/, the table LAWS): the tick computes what all
+share (input health and fail-safe, the filtered signals, terrain severity), hands them to
+every law some case runs and then to the overlays (the wing trigger), and turns the rate each
+case's law gave into a current, counters and the output. The core names no style.
 """
 from __future__ import annotations
 
-import dataclasses
 import math
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
 
 from boom_roll_common.damper import CURRENT_MAX_A, CURRENT_MIN_A, current_to_rate, rate_to_current
-from boom_roll_common.samples import BoomSample, ChassisSample, DamperCommandSample, DamperMode, HeightsSample
+from boom_roll_common.samples import BoomSample, ChassisSample, DamperMode, HeightsSample
 
-from . import triggers as tr
 from .errors import InputShapeError, ParameterError
-from .estimator import RollEstimator
 from .filters import FILTER_SPECS, AngleRateFilter, History, RollingStd, WindowState
 from .inputs import (
     BOOM_RATE_MAX,
@@ -39,21 +40,14 @@ from .inputs import (
     reason_key,
     reason_texts,
 )
-from .params import STYLES, ControllerParams
-from .pendulum_estimator import estimator_for
-from .state_machine import MachineState, TriggerStateMachine
+from .laws import OVERLAYS, ControlLaw, Overlay, TickInputs, law_for
+from .output import ControlOutput as ControlOutput
+from .params import ControllerParams
 
 F = npt.NDArray[np.float64]
 B = npt.NDArray[np.bool_]
 Ints = npt.NDArray[np.int64]
 
-STYLE_INDEX = {name: i for i, name in enumerate(STYLES)}  # constant 0, wing 1, '2'..'6', skyhook 7, estimated 8
-_S_SKYHOOK, _S6 = STYLE_INDEX['skyhook'], STYLE_INDEX['6']
-_S_EST = STYLE_INDEX['estimated']
-# Trigger names as in DamperCommand.trigger; index = style index, plus 'wing' for the wing.
-TRIGGER_NAMES = np.array(['', 'wing', 'style2', 'style3', 'style4', 'style5', 'style6', 'skyhook',
-                          'estimated'], dtype=object)
-_TRIG_WING = 1
 # Plain ints in the hot path: Enum attribute access costs more than the numpy work on one case.
 _OK = int(Health.OK)
 _M_DEFAULT, _M_TRIGGERED, _M_FAILSAFE = (int(DamperMode.DEFAULT), int(DamperMode.TRIGGERED),
@@ -64,56 +58,6 @@ _BACKWARDS, _BAD_SHAPE, _MISSING_SENSOR = (int(Health.BACKWARDS), int(Health.BAD
                                           int(Health.MISSING_SENSOR))
 _CH, _BR, _CY, _HE = int(Input.CHASSIS), int(Input.BOOM_ROLL), int(Input.CYLINDERS), int(Input.HEIGHTS)
 _CH_ONLY, _BOOM_INPUTS, _HE_ONLY = (_CH,), (_BR, _CY), (_HE,)
-
-
-@dataclass(frozen=True)
-class ControlOutput:
-    """One control tick, arrays (n_cases,). Currents in A (per damper, finite, in [0, 2]),
-    rates N*s/m, angular rates rad/s."""
-
-    stamp: float
-    current: F
-    damping_rate: F
-    mode: Ints  # DamperMode values
-    failsafe: B
-    terrain_severity: F
-    gate_open: B
-    chassis_rate_filtered: F
-    boom_rate_to_ground_filtered: F
-    duty_cycle: F
-    trigger: tuple[str, ...]
-    failsafe_reason: tuple[str, ...]
-    trigger_count: Ints
-    failsafe_count: Ints
-    messages_received: Ints
-    messages_rejected: Ints
-    # The estimator's values (style 'estimated'; NaN for the cases of other styles and where it
-    # has no data yet): rad, rad/s, at the tick
-    est_chassis_roll: F | None = None
-    est_chassis_rate: F | None = None
-    est_boom_angle_to_ground: F | None = None
-    est_boom_rate_to_ground: F | None = None
-    # Style 'estimated': the mode term may act now (its estimate usable, its terrain gate open
-    # or off, its gain on); False for the other styles. What an operator reads in a bag to
-    # tell "the gate held it passive" from "the damper's motion did not let it push".
-    est_mode_gate_open: B | None = None
-
-    @property
-    def n_cases(self) -> int:
-        return int(self.current.shape[0])
-
-    def command(self, i: int = 0) -> DamperCommandSample:
-        """The damper command of case `i`: the same current on all four dampers."""
-        return DamperCommandSample(
-            stamp=self.stamp, currents=np.full(4, float(self.current[i])),
-            damping_rate=float(self.damping_rate[i]), mode=DamperMode(int(self.mode[i])),
-            trigger=self.trigger[i])
-
-    def commands(self) -> DamperCommandSample:
-        """All cases' commands as one batch sample: currents (n_cases, 4)."""
-        return DamperCommandSample(
-            stamp=self.stamp, currents=np.repeat(self.current[:, None], 4, axis=1),
-            damping_rate=self.damping_rate.copy(), mode=self.mode.copy(), trigger=self.trigger)
 
 
 _N_INPUTS = len(Input)
@@ -138,18 +82,13 @@ class TickState(NamedTuple):
     arrival: Arrival
     ticks: int
     last_now: float  # s, `now` of the last tick
-    last_dir: npt.NDArray[np.int8]  # style 2: the last chassis direction outside the deadband
-    chassis: MachineState
-    wing: MachineState
     severity: WindowState
     prev_mode: Ints  # DamperMode of the last tick
     prev_failsafe: B
     raised_ticks: Ints  # ticks above the default rate (duty cycle)
     trigger_count: Ints  # ticks that went to triggered from default or fail-safe
     failsafe_count: Ints  # ticks that entered fail-safe
-    est_rate: F | None = None  # style 'estimated': the smoothed damping rate of the last tick
-    est_lf: F | None = None  # style 'estimated': (2, n) the mode term's filter (low- or band-pass)
-    est_gate: F | None = None  # style 'estimated': (11, n) the terrain gate's filters and powers
+    laws: Mapping[str, Any]  # each running law's and overlay's state, by its key
 
 
 def _health(a: Arrival, now: float, stale_timeout: F) -> tuple[Ints, Ints | None]:
@@ -173,37 +112,12 @@ def _health(a: Arrival, now: float, stale_timeout: F) -> tuple[Ints, Ints | None
     return np.where(stale, np.where(never, _NO_SAMPLE, _STALE), code), ahead_code
 
 
-# The terrain gate's bands as resonators (centre sqrt(f1 f2), k = (f2 - f1) / centre): 1-3 Hz
-# around the chassis' roll mode (1.7 Hz), 0.1-0.7 Hz the boom's band (pendulum mode and the
-# forced motion the mode term would damp).
-_GATE_HI_HZ, _GATE_HI_K = math.sqrt(1.0 * 3.0), 2.0 / math.sqrt(3.0)
-_GATE_LO_HZ, _GATE_LO_K = math.sqrt(0.1 * 0.7), 0.6 / math.sqrt(0.07)
-_GATE_F = np.array([[_GATE_HI_HZ], [_GATE_LO_HZ], [_GATE_LO_HZ]])
-_GATE_K = np.array([[_GATE_HI_K], [_GATE_LO_K], [_GATE_LO_K]])
-
-
-def _resonator(state: F, x: F, f_dt: F | float, k: F | float) -> tuple[F, F]:
-    """One step of a second-order band-pass, H(s) = k w0 s / (s^2 + k w0 s + w0^2) (k = 1/Q):
-    unit gain and zero phase at w0, -20 dB/decade either side. Trapezoidal state-variable form
-    (the integrators' states in `state` (2, ...)), pre-warped so that the discrete centre is w0
-    exactly whatever the tick; f_dt = f0 * dt (0 holds the state). Returns (new state, output)."""
-    g = np.tan(np.pi * np.minimum(f_dt, 0.45))  # below Nyquist: a slow tick cannot blow it up
-    a1 = 1.0 / (1.0 + g * (g + k))
-    a2 = g * a1
-    ic1, ic2 = state
-    v3 = x - ic2
-    v1 = a1 * ic1 + a2 * v3
-    v2 = ic2 + a2 * ic1 + g * a2 * v3
-    return np.stack([2.0 * v1 - ic1, 2.0 * v2 - ic2]), k * v1
-
-
 class Controller:
-    """Triggered semi-active damping for one or many cases (see module docstring)."""
+    """Semi-active damping for one or many cases, each case by its style's control law (see
+    the module docstring and laws/)."""
 
     # Set by set_params (the first call creates them, later calls update them).
     _params: tuple[ControllerParams, ...]
-    _sm_chassis: TriggerStateMachine
-    _sm_wing: TriggerStateMachine
     _severity: RollingStd
 
     def __init__(self, params: ControllerParams | Sequence[ControllerParams]) -> None:
@@ -229,18 +143,16 @@ class Controller:
         self.messages_rejected = np.zeros(n, dtype=np.int64)
         self._filters_key: tuple[str, ...] = ()
         self._window_key: tuple[float, ...] = ()
-        self._mode_key: tuple[str, ...] = ()
-        self._est: RollEstimator | None = None
-        self._chassis_last = np.zeros(n)  # rad, the latest valid chassis roll (terrain gate)
+        self._laws: dict[type[ControlLaw], ControlLaw] = {}
+        self._overlays: dict[type[Overlay], Overlay] = {}
         self.set_params(plist)
         zi = np.zeros(n, dtype=np.int64)
         self._state = TickState(
             arrival=Arrival((-math.inf,) * _N_INPUTS, (np.full(n, -np.inf),) * _N_INPUTS,
                             (np.full(n, _NO_SAMPLE, dtype=np.int64),) * _N_INPUTS),
-            ticks=0, last_now=-math.inf, last_dir=np.zeros(n, dtype=np.int8),
-            chassis=self._sm_chassis.initial(), wing=self._sm_wing.initial(),
-            severity=self._severity.initial(), prev_mode=np.full(n, _M_DEFAULT, dtype=np.int64),
-            prev_failsafe=np.zeros(n, dtype=bool), raised_ticks=zi, trigger_count=zi, failsafe_count=zi)
+            ticks=0, last_now=-math.inf, severity=self._severity.initial(),
+            prev_mode=np.full(n, _M_DEFAULT, dtype=np.int64), prev_failsafe=np.zeros(n, dtype=bool),
+            raised_ticks=zi, trigger_count=zi, failsafe_count=zi, laws=self._law_states({}))
 
     @property
     def state(self) -> TickState:
@@ -257,11 +169,16 @@ class Controller:
         """s, 1 / control_rate."""
         return self._params[0].control_period
 
-    def set_params(self, params: ControllerParams | Sequence[ControllerParams]) -> None:
-        """Apply new parameters, keeping filter and trigger state where they still apply.
+    def law(self, style: str) -> ControlLaw | None:
+        """The law object that runs the cases of `style` (None while no case runs it)."""
+        return self._laws.get(law_for(style))
 
-        A change of `filter` restarts the filters, of `severity_window` the severity estimate,
-        of `estimated_mode_filter` the mode term's filter.
+    def set_params(self, params: ControllerParams | Sequence[ControllerParams]) -> None:
+        """Apply new parameters, keeping filter, law and trigger state where they still apply.
+
+        A change of `filter` restarts the filters, of `severity_window` the severity estimate;
+        a law that no case runs any more is dropped with its state; each law keeps or restarts
+        its own state (laws/).
         """
         plist = [params] if isinstance(params, ControllerParams) else list(params)
         if len(plist) != self.n_cases:
@@ -270,77 +187,74 @@ class Controller:
                 hasattr(self, '_params') and plist[0].control_rate != self._params[0].control_rate):
             raise ParameterError('parameter control_rate cannot change on a running controller')
         self._params = tuple(plist)
-
-        def arr(name: str) -> F:
-            return np.array([getattr(p, name) for p in plist], dtype=np.float64)
-
-        self._style = np.array([STYLE_INDEX[p.style] for p in plist], dtype=np.int64)
         self._default_rate = np.array([p.default_rate for p in plist])
         self._default_current = np.asarray(rate_to_current(self._default_rate), dtype=np.float64)
         self._trig_rate = np.array([p.triggered_rate for p in plist])
-        self._wing_rate = np.array([p.wing_triggered_rate for p in plist])
-        self._deadband = arr('chassis_rate_deadband')
-        self._stale = arr('stale_timeout')
-        self._wing_thr = arr('wing_rate_threshold')
-        self._sky_gain = arr('skyhook_gain')
-        self._sky_onoff = np.array([p.skyhook_mode == 'onoff' for p in plist])
-        self._gate = arr('severity_gate')
-        self._uses_wing = np.array([p.uses_wing for p in plist])
-        s = self._style
-        chassis_style = (s >= STYLE_INDEX['2'])
-        self._need = np.stack([
-            chassis_style,  # every chassis style and skyhook read the chassis
-            np.isin(s, [STYLE_INDEX['3'], STYLE_INDEX['4'], STYLE_INDEX['5'], _S_SKYHOOK, _S_EST]),
-            self._uses_wing,
-            s == _S6,
-        ])
-        self._is_skyhook = s == _S_SKYHOOK
-        self._is_est = s == _S_EST
-        self._any_est = bool(self._is_est.any())
-        est_args = (arr('estimator_latency'), arr('estimator_process_noise'),
-                    arr('estimator_meas_noise'), arr('estimator_pot_bandwidth'),
-                    np.array([p.estimator_track == 'boom' for p in plist]))
-        self._est_angle_gain = arr('estimated_angle_gain')
-        self._est_gate = arr('estimated_gate_angle')
-        self._est_look = arr('estimated_gate_lookahead')
-        self._est_force = np.array([p.estimated_force_law for p in plist])
-        self._est_ref = arr('estimated_reference_rate')
-        self._est_vmin = arr('estimated_min_relative_rate')
-        self._est_smooth = arr('estimated_smoothing')
-        self._est_mode_gain = arr('estimated_mode_gain')
-        self._est_mode_w = 2.0 * math.pi * arr('estimated_mode_cutoff')
-        self._est_mode_bp = np.array([p.estimated_mode_filter == 'bandpass' for p in plist])
-        self._est_mode_f0 = arr('estimated_mode_frequency')
-        self._est_mode_k = 1.0 / arr('estimated_mode_q')
-        self._est_terrain_ratio = arr('estimated_terrain_ratio')
-        self._est_terrain_tau = arr('estimated_terrain_window')
-        self._est_free_ratio = arr('estimated_free_ratio')
-        self._est_mode_max = np.maximum(
-            np.asarray(current_to_rate(arr('estimated_mode_max_current')), dtype=np.float64),
-            self._default_rate)
-        self._any_mode = bool((self._is_est & (self._est_mode_gain > 0.0)).any())
-        # created once some case runs the style (costs nothing otherwise)
-        self._est = estimator_for(self._est, self._any_est, plist, est_args)
-        self._styles_present = frozenset(int(x) for x in np.unique(s))
-        self._any_wing = bool(self._uses_wing.any())
+        self._stale = np.array([p.stale_timeout for p in plist], dtype=np.float64)
+        self._gate = np.array([p.severity_gate for p in plist], dtype=np.float64)
         self._no_reasons = ('',) * self.n_cases
-        if hasattr(self, '_sm_chassis'):
-            self._sm_chassis.set_rates(self._default_rate, self._trig_rate, arr('hold_time'),
-                                       arr('ramp_time'))
-            self._sm_wing.set_rates(self._default_rate, self._wing_rate, arr('wing_hold_time'),
-                                    arr('wing_ramp_time'))
-        else:
-            self._sm_chassis = TriggerStateMachine(self._default_rate, self._trig_rate,
-                                                   arr('hold_time'), arr('ramp_time'))
-            self._sm_wing = TriggerStateMachine(self._default_rate, self._wing_rate,
-                                                arr('wing_hold_time'), arr('wing_ramp_time'))
+        self._configure_laws(plist)
+        self._configure_filters(plist)
+        self._heights_map.clear()
+
+    def _configure_laws(self, plist: Sequence[ControllerParams]) -> None:
+        """One law object per law class some case runs, and the overlays; the inputs every
+        case needs; the trigger name codes."""
+        classes = [law_for(p.style) for p in plist]
+        laws: dict[type[ControlLaw], ControlLaw] = {}
+        need = np.zeros((_N_INPUTS, self.n_cases), dtype=bool)
+        for cls in dict.fromkeys(classes):
+            mask = np.array([c is cls for c in classes])
+            law = self._laws.get(cls)
+            if law is None:
+                law = cls(plist, mask)
+            else:
+                law.configure(plist, mask)
+            laws[cls] = law
+        self._law_masks = [(law, np.array([c is cls for c in classes])) for cls, law in laws.items()]
+        self._laws = laws
+        names = [law_for(p.style).trigger(p) for p in plist]
+        overlays: dict[type[Overlay], Overlay] = {}
+        self._overlay_masks = []
+        for ocls in OVERLAYS:
+            omask = np.array([ocls.active(p) for p in plist])
+            overlay = self._overlays.get(ocls) or ocls()
+            overlay.configure(plist, omask)
+            overlays[ocls] = overlay
+            names.append(ocls.key)
+            self._overlay_masks.append((overlay, omask, len(names) - 1, bool(omask.any())))
+            for i, p in enumerate(plist):
+                if omask[i]:
+                    need[[int(x) for x in ocls.inputs(p)], i] = True
+        self._overlays = overlays
+        for i, p in enumerate(plist):
+            need[[int(x) for x in law_for(p.style).inputs(p)], i] = True
+        self._need = need
+        # Trigger names as in DamperCommand.trigger: code 0 = none, one code per case's own
+        # law, then one per overlay.
+        table = ['', *dict.fromkeys(n for n in names if n)]
+        self._trigger_names = np.array(table, dtype=object)
+        self._trigger_code = np.array([table.index(n) for n in names[:self.n_cases]], dtype=np.int64)
+        self._overlay_masks = [(o, m, table.index(names[k]), a) for o, m, k, a in self._overlay_masks]
+        if hasattr(self, '_state'):
+            self._state = self._state._replace(laws=self._law_states(self._state.laws))
+
+    def _law_states(self, old: Mapping[str, Any]) -> dict[str, Any]:
+        """The state of every running law and overlay: its old one, adapted to its new
+        parameters, or its initial one."""
+        states: dict[str, Any] = {}
+        for obj in (*self._laws.values(), *self._overlays.values()):
+            states[obj.key] = obj.adapt(old[obj.key]) if obj.key in old else obj.initial()
+        return states
+
+    def _configure_filters(self, plist: Sequence[ControllerParams]) -> None:
         specs = [FILTER_SPECS[p.filter] for p in plist]
         self._lag_angle = np.array([f.angle_lag_samples() for f in specs])
         self._lag_rate_diff = np.array([f.rate_lag_samples(False) for f in specs])
         self._lag_rate_meas = np.array([f.rate_lag_samples(True) for f in specs])
         self._lag_match = np.array([p.lag_match for p in plist])
         self._any_lag_match = bool(self._lag_match.any())
-        self._latency = arr('chassis_latency')
+        self._latency = np.array([p.chassis_latency for p in plist], dtype=np.float64)
         filters_key = tuple(p.filter for p in plist)
         if filters_key != self._filters_key:
             na = [FILTER_SPECS[f].angle_taps for f in filters_key]
@@ -357,12 +271,6 @@ class Controller:
             self._window_key = window_key
             if hasattr(self, '_state'):
                 self._state = self._state._replace(severity=self._severity.initial())
-        mode_key = tuple(p.estimated_mode_filter for p in plist)
-        if hasattr(self, '_state') and mode_key != self._mode_key:
-            # the other filter's state means something else: restart the mode term's
-            self._state = self._state._replace(est_lf=None)
-        self._mode_key = mode_key
-        self._heights_map.clear()
 
     # ----------------------------------------------------------------- samples
     def _vec(self, x: Any, what: str) -> F:
@@ -454,13 +362,12 @@ class Controller:
         self.messages_rejected += ~good
         if newer:
             self._f_chassis.update(stamp, roll, rate, good, self._stale)
-            if self._est is not None:
-                self._est.on_gps(stamp, roll, good, self._stale)
-                self._chassis_last = np.where(good, roll, self._chassis_last)
+            for law in self._laws.values():
+                law.on_chassis(stamp, roll, good, self._stale)
             self._chassis_measured = np.where(good, np.isfinite(rate), self._chassis_measured)
 
     def on_boom(self, s: BoomSample) -> None:
-        """Take a boom sample: relative roll (rad, rate rad/s or NaN) and wing cylinders (m, m/s or NaN)."""
+        """Take a boom sample: relative roll (rad, rate rad/s or NaN) and cylinder extensions (m, m/s or NaN)."""
         self.messages_received += 1
         roll = self._vec(s.roll, 'BoomSample.roll')
         rate = self._vec(s.roll_rate, 'BoomSample.roll_rate')
@@ -485,11 +392,11 @@ class Controller:
                 & ~(np.abs(lv) > CYLINDER_RATE_MAX) & ~(np.abs(rv) > CYLINDER_RATE_MAX))
         roll_good, cyl_good = self._accept(_BOOM_INPUTS, stamp, (roll_code, cyl_code))
         # A machine without string pots sends cylinders_valid false: only count it if used.
-        self.messages_rejected += ~roll_good | (~cyl_good & self._uses_wing)
+        self.messages_rejected += ~roll_good | (~cyl_good & self._need[_CY])
         if newer:
             self._f_boom.update(stamp, roll, rate, roll_good, self._stale)
-            if self._est is not None:
-                self._est.on_pot(stamp, roll, rate, roll_good, self._stale)
+            for law in self._laws.values():
+                law.on_boom(stamp, roll, rate, roll_good, self._stale)
             self._f_left.update(stamp, lx, lv, cyl_good, self._stale)
             self._f_right.update(stamp, rx, rv, cyl_good, self._stale)
             self._boom_measured = np.where(roll_good, np.isfinite(rate), self._boom_measured)
@@ -567,70 +474,6 @@ class Controller:
         r_d = self._boom_hist.at(t_ch - lag_c_rate + lag_b_rate, 1)
         return np.where(self._lag_match, a_d, angle), np.where(self._lag_match, r_d, rate)
 
-    def _mode_term(self, now: float, st: TickState, e_rate: F, e_ang: F, wb: F, ok_e: B,
-                   er: F) -> tuple[F, F, F | None, B]:
-        """Pendulum-mode skyhook (docs/controller2.md): the force law on the boom's rate to
-        ground low-passed (two first-order stages at estimated_mode_cutoff) or band-passed
-        (a resonator at estimated_mode_frequency), where the GPS
-        estimate is good and the boom's 0.14 Hz mode is what amplifies the chassis roll; the
-        larger of it and the end-stop term `er`. Returns (rate, the filter state (2, n), the
-        terrain gate's state (11, n) or None when no case gates, where the term may act: its
-        estimate usable and its gate open or off (n,))."""
-        lf = st.est_lf
-        dt = now - st.last_now if math.isfinite(st.last_now) and now > st.last_now else 0.0
-        x = np.where(ok_e, e_rate, 0.0)
-        if lf is None:
-            lf = np.zeros((2, self.n_cases))
-        # restart from zero where the estimate is not usable: a fail-safe leaves nothing behind
-        if self._est_mode_bp.all():
-            (s1, s2), v = _resonator(lf, x, self._est_mode_f0 * dt, self._est_mode_k)
-        else:
-            k = 1.0 - np.exp(-self._est_mode_w * dt)
-            s1 = lf[0] + (x - lf[0]) * k
-            s2 = lf[1] + (s1 - lf[1]) * k
-            v = s2
-            if self._est_mode_bp.any():
-                bp, v_bp = _resonator(lf, x, self._est_mode_f0 * dt, self._est_mode_k)
-                s1, s2 = np.where(self._est_mode_bp, bp, np.stack([s1, s2]))
-                v = np.where(self._est_mode_bp, v_bp, v)
-        s1, s2, v = (np.where(ok_e, a, 0.0) for a in (s1, s2, v))
-        gate, terrain = st.est_gate, ok_e
-        if (self._est_terrain_ratio > 0.0).any():
-            gate, terrain = self._terrain_gate(gate, dt, ok_e, e_ang)
-        with np.errstate(invalid='ignore'):
-            c = np.clip(self._est_mode_gain * np.abs(v) / self._est_ref, self._default_rate,
-                        self._est_mode_max)
-            c = np.where(ok_e & terrain & (v * wb > 0.0) & (self._est_mode_gain > 0.0), c,
-                         self._default_rate)
-        return np.maximum(er, np.nan_to_num(c, nan=0.0)), np.stack([s1, s2]), gate, ok_e & terrain
-
-    def _terrain_gate(self, gate: F | None, dt: float, ok_e: B, e_ang: F) -> tuple[F, B]:
-        """Whether the boom's slow motion is one the mode term should damp (docs/controller2.md):
-        (a) natural ground excites the chassis' own 1.7 Hz roll mode through the wheels, a
-        scripted or slope-driven roll moves the chassis only slowly: the latest chassis roll's
-        RMS at 1-3 Hz against its RMS at 0.1-0.7 Hz, above estimated_terrain_ratio; or (b) the
-        boom moves on its own: its angle to ground at 0.1-0.7 Hz exceeds estimated_free_ratio
-        times the chassis roll there (amplified, the pendulum mode; after a bump the chassis is
-        still and the boom swings). A steady forced roll above the mode meets neither: there the
-        passive boom is isolated. Powers are first-order means over estimated_terrain_window;
-        all restart from zero where the estimate is not usable. Returns (state (11, n), open)."""
-        n = self.n_cases
-        if gate is None:
-            gate = np.zeros((11, n))
-        x = np.where(ok_e, self._chassis_last, 0.0)
-        # rows 0-5: the chassis 1-3 Hz (first stage), chassis and boom 0.1-0.7 Hz resonators,
-        # stepped together; 6-7 the 1-3 Hz second stage (steeper skirts); 8-10 the powers
-        three, y3 = _resonator(gate[0:6].reshape(2, 3, n), np.stack([x, x, np.where(ok_e, e_ang, 0.0)]),
-                               _GATE_F * dt, _GATE_K)
-        hi2, y_hi = _resonator(gate[6:8], y3[0], _GATE_HI_HZ * dt, _GATE_HI_K)
-        k = 1.0 - np.exp(-dt / self._est_terrain_tau)
-        p = gate[8:11] + (np.stack([y_hi, y3[1], y3[2]]) ** 2 - gate[8:11]) * k
-        new = np.where(ok_e, np.concatenate([three.reshape(6, n), hi2, p]), 0.0)
-        p_hi, p_lo, p_bo = new[8:11]
-        ratio, free = self._est_terrain_ratio, self._est_free_ratio
-        return new, ((ratio <= 0.0) | (p_hi > ratio ** 2 * p_lo)
-                     | ((free > 0.0) & (p_bo > free ** 2 * p_lo)))
-
     def peek(self, now: float) -> ControlOutput:
         """What step(now) would output, computed from the current state, which it leaves as is.
 
@@ -643,129 +486,57 @@ class Controller:
         """One control tick at `now` (s): the command from every sample passed in so far."""
         out, state = self._tick(float(now), self._state)
         self._severity.store(state.severity)
-        if self._est is not None:  # the model estimator's torque input (the others ignore it)
-            self._est.on_command(out.current)
+        for law in self._laws.values():
+            law.on_command(out.current)
         self._state = state
         return out
 
-    def _tick(self, now: float, st: TickState) -> tuple[ControlOutput, TickState]:
-        """The tick at `now` from state `st`: (its output, the state after it). Changes nothing."""
+    def _inputs(self, now: float, st: TickState) -> tuple[TickInputs, Arrival, Ints, B, F, Any]:
+        """The tick's inputs from state `st`: (them, the arrival after the tick, the health of
+        every input, the inputs failing a case's needs, the terrain severity and its state)."""
         arrival = st.arrival
-        n = self.n_cases
         if now < st.last_now:
             # The clock went back (sim restart, bag loop): nothing received so far is known to
             # be fresh any more; inputs count as not received until new samples arrive, and
             # the first of those is not "backwards".
-            never = np.full(n, -np.inf)
+            never = np.full(self.n_cases, -np.inf)
             arrival = Arrival((-math.inf,) * _N_INPUTS, (never,) * _N_INPUTS, arrival.code)
-        ticks = st.ticks + 1
         health, ahead_code = _health(arrival, now, self._stale)
         if ahead_code is not None:
             arrival = Arrival(arrival.last_stamp, arrival.last_good, tuple(ahead_code))
         usable = health == _OK
         failing = self._need & ~usable
         failsafe = failing.any(axis=0)
-
         cr = np.where(usable[_CH], self._f_chassis.rate, np.nan)
         b_angle, b_rate = self._boom_aligned(arrival.last_stamp[_CH])
         br = np.where(usable[_BR], b_rate, np.nan)
-        bg = cr + br
-        db = self._deadband
-        present = self._styles_present
-
-        # Each style's event for all cases, then each case takes its own style's (only the
-        # styles some case runs are computed).
-        chassis_event = np.zeros(n, dtype=bool)
-        last_dir = st.last_dir
-        if STYLE_INDEX['2'] in present:
-            direction = tr.chassis_direction(cr, db)
-            e = tr.style2_event(direction, last_dir)
-            last_dir = np.where(failsafe, 0, np.where(direction != 0, direction, last_dir)).astype(np.int8)
-            chassis_event |= e & (self._style == STYLE_INDEX['2'])
-        if STYLE_INDEX['3'] in present:
-            chassis_event |= tr.style3_event(cr, br, db) & (self._style == STYLE_INDEX['3'])
-        if STYLE_INDEX['4'] in present:
-            ca = np.where(usable[_CH], self._f_chassis.angle, np.nan)
-            ba = np.where(usable[_BR], b_angle, np.nan)
-            chassis_event |= tr.style4_event(ca, ba, cr, db) & (self._style == STYLE_INDEX['4'])
-        if STYLE_INDEX['5'] in present:
-            chassis_event |= tr.style5_event(cr, bg, db) & (self._style == STYLE_INDEX['5'])
-        if _S6 in present:
-            hmask = usable[_HE]
-            e = tr.style6_event(cr, np.where(hmask, self._left_err, np.nan),
-                                np.where(hmask, self._right_err, np.nan), db)
-            chassis_event |= e & (self._style == _S6)
-
         severity, sev_state = self._severity.advance(st.severity, cr, np.isfinite(cr))
         gate_open = (self._gate <= 0.0) | (severity > self._gate)
-        chassis_event &= gate_open & ~failsafe
+        dt = now - st.last_now if math.isfinite(st.last_now) and now > st.last_now else 0.0
+        inp = TickInputs(now, dt, usable, failsafe, gate_open, cr, br, cr + br, b_angle,
+                         self._f_chassis, self._f_boom, self._f_left, self._f_right,
+                         self._left_err, self._right_err, self._default_rate, self._trig_rate)
+        return inp, arrival, health, failing, severity, sev_state
 
-        rate_c, mode_c, chassis_sm = self._sm_chassis.step(st.chassis, now, chassis_event, failsafe)
-        if _S_SKYHOOK in present:
-            # The damper's force acts on the relative rate of now: the law takes the freshest
-            # one, while the rate to ground is the (lag-matched) best estimate.
-            br_now = np.where(usable[_BR], self._f_boom.rate, np.nan)
-            sky = tr.skyhook_rate(bg, br_now, self._default_rate, self._trig_rate, self._sky_gain,
-                                  self._sky_onoff)
-            sky_on = self._is_skyhook & gate_open & ~failsafe & (sky > self._default_rate)
-            rate_c = np.where(self._is_skyhook, np.where(sky_on, sky, self._default_rate), rate_c)
-            mode_c = np.where(self._is_skyhook, np.where(sky_on, _M_TRIGGERED, _M_DEFAULT), mode_c)
-
-        est = None
-        est_rate = st.est_rate
-        est_lf, est_gate = st.est_lf, st.est_gate
-        mode_open: B | None = None
-        if self._est is not None:
-            est = self._est.estimate(now)
-            _, _, e_ang, e_rate = est
-            # Semi-active skyhook-angle hybrid on the estimates (docs/controller2.md): desired
-            # force ~ gain * (w_bg + k_theta * theta_bg); the damper gives it when it resists the
-            # relative motion of now (the pot tracker's rate), clipped to the MR range.
-            v_des = e_rate + self._est_angle_gain * e_ang
-            ok_e = usable[_CH] & usable[_BR] & np.isfinite(v_des) & np.isfinite(self._est.b_rate)
-            wb = self._est.b_rate
-            er = tr.skyhook_rate(np.where(ok_e, v_des, np.nan), wb,
-                                 self._default_rate, self._trig_rate, self._sky_gain,
-                                 self._sky_onoff)
-            with np.errstate(invalid='ignore'):
-                # yield-dominated MR force ~ c(I) * v_ref whatever the velocity: the rate whose
-                # force is the desired one is proportional to |v_des|, not to v_des / v_rel
-                force = np.where(v_des * wb > 0.0, np.clip(
-                    self._sky_gain * np.abs(v_des) / self._est_ref, self._default_rate,
-                    self._trig_rate), self._default_rate)
-                er = np.where(self._est_force, np.nan_to_num(force, nan=0.0), er)
-                er = np.where(np.abs(wb) > self._est_vmin, er, self._default_rate)
-            # end-stop gate: act only when the relative roll heads for the stops
-            near = (self._est_gate <= 0.0) | (np.abs(self._est.b_angle + self._est.b_rate
-                                                     * self._est_look) > self._est_gate)
-            e_on = self._is_est & gate_open & ~failsafe & ok_e & near & (er > self._default_rate)
-            er = np.where(e_on, er, self._default_rate)
-            if self._any_mode:
-                er, est_lf, est_gate, mode_open = self._mode_term(now, st, e_rate, e_ang, wb, ok_e, er)
-                e_on = self._is_est & gate_open & ~failsafe & (er > self._default_rate)
-            if st.est_rate is not None and (self._est_smooth > 0.0).any():
-                dt = now - st.last_now if math.isfinite(st.last_now) and now > st.last_now else 0.0
-                with np.errstate(divide='ignore', invalid='ignore'):
-                    k = np.where(self._est_smooth > 0.0, 1.0 - np.exp(-dt / self._est_smooth), 1.0)
-                er = st.est_rate + (er - st.est_rate) * k
-                e_on = self._is_est & ~failsafe & (er > self._default_rate * (1.0 + 1e-9))
-            est_rate = np.where(failsafe, self._default_rate, er)
-            rate_c = np.where(self._is_est, np.where(e_on, er, self._default_rate), rate_c)
-            mode_c = np.where(self._is_est, np.where(e_on, _M_TRIGGERED, _M_DEFAULT), mode_c)
-
-        wing_sm = st.wing
-        if self._any_wing:
-            usable_cyl = usable[_CY]
-            wing_ev = self._uses_wing & ~failsafe & tr.wing_event(
-                np.where(usable_cyl, self._f_left.rate, np.nan),
-                np.where(usable_cyl, self._f_right.rate, np.nan), self._wing_thr)
-            rate_w, mode_w, wing_sm = self._sm_wing.step(wing_sm, now, wing_ev, failsafe)
-            wing_wins = rate_w > rate_c
-            rate = np.where(wing_wins, rate_w, rate_c)
-            mode = np.where(wing_wins, mode_w, mode_c)
-            trig_code = np.where(wing_wins, _TRIG_WING, self._style)
-        else:
-            rate, mode, trig_code = rate_c, mode_c, self._style
+    def _tick(self, now: float, st: TickState) -> tuple[ControlOutput, TickState]:
+        """The tick at `now` from state `st`: (its output, the state after it). Changes nothing."""
+        inp, arrival, health, failing, severity, sev_state = self._inputs(now, st)
+        failsafe = inp.failsafe
+        # Each law computes over all cases; each case takes its own law's rate and mode.
+        rate, mode = self._default_rate, np.full(self.n_cases, _M_DEFAULT, dtype=np.int64)
+        states: dict[str, Any] = dict(st.laws)
+        values: dict[str, Any] = {}
+        for law, mask in self._law_masks:
+            step = law.rate(st.laws[law.key], inp)
+            rate, mode = np.where(mask, step.rate, rate), np.where(mask, step.mode, mode)
+            states[law.key] = step.state
+            if step.values:
+                values.update(step.values)
+        code = self._trigger_code
+        for overlay, _mask, ocode, active in self._overlay_masks:
+            if active:
+                rate, mode, wins, states[overlay.key] = overlay.apply(st.laws[overlay.key], inp, rate, mode)
+                code = np.where(wins, ocode, code)
         raised = (mode != _M_DEFAULT) & ~failsafe
         rate = np.where(raised, rate, self._default_rate)
         mode = np.where(failsafe, _M_FAILSAFE, mode).astype(np.int64)
@@ -775,36 +546,29 @@ class Controller:
             current = np.nan_to_num(current, nan=CURRENT_MIN_A)
             rate = np.asarray(current_to_rate(current), dtype=np.float64)
         current = np.clip(current, CURRENT_MIN_A, CURRENT_MAX_A)
-        trig_code = np.where(raised, trig_code, 0)
+        code = np.where(raised, code, 0)
 
         prev = st.prev_mode
         rising = ((prev == _M_DEFAULT) | (prev == _M_FAILSAFE)) & (mode == _M_TRIGGERED)
+        ticks = st.ticks + 1
         trigger_count = st.trigger_count + rising
         failsafe_count = st.failsafe_count + (failsafe & ~st.prev_failsafe)
         raised_ticks = st.raised_ticks + raised
-        new = TickState(arrival, ticks, now, last_dir, chassis_sm, wing_sm, sev_state, mode, failsafe,
-                        raised_ticks, trigger_count, failsafe_count, est_rate, est_lf, est_gate)
-
-        if n == 1:
-            trigger: tuple[str, ...] = (TRIGGER_NAMES[trig_code[0]],)
+        new = TickState(arrival, ticks, now, sev_state, mode, failsafe, raised_ticks, trigger_count,
+                        failsafe_count, states)
+        if self.n_cases == 1:
+            trigger: tuple[str, ...] = (self._trigger_names[code[0]],)
             reason = reason_texts(reason_key(health, failing)) if failsafe[0] else ('',)
         else:
-            trigger = tuple(TRIGGER_NAMES[trig_code])
+            trigger = tuple(self._trigger_names[code])
             reason = reason_texts(reason_key(health, failing)) if failsafe.any() else self._no_reasons
         out = ControlOutput(
             stamp=now, current=current, damping_rate=rate, mode=mode,
-            failsafe=failsafe, terrain_severity=severity, gate_open=gate_open,
-            chassis_rate_filtered=cr, boom_rate_to_ground_filtered=bg,
+            failsafe=failsafe, terrain_severity=severity, gate_open=inp.gate_open,
+            chassis_rate_filtered=inp.chassis_rate, boom_rate_to_ground_filtered=inp.boom_rate_to_ground,
             duty_cycle=raised_ticks / ticks,
             trigger=trigger, failsafe_reason=reason,
             trigger_count=trigger_count.copy(), failsafe_count=failsafe_count.copy(),
             messages_received=self.messages_received.copy(),
-            messages_rejected=self.messages_rejected.copy())
-        if est is not None:
-            m = self._is_est
-            chassis_roll, chassis_rate, boom_angle, boom_rate = (np.where(m, v, np.nan) for v in est)
-            out = dataclasses.replace(out, est_chassis_roll=chassis_roll, est_chassis_rate=chassis_rate,
-                                      est_boom_angle_to_ground=boom_angle, est_boom_rate_to_ground=boom_rate,
-                                      est_mode_gate_open=np.zeros(n, bool) if mode_open is None
-                                      else m & (self._est_mode_gain > 0.0) & ~failsafe & mode_open)
+            messages_rejected=self.messages_rejected.copy(), law_values=values)
         return out, new
