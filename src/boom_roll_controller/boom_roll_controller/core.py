@@ -10,7 +10,7 @@ Everything a tick changes is one `TickState` value: `step` computes the next one
 
 Each case runs its style's control law (laws/, the table LAWS): the tick computes what all
 share (input health and fail-safe, the filtered signals, terrain severity), hands them to
-every law some case runs and then to the overlays (the wing trigger), and turns the rate each
+every law some case runs and then to the overlays (laws.OVERLAYS), and turns the rate each
 case's law gave into a current, counters and the output. The core names no style.
 """
 from __future__ import annotations
