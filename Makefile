@@ -6,6 +6,7 @@
 #   make test    the lint and type gate, then the whole test suite
 #   make test-noble  the pure-core tests and mypy against Ubuntu 24.04's library versions
 #                (requirements-noble.lock, no ROS wheels; CI's second step)
+#   make estimator-presets  regenerate controller_estimated_<machine>.yaml from the machine files
 #
 # On a vehicle computer with ROS 2 Jazzy from apt none of this is needed:
 # `source /opt/ros/jazzy/setup.bash && colcon build` (see README).
@@ -32,7 +33,7 @@ BENCH_ARGS ?=
 # Everything that runs ROS code: the venv's ROS, our install tree, DDS kept on loopback.
 ROS_ENV := source $(VENV)/ros_env.sh
 
-.PHONY: bench test test-noble lint build setup clean distclean
+.PHONY: bench test test-noble lint build setup clean distclean estimator-presets
 
 bench: build
 	# Constant damping vs style 5 on the study's 3.5 deg / 4 s sinusoid, with the test machine's
@@ -43,6 +44,9 @@ bench: build
 	  $$S/report --format md --out runs/bench/report runs/bench/gps/gps_constant \
 	    runs/bench/gps/gps_5 runs/bench/imu/imu_constant runs/bench/imu/imu_5 && \
 	  echo "bench: bags in runs/bench/{gps,imu}, report runs/bench/report/report.md"
+
+estimator-presets: build
+	$(ROS_ENV) && python -m boom_roll_sim.estimator_plant --out src/boom_roll_controller/config
 
 test: build lint
 	$(ROS_ENV) && python -m pytest tests -n 2 --dist loadfile $(PYTEST_ARGS)

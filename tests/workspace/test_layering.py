@@ -47,7 +47,7 @@ PURE: dict[str, frozenset[str]] = {
         'j1939', 'j1939_link', 'raw_frames')},
     **{f'boom_roll_sim.{m}': ROS | {'can'} for m in (
         'simulation', 'batch', 'batch_cli', 'metrics', 'model', 'machine', 'scenarios', 'terrain',
-        'sensors', 'series_io', 'series_columns', 'errors', 'sweep', 'identify', 'model_card')},
+        'sensors', 'series_io', 'series_columns', 'errors', 'sweep', 'identify', 'model_card', 'estimator_plant')},
     **{f'boom_roll_recorder.{m}': ROS for m in ('typestore', 'writer', 'background', 'recover', 'errors')},
     **{f'boom_roll_bringup.{m}': ROS | {'can'} for m in ('bench_report',)},
     # The study's analysis; experiments.graph runs the bench graph (rclpy) when called.

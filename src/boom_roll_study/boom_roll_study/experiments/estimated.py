@@ -12,6 +12,7 @@ Runs from its own main (run_cases on all cores); writes nothing but the PNG give
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -29,7 +30,7 @@ from boom_roll_controller.params import ControllerParams, load_params_file
 from boom_roll_controller.presets import config_file as preset_file
 from boom_roll_sim.batch import Case, RunResult
 from boom_roll_sim.errors import SimError
-from boom_roll_sim.machine import config_dir, load_machine
+from boom_roll_sim.machine import MachineParams, load_machine
 from boom_roll_sim.scenarios import load_scenario
 from boom_roll_sim.simulation import Simulation
 from boom_roll_sim.sweep import run_cases
@@ -99,18 +100,16 @@ def candidates(quick: bool = False) -> dict[str, ControllerParams]:
 
 def machine_file(tmp: Path, base: str, i: int, rng: np.random.Generator) -> str:
     """A variant of `base` with PERTURB values drawn uniformly within their spread."""
-    m = yaml.safe_load((config_dir() / f'machine_{base}.yaml').read_text())
-    root = m if 'extends' not in m else yaml.safe_load(
-        (config_dir() / f'machine_{m["extends"]}.yaml').read_text())
+    m = load_machine(base)  # the sim's loader: a variant's `extends` resolved as every tool does
+    units = {f.name: f.metadata['unit'] for f in dataclasses.fields(MachineParams)}
     params = {}
     for name, spread in PERTURB:
-        spec = root['parameters'][name]
-        v = float(spec['value']) * (1.0 + rng.uniform(-spread, spread))
+        v = float(getattr(m, name)) * (1.0 + rng.uniform(-spread, spread))
         if name in _UNIT_CAP:
             v = min(v, _UNIT_CAP[name])
         if name == 'gps_latency':  # on the 0.01 s integration grid
             v = round(v / 0.01) * 0.01
-        params[name] = {'value': v, 'unit': spec['unit'], 'source': f'estimated (issue 15 ensemble member {i})'}
+        params[name] = {'value': v, 'unit': units[name], 'source': f'estimated (ensemble member {i})'}
     doc = {'name': f'{base}_ens{i}', 'extends': base, 'parameters': params}
     path = tmp / f'machine_{base}_ens{i}.yaml'
     path.write_text(yaml.safe_dump(doc))
