@@ -28,7 +28,7 @@ PRESETS = sorted(p.name for p in CONFIG.glob('controller_*.yaml'))
     ('/**/controller', '/a/b/controller', True),
     ('/**', '/sprayer1/controller', True),
     ('controller', '/controller', True),
-    ('controller', '/sprayer1/controller', False),  # the bug of issue 14: a rooted key
+    ('controller', '/sprayer1/controller', False),  # a rooted key matches only the root namespace
     ('/sprayer1/controller', '/sprayer1/controller', True),
     ('/sprayer1/controller', '/sprayer2/controller', False),
     ('/*/controller', '/sprayer1/controller', True),

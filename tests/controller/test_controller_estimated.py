@@ -1,4 +1,4 @@
-"""Style 'estimated' (issue 15, docs/controller2.md): the lag-compensating estimator on a scripted
+"""Style 'estimated' (docs/controller2.md): the lag-compensating estimator on a scripted
 sine, the fail-safe, batch == one-by-one, and the per-tick cost (printed, not asserted)."""
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """ControllerNode as a managed node: nothing published until active, one fail-safe command on
-deactivate, autostart false waits unconfigured (issue 14)."""
+deactivate, autostart false waits unconfigured."""
 from __future__ import annotations
 
 import time

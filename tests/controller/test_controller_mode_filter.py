@@ -1,4 +1,4 @@
-"""Style 'estimated', the mode term's band-pass and terrain gate (issue 15, docs/controller2.md):
+"""Style 'estimated', the mode term's band-pass and terrain gate (docs/controller2.md):
 the resonator's gain and phase, the gate telling a forced chassis roll from terrain, restart on a
 fault, batch == one-by-one, range checks, and closed loop on the simulator."""
 from __future__ import annotations

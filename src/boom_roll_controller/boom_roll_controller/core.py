@@ -16,14 +16,14 @@ case's law gave into a current, counters and the output. The core names no style
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
 
 from boom_roll_common.damper import CURRENT_MAX_A, CURRENT_MIN_A, current_to_rate, rate_to_current
-from boom_roll_common.samples import BoomSample, ChassisSample, DamperMode, HeightsSample
+from boom_roll_common.samples import BoomSample, ChassisSample, DamperMode, HeightsSample, SensorSample
 
 from .errors import InputShapeError, ParameterError
 from .filters import FILTER_SPECS, AngleRateFilter, History, RollingStd, WindowState
@@ -144,6 +144,9 @@ class Controller:
         self._filters_key: tuple[str, ...] = ()
         self._window_key: tuple[float, ...] = ()
         self._laws: dict[type[ControlLaw], ControlLaw] = {}
+        # one dict lookup on the exact type per sample (on_sample)
+        self._handlers: dict[type, Callable[[Any], None]] = {
+            ChassisSample: self.on_chassis, BoomSample: self.on_boom, HeightsSample: self.on_heights}
         self._overlays: dict[type[Overlay], Overlay] = {}
         self.set_params(plist)
         zi = np.zeros(n, dtype=np.int64)
@@ -454,6 +457,17 @@ class Controller:
                                            np.where(good, np.nan, self._right_err))
         good, = self._accept(_HE_ONLY, stamp, (code,))
         self.messages_rejected += ~good
+
+    def on_sample(self, s: SensorSample) -> None:
+        """Take any sensor sample: on_chassis, on_boom or on_heights by its type (a subclass
+        too). Raises InputShapeError for anything else."""
+        handler = self._handlers.get(type(s))
+        if handler is None:
+            handler = next((h for t, h in self._handlers.items() if isinstance(s, t)), None)
+            if handler is None:
+                raise InputShapeError(f'on_sample: {type(s).__name__} is no sensor sample '
+                                      '(ChassisSample, BoomSample, HeightsSample)')
+        handler(s)
 
     # ----------------------------------------------------------------- control tick
     def _boom_aligned(self, t_ch: float) -> tuple[F, F]:

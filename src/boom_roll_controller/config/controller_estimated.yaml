@@ -1,4 +1,4 @@
-# Issue 15 (docs/controller2.md): pendulum-mode skyhook on the lag-compensating estimator
+# Style estimated (docs/controller2.md): pendulum-mode skyhook on the lag-compensating estimator
 # (Kalman filter of the boom's angle to ground from the late 10 Hz GPS and the 100 Hz pot).
 # The boom's absolute rate, low-passed at 0.6 Hz (where the GPS estimate is good), is damped
 # against the sky by the force law whenever the relative motion lets the damper push that
@@ -31,7 +31,7 @@
     estimated_gate_lookahead: 0.1 # s, look-ahead T of the gate
     estimated_angle_gain: 0.0     # 1/s, angle-to-ground term of the end-stop term
     estimator_model: 'pendulum'   # estimator (string): Kalman filter of the boom's roll-plane model
-                                  # (docs/estimator_model.md); 'kinematic' is the round-2/3 one
+                                  # (docs/estimator_model.md); 'kinematic': the constant-acceleration filter
     estimator_track: 'boom'       # tracked angle (string): the boom's angle to ground
     estimator_latency: 0.1        # s, the machine's gps_latency (IMU machine: 0.01)
     estimator_process_noise: 2.0  # rad^2/s^5, white jerk of the tracked angle

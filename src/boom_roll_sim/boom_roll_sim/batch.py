@@ -123,7 +123,7 @@ def closed_loop(sim: Simulation, controller: Controller, duration: float, record
     one = sim.n_cases == 1
     # per sample: a dict lookup on its exact type instead of an isinstance chain; the
     # recorded rows are appended directly (this loop runs ~5000 samples per 30 s run)
-    on_c, on_b, on_h = controller.on_chassis, controller.on_boom, controller.on_heights
+    on_sample = controller.on_sample
     c_t, c_v = rec.stamps['c'], rec.rows['c']
     b_t, b_v = rec.stamps['b'], rec.rows['b']
     h_t, h_v = rec.stamps['h'], rec.rows['h']
@@ -131,26 +131,22 @@ def closed_loop(sim: Simulation, controller: Controller, duration: float, record
     for k in range(k0 + 1, k0 + n_ticks + 1):
         t_k = k * period
         for s in sim.advance(t_k, current):
+            on_sample(s)
+            if not record:
+                continue
             kind = kinds.get(type(s))
-            if kind is None:  # a subclass: the slow, general dispatch
-                kind = (0 if isinstance(s, ChassisSample) else 1 if isinstance(s, BoomSample)
-                        else 2 if isinstance(s, HeightsSample) else -1)
+            if kind is None:  # a subclass: the slow, general lookup
+                kind = next((k for t, k in kinds.items() if isinstance(s, t)), -1)
             if kind == 0:
-                on_c(s)
-                if record:
-                    c_t.append(s.stamp)
-                    c_v.append((s.roll, s.roll_rate))
+                c_t.append(s.stamp)
+                c_v.append((s.roll, s.roll_rate))
             elif kind == 1:
-                on_b(s)
-                if record:
-                    b_t.append(s.stamp)
-                    b_v.append((s.roll, s.roll_rate, s.left_cylinder_extension,
-                                s.right_cylinder_extension))
+                b_t.append(s.stamp)
+                b_v.append((s.roll, s.roll_rate, s.left_cylinder_extension,
+                            s.right_cylinder_extension))
             elif kind == 2:
-                on_h(s)
-                if record:
-                    h_t.append(s.stamp)
-                    h_v.append((s.heights,))
+                h_t.append(s.stamp)
+                h_v.append((s.heights,))
         out = controller.step(t_k)
         current = float(out.current[0]) if one else out.current
         if record:

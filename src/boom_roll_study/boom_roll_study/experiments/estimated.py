@@ -300,9 +300,7 @@ def accuracy(machine: str, scenario: str, params: ControllerParams, duration: fl
     for k in range(1, round(duration / per) + 1):
         t = k * per
         for smp in sim.advance(t, cur):
-            n = type(smp).__name__
-            (ctl.on_chassis if n == 'ChassisSample' else ctl.on_boom if n == 'BoomSample'
-             else ctl.on_heights)(smp)
+            ctl.on_sample(smp)
         out = ctl.step(t)
         cur = out.current
         tr = sim.truth()

@@ -23,7 +23,6 @@ from collections.abc import Sequence
 import numpy as np
 from scipy import signal
 
-from boom_roll_common.samples import BoomSample, ChassisSample
 from boom_roll_controller.core import Controller
 from boom_roll_controller.errors import ControllerError
 from boom_roll_controller.params import ControllerParams, load_params_file
@@ -59,8 +58,7 @@ def record(machine: str, scenario: str, controllers: dict[str, ControllerParams]
     for k in range(1, round(sc.duration / per) + 1):
         t = k * per
         for smp in sim.advance(t, cur):
-            (ctl.on_chassis if isinstance(smp, ChassisSample) else ctl.on_boom
-             if isinstance(smp, BoomSample) else ctl.on_heights)(smp)
+            ctl.on_sample(smp)
         cur = ctl.step(t).current
         if t < t0:
             continue
