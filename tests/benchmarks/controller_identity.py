@@ -84,16 +84,17 @@ class RecordingController(Controller):
         return out
 
 
-def fingerprints() -> dict[str, str]:
-    """SHA-256 of every case's outputs, keyed machine|scenario|controller."""
-    ctl = controllers()
+def fingerprints(only: str = '', seconds: float = DURATION) -> dict[str, str]:
+    """SHA-256 of every case's outputs, keyed machine|scenario|controller (the controllers
+    whose name contains `only`; runs of `seconds` at most)."""
+    ctl = {k: v for k, v in controllers().items() if only in k}
     names = list(ctl)
     out: dict[str, str] = {}
     for mname in MACHINES:
         machine = load_machine(mname)
         for sname in SCENARIOS:
             scen = load_scenario(sname, machine)
-            dur = min(scen.duration, DURATION)
+            dur = min(scen.duration, seconds)
             sim = Simulation(machine, [scen] * len(names), seed=[0] * len(names),
                              n_cases=len(names))
             rc = RecordingController([ctl[n] for n in names])
@@ -107,14 +108,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--save', type=Path, help='write the fingerprints (JSON) here')
     ap.add_argument('--compare', type=Path, help='compare with fingerprints written by --save')
+    ap.add_argument('--only', default='', help='the controllers whose name contains this (comparing them only)')
+    ap.add_argument('--seconds', type=float, default=DURATION, help='run length at most (s)')
     a = ap.parse_args(argv)
-    fp = fingerprints()
+    fp = fingerprints(a.only, a.seconds)
     total = hashlib.sha256(json.dumps(fp, sort_keys=True).encode()).hexdigest()
     print(f'{len(fp)} cases, all outputs: {total}')
     if a.save:
         a.save.write_text(json.dumps(fp, indent=1, sort_keys=True) + '\n', encoding='utf-8')
     if a.compare:
         ref = json.loads(a.compare.read_text(encoding='utf-8'))
+        if a.only or a.seconds != DURATION:
+            ref = {k: v for k, v in ref.items() if k in fp}
         diff = sorted(k for k in ref.keys() | fp.keys() if ref.get(k) != fp.get(k))
         print(f'against {a.compare}: {len(ref)} cases, {len(diff)} differ'
               + ('' if not diff else ': ' + ', '.join(diff)))

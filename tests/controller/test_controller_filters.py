@@ -100,3 +100,23 @@ def test_history_interpolates_and_clamps() -> None:
     np.testing.assert_allclose(h.at(np.array([0.0, 9.0]), 1), [-2.0, -50.0])  # clamped
     h.push(1.0, np.zeros(2), np.zeros(2))  # time went back: history restarts
     assert h.count == 1
+
+
+def test_history_holds_a_signal_where_a_sample_is_not_good_and_interpolates_per_case_points() -> None:
+    from boom_roll_controller.filters import History
+    h = History(2, 4, signals=3)
+    good = np.array([True, False])
+    h.push(0.0)
+    h.set_held(2, np.array([1.0, 2.0]), good, np.nan)  # the first sample: nothing to hold
+    assert h.newest(2)[0] == 1.0 and np.isnan(h.newest(2)[1])
+    h.push(1.0)
+    h.set_held(2, np.array([3.0, 4.0]), good, np.nan)
+    np.testing.assert_array_equal(h.newest(2), [3.0, np.nan])
+    h.set_held(2, np.array([3.0, 4.0]), np.array([True, True]), np.nan)
+    np.testing.assert_array_equal(h.newest(2, back=1), [1.0, np.nan])
+    np.testing.assert_array_equal(h.stamps(), [0.0, 1.0])
+    # (n, m) times: each case's row of points
+    np.testing.assert_allclose(h.at(np.array([[0.5, 1.0], [0.0, 0.25]]), 2), [[2.0, 3.0], [np.nan, np.nan]])
+    h.push(0.5)  # back in time: the sample before does not count any more
+    h.set_held(2, np.array([5.0, 6.0]), np.array([False, False]), -1.0)
+    np.testing.assert_array_equal(h.newest(2), [-1.0, -1.0])

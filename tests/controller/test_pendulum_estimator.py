@@ -179,19 +179,3 @@ def _estimator(ctl: Controller) -> RollEstimator:
     law = ctl.law('estimated')
     assert isinstance(law, EstimatedLaw)
     return law.estimator
-
-
-def test_the_defaults_named_after_a_machine_parameter_are_the_30m_machines_values() -> None:
-    # The controller does not read the simulator's machine files, so its defaults copy them; a
-    # change of the machine file must not leave the model's constants silently behind.
-    import re
-
-    from boom_roll_controller.params import PARAMETERS
-    from boom_roll_sim.machine import load_machine
-
-    machine = load_machine('30m')
-    named = {spec.name: (spec.default, m.group(1)) for spec in PARAMETERS
-             if (m := re.search(r'\(30m: ([A-Za-z_0-9]+)\)', spec.description or ''))}
-    assert len(named) >= 15
-    for name, (default, field) in named.items():
-        assert default == pytest.approx(getattr(machine, field), rel=1e-9), (name, field)

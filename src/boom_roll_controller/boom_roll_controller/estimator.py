@@ -1,4 +1,4 @@
-"""Lag-compensating roll estimator (issue 15): the boom's angle and rate to ground, and the
+"""Lag-compensating roll estimator: the boom's angle and rate to ground, and the
 chassis roll and rate, at the control tick, from the slow, late GPS and the fast boom pot.
 
 Vectorised over cases (arrays (n,)), causal, no ROS. Idea (docs/controller2.md):
@@ -25,6 +25,8 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
+
+from .filters import History
 
 F = npt.NDArray[np.float64]
 B = npt.NDArray[np.bool_]
@@ -55,8 +57,23 @@ def alpha_beta(angle: F, rate: F, dt: F, roll: F, meas_rate: F, good: B, stale: 
             restart)
 
 
+def kalman_update(x: F, P: F, z: F, r: F) -> tuple[F, F]:
+    """The measurement update of a Kalman filter that measures its first state, per case:
+    state x (n, k), covariance P (n, k, k), measurement z (n,) of variance r (n,). Returns the
+    updated (x, P), P symmetrised against round-off."""
+    S = P[:, 0, 0] + r
+    K = P[:, :, 0] / S[:, None]
+    res = z - x[:, 0]
+    x = x + K * res[:, None]
+    P = P - K[:, :, None] * P[:, 0, None, :]
+    return x, 0.5 * (P + P.transpose(0, 2, 1))
+
+
 class RollEstimator:
     """See the module docstring. Parameters are (n,) arrays; `track_boom` (n,) bools."""
+
+    # signals in the pot history: the relative roll (a subclass keeps more beside it)
+    HISTORY_SIGNALS = 1
 
     def __init__(self, n: int, latency: F, process_noise: F, meas_noise: F, pot_bandwidth: F,
                  track_boom: B) -> None:
@@ -68,11 +85,9 @@ class RollEstimator:
         self.b_rate = np.full(n, np.nan)
         self.b_stamp = np.full(n, -np.inf)
         self._b_measured = np.zeros(n, dtype=bool)
-        # pot history (stamps shared by all cases, as samples arrive for all at once)
-        self._ht = np.full(_HIST, np.nan)
-        self._hv = np.zeros((n, _HIST))
-        self._hpos = 0
-        self._hcount = 0
+        # pot history: signal 0 the relative roll (its last valid value where a case's
+        # sample is not)
+        self.hist = History(n, _HIST, self.HISTORY_SIGNALS)
         # tracked-angle Kalman filter at the measurement instants: state (n, 3), cov (n, 3, 3)
         self.x = np.full((n, 3), np.nan)
         self.P = np.zeros((n, 3, 3))
@@ -93,44 +108,15 @@ class RollEstimator:
         self.b_angle, self.b_rate, _ = alpha_beta(self.b_angle, self.b_rate, stamp - self.b_stamp,
                                                   roll, rate, good, stale, self.pot_bw)
         self.b_stamp = np.where(good, stamp, self.b_stamp)
-        if self._hcount and stamp <= self._ht[(self._hpos - 1) % _HIST]:
-            self._hcount = 0
-        self._ht[self._hpos] = stamp
-        self._hv[:, self._hpos] = np.where(good, roll, self._last_hist())
-        self._hpos = (self._hpos + 1) % _HIST
-        self._hcount = min(self._hcount + 1, _HIST)
-
-    def _last_hist(self) -> F:
-        if not self._hcount:
-            return np.full(self.n, np.nan)
-        return self._hv[:, (self._hpos - 1) % _HIST]
+        self.hist.push(stamp)
+        self.hist.set_held(0, roll, good, np.nan)
 
     def pot_at(self, t: F) -> F:
         """Relative roll at times t (n,) from the pot history, linear between samples (NaN when
         no sample is kept; clamped to the oldest/newest kept)."""
-        if not self._hcount:
+        if not self.hist.count:
             return np.full(self.n, np.nan)
-        return self._hist_at(self._hv, t)
-
-    def _hist_order(self) -> npt.NDArray[np.int64]:
-        """The history's slots, oldest first."""
-        return (self._hpos - self._hcount + np.arange(self._hcount)) % _HIST
-
-    def _hist_at(self, v: F, t: F) -> F:
-        """A history kept beside the pot's stamps, (n, _HIST), at times t (n,) or (n, m):
-        linear between samples, clamped to the oldest/newest kept (at least one sample kept)."""
-        order = self._hist_order()
-        ts = self._ht[order]
-        k = np.searchsorted(ts, t, side='right')
-        lo = np.clip(k - 1, 0, self._hcount - 1)
-        hi = np.clip(k, 0, self._hcount - 1)
-        t_lo, t_hi = ts[lo], ts[hi]
-        with np.errstate(invalid='ignore', divide='ignore'):
-            wgt = np.where(hi > lo, (t - t_lo) / (t_hi - t_lo), 0.0)
-        wgt = np.clip(np.nan_to_num(wgt), 0.0, 1.0)
-        rows = self._rows if t.ndim == 1 else self._rows[:, None]
-        out: F = v[rows, order[lo]] * (1.0 - wgt) + v[rows, order[hi]] * wgt
-        return out
+        return self.hist.at(t, 0)
 
     def on_command(self, current: F) -> None:
         """The damper current of a tick (A): the kinematic model has no use for it."""
@@ -163,12 +149,7 @@ class RollEstimator:
             Q *= q[:, None, None]
             x = np.einsum('nij,nj->ni', Phi, np.nan_to_num(self.x))
             P = np.einsum('nij,njk,nlk->nil', Phi, self.P, Phi) + Q
-            S = P[:, 0, 0] + self.r
-            K = P[:, :, 0] / S[:, None]
-            res = z - x[:, 0]
-            x = x + K * res[:, None]
-            P = P - K[:, :, None] * P[:, 0, None, :]
-            P = 0.5 * (P + P.transpose(0, 2, 1))
+            x, P = kalman_update(x, P, z, self.r)
             self.x = np.where(upd[:, None], x, self.x)
             self.P = np.where(upd[:, None, None], P, self.P)
         if restart.any():

@@ -212,29 +212,55 @@ class RollingStd:
 
 
 class History:
-    """The last `size` values of two per-case signals with their (shared) stamps, and linear
-    interpolation at per-case times (clamped to the oldest/newest kept)."""
+    """The last `size` values of `signals` per-case signals with their (shared) stamps, and
+    linear interpolation at per-case times (clamped to the oldest/newest kept). Samples arrive
+    for all cases at once, so one stamp row serves every case; a stamp that does not increase
+    empties it (time went back: the old values are not comparable any more)."""
 
-    def __init__(self, n: int, size: int) -> None:
+    def __init__(self, n: int, size: int, signals: int = 2) -> None:
         self.size = size
         self.t = np.zeros(size)
-        self.v = np.zeros((2, n, size))
+        self.v = np.zeros((signals, n, size))
         self.pos = 0
         self.count = 0
         self._rows = np.arange(n)
 
-    def push(self, stamp: float, a: F, b: F) -> None:
+    def push(self, stamp: float, *values: F) -> None:
+        """A new newest sample: one (n,) array per signal, the first len(values) of them (the
+        others: set_newest)."""
         if self.count and stamp <= self.t[(self.pos - 1) % self.size]:
-            self.count = 0  # time went back: the old values are not comparable any more
+            self.count = 0
         self.t[self.pos] = stamp
-        self.v[0, :, self.pos] = a
-        self.v[1, :, self.pos] = b
+        for which, value in enumerate(values):
+            self.v[which, :, self.pos] = value
         self.pos = (self.pos + 1) % self.size
         self.count = min(self.count + 1, self.size)
 
+    def set_held(self, which: int, value: F, good: B, default: F | float) -> None:
+        """Set signal `which` of the newest sample (after its push) to `value` (n,) where
+        `good`, elsewhere to the sample before's (to `default` when there is none: the first
+        sample, or the first after time went back)."""
+        prev = self.newest(which, back=1) if self.count > 1 else default
+        self.v[which, :, (self.pos - 1) % self.size] = np.where(good, value, prev)
+
+    def newest(self, which: int, back: int = 0) -> F:
+        """Signal `which` (n,) of the newest sample, or of the one `back` samples before it
+        (at least back + 1 kept)."""
+        out: F = self.v[which, :, (self.pos - 1 - back) % self.size]
+        return out
+
+    def stamps(self) -> F:
+        """The kept stamps, oldest first."""
+        out: F = self.t[self._order()]
+        return out
+
+    def _order(self) -> npt.NDArray[np.int64]:
+        return (self.pos - self.count + np.arange(self.count)) % self.size
+
     def at(self, t: F, which: int) -> F:
-        """Signal `which` (0 or 1) at times t (n,), linear between the kept samples."""
-        order = (self.pos - self.count + np.arange(self.count)) % self.size
+        """Signal `which` at times t (n,) or (n, m), linear between the kept samples (at least
+        one kept)."""
+        order = self._order()
         ts = self.t[order]
         k = np.searchsorted(ts, t, side='right')
         lo = np.clip(k - 1, 0, self.count - 1)
@@ -244,5 +270,6 @@ class History:
             w = np.where(hi > lo, (t - t_lo) / (t_hi - t_lo), 0.0)
         w = np.clip(np.nan_to_num(w), 0.0, 1.0)
         v = self.v[which]
-        out: npt.NDArray[np.float64] = v[self._rows, order[lo]] * (1.0 - w) + v[self._rows, order[hi]] * w
+        rows = self._rows if t.ndim == 1 else self._rows[:, None]
+        out: F = v[rows, order[lo]] * (1.0 - w) + v[rows, order[hi]] * w
         return out

@@ -1,4 +1,4 @@
-"""Model-based roll estimator (issue 15, `estimator_model: pendulum`): a Kalman filter over a
+"""Model-based roll estimator (`estimator_model: pendulum`): a Kalman filter over a
 roll-plane model of the boom, driven by the suspension torque that the 100 Hz pot (and the
 damper command) make nearly known, corrected by the late 10 Hz GPS (docs/estimator_model.md).
 
@@ -38,7 +38,7 @@ import numpy.typing as npt
 from boom_roll_common.suspension import ARRAY as S
 from boom_roll_common.suspension import table_rate_array
 
-from .estimator import _HIST, RollEstimator, alpha_beta
+from .estimator import RollEstimator, alpha_beta, kalman_update
 
 if TYPE_CHECKING:
     from .params import ControllerParams
@@ -50,6 +50,7 @@ V_REF = 0.075  # m/s, the damper velocity at which the study's current/rate tabl
 _NX = 5  # theta, theta', eta, eta', d
 _EPS_T = 1e-7  # s, instants closer than this are one (float stamps minus float latencies)
 _CACHE_MAX = 64
+_H_TORQUE, _H_RATE = 1, 2  # signals of the pot history beside the relative roll
 
 # the ControllerParams fields of the model, in PlantModel order
 PLANT_FIELDS = (
@@ -92,6 +93,9 @@ class PendulumEstimator(RollEstimator):
     """See the module docstring. `pendulum` (n,) bools: the cases whose estimate is the model's
     (the others get the kinematic filter's)."""
 
+    # the pot history also keeps the torque and the model's pot tracker rate at each sample
+    HISTORY_SIGNALS = 3
+
     def __init__(self, n: int, latency: F, process_noise: F, meas_noise: F, pot_bandwidth: F,
                  track_boom: B, plant: dict[str, F], pendulum: B) -> None:
         super().__init__(n, latency, process_noise, meas_noise, pot_bandwidth, track_boom)
@@ -105,8 +109,6 @@ class PendulumEstimator(RollEstimator):
         # a faster pot tracker for the torque and the chassis rate (the lag matters, not noise)
         self.f_angle = np.full(n, np.nan)
         self.f_rate = np.full(n, np.nan)
-        self._hu = np.zeros((n, _HIST))  # torque history beside the pot's
-        self._hw = np.zeros((n, _HIST))  # pot tracker rate history
         # filter posterior at the last measurement instant, and the state "now"
         self.xm = np.full((n, _NX), np.nan)
         self.Pm = np.zeros((n, _NX, _NX))
@@ -241,11 +243,9 @@ class PendulumEstimator(RollEstimator):
         upd = good & ~restart
         tau = self._torque(np.where(good, dt, 0.0), self.f_angle - phi_prev, restart)
         self._tau = np.where(good, tau, self._tau)
-        slot = (self._hpos - 1) % _HIST
-        prev = (self._hpos - 2) % _HIST
-        keep = ~good & (self._hcount > 1)
-        self._hu[:, slot] = np.where(keep, self._hu[:, prev], np.nan_to_num(self._tau))
-        self._hw[:, slot] = np.where(keep, self._hw[:, prev], np.nan_to_num(self.f_rate))
+        tau_now, w_now = np.nan_to_num(self._tau), np.nan_to_num(self.f_rate)
+        self.hist.set_held(_H_TORQUE, tau_now, good, tau_now)
+        self.hist.set_held(_H_RATE, w_now, good, w_now)
         # the state "now" follows the pot (a restarted pot leaves the boom where it was)
         live = upd & np.isfinite(self.xn[:, 0]) & (stamp > self.tn)
         h = np.where(live, stamp - self.tn, 0.0)
@@ -257,16 +257,16 @@ class PendulumEstimator(RollEstimator):
         """Propagate the rows in `mask` from t0 to t1 (n,) through the torque history (its
         samples as steps; beyond the newest sample the last torque is held). The covariance
         does not depend on the input: one step over the whole interval gives it exactly."""
-        if not self._hcount or not mask.any():
+        if not self.hist.count or not mask.any():
             return x, P
-        ts = self._ht[self._hist_order()]
+        ts = self.hist.stamps()
         lo, hi = float(np.min(t0[mask])), float(np.max(t1[mask]))
         inner = ts[(ts > lo + _EPS_T) & (ts < hi - _EPS_T)]
         # every step's end for every case, and the history there, in one interpolation
         ends = np.concatenate([np.minimum(inner[None, :], t1[:, None]), t1[:, None]], axis=1)
         ends = np.maximum(ends, t0[:, None])
         pts = np.concatenate([t0[:, None], ends], axis=1)
-        u, w = self._hist_at(self._hu, pts), self._hist_at(self._hw, pts)
+        u, w = self.hist.at(pts, _H_TORQUE), self.hist.at(pts, _H_RATE)
         for j in range(ends.shape[1]):
             h = pts[:, j + 1] - pts[:, j]
             m = mask & (h > _EPS_T)
@@ -285,7 +285,7 @@ class PendulumEstimator(RollEstimator):
         tm = stamp - self.latency
         z = roll + self.pot_at(tm)
         good = good & np.isfinite(z) & self.pendulum
-        oldest = self._ht[(self._hpos - self._hcount) % _HIST] if self._hcount else np.inf
+        oldest = self.hist.stamps()[0] if self.hist.count else np.inf
         # (a previous instant older than the kept torque history cannot be run forward)
         restart = good & (~np.isfinite(self.xm[:, 0]) | (tm - self.tm <= 0.0)
                           | (stamp - g_prev > stale) | (self.tm < oldest))
@@ -293,12 +293,7 @@ class PendulumEstimator(RollEstimator):
         x, P_ = self._run(np.nan_to_num(self.xm), self.Pm, self.tm, tm, upd)
         assert P_ is not None
         P = P_
-        S = P[:, 0, 0] + self.r
-        K = P[:, :, 0] / S[:, None]
-        res = z - x[:, 0]
-        xu = x + K * res[:, None]
-        Pu = P - K[:, :, None] * P[:, 0, None, :]
-        Pu = 0.5 * (Pu + np.transpose(Pu, (0, 2, 1)))
+        xu, Pu = kalman_update(x, P, z, self.r)
         x0 = np.zeros((self.n, _NX))
         x0[:, 0] = z
         P0 = np.zeros((self.n, _NX, _NX))
@@ -311,7 +306,7 @@ class PendulumEstimator(RollEstimator):
         self.Pm = np.where(restart[:, None, None], P0, np.where(upd[:, None, None], Pu, self.Pm))
         self.tm = np.where(good, tm, self.tm)
         # the state "now": re-run from the measurement instant to the newest pot sample
-        t_last = self._ht[(self._hpos - 1) % _HIST] if self._hcount else -np.inf
+        t_last = self.hist.stamps()[-1] if self.hist.count else -np.inf
         t1 = np.maximum(np.full(self.n, t_last), tm)
         xn, _ = self._run(np.nan_to_num(self.xm), None, tm, t1, good)
         self.xn = np.where(good[:, None], xn, self.xn)
