@@ -144,6 +144,8 @@ class Controller:
         self._filters_key: tuple[str, ...] = ()
         self._window_key: tuple[float, ...] = ()
         self._laws: dict[type[ControlLaw], ControlLaw] = {}
+        self._law_masks: list[tuple[ControlLaw, B]] = []
+        self._overlay_runs: list[tuple[Overlay, int, bool]] = []
         # one dict lookup on the exact type per sample (on_sample)
         self._handlers: dict[type, Callable[[Any], None]] = {
             ChassisSample: self.on_chassis, BoomSample: self.on_boom, HeightsSample: self.on_heights}
@@ -205,7 +207,7 @@ class Controller:
         case needs; the trigger name codes."""
         classes = [law_for(p.style) for p in plist]
         laws: dict[type[ControlLaw], ControlLaw] = {}
-        need = np.zeros((_N_INPUTS, self.n_cases), dtype=bool)
+        self._law_masks = []
         for cls in dict.fromkeys(classes):
             mask = np.array([c is cls for c in classes])
             law = self._laws.get(cls)
@@ -214,31 +216,28 @@ class Controller:
             else:
                 law.configure(plist, mask)
             laws[cls] = law
-        self._law_masks = [(law, np.array([c is cls for c in classes])) for cls, law in laws.items()]
+            self._law_masks.append((law, mask))
         self._laws = laws
-        names = [law_for(p.style).trigger(p) for p in plist]
-        overlays: dict[type[Overlay], Overlay] = {}
-        self._overlay_masks = []
+        need = np.zeros((_N_INPUTS, self.n_cases), dtype=bool)
+        for i, p in enumerate(plist):
+            need[[int(x) for x in classes[i].inputs(p)], i] = True
+        # Trigger names as in DamperCommand.trigger: code 0 = none, then the cases' laws' and
+        # the overlays' names.
+        names = [cls.trigger(p) for cls, p in zip(classes, plist, strict=True)]
+        table = ['', *dict.fromkeys(n for n in (*names, *(o.key for o in OVERLAYS)) if n)]
+        self._trigger_names = np.array(table, dtype=object)
+        self._trigger_code = np.array([table.index(n) for n in names], dtype=np.int64)
+        self._overlay_runs = []
         for ocls in OVERLAYS:
             omask = np.array([ocls.active(p) for p in plist])
             overlay = self._overlays.get(ocls) or ocls()
             overlay.configure(plist, omask)
-            overlays[ocls] = overlay
-            names.append(ocls.key)
-            self._overlay_masks.append((overlay, omask, len(names) - 1, bool(omask.any())))
+            self._overlays[ocls] = overlay
+            self._overlay_runs.append((overlay, table.index(ocls.key), bool(omask.any())))
             for i, p in enumerate(plist):
                 if omask[i]:
                     need[[int(x) for x in ocls.inputs(p)], i] = True
-        self._overlays = overlays
-        for i, p in enumerate(plist):
-            need[[int(x) for x in law_for(p.style).inputs(p)], i] = True
         self._need = need
-        # Trigger names as in DamperCommand.trigger: code 0 = none, one code per case's own
-        # law, then one per overlay.
-        table = ['', *dict.fromkeys(n for n in names if n)]
-        self._trigger_names = np.array(table, dtype=object)
-        self._trigger_code = np.array([table.index(n) for n in names[:self.n_cases]], dtype=np.int64)
-        self._overlay_masks = [(o, m, table.index(names[k]), a) for o, m, k, a in self._overlay_masks]
         if hasattr(self, '_state'):
             self._state = self._state._replace(laws=self._law_states(self._state.laws))
 
@@ -547,7 +546,7 @@ class Controller:
             if step.values:
                 values.update(step.values)
         code = self._trigger_code
-        for overlay, _mask, ocode, active in self._overlay_masks:
+        for overlay, ocode, active in self._overlay_runs:
             if active:
                 rate, mode, wins, states[overlay.key] = overlay.apply(st.laws[overlay.key], inp, rate, mode)
                 code = np.where(wins, ocode, code)
