@@ -40,15 +40,16 @@ PURE: dict[str, frozenset[str]] = {
         'graph_guard', 'package_checks', 'param_specs', 'suspension')},
     **{f'boom_roll_controller.{m}': ROS | {'can'} for m in (
         'errors', 'params', 'filters', 'triggers', 'state_machine', 'inputs', 'core', 'presets', 'estimator',
-        'pendulum_estimator')},
+        'pendulum_estimator', 'param_spec', 'output', 'estimator_params', 'laws', 'laws.base', 'laws.constant',
+        'laws.trigger', 'laws.skyhook', 'laws.estimated')},
     **{f'boom_roll_bridge.{m}': ROS for m in (
         'codec', 'mapping', 'bus', 'replay', 'damper_ecu', 'command', 'diagnostics', 'errors', 'imu_math',
         'j1939', 'j1939_link', 'j1939_params', 'bridge_params', 'raw_frames', 'pipeline', 'frame_source',
         'replay_feed', 'sources')},
     **{f'boom_roll_sim.{m}': ROS | {'can'} for m in (
         'simulation', 'batch', 'batch_cli', 'metrics', 'model', 'plant_rhs', 'compiled_plant', 'machine',
-        'scenarios', 'terrain',
-        'sensors', 'series_io', 'series_columns', 'errors', 'sweep', 'identify', 'model_card')},
+        'scenarios', 'terrain', 'sensors', 'series_io', 'series_columns', 'errors', 'sweep', 'identify',
+        'model_card', 'estimator_plant')},
     **{f'boom_roll_recorder.{m}': ROS for m in ('typestore', 'writer', 'background', 'recover', 'errors')},
     **{f'boom_roll_bringup.{m}': ROS | {'can'} for m in ('bench_report',)},
     # The study's analysis; experiments.graph runs the bench graph (rclpy) when called.
