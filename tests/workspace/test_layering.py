@@ -48,7 +48,7 @@ PURE: dict[str, frozenset[str]] = {
         'simulation', 'batch', 'batch_cli', 'metrics', 'model', 'machine', 'scenarios', 'terrain',
         'sensors', 'series_io', 'series_columns', 'errors', 'sweep', 'identify', 'model_card')},
     **{f'boom_roll_recorder.{m}': ROS for m in ('typestore', 'writer', 'background', 'recover', 'errors')},
-    **{f'boom_roll_bringup.{m}': ROS | {'can'} for m in ('bench_report',)},
+    **{f'boom_roll_bringup.{m}': ROS | {'can'} for m in ('bench_report', 'ros_args')},
     # The study's analysis; experiments.graph runs the bench graph (rclpy) when called.
     **{f'boom_roll_study.{m}': ROS | {'can'} for m in (
         'stationary', 'validate', 'experiments', 'experiments.cli', 'experiments.common',

@@ -17,7 +17,7 @@ from typing import Any
 
 from boom_roll_common.domains import AUTO_DOMAINS, MAX_DOMAIN_ID, DomainError, DomainLease, reserve_domain
 from boom_roll_controller.errors import ControllerError
-from boom_roll_controller.params import STYLES, ControllerParams, parse_assignments
+from boom_roll_controller.params import STYLES, ControllerParams, check_value, parse_assignments
 from boom_roll_controller.presets import controller_params
 from boom_roll_sim.errors import SimError
 
@@ -46,6 +46,8 @@ class BenchConfig:
     params: ControllerParams | None = None
     params_file: Path | None = None
     overrides: tuple[str, ...] = ()
+    # (name, value) of controller parameters from --ros-args: over the preset, under `overrides`
+    ros_parameters: tuple[tuple[str, Any], ...] = ()
     machine: str = '30m'  # a machine name (30m, 30m_imu, 36m) or a machine YAML path
     seed: int = 0  # noise/terrain seed
     duration: float | None = None  # s of sim time; None: the scenario's own
@@ -65,8 +67,8 @@ class BenchConfig:
         _check(self.params is None or isinstance(self.params, ControllerParams), 'params',
                self.params, 'a ControllerParams or None')
         if self.params is not None:
-            _check(self.params_file is None and not self.overrides, 'params', self.params,
-                   'given alone: not with params_file or overrides')
+            _check(self.params_file is None and not self.overrides and not self.ros_parameters,
+                   'params', self.params, 'given alone: not with params_file, overrides or ros_parameters')
             _check(self.params.style == self.style, 'style', self.style,
                    f'the style of params ({self.params.style!r})')
         _check(self.params_file is None or isinstance(self.params_file, Path), 'params_file',
@@ -77,6 +79,9 @@ class BenchConfig:
             parse_assignments(self.overrides, 'BenchConfig.overrides')
         except ControllerError as error:
             raise BenchConfigError(str(error)) from None
+        _check(isinstance(self.ros_parameters, tuple) and all(
+            isinstance(p, tuple) and len(p) == 2 and isinstance(p[0], str) for p in self.ros_parameters),
+            'ros_parameters', self.ros_parameters, 'a tuple of (name, value) pairs')
         _check(isinstance(self.machine, str) and bool(self.machine), 'machine', self.machine,
                'a machine name (30m, 30m_imu, 36m) or a machine YAML path')
         _check(isinstance(self.seed, int) and not isinstance(self.seed, bool) and self.seed >= 0,
@@ -99,7 +104,14 @@ class BenchConfig:
         ParameterError (a ControllerError) names the parameter or the file."""
         if self.params is not None:
             return self.params, None
-        return controller_params(self.style, self.params_file, list(self.overrides))
+        if not self.ros_parameters:
+            return controller_params(self.style, self.params_file, list(self.overrides))
+        params, path = controller_params(self.style, self.params_file, [])
+        layers = (dict(self.ros_parameters), {name: check_value(name, value, '--set') for name, value
+                                              in parse_assignments(self.overrides).items()})
+        for layer in layers:
+            params = params.replace(**layer)
+        return params, path
 
 
 def _check(ok: bool, name: str, value: Any, rule: str) -> None:

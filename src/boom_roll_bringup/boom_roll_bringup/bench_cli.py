@@ -13,6 +13,7 @@ import dataclasses
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from boom_roll_bringup.bench import (
     DEFAULT_SCENARIO,
@@ -25,16 +26,22 @@ from boom_roll_bringup.bench import (
     run_bench,
 )
 from boom_roll_bringup.bench_report import print_runs
+from boom_roll_bringup.ros_args import Composition, RosArgsError, known_names, parse_ros_args, resolve, split_argv
 from boom_roll_common.domains import AUTO_DOMAINS, MAX_DOMAIN_ID
 from boom_roll_common.program import stop_on_signals, stop_requested
-from boom_roll_controller.params import STYLES
+from boom_roll_controller.errors import ControllerError
+from boom_roll_controller.params import SPECS, STYLES, check_value
 from boom_roll_sim.errors import SimError
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog='bench', description='Run the simulator and the controller in lock-step on sim time '
-        'and print the metrics of the run.')
+        'and print the metrics of the run.',
+        epilog='ROS arguments: --ros-args [--params-file FILE] [-p NAME:=VALUE] for the controller '
+        '(entries keyed /**/controller; over the style preset or --params, under --set). Remaps, '
+        'namespaces and other nodes\' parameters are refused: the bench graph runs in a domain of '
+        'its own (--ros-domain) and its other nodes are set by the options above.')
     parser.add_argument('--scenario', default=DEFAULT_SCENARIO,
                         help=f'scenario name (default {DEFAULT_SCENARIO}); see sim_batch --list')
     parser.add_argument('--style', default=DEFAULT_STYLE, choices=STYLES,
@@ -78,6 +85,7 @@ def configs_from_args(opts: argparse.Namespace) -> list[BenchConfig]:
     # The command prints metrics only: its runs keep no series, so an hour's run stays small.
     base = BenchConfig(scenario=opts.scenario, style=styles[0], params_file=opts.params,
                        overrides=tuple(opts.overrides), machine=opts.machine, seed=opts.seed,
+                       ros_parameters=getattr(opts, 'ros_parameters', ()),
                        duration=opts.duration, bag=opts.bag, storage=opts.storage,
                        through_can=opts.through_can, realtime=opts.realtime,
                        ros_domain=opts.ros_domain, keep_series=False)
@@ -96,9 +104,51 @@ def configs_from_args(opts: argparse.Namespace) -> list[BenchConfig]:
     return configs
 
 
+# The bench's nodes other than the controller, and where their settings come from instead.
+_OPTION_NODES = {
+    'sim': 'the bench\'s sim is set by --scenario, --machine, --seed, --duration, --realtime',
+    'bridge': 'the bench\'s bridge (--through-can) runs on its mapping file as shipped',
+    'recorder': 'the bench\'s recorder is set by --bag and --storage',
+    'bench_collector': 'bench_collector takes no parameters',
+}
+
+
+def controller_ros_parameters(tokens: Sequence[str]) -> tuple[tuple[str, Any], ...]:
+    """The controller parameters of --ros-args (-p, --params-file entries for the controller),
+    checked; RosArgsError for anything else, which the bench cannot apply: remaps (its graph
+    has a domain of its own and fixed names), log options, other nodes' parameters."""
+    ros = parse_ros_args(tokens)
+    if ros.rcl_args and not ros.remaps:
+        raise RosArgsError(f'--ros-args {" ".join(ros.rcl_args)}: not supported by bench '
+                           '(it takes -p and --params-file for the controller)')
+    nodes = {'controller': known_names(SPECS)}
+    resolved, notes = resolve(ros, Composition(
+        nodes, reserved={'use_sim_time': 'the bench runs on sim time'},
+        unsupported_nodes=_OPTION_NODES, remaps_supported=False, prog='bench'))
+    if notes:  # an entry the bench has no node for: say so rather than run without it
+        raise RosArgsError(notes[0])
+    given = resolved['controller']
+    try:
+        return tuple((name, check_value(name, value, given.origins[name]))
+                     for name, value in given.values.items())
+    except ControllerError as error:
+        raise RosArgsError(str(error)) from None
+
+
 def main(args: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    opts = parser.parse_args(sys.argv[1:] if args is None else args)
+    try:
+        user_args, ros_tokens = split_argv(sys.argv[1:] if args is None else args, 'bench')
+        ros_parameters = controller_ros_parameters(ros_tokens)
+    except RosArgsError as error:
+        print(f'bench: refusing to start: {error}', file=sys.stderr)
+        return 2
+    opts = parser.parse_args(user_args)
+    if ros_parameters and opts.compare and 'style' in dict(ros_parameters):
+        print('bench: refusing to start: --compare runs its own styles: no style in --ros-args',
+              file=sys.stderr)
+        return 2
+    opts.ros_parameters = ros_parameters
     try:
         configs = configs_from_args(opts)
     except BenchConfigError as error:

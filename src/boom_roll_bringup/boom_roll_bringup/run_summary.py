@@ -1,5 +1,5 @@
 """What a program's summary says beyond its numbers: the fail-safe share of the run and its
-reasons (from /controller/status), and how much of the run its bag holds.
+reasons (from controller/status in the program's namespace), and how much of the run its bag holds.
 
 A run spent in fail-safe holds the default current and looks like a quiet run; a bag whose
 recorder stopped at the disk reserve looks like a bag. Both are said in the summary.
@@ -16,7 +16,8 @@ from boom_roll_common.stamps import ns_to_seconds, stamp_ns
 
 
 class StatusListener(Node):
-    """Tallies /controller/status: fail-safe ticks by reason, the first and last stamp (ns)."""
+    """Tallies controller/status (relative: a namespace moves it with the controller's): fail-safe
+    ticks by reason, the first and last stamp (ns)."""
 
     def __init__(self, node_name: str = 'run_summary', **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
@@ -25,7 +26,7 @@ class StatusListener(Node):
         self.tally = FailsafeTally()
         self.first_ns: int | None = None
         self.last_ns: int | None = None
-        self.create_subscription(ControllerStatus, '/controller/status', self._on_status, 1000)
+        self.create_subscription(ControllerStatus, 'controller/status', self._on_status, 1000)
 
     def _on_status(self, msg: Any) -> None:
         stamp = stamp_ns(msg.header.stamp)

@@ -27,6 +27,15 @@ from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
 from boom_roll_bridge.errors import BridgeError
+from boom_roll_bringup.ros_args import (
+    Composition,
+    RosArgs,
+    RosArgsError,
+    known_names,
+    parse_ros_args,
+    resolve,
+    split_argv,
+)
 from boom_roll_bringup.run_summary import StatusListener, bag_end_seconds, recording_line
 from boom_roll_common.config_files import config_file
 from boom_roll_common.graph_guard import LockstepConflict
@@ -39,7 +48,8 @@ from boom_roll_controller.ros_conversions import params_to_ros
 from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState
 from boom_roll_recorder.errors import RecordingError
 
-SENSOR_TOPICS = ('/chassis/state', '/boom/state', '/boom/heights')
+# Relative: a namespace (--ros-args -r __ns:=/sprayer1) moves them with the nodes.
+SENSOR_TOPICS = ('chassis/state', 'boom/state', 'boom/heights')
 
 
 MAX_REPLAY_RATE = 1000.0  # the bridge's replay_rate parameter range
@@ -60,7 +70,14 @@ def replay_rate(text: str) -> float:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog='vehicle', description='CAN bridge + boom roll controller (+ rosbag2 recorder) '
-        'in one process: the program for the vehicle computer.')
+        'in one process: the program for the vehicle computer.',
+        epilog='ROS arguments: --ros-args [-r __ns:=/NS] [-r NODE:__node:=NAME] [--params-file FILE] '
+        '[-p NAME:=VALUE] [--log-level ...]. A namespace moves every node and topic (and the '
+        'summary); a params file\'s entries reach the nodes they name (/**/controller, /**/bridge); '
+        '-p reaches every node that has the parameter. The controller\'s parameters: the preset '
+        '(--params, default constant), then --ros-args, then --set; the bridge\'s: --ros-args, '
+        'then the options above. What cannot be applied (a parameter no node has, one vehicle '
+        'sets itself, one name for all nodes) is refused.')
     parser.add_argument('--params', type=Path,
                         help='controller params YAML (default: the production constant preset '
                         'share/boom_roll_controller/config/controller_constant.yaml)')
@@ -88,15 +105,63 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(args: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if args is None else args)
-    ros_args = argv[argv.index('--ros-args'):] if '--ros-args' in argv else []
-    opts = build_parser().parse_args(argv[:len(argv) - len(ros_args)])
     try:
-        params = _controller_params(opts)
-    except ControllerError as error:
+        user_args, ros_tokens = split_argv(argv, 'vehicle')
+    except RosArgsError as error:
         print(f'vehicle: refusing to start: {error}', file=sys.stderr)
         return 2
+    opts = build_parser().parse_args(user_args)
+    try:
+        ros = parse_ros_args(ros_tokens)
+        check_rcl_args(ros)
+        opts.ros_nodes, notes = resolve(ros, composition(opts))
+        params = _controller_params(opts)
+    except (RosArgsError, ControllerError) as error:
+        print(f'vehicle: refusing to start: {error}', file=sys.stderr)
+        return 2
+    for note in notes:
+        print(f'vehicle: {note}', file=sys.stderr)
+    print(f'vehicle: controller style {params.style!r} from {_params_origin(opts)}')
     with stop_on_signals():
-        return _run(opts, params, ros_args)
+        return _run(opts, params, ros.init_args())
+
+
+def composition(opts: argparse.Namespace) -> Composition:
+    """The nodes of this run, the parameters each takes from --ros-args, and those the program
+    sets itself."""
+    from boom_roll_bridge.node import PARAMETERS as BRIDGE_PARAMETERS
+    from boom_roll_controller.node import FRAME_PARAMETERS
+    from boom_roll_controller.params import ROS_OWN_PARAMETERS, SPECS
+
+    helpers = ['run_summary']
+    if opts.replay is not None:
+        helpers.append('replay_lockstep' if opts.replay_rate == 0 else 'replay_clock')
+    if opts.bag is not None:
+        helpers.append('recorder')
+    nodes = {'bridge': known_names([*BRIDGE_PARAMETERS, *ROS_OWN_PARAMETERS], ('j1939.', 'qos_overrides.')),
+             'controller': known_names([*SPECS, *FRAME_PARAMETERS, *ROS_OWN_PARAMETERS], ('qos_overrides.',)),
+             **{name: known_names(()) for name in helpers}}
+    return Composition(nodes, reserved=RESERVED_PARAMETERS)
+
+
+# What vehicle sets on its nodes itself, and the option to use instead.
+RESERVED_PARAMETERS = {
+    'use_sim_time': 'true with --replay (the log\'s clock), false live',
+    'autostart': 'vehicle configures and activates its nodes; --managed leaves that to a lifecycle manager',
+    'replay_file': 'use --replay FILE (the replay needs the program\'s clock and end)',
+    'replay_rate': 'use --replay-rate R',
+}
+
+
+def check_rcl_args(ros: RosArgs) -> None:
+    """rcl's own verdict on the arguments vehicle passes to rclpy.init (a remap rule rcl cannot
+    parse), as a RosArgsError instead of a traceback from rclpy.init."""
+    from rclpy.utilities import remove_ros_args
+
+    try:
+        remove_ros_args(['vehicle', *ros.init_args()])
+    except Exception as error:  # noqa: BLE001 - rcl's _rclpy.RCLError and kin, reworded in one line
+        raise RosArgsError(f'--ros-args {" ".join(ros.rcl_args)}: {error}') from None
 
 
 def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
@@ -122,7 +187,7 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
                             enable_communication_interface=False)
         nodes.append(bridge)
         controller = ControllerNode(context=context, autostart=False, enable_communication_interface=False,
-                                    parameter_overrides=[*sim_time, *params_to_ros(params)])
+                                    parameter_overrides=[*sim_time, *_controller_overrides(opts, params)])
         nodes.append(controller)
         managed = [bridge, controller]  # configured, activated in this order; stopped in reverse
         for transition in ('configure', 'activate'):
@@ -223,17 +288,45 @@ def _summarize(summary: StatusListener | None, bag: Path | None, recording_error
 
 
 def _controller_params(opts: argparse.Namespace) -> Any:
-    from boom_roll_controller.params import check_value, load_params_file, parse_assignments
+    """The controller's parameters: the preset (--params, or the constant one), under the values
+    --ros-args gives the controller, under --set."""
+    from boom_roll_controller.params import SPECS, check_value, load_params_file, parse_assignments
 
     path = opts.params or config_file('boom_roll_controller', 'controller_constant.yaml')
-    values = parse_assignments(opts.overrides)
-    for name, value in values.items():  # a range error names --set, not the preset file
+    given = opts.ros_nodes['controller']
+    values = {name: check_value(name, value, given.origins[name])
+              for name, value in given.values.items() if name in SPECS}
+    overrides = parse_assignments(opts.overrides)
+    for name, value in overrides.items():  # a range error names --set, not the preset file
         check_value(name, value, '--set')
-    return load_params_file(path, values)
+    return load_params_file(path, {**values, **overrides})
+
+
+def _params_origin(opts: argparse.Namespace) -> str:
+    """Where the controller's parameters came from, in the order they apply."""
+    path = opts.params or config_file('boom_roll_controller', 'controller_constant.yaml')
+    origins: dict[str, list[str]] = {}
+    for name, origin in opts.ros_nodes['controller'].origins.items():
+        origins.setdefault(origin, []).append(name)
+    layers = [str(path), *(f'{origin} ({", ".join(names)})' for origin, names in origins.items())]
+    if opts.overrides:
+        layers.append('--set ' + ' '.join(opts.overrides))
+    return ', then '.join(layers)
+
+
+def _controller_overrides(opts: argparse.Namespace, params: Any) -> list[Any]:
+    """The controller node's parameter overrides: its core parameters as resolved, then the
+    others --ros-args gives it (frame id, QoS)."""
+    from boom_roll_controller.params import SPECS
+
+    extra = opts.ros_nodes['controller'].values
+    return [*params_to_ros(params),
+            *(Parameter(name, value=value) for name, value in extra.items() if name not in SPECS)]
 
 
 def _bridge_parameters(opts: argparse.Namespace) -> list[Any]:
-    params = []
+    """The bridge's parameter overrides: what --ros-args gives it, under vehicle's options."""
+    params = [Parameter(name, value=value) for name, value in opts.ros_nodes['bridge'].values.items()]
     for name, value in (('config_file', opts.bridge_config), ('interface', opts.interface),
                         ('channel', opts.channel), ('replay_file', opts.replay),
                         ('log_file', opts.log_file)):
@@ -245,17 +338,16 @@ def _bridge_parameters(opts: argparse.Namespace) -> list[Any]:
         params.append(Parameter('publish_raw_frames', value=False))
     return params
 
-
-
 def _wait_until_connected(executor: Any, context: Context, bridge: Any, recorder: Any,
                           clock_listens: bool, timeout_s: float = 20.0) -> None:
     """Before a replay: the controller (and the recorder) hear every sensor topic."""
     wanted = 1 + clock_listens + (recorder is not None)  # controller, replay clock, recorder
     raw = {p.topic_name for p in bridge.raw_frame_publishers}
+    topics = [bridge.resolve_topic_name(topic) for topic in SENSOR_TOPICS]  # namespace, remaps
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
-        heard = all(bridge.count_subscribers(topic) >= wanted for topic in SENSOR_TOPICS)
-        recorded = recorder is None or {*SENSOR_TOPICS, '/clock', *raw} <= set(recorder.recorded_topics)
+        heard = all(bridge.count_subscribers(topic) >= wanted for topic in topics)
+        recorded = recorder is None or {*topics, '/clock', *raw} <= set(recorder.recorded_topics)
         if heard and recorded:
             return
         spin_or_raise(executor, context, 0.05)
