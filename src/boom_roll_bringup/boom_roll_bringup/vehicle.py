@@ -97,6 +97,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--storage', default='mcap', choices=('mcap', 'sqlite3'))
     parser.add_argument('--log-file', type=Path,
                         help='also write all CAN traffic to this log file (.asc .blf .log .trc)')
+    parser.add_argument('--managed', action='store_true',
+                        help='leave the bridge and the controller unconfigured with their lifecycle '
+                        'services up (<node>/change_state, get_state, ...) for an external lifecycle '
+                        'manager: configure and activate the bridge, then the controller; a stop still '
+                        'deactivates them (0 A). Not with --replay')
     parser.add_argument('--no-raw-frames', dest='raw_frames', action='store_false',
                         help='do not publish (so not record) the raw CAN frames on can/rx, can/tx '
                         '(default: publish them, so a bag replays with --replay like a CAN log)')
@@ -111,6 +116,10 @@ def main(args: Sequence[str] | None = None) -> int:
         print(f'vehicle: refusing to start: {error}', file=sys.stderr)
         return 2
     opts = build_parser().parse_args(user_args)
+    if opts.managed and opts.replay is not None:  # a replay's start and end are the program's
+        print('vehicle: refusing to start: --managed with --replay: a replay runs its own '
+              'lifecycle; --managed is for a live bus', file=sys.stderr)
+        return 2
     try:
         ros = parse_ros_args(ros_tokens)
         check_rcl_args(ros)
@@ -180,19 +189,17 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
 
         replaying = opts.replay is not None
         sim_time = [Parameter('use_sim_time', value=True)] if replaying else []
-        # This program is their lifecycle manager: no lifecycle services (nobody else may
-        # switch the actuator path, and fewer endpoints to discover).
+        # Unless --managed, this program is their lifecycle manager: no lifecycle services
+        # (nobody else may switch the actuator path, and fewer endpoints to discover).
         bridge = BridgeNode(context=context, parameter_overrides=_bridge_parameters(opts),
                             autostart_replay=False, autostart=False,
-                            enable_communication_interface=False)
+                            enable_communication_interface=opts.managed)
         nodes.append(bridge)
-        controller = ControllerNode(context=context, autostart=False, enable_communication_interface=False,
+        controller = ControllerNode(context=context, autostart=False, enable_communication_interface=opts.managed,
                                     parameter_overrides=[*sim_time, *_controller_overrides(opts, params)])
         nodes.append(controller)
         managed = [bridge, controller]  # configured, activated in this order; stopped in reverse
-        for transition in ('configure', 'activate'):
-            for node in managed:
-                transition_or_raise(node, transition)
+        start_managed(managed, opts.managed)
         summary = StatusListener(context=context)  # the fail-safe share for the summary
         nodes.append(summary)
         if replaying and opts.replay_rate == 0:
@@ -254,6 +261,19 @@ def transition_or_raise(node: Any, transition: str) -> None:
         if isinstance(error, (BridgeError, ControllerError)):
             raise error
         raise BridgeError(f'{node.get_name()}: {transition} failed' + (f': {error}' if error else ''))
+
+
+def start_managed(managed: Sequence[Any], external: bool) -> None:
+    """Configure then activate the nodes in order; with an external manager (--managed) leave
+    them unconfigured, their transitions reported by the nodes themselves."""
+    if external:
+        names = ', '.join(node.get_fully_qualified_name() for node in managed)
+        print(f'vehicle: managed: {names} unconfigured, waiting for a lifecycle manager '
+              '(change_state: configure, activate; bridge first)', flush=True)
+        return
+    for transition in ('configure', 'activate'):
+        for node in managed:
+            transition_or_raise(node, transition)
 
 
 def stop_managed(managed: Sequence[Any]) -> None:
