@@ -4,10 +4,11 @@ from __future__ import annotations
 import signal
 import subprocess
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+
+from support.programs import exe, wait_for
 
 pytestmark = pytest.mark.slow
 
@@ -15,21 +16,6 @@ pytestmark = pytest.mark.slow
 # sigterm_timeout), so 5 s is what a user's tooling allows. Quiet, these programs stop in well
 # under a second; 2 s (the old bound) failed at a load average of 15 on 2 cores.
 STOP_DEADLINE_S = 5.0
-
-
-def exe(package: str, name: str) -> str:
-    from ament_index_python.packages import get_package_prefix
-
-    return str(Path(get_package_prefix(package)) / 'lib' / package / name)
-
-
-def wait_for(condition: Callable[[], bool], timeout_s: float) -> bool:
-    deadline = time.monotonic() + timeout_s
-    while not condition():
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(0.05)
-    return True
 
 
 def start(argv: list[str], log: Path, env: dict[str, str]) -> subprocess.Popen:
@@ -90,8 +76,9 @@ def test_bench_refuses_a_bad_parameter_naming_it(ros_subprocess_env) -> None:
 
 
 @pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGINT], ids=['SIGTERM', 'SIGINT'])
-def test_bench_stops_on_signal_with_a_complete_bag(tmp_path: Path, ros_subprocess_env,
-                                                   sig: int) -> None:
+def test_bench_stops_on_signal_with_a_readable_bag_and_exit_1(tmp_path: Path, ros_subprocess_env,
+                                                              sig: int) -> None:
+    """Stopped before its 600 s: the bag holds what ran, and the run is a loss (exit 1)."""
     from boom_roll_study.report.bagio import read_bag
 
     bag_dir, log = tmp_path / 'bag', tmp_path / 'bench.log'
@@ -101,7 +88,8 @@ def test_bench_stops_on_signal_with_a_complete_bag(tmp_path: Path, ros_subproces
         assert recorded(bag_dir, '/boom/state', 50, 60), log.read_text()[-3000:]
     finally:
         seconds = stop(proc, sig)
-    assert proc.returncode == 0, log.read_text()[-3000:]
+    assert proc.returncode == 1, log.read_text()[-3000:]
+    assert 'of 600.00 s sim time recorded: the run was interrupted' in log.read_text()
     assert seconds < STOP_DEADLINE_S, f'took {seconds:.2f} s to stop'
     bag = read_bag(bag_dir)
     assert bag.counts.get('/boom/state', 0) > 50

@@ -8,15 +8,11 @@ from pathlib import Path
 
 import pytest
 
+from support.programs import exe
+
 pytestmark = pytest.mark.slow
 
 STYLE5 = 'controller_style5_field.yaml'
-
-
-def exe(package: str, name: str) -> str:
-    from ament_index_python.packages import get_package_prefix
-
-    return str(Path(get_package_prefix(package)) / 'lib' / package / name)
 
 
 def preset(name: str) -> str:

@@ -11,13 +11,9 @@ from typing import Any
 
 import pytest
 
+from support.programs import exe
+
 pytestmark = pytest.mark.slow
-
-
-def exe(package: str, name: str) -> str:
-    from ament_index_python.packages import get_package_prefix
-
-    return str(Path(get_package_prefix(package)) / 'lib' / package / name)
 
 
 def _call(executor: Any, client: Any, request: Any, timeout_s: float = 10.0) -> Any:

@@ -139,6 +139,7 @@ class BenchResult:
     failsafe: Any = field(default=None, repr=False)  # boom_roll_common.failsafe_tally.FailsafeTally
     recording_error: str | None = None  # why the recorder stopped before the end
     recorded_until: float | None = None  # sim time (s) of the bag's last message
+    asked_seconds: float | None = None  # s of sim time the run was asked for (set when interrupted)
 
     @property
     def interrupted(self) -> bool:
@@ -146,17 +147,36 @@ class BenchResult:
 
     @property
     def recording_complete(self) -> bool:
-        """No bag asked for, or the bag holds the whole run."""
-        return self.bag is None or self.recording_error is None
+        """No bag asked for, or the bag holds the whole run asked for."""
+        return self.bag is None or (self.recording_error is None and not self.interrupted)
+
+    @property
+    def complete(self) -> bool:
+        """The run went to its end and its bag (if any) holds all of it."""
+        return self.recording_complete and not self.interrupted
+
+    def loss_summary(self) -> str:
+        """'interrupted at 9.74 of 30.00 s sim time' for a run stopped by a signal, else ''."""
+        if not self.interrupted:
+            return ''
+        ran = self.sim_seconds - self.start_seconds
+        asked = f' of {self.asked_seconds:.2f}' if self.asked_seconds is not None else ''
+        return f'interrupted at {ran:.2f}{asked} s sim time (SIGINT/SIGTERM)'
 
     def recording_summary(self) -> str:
-        """'bag DIR: 10.0 of 20.0 s sim time recorded: <why it stopped>' ('' without a bag)."""
+        """'bag DIR: 10.0 of 20.0 s sim time recorded: <why it stopped>' ('' without a bag); the
+        total is the run asked for, so an interrupted run's bag is INCOMPLETE."""
         if self.bag is None:
             return ''
         from boom_roll_bringup.run_summary import recording_line  # rclpy: only after a run
 
-        return recording_line(self.bag, self.start_seconds, self.sim_seconds, self.recording_error,
-                              self.recorded_until, 's sim time')
+        end, error, until = self.sim_seconds, self.recording_error, self.recorded_until
+        if self.interrupted:
+            if self.asked_seconds is not None:
+                end = self.start_seconds + self.asked_seconds
+            error = error or 'the run was interrupted (SIGINT/SIGTERM)'
+            until = self.sim_seconds if until is None else until
+        return recording_line(self.bag, self.start_seconds, end, error, until, 's sim time')
 
 
 def run_bench(config: BenchConfig) -> BenchResult:
@@ -180,7 +200,22 @@ def run_bench(config: BenchConfig) -> BenchResult:
                        wall_seconds=run.wall_seconds, preset=preset, series=run.series,
                        domain=run.domain_id, domain_reserved=lease.reserved,
                        start_seconds=run.start_seconds, failsafe=run.failsafe,
-                       recording_error=run.recording_error, recorded_until=run.recorded_until)
+                       recording_error=run.recording_error, recorded_until=run.recorded_until,
+                       asked_seconds=_asked_seconds(config) if run.interrupted else None)
+
+
+def _asked_seconds(config: BenchConfig) -> float | None:
+    """The s of sim time `config` asks for: its duration, or its scenario's (None if that
+    cannot be told any more)."""
+    if config.duration is not None:
+        return float(config.duration)
+    from boom_roll_sim.machine import load_machine
+    from boom_roll_sim.scenarios import load_scenario
+
+    try:
+        return float(load_scenario(config.scenario, load_machine(config.machine)).duration)
+    except (SimError, OSError, ValueError):  # it loaded for the run; a file changed since
+        return None
 
 
 def _domain(choice: str | int) -> DomainLease:

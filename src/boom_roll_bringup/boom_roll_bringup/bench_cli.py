@@ -165,10 +165,24 @@ def main(args: Sequence[str] | None = None) -> int:
         print(f'bench: {error}', file=sys.stderr)
         return 2
     print_runs(runs)
-    incomplete = [run for run in runs if not run.recording_complete]
-    for run in incomplete:  # exit 1: it ran, but the bag does not hold all of it
-        print(f'bench: style {run.style}: {run.recording_summary()}', file=sys.stderr)
-    return 1 if incomplete else 0
+    return report_losses(runs, configs)
+
+
+def report_losses(runs: Sequence[BenchResult], configs: Sequence[BenchConfig]) -> int:
+    """One stderr line per loss (a run interrupted before its end, a bag that does not hold
+    the run asked for, styles of --compare never run); exit 1 with any, else 0."""
+    losses = []
+    for run in runs:
+        if run.interrupted:
+            losses.append(f'style {run.style}: {run.loss_summary()}')
+        if not run.recording_complete:
+            losses.append(f'style {run.style}: {run.recording_summary()}')
+    if len(runs) < len(configs):
+        skipped = [config.style for config in configs[len(runs):]]
+        losses.append(f'{len(skipped)} of {len(configs)} runs not run (style {", ".join(skipped)}): interrupted')
+    for line in losses:  # exit 1: it ran, but not all of what was asked
+        print(f'bench: {line}', file=sys.stderr)
+    return 1 if losses else 0
 
 
 if __name__ == '__main__':

@@ -6,6 +6,7 @@ recorder stopped at the disk reserve looks like a bag. Both are said in the summ
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -59,3 +60,33 @@ def recording_line(bag: Path, start_s: float, end_s: float, error: str | None,
     held = 0.0 if recorded_until is None else min(total, max(0.0, recorded_until - start_s))
     why = error.removeprefix(f'bag {bag}: ')
     return f'bag {bag}: INCOMPLETE, {held:.2f} of {total:.2f} {unit} recorded: {why}'
+
+
+@dataclass(frozen=True)
+class ReplayCut:
+    """A replay stopped (SIGINT/SIGTERM) before the end of its log: what it had replayed (the
+    bridge's replay line) and what the log holds."""
+
+    replayed: str  # the bridge's 'replay FILE: N frames read, ...'
+    log_frames: int
+    log_start_s: float
+    log_end_s: float
+
+    @classmethod
+    def of_log(cls, path: Path, replayed: str) -> ReplayCut:
+        """Read `path` once more for its frame count and time span (only after a stop)."""
+        from boom_roll_bridge.replay import ReplayError, read_log
+
+        count, first, last = 0, float('nan'), float('nan')
+        try:
+            for frame in read_log(path):
+                first = frame.timestamp if count == 0 else first
+                last = frame.timestamp
+                count += 1
+        except ReplayError:  # it was readable for the replay; what was counted stands
+            pass
+        return cls(replayed, count, first, last)
+
+    def summary(self) -> str:
+        return (f'the replay was interrupted before the end of its log ({self.replayed}; the log '
+                f'holds {self.log_frames} frames over {self.log_end_s - self.log_start_s:.2f} s)')

@@ -36,7 +36,7 @@ from boom_roll_bringup.ros_args import (
     resolve,
     split_argv,
 )
-from boom_roll_bringup.run_summary import StatusListener, bag_end_seconds, recording_line
+from boom_roll_bringup.run_summary import ReplayCut, StatusListener, bag_end_seconds, recording_line
 from boom_roll_common.config_files import config_file
 from boom_roll_common.graph_guard import LockstepConflict
 from boom_roll_common.lockstep import LockstepDriver
@@ -183,6 +183,7 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
     code = 0
     recorder = summary = lockstep = None
     recording_error: str | None = None
+    replay_finished = False
     try:
         from boom_roll_bridge.node import BridgeNode
         from boom_roll_controller.node import ControllerNode
@@ -226,6 +227,7 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
             if replaying and done:
                 _drain(executor, context, 0.5)
                 code = bridge.finish_replay()  # its summary; 1 lost lines or no usable frame
+                replay_finished = True
                 break
     except (BridgeError, ControllerError, RecordingError) as error:
         print(f'vehicle: refusing to start: {error}', file=sys.stderr)
@@ -247,7 +249,8 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
     if recorder is not None and recorder.error is not None and recording_error is None:
         recording_error = str(recorder.error)
     return _summarize(summary, opts.bag if recorder is not None else None, recording_error, code,
-                      lockstep.driver if lockstep is not None else None)
+                      lockstep.driver if lockstep is not None else None,
+                      replay_cut(nodes, opts.replay, replay_finished, code))
 
 
 def transition_or_raise(node: Any, transition: str) -> None:
@@ -288,23 +291,42 @@ def stop_managed(managed: Sequence[Any]) -> None:
 
 
 def _summarize(summary: StatusListener | None, bag: Path | None, recording_error: str | None,
-               code: int, driver: LockstepDriver | None = None) -> int:
-    """The run's fail-safe share, a lock-step replay's ticks and missed answers, and how much of
-    the run the bag holds; exit 1 for a bag that does not hold all of it."""
+               code: int, driver: LockstepDriver | None = None, cut: ReplayCut | None = None) -> int:
+    """The run's fail-safe share, a lock-step replay's ticks and missed answers, a replay
+    stopped before its log's end, and how much of the run the bag holds. Exit 1 for any loss:
+    a bag that does not hold all of it, ticks without an answer, a replay cut short."""
     if summary is None:
         return code
     print(f'vehicle: {summary.tally.summary()}')
+    lost = bool(recording_error)
     if driver is not None:  # a missed answer: that tick may have seen later samples
         print(f'vehicle: lock-step: {driver.ticks} ticks, {driver.misses} without a controller '
-              f'answer within {driver.answer_timeout_s:g} s')
+              f'answer within {driver.answer_timeout_s:g} s', file=sys.stderr if driver.misses else sys.stdout)
+        lost = lost or driver.misses > 0
+    if cut is not None:
+        print(f'vehicle: INCOMPLETE: {cut.summary()}', file=sys.stderr)
+        lost = True
     if bag is not None and summary.first_ns is not None and summary.last_ns is not None:
+        end = ns_to_seconds(summary.last_ns)
         until = bag_end_seconds(bag) if recording_error else None
-        line = recording_line(bag, ns_to_seconds(summary.first_ns), ns_to_seconds(summary.last_ns),
-                              recording_error, until)
-        print(f'vehicle: {line}', file=sys.stderr if recording_error else sys.stdout)
+        error = recording_error
+        if cut is not None:  # the bag holds the run up to the stop, of the log's whole span
+            end, until = max(end, cut.log_end_s), until if recording_error else end
+            error = error or 'the replay was interrupted before the end of its log'
+        line = recording_line(bag, ns_to_seconds(summary.first_ns), end, error, until)
+        print(f'vehicle: {line}', file=sys.stderr if error else sys.stdout)
     elif recording_error is not None:
         print(f'vehicle: bag {bag}: INCOMPLETE: {recording_error}', file=sys.stderr)
-    return code or (1 if recording_error else 0)
+    return code or (1 if lost else 0)
+
+
+def replay_cut(nodes: Sequence[Any], path: Path | None, finished: bool, code: int) -> ReplayCut | None:
+    """A replay that a signal stopped before the end of its log (None: no replay, it finished,
+    or the program refused to run it)."""
+    bridges = [node for node in nodes if hasattr(node, 'replay_summary')]
+    if path is None or finished or code == 2 or not bridges:
+        return None
+    return ReplayCut.of_log(path, bridges[0].replay_summary()[0])
 
 
 def _controller_params(opts: argparse.Namespace) -> Any:
