@@ -9,6 +9,12 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>tf2_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <!-- tf2_ros: its broadcasters where installed (apt); without it tf_broadcaster publishes itself -->
+  <exec_depend>tf2_ros</exec_depend>
   <exec_depend>boom_roll_msgs</exec_depend>
   <exec_depend>boom_roll_common</exec_depend>
   <exec_depend>boom_roll_controller</exec_depend>
@@ -18,6 +24,7 @@
   <exec_depend>python3-can</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -35,6 +35,8 @@ setup(
         'console_scripts': [
             'vehicle = boom_roll_bringup.vehicle:main',
             'bench = boom_roll_bringup.bench_cli:main',
+            'tf_broadcaster = boom_roll_bringup.tf_broadcaster:main',
+            'urdf = boom_roll_bringup.urdf_cli:main',
         ],
     },
 )

@@ -51,7 +51,7 @@ def test_vehicle_under_a_namespace_moves_every_topic_and_its_summary(
     assert '[sprayer1.damping]: style ' in done.stderr
     recorded = topics(bag)
     assert {'/sprayer1/chassis/state', '/sprayer1/boom/state', '/sprayer1/damper/command',
-            '/sprayer1/controller/status'} <= recorded
+            '/sprayer1/controller/status', '/sprayer1/robot_description', '/tf', '/tf_static'} <= recorded
     assert not {t for t in recorded if t.startswith(('/chassis', '/boom', '/damper', '/controller'))}
     assert not {t for t in recorded if t.endswith(('can/rx', 'can/tx'))}  # -p reached the bridge
     # the summary heard the namespaced status: the fail-safe share and the bag's length
@@ -83,7 +83,7 @@ def test_vehicle_refuses_a_params_file_with_no_entry_for_its_nodes(tmp_path: Pat
                ros_subprocess_env(6))
     assert done.returncode == 2
     assert done.stderr.strip() == (f'vehicle: refusing to start: --params-file {path}: no entry for any '
-                                   'of its nodes (/bridge, /controller, /run_summary); key one e.g. '
+                                   'of its nodes (/bridge, /controller, /tf_broadcaster, /run_summary); key one e.g. '
                                    '/**/controller:')
 
 

@@ -32,7 +32,7 @@ MAY_IMPORT: dict[str, frozenset[str]] = {
 }
 
 ROS_HERE = importlib.util.find_spec('rclpy') is not None
-ROS = frozenset({'rclpy', 'rosidl_runtime_py', 'rpyutils', 'boom_roll_msgs', 'can_msgs'})
+ROS = frozenset({'rclpy', 'rosidl_runtime_py', 'rpyutils', 'boom_roll_msgs', 'can_msgs', 'tf2_msgs'})
 # module -> top-level modules it must never load (ROS, plus CAN outside the bridge)
 PURE: dict[str, frozenset[str]] = {
     **{f'boom_roll_common.{m}': ROS | {'can'} for m in (
@@ -46,9 +46,9 @@ PURE: dict[str, frozenset[str]] = {
         'j1939', 'j1939_link', 'raw_frames')},
     **{f'boom_roll_sim.{m}': ROS | {'can'} for m in (
         'simulation', 'batch', 'batch_cli', 'metrics', 'model', 'machine', 'scenarios', 'terrain',
-        'sensors', 'series_io', 'series_columns', 'errors', 'sweep', 'identify', 'model_card')},
+        'sensors', 'series_io', 'series_columns', 'errors', 'sweep', 'identify', 'model_card', 'frames')},
     **{f'boom_roll_recorder.{m}': ROS for m in ('typestore', 'writer', 'background', 'recover', 'errors')},
-    **{f'boom_roll_bringup.{m}': ROS | {'can'} for m in ('bench_report', 'ros_args')},
+    **{f'boom_roll_bringup.{m}': ROS | {'can'} for m in ('bench_report', 'ros_args', 'urdf_cli')},
     # The study's analysis; experiments.graph runs the bench graph (rclpy) when called.
     **{f'boom_roll_study.{m}': ROS | {'can'} for m in (
         'stationary', 'validate', 'experiments', 'experiments.cli', 'experiments.common',

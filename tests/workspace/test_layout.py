@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
-INTERFACE_PACKAGES = ['boom_roll_msgs', 'can_msgs']  # can_msgs: ros2_socketcan's, see its README
+INTERFACE_PACKAGES = ['boom_roll_msgs', 'can_msgs', 'tf2_msgs']  # can_msgs: ros2_socketcan's, tf2_msgs: tf2's; see their READMEs
 PYTHON_PACKAGES = ['boom_roll_common', 'boom_roll_controller', 'boom_roll_bridge', 'boom_roll_sim',
                    'boom_roll_recorder', 'boom_roll_bringup', 'boom_roll_study']
 PACKAGES = INTERFACE_PACKAGES + PYTHON_PACKAGES

@@ -47,6 +47,7 @@ from boom_roll_controller.errors import ControllerError
 from boom_roll_controller.ros_conversions import params_to_ros
 from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState
 from boom_roll_recorder.errors import RecordingError
+from boom_roll_sim.errors import SimError
 
 # Relative: a namespace (--ros-args -r __ns:=/sprayer1) moves them with the nodes.
 SENSOR_TOPICS = ('chassis/state', 'boom/state', 'boom/heights')
@@ -93,6 +94,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--replay-rate', type=replay_rate, default=1.0,
                         help='1.0 recorded timing (default), 2.0 twice as fast, 0 as fast as possible '
                         f'(0 to {MAX_REPLAY_RATE:g})')
+    parser.add_argument('--machine', help='30m, 30m_imu, 36m or a machine YAML: the geometry of the '
+                        'frames on /tf_static and robot_description (default 30m)')
     parser.add_argument('--bag', type=Path, help='record every topic to this bag directory')
     parser.add_argument('--storage', default='mcap', choices=('mcap', 'sqlite3'))
     parser.add_argument('--log-file', type=Path,
@@ -139,6 +142,7 @@ def composition(opts: argparse.Namespace) -> Composition:
     """The nodes of this run, the parameters each takes from --ros-args, and those the program
     sets itself."""
     from boom_roll_bridge.node import PARAMETERS as BRIDGE_PARAMETERS
+    from boom_roll_bringup.tf_broadcaster import PARAMETERS as TF_PARAMETERS
     from boom_roll_controller.node import FRAME_PARAMETERS
     from boom_roll_controller.params import ROS_OWN_PARAMETERS, SPECS
 
@@ -149,6 +153,7 @@ def composition(opts: argparse.Namespace) -> Composition:
         helpers.append('recorder')
     nodes = {'bridge': known_names([*BRIDGE_PARAMETERS, *ROS_OWN_PARAMETERS], ('j1939.', 'qos_overrides.')),
              'controller': known_names([*SPECS, *FRAME_PARAMETERS, *ROS_OWN_PARAMETERS], ('qos_overrides.',)),
+             'tf_broadcaster': known_names([*TF_PARAMETERS, *ROS_OWN_PARAMETERS]),
              **{name: known_names(()) for name in helpers}}
     return Composition(nodes, reserved=RESERVED_PARAMETERS)
 
@@ -203,6 +208,7 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
         start_managed(managed, opts.managed)
         summary = StatusListener(context=context)  # the fail-safe share for the summary
         nodes.append(summary)
+        nodes.append(_frames(opts, context, sim_time))
         if replaying and opts.replay_rate == 0:
             lockstep = ReplayLockstep(bridge, opts.replay, params.control_period, context=context)
             nodes.append(lockstep)
@@ -229,7 +235,7 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
                 code = bridge.finish_replay()  # its summary; 1 lost lines or no usable frame
                 replay_finished = True
                 break
-    except (BridgeError, ControllerError, RecordingError) as error:
+    except (BridgeError, ControllerError, RecordingError, SimError) as error:
         print(f'vehicle: refusing to start: {error}', file=sys.stderr)
         code = 2
     except LockstepConflict as error:  # another graph in this domain: the run would mix
@@ -380,16 +386,26 @@ def _bridge_parameters(opts: argparse.Namespace) -> list[Any]:
         params.append(Parameter('publish_raw_frames', value=False))
     return params
 
+def _frames(opts: argparse.Namespace, context: Context, sim_time: list[Any]) -> Node:
+    """The TF broadcaster of the machine's frames: its --ros-args values under --machine."""
+    from boom_roll_bringup.tf_broadcaster import FrameBroadcaster
+
+    given = [Parameter(name, value=value) for name, value in opts.ros_nodes['tf_broadcaster'].values.items()]
+    machine = [Parameter('machine', value=opts.machine)] if opts.machine is not None else []
+    return FrameBroadcaster(context=context, parameter_overrides=[*sim_time, *given, *machine])
+
+
 def _wait_until_connected(executor: Any, context: Context, bridge: Any, recorder: Any,
                           clock_listens: bool, timeout_s: float = 20.0) -> None:
     """Before a replay: the controller (and the recorder) hear every sensor topic."""
     wanted = 1 + clock_listens + (recorder is not None)  # controller, replay clock, recorder
     raw = {p.topic_name for p in bridge.raw_frame_publishers}
     topics = [bridge.resolve_topic_name(topic) for topic in SENSOR_TOPICS]  # namespace, remaps
+    readers = {topic: wanted + (topic == bridge.resolve_topic_name('boom/state')) for topic in topics}  # + TF
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
-        heard = all(bridge.count_subscribers(topic) >= wanted for topic in topics)
-        recorded = recorder is None or {*topics, '/clock', *raw} <= set(recorder.recorded_topics)
+        heard = all(bridge.count_subscribers(topic) >= n for topic, n in readers.items())
+        recorded = recorder is None or {*topics, '/clock', '/tf', '/tf_static', *raw} <= set(recorder.recorded_topics)
         if heard and recorded:
             return
         spin_or_raise(executor, context, 0.05)

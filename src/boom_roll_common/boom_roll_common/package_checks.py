@@ -35,7 +35,8 @@ ROSDEP_KEY: dict[str, str | None] = {
     'mcap': 'python3-mcap-pip',
     'distributed': None,  # boom_roll_sim.sweep on a Dask cluster (--scheduler), optional
     **{ros: ros for ros in ('rclpy', 'rcl_interfaces', 'builtin_interfaces', 'std_msgs', 'sensor_msgs',
-                            'diagnostic_msgs', 'rosgraph_msgs', 'ament_index_python', 'can_msgs')},
+                            'diagnostic_msgs', 'rosgraph_msgs', 'ament_index_python', 'can_msgs',
+                            'geometry_msgs', 'tf2_msgs', 'tf2_ros')},
 }
 
 
