@@ -20,6 +20,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', config_files),
+        ('share/' + package_name + '/systemd', sorted(glob('systemd/*', root_dir=here))),
     ],
     install_requires=['setuptools'],
     extras_require={'test': ['pytest']},

@@ -108,3 +108,11 @@ def test_bench_refuses_what_it_cannot_apply_in_one_line(args: list[str], message
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], done.stderr
+
+
+def test_bench_through_can_names_its_virtual_bus(tmp_path: Path, ros_subprocess_env) -> None:
+    done = run([exe('boom_roll_bringup', 'bench'), '--scenario', 'wing_raise', '--duration', '1',
+                '--through-can'], ros_subprocess_env(7))
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert 'socketcan:can0' not in done.stderr + done.stdout
+    assert '[bridge]: bridge: virtual:boom_roll_bench_' in done.stderr

@@ -248,7 +248,9 @@ def _through_can(context: Context, buses: list[Any]) -> tuple[dict[str, Any], No
     channel = f'boom_roll_bench_{os.getpid()}_{time.monotonic_ns()}'
     bridge_bus = can.Bus(interface='virtual', channel=channel, preserve_timestamps=True)
     buses.append(bridge_bus)
-    bridge = BridgeNode(context=context, bus=bridge_bus)
+    # The bus it is handed is what it reports and stamps raw frames with, not the mapping's can0.
+    bridge = BridgeNode(context=context, bus=bridge_bus, parameter_overrides=[
+        Parameter('interface', value='virtual'), Parameter('channel', value=channel)])
     ecu_codec = EcuCodec(bridge.codec)
     ecu_bus = open_ecu_bus(channel, ecu_codec)
     buses.append(ecu_bus)
