@@ -67,6 +67,8 @@ def test_vehicle_under_a_namespace_moves_every_topic_and_its_summary(
     (['--ros-args', '-p', 'autostart:=false'], "parameter 'autostart' is set by vehicle itself"),
     (['--ros-args', '-p', 'hold_time:=-1.0'], "-p hold_time:=-1.0: parameter 'hold_time' = -1.0 out of range"),
     (['--ros-args', '--bogus'], 'vehicle: refusing to start: --ros-args --bogus: not a ROS argument'),
+    (['--ros-args', '--log-level', 'nonsense'], "vehicle: refusing to start: --ros-args --log-level nonsense: "
+                                                "Failed to parse ROS arguments: Couldn't parse log level"),
 ])
 def test_vehicle_refuses_what_it_cannot_apply_in_one_line(
         args: list[str], message: str, ros_subprocess_env) -> None:
@@ -116,3 +118,16 @@ def test_bench_through_can_names_its_virtual_bus(tmp_path: Path, ros_subprocess_
     assert done.returncode == 0, done.stderr[-3000:]
     assert 'socketcan:can0' not in done.stderr + done.stdout
     assert '[bridge]: bridge: virtual:boom_roll_bench_' in done.stderr
+
+
+def test_vehicle_replays_its_own_bag_under_a_namespace(sim_can_log: Path, tmp_path: Path, ros_subprocess_env) -> None:
+    vehicle, bag = exe('boom_roll_bringup', 'vehicle'), tmp_path / 'bag'
+    under_ns = ['--ros-args', '-r', '__ns:=/sprayer1']
+    first = run([vehicle, '--replay', str(sim_can_log), '--replay-rate', '0', '--bag', str(bag), *under_ns],
+                ros_subprocess_env(8))
+    assert first.returncode == 0, first.stderr[-3000:]
+    assert '/sprayer1/can/rx' in topics(bag)
+    again = run([vehicle, '--replay', str(bag), '--replay-rate', '0', *under_ns], ros_subprocess_env(8))
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert f'[sprayer1.bridge]: replay {bag}: 750 frames read, 750 decoded' in again.stderr
+    assert 'vehicle: lock-step: 150 ticks, 0 without a controller answer' in again.stdout

@@ -174,8 +174,9 @@ def check_rcl_args(ros: RosArgs) -> None:
 
     try:
         remove_ros_args(['vehicle', *ros.init_args()])
-    except Exception as error:  # noqa: BLE001 - rcl's _rclpy.RCLError and kin, reworded in one line
-        raise RosArgsError(f'--ros-args {" ".join(ros.rcl_args)}: {error}') from None
+    except RuntimeError as error:  # rcl's RCLInvalidROSArgsError, its first line is the verdict
+        reason = str(error).splitlines()[0] if str(error) else type(error).__name__
+        raise RosArgsError(f'--ros-args {" ".join(ros.rcl_args)}: {reason}') from None
 
 
 def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
