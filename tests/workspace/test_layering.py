@@ -32,7 +32,7 @@ MAY_IMPORT: dict[str, frozenset[str]] = {
 }
 
 ROS_HERE = importlib.util.find_spec('rclpy') is not None
-ROS = frozenset({'rclpy', 'rosidl_runtime_py', 'rpyutils', 'boom_roll_msgs', 'can_msgs'})
+ROS = frozenset({'rclpy', 'rosidl_runtime_py', 'rpyutils', 'boom_roll_msgs', 'can_msgs', 'tf2_msgs'})
 # module -> top-level modules it must never load (ROS, plus CAN outside the bridge)
 PURE: dict[str, frozenset[str]] = {
     **{f'boom_roll_common.{m}': ROS | {'can'} for m in (
@@ -49,9 +49,9 @@ PURE: dict[str, frozenset[str]] = {
     **{f'boom_roll_sim.{m}': ROS | {'can'} for m in (
         'simulation', 'batch', 'batch_cli', 'metrics', 'model', 'plant_rhs', 'compiled_plant', 'machine',
         'scenarios', 'terrain', 'sensors', 'series_io', 'series_columns', 'errors', 'sweep', 'identify',
-        'model_card', 'estimator_plant')},
+        'model_card', 'estimator_plant', 'frames')},
     **{f'boom_roll_recorder.{m}': ROS for m in ('typestore', 'writer', 'background', 'recover', 'errors')},
-    **{f'boom_roll_bringup.{m}': ROS | {'can'} for m in ('bench_report',)},
+    **{f'boom_roll_bringup.{m}': ROS | {'can'} for m in ('bench_report', 'ros_args', 'urdf_cli')},
     # The study's analysis; experiments.graph runs the bench graph (rclpy) when called.
     **{f'boom_roll_study.{m}': ROS | {'can'} for m in (
         'stationary', 'validate', 'experiments', 'experiments.cli', 'experiments.common',
