@@ -4,10 +4,11 @@ from __future__ import annotations
 import signal
 import subprocess
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+
+from support.programs import exe, wait_for
 
 pytestmark = pytest.mark.slow
 
@@ -15,21 +16,6 @@ pytestmark = pytest.mark.slow
 # sigterm_timeout), so 5 s is what a user's tooling allows. Quiet, these programs stop in well
 # under a second; 2 s (the old bound) failed at a load average of 15 on 2 cores.
 STOP_DEADLINE_S = 5.0
-
-
-def exe(package: str, name: str) -> str:
-    from ament_index_python.packages import get_package_prefix
-
-    return str(Path(get_package_prefix(package)) / 'lib' / package / name)
-
-
-def wait_for(condition: Callable[[], bool], timeout_s: float) -> bool:
-    deadline = time.monotonic() + timeout_s
-    while not condition():
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(0.05)
-    return True
 
 
 def start(argv: list[str], log: Path, env: dict[str, str]) -> subprocess.Popen:
@@ -90,8 +76,9 @@ def test_bench_refuses_a_bad_parameter_naming_it(ros_subprocess_env) -> None:
 
 
 @pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGINT], ids=['SIGTERM', 'SIGINT'])
-def test_bench_stops_on_signal_with_a_complete_bag(tmp_path: Path, ros_subprocess_env,
-                                                   sig: int) -> None:
+def test_bench_stops_on_signal_with_a_readable_bag_and_exit_1(tmp_path: Path, ros_subprocess_env,
+                                                              sig: int) -> None:
+    """Stopped before its 600 s: the bag holds what ran, and the run is a loss (exit 1)."""
     from boom_roll_study.report.bagio import read_bag
 
     bag_dir, log = tmp_path / 'bag', tmp_path / 'bench.log'
@@ -101,7 +88,8 @@ def test_bench_stops_on_signal_with_a_complete_bag(tmp_path: Path, ros_subproces
         assert recorded(bag_dir, '/boom/state', 50, 60), log.read_text()[-3000:]
     finally:
         seconds = stop(proc, sig)
-    assert proc.returncode == 0, log.read_text()[-3000:]
+    assert proc.returncode == 1, log.read_text()[-3000:]
+    assert 'of 600.00 s sim time recorded: the run was interrupted' in log.read_text()
     assert seconds < STOP_DEADLINE_S, f'took {seconds:.2f} s to stop'
     bag = read_bag(bag_dir)
     assert bag.counts.get('/boom/state', 0) > 50
@@ -137,12 +125,13 @@ def test_vehicle_on_a_live_virtual_bus_stops_on_sigint(tmp_path: Path, ros_subpr
     assert seconds < STOP_DEADLINE_S, f'took {seconds:.2f} s to stop'
 
 
-def test_sim_runs_alone_and_finishes(ros_subprocess_env) -> None:
+def test_sim_runs_alone_and_finishes_with_its_missing_commands_a_loss(ros_subprocess_env) -> None:
     done = subprocess.run([exe('boom_roll_sim', 'sim'), '--ros-args', '-p', 'duration:=0.4',
                            '-p', 'command_timeout:=0.1'], capture_output=True, text=True,
                           timeout=60, env=ros_subprocess_env(7))
-    assert done.returncode == 0, done.stderr[-3000:]
+    assert done.returncode == 1, done.stderr[-3000:]  # no controller: every tick went without
     assert 'finished at t=0.40 s' in done.stderr + done.stdout
+    assert done.stderr.strip().splitlines()[-1].endswith(' missing commands (0 A applied for them)')
 
 
 def test_sim_refuses_an_unknown_scenario_listing_known_ones(ros_subprocess_env) -> None:
@@ -156,7 +145,7 @@ def test_sim_refuses_an_out_of_range_parameter_naming_the_range(ros_subprocess_e
     done = subprocess.run([exe('boom_roll_sim', 'sim'), '--ros-args', '-p', 'step_period:=5.0'],
                           capture_output=True, text=True, timeout=60, env=ros_subprocess_env(8))
     assert done.returncode == 2
-    assert "'step_period'" in done.stderr and '[0.001, 1.0]' in done.stderr
+    assert "'step_period'" in done.stderr and '[0.001, 1] s' in done.stderr
     assert 'Traceback' not in done.stderr
 
 
@@ -167,7 +156,7 @@ def test_sim_takes_its_parameters_from_a_params_file(tmp_path: Path, ros_subproc
     done = subprocess.run([exe('boom_roll_sim', 'sim'), '--ros-args', '--params-file',
                            str(params)], capture_output=True, text=True, timeout=60,
                           env=ros_subprocess_env(8))
-    assert done.returncode == 0, done.stderr[-3000:]
+    assert done.returncode == 1, done.stderr[-3000:]  # no controller: missing commands
     out = done.stderr + done.stdout
     assert 'scenario step_5deg' in out and 'finished at t=0.20 s' in out
 
@@ -209,6 +198,9 @@ def test_each_node_alone_stops_cleanly_on_signal(tmp_path: Path, ros_subprocess_
     finally:
         seconds = stop(proc, sig)
     output = log.read_text()
-    assert proc.returncode == 0, output[-3000:]
+    if name == 'sim':  # asked for 600 s, stopped at once: a loss, named
+        assert proc.returncode == 1 and 'sim: stopped at t=' in output, output[-3000:]
+    else:
+        assert proc.returncode == 0, output[-3000:]
     assert 'Traceback' not in output, output[-3000:]
     assert seconds < STOP_DEADLINE_S, f'{name} took {seconds:.2f} s to stop'

@@ -17,7 +17,7 @@ from typing import Any
 
 from boom_roll_common.domains import AUTO_DOMAINS, MAX_DOMAIN_ID, DomainError, DomainLease, reserve_domain
 from boom_roll_controller.errors import ControllerError
-from boom_roll_controller.params import STYLES, ControllerParams, parse_assignments
+from boom_roll_controller.params import STYLES, ControllerParams, check_value, parse_assignments
 from boom_roll_controller.presets import controller_params
 from boom_roll_sim.errors import SimError
 
@@ -46,6 +46,8 @@ class BenchConfig:
     params: ControllerParams | None = None
     params_file: Path | None = None
     overrides: tuple[str, ...] = ()
+    # (name, value) of controller parameters from --ros-args: over the preset, under `overrides`
+    ros_parameters: tuple[tuple[str, Any], ...] = ()
     machine: str = '30m'  # a machine name (30m, 30m_imu, 36m) or a machine YAML path
     seed: int = 0  # noise/terrain seed
     duration: float | None = None  # s of sim time; None: the scenario's own
@@ -65,8 +67,8 @@ class BenchConfig:
         _check(self.params is None or isinstance(self.params, ControllerParams), 'params',
                self.params, 'a ControllerParams or None')
         if self.params is not None:
-            _check(self.params_file is None and not self.overrides, 'params', self.params,
-                   'given alone: not with params_file or overrides')
+            _check(self.params_file is None and not self.overrides and not self.ros_parameters,
+                   'params', self.params, 'given alone: not with params_file, overrides or ros_parameters')
             _check(self.params.style == self.style, 'style', self.style,
                    f'the style of params ({self.params.style!r})')
         _check(self.params_file is None or isinstance(self.params_file, Path), 'params_file',
@@ -77,6 +79,9 @@ class BenchConfig:
             parse_assignments(self.overrides, 'BenchConfig.overrides')
         except ControllerError as error:
             raise BenchConfigError(str(error)) from None
+        _check(isinstance(self.ros_parameters, tuple) and all(
+            isinstance(p, tuple) and len(p) == 2 and isinstance(p[0], str) for p in self.ros_parameters),
+            'ros_parameters', self.ros_parameters, 'a tuple of (name, value) pairs')
         _check(isinstance(self.machine, str) and bool(self.machine), 'machine', self.machine,
                'a machine name (30m, 30m_imu, 36m) or a machine YAML path')
         _check(isinstance(self.seed, int) and not isinstance(self.seed, bool) and self.seed >= 0,
@@ -99,7 +104,14 @@ class BenchConfig:
         ParameterError (a ControllerError) names the parameter or the file."""
         if self.params is not None:
             return self.params, None
-        return controller_params(self.style, self.params_file, list(self.overrides))
+        if not self.ros_parameters:
+            return controller_params(self.style, self.params_file, list(self.overrides))
+        params, path = controller_params(self.style, self.params_file, [])
+        layers = (dict(self.ros_parameters), {name: check_value(name, value, '--set') for name, value
+                                              in parse_assignments(self.overrides).items()})
+        for layer in layers:
+            params = params.replace(**layer)
+        return params, path
 
 
 def _check(ok: bool, name: str, value: Any, rule: str) -> None:
@@ -127,6 +139,7 @@ class BenchResult:
     failsafe: Any = field(default=None, repr=False)  # boom_roll_common.failsafe_tally.FailsafeTally
     recording_error: str | None = None  # why the recorder stopped before the end
     recorded_until: float | None = None  # sim time (s) of the bag's last message
+    asked_seconds: float | None = None  # s of sim time the run was asked for (set when interrupted)
 
     @property
     def interrupted(self) -> bool:
@@ -134,17 +147,36 @@ class BenchResult:
 
     @property
     def recording_complete(self) -> bool:
-        """No bag asked for, or the bag holds the whole run."""
-        return self.bag is None or self.recording_error is None
+        """No bag asked for, or the bag holds the whole run asked for."""
+        return self.bag is None or (self.recording_error is None and not self.interrupted)
+
+    @property
+    def complete(self) -> bool:
+        """The run went to its end and its bag (if any) holds all of it."""
+        return self.recording_complete and not self.interrupted
+
+    def loss_summary(self) -> str:
+        """'interrupted at 9.74 of 30.00 s sim time' for a run stopped by a signal, else ''."""
+        if not self.interrupted:
+            return ''
+        ran = self.sim_seconds - self.start_seconds
+        asked = f' of {self.asked_seconds:.2f}' if self.asked_seconds is not None else ''
+        return f'interrupted at {ran:.2f}{asked} s sim time (SIGINT/SIGTERM)'
 
     def recording_summary(self) -> str:
-        """'bag DIR: 10.0 of 20.0 s sim time recorded: <why it stopped>' ('' without a bag)."""
+        """'bag DIR: 10.0 of 20.0 s sim time recorded: <why it stopped>' ('' without a bag); the
+        total is the run asked for, so an interrupted run's bag is INCOMPLETE."""
         if self.bag is None:
             return ''
         from boom_roll_bringup.run_summary import recording_line  # rclpy: only after a run
 
-        return recording_line(self.bag, self.start_seconds, self.sim_seconds, self.recording_error,
-                              self.recorded_until, 's sim time')
+        end, error, until = self.sim_seconds, self.recording_error, self.recorded_until
+        if self.interrupted:
+            if self.asked_seconds is not None:
+                end = self.start_seconds + self.asked_seconds
+            error = error or 'the run was interrupted (SIGINT/SIGTERM)'
+            until = self.sim_seconds if until is None else until
+        return recording_line(self.bag, self.start_seconds, end, error, until, 's sim time')
 
 
 def run_bench(config: BenchConfig) -> BenchResult:
@@ -168,7 +200,22 @@ def run_bench(config: BenchConfig) -> BenchResult:
                        wall_seconds=run.wall_seconds, preset=preset, series=run.series,
                        domain=run.domain_id, domain_reserved=lease.reserved,
                        start_seconds=run.start_seconds, failsafe=run.failsafe,
-                       recording_error=run.recording_error, recorded_until=run.recorded_until)
+                       recording_error=run.recording_error, recorded_until=run.recorded_until,
+                       asked_seconds=_asked_seconds(config) if run.interrupted else None)
+
+
+def _asked_seconds(config: BenchConfig) -> float | None:
+    """The s of sim time `config` asks for: its duration, or its scenario's (None if that
+    cannot be told any more)."""
+    if config.duration is not None:
+        return float(config.duration)
+    from boom_roll_sim.machine import load_machine
+    from boom_roll_sim.scenarios import load_scenario
+
+    try:
+        return float(load_scenario(config.scenario, load_machine(config.machine)).duration)
+    except (SimError, OSError, ValueError):  # it loaded for the run; a file changed since
+        return None
 
 
 def _domain(choice: str | int) -> DomainLease:
