@@ -20,6 +20,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', config_files),
+        ('share/' + package_name + '/systemd', sorted(glob('systemd/*', root_dir=here))),
     ],
     install_requires=['setuptools'],
     extras_require={'test': ['pytest']},
@@ -35,6 +36,8 @@ setup(
         'console_scripts': [
             'vehicle = boom_roll_bringup.vehicle:main',
             'bench = boom_roll_bringup.bench_cli:main',
+            'tf_broadcaster = boom_roll_bringup.tf_broadcaster:main',
+            'urdf = boom_roll_bringup.urdf_cli:main',
         ],
     },
 )

@@ -27,7 +27,16 @@ from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
 from boom_roll_bridge.errors import BridgeError
-from boom_roll_bringup.run_summary import StatusListener, bag_end_seconds, recording_line
+from boom_roll_bringup.ros_args import (
+    Composition,
+    RosArgs,
+    RosArgsError,
+    known_names,
+    parse_ros_args,
+    resolve,
+    split_argv,
+)
+from boom_roll_bringup.run_summary import ReplayCut, StatusListener, bag_end_seconds, recording_line
 from boom_roll_common.config_files import config_file
 from boom_roll_common.graph_guard import LockstepConflict
 from boom_roll_common.lockstep import LockstepDriver
@@ -38,8 +47,10 @@ from boom_roll_controller.errors import ControllerError
 from boom_roll_controller.ros_conversions import params_to_ros
 from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState
 from boom_roll_recorder.errors import RecordingError
+from boom_roll_sim.errors import SimError
 
-SENSOR_TOPICS = ('/chassis/state', '/boom/state', '/boom/heights')
+# Relative: a namespace (--ros-args -r __ns:=/sprayer1) moves them with the nodes.
+SENSOR_TOPICS = ('chassis/state', 'boom/state', 'boom/heights')
 
 
 MAX_REPLAY_RATE = 1000.0  # the bridge's replay_rate parameter range
@@ -60,7 +71,14 @@ def replay_rate(text: str) -> float:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog='vehicle', description='CAN bridge + boom roll controller (+ rosbag2 recorder) '
-        'in one process: the program for the vehicle computer.')
+        'in one process: the program for the vehicle computer.',
+        epilog='ROS arguments: --ros-args [-r __ns:=/NS] [-r NODE:__node:=NAME] [--params-file FILE] '
+        '[-p NAME:=VALUE] [--log-level ...]. A namespace moves every node and topic (and the '
+        'summary); a params file\'s entries reach the nodes they name (/**/controller, /**/bridge); '
+        '-p reaches every node that has the parameter. The controller\'s parameters: the preset '
+        '(--params, default constant), then --ros-args, then --set; the bridge\'s: --ros-args, '
+        'then the options above. What cannot be applied (a parameter no node has, one vehicle '
+        'sets itself, one name for all nodes) is refused.')
     parser.add_argument('--params', type=Path,
                         help='controller params YAML (default: the production constant preset '
                         'share/boom_roll_controller/config/controller_constant.yaml)')
@@ -76,10 +94,17 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--replay-rate', type=replay_rate, default=1.0,
                         help='1.0 recorded timing (default), 2.0 twice as fast, 0 as fast as possible '
                         f'(0 to {MAX_REPLAY_RATE:g})')
+    parser.add_argument('--machine', help='30m, 30m_imu, 36m or a machine YAML: the geometry of the '
+                        'frames on /tf_static and robot_description (default 30m)')
     parser.add_argument('--bag', type=Path, help='record every topic to this bag directory')
     parser.add_argument('--storage', default='mcap', choices=('mcap', 'sqlite3'))
     parser.add_argument('--log-file', type=Path,
                         help='also write all CAN traffic to this log file (.asc .blf .log .trc)')
+    parser.add_argument('--managed', action='store_true',
+                        help='leave the bridge and the controller unconfigured with their lifecycle '
+                        'services up (<node>/change_state, get_state, ...) for an external lifecycle '
+                        'manager: configure and activate the bridge, then the controller; a stop still '
+                        'deactivates them (0 A). Not with --replay')
     parser.add_argument('--no-raw-frames', dest='raw_frames', action='store_false',
                         help='do not publish (so not record) the raw CAN frames on can/rx, can/tx '
                         '(default: publish them, so a bag replays with --replay like a CAN log)')
@@ -88,15 +113,70 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(args: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if args is None else args)
-    ros_args = argv[argv.index('--ros-args'):] if '--ros-args' in argv else []
-    opts = build_parser().parse_args(argv[:len(argv) - len(ros_args)])
     try:
-        params = _controller_params(opts)
-    except ControllerError as error:
+        user_args, ros_tokens = split_argv(argv, 'vehicle')
+    except RosArgsError as error:
         print(f'vehicle: refusing to start: {error}', file=sys.stderr)
         return 2
+    opts = build_parser().parse_args(user_args)
+    if opts.managed and opts.replay is not None:  # a replay's start and end are the program's
+        print('vehicle: refusing to start: --managed with --replay: a replay runs its own '
+              'lifecycle; --managed is for a live bus', file=sys.stderr)
+        return 2
+    try:
+        ros = parse_ros_args(ros_tokens)
+        check_rcl_args(ros)
+        opts.ros_nodes, notes = resolve(ros, composition(opts))
+        params = _controller_params(opts)
+    except (RosArgsError, ControllerError) as error:
+        print(f'vehicle: refusing to start: {error}', file=sys.stderr)
+        return 2
+    for note in notes:
+        print(f'vehicle: {note}', file=sys.stderr)
+    print(f'vehicle: controller style {params.style!r} from {_params_origin(opts)}')
     with stop_on_signals():
-        return _run(opts, params, ros_args)
+        return _run(opts, params, ros.init_args())
+
+
+def composition(opts: argparse.Namespace) -> Composition:
+    """The nodes of this run, the parameters each takes from --ros-args, and those the program
+    sets itself."""
+    from boom_roll_bridge.node import PARAMETERS as BRIDGE_PARAMETERS
+    from boom_roll_bringup.tf_broadcaster import PARAMETERS as TF_PARAMETERS
+    from boom_roll_controller.node import FRAME_PARAMETERS
+    from boom_roll_controller.params import ROS_OWN_PARAMETERS, SPECS
+
+    helpers = ['run_summary']
+    if opts.replay is not None:
+        helpers.append('replay_lockstep' if opts.replay_rate == 0 else 'replay_clock')
+    if opts.bag is not None:
+        helpers.append('recorder')
+    nodes = {'bridge': known_names([*BRIDGE_PARAMETERS, *ROS_OWN_PARAMETERS], ('j1939.', 'qos_overrides.')),
+             'controller': known_names([*SPECS, *FRAME_PARAMETERS, *ROS_OWN_PARAMETERS], ('qos_overrides.',)),
+             'tf_broadcaster': known_names([*TF_PARAMETERS, *ROS_OWN_PARAMETERS]),
+             **{name: known_names(()) for name in helpers}}
+    return Composition(nodes, reserved=RESERVED_PARAMETERS)
+
+
+# What vehicle sets on its nodes itself, and the option to use instead.
+RESERVED_PARAMETERS = {
+    'use_sim_time': 'true with --replay (the log\'s clock), false live',
+    'autostart': 'vehicle configures and activates its nodes; --managed leaves that to a lifecycle manager',
+    'replay_file': 'use --replay FILE (the replay needs the program\'s clock and end)',
+    'replay_rate': 'use --replay-rate R',
+}
+
+
+def check_rcl_args(ros: RosArgs) -> None:
+    """rcl's own verdict on the arguments vehicle passes to rclpy.init (a remap rule rcl cannot
+    parse), as a RosArgsError instead of a traceback from rclpy.init."""
+    from rclpy.utilities import remove_ros_args
+
+    try:
+        remove_ros_args(['vehicle', *ros.init_args()])
+    except RuntimeError as error:  # rcl's RCLInvalidROSArgsError, its first line is the verdict
+        reason = str(error).splitlines()[0] if str(error) else type(error).__name__
+        raise RosArgsError(f'--ros-args {" ".join(ros.rcl_args)}: {reason}') from None
 
 
 def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
@@ -109,27 +189,27 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
     code = 0
     recorder = summary = lockstep = None
     recording_error: str | None = None
+    replay_finished = False
     try:
         from boom_roll_bridge.node import BridgeNode
         from boom_roll_controller.node import ControllerNode
 
         replaying = opts.replay is not None
         sim_time = [Parameter('use_sim_time', value=True)] if replaying else []
-        # This program is their lifecycle manager: no lifecycle services (nobody else may
-        # switch the actuator path, and fewer endpoints to discover).
+        # Unless --managed, this program is their lifecycle manager: no lifecycle services
+        # (nobody else may switch the actuator path, and fewer endpoints to discover).
         bridge = BridgeNode(context=context, parameter_overrides=_bridge_parameters(opts),
                             autostart_replay=False, autostart=False,
-                            enable_communication_interface=False)
+                            enable_communication_interface=opts.managed)
         nodes.append(bridge)
-        controller = ControllerNode(context=context, autostart=False, enable_communication_interface=False,
-                                    parameter_overrides=[*sim_time, *params_to_ros(params)])
+        controller = ControllerNode(context=context, autostart=False, enable_communication_interface=opts.managed,
+                                    parameter_overrides=[*sim_time, *_controller_overrides(opts, params)])
         nodes.append(controller)
         managed = [bridge, controller]  # configured, activated in this order; stopped in reverse
-        for transition in ('configure', 'activate'):
-            for node in managed:
-                transition_or_raise(node, transition)
+        start_managed(managed, opts.managed)
         summary = StatusListener(context=context)  # the fail-safe share for the summary
         nodes.append(summary)
+        nodes.append(_frames(opts, context, sim_time))
         if replaying and opts.replay_rate == 0:
             lockstep = ReplayLockstep(bridge, opts.replay, params.control_period, context=context)
             nodes.append(lockstep)
@@ -154,8 +234,9 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
             if replaying and done:
                 _drain(executor, context, 0.5)
                 code = bridge.finish_replay()  # its summary; 1 lost lines or no usable frame
+                replay_finished = True
                 break
-    except (BridgeError, ControllerError, RecordingError) as error:
+    except (BridgeError, ControllerError, RecordingError, SimError) as error:
         print(f'vehicle: refusing to start: {error}', file=sys.stderr)
         code = 2
     except LockstepConflict as error:  # another graph in this domain: the run would mix
@@ -175,7 +256,8 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
     if recorder is not None and recorder.error is not None and recording_error is None:
         recording_error = str(recorder.error)
     return _summarize(summary, opts.bag if recorder is not None else None, recording_error, code,
-                      lockstep.driver if lockstep is not None else None)
+                      lockstep.driver if lockstep is not None else None,
+                      replay_cut(nodes, opts.replay, replay_finished, code))
 
 
 def transition_or_raise(node: Any, transition: str) -> None:
@@ -191,6 +273,19 @@ def transition_or_raise(node: Any, transition: str) -> None:
         raise BridgeError(f'{node.get_name()}: {transition} failed' + (f': {error}' if error else ''))
 
 
+def start_managed(managed: Sequence[Any], external: bool) -> None:
+    """Configure then activate the nodes in order; with an external manager (--managed) leave
+    them unconfigured, their transitions reported by the nodes themselves."""
+    if external:
+        names = ', '.join(node.get_fully_qualified_name() for node in managed)
+        print(f'vehicle: managed: {names} unconfigured, waiting for a lifecycle manager '
+              '(change_state: configure, activate; bridge first)', flush=True)
+        return
+    for transition in ('configure', 'activate'):
+        for node in managed:
+            transition_or_raise(node, transition)
+
+
 def stop_managed(managed: Sequence[Any]) -> None:
     """Deactivate (active ones) then clean up the managed nodes, last started first."""
     for node in reversed(managed):
@@ -203,37 +298,84 @@ def stop_managed(managed: Sequence[Any]) -> None:
 
 
 def _summarize(summary: StatusListener | None, bag: Path | None, recording_error: str | None,
-               code: int, driver: LockstepDriver | None = None) -> int:
-    """The run's fail-safe share, a lock-step replay's ticks and missed answers, and how much of
-    the run the bag holds; exit 1 for a bag that does not hold all of it."""
+               code: int, driver: LockstepDriver | None = None, cut: ReplayCut | None = None) -> int:
+    """The run's fail-safe share, a lock-step replay's ticks and missed answers, a replay
+    stopped before its log's end, and how much of the run the bag holds. Exit 1 for any loss:
+    a bag that does not hold all of it, ticks without an answer, a replay cut short."""
     if summary is None:
         return code
     print(f'vehicle: {summary.tally.summary()}')
+    lost = bool(recording_error)
     if driver is not None:  # a missed answer: that tick may have seen later samples
         print(f'vehicle: lock-step: {driver.ticks} ticks, {driver.misses} without a controller '
-              f'answer within {driver.answer_timeout_s:g} s')
+              f'answer within {driver.answer_timeout_s:g} s', file=sys.stderr if driver.misses else sys.stdout)
+        lost = lost or driver.misses > 0
+    if cut is not None:
+        print(f'vehicle: INCOMPLETE: {cut.summary()}', file=sys.stderr)
+        lost = True
     if bag is not None and summary.first_ns is not None and summary.last_ns is not None:
+        end = ns_to_seconds(summary.last_ns)
         until = bag_end_seconds(bag) if recording_error else None
-        line = recording_line(bag, ns_to_seconds(summary.first_ns), ns_to_seconds(summary.last_ns),
-                              recording_error, until)
-        print(f'vehicle: {line}', file=sys.stderr if recording_error else sys.stdout)
+        error = recording_error
+        if cut is not None:  # the bag holds the run up to the stop, of the log's whole span
+            end, until = max(end, cut.log_end_s), until if recording_error else end
+            error = error or 'the replay was interrupted before the end of its log'
+        line = recording_line(bag, ns_to_seconds(summary.first_ns), end, error, until)
+        print(f'vehicle: {line}', file=sys.stderr if error else sys.stdout)
     elif recording_error is not None:
         print(f'vehicle: bag {bag}: INCOMPLETE: {recording_error}', file=sys.stderr)
-    return code or (1 if recording_error else 0)
+    return code or (1 if lost else 0)
+
+
+def replay_cut(nodes: Sequence[Any], path: Path | None, finished: bool, code: int) -> ReplayCut | None:
+    """A replay that a signal stopped before the end of its log (None: no replay, it finished,
+    or the program refused to run it)."""
+    bridges = [node for node in nodes if hasattr(node, 'replay_summary')]
+    if path is None or finished or code == 2 or not bridges:
+        return None
+    return ReplayCut.of_log(path, bridges[0].replay_summary()[0])
 
 
 def _controller_params(opts: argparse.Namespace) -> Any:
-    from boom_roll_controller.params import check_value, load_params_file, parse_assignments
+    """The controller's parameters: the preset (--params, or the constant one), under the values
+    --ros-args gives the controller, under --set."""
+    from boom_roll_controller.params import SPECS, check_value, load_params_file, parse_assignments
 
     path = opts.params or config_file('boom_roll_controller', 'controller_constant.yaml')
-    values = parse_assignments(opts.overrides)
-    for name, value in values.items():  # a range error names --set, not the preset file
+    given = opts.ros_nodes['controller']
+    values = {name: check_value(name, value, given.origins[name])
+              for name, value in given.values.items() if name in SPECS}
+    overrides = parse_assignments(opts.overrides)
+    for name, value in overrides.items():  # a range error names --set, not the preset file
         check_value(name, value, '--set')
-    return load_params_file(path, values)
+    return load_params_file(path, {**values, **overrides})
+
+
+def _params_origin(opts: argparse.Namespace) -> str:
+    """Where the controller's parameters came from, in the order they apply."""
+    path = opts.params or config_file('boom_roll_controller', 'controller_constant.yaml')
+    origins: dict[str, list[str]] = {}
+    for name, origin in opts.ros_nodes['controller'].origins.items():
+        origins.setdefault(origin, []).append(name)
+    layers = [str(path), *(f'{origin} ({", ".join(names)})' for origin, names in origins.items())]
+    if opts.overrides:
+        layers.append('--set ' + ' '.join(opts.overrides))
+    return ', then '.join(layers)
+
+
+def _controller_overrides(opts: argparse.Namespace, params: Any) -> list[Any]:
+    """The controller node's parameter overrides: its core parameters as resolved, then the
+    others --ros-args gives it (frame id, QoS)."""
+    from boom_roll_controller.params import SPECS
+
+    extra = opts.ros_nodes['controller'].values
+    return [*params_to_ros(params),
+            *(Parameter(name, value=value) for name, value in extra.items() if name not in SPECS)]
 
 
 def _bridge_parameters(opts: argparse.Namespace) -> list[Any]:
-    params = []
+    """The bridge's parameter overrides: what --ros-args gives it, under vehicle's options."""
+    params = [Parameter(name, value=value) for name, value in opts.ros_nodes['bridge'].values.items()]
     for name, value in (('config_file', opts.bridge_config), ('interface', opts.interface),
                         ('channel', opts.channel), ('replay_file', opts.replay),
                         ('log_file', opts.log_file)):
@@ -245,6 +387,13 @@ def _bridge_parameters(opts: argparse.Namespace) -> list[Any]:
         params.append(Parameter('publish_raw_frames', value=False))
     return params
 
+def _frames(opts: argparse.Namespace, context: Context, sim_time: list[Any]) -> Node:
+    """The TF broadcaster of the machine's frames: its --ros-args values under --machine."""
+    from boom_roll_bringup.tf_broadcaster import FrameBroadcaster
+
+    given = [Parameter(name, value=value) for name, value in opts.ros_nodes['tf_broadcaster'].values.items()]
+    machine = [Parameter('machine', value=opts.machine)] if opts.machine is not None else []
+    return FrameBroadcaster(context=context, parameter_overrides=[*sim_time, *given, *machine])
 
 
 def _wait_until_connected(executor: Any, context: Context, bridge: Any, recorder: Any,
@@ -252,10 +401,12 @@ def _wait_until_connected(executor: Any, context: Context, bridge: Any, recorder
     """Before a replay: the controller (and the recorder) hear every sensor topic."""
     wanted = 1 + clock_listens + (recorder is not None)  # controller, replay clock, recorder
     raw = {p.topic_name for p in bridge.raw_frame_publishers}
+    topics = [bridge.resolve_topic_name(topic) for topic in SENSOR_TOPICS]  # namespace, remaps
+    readers = {topic: wanted + (topic == bridge.resolve_topic_name('boom/state')) for topic in topics}  # + TF
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
-        heard = all(bridge.count_subscribers(topic) >= wanted for topic in SENSOR_TOPICS)
-        recorded = recorder is None or {*SENSOR_TOPICS, '/clock', *raw} <= set(recorder.recorded_topics)
+        heard = all(bridge.count_subscribers(topic) >= n for topic, n in readers.items())
+        recorded = recorder is None or {*topics, '/clock', '/tf', '/tf_static', *raw} <= set(recorder.recorded_topics)
         if heard and recorded:
             return
         spin_or_raise(executor, context, 0.05)
