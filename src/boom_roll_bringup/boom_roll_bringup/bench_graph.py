@@ -128,7 +128,9 @@ def _run_graph(config: GraphSettings, params: ControllerParams, domain: int) -> 
     from boom_roll_sim.node import SimNode
 
     context = Context()
-    rclpy.init(context=context, domain_id=domain,
+    # args given: without them rclpy reads sys.argv, whose --ros-args bench_cli has applied to
+    # the controller already (the sim would refuse a controller parameter).
+    rclpy.init(args=['bench'], context=context, domain_id=domain,
                signal_handler_options=SignalHandlerOptions.NO)
     executor = SingleThreadedExecutor(context=context)
     nodes: list[Node] = []

@@ -141,7 +141,7 @@ def main(args: Sequence[str] | None = None) -> int:
 def composition(opts: argparse.Namespace) -> Composition:
     """The nodes of this run, the parameters each takes from --ros-args, and those the program
     sets itself."""
-    from boom_roll_bridge.node import PARAMETERS as BRIDGE_PARAMETERS
+    from boom_roll_bridge.bridge_params import PARAMETERS as BRIDGE_PARAMETERS
     from boom_roll_bringup.tf_broadcaster import PARAMETERS as TF_PARAMETERS
     from boom_roll_controller.node import FRAME_PARAMETERS
     from boom_roll_controller.params import ROS_OWN_PARAMETERS, SPECS
@@ -151,7 +151,8 @@ def composition(opts: argparse.Namespace) -> Composition:
         helpers.append('replay_lockstep' if opts.replay_rate == 0 else 'replay_clock')
     if opts.bag is not None:
         helpers.append('recorder')
-    nodes = {'bridge': known_names([*BRIDGE_PARAMETERS, *ROS_OWN_PARAMETERS], ('j1939.', 'qos_overrides.')),
+    nodes = {'bridge': known_names([*(spec.name for spec in BRIDGE_PARAMETERS), *ROS_OWN_PARAMETERS],
+                                   ('j1939.', 'qos_overrides.')),
              'controller': known_names([*SPECS, *FRAME_PARAMETERS, *ROS_OWN_PARAMETERS], ('qos_overrides.',)),
              'tf_broadcaster': known_names([*TF_PARAMETERS, *ROS_OWN_PARAMETERS]),
              **{name: known_names(()) for name in helpers}}
