@@ -13,11 +13,11 @@ from typing import Any, NamedTuple, Protocol
 
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
+from boom_roll_bringup.graph_runner import lockstep_executor
 from boom_roll_bringup.run_summary import bag_end_seconds
 from boom_roll_common.failsafe_tally import FailsafeTally
 from boom_roll_common.graph_guard import LockstepConflict, check_own_graph
@@ -130,7 +130,7 @@ def _run_graph(config: GraphSettings, params: ControllerParams, domain: int) -> 
     context = Context()
     rclpy.init(context=context, domain_id=domain,
                signal_handler_options=SignalHandlerOptions.NO)
-    executor = SingleThreadedExecutor(context=context)
+    executor = None
     nodes: list[Node] = []
     buses: list[Any] = []
     recorder = None
@@ -164,8 +164,7 @@ def _run_graph(config: GraphSettings, params: ControllerParams, domain: int) -> 
                            **sim_kwargs)
         nodes.append(sim_node)
         collector.metrics_until(sim_node.metric_window[1])
-        for node in nodes:
-            executor.add_node(node)
+        executor = lockstep_executor(context, nodes)
         _wait_for_graph(executor, context, sim_node, controller, expected_subscribers, recorder,
                         bridge)
         sim_node.start()
@@ -182,7 +181,8 @@ def _run_graph(config: GraphSettings, params: ControllerParams, domain: int) -> 
     except LockstepConflict as error:
         raise SimError(f'{error}; run each graph in its own domain (bench --ros-domain auto)') from None
     finally:
-        executor.shutdown(timeout_sec=1.0)
+        if executor is not None:
+            executor.shutdown(timeout_sec=1.0)
         for node in reversed(nodes):
             try:
                 node.destroy_node()  # the recorder closes its bag here
@@ -210,7 +210,7 @@ def _run_graph(config: GraphSettings, params: ControllerParams, domain: int) -> 
                     recording_error=recording_error, recorded_until=recorded_until)
 
 
-def _drain_final_period(executor: SingleThreadedExecutor, context: Context, nodes: list[Node],
+def _drain_final_period(executor: Any, context: Context, nodes: list[Node],
                         collector: SeriesCollector, t_end: float) -> None:
     """The command of the last tick, and everything in flight, reach the collector and the
     bag before the graph is torn down."""
@@ -257,7 +257,7 @@ def _through_can(context: Context, buses: list[Any]) -> tuple[dict[str, Any], No
     return {'transport': transport}, bridge
 
 
-def _wait_for_graph(executor: SingleThreadedExecutor, context: Context, sim_node: Any,
+def _wait_for_graph(executor: Any, context: Context, sim_node: Any,
                     controller: Node, expected_subscribers: int, recorder: Any,
                     bridge: Any = None) -> None:
     """Every endpoint matched before the first sample, so nothing of the run is lost; through

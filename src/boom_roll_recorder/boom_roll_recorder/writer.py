@@ -24,13 +24,16 @@ import re
 import shutil
 import sqlite3
 import textwrap
-from contextlib import suppress
+import threading
+from contextlib import contextmanager, suppress
 from enum import Enum
 from io import BytesIO
 from pathlib import Path
-from typing import TYPE_CHECKING, NoReturn, cast
+from typing import IO, TYPE_CHECKING, NoReturn, cast
 
+import yaml
 from rosbags.rosbag2 import Writer, WriterError
+from rosbags.rosbag2 import writer as rosbags_writer
 from rosbags.rosbag2.enums import StoragePlugin
 from rosbags.rosbag2.storage_mcap import Channel, McapWriter, write_channel, write_string
 from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
@@ -38,7 +41,7 @@ from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
 from boom_roll_recorder.errors import BagOpenError, BagWriteError, RecordingError
 
 if TYPE_CHECKING:
-    from collections.abc import Mapping, Sequence
+    from collections.abc import Iterator, Mapping, Sequence
     from types import TracebackType
 
     from rosbags.interfaces import Connection, ConnectionExtRosbag2, Qos
@@ -82,6 +85,39 @@ def _replace_text(path: Path, text: str) -> None:
     tmp = path.with_suffix('.yaml.tmp')
     _ = tmp.write_text(text, 'utf8')
     _ = tmp.replace(path)
+
+
+class _LibyamlSafeDump:
+    """What rosbags' Writer.close uses of ruamel's ``YAML(typ='safe')`` (``default_flow_style``,
+    ``dump(data, stream)``), done by PyYAML's libyaml emitter.
+
+    A checkpoint renders metadata.yaml twice; ruamel's pure-Python emitter took ~45 ms a
+    time, in the writer thread but holding the GIL the executor thread needs, libyaml ~8 ms.
+    Same mapping, same key order (a reader sees the same data; the text differs only in
+    line wrapping).
+    """
+
+    def __init__(self, typ: str = 'safe') -> None:
+        self.typ = typ
+        self.default_flow_style: bool | None = False
+
+    def dump(self, data: object, stream: IO[str]) -> None:
+        yaml.dump(data, stream, Dumper=getattr(yaml, 'CSafeDumper', yaml.SafeDumper),
+                  default_flow_style=self.default_flow_style, sort_keys=False, width=2**16)
+
+
+_YAML_SWAP = threading.Lock()  # one bag's close at a time swaps rosbags' YAML class
+
+
+@contextmanager
+def _libyaml_metadata() -> Iterator[None]:
+    with _YAML_SWAP:
+        saved = rosbags_writer.YAML  # type: ignore[attr-defined]
+        rosbags_writer.YAML = _LibyamlSafeDump  # type: ignore[attr-defined]
+        try:
+            yield
+        finally:
+            rosbags_writer.YAML = saved  # type: ignore[attr-defined]
 
 
 def _pwrite_all(fd: int, data: bytes, offset: int) -> None:
@@ -272,7 +308,8 @@ class _CheckpointingWriter(Writer):
     def checkpoint(self) -> None:
         storage = self.durable_storage
         try:
-            super().close()
+            with _libyaml_metadata():
+                super().close()
         finally:
             self.storage = storage
         self._rewrite_metadata(storage)
@@ -280,7 +317,8 @@ class _CheckpointingWriter(Writer):
     def finish(self) -> None:
         storage = self.durable_storage
         storage.final = True
-        super().close()
+        with _libyaml_metadata():
+            super().close()
         self._rewrite_metadata(storage)
 
     def _rewrite_metadata(self, storage: _DurableStorage) -> None:
