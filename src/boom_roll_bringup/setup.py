@@ -35,6 +35,7 @@ setup(
         'console_scripts': [
             'vehicle = boom_roll_bringup.vehicle:main',
             'bench = boom_roll_bringup.bench_cli:main',
+            'replay = boom_roll_bringup.replay_cli:main',
         ],
     },
 )

@@ -20,7 +20,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
@@ -38,7 +38,7 @@ from boom_roll_common.ros_qos import (
     subscription,
 )
 from boom_roll_common.samples import DamperCommandSample, DamperMode
-from boom_roll_controller.ros_conversions import status_msg
+from boom_roll_controller.ros_conversions import diagnostics_due, diagnostics_msg, output_key, status_msg
 from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, ControllerStatus, DamperCommand
 
 from .core import Controller, ControlOutput
@@ -63,7 +63,6 @@ depth|reliability>. Parameters:
 """
 _ROS_TYPES = {bool: ParameterType.PARAMETER_BOOL, float: ParameterType.PARAMETER_DOUBLE,
               str: ParameterType.PARAMETER_STRING}
-_DIAG_PERIOD_S = 1.0
 N_DAMPERS = 4
 # Node parameters beyond the controller core's: REP 105 frames of what the node publishes.
 FRAME_PARAMETERS = {
@@ -345,8 +344,7 @@ class ControllerNode(LifecycleNode):
 
     @staticmethod
     def _key(out: ControlOutput) -> tuple:
-        return (int(out.mode[0]), bool(out.failsafe[0]), out.trigger[0], out.failsafe_reason[0],
-                round(float(out.current[0]), 6))
+        return output_key(out)
 
     def _publish(self, out: ControlOutput) -> None:
         if not self._active:
@@ -355,36 +353,12 @@ class ControllerNode(LifecycleNode):
         self._pub_status.publish(status_msg(out, self._params.style, frame_id=self._frame_id))
         key = self._key(out)
         now_ns = self.get_clock().now().nanoseconds
-        changed = key[:4] != (self._last_key or (None,) * 4)[:4]
-        if changed or now_ns - self._last_diag_ns >= _DIAG_PERIOD_S * 1e9 or now_ns < self._last_diag_ns:
-            self._pub_diag.publish(self._diagnostics(out))
+        if diagnostics_due(key, self._last_key, now_ns, self._last_diag_ns):
+            self._pub_diag.publish(diagnostics_msg(
+                out, self._params.style, self.get_fully_qualified_name(), self._errors,
+                self.get_clock().now().to_msg()))
             self._last_diag_ns = now_ns
         self._last_key = key
-
-    def _diagnostics(self, out: ControlOutput) -> DiagnosticArray:
-        fs = bool(out.failsafe[0])
-        st = DiagnosticStatus(
-            level=DiagnosticStatus.WARN if fs else DiagnosticStatus.OK,
-            name=f'{self.get_fully_qualified_name().lstrip("/")}: boom roll damper control',
-            hardware_id='mr_dampers',
-            message=('fail-safe: ' + out.failsafe_reason[0]) if fs else
-            f'{DamperMode(int(out.mode[0])).name.lower()} {float(out.current[0]):.2f} A')
-        vals = {
-            'style': self._params.style, 'mode': DamperMode(int(out.mode[0])).name,
-            'current_A': f'{float(out.current[0]):.3f}', 'trigger': out.trigger[0],
-            'failsafe_reason': out.failsafe_reason[0],
-            'terrain_severity_deg_s': f'{float(out.terrain_severity[0]) * 57.29577951308232:.3f}',
-            'duty_cycle': f'{float(out.duty_cycle[0]):.3f}',
-            'trigger_count': str(int(out.trigger_count[0])),
-            'failsafe_count': str(int(out.failsafe_count[0])),
-            'messages_received': str(int(out.messages_received[0])),
-            'messages_rejected': str(int(out.messages_rejected[0])),
-            'messages_dropped': str(self._errors),
-        }
-        st.values = [KeyValue(key=k, value=v) for k, v in vals.items()]
-        arr = DiagnosticArray(status=[st])
-        arr.header.stamp = self.get_clock().now().to_msg()
-        return arr
 
 
 def main(args: list[str] | None = None) -> int:

@@ -1,4 +1,5 @@
-"""The controller's own messages: a control tick -> ControllerStatus, params -> ROS parameters.
+"""The controller's own messages: a control tick -> ControllerStatus and its /diagnostics entry,
+params -> ROS parameters.
 
 The sensor and command conversions every package shares are in boom_roll_common.conversions.
 """
@@ -8,9 +9,12 @@ import dataclasses
 import math
 from collections.abc import Sequence
 
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.parameter import Parameter
 
 from boom_roll_common.conversions import header as _header
+from boom_roll_common.samples import DamperMode
 from boom_roll_controller.core import ControlOutput
 from boom_roll_controller.params import PARAMETERS, ControllerParams
 from boom_roll_msgs.msg import ControllerStatus
@@ -41,6 +45,52 @@ def status_msg(out: ControlOutput, style: str, i: int = 0, frame_id: str = '') -
         est_boom_rate_to_ground=est(out.est_boom_rate_to_ground),
         est_mode_gate_open=out.est_mode_gate_open is not None and bool(out.est_mode_gate_open[i]))
     return _header(msg, out.stamp, frame_id)
+
+
+DIAGNOSTICS_PERIOD_S = 1.0  # /diagnostics at least this often, and at once on a change
+
+
+def output_key(out: ControlOutput) -> tuple[int, bool, str, str, float]:
+    """What of case 0's output a change is judged by: mode, fail-safe, trigger, reason, current."""
+    return (int(out.mode[0]), bool(out.failsafe[0]), out.trigger[0], out.failsafe_reason[0],
+            round(float(out.current[0]), 6))
+
+
+def diagnostics_due(key: tuple[int, bool, str, str, float], last_key: tuple[object, ...] | None,
+                    now_ns: int, last_ns: int) -> bool:
+    """/diagnostics now: the mode, fail-safe, trigger or reason changed, a period passed since
+    the last one (`last_ns`), or the clock went back."""
+    changed = key[:4] != (last_key or (None,) * 4)[:4]
+    return changed or now_ns - last_ns >= DIAGNOSTICS_PERIOD_S * 1e9 or now_ns < last_ns
+
+
+def diagnostics_msg(out: ControlOutput, style: str, node_name: str, dropped: int,
+                    stamp: Time) -> DiagnosticArray:
+    """The controller's /diagnostics entry for case 0 of a tick; `node_name` its fully qualified
+    name, `dropped` the messages it could not use."""
+    fs = bool(out.failsafe[0])
+    st = DiagnosticStatus(
+        level=DiagnosticStatus.WARN if fs else DiagnosticStatus.OK,
+        name=f'{node_name.lstrip("/")}: boom roll damper control',
+        hardware_id='mr_dampers',
+        message=('fail-safe: ' + out.failsafe_reason[0]) if fs else
+        f'{DamperMode(int(out.mode[0])).name.lower()} {float(out.current[0]):.2f} A')
+    vals = {
+        'style': style, 'mode': DamperMode(int(out.mode[0])).name,
+        'current_A': f'{float(out.current[0]):.3f}', 'trigger': out.trigger[0],
+        'failsafe_reason': out.failsafe_reason[0],
+        'terrain_severity_deg_s': f'{float(out.terrain_severity[0]) * 57.29577951308232:.3f}',
+        'duty_cycle': f'{float(out.duty_cycle[0]):.3f}',
+        'trigger_count': str(int(out.trigger_count[0])),
+        'failsafe_count': str(int(out.failsafe_count[0])),
+        'messages_received': str(int(out.messages_received[0])),
+        'messages_rejected': str(int(out.messages_rejected[0])),
+        'messages_dropped': str(dropped),
+    }
+    st.values = [KeyValue(key=k, value=v) for k, v in vals.items()]
+    arr = DiagnosticArray(status=[st])
+    arr.header.stamp = stamp
+    return arr
 
 
 def params_to_ros(params: ControllerParams) -> list[Parameter]:

@@ -1,0 +1,94 @@
+"""`replay LOG` (the offline replay: codec and controller core without DDS) against the lock-step
+replay `vehicle --replay LOG --replay-rate 0`: the same messages on every topic the bridge and
+the controller put in the vehicle's bag, sample for sample; bad input answers in one line."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from boom_roll_bringup.replay_cli import main as replay
+from boom_roll_bringup.vehicle import main as vehicle
+
+pytestmark = pytest.mark.slow
+
+COMPARED = ('/chassis/state', '/boom/state', '/boom/heights', '/damper/command',
+            '/controller/status', '/can/rx', '/clock', '/diagnostics')
+CONTROLLER_DIAGNOSTICS = 'controller: boom roll damper control'
+
+
+def _plain(value: Any) -> Any:
+    """A deserialized message as nested tuples, NaN equal to NaN."""
+    if hasattr(value, '__dataclass_fields__'):
+        return tuple((k, _plain(getattr(value, k))) for k in value.__dataclass_fields__
+                     if k != '__msgtype__')
+    if isinstance(value, np.ndarray):
+        return tuple(_plain(x) for x in value.tolist())
+    if isinstance(value, (list, tuple)):
+        return tuple(_plain(x) for x in value)
+    if isinstance(value, float) and math.isnan(value):
+        return 'nan'
+    return value
+
+
+def messages(bag: Path) -> dict[str, list[Any]]:
+    """Every message per topic, in bag order, deserialized; /diagnostics only the controller's
+    (the bridge's come on a wall-clock timer)."""
+    from rosbags.highlevel import AnyReader
+
+    from boom_roll_recorder.typestore import MessageTypes
+
+    typestore = MessageTypes().typestore
+    out: dict[str, list[Any]] = {}
+    with AnyReader([bag]) as reader:
+        for conn, _, raw in reader.messages():
+            if conn.topic not in COMPARED:  # /rosout: the nodes' log lines
+                continue
+            msg = typestore.deserialize_cdr(raw, conn.msgtype)
+            if conn.topic == '/diagnostics' and msg.status[0].name != CONTROLLER_DIAGNOSTICS:
+                continue
+            out.setdefault(conn.topic, []).append(_plain(msg))
+    return out
+
+
+def test_offline_replay_equals_the_lock_step_replay(sim_can_log: Path, tmp_path: Path,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    args = ['--set', 'style=wing']
+    assert vehicle(['--replay', str(sim_can_log), '--replay-rate', '0', *args,
+                    '--bag', str(tmp_path / 'lockstep')]) == 0
+    assert replay([str(sim_can_log), *args, '--bag', str(tmp_path / 'offline')]) == 0
+    out = capsys.readouterr().out
+    assert 'replay: lock-step: 150 ticks' in out, out
+    lockstep, offline = messages(tmp_path / 'lockstep'), messages(tmp_path / 'offline')
+    assert set(offline) == set(COMPARED)
+    for topic in COMPARED:
+        assert len(offline[topic]) == len(lockstep[topic]) > 0, topic
+        first = next((i for i, (a, b) in enumerate(zip(offline[topic], lockstep[topic], strict=True))
+                      if a != b), None)
+        assert first is None, f'{topic}: message {first} differs'
+    modes = {dict(m)['mode'] for m in offline['/controller/status']}
+    assert len(modes) > 1, 'the trigger never fired: vacuous check'
+
+
+def test_without_raw_frames_the_bag_has_no_can_rx(sim_can_log: Path, tmp_path: Path) -> None:
+    assert replay([str(sim_can_log), '--no-raw-frames', '--bag', str(tmp_path / 'b')]) == 0
+    topics = messages(tmp_path / 'b')
+    assert '/can/rx' not in topics and len(topics['/clock']) == 150
+
+
+@pytest.mark.parametrize('args,match', [
+    (['missing.blf'], r'^replay: refusing to start: .*missing\.blf'),
+    (['LOG', '--set', 'hold_time=-1'], r'^replay: refusing to start: .*hold_time'),
+])
+def test_bad_input_is_refused_in_one_line(sim_can_log: Path, tmp_path: Path, args: list[str],
+                                          match: str, capsys: pytest.CaptureFixture[str]) -> None:
+    import re
+
+    args = [str(sim_can_log) if a == 'LOG' else str(tmp_path / a) if a.endswith('.blf') else a
+            for a in args]
+    assert replay(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and re.match(match, err[0]), err
