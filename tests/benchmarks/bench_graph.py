@@ -23,7 +23,7 @@ os.environ.setdefault('ROS_DOMAIN_ID', '78')
 
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 
-import boom_roll_bringup.bench_graph as bench_graph  # noqa: E402
+import boom_roll_bringup.graph_runner as graph_runner  # noqa: E402
 import boom_roll_recorder.writer as bag_writer  # noqa: E402
 from boom_roll_bringup.bench import DEFAULT_SCENARIO, BenchConfig, run_bench  # noqa: E402
 from boom_roll_controller.presets import controller_params  # noqa: E402
@@ -40,13 +40,13 @@ def _single_threaded(context: Any, nodes: Any) -> SingleThreadedExecutor:
 @contextlib.contextmanager
 def _before() -> Iterator[None]:
     """The graph's previous executor and metadata rendering, for this block."""
-    executor, metadata = bench_graph.lockstep_executor, bag_writer._libyaml_metadata
-    bench_graph.lockstep_executor = _single_threaded
+    executor, metadata = graph_runner.lockstep_executor, bag_writer._libyaml_metadata
+    graph_runner.lockstep_executor = _single_threaded
     bag_writer._libyaml_metadata = contextlib.nullcontext  # type: ignore[assignment]
     try:
         yield
     finally:
-        bench_graph.lockstep_executor, bag_writer._libyaml_metadata = executor, metadata
+        graph_runner.lockstep_executor, bag_writer._libyaml_metadata = executor, metadata
 
 
 def main() -> None:

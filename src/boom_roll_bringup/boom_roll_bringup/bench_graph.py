@@ -11,13 +11,11 @@ import time
 from pathlib import Path
 from typing import Any, NamedTuple, Protocol
 
-import rclpy
 from rclpy.context import Context
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.signals import SignalHandlerOptions
 
-from boom_roll_bringup.graph_runner import lockstep_executor
+from boom_roll_bringup.graph_runner import Graph, running_graph
 from boom_roll_bringup.run_summary import bag_end_seconds
 from boom_roll_common.failsafe_tally import FailsafeTally
 from boom_roll_common.graph_guard import LockstepConflict, check_own_graph
@@ -25,7 +23,6 @@ from boom_roll_common.program import Interrupted, spin_once, spin_or_raise, stop
 from boom_roll_common.stamps import header_seconds, ns_to_seconds, stamp_ns
 from boom_roll_controller.params import ControllerParams
 from boom_roll_controller.ros_conversions import params_to_ros
-from boom_roll_recorder.errors import RecordingError
 from boom_roll_sim.errors import SimError
 from boom_roll_sim.metrics import RunSeries, study_metrics
 from boom_roll_sim.series_io import SERIES_TOPICS, MetricSeriesBuilder, SeriesBuilder
@@ -123,90 +120,90 @@ def run_graph(config: GraphSettings, params: ControllerParams, domain_id: int) -
         return _run_graph(config, params, domain_id)
 
 
-def _run_graph(config: GraphSettings, params: ControllerParams, domain: int) -> GraphRun:
+class _Nodes(NamedTuple):
+    controller: Node
+    sim: Any  # SimNode
+    collector: SeriesCollector
+    recorder: Any  # RecorderNode or None
+    bridge: Any  # BridgeNode or None (through CAN)
+    subscribers: int  # per sensor topic: controller, collector (+ recorder)
+
+
+def _build(graph: Graph, config: GraphSettings, params: ControllerParams) -> _Nodes:
     from boom_roll_controller.node import ControllerNode
     from boom_roll_sim.node import SimNode
 
-    context = Context()
-    rclpy.init(context=context, domain_id=domain,
-               signal_handler_options=SignalHandlerOptions.NO)
-    executor = None
-    nodes: list[Node] = []
-    buses: list[Any] = []
+    context = graph.context
+    controller = graph.add(ControllerNode(context=context, parameter_overrides=[
+        Parameter('use_sim_time', value=True), *params_to_ros(params)]))
+    sim_kwargs: dict[str, Any] = {}
+    bridge = None
+    if config.through_can:
+        sim_kwargs, bridge = _through_can(graph)
+    collector = graph.add(SeriesCollector(keep_series=config.keep_series, context=context))
     recorder = None
+    if config.bag is not None:
+        recorder = graph.add(_recorder(context, config.bag, config.storage))
+    sim_parameters = [
+        Parameter('scenario', value=config.scenario), Parameter('seed', value=int(config.seed)),
+        Parameter('machine', value=str(config.machine)),
+        Parameter('duration', value=float(config.duration or 0.0)),
+        Parameter('step_period', value=float(params.control_period)),
+        Parameter('realtime', value=bool(config.realtime))]
+    sim_node = graph.add(SimNode(context=context, parameter_overrides=sim_parameters,
+                                 autostart=False, **sim_kwargs))
+    collector.metrics_until(sim_node.metric_window[1])
+    return _Nodes(controller, sim_node, collector, recorder, bridge, 2 + (recorder is not None))
+
+
+def _run_graph(config: GraphSettings, params: ControllerParams, domain: int) -> GraphRun:
     interrupted = False
     started = time.monotonic()
-    sim_node: SimNode | None = None
-    recording_error: str | None = None
-    try:
-        controller = ControllerNode(context=context, parameter_overrides=[
-            Parameter('use_sim_time', value=True), *params_to_ros(params)])
-        nodes.append(controller)
-        sim_kwargs: dict[str, Any] = {}
-        expected_subscribers = 2  # controller + collector
-        bridge = None
-        if config.through_can:
-            sim_kwargs, bridge = _through_can(context, buses)
-            nodes.append(bridge)
-        collector = SeriesCollector(keep_series=config.keep_series, context=context)
-        nodes.append(collector)
-        if config.bag is not None:
-            recorder = _recorder(context, config.bag, config.storage)
-            nodes.append(recorder)
-            expected_subscribers += 1
-        sim_parameters = [
-            Parameter('scenario', value=config.scenario), Parameter('seed', value=int(config.seed)),
-            Parameter('machine', value=str(config.machine)),
-            Parameter('duration', value=float(config.duration or 0.0)),
-            Parameter('step_period', value=float(params.control_period)),
-            Parameter('realtime', value=bool(config.realtime))]
-        sim_node = SimNode(context=context, parameter_overrides=sim_parameters, autostart=False,
-                           **sim_kwargs)
-        nodes.append(sim_node)
-        collector.metrics_until(sim_node.metric_window[1])
-        executor = lockstep_executor(context, nodes)
-        _wait_for_graph(executor, context, sim_node, controller, expected_subscribers, recorder,
-                        bridge)
-        sim_node.start()
-        wall_start = time.monotonic()
-        while not sim_node.finished and spin_once(executor, context):
-            pass
-        interrupted = not sim_node.finished  # SIGINT/SIGTERM
-        if not interrupted:
-            _drain_final_period(executor, context, nodes, collector, sim_node.sim.t)
-        wall = time.monotonic() - wall_start
-    except Interrupted:
-        interrupted = True
-        wall = time.monotonic() - started
-    except LockstepConflict as error:
-        raise SimError(f'{error}; run each graph in its own domain (bench --ros-domain auto)') from None
-    finally:
-        if executor is not None:
-            executor.shutdown(timeout_sec=1.0)
-        for node in reversed(nodes):
-            try:
-                node.destroy_node()  # the recorder closes its bag here
-            except RecordingError as error:  # the bag's last write or close failed
-                recording_error = str(error)
-        for bus in buses:
-            bus.shutdown()
-        rclpy.try_shutdown(context=context)
+    nodes: _Nodes | None = None
+    with running_graph(domain_id=domain) as graph:
+        context = graph.context
+        try:
+            nodes = _build(graph, config, params)
+            sim_node = nodes.sim
+            executor = graph.start()
+            _wait_for_graph(executor, context, sim_node, nodes.controller, nodes.subscribers,
+                            nodes.recorder, nodes.bridge)
+            sim_node.start()
+            wall_start = time.monotonic()
+            while not sim_node.finished and spin_once(executor, context):
+                pass
+            interrupted = not sim_node.finished  # SIGINT/SIGTERM
+            if not interrupted:
+                _drain_final_period(executor, context, graph.nodes, nodes.collector, sim_node.sim.t)
+            wall = time.monotonic() - wall_start
+        except Interrupted:
+            interrupted = True
+            wall = time.monotonic() - started
+        except LockstepConflict as error:
+            raise SimError(f'{error}; run each graph in its own domain (bench --ros-domain auto)') from None
+    return _outcome(config, nodes, graph.recorder_error(nodes.recorder if nodes else None),
+                    wall, interrupted, domain)
+
+
+def _outcome(config: GraphSettings, nodes: _Nodes | None, recording_error: str | None,
+             wall: float, interrupted: bool, domain: int) -> GraphRun:
+    if nodes is None:  # interrupted while the graph was being built
+        return GraphRun(metrics={}, series=None, sim_seconds=0.0, wall_seconds=wall,
+                        interrupted=interrupted, domain_id=domain)
+    sim_node, collector = nodes.sim, nodes.collector
     recorded_until = None
-    if recorder is not None:
-        if recorder.error is not None and recording_error is None:
-            recording_error = str(recorder.error)
+    if nodes.recorder is not None:
         recorded_until = bag_end_seconds(config.bag) if recording_error else sim_node.sim.t
-    sim_seconds = sim_node.sim.t if sim_node is not None else 0.0
     metrics: dict[str, float] = {}
     series = None
-    if sim_node is not None and not collector.builder.empty:
+    if not collector.builder.empty:
         collected = collector.builder.series()
         metrics = study_metrics(collected, sim_node.metric_window)
         series = collected if collector.keep_series else None  # metrics-only: not the run's series
-    start = ns_to_seconds(sim_node.driver.origin_ns) if sim_node is not None else 0.0
-    return GraphRun(metrics=metrics, series=series, sim_seconds=sim_seconds, wall_seconds=wall,
-                    interrupted=interrupted, domain_id=domain, start_seconds=start,
-                    failsafe=collector.failsafe if sim_node is not None else None,
+    return GraphRun(metrics=metrics, series=series, sim_seconds=sim_node.sim.t, wall_seconds=wall,
+                    interrupted=interrupted, domain_id=domain,
+                    start_seconds=ns_to_seconds(sim_node.driver.origin_ns),
+                    failsafe=collector.failsafe,
                     recording_error=recording_error, recorded_until=recorded_until)
 
 
@@ -237,9 +234,10 @@ def _recorder(context: Context, bag: Path, storage: str) -> Any:
         raise SimError(f'cannot record to {bag}: {error}') from error
 
 
-def _through_can(context: Context, buses: list[Any]) -> tuple[dict[str, Any], Node]:
-    """A virtual CAN channel with the bridge on one end and the virtual damper ECU on the
-    other; returns the SimNode keyword arguments for it (its transport) and the bridge."""
+def _through_can(graph: Graph) -> tuple[dict[str, Any], Node]:
+    """A virtual CAN channel with the bridge (added to `graph`) on one end and the virtual
+    damper ECU on the other, both buses shut down after the graph; returns the SimNode keyword
+    arguments for it (its transport) and the bridge."""
     import can
 
     from boom_roll_bridge.damper_ecu import CanTransport, DamperEcu, EcuCodec, open_ecu_bus
@@ -247,11 +245,11 @@ def _through_can(context: Context, buses: list[Any]) -> tuple[dict[str, Any], No
 
     channel = f'boom_roll_bench_{os.getpid()}_{time.monotonic_ns()}'
     bridge_bus = can.Bus(interface='virtual', channel=channel, preserve_timestamps=True)
-    buses.append(bridge_bus)
-    bridge = BridgeNode(context=context, bus=bridge_bus)
+    graph.after_stop.append(bridge_bus.shutdown)
+    bridge = graph.add(BridgeNode(context=graph.context, bus=bridge_bus))
     ecu_codec = EcuCodec(bridge.codec)
     ecu_bus = open_ecu_bus(channel, ecu_codec)
-    buses.append(ecu_bus)
+    graph.after_stop.append(ecu_bus.shutdown)
     transport = CanTransport(DamperEcu(ecu_bus, ecu_codec), lambda: bridge.published,
                              bridge.sensor_publishers)
     return {'transport': transport}, bridge

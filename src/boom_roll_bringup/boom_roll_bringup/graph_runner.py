@@ -1,4 +1,11 @@
-"""The executor a composed graph (bench, vehicle) spins its nodes on.
+"""The life of a composed graph (bench, vehicle): a private context, its nodes on one
+executor, and the teardown in reverse order on the program's own thread.
+
+`running_graph()` inits ROS without rclpy's signal handlers (boom_roll_common.program), yields
+a `Graph` to add nodes to, and on the way out, whatever happened: the `before_stop` hooks (a
+managed node's fail-safe command while the executor still stands), the executor, every node
+destroyed last-added first (the recorder closes its bag there; a RecordingError of that close
+is kept, not raised, in `recording_error`), the `after_stop` hooks (CAN buses), the context.
 
 A lock-step run (bench, a replay at rate 0) is a chain of DDS round trips, one per control
 period: samples out, /clock, the controller's tick, its status back. rclpy's
@@ -12,12 +19,79 @@ the SingleThreadedExecutor.
 """
 from __future__ import annotations
 
-from collections.abc import Sequence
+import contextlib
+import io
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
+import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+from boom_roll_recorder.errors import RecordingError
+
+
+class Graph:
+    """The nodes of one composed graph and their executor (`start()` makes it)."""
+
+    def __init__(self, context: Context) -> None:
+        self.context = context
+        self.nodes: list[Node] = []
+        self.executor: Any = None
+        self.before_stop: list[Callable[[], None]] = []
+        self.after_stop: list[Callable[[], None]] = []
+        self.recording_error: str | None = None  # a bag's last write or close failed
+
+    def add(self, node: Any) -> Any:
+        """`node`, kept for the executor and the teardown; returns it."""
+        self.nodes.append(node)
+        return node
+
+    def start(self) -> Any:
+        """The executor with every node added so far (lockstep_executor)."""
+        self.executor = lockstep_executor(self.context, self.nodes)
+        return self.executor
+
+    def recorder_error(self, recorder: Any) -> str | None:
+        """Why `recorder` (None: no recorder) lost messages: its close, or its writer's error."""
+        if recorder is None:
+            return None
+        if self.recording_error is None and recorder.error is not None:
+            return str(recorder.error)
+        return self.recording_error
+
+    def stop(self) -> None:
+        for hook in self.before_stop:
+            hook()
+        if self.executor is not None:
+            self.executor.shutdown(timeout_sec=1.0)
+        for node in reversed(self.nodes):
+            try:
+                node.destroy_node()  # the recorder closes its bag here
+            except RecordingError as error:  # the bag's last write or close failed
+                self.recording_error = str(error)
+        for hook in self.after_stop:
+            hook()
+
+
+@contextlib.contextmanager
+def running_graph(ros_args: Sequence[str] = (), domain_id: int | None = None) -> Iterator[Graph]:
+    """A Graph on a new context (`ros_args`: the program's --ros-args; `domain_id`: None the
+    environment's), torn down on the way out (see the module note)."""
+    context = Context()
+    rclpy.init(args=list(ros_args) or None, context=context, domain_id=domain_id,
+               signal_handler_options=SignalHandlerOptions.NO)
+    graph = Graph(context)
+    try:
+        yield graph
+    finally:
+        try:
+            graph.stop()
+        finally:
+            rclpy.try_shutdown(context=context)
 
 
 def lockstep_executor(context: Context, nodes: Sequence[Node]) -> Any:
@@ -37,4 +111,11 @@ def _new_executor(context: Context, guards: bool) -> Any:
         from rclpy.experimental import EventsExecutor
     except ImportError:  # an rclpy older than 7.1.4
         return SingleThreadedExecutor(context=context)
-    return EventsExecutor(context=context)
+    try:
+        return EventsExecutor(context=context)
+    except io.UnsupportedOperation:
+        # Its wrapper first enables faulthandler on sys.stderr, which needs a file descriptor:
+        # under a caller that captured stderr (pytest, a StringIO) make it as the wrapper does.
+        executor = _rclpy.EventsExecutor(context)
+        context.on_shutdown(executor.wake)
+        return executor

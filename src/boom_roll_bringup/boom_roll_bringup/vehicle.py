@@ -18,15 +18,13 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import rclpy
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
 from boom_roll_bridge.errors import BridgeError
+from boom_roll_bringup.graph_runner import running_graph
 from boom_roll_bringup.run_summary import StatusListener, bag_end_seconds, recording_line
 from boom_roll_common.config_files import config_file
 from boom_roll_common.graph_guard import LockstepConflict
@@ -100,81 +98,64 @@ def main(args: Sequence[str] | None = None) -> int:
 
 
 def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
-    context = Context()
-    rclpy.init(args=['vehicle', *ros_args], context=context,
-               signal_handler_options=SignalHandlerOptions.NO)
-    executor = SingleThreadedExecutor(context=context)
-    nodes: list[Any] = []
-    managed: list[Any] = []
     code = 0
     recorder = summary = lockstep = None
-    recording_error: str | None = None
-    try:
-        from boom_roll_bridge.node import BridgeNode
-        from boom_roll_controller.node import ControllerNode
+    with running_graph(['vehicle', *ros_args]) as graph:
+        context = graph.context
+        try:
+            from boom_roll_bridge.node import BridgeNode
+            from boom_roll_controller.node import ControllerNode
 
-        replaying = opts.replay is not None
-        sim_time = [Parameter('use_sim_time', value=True)] if replaying else []
-        # This program is their lifecycle manager: no lifecycle services (nobody else may
-        # switch the actuator path, and fewer endpoints to discover).
-        bridge = BridgeNode(context=context, parameter_overrides=_bridge_parameters(opts),
-                            autostart_replay=False, autostart=False,
-                            enable_communication_interface=False)
-        nodes.append(bridge)
-        controller = ControllerNode(context=context, autostart=False, enable_communication_interface=False,
-                                    parameter_overrides=[*sim_time, *params_to_ros(params)])
-        nodes.append(controller)
-        managed = [bridge, controller]  # configured, activated in this order; stopped in reverse
-        for transition in ('configure', 'activate'):
-            for node in managed:
-                transition_or_raise(node, transition)
-        summary = StatusListener(context=context)  # the fail-safe share for the summary
-        nodes.append(summary)
-        if replaying and opts.replay_rate == 0:
-            lockstep = ReplayLockstep(bridge, opts.replay, params.control_period, context=context)
-            nodes.append(lockstep)
-        elif replaying:
-            nodes.append(ReplayClock(context=context))
-        if opts.bag is not None:
-            from boom_roll_recorder.node import RecorderConfig, RecorderNode
+            replaying = opts.replay is not None
+            sim_time = [Parameter('use_sim_time', value=True)] if replaying else []
+            # This program is their lifecycle manager: no lifecycle services (nobody else may
+            # switch the actuator path, and fewer endpoints to discover).
+            bridge = graph.add(BridgeNode(context=context, parameter_overrides=_bridge_parameters(opts),
+                                          autostart_replay=False, autostart=False,
+                                          enable_communication_interface=False))
+            controller = graph.add(ControllerNode(
+                context=context, autostart=False, enable_communication_interface=False,
+                parameter_overrides=[*sim_time, *params_to_ros(params)]))
+            managed = [bridge, controller]  # configured, activated in this order; stopped in reverse
+            # the controller's fail-safe command, then the bridge's 0 A frame
+            graph.before_stop.append(lambda: stop_managed(managed))
+            for transition in ('configure', 'activate'):
+                for node in managed:
+                    transition_or_raise(node, transition)
+            summary = graph.add(StatusListener(context=context))  # the fail-safe share for the summary
+            if replaying and opts.replay_rate == 0:
+                lockstep = graph.add(ReplayLockstep(bridge, opts.replay, params.control_period,
+                                                    context=context))
+            elif replaying:
+                graph.add(ReplayClock(context=context))
+            if opts.bag is not None:
+                from boom_roll_recorder.node import RecorderConfig, RecorderNode
 
-            recorder = RecorderNode(RecorderConfig(output=opts.bag, storage=opts.storage),
-                                    context=context, parameter_overrides=sim_time)
-            nodes.append(recorder)
-        for node in nodes:
-            executor.add_node(node)
-        if replaying:
-            _wait_until_connected(executor, context, bridge, recorder, lockstep is None)
-            if lockstep is not None:
-                lockstep.start()
-            else:
-                bridge.start_replay()
-        while spin_once(executor, context):
-            done = lockstep.finished if lockstep is not None else bridge.replay_finished
-            if replaying and done:
-                _drain(executor, context, 0.5)
-                code = bridge.finish_replay()  # its summary; 1 lost lines or no usable frame
-                break
-    except (BridgeError, ControllerError, RecordingError) as error:
-        print(f'vehicle: refusing to start: {error}', file=sys.stderr)
-        code = 2
-    except LockstepConflict as error:  # another graph in this domain: the run would mix
-        print(f'vehicle: stopped: {error}', file=sys.stderr)
-        code = 2
-    except Interrupted:
-        pass
-    finally:
-        stop_managed(managed)  # the controller's fail-safe command, then the bridge's 0 A frame
-        executor.shutdown(timeout_sec=1.0)
-        for node in reversed(nodes):
-            try:
-                node.destroy_node()  # the recorder closes its bag here
-            except RecordingError as error:
-                recording_error = str(error)
-        rclpy.try_shutdown(context=context)
-    if recorder is not None and recorder.error is not None and recording_error is None:
-        recording_error = str(recorder.error)
-    return _summarize(summary, opts.bag if recorder is not None else None, recording_error, code,
+                recorder = graph.add(RecorderNode(RecorderConfig(output=opts.bag, storage=opts.storage),
+                                                  context=context, parameter_overrides=sim_time))
+            executor = graph.start()
+            if replaying:
+                _wait_until_connected(executor, context, bridge, recorder, lockstep is None)
+                if lockstep is not None:
+                    lockstep.start()
+                else:
+                    bridge.start_replay()
+            while spin_once(executor, context):
+                done = lockstep.finished if lockstep is not None else bridge.replay_finished
+                if replaying and done:
+                    _drain(executor, context, 0.5)
+                    code = bridge.finish_replay()  # its summary; 1 lost lines or no usable frame
+                    break
+        except (BridgeError, ControllerError, RecordingError) as error:
+            print(f'vehicle: refusing to start: {error}', file=sys.stderr)
+            code = 2
+        except LockstepConflict as error:  # another graph in this domain: the run would mix
+            print(f'vehicle: stopped: {error}', file=sys.stderr)
+            code = 2
+        except Interrupted:
+            pass
+    return _summarize(summary, opts.bag if recorder is not None else None,
+                      graph.recorder_error(recorder), code,
                       lockstep.driver if lockstep is not None else None)
 
 
