@@ -3,7 +3,8 @@ lock-step replay (`vehicle --replay LOG --replay-rate 0 --bag DIR`) on CAN logs 
 simulator's open-loop default scenario (support.can_logs, as bench_soak.py writes them), style
 5 field preset; each program in its own process, wall time from its start to its exit. The
 lock-step replay runs a shorter log (`--lockstep-seconds`), the reference of the same run.
-Prints numbers only.
+Prints numbers only: wall time, and CPU time (user + system), the fairer of the two on a
+machine other work shares.
 
     source .venv/ros_env.sh && python tests/benchmarks/bench_replay.py [--duration 3600]
         [--lockstep-seconds 60] [--workdir DIR]
@@ -12,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -33,13 +35,16 @@ def program(name: str) -> str:
     return str(REPO / 'install' / 'boom_roll_bringup' / 'lib' / 'boom_roll_bringup' / name)
 
 
-def timed(command: list[str], env: dict[str, str]) -> float:
+def timed(command: list[str], env: dict[str, str]) -> tuple[float, float]:
+    """(wall s, CPU s: user + system of the program and its children)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     started = time.perf_counter()
     done = subprocess.run(command, capture_output=True, text=True, env=env, check=False)
     wall = time.perf_counter() - started
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode != 0:
         raise SystemExit(f'{command[0]} exited {done.returncode}: {done.stderr[-2000:]}')
-    return wall
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def main() -> None:
@@ -66,10 +71,11 @@ def main() -> None:
         for k, (label, seconds, command) in enumerate(rows):
             bag = work / f'bag_{k}'
             extra = ['--replay-rate', '0'] if label.startswith('lock') else []
-            wall = timed([*command, str(logs[seconds]), *extra, '--params', str(STYLE5_FIELD),
+            wall, cpu = timed([*command, str(logs[seconds]), *extra, '--params', str(STYLE5_FIELD),
                           '--bag', str(bag)], env)
             print(f'  {label:18s} {seconds:7.0f} s of log  {wall:7.1f} s wall  '
-                  f'{seconds / wall:6.1f}x real time', flush=True)
+                  f'{seconds / wall:6.1f}x real time  ({cpu:7.1f} s CPU: {seconds / cpu:6.1f}x)  '
+                  f'load {os.getloadavg()[0]:.1f}', flush=True)
 
 
 if __name__ == '__main__':

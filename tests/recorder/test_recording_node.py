@@ -144,7 +144,7 @@ def test_records_every_message_of_several_types(graph, ros_context, spin, tmp_pa
     assert [m.data for m in msgs['/value']] == [float(i) for i in range(n)]
 
     if storage is StorageFormat.MCAP:
-        with (tmp_path / 'bag' / 'bag.mcap').open('rb') as stream:
+        with (tmp_path / 'bag' / 'bag_0.mcap').open('rb') as stream:
             counts: dict[str, int] = {}
             for schema, channel, _ in make_reader(stream).iter_messages():
                 assert schema.encoding == 'ros2msg'

@@ -149,7 +149,7 @@ def test_sigterm_closes_a_complete_bag(ros_subprocess_env, tmp_path, storage):
     with Reader(bag) as reader:
         assert reader.message_count == len(values)  # metadata.yaml of the closed bag
     if storage is StorageFormat.MCAP:
-        with (bag / 'bag.mcap').open('rb') as stream:
+        with (bag / 'bag_0.mcap').open('rb') as stream:
             reader = make_reader(stream)
             assert sum(1 for _ in reader.iter_messages()) == len(values)
             assert reader.get_summary().statistics.message_count == len(values)
@@ -208,7 +208,7 @@ def test_recover_option_repairs_a_truncated_bag(tmp_path, capsys):
             bag.write(tid, i, b'\x00\x01\x00\x00' + bytes(8))
             if i % 10 == 9:
                 bag.checkpoint()
-    mcap = tmp_path / 'bag' / 'bag.mcap'
+    mcap = tmp_path / 'bag' / 'bag_0.mcap'
     mcap.write_bytes(mcap.read_bytes()[:-10])
     assert main(['--recover', str(tmp_path / 'bag')]) == 0
     assert capsys.readouterr().out.strip() == f'{tmp_path / "bag"}: 30 messages'

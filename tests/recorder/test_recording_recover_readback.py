@@ -22,7 +22,7 @@ def _bag_of_three_chunks(path: Path) -> Path:
             bag.write(tid, i, b'\x00\x01\x00\x00' + bytes(8))
             if i % 10 == 9:
                 bag.checkpoint()
-    return path / f'{path.name}.mcap'
+    return path / f'{path.name}_0.mcap'
 
 
 def _corrupt_chunk(mcap: Path, index: int) -> None:
@@ -48,7 +48,7 @@ def test_a_bag_that_opens_but_does_not_read_back_is_repaired_not_passed(tmp_path
     assert capsys.readouterr().out.strip() == f'{tmp_path / "bag"}: 10 messages'
     with Reader(tmp_path / 'bag') as reader:  # what it said: read back, every message
         assert [t for _, t, _ in reader.messages()] == list(range(10))
-    assert (tmp_path / 'bag' / 'bag.mcap.damaged').exists()
+    assert (tmp_path / 'bag' / 'bag_0.mcap.damaged').exists()
 
 
 def test_a_rewritten_bag_that_still_does_not_read_back_is_rc_1(tmp_path, capsys, monkeypatch):
@@ -58,13 +58,13 @@ def test_a_rewritten_bag_that_still_does_not_read_back_is_rc_1(tmp_path, capsys,
     assert main(['--recover', str(tmp_path / 'bag')]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1
-    assert 'bag.mcap.damaged but it still does not read back (30 messages written)' in err[0]
+    assert 'bag_0.mcap.damaged but it still does not read back (30 messages written)' in err[0]
 
 
 def test_recover_of_a_good_bag_reads_it_through(tmp_path):
     _bag_of_three_chunks(tmp_path / 'bag')
     assert recover.recover_bag(tmp_path / 'bag') == 30
-    assert not (tmp_path / 'bag' / 'bag.mcap.damaged').exists()
+    assert not (tmp_path / 'bag' / 'bag_0.mcap.damaged').exists()
 
 
 @pytest.mark.parametrize('index', [0, 2])

@@ -132,7 +132,7 @@ def test_bag_reads_back_complete_with_rosbags(tmp_path, types, storage):
 
 def test_mcap_bag_reads_back_with_mcap_library(tmp_path, types):
     sent = _write_bag(tmp_path / 'bag', StorageFormat.MCAP, types, n=25)
-    with (tmp_path / 'bag' / 'bag.mcap').open('rb') as stream:
+    with (tmp_path / 'bag' / 'bag_0.mcap').open('rb') as stream:
         reader = make_reader(stream)
         got: dict[str, list[bytes]] = {}
         for schema, channel, message in reader.iter_messages():
@@ -156,7 +156,7 @@ def test_metadata_is_what_jazzy_rosbag2_reads(tmp_path, types):
     info = info['rosbag2_bagfile_information']
     assert info['version'] == 9
     assert info['storage_identifier'] == 'mcap'
-    assert info['relative_file_paths'] == ['bag.mcap']
+    assert info['relative_file_paths'] == ['bag_0.mcap']
     assert info['message_count'] == 12
     for entry in info['topics_with_message_count']:
         meta = entry['topic_metadata']
@@ -169,7 +169,7 @@ def test_metadata_is_what_jazzy_rosbag2_reads(tmp_path, types):
 def test_mcap_channels_carry_jazzy_topic_type_hash(tmp_path, types):
     # rosbag2 Jazzy writes (and reads back) the RIHS01 hash as channel metadata.
     _write_bag(tmp_path / 'bag', StorageFormat.MCAP, types, n=3)
-    with (tmp_path / 'bag' / 'bag.mcap').open('rb') as stream:
+    with (tmp_path / 'bag' / 'bag_0.mcap').open('rb') as stream:
         summary = make_reader(stream).get_summary()
     by_topic = {
         c.topic: (summary.schemas[c.schema_id].name, c.metadata) for c in summary.channels.values()
@@ -200,10 +200,10 @@ def test_metadata_says_ros_distro_jazzy_in_yaml_and_storage(tmp_path, types, sto
     def distros() -> tuple[str, str]:
         from_yaml = yaml.load((tmp_path / 'bag' / 'metadata.yaml').read_text())
         if storage is StorageFormat.MCAP:
-            with (tmp_path / 'bag' / 'bag.mcap').open('rb') as stream:
+            with (tmp_path / 'bag' / 'bag_0.mcap').open('rb') as stream:
                 inner = next(make_reader(stream).iter_metadata()).metadata['serialized_metadata']
         else:
-            with sqlite3.connect(tmp_path / 'bag' / 'bag.db3') as conn:
+            with sqlite3.connect(tmp_path / 'bag' / 'bag_0.db3') as conn:
                 (inner,) = conn.execute('SELECT metadata FROM metadata').fetchone()
         return (from_yaml['rosbag2_bagfile_information']['ros_distro'],
                 yaml.load(inner)['ros_distro'])
@@ -240,7 +240,7 @@ def test_checkpoint_metadata_equals_close_metadata(tmp_path, types, storage):
     at_checkpoint = yaml.load((tmp_path / 'bag' / 'metadata.yaml').read_text())
     if storage is StorageFormat.MCAP:
         # The text written early (just after the MCAP write) says the same as rosbags' own.
-        with (tmp_path / 'bag' / 'bag.mcap').open('rb') as stream:
+        with (tmp_path / 'bag' / 'bag_0.mcap').open('rb') as stream:
             inner = next(make_reader(stream).iter_metadata()).metadata['serialized_metadata']
         assert yaml.load(writer_module.metadata_yaml_text(inner)) == at_checkpoint
     bag.close()
@@ -256,7 +256,7 @@ def test_mcap_file_has_one_footer_after_many_checkpoints(tmp_path, types):
         bag.write(tid, i, b'\x00\x01\x00\x00' + bytes(8))
         if i % 10 == 9:
             bag.checkpoint()
-            with (tmp_path / 'bag' / 'bag.mcap').open('rb') as stream:
+            with (tmp_path / 'bag' / 'bag_0.mcap').open('rb') as stream:
                 records = list(StreamReader(stream).records)
             assert sum(isinstance(r, Footer) for r in records) == 1
             with Reader(tmp_path / 'bag') as reader:
@@ -350,14 +350,14 @@ def test_recover_truncated_mcap_keeps_complete_chunks(tmp_path, types, cut_from_
         if i % 10 == 9:
             bag.checkpoint()
     bag.close()
-    mcap = tmp_path / 'bag' / 'bag.mcap'
+    mcap = tmp_path / 'bag' / 'bag_0.mcap'
     data = mcap.read_bytes()
     cut = {'half': len(data) // 2, 'after_header': 40}.get(cut_from_end, None)
     mcap.write_bytes(data[: cut if cut is not None else len(data) - int(cut_from_end)])
     with pytest.raises(ReaderError):
         Reader(tmp_path / 'bag').open()
     count = recover_bag(tmp_path / 'bag')
-    assert (tmp_path / 'bag' / 'bag.mcap.damaged').exists()
+    assert (tmp_path / 'bag' / 'bag_0.mcap.damaged').exists()
     with Reader(tmp_path / 'bag') as reader:
         stamps = [t for _, t, _ in reader.messages()]
         assert reader.message_count == count
@@ -379,7 +379,7 @@ def test_recover_keeps_the_channel_type_hash_without_metadata_yaml(tmp_path, typ
             bag.write(tid, i, b'\x00\x01\x00\x00' + bytes(8))
             if i % 10 == 9:
                 bag.checkpoint()
-    mcap = tmp_path / 'bag' / 'bag.mcap'
+    mcap = tmp_path / 'bag' / 'bag_0.mcap'
     mcap.write_bytes(mcap.read_bytes()[:-1])
     (tmp_path / 'bag' / 'metadata.yaml').unlink()
     assert recover_bag(tmp_path / 'bag') == 20
@@ -392,10 +392,10 @@ def test_recover_keeps_the_channel_type_hash_without_metadata_yaml(tmp_path, typ
 
 def test_recover_leaves_a_good_bag_alone(tmp_path, types):
     _write_bag(tmp_path / 'bag', StorageFormat.MCAP, types, n=5)
-    before = (tmp_path / 'bag' / 'bag.mcap').read_bytes()
+    before = (tmp_path / 'bag' / 'bag_0.mcap').read_bytes()
     assert recover_bag(tmp_path / 'bag') == 20
-    assert (tmp_path / 'bag' / 'bag.mcap').read_bytes() == before
-    assert not (tmp_path / 'bag' / 'bag.mcap.damaged').exists()
+    assert (tmp_path / 'bag' / 'bag_0.mcap').read_bytes() == before
+    assert not (tmp_path / 'bag' / 'bag_0.mcap.damaged').exists()
 
 
 def test_recover_refuses_what_it_cannot_repair(tmp_path):
@@ -484,7 +484,7 @@ def test_negative_reserve_is_rejected(tmp_path):
 def test_closed_bag_leaves_no_journal_or_temporary_files(tmp_path, types, storage):
     _write_bag(tmp_path / 'bag', storage, types, n=1)
     suffix = 'mcap' if storage is StorageFormat.MCAP else 'db3'
-    assert sorted(p.name for p in (tmp_path / 'bag').iterdir()) == [f'bag.{suffix}', 'metadata.yaml']
+    assert sorted(p.name for p in (tmp_path / 'bag').iterdir()) == [f'bag_0.{suffix}', 'metadata.yaml']
 
 
 # A child that dies inside a sqlite transaction whose pages already reached the database
@@ -501,10 +501,10 @@ _HOT_JOURNAL = textwrap.dedent('''
 
 def test_recover_rolls_back_a_hot_sqlite_journal(tmp_path, types):
     _write_bag(tmp_path / 'bag', StorageFormat.SQLITE3, types, n=200)
-    database = tmp_path / 'bag' / 'bag.db3'
+    database = tmp_path / 'bag' / 'bag_0.db3'
     proc = subprocess.run([sys.executable, '-c', _HOT_JOURNAL, str(database)], timeout=60)
     assert proc.returncode == -signal.SIGKILL
-    assert (tmp_path / 'bag' / 'bag.db3-journal').exists()
+    assert (tmp_path / 'bag' / 'bag_0.db3-journal').exists()
     try:  # what rosbags' immutable reader makes of it before the repair
         with Reader(tmp_path / 'bag') as reader:
             before = sum(1 for _ in reader.messages())

@@ -544,7 +544,8 @@ class BridgeNode(LifecycleNode):
 
     def _transmit(self, tx: Transmission) -> None:
         try:
-            frame = self.codec.encode_command(tx.command, timestamp=time.time())
+            # The node clock: the bus's wall time live, the sim time of a bench (use_sim_time).
+            frame = self.codec.encode_command(tx.command, timestamp=self.get_clock().now().nanoseconds * 1e-9)
         except BridgeError as exc:
             self.commands_rejected += 1
             self.get_logger().warning(f'/damper/command rejected: {exc}',

@@ -246,7 +246,9 @@ def _through_can(graph: Graph) -> tuple[dict[str, Any], Node]:
     channel = f'boom_roll_bench_{os.getpid()}_{time.monotonic_ns()}'
     bridge_bus = can.Bus(interface='virtual', channel=channel, preserve_timestamps=True)
     graph.after_stop.append(bridge_bus.shutdown)
-    bridge = graph.add(BridgeNode(context=graph.context, bus=bridge_bus))
+    # On sim time like the rest of the graph: its /diagnostics and can/tx stamps too.
+    bridge = graph.add(BridgeNode(context=graph.context, bus=bridge_bus,
+                                  parameter_overrides=[Parameter('use_sim_time', value=True)]))
     ecu_codec = EcuCodec(bridge.codec)
     ecu_bus = open_ecu_bus(channel, ecu_codec)
     graph.after_stop.append(ecu_bus.shutdown)

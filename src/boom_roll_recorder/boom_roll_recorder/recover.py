@@ -27,7 +27,7 @@ from ruamel.yaml import YAML
 
 from boom_roll_recorder.errors import BagRecoverError, RecordingError
 from boom_roll_recorder.typestore import MessageTypes, TypeDefinition
-from boom_roll_recorder.writer import BagWriter, StorageFormat
+from boom_roll_recorder.writer import BagWriter, StorageFormat, storage_file_name
 
 if TYPE_CHECKING:
     from collections.abc import Iterator
@@ -136,7 +136,7 @@ def recover_bag(path: Path | str) -> int:
                 writer.write(topic_ids[record.channel_id], record.log_time, record.data)
         writer.close()
         source.rename(damaged)
-        recovered = f'{path.name}.mcap'  # BagWriter names the file after the directory
+        recovered = storage_file_name(path, StorageFormat.MCAP)
         shutil.move(str(work / path.name / recovered), path / recovered)
         shutil.move(str(work / path.name / 'metadata.yaml'), path / 'metadata.yaml')
     except (OSError, KeyError, RecordingError) as err:

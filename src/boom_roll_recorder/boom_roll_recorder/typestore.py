@@ -164,6 +164,11 @@ class MessageTypes:
                 raise TypeNotFoundError(f'message type {msgtype!r}: {err}') from None
         return msgtype
 
+    def deserialize(self, raw: bytes | memoryview, msgtype: str) -> object:
+        """One CDR message of `msgtype`, registering the type first (a bag's /rosout, a
+        lifecycle transition event: whatever an interface package installs)."""
+        return self.typestore.deserialize_cdr(raw, self.add(msgtype))
+
     def __contains__(self, msgtype: object) -> bool:
         if not isinstance(msgtype, str):
             return False

@@ -28,11 +28,12 @@ import threading
 from contextlib import contextmanager, suppress
 from enum import Enum
 from io import BytesIO
-from pathlib import Path
+from pathlib import Path, PosixPath
 from typing import IO, TYPE_CHECKING, NoReturn, cast
 
 import yaml
 from rosbags.rosbag2 import Writer, WriterError
+from rosbags.rosbag2 import storage_mcap as rosbags_mcap
 from rosbags.rosbag2 import writer as rosbags_writer
 from rosbags.rosbag2.enums import StoragePlugin
 from rosbags.rosbag2.storage_mcap import Channel, McapWriter, write_channel, write_string
@@ -128,6 +129,21 @@ def _pwrite_all(fd: int, data: bytes, offset: int) -> None:
         offset += written
 
 
+def storage_file_name(bag: Path, storage: StorageFormat) -> str:
+    """The name of the storage file BagWriter writes in bag directory `bag`."""
+    return f'{bag.name}_0.{"mcap" if storage is StorageFormat.MCAP else "db3"}'
+
+
+class _FirstFileDir(PosixPath):
+    """A bag directory whose ``name`` reads ``<name>_0``: rosbags' storages name their file
+    ``<dir>/<dir.name>.<ext>``, rosbag2 names a bag's first (here only) file
+    ``<bag>_0.<ext>``."""
+
+    @property
+    def name(self) -> str:
+        return f'{super().name}_0'
+
+
 class _OffsetBuffer(BytesIO):
     """In-memory bytes meant for file offset `base`: tell() gives file offsets.
 
@@ -147,10 +163,14 @@ class _OffsetBuffer(BytesIO):
 
 
 class _DurableMcapWriter(McapWriter):
-    """McapWriter whose close() is a checkpoint until `final` is set."""
+    """McapWriter whose close() is a checkpoint until `final` is set; file ``<bag>_0.mcap``,
+    chunks Zstd-compressed (the mcap library's default writer options, so rosbag2's)."""
 
     def __init__(self, path: Path, compression: CompressionMode) -> None:
-        super().__init__(path, compression)
+        super().__init__(_FirstFileDir(path), compression)
+        self.path = Path(self.path)
+        self.compression = 'zstd'
+        self.compressor = rosbags_mcap.zstd.compress  # type: ignore[attr-defined]
         self.file = self.bio  # header and profile record written by rosbags, still buffered
         self.file.flush()
         self.fd = self.file.fileno()
@@ -244,7 +264,8 @@ class _DurableSqlite3Writer(Sqlite3Writer):
     """
 
     def __init__(self, path: Path, compression: CompressionMode) -> None:
-        super().__init__(path, compression)
+        super().__init__(_FirstFileDir(path), compression)  # <bag>_0.db3, as rosbag2's
+        self.path = Path(self.path)
         _ = self.conn.execute('PRAGMA cache_spill=OFF').fetchall()
         self.metapath = path / 'metadata.yaml'
         self._fsync = True
