@@ -9,6 +9,9 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>can_msgs</exec_depend>
   <exec_depend>boom_roll_msgs</exec_depend>
   <exec_depend>boom_roll_common</exec_depend>
   <exec_depend>boom_roll_controller</exec_depend>

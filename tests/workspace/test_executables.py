@@ -20,6 +20,7 @@ EXECUTABLES = [
     ('boom_roll_sim', 'identify'),
     ('boom_roll_sim', 'model_card'),
     ('boom_roll_bringup', 'bench'),
+    ('boom_roll_bringup', 'replay'),
     ('boom_roll_study', 'report'),
     ('boom_roll_study', 'stationary-test'),
     ('boom_roll_study', 'validate'),
