@@ -148,8 +148,9 @@ def test_range_output_per_ultrasonic_sensor(rig: Any, spin: Any) -> None:
     for name in got:
         m = got[name][-1]
         assert m.header.frame_id == f'{name}_link'
-        assert m.radiation_type == Range.ULTRASOUND and m.min_range == 0.0
-        assert m.max_range == pytest.approx(64.255) and m.field_of_view == pytest.approx(0.35)
+        # the sensors' measuring range (bridge.yaml heights.sensor_range_m), not the DBC scale
+        assert m.radiation_type == Range.ULTRASOUND and m.min_range == pytest.approx(0.25)
+        assert m.max_range == pytest.approx(2.5) and m.field_of_view == pytest.approx(0.35)
     assert got['L2'][-1].range == pytest.approx(1.0)
     # REP 117, the same values as boom/heights: -inf too close, +inf no echo, NaN invalid
     assert got['L1'][-1].range == -math.inf and got['R1'][-1].range == math.inf
@@ -169,8 +170,8 @@ def test_qos_overrides_honoured(rig: Any) -> None:
 
 
 @pytest.mark.parametrize('name,value,match', [
-    ('replay_rate', -1.0, r"parameter 'replay_rate' = -1.0 invalid: allowed a number in \[0, 1000\]"),
-    ('command_timeout', 'x', r"parameter 'command_timeout' = 'x' invalid: allowed a number in \[0, 10\]"),
+    ('replay_rate', -1.0, r"parameter 'replay_rate' = -1.0 invalid: allowed \[0, 1000\]"),
+    ('command_timeout', 'x', r"parameter 'command_timeout' = 'x' invalid: allowed \[0, 10\]"),
     ('bitrate', 9_000_000, r"parameter 'bitrate' = 9000000 invalid: allowed an integer in \[0, 8000000\]"),
     ('publish_range', 1, r"parameter 'publish_range' = 1 invalid: allowed true or false"),
     ('boom_frame_id', '', r"parameter 'boom_frame_id' = '' invalid: allowed a non-empty tf2 frame"),

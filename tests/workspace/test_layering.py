@@ -32,23 +32,26 @@ MAY_IMPORT: dict[str, frozenset[str]] = {
 }
 
 ROS_HERE = importlib.util.find_spec('rclpy') is not None
-ROS = frozenset({'rclpy', 'rosidl_runtime_py', 'rpyutils', 'boom_roll_msgs', 'can_msgs'})
+ROS = frozenset({'rclpy', 'rosidl_runtime_py', 'rpyutils', 'boom_roll_msgs', 'can_msgs', 'tf2_msgs'})
 # module -> top-level modules it must never load (ROS, plus CAN outside the bridge)
 PURE: dict[str, frozenset[str]] = {
     **{f'boom_roll_common.{m}': ROS | {'can'} for m in (
         'samples', 'damper', 'stamps', 'config_files', 'lockstep', 'domains', 'failsafe_tally',
-        'graph_guard', 'package_checks', 'suspension')},
+        'graph_guard', 'package_checks', 'param_specs', 'suspension')},
     **{f'boom_roll_controller.{m}': ROS | {'can'} for m in (
         'errors', 'params', 'filters', 'triggers', 'state_machine', 'inputs', 'core', 'presets', 'estimator',
-        'pendulum_estimator')},
+        'pendulum_estimator', 'param_spec', 'output', 'estimator_params', 'laws', 'laws.base', 'laws.constant',
+        'laws.trigger', 'laws.skyhook', 'laws.estimated')},
     **{f'boom_roll_bridge.{m}': ROS for m in (
         'codec', 'mapping', 'bus', 'replay', 'damper_ecu', 'command', 'diagnostics', 'errors', 'imu_math',
-        'j1939', 'j1939_link', 'raw_frames')},
+        'j1939', 'j1939_link', 'j1939_params', 'bridge_params', 'raw_frames', 'pipeline', 'frame_source',
+        'replay_feed', 'sources')},
     **{f'boom_roll_sim.{m}': ROS | {'can'} for m in (
-        'simulation', 'batch', 'batch_cli', 'metrics', 'model', 'machine', 'scenarios', 'terrain',
-        'sensors', 'series_io', 'series_columns', 'errors', 'sweep', 'identify', 'model_card')},
+        'simulation', 'batch', 'batch_cli', 'metrics', 'model', 'plant_rhs', 'compiled_plant', 'machine',
+        'scenarios', 'terrain', 'sensors', 'series_io', 'series_columns', 'errors', 'sweep', 'identify',
+        'model_card', 'estimator_plant', 'frames')},
     **{f'boom_roll_recorder.{m}': ROS for m in ('typestore', 'writer', 'background', 'recover', 'errors')},
-    **{f'boom_roll_bringup.{m}': ROS | {'can'} for m in ('bench_report',)},
+    **{f'boom_roll_bringup.{m}': ROS | {'can'} for m in ('bench_report', 'ros_args', 'urdf_cli')},
     # The study's analysis; experiments.graph runs the bench graph (rclpy) when called.
     **{f'boom_roll_study.{m}': ROS | {'can'} for m in (
         'stationary', 'validate', 'experiments', 'experiments.cli', 'experiments.common',

@@ -246,9 +246,11 @@ def _through_can(graph: Graph) -> tuple[dict[str, Any], Node]:
     channel = f'boom_roll_bench_{os.getpid()}_{time.monotonic_ns()}'
     bridge_bus = can.Bus(interface='virtual', channel=channel, preserve_timestamps=True)
     graph.after_stop.append(bridge_bus.shutdown)
-    # On sim time like the rest of the graph: its /diagnostics and can/tx stamps too.
-    bridge = graph.add(BridgeNode(context=graph.context, bus=bridge_bus,
-                                  parameter_overrides=[Parameter('use_sim_time', value=True)]))
+    # The bus it is handed is what it reports and stamps raw frames with, not the mapping's
+    # can0; on sim time like the rest of the graph: its /diagnostics and can/tx stamps too.
+    bridge = graph.add(BridgeNode(context=graph.context, bus=bridge_bus, parameter_overrides=[
+        Parameter('interface', value='virtual'), Parameter('channel', value=channel),
+        Parameter('use_sim_time', value=True)]))
     ecu_codec = EcuCodec(bridge.codec)
     ecu_bus = open_ecu_bus(channel, ecu_codec)
     graph.after_stop.append(ecu_bus.shutdown)
