@@ -28,9 +28,9 @@ from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Header
 
+from boom_roll_bridge.bridge_params import PARAMETERS as BRIDGE_PARAMETERS
 from boom_roll_bridge.codec import Codec
 from boom_roll_bridge.mapping import load_bridge_config
-from boom_roll_bridge.node import PARAMETERS as BRIDGE_PARAMETERS
 from boom_roll_bridge.node import RAW_QOS, default_config_file
 from boom_roll_bridge.raw_frames import RX_TOPIC, FrameError, to_fields
 from boom_roll_bridge.replay import ReplayReport, read_log
@@ -116,8 +116,8 @@ class _SampleTopics:
     """Samples -> the bridge's messages and, taken back, the controller node's samples."""
 
     def __init__(self) -> None:
-        chassis_frame = str(BRIDGE_PARAMETERS['chassis_frame_id'][0])
-        boom_frame = str(BRIDGE_PARAMETERS['boom_frame_id'][0])
+        defaults = {spec.name: spec.default for spec in BRIDGE_PARAMETERS}
+        chassis_frame, boom_frame = str(defaults['chassis_frame_id']), str(defaults['boom_frame_id'])
         self.routes: dict[type, tuple[str, Callable[[Any], Any], Callable[[Any], Any]]] = {
             ChassisSample: ('/chassis/state', lambda s: conv.chassis_to_msg(s, chassis_frame),
                             conv.chassis_from_msg),

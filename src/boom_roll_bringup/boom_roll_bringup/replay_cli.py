@@ -9,11 +9,12 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from boom_roll_bridge.errors import BridgeError
 from boom_roll_bringup.offline_replay import OfflineReplay, OfflineReplayConfig, OfflineReplayResult
 from boom_roll_bringup.run_summary import recording_line
-from boom_roll_bringup.vehicle import _controller_params
+from boom_roll_common.config_files import config_file
 from boom_roll_common.stamps import ns_to_seconds
 from boom_roll_controller.errors import ControllerError
 from boom_roll_recorder.errors import RecordingError
@@ -36,6 +37,17 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--no-raw-frames', dest='raw_frames', action='store_false',
                         help='keep can/rx out of the bag')
     return parser
+
+
+def _controller_params(opts: argparse.Namespace) -> Any:
+    """The preset (--params, or the production constant one) under the --set values."""
+    from boom_roll_controller.params import check_value, load_params_file, parse_assignments
+
+    path = opts.params or config_file('boom_roll_controller', 'controller_constant.yaml')
+    overrides = parse_assignments(opts.overrides)
+    for name, value in overrides.items():  # a range error names --set, not the preset file
+        check_value(name, value, '--set')
+    return load_params_file(path, overrides)
 
 
 def main(args: Sequence[str] | None = None) -> int:
