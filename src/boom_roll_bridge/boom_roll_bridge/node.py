@@ -418,7 +418,8 @@ class BridgeNode(ManagedNode):
         if self._pipeline is None:
             return
         try:
-            frame = self._pipeline.command_frame(tx.command, time.time())
+            # The node clock: the bus's wall time live, the sim time of a bench (use_sim_time).
+            frame = self._pipeline.command_frame(tx.command, self.get_clock().now().nanoseconds * 1e-9)
         except BridgeError as exc:
             self.commands_rejected += 1
             self.get_logger().warning(f'/damper/command rejected: {exc}',

@@ -24,13 +24,17 @@ import re
 import shutil
 import sqlite3
 import textwrap
-from contextlib import suppress
+import threading
+from contextlib import contextmanager, suppress
 from enum import Enum
 from io import BytesIO
-from pathlib import Path
-from typing import TYPE_CHECKING, NoReturn, cast
+from pathlib import Path, PosixPath
+from typing import IO, TYPE_CHECKING, NoReturn, cast
 
+import yaml
 from rosbags.rosbag2 import Writer, WriterError
+from rosbags.rosbag2 import storage_mcap as rosbags_mcap
+from rosbags.rosbag2 import writer as rosbags_writer
 from rosbags.rosbag2.enums import StoragePlugin
 from rosbags.rosbag2.storage_mcap import Channel, McapWriter, write_channel, write_string
 from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
@@ -38,7 +42,7 @@ from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
 from boom_roll_recorder.errors import BagOpenError, BagWriteError, RecordingError
 
 if TYPE_CHECKING:
-    from collections.abc import Mapping, Sequence
+    from collections.abc import Iterator, Mapping, Sequence
     from types import TracebackType
 
     from rosbags.interfaces import Connection, ConnectionExtRosbag2, Qos
@@ -84,12 +88,60 @@ def _replace_text(path: Path, text: str) -> None:
     _ = tmp.replace(path)
 
 
+class _LibyamlSafeDump:
+    """What rosbags' Writer.close uses of ruamel's ``YAML(typ='safe')`` (``default_flow_style``,
+    ``dump(data, stream)``), done by PyYAML's libyaml emitter.
+
+    A checkpoint renders metadata.yaml twice; ruamel's pure-Python emitter took ~45 ms a
+    time, in the writer thread but holding the GIL the executor thread needs, libyaml ~8 ms.
+    Same mapping, same key order (a reader sees the same data; the text differs only in
+    line wrapping).
+    """
+
+    def __init__(self, typ: str = 'safe') -> None:
+        self.typ = typ
+        self.default_flow_style: bool | None = False
+
+    def dump(self, data: object, stream: IO[str]) -> None:
+        yaml.dump(data, stream, Dumper=getattr(yaml, 'CSafeDumper', yaml.SafeDumper),
+                  default_flow_style=self.default_flow_style, sort_keys=False, width=2**16)
+
+
+_YAML_SWAP = threading.Lock()  # one bag's close at a time swaps rosbags' YAML class
+
+
+@contextmanager
+def _libyaml_metadata() -> Iterator[None]:
+    with _YAML_SWAP:
+        saved = rosbags_writer.YAML  # type: ignore[attr-defined]
+        rosbags_writer.YAML = _LibyamlSafeDump  # type: ignore[attr-defined]
+        try:
+            yield
+        finally:
+            rosbags_writer.YAML = saved  # type: ignore[attr-defined]
+
+
 def _pwrite_all(fd: int, data: bytes, offset: int) -> None:
     view = memoryview(data)
     while view:
         written = os.pwrite(fd, view, offset)
         view = view[written:]
         offset += written
+
+
+def storage_file_name(bag: Path, storage: StorageFormat) -> str:
+    """The name of the storage file BagWriter writes in bag directory `bag`."""
+    return f'{bag.name}_0.{"mcap" if storage is StorageFormat.MCAP else "db3"}'
+
+
+class _FirstFileDir(PosixPath):
+    """A bag directory whose ``name`` reads ``<name>_0``: rosbags' storages name their file
+    ``<dir>/<dir.name>.<ext>``, rosbag2 names a bag's first (here only) file
+    ``<bag>_0.<ext>``."""
+
+    @property
+    def name(self) -> str:
+        return f'{super().name}_0'
 
 
 class _OffsetBuffer(BytesIO):
@@ -111,10 +163,14 @@ class _OffsetBuffer(BytesIO):
 
 
 class _DurableMcapWriter(McapWriter):
-    """McapWriter whose close() is a checkpoint until `final` is set."""
+    """McapWriter whose close() is a checkpoint until `final` is set; file ``<bag>_0.mcap``,
+    chunks Zstd-compressed (the mcap library's default writer options, so rosbag2's)."""
 
     def __init__(self, path: Path, compression: CompressionMode) -> None:
-        super().__init__(path, compression)
+        super().__init__(_FirstFileDir(path), compression)
+        self.path = Path(self.path)
+        self.compression = 'zstd'
+        self.compressor = rosbags_mcap.zstd.compress  # type: ignore[attr-defined]
         self.file = self.bio  # header and profile record written by rosbags, still buffered
         self.file.flush()
         self.fd = self.file.fileno()
@@ -208,7 +264,8 @@ class _DurableSqlite3Writer(Sqlite3Writer):
     """
 
     def __init__(self, path: Path, compression: CompressionMode) -> None:
-        super().__init__(path, compression)
+        super().__init__(_FirstFileDir(path), compression)  # <bag>_0.db3, as rosbag2's
+        self.path = Path(self.path)
         _ = self.conn.execute('PRAGMA cache_spill=OFF').fetchall()
         self.metapath = path / 'metadata.yaml'
         self._fsync = True
@@ -272,7 +329,8 @@ class _CheckpointingWriter(Writer):
     def checkpoint(self) -> None:
         storage = self.durable_storage
         try:
-            super().close()
+            with _libyaml_metadata():
+                super().close()
         finally:
             self.storage = storage
         self._rewrite_metadata(storage)
@@ -280,7 +338,8 @@ class _CheckpointingWriter(Writer):
     def finish(self) -> None:
         storage = self.durable_storage
         storage.final = True
-        super().close()
+        with _libyaml_metadata():
+            super().close()
         self._rewrite_metadata(storage)
 
     def _rewrite_metadata(self, storage: _DurableStorage) -> None:
