@@ -26,6 +26,7 @@ from boom_roll_controller.errors import ControllerError
 from boom_roll_sim.errors import SimError
 from boom_roll_study.experiments import (
     constant_current,
+    field_plan,
     ramp,
     skyhook,
     styles,
@@ -114,6 +115,8 @@ def _graph_section(ctx: Context, command: str) -> None:
 def main(args: Sequence[str] | None = None) -> int:
     ap = build_parser()
     argv = list(sys.argv[1:] if args is None else args)
+    if argv[:1] == ['field-plan']:  # a command with its own options (experiments.field_plan)
+        return field_plan.main(argv[1:])
     opts = ap.parse_args(argv)
     try:
         ids = experiment_id(opts.name)
