@@ -52,7 +52,8 @@ PURE: dict[str, frozenset[str]] = {
     # The study's analysis; experiments.graph runs the bench graph (rclpy) when called.
     **{f'boom_roll_study.{m}': ROS | {'can'} for m in (
         'stationary', 'validate', 'experiments', 'experiments.cli', 'experiments.common',
-        'experiments.constant_current', 'experiments.estimated', 'experiments.ramp', 'experiments.skyhook',
+        'experiments.constant_current', 'experiments.estimated', 'experiments.field_plan',
+        'experiments.power', 'experiments.ramp', 'experiments.skyhook',
         'experiments.styles', 'experiments.terrain_damping', 'experiments.timing', 'experiments.verdicts', 'experiments.wing_trigger',
         'report', 'report.analysis', 'report.bagio', 'report.cli', 'report.errors', 'report.events',
         'report.plots', 'report.render', 'report.settings', 'report.stats', 'report.tables',
