@@ -53,7 +53,7 @@ PURE: dict[str, frozenset[str]] = {
     **{f'boom_roll_study.{m}': ROS | {'can'} for m in (
         'stationary', 'validate', 'experiments', 'experiments.cli', 'experiments.common',
         'experiments.constant_current', 'experiments.estimated', 'experiments.field_plan',
-        'experiments.power', 'experiments.ramp', 'experiments.skyhook',
+        'experiments.model_round3', 'experiments.power', 'experiments.ramp', 'experiments.skyhook',
         'experiments.styles', 'experiments.terrain_damping', 'experiments.timing', 'experiments.verdicts', 'experiments.wing_trigger',
         'report', 'report.analysis', 'report.bagio', 'report.cli', 'report.errors', 'report.events',
         'report.plots', 'report.render', 'report.settings', 'report.stats', 'report.tables',
