@@ -7,7 +7,7 @@ import re
 import pytest
 
 from boom_roll_study.experiments.cli import main as experiment
-from boom_roll_study.experiments.field_plan import make_plan, pooled_sd
+from boom_roll_study.experiments.field_plan import make_plan, pooled_sd, spread_bounds
 from boom_roll_study.experiments.power import PowerError, detectable_effect, passes_needed
 
 
@@ -23,11 +23,21 @@ def test_the_plan_takes_the_change_of_means_and_the_pooled_spread() -> None:
     assert p.detectable == pytest.approx(detectable_effect(4) * sd)
     assert p.spread_source == 'model, 4 seeds'
     assert p.shows is (p.needed is not None and p.needed <= 4)
+    # the spread from 4 + 4 passes is uncertain: fewer passes at its low bound, more at its high
+    lo, hi = p.needed_range
+    assert lo is not None and hi is not None and lo <= p.needed <= hi and lo < hi
+
+
+def test_the_spreads_confidence_bounds_are_chi_square() -> None:
+    # df 18: chi2 0.975 / 0.025 quantiles 31.526 / 8.231 (standard tables)
+    lo, hi = spread_bounds(1.0, 18)
+    assert lo == pytest.approx((18 / 31.526) ** 0.5, rel=1e-4)
+    assert hi == pytest.approx((18 / 8.231) ** 0.5, rel=1e-4)
 
 
 def test_a_measured_spread_replaces_the_models() -> None:
     p = make_plan([0.23, 0.24], [0.20, 0.21], 0.005, 4, 0.05, 0.8)
-    assert p.spread == 0.005 and p.spread_source == 'measured'
+    assert p.spread == 0.005 and p.spread_source == 'measured' and p.spread_df == 0
     assert p.effect == pytest.approx(6.0)
     assert p.shows and p.needed == 2
     with pytest.raises(PowerError, match=r'at least 2 passes per arm \(got 1, 2\)'):

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from scipy import stats
 
 from boom_roll_controller.errors import ControllerError
 from boom_roll_controller.params import ControllerParams, load_params_file
@@ -36,7 +37,7 @@ from boom_roll_study.report.tables import md_table
 
 TERRAINS = ('mild', 'medium', 'aggressive')
 HEAD = ('preset', 'terrain', 'constant [mm]', 'preset [mm]', 'predicted change',
-        'pass-to-pass SD [mm]', 'effect d', 'passes per arm needed', 'power of N',
+        'pass-to-pass SD [mm]', 'effect d', 'passes per arm needed (SD 95 % CI)', 'power of N',
         'smallest change N detect', 'N could show it')
 
 
@@ -48,8 +49,10 @@ class Plan:
     preset_mean: float
     spread: float       # pass-to-pass standard deviation of StDev R2 (m)
     spread_source: str  # 'model, k seeds' or 'measured'
+    spread_df: int      # degrees of freedom of the model's spread (0: a measured one)
     passes: int         # N, the passes per arm the plan is judged for
     needed: int | None  # passes per arm for the power target; None: never
+    needed_range: tuple[int | None, int | None]  # at the spread's 95 % confidence bounds
     power_at_n: float
     detectable: float   # the smallest change N passes detect (m)
 
@@ -81,10 +84,22 @@ def make_plan(baseline: Sequence[float], preset: Sequence[float], spread: float 
     source = f'model, {len(baseline)} seeds' if spread is None else 'measured'
     if not (math.isfinite(sd) and sd > 0):
         raise PowerError(f'pass-to-pass spread = {sd!r} m: allowed a finite value > 0')
-    d = abs(float(np.mean(preset)) - float(np.mean(baseline))) / sd
-    return Plan(float(np.mean(baseline)), float(np.mean(preset)), sd, source, passes,
-                passes_needed(d, alpha, target), power(d, passes, alpha),
-                detectable_effect(passes, alpha, target) * sd)
+    df = len(baseline) + len(preset) - 2 if spread is None else 0
+    change = abs(float(np.mean(preset)) - float(np.mean(baseline)))
+    d = change / sd
+    low, high = spread_bounds(sd, df) if df else (sd, sd)
+    return Plan(float(np.mean(baseline)), float(np.mean(preset)), sd, source, df, passes,
+                passes_needed(d, alpha, target),
+                (passes_needed(change / low, alpha, target), passes_needed(change / high, alpha, target)),
+                power(d, passes, alpha), detectable_effect(passes, alpha, target) * sd)
+
+
+def spread_bounds(sd: float, df: int, level: float = 0.95) -> tuple[float, float]:
+    """Two-sided confidence bounds of a standard deviation estimated with `df` degrees of
+    freedom (chi-square): the model's seeds give the spread only this well."""
+    q = (1.0 - level) / 2.0
+    return (sd * math.sqrt(df / float(stats.chi2.ppf(1.0 - q, df))),
+            sd * math.sqrt(df / float(stats.chi2.ppf(q, df))))
 
 
 def preset_params(name: str) -> ControllerParams:
@@ -108,10 +123,15 @@ def row(preset: str, terrain: str, p: Plan) -> list[str]:
     return [preset, terrain, f'{base * 1e3:.0f}', f'{p.preset_mean * 1e3:.0f}',
             f'{p.change * 1e3:+.1f} mm ({p.change / base * 100:+.1f} %)',
             f'{p.spread * 1e3:.1f} ({p.spread_source})', f'{p.effect:.2f}',
-            'never (no change)' if p.needed is None else str(p.needed),
+            _needed(p.needed) + ('' if not p.spread_df else
+                                 f' ({_needed(p.needed_range[0])}-{_needed(p.needed_range[1])})'),
             f'{p.power_at_n * 100:.0f} %',
             f'{p.detectable * 1e3:.0f} mm ({p.detectable / base * 100:.0f} %)',
             'yes' if p.shows else 'no']
+
+
+def _needed(n: int | None) -> str:
+    return 'never (no change)' if n is None else str(n)
 
 
 def _names(text: str, what: str, allowed: Sequence[str] | None = None) -> list[str]:
