@@ -42,7 +42,7 @@ from boom_roll_study.report.tables import md_table
 F = npt.NDArray[np.float64]
 DEG = 180.0 / math.pi
 
-# the model card rows the diagnosis weighs (issue 24), in table order
+# the model card rows that decide between the candidate structures, in table order
 CARD_ROWS = ('terrain_boom_rate_mild', 'terrain_boom_rate_medium', 'terrain_chassis_rate_medium',
              'terrain_r2_medium', 'wing_settling_0A', 'wing_r2_0A', 'wing_r2_0.25A', 'wing_roll_0A')
 
