@@ -21,8 +21,9 @@ def test_passes_needed_matches_the_published_sample_sizes(d: float, n: int) -> N
 
 
 def test_power_of_no_effect_is_the_level_and_grows_with_n_and_effect() -> None:
-    assert power(0.0, 4) == pytest.approx(0.05, abs=1e-12)
-    assert power(0.0, 30, alpha=0.01) == pytest.approx(0.01, abs=1e-12)
+    # scipy 1.11's noncentral t (Ubuntu 24.04) is off by 2e-10 at noncentrality 0
+    assert power(0.0, 4) == pytest.approx(0.05, abs=1e-8)
+    assert power(0.0, 30, alpha=0.01) == pytest.approx(0.01, abs=1e-8)
     assert power(1.0, 4) < power(1.0, 8) < power(1.0, 16)
     assert power(0.5, 10) < power(1.0, 10) < power(2.0, 10)
     assert power(-1.2, 6) == power(1.2, 6)
