@@ -26,6 +26,7 @@ ROSDEP_KEY: dict[str, str | None] = {
     'can': 'python3-can',
     'cantools': 'python3-cantools-pip',
     'numpy': 'python3-numpy',
+    'numba': 'python3-numba',  # boom_roll_sim's compiled plant; without it the numpy path runs
     'scipy': 'python3-scipy',
     'matplotlib': 'python3-matplotlib',
     'yaml': 'python3-yaml',
@@ -35,7 +36,8 @@ ROSDEP_KEY: dict[str, str | None] = {
     'mcap': 'python3-mcap-pip',
     'distributed': None,  # boom_roll_sim.sweep on a Dask cluster (--scheduler), optional
     **{ros: ros for ros in ('rclpy', 'rcl_interfaces', 'builtin_interfaces', 'std_msgs', 'sensor_msgs',
-                            'diagnostic_msgs', 'rosgraph_msgs', 'ament_index_python', 'can_msgs')},
+                            'diagnostic_msgs', 'rosgraph_msgs', 'ament_index_python', 'can_msgs',
+                            'lifecycle_msgs', 'geometry_msgs', 'tf2_msgs', 'tf2_ros')},
 }
 
 
