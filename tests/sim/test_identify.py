@@ -43,13 +43,13 @@ def test_identify_finds_the_point_resumes_from_cache_and_writes(tmp_path, monkey
                              seeds=(0,), terrain_duration=None, log=lambda s: None)
     assert best['values']['mr_yield_fraction_0A'] == pytest.approx(0.3, abs=0.05)
     assert best['values']['damper_lever_arm'] == pytest.approx(1.0, abs=0.05)
-    n = len(json.loads(cache_path.read_text()))
+    n = len(json.loads(cache_path.read_text())['rows'])
     # resumed: the same run again evaluates nothing new
     calls = []
     monkeypatch.setattr(identify, 'figures', lambda *a, **k: calls.append(1) or _fake_figures(*a, **k))
     identify.identify(base, free, identify.Cache(cache_path), n_lhs=8, n_nm=0, seed=0,
                       seeds=(0,), terrain_duration=None, log=lambda s: None)
-    assert calls == [] and len(json.loads(cache_path.read_text())) == n
+    assert calls == [] and len(json.loads(cache_path.read_text())['rows']) == n
     # written into a copy of the machine file, source 'identified'
     path = tmp_path / 'machine_30m.yaml'
     shutil.copy(config_dir() / 'machine_30m.yaml', path)

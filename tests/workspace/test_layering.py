@@ -37,7 +37,7 @@ ROS = frozenset({'rclpy', 'rosidl_runtime_py', 'rpyutils', 'boom_roll_msgs', 'ca
 PURE: dict[str, frozenset[str]] = {
     **{f'boom_roll_common.{m}': ROS | {'can'} for m in (
         'samples', 'damper', 'stamps', 'config_files', 'lockstep', 'domains', 'failsafe_tally',
-        'graph_guard', 'package_checks')},
+        'graph_guard', 'package_checks', 'cli_args')},
     **{f'boom_roll_controller.{m}': ROS | {'can'} for m in (
         'errors', 'params', 'filters', 'triggers', 'state_machine', 'inputs', 'core', 'presets', 'estimator',
         'pendulum_estimator')},
@@ -46,7 +46,7 @@ PURE: dict[str, frozenset[str]] = {
         'j1939', 'j1939_link', 'raw_frames')},
     **{f'boom_roll_sim.{m}': ROS | {'can'} for m in (
         'simulation', 'batch', 'batch_cli', 'metrics', 'model', 'machine', 'scenarios', 'terrain',
-        'sensors', 'series_io', 'series_columns', 'errors', 'sweep', 'identify', 'model_card')},
+        'sensors', 'series_io', 'series_columns', 'errors', 'sweep', 'identify', 'identify_cache', 'model_card')},
     **{f'boom_roll_recorder.{m}': ROS for m in ('typestore', 'writer', 'background', 'recover', 'errors')},
     **{f'boom_roll_bringup.{m}': ROS | {'can'} for m in ('bench_report',)},
     # The study's analysis; experiments.graph runs the bench graph (rclpy) when called.

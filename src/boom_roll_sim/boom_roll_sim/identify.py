@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
 import sys
 import time
@@ -32,10 +31,14 @@ from typing import Any
 
 import numpy as np
 
+from boom_roll_common.cli_args import non_negative_int, positive_float, positive_int
+from boom_roll_common.cli_args import seed as seed_type
 from boom_roll_controller.core import Controller
 from boom_roll_controller.params import ControllerParams
 
 from .batch import closed_loop
+from .errors import SimError
+from .identify_cache import Cache, Settings
 from .machine import MachineParams, config_dir, load_machine
 from .metrics import settling_time, study_metrics
 from .scenarios import load_scenario
@@ -47,6 +50,10 @@ WING_R2_FIELD_MM = (107.0, 72.0, 65.0, 58.0, 58.0, 60.0, 63.0)  # docs/field_fig
 TERRAINS = ('terrain_mild', 'terrain_medium', 'terrain_aggressive')
 DEFAULT_SEEDS = (0, 1)
 SETTLE_RUN = 12.0  # s, wing raise run length (metrics over the scenario's 0-6 s window)
+
+
+class IdentifyError(SimError):
+    """The search found no machine whose figures could be measured."""
 
 
 @dataclass(frozen=True)
@@ -255,54 +262,29 @@ def apply(machine: MachineParams, values: dict[str, float]) -> MachineParams:
     return machine.replace(**v)
 
 
-class Cache:
-    """Evaluations by parameter vector, in a JSON file written after every evaluation."""
-
-    def __init__(self, path: Path | None, exclude: Sequence[str] = ()) -> None:
-        self.path = path
-        self.exclude = tuple(exclude)
-        self.rows: dict[str, dict[str, Any]] = {}
-        if path is not None and path.is_file():
-            self.rows = json.loads(path.read_text())
-
-    @staticmethod
-    def key(values: dict[str, float]) -> str:
-        return json.dumps({k: float(f'{values[k]:.6g}') for k in sorted(values)}, sort_keys=True)
-
-    def get(self, values: dict[str, float]) -> dict[str, Any] | None:
-        return self.rows.get(self.key(values))
-
-    def put(self, values: dict[str, float], row: dict[str, Any]) -> None:
-        self.rows[self.key(values)] = row
-        if self.path is not None:
-            tmp = self.path.with_suffix('.tmp')
-            tmp.write_text(json.dumps(self.rows, indent=1, sort_keys=True))
-            tmp.replace(self.path)
-
-    def best(self) -> dict[str, Any] | None:
-        ok = [r for r in self.rows.values() if 'error' not in r['model']]
-        if not ok:
-            return None
-        best = min(ok, key=lambda r: objective(r['model'], self.exclude))
-        return {**best, 'objective': objective(best['model'], self.exclude)}
-
-
 def evaluate(base: MachineParams, free: Sequence[Free], u: Sequence[float], cache: Cache,
              seeds: Sequence[int], terrain_duration: float | None,
              log: Callable[[str], None] = print) -> float:
+    """The objective at unit point `u`: from the cached figures of these settings, or
+    simulated (and cached when it succeeds); 1e6 for a machine that cannot exist."""
     values = {f.name: f.from_unit(x) for f, x in zip(free, u)}
-    hit = cache.get(values)
+    settings = Settings.of(base, seeds, terrain_duration)
+    hit = cache.get(settings, values)
     if hit is not None:  # the figures are cached; the objective is recomputed from them
-        return objective(hit['model'], cache.exclude) if 'error' not in hit['model'] else 1e6
+        return objective(hit['model'], cache.exclude)
+    if cache.failure(settings, values) is not None:
+        return 1e6
     t0 = time.perf_counter()
     try:
         model = figures(apply(base, values), seeds, terrain_duration)
         obj = objective(model, cache.exclude)
+        if not math.isfinite(obj):
+            raise ValueError(f'objective {obj} (a figure is not finite)')
     except (ValueError, FloatingPointError) as e:  # a machine that cannot exist
-        model, obj = {'error': str(e)}, 1e6
-    if not math.isfinite(obj):
-        obj = 1e6
-    cache.put(values, {'values': values, 'model': model, 'objective': obj})
+        cache.put_failure(settings, values, str(e))
+        log(f'failed: {e}  ' + ' '.join(f'{k}={v:.4g}' for k, v in values.items()))
+        return 1e6
+    cache.put(settings, values, model, obj)
     log(f'obj {obj:8.4f}  ' + ' '.join(f'{k}={v:.4g}' for k, v in values.items())
         + f'  ({time.perf_counter() - t0:.1f} s)')
     return obj
@@ -324,8 +306,7 @@ def identify(base: MachineParams, free: Sequence[Free], cache: Cache, n_lhs: int
     pts = qmc.LatinHypercube(d=len(free), seed=seed).random(n_lhs)
     for p in pts:
         f(list(p))
-    best = cache.best()
-    assert best is not None
+    best = _best(cache, base, free, seeds, terrain_duration)
     x0 = [fr.to_unit(best['values'][fr.name]) for fr in free]
     if n_nm > 0:
         simplex = [x0] + [[x + (0.15 if j == i else 0.0) * (1 if x < 0.85 else -1)
@@ -333,8 +314,15 @@ def identify(base: MachineParams, free: Sequence[Free], cache: Cache, n_lhs: int
         minimize(lambda u: f(np.clip(u, 0.0, 1.0)), x0, method='Nelder-Mead',
                  options={'maxfev': n_nm, 'initial_simplex': np.array(simplex),
                           'xatol': 0.01, 'fatol': 1e-3})
-    best = cache.best()
-    assert best is not None
+    return _best(cache, base, free, seeds, terrain_duration)
+
+
+def _best(cache: Cache, base: MachineParams, free: Sequence[Free], seeds: Sequence[int],
+          terrain_duration: float | None) -> dict[str, Any]:
+    best = cache.best(Settings.of(base, seeds, terrain_duration), [f.name for f in free], objective)
+    if best is None:
+        raise IdentifyError(f'no evaluation succeeded ({len(cache.failures)} failed; last: '
+                            f'{next(reversed(cache.failures.values()), "none")})')
     return best
 
 
@@ -353,46 +341,85 @@ def write_machine(path: Path, values: dict[str, float], note: str) -> None:
     path.write_text('\n'.join(lines) + '\n')
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog='identify', description=__doc__.split('\n')[0])
-    ap.add_argument('--machine', default='30m')
-    ap.add_argument('--cache', default='identify_cache.json', help='JSON checkpoint (resumable)')
-    ap.add_argument('--lhs', type=int, default=24, help='Latin hypercube points')
-    ap.add_argument('--nm', type=int, default=40, help='Nelder-Mead evaluations at most')
-    ap.add_argument('--seed', type=int, default=1, help='seed of the Latin hypercube')
-    ap.add_argument('--terrain-seeds', type=int, default=len(DEFAULT_SEEDS))
-    ap.add_argument('--terrain-duration', type=float, default=None, help='s (default 60)')
+    ap.add_argument('--machine', default='30m', help='machine name (30m, 36m) or machine YAML')
+    ap.add_argument('--cache', default='identify_cache.json',
+                    help='JSON checkpoint (resumable; keyed by machine and terrain settings)')
+    ap.add_argument('--lhs', type=non_negative_int, default=24, help='Latin hypercube points')
+    ap.add_argument('--nm', type=non_negative_int, default=40,
+                    help='Nelder-Mead evaluations at most (0: none)')
+    ap.add_argument('--seed', type=seed_type, default=1, help='seed of the Latin hypercube')
+    ap.add_argument('--terrain-seeds', type=positive_int, default=len(DEFAULT_SEEDS),
+                    help='terrain seeds 0..N-1 (N >= 1)')
+    ap.add_argument('--terrain-duration', type=positive_float, default=None,
+                    help='s, > 0 (default 60)')
     ap.add_argument('--free', default=','.join(f.name for f in FREE),
                     help='comma-separated free parameters (of: {})'.format(','.join(f.name for f in FREE)))
-    ap.add_argument('--bound', action='append', default=[],
-                    help='name=lo:hi, narrower bounds for a free parameter (repeat)')
+    ap.add_argument('--bound', action='append', default=[], metavar='NAME=LO:HI',
+                    help='other bounds for a free parameter, LO < HI (repeat)')
     ap.add_argument('--exclude', default='', help='comma-separated figure keys left out of the '
                     'objective (figures shown unreachable; docs/model.md)')
     ap.add_argument('--write', action='store_true', help='write the best point to the machine file')
-    ns = ap.parse_args(argv)
-    base = load_machine(ns.machine)
+    return ap
+
+
+def parse_bound(item: str) -> Free:
+    """'name=lo:hi' -> that free parameter with those bounds (ValueError naming the rule)."""
     by_name = {f.name: f for f in FREE}
-    for item in ns.bound:
-        name, _, rng = item.partition('=')
-        lo, _, hi = rng.partition(':')
-        if name not in by_name:
-            print(f'identify: unknown free parameter {name!r}', file=sys.stderr)
-            return 2
-        by_name[name] = dataclasses.replace(by_name[name], lo=float(lo), hi=float(hi))
+    name, eq, rng = item.partition('=')
+    lo_text, colon, hi_text = rng.partition(':')
+    if name not in by_name:
+        raise ValueError(f'--bound {item!r}: unknown free parameter {name!r}; known: '
+                         + ', '.join(by_name))
     try:
-        free = [by_name[n] for n in ns.free.split(',') if n]
-    except KeyError as e:
-        print(f'identify: unknown free parameter {e}', file=sys.stderr)
-        return 2
-    exclude = tuple(k for k in ns.exclude.split(',') if k)
-    unknown = set(exclude) - set(FIGURE_KEYS)
+        lo, hi = float(lo_text), float(hi_text)
+    except ValueError:
+        lo = hi = math.nan
+    if not (eq and colon and math.isfinite(lo) and math.isfinite(hi)):
+        raise ValueError(f'--bound {item!r}: allowed NAME=LO:HI with LO and HI finite numbers')
+    if not lo < hi:
+        raise ValueError(f'--bound {item!r}: allowed LO < HI')
+    if by_name[name].log and lo <= 0.0:
+        raise ValueError(f'--bound {item!r}: {name} is searched on a log scale; allowed LO > 0')
+    return dataclasses.replace(by_name[name], lo=lo, hi=hi)
+
+
+def free_parameters(free: str, bounds: Sequence[str]) -> list[Free]:
+    """The --free list with the --bound replacements (ValueError naming the option)."""
+    by_name = {f.name: f for f in FREE}
+    for item in bounds:
+        fr = parse_bound(item)
+        by_name[fr.name] = fr
+    names = [n for n in free.split(',') if n]
+    unknown = [n for n in names if n not in by_name]
     if unknown:
-        print(f'identify: unknown figure(s) {sorted(unknown)}', file=sys.stderr)
+        raise ValueError(f'--free: unknown free parameter(s) {unknown}; known: {", ".join(by_name)}')
+    if not names or len(set(names)) != len(names):
+        raise ValueError(f'--free {free!r}: allowed one or more distinct names of: {", ".join(by_name)}')
+    return [by_name[n] for n in names]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ns = build_parser().parse_args(argv)
+    try:
+        free = free_parameters(ns.free, ns.bound)
+        exclude = tuple(k for k in ns.exclude.split(',') if k)
+        unknown = set(exclude) - set(FIGURE_KEYS)
+        if unknown:
+            raise ValueError(f'--exclude: unknown figure(s) {sorted(unknown)}')
+        base = load_machine(ns.machine)
+        cache = Cache(Path(ns.cache), exclude)
+    except ValueError as e:  # MachineError and CacheError are ValueErrors too
+        print(f'identify: {e}', file=sys.stderr)
         return 2
-    cache = Cache(Path(ns.cache), exclude)
     seeds = tuple(range(ns.terrain_seeds))
-    best = identify(base, free, cache, ns.lhs, ns.nm, ns.seed, seeds, ns.terrain_duration,
-                    log=lambda s: print(s, flush=True))
+    try:
+        best = identify(base, free, cache, ns.lhs, ns.nm, ns.seed, seeds, ns.terrain_duration,
+                        log=lambda s: print(s, flush=True))
+    except IdentifyError as e:
+        print(f'identify: {e}', file=sys.stderr)
+        return 1
     print('best objective', f'{best["objective"]:.4f}')
     for k, v in best['values'].items():
         print(f'  {k} = {v:.4g}')
