@@ -129,7 +129,7 @@ def test_unwritable_output_fails_at_start_naming_it(ros_subprocess_env, tmp_path
         [str(RECORD), '-o', str(tmp_path / 'file' / 'bag')],
         env=ros_subprocess_env(1), capture_output=True, text=True, timeout=60,
     )
-    assert proc.returncode == 1
+    assert proc.returncode == 2  # a refusal to start, as every program's
     assert f'record: bag {tmp_path / "file" / "bag"}: cannot create it' in proc.stderr
 
 
@@ -212,5 +212,8 @@ def test_recover_option_repairs_a_truncated_bag(tmp_path, capsys):
     mcap.write_bytes(mcap.read_bytes()[:-10])
     assert main(['--recover', str(tmp_path / 'bag')]) == 0
     assert capsys.readouterr().out.strip() == f'{tmp_path / "bag"}: 30 messages'
-    assert main(['--recover', str(tmp_path / 'nothing')]) == 1
-    assert 'nothing: does not open' in capsys.readouterr().err
+    assert main(['--recover', str(tmp_path / 'nothing')]) == 2
+    assert capsys.readouterr().err == f'record: --recover {tmp_path / "nothing"}: no such bag\n'
+    (tmp_path / 'not_a_bag').mkdir()
+    assert main(['--recover', str(tmp_path / 'not_a_bag')]) == 1  # tried, could not repair
+    assert 'not_a_bag: does not open' in capsys.readouterr().err

@@ -146,3 +146,12 @@ def test_the_committed_caches_are_refused_as_older_not_misread():
 
     with pytest.raises(CacheError, match='an older identify cache'):
         Cache(config_dir() / 'identify_cache_30m_bounded.json')
+
+
+@pytest.mark.parametrize('special', ['/dev/zero', 'fifo'])
+def test_a_cache_that_is_no_regular_file_is_refused_before_reading(tmp_path, special):
+    path = Path(special) if special.startswith('/') else tmp_path / special
+    if special == 'fifo':
+        os.mkfifo(path)
+    with pytest.raises(CacheError, match=r'--cache .*: a (device|FIFO); allowed a regular file'):
+        Cache(path)

@@ -25,6 +25,7 @@ from boom_roll_bringup.bench import (
     run_bench,
 )
 from boom_roll_bringup.bench_report import print_runs
+from boom_roll_common.cli_args import regular_file
 from boom_roll_common.domains import AUTO_DOMAINS, MAX_DOMAIN_ID
 from boom_roll_common.program import stop_on_signals, stop_requested
 from boom_roll_controller.params import STYLES
@@ -41,7 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help=f'controller style; picks its preset from config/ (default {DEFAULT_STYLE})')
     parser.add_argument('--compare', metavar='STYLE,STYLE',
                         help='run each of these styles in turn and print them side by side')
-    parser.add_argument('--params', type=Path,
+    parser.add_argument('--params', type=regular_file,
                         help='controller params YAML, instead of the style preset')
     parser.add_argument('--set', dest='overrides', action='append', default=[],
                         metavar='NAME=VALUE', help='any controller parameter (repeatable)')

@@ -8,16 +8,19 @@ from datetime import datetime
 from pathlib import Path
 
 import rclpy
+from rclpy.exceptions import InvalidTopicNameException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
+from rclpy.validate_topic_name import validate_topic_name
 
+from boom_roll_common.cli_args import int_in, non_negative_float, positive_float
 from boom_roll_common.program import spin_once, stop_on_signals
-from boom_roll_recorder.errors import RecordingError
+from boom_roll_recorder.errors import BagOpenError, RecordingError
 from boom_roll_recorder.node import RecorderConfig, RecorderNode, StampSource
 from boom_roll_recorder.recover import recover_bag
-from boom_roll_recorder.writer import DEFAULT_MIN_FREE_BYTES, StorageFormat
+from boom_roll_recorder.writer import DEFAULT_MIN_FREE_BYTES, StorageFormat, check_bag_path
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -27,7 +30,8 @@ def build_parser() -> argparse.ArgumentParser:
         '(MCAP by default). All topics unless some are named. Stop with Ctrl-C or SIGTERM: '
         'the bag is then closed and complete.',
     )
-    parser.add_argument('topics', nargs='*', metavar='TOPIC', help='topics to record (default: all)')
+    parser.add_argument('topics', nargs='*', type=_topic_name, metavar='TOPIC',
+                        help='topics to record (default: all)')
     parser.add_argument(
         '-o', '--output', type=Path, metavar='DIR',
         help='bag directory to create (default: rosbag2_YYYY_MM_DD-HH_MM_SS)',
@@ -45,7 +49,8 @@ def build_parser() -> argparse.ArgumentParser:
         '--include-hidden-topics', action='store_true', help="also record topics with a '_' part"
     )
     parser.add_argument(
-        '--max-duration', type=float, metavar='S', help='stop after S seconds (wall clock)'
+        '--max-duration', type=positive_float, metavar='S',
+        help='stop after S seconds (wall clock), > 0'
     )
     parser.add_argument(
         '--stamp', choices=[s.value for s in StampSource], default='receive',
@@ -53,7 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument('--use-sim-time', action='store_true', help='node clock follows /clock')
     parser.add_argument(
-        '--qos-depth', type=int, default=RecorderConfig.qos_depth, metavar='N',
+        '--qos-depth', type=int_in(1, 100_000), default=RecorderConfig.qos_depth, metavar='N',
         help=f'subscription queue depth per topic (default {RecorderConfig.qos_depth})',
     )
     parser.add_argument(
@@ -61,7 +66,8 @@ def build_parser() -> argparse.ArgumentParser:
         help='do not fsync at checkpoints (survives a crash, not a power cut)',
     )
     parser.add_argument(
-        '--min-free-mb', type=float, default=DEFAULT_MIN_FREE_BYTES / 2**20, metavar='MB',
+        '--min-free-mb', type=non_negative_float, default=DEFAULT_MIN_FREE_BYTES / 2**20,
+        metavar='MB',
         help='refuse to start, or close the bag, below this free space (default %(default)g)',
     )
     parser.add_argument(
@@ -69,6 +75,16 @@ def build_parser() -> argparse.ArgumentParser:
         help='repair a bag whose recorder died mid-checkpoint, then exit',
     )
     return parser
+
+
+def _topic_name(text: str) -> str:
+    """argparse type of TOPIC: a valid ROS topic name (relative ones are resolved by the node)."""
+    try:
+        validate_topic_name(text)
+    except InvalidTopicNameException as err:
+        reason = str(err).splitlines()[0]
+        raise argparse.ArgumentTypeError(f'{text!r}: not a ROS topic name ({reason})') from None
+    return text
 
 
 def _config_from_args(ns: argparse.Namespace) -> RecorderConfig:
@@ -92,17 +108,22 @@ def main(args: list[str] | None = None) -> int:
     parser = build_parser()
     ns = parser.parse_args(remove_ros_args(argv)[1:])
     if ns.recover is not None:
+        if not ns.recover.exists():
+            print(f'record: --recover {ns.recover}: no such bag', file=sys.stderr)
+            return 2
         try:
             count = recover_bag(ns.recover)
-        except RecordingError as err:
+        except RecordingError as err:  # it tried and could not: the bag stays as it was
             print(f'record: {err}', file=sys.stderr)
             return 1
         print(f'{ns.recover}: {count} messages')
         return 0
-    if ns.max_duration is not None and ns.max_duration <= 0:
-        parser.error(f'--max-duration must be > 0 s, got {ns.max_duration}')
     try:
         config = _config_from_args(ns)
+        check_bag_path(config.output, config.min_free_bytes)
+    except BagOpenError as err:  # a refusal to start, as everywhere: exit 2
+        print(f'record: {err}', file=sys.stderr)
+        return 2
     except ValueError as err:
         parser.error(str(err))
 
@@ -111,13 +132,21 @@ def main(args: list[str] | None = None) -> int:
 
 
 def _run(argv: list[str], config: RecorderConfig, ns: argparse.Namespace) -> int:
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as err:  # rcl's own parse of --ros-args: RCLError, ValueError, ...
+        print(f'record: cannot start ROS: {str(err).splitlines()[0]}', file=sys.stderr)
+        return 2
     node: RecorderNode | None = None
     executor = SingleThreadedExecutor()
     code = 0
     try:
         overrides = [Parameter('use_sim_time', value=True)] if ns.use_sim_time else []
-        node = RecorderNode(config, parameter_overrides=overrides)
+        try:
+            node = RecorderNode(config, parameter_overrides=overrides)
+        except BagOpenError as err:  # checked above; the disk can fill in between
+            print(f'record: {err}', file=sys.stderr)
+            return 2
         executor.add_node(node)
         deadline = None if ns.max_duration is None else time.monotonic() + ns.max_duration
         while node.error is None:

@@ -23,6 +23,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from boom_roll_common.cli_args import check_regular_file
+
 from .errors import SimError
 from .machine import MachineParams
 
@@ -64,6 +66,10 @@ def _read(path: Path) -> dict[str, dict[str, Any]]:
         raise CacheError(f'--cache {path}: a directory; allowed a JSON file (new or written by identify)')
     if not path.exists():
         return {}
+    try:
+        check_regular_file(path)  # a FIFO or a device would block or never end
+    except ValueError as error:
+        raise CacheError(f'--cache {error}') from None
     try:
         doc = json.loads(path.read_bytes())
     except (OSError, ValueError) as error:

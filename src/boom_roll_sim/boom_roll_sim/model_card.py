@@ -16,6 +16,9 @@ import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from boom_roll_common.cli_args import positive_int
+
+from .errors import MachineError
 from .identify import DEFAULT_SEEDS, FIGURES, figure_error, figures, shape_ok
 from .machine import MachineParams, load_machine
 
@@ -104,10 +107,16 @@ def format_rows(card: Sequence[Row], markdown: bool = False) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='model_card', description=__doc__.split('\n')[0])
     ap.add_argument('--machine', default='30m', help='machine name or file')
-    ap.add_argument('--seeds', type=int, default=len(DEFAULT_SEEDS), help='terrain seeds 0..n-1')
+    ap.add_argument('--seeds', type=positive_int, default=len(DEFAULT_SEEDS),
+                    help='terrain seeds 0..N-1 (N >= 1)')
     ap.add_argument('--markdown', action='store_true', help='a markdown table')
     ns = ap.parse_args(argv)
-    card = rows(load_machine(ns.machine), tuple(range(ns.seeds)))
+    try:
+        machine = load_machine(ns.machine)
+    except MachineError as e:
+        print(f'model_card: --machine: {e}', file=sys.stderr)
+        return 2
+    card = rows(machine, tuple(range(ns.seeds)))
     print(format_rows(card, ns.markdown))
     n_fail = sum(not r.passed for r in card)
     print(f'{len(card) - n_fail} of {len(card)} rows met; not met: '

@@ -16,7 +16,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from boom_roll_common.cli_args import SEED_MAX, positive_int, regular_file, seed, significance_level
 from boom_roll_controller.errors import ControllerError
+from boom_roll_sim.errors import SimError
+from boom_roll_sim.machine import load_machine
 from boom_roll_study.report.analysis import group_rows, group_table
 from boom_roll_study.report.errors import ReportError
 from boom_roll_study.report.render import Document
@@ -31,13 +34,15 @@ REPLICATE_METRICS = ('std_r2_height_m', 'std_boom_roll_rad', 'std_boom_roll_rate
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog='stationary-test', description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument('--replicates', type=int, default=5, help='replications per setting (5)')
-    ap.add_argument('--seed', type=int, default=0, help='seed of the first replicate (0); '
-                    'replicate i uses seed + i')
+    ap.add_argument('--replicates', type=positive_int, default=5,
+                    help='replications per setting, >= 1 (5)')
+    ap.add_argument('--seed', type=seed, default=0, help='seed of the first replicate (0); '
+                    f'replicate i uses seed + i, at most {SEED_MAX}')
     ap.add_argument('--style', action='append', default=None,
                     help='controller style (repeat or comma list; default constant); picks '
                     'its preset from config/ like the bench')
-    ap.add_argument('--params', type=Path, help='controller params YAML instead of the preset')
+    ap.add_argument('--params', type=regular_file,
+                    help='controller params YAML instead of the preset')
     ap.add_argument('--set', dest='overrides', action='append', default=[],
                     metavar='NAME=VALUE', help='any controller parameter (repeat)')
     ap.add_argument('--group-by', action='append', default=[], metavar='NAME=V1,V2',
@@ -45,13 +50,31 @@ def build_parser() -> argparse.ArgumentParser:
                     "style's current: default_current for constant, wing_triggered_current "
                     'for wing, triggered_current otherwise)')
     ap.add_argument('--machine', default='30m', help='machine (30m, 36m or a YAML)')
-    ap.add_argument('--alpha', type=float, default=0.05, help='significance level (0.05)')
+    ap.add_argument('--alpha', type=significance_level, default=0.05,
+                    help='significance level, in (0, 1) (0.05)')
     ap.add_argument('--out', type=Path, help='write a Markdown/HTML report here')
-    ap.add_argument('--format', choices=('md', 'html'), default='md')
+    ap.add_argument('--format', choices=('md', 'html'), help='of the --out report (default md)')
     ap.add_argument('--bags', type=Path, help='also write every replicate as a bag under this '
                     'directory (readable by report)')
     ap.add_argument('--no-progress', action='store_true', help='no progress bar')
     return ap
+
+
+def _bag_paths(root: Path | None, n_settings: int, seed0: int,
+               replicates: int) -> dict[tuple[int, int], Path]:
+    """(setting, seed) -> the bag of that replicate under `root`; ReportError when `root` is no
+    directory or a bag exists already (a bag is never overwritten), before any simulation."""
+    if root is None:
+        return {}
+    if root.exists() and not root.is_dir():
+        raise ReportError(f'--bags {root}: not a directory')
+    paths = {(j, seed0 + i): root / f'setting{j}_seed{seed0 + i}'
+             for j in range(n_settings) for i in range(replicates)}
+    used = [p.name for p in paths.values() if p.exists()]
+    if used:
+        raise ReportError(f'--bags {root}: holds {len(used)} of these bags already ({used[0]}, ...); '
+                          'a bag is never overwritten: give a new directory')
+    return paths
 
 
 def run_sim(conds: Sequence[Condition], replicates: int, seed: int, machine: str,
@@ -68,18 +91,23 @@ def run_sim(conds: Sequence[Condition], replicates: int, seed: int, machine: str
 def main(args: Sequence[str] | None = None) -> int:
     ap = build_parser()
     opts = ap.parse_args(sys.argv[1:] if args is None else args)
-    if opts.replicates < 1:
-        ap.error(f'--replicates {opts.replicates}: must be >= 1')
+    if opts.format is not None and opts.out is None:
+        ap.error(f'--format {opts.format} needs --out DIR')
+    if opts.seed + opts.replicates - 1 > SEED_MAX:
+        ap.error(f'--seed {opts.seed} with --replicates {opts.replicates}: the last seed would '
+                 f'be above {SEED_MAX}')
     try:
         styles: list[str | None] = ([s.strip() for item in opts.style for s in item.split(',')
                                         if s.strip()] if opts.style else [None])
         conds = conditions(styles, opts.params, opts.overrides, opts.group_by)
+        load_machine(opts.machine)  # a bad name fails here, before any simulation
+        bags = _bag_paths(opts.bags, len(conds), opts.seed, opts.replicates)
         import time
 
         started = time.monotonic()
         per = run_sim(conds, opts.replicates, opts.seed, opts.machine, not opts.no_progress)
         wall = time.monotonic() - started
-    except (ReportError, ControllerError) as e:
+    except (ReportError, ControllerError, SimError) as e:
         print(f'stationary-test: {e}', file=sys.stderr)
         return 2
     rows = [[name, str(r.case.seed)] + [fmt(k, r.metrics[k]) for k in REPLICATE_METRICS]
@@ -99,7 +127,7 @@ def main(args: Sequence[str] | None = None) -> int:
         opts.bags.mkdir(parents=True, exist_ok=True)
         for j, runs in enumerate(per.values()):
             for r in runs:
-                write_series_bag(opts.bags / f'setting{j}_seed{r.case.seed}', r.series)
+                write_series_bag(bags[j, r.case.seed], r.series)
         print(f'stationary-test: bags under {opts.bags}')
     if opts.out is not None:
         opts.out.mkdir(parents=True, exist_ok=True)
@@ -111,7 +139,8 @@ def main(args: Sequence[str] | None = None) -> int:
         doc.table(gh, gr)
         doc.heading('Replicates')
         doc.table(rep_header, rows)
-        path = doc.write(opts.out / f'stationary.{opts.format}', opts.format)
+        fmt_out = opts.format or 'md'
+        path = doc.write(opts.out / f'stationary.{fmt_out}', fmt_out)
         print(f'stationary-test: wrote {path}')
     return 0
 

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 from scipy import stats as st
 
+from boom_roll_common.cli_args import SEED_MAX, float_in, regular_file, seed
 from boom_roll_controller.errors import ControllerError
 from boom_roll_sim.errors import SimError
 from boom_roll_sim.metrics import LOG_PERIOD, RunSeries, filtered_angle_rate, resample_hold
@@ -128,12 +129,13 @@ def build_parser() -> argparse.ArgumentParser:
                     '/chassis/state, /boom/state, /boom/heights)')
     ap.add_argument('--style', help='controller style of the field run (default: constant, or '
                     "the --params file's)")
-    ap.add_argument('--params', type=Path, help='controller params YAML of the field run')
+    ap.add_argument('--params', type=regular_file, help='controller params YAML of the field run')
     ap.add_argument('--set', dest='overrides', action='append', default=[], metavar='NAME=VALUE')
     ap.add_argument('--machine', default='30m', help='machine (30m, 36m or a YAML)')
-    ap.add_argument('--seed', type=int, default=0, help='sensor noise seed of the replay')
-    ap.add_argument('--start', type=float, help='window start, s from the first sample')
-    ap.add_argument('--end', type=float, help='window end, s from the first sample')
+    ap.add_argument('--seed', type=seed, default=0,
+                    help=f'sensor noise seed of the replay, 0..{SEED_MAX}')
+    ap.add_argument('--start', type=float_in(), help='window start, s from the first sample')
+    ap.add_argument('--end', type=float_in(), help='window end, s from the first sample')
     ap.add_argument('--sensor', default='R2', help='height sensor compared (R2)')
     ap.add_argument('--drive-file', type=Path, help='where to write the drive file (default: '
                     'OUT/drive.csv, or a temporary file)')

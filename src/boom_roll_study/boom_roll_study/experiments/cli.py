@@ -22,6 +22,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from boom_roll_common.cli_args import int_in
 from boom_roll_controller.errors import ControllerError
 from boom_roll_sim.errors import SimError
 from boom_roll_study.experiments import (
@@ -76,8 +77,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument('name', help='1..6, a name (wing-trigger, styles, timing, constant-current, '
                     'ramp, skyhook) or all')
     ap.add_argument('--quick', action='store_true', help='reduced grid and short runs (tests)')
-    ap.add_argument('--replicates', type=int, help='seeds per replicated condition (default 5, '
-                    '--quick 2)')
+    ap.add_argument('--replicates', type=int_in(2, None), help='seeds per replicated condition, '
+                    '>= 2 (default 5, --quick 2)')
     ap.add_argument('--docs', type=Path, help='docs directory to write results.md and results/ '
                     'into (default: the source tree\'s docs/)')
     ap.add_argument('--with-graph', action='store_true', help='also run one case per experiment '
@@ -118,9 +119,10 @@ def main(args: Sequence[str] | None = None) -> int:
     try:
         ids = experiment_id(opts.name)
         reps = opts.replicates or (2 if opts.quick else 5)
-        if reps < 2:
-            raise ReportError(f'--replicates {reps}: at least 2 are needed for the group statistics')
         docs = opts.docs or source_docs_dir()
+        if docs.exists() and not docs.is_dir():
+            raise ReportError(f'--docs {docs}: not a directory')
+        replaced = [k for k in ids if (docs / 'results' / f'exp{k}.md').exists()]
         ctx = Context(quick=opts.quick, replicates=reps, results_dir=docs / 'results',
                       progress=not opts.no_progress, with_graph=opts.with_graph)
         ctx.results_dir.mkdir(parents=True, exist_ok=True)
@@ -137,9 +139,13 @@ def main(args: Sequence[str] | None = None) -> int:
             (ctx.results_dir / 'expgraph.md').unlink(missing_ok=True)
         out = assemble(docs)
         print(f'experiment: {len(ctx.cache)} batch cases, {time.monotonic() - total:.1f} s wall '
-              f'({os.cpu_count()} cores); wrote {out}')
+              f'({os.cpu_count()} cores); wrote {out}'
+              + (f', replacing section(s) {", ".join(replaced)} of an earlier run' if replaced else ''))
     except (ReportError, SimError, ControllerError) as e:
         print(f'experiment: {e}', file=sys.stderr)
+        return 2
+    except OSError as e:  # the docs directory cannot be written
+        print(f'experiment: --docs {opts.docs}: {e.strerror}: {e.filename}', file=sys.stderr)
         return 2
     return 0
 

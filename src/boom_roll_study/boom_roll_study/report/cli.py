@@ -10,6 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TextIO
 
+from boom_roll_common.cli_args import float_in, significance_level
 from boom_roll_sim.metrics import RunSeries
 from boom_roll_study.report import events, plots
 from boom_roll_study.report.analysis import group_rows, group_table, resolve_window, run_metrics
@@ -51,17 +52,6 @@ def _unique_names(runs: Sequence[BagRun]) -> list[str]:
     return names
 
 
-def significance_level(text: str) -> float:
-    """argparse type of --alpha: a number strictly between 0 and 1."""
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not 0.0 < value < 1.0:
-        raise argparse.ArgumentTypeError(f'{text!r}: allowed a significance level in (0, 1), e.g. 0.05')
-    return value
-
-
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog='report', description=__doc__,
@@ -81,8 +71,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument('--alpha', type=significance_level, default=0.05,
                     help='significance level, in (0, 1) (0.05)')
     ap.add_argument('--sensor', default='R2', help='height sensor plotted (default R2)')
-    ap.add_argument('--peak-threshold-deg', type=float, default=0.25,
-                    help='boom angle to ground beyond which an excursion is a peak event')
+    ap.add_argument('--peak-threshold-deg', type=float_in(0.0, 90.0, lo_open=True, what='an angle in deg'),
+                    default=0.25, help='boom angle to ground beyond which an excursion is a peak '
+                    'event, deg in (0, 90] (default 0.25)')
     return ap
 
 
@@ -100,7 +91,8 @@ def report_runs(runs: Sequence[BagRun], opts: argparse.Namespace, out: TextIO | 
     windows = [_window(r.series, opts) for r in runs]
     metrics = [run_metrics(r.series, w, thr) for r, w in zip(runs, windows, strict=False)]
     cols = list(zip(names, metrics, strict=False))
-    print(text_table(['metric'] + names, metric_rows(cols)), file=out)
+    rows = metric_rows(cols, peak_threshold_deg=opts.peak_threshold_deg)
+    print(text_table(['metric'] + names, rows), file=out)
     doc = Document('Boom roll report')
     doc.para('Study metrics (filters of the study, docs/field_figures.md: 10 Hz hold, MA5 angles, '
              'rates by difference and MA5; sample StDev). Out-of-range ultrasonic samples are '
@@ -109,7 +101,7 @@ def report_runs(runs: Sequence[BagRun], opts: argparse.Namespace, out: TextIO | 
               [[n, f'{w[0]:.2f} - {w[1]:.2f}', str(sum(r.counts.values()))]
                for n, r, w in zip(names, runs, windows, strict=False)])
     doc.heading('Metrics')
-    doc.table(['metric'] + names, metric_rows(cols))
+    doc.table(['metric'] + names, rows)
     if opts.out is not None and opts.format != 'text':
         for n, r, w, _m in zip(names, runs, windows, metrics, strict=False):
             doc.heading(f'Run {n}')

@@ -28,11 +28,16 @@ def fmt(key: str, value: float, digits: int | None = None) -> str:
     return format_metric(key, value, digits)
 
 
-def label(key: str) -> str:
+def label(key: str, peak_threshold_deg: float | None = None) -> str:
+    """The row name of `key` with its unit; the peak count names the threshold it was counted
+    with (`peak_threshold_deg`, default the metric's own 0.25 deg)."""
     spec = SPECS.get(key)
     if spec is None:
         return key
-    return f'{spec.label} [{spec.unit}]' if spec.unit else spec.label
+    text = spec.label
+    if key == 'peak_events' and peak_threshold_deg is not None:
+        text = f'Boom peaks > {peak_threshold_deg:g} deg'
+    return f'{text} [{spec.unit}]' if spec.unit else text
 
 
 def text_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
@@ -63,6 +68,8 @@ def html_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
 
 
 def metric_rows(runs: Sequence[tuple[str, Mapping[str, float]]],
-                keys: Sequence[str] = tuple(m.key for m in METRICS)) -> list[list[str]]:
+                keys: Sequence[str] = tuple(m.key for m in METRICS),
+                peak_threshold_deg: float | None = None) -> list[list[str]]:
     """One row per metric, one column per run, in display units."""
-    return [[label(k)] + [fmt(k, m.get(k, math.nan)) for _, m in runs] for k in keys]
+    return [[label(k, peak_threshold_deg)] + [fmt(k, m.get(k, math.nan)) for _, m in runs]
+            for k in keys]

@@ -13,6 +13,7 @@ import sys
 import time
 from collections.abc import Sequence
 
+from boom_roll_common.cli_args import SEED_MAX, float_in, non_negative_int, positive_float, positive_int, seed
 from boom_roll_controller.errors import ControllerError
 from boom_roll_controller.params import CHASSIS_STYLES, load_params_file
 from boom_roll_sim.errors import SimError
@@ -39,8 +40,9 @@ def _range(text: str) -> tuple[str, tuple[float, float]]:
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog='tune', description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument('--samples', type=int, default=200, help='Latin hypercube samples (default 200)')
-    ap.add_argument('--seed', type=int, default=0, help='design seed (default 0)')
+    ap.add_argument('--samples', type=positive_int, default=200,
+                    help='Latin hypercube samples, >= 1 (default 200)')
+    ap.add_argument('--seed', type=seed, default=0, help=f'design seed, 0..{SEED_MAX} (default 0)')
     ap.add_argument('--suite', choices=sorted(SUITES), default='full',
                     help='terrain suite (default full; quick for a first look)')
     known = ', '.join(sorted(f.stem[len('machine_'):] for f in config_dir().glob('machine_*.yaml')))
@@ -53,7 +55,8 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument('--out', default='tune_out', help='report directory (default tune_out)')
     ap.add_argument('--write-preset', metavar='PATH',
                     help='write the chosen setting as a controller params YAML here')
-    ap.add_argument('--max-chassis-increase', type=float, default=5.0, metavar='PERCENT',
+    ap.add_argument('--max-chassis-increase', type=float_in(-100.0, None, lo_open=True),
+                    default=5.0, metavar='PERCENT',
                     help='constraint: chassis roll StDev increase over constant 0 A (family-weighted '
                     'geometric mean, wing raise left out), %% '
                     '(default 5)')
@@ -62,13 +65,13 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument('--range', type=_range, action='append', default=[], metavar='NAME=LO,HI',
                     help='narrow a search range inside the parameter\'s allowed one (repeat); '
                     f'names: {", ".join(DIM_NAMES)}')
-    ap.add_argument('--starts', type=int, default=3, help='optimiser starts (default 3)')
-    ap.add_argument('--opt-evals', type=int, default=40,
+    ap.add_argument('--starts', type=non_negative_int, default=3, help='optimiser starts (default 3)')
+    ap.add_argument('--opt-evals', type=non_negative_int, default=40,
                     help='optimiser evaluations per start (default 40; 0 = no optimiser)')
-    ap.add_argument('--max-duration', type=float,
+    ap.add_argument('--max-duration', type=positive_float,
                     help='s, cap every run (smoke tests only: it changes the scores)')
-    ap.add_argument('--chunk-size', type=int, default=DEFAULT_CHUNK,
-                    help=f'cases per batch call (default {DEFAULT_CHUNK})')
+    ap.add_argument('--chunk-size', type=positive_int, default=DEFAULT_CHUNK,
+                    help=f'cases per batch call, >= 1 (default {DEFAULT_CHUNK})')
     ap.add_argument('--no-progress', action='store_true', help='no progress bar')
     return ap
 
