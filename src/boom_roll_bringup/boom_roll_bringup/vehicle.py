@@ -28,6 +28,7 @@ from rosgraph_msgs.msg import Clock
 
 from boom_roll_bridge.errors import BridgeError
 from boom_roll_bringup.run_summary import StatusListener, bag_end_seconds, recording_line
+from boom_roll_common.cli_args import regular_file
 from boom_roll_common.config_files import config_file
 from boom_roll_common.graph_guard import LockstepConflict
 from boom_roll_common.lockstep import LockstepDriver
@@ -61,12 +62,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog='vehicle', description='CAN bridge + boom roll controller (+ rosbag2 recorder) '
         'in one process: the program for the vehicle computer.')
-    parser.add_argument('--params', type=Path,
+    parser.add_argument('--params', type=regular_file,
                         help='controller params YAML (default: the production constant preset '
                         'share/boom_roll_controller/config/controller_constant.yaml)')
     parser.add_argument('--set', dest='overrides', action='append', default=[],
                         metavar='NAME=VALUE', help='a controller parameter (repeatable)')
-    parser.add_argument('--bridge-config', type=Path,
+    parser.add_argument('--bridge-config', type=regular_file,
                         help='bridge mapping YAML (default: share/boom_roll_bridge/config/bridge.yaml)')
     parser.add_argument('--interface', help='python-can interface (default: the mapping file\'s)')
     parser.add_argument('--channel', help='CAN channel, e.g. can0 (default: the mapping file\'s)')

@@ -99,3 +99,13 @@ def regular_file(text: str) -> Path:
         return check_regular_file(Path(text))
     except ValueError as error:
         raise argparse.ArgumentTypeError(str(error)) from None
+
+
+def output_dir(text: str) -> Path:
+    """An argparse type: a directory to write into, existing or not, never something else
+    (a file, a device) in its place."""
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise argparse.ArgumentTypeError(f'{text}: not a directory; allowed a directory, '
+                                         'existing or new')
+    return path

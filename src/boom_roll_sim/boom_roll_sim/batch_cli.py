@@ -26,7 +26,7 @@ def _grid(items: Sequence[str]) -> list[dict[str, object]]:
     axes = []
     for item in items:
         if '=' not in item:
-            raise SystemExit(f'sim_batch: --param {item!r} must be name=value[,value...]')
+            raise SimError(f'--param {item!r} must be name=value[,value...]')
         name, values = item.split('=', 1)
         vals = []
         for v in values.split(','):

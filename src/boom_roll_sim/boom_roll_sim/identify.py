@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from boom_roll_common.cli_args import non_negative_int, positive_float, positive_int
+from boom_roll_common.cli_args import int_in, positive_float
 from boom_roll_common.cli_args import seed as seed_type
 from boom_roll_controller.core import Controller
 from boom_roll_controller.params import ControllerParams
@@ -49,6 +49,7 @@ CURRENTS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0)
 WING_R2_FIELD_MM = (107.0, 72.0, 65.0, 58.0, 58.0, 60.0, 63.0)  # docs/field_figures.md, 15 raises each
 TERRAINS = ('terrain_mild', 'terrain_medium', 'terrain_aggressive')
 DEFAULT_SEEDS = (0, 1)
+MAX_SEEDS = 100  # terrain seeds per figure: each is 4 cases of a 60 s batch
 SETTLE_RUN = 12.0  # s, wing raise run length (metrics over the scenario's 0-6 s window)
 
 
@@ -346,12 +347,13 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument('--machine', default='30m', help='machine name (30m, 36m) or machine YAML')
     ap.add_argument('--cache', default='identify_cache.json',
                     help='JSON checkpoint (resumable; keyed by machine and terrain settings)')
-    ap.add_argument('--lhs', type=non_negative_int, default=24, help='Latin hypercube points')
-    ap.add_argument('--nm', type=non_negative_int, default=40,
-                    help='Nelder-Mead evaluations at most (0: none)')
+    ap.add_argument('--lhs', type=int_in(0, 10_000), default=24,
+                    help='Latin hypercube points, 0..10000')
+    ap.add_argument('--nm', type=int_in(0, 10_000), default=40,
+                    help='Nelder-Mead evaluations at most, 0..10000 (0: none)')
     ap.add_argument('--seed', type=seed_type, default=1, help='seed of the Latin hypercube')
-    ap.add_argument('--terrain-seeds', type=positive_int, default=len(DEFAULT_SEEDS),
-                    help='terrain seeds 0..N-1 (N >= 1)')
+    ap.add_argument('--terrain-seeds', type=int_in(1, MAX_SEEDS), default=len(DEFAULT_SEEDS),
+                    help=f'terrain seeds 0..N-1 (N in 1..{MAX_SEEDS})')
     ap.add_argument('--terrain-duration', type=positive_float, default=None,
                     help='s, > 0 (default 60)')
     ap.add_argument('--free', default=','.join(f.name for f in FREE),

@@ -16,10 +16,10 @@ import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from boom_roll_common.cli_args import positive_int
+from boom_roll_common.cli_args import int_in
 
 from .errors import MachineError
-from .identify import DEFAULT_SEEDS, FIGURES, figure_error, figures, shape_ok
+from .identify import DEFAULT_SEEDS, FIGURES, MAX_SEEDS, figure_error, figures, shape_ok
 from .machine import MachineParams, load_machine
 
 # Rows not met on the default machine, with what was measured (docs/model.md, model card).
@@ -107,8 +107,8 @@ def format_rows(card: Sequence[Row], markdown: bool = False) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='model_card', description=__doc__.split('\n')[0])
     ap.add_argument('--machine', default='30m', help='machine name or file')
-    ap.add_argument('--seeds', type=positive_int, default=len(DEFAULT_SEEDS),
-                    help='terrain seeds 0..N-1 (N >= 1)')
+    ap.add_argument('--seeds', type=int_in(1, MAX_SEEDS), default=len(DEFAULT_SEEDS),
+                    help=f'terrain seeds 0..N-1 (N in 1..{MAX_SEEDS})')
     ap.add_argument('--markdown', action='store_true', help='a markdown table')
     ns = ap.parse_args(argv)
     try:

@@ -16,7 +16,14 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from boom_roll_common.cli_args import SEED_MAX, positive_int, regular_file, seed, significance_level
+from boom_roll_common.cli_args import (
+    SEED_MAX,
+    int_in,
+    output_dir,
+    regular_file,
+    seed,
+    significance_level,
+)
 from boom_roll_controller.errors import ControllerError
 from boom_roll_sim.errors import SimError
 from boom_roll_sim.machine import load_machine
@@ -34,8 +41,8 @@ REPLICATE_METRICS = ('std_r2_height_m', 'std_boom_roll_rad', 'std_boom_roll_rate
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog='stationary-test', description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument('--replicates', type=positive_int, default=5,
-                    help='replications per setting, >= 1 (5)')
+    ap.add_argument('--replicates', type=int_in(1, 1000), default=5,
+                    help='replications per setting, 1..1000 (5)')
     ap.add_argument('--seed', type=seed, default=0, help='seed of the first replicate (0); '
                     f'replicate i uses seed + i, at most {SEED_MAX}')
     ap.add_argument('--style', action='append', default=None,
@@ -52,9 +59,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument('--machine', default='30m', help='machine (30m, 36m or a YAML)')
     ap.add_argument('--alpha', type=significance_level, default=0.05,
                     help='significance level, in (0, 1) (0.05)')
-    ap.add_argument('--out', type=Path, help='write a Markdown/HTML report here')
+    ap.add_argument('--out', type=output_dir, help='write a Markdown/HTML report here')
     ap.add_argument('--format', choices=('md', 'html'), help='of the --out report (default md)')
-    ap.add_argument('--bags', type=Path, help='also write every replicate as a bag under this '
+    ap.add_argument('--bags', type=output_dir, help='also write every replicate as a bag under this '
                     'directory (readable by report)')
     ap.add_argument('--no-progress', action='store_true', help='no progress bar')
     return ap

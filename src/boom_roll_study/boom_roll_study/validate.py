@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 from scipy import stats as st
 
-from boom_roll_common.cli_args import SEED_MAX, float_in, regular_file, seed
+from boom_roll_common.cli_args import SEED_MAX, float_in, output_dir, regular_file, seed
 from boom_roll_controller.errors import ControllerError
 from boom_roll_sim.errors import SimError
 from boom_roll_sim.metrics import LOG_PERIOD, RunSeries, filtered_angle_rate, resample_hold
@@ -139,7 +139,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument('--sensor', default='R2', help='height sensor compared (R2)')
     ap.add_argument('--drive-file', type=Path, help='where to write the drive file (default: '
                     'OUT/drive.csv, or a temporary file)')
-    ap.add_argument('--out', type=Path, help='directory for the report and its PNGs')
+    ap.add_argument('--out', type=output_dir, help='directory for the report and its PNGs')
     ap.add_argument('--format', choices=('md', 'html'), default='md')
     return ap
 

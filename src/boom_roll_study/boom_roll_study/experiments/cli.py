@@ -77,8 +77,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument('name', help='1..6, a name (wing-trigger, styles, timing, constant-current, '
                     'ramp, skyhook) or all')
     ap.add_argument('--quick', action='store_true', help='reduced grid and short runs (tests)')
-    ap.add_argument('--replicates', type=int_in(2, None), help='seeds per replicated condition, '
-                    '>= 2 (default 5, --quick 2)')
+    ap.add_argument('--replicates', type=int_in(2, 100), help='seeds per replicated condition, '
+                    '2..100 (default 5, --quick 2)')
     ap.add_argument('--docs', type=Path, help='docs directory to write results.md and results/ '
                     'into (default: the source tree\'s docs/)')
     ap.add_argument('--with-graph', action='store_true', help='also run one case per experiment '

@@ -10,7 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TextIO
 
-from boom_roll_common.cli_args import float_in, significance_level
+from boom_roll_common.cli_args import float_in, output_dir, significance_level
 from boom_roll_sim.metrics import RunSeries
 from boom_roll_study.report import events, plots
 from boom_roll_study.report.analysis import group_rows, group_table, resolve_window, run_metrics
@@ -67,7 +67,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help='time zero: auto (default), first sensor sample, or raw stamps')
     ap.add_argument('--format', choices=('text', 'md', 'html'), default='text',
                     help='text (terminal only, default), md or html (needs --out)')
-    ap.add_argument('--out', type=Path, help='directory for the report and its PNGs')
+    ap.add_argument('--out', type=output_dir, help='directory for the report and its PNGs')
     ap.add_argument('--alpha', type=significance_level, default=0.05,
                     help='significance level, in (0, 1) (0.05)')
     ap.add_argument('--sensor', default='R2', help='height sensor plotted (default R2)')

@@ -13,7 +13,7 @@ import sys
 import time
 from collections.abc import Sequence
 
-from boom_roll_common.cli_args import SEED_MAX, float_in, non_negative_int, positive_float, positive_int, seed
+from boom_roll_common.cli_args import SEED_MAX, float_in, int_in, positive_float, seed
 from boom_roll_controller.errors import ControllerError
 from boom_roll_controller.params import CHASSIS_STYLES, load_params_file
 from boom_roll_sim.errors import SimError
@@ -40,8 +40,8 @@ def _range(text: str) -> tuple[str, tuple[float, float]]:
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog='tune', description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument('--samples', type=positive_int, default=200,
-                    help='Latin hypercube samples, >= 1 (default 200)')
+    ap.add_argument('--samples', type=int_in(1, 100_000), default=200,
+                    help='Latin hypercube samples, 1..100000 (default 200)')
     ap.add_argument('--seed', type=seed, default=0, help=f'design seed, 0..{SEED_MAX} (default 0)')
     ap.add_argument('--suite', choices=sorted(SUITES), default='full',
                     help='terrain suite (default full; quick for a first look)')
@@ -65,13 +65,13 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument('--range', type=_range, action='append', default=[], metavar='NAME=LO,HI',
                     help='narrow a search range inside the parameter\'s allowed one (repeat); '
                     f'names: {", ".join(DIM_NAMES)}')
-    ap.add_argument('--starts', type=non_negative_int, default=3, help='optimiser starts (default 3)')
-    ap.add_argument('--opt-evals', type=non_negative_int, default=40,
+    ap.add_argument('--starts', type=int_in(0, 100), default=3, help='optimiser starts, 0..100 (default 3)')
+    ap.add_argument('--opt-evals', type=int_in(0, 100_000), default=40,
                     help='optimiser evaluations per start (default 40; 0 = no optimiser)')
     ap.add_argument('--max-duration', type=positive_float,
                     help='s, cap every run (smoke tests only: it changes the scores)')
-    ap.add_argument('--chunk-size', type=positive_int, default=DEFAULT_CHUNK,
-                    help=f'cases per batch call, >= 1 (default {DEFAULT_CHUNK})')
+    ap.add_argument('--chunk-size', type=int_in(1, 100_000), default=DEFAULT_CHUNK,
+                    help=f'cases per batch call, 1..100000 (default {DEFAULT_CHUNK})')
     ap.add_argument('--no-progress', action='store_true', help='no progress bar')
     return ap
 
