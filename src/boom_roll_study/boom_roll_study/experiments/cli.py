@@ -9,9 +9,11 @@ sections of docs/results.md (with PNGs under docs/results/), the study's figures
   6 skyhook           skyhook vs style 5 vs constant across the scenarios above
   all                 every experiment; docs/results.md is rebuilt from the sections
 
-Each run writes docs/results/exp<N>.md and rebuilds docs/results.md from the sections there,
-so one experiment can be re-run alone. --quick runs a reduced grid (for tests). The fixed
-text of the sections is in docs/experiments.md.
+Each run writes DOCS/results/exp<N>.md and rebuilds DOCS/results.md from the sections there,
+so one experiment can be re-run alone. DOCS is --docs, by default ./experiment_results (beside
+the command); the committed results are rewritten only when named, --docs docs in the source
+tree. --quick runs a reduced grid (for tests). The fixed text of the sections is in
+docs/experiments.md.
 """
 from __future__ import annotations
 
@@ -39,6 +41,7 @@ from boom_roll_study.report.errors import ReportError
 from boom_roll_study.report.render import Document
 from boom_roll_study.report.tables import md_table
 
+DEFAULT_DOCS = 'experiment_results'
 EXPERIMENTS = {m.ID: m for m in (wing_trigger, styles, timing, constant_current, ramp, skyhook)}
 NAMES = {k: m.NAME for k, m in EXPERIMENTS.items()}
 TITLES = {k: m.TITLE for k, m in EXPERIMENTS.items()}
@@ -79,8 +82,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument('--quick', action='store_true', help='reduced grid and short runs (tests)')
     ap.add_argument('--replicates', type=int_in(2, 100), help='seeds per replicated condition, '
                     '2..100 (default 5, --quick 2)')
-    ap.add_argument('--docs', type=Path, help='docs directory to write results.md and results/ '
-                    'into (default: the source tree\'s docs/)')
+    ap.add_argument('--docs', type=Path, default=Path(DEFAULT_DOCS),
+                    help='directory to write results.md and results/ into (default '
+                    f'./{DEFAULT_DOCS}; the committed ones: --docs {source_docs_dir()})')
     ap.add_argument('--with-graph', action='store_true', help='also run one case per experiment '
                     'through the full node graph (bench) and print batch vs graph metrics')
     ap.add_argument('--no-progress', action='store_true', help='no progress bar')
@@ -119,7 +123,7 @@ def main(args: Sequence[str] | None = None) -> int:
     try:
         ids = experiment_id(opts.name)
         reps = opts.replicates or (2 if opts.quick else 5)
-        docs = opts.docs or source_docs_dir()
+        docs = opts.docs
         if docs.exists() and not docs.is_dir():
             raise ReportError(f'--docs {docs}: not a directory')
         replaced = [k for k in ids if (docs / 'results' / f'exp{k}.md').exists()]
