@@ -55,7 +55,7 @@ PURE: dict[str, frozenset[str]] = {
         'experiments.constant_current', 'experiments.estimated', 'experiments.ramp', 'experiments.skyhook',
         'experiments.styles', 'experiments.terrain_damping', 'experiments.timing', 'experiments.verdicts', 'experiments.wing_trigger',
         'report', 'report.analysis', 'report.bagio', 'report.cli', 'report.errors', 'report.events',
-        'report.plots', 'report.render', 'report.settings', 'report.stats', 'report.tables',
+        'report.plots', 'report.provenance', 'report.render', 'report.settings', 'report.stats', 'report.tables',
         'tuning', 'tuning.cache', 'tuning.cli', 'tuning.design', 'tuning.errors', 'tuning.evaluate',
         'tuning.optimise', 'tuning.pareto', 'tuning.preset', 'tuning.report', 'tuning.study', 'tuning.suites')},
 }

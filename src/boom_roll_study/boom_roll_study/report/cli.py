@@ -16,6 +16,7 @@ from boom_roll_study.report import events, plots
 from boom_roll_study.report.analysis import group_rows, group_table, resolve_window, run_metrics
 from boom_roll_study.report.bagio import BagRun, check_sensor, read_bag
 from boom_roll_study.report.errors import ReportError
+from boom_roll_study.report.provenance import read_settings
 from boom_roll_study.report.render import Document
 from boom_roll_study.report.tables import GROUP_METRICS, fmt, metric_rows, text_table
 
@@ -93,13 +94,16 @@ def report_runs(runs: Sequence[BagRun], opts: argparse.Namespace, out: TextIO | 
     cols = list(zip(names, metrics, strict=False))
     rows = metric_rows(cols, peak_threshold_deg=opts.peak_threshold_deg)
     print(text_table(['metric'] + names, rows), file=out)
+    settings = [read_settings(r.path) for r in runs]
+    for n, st in zip(names, settings, strict=True):
+        print(f'{n}: {st.describe()}', file=out)
     doc = Document('Boom roll report')
     doc.para('Study metrics (filters of the study, docs/field_figures.md: 10 Hz hold, MA5 angles, '
              'rates by difference and MA5; sample StDev). Out-of-range ultrasonic samples are '
              'excluded and counted.')
-    doc.table(['bag', 'window [s]', 'messages'],
-              [[n, f'{w[0]:.2f} - {w[1]:.2f}', str(sum(r.counts.values()))]
-               for n, r, w in zip(names, runs, windows, strict=False)])
+    doc.table(['bag', 'window [s]', 'messages', 'style', 'preset'],
+              [[n, f'{w[0]:.2f} - {w[1]:.2f}', str(sum(r.counts.values())), st.style, st.preset]
+               for n, r, w, st in zip(names, runs, windows, settings, strict=False)])
     doc.heading('Metrics')
     doc.table(['metric'] + names, rows)
     if opts.out is not None and opts.format != 'text':
@@ -135,12 +139,15 @@ def report_groups(groups: dict[str, list[BagRun]], opts: argparse.Namespace,
         for r in runs:
             m = run_metrics(r.series, _window(r.series, opts), thr)
             per[g].append(m)
-            rep_rows.append([g, r.path.name] + [fmt(k, m[k]) for k in GROUP_METRICS])
+            st = read_settings(r.path)
+            rep_rows.append([g, r.path.name, st.style, st.preset] + [fmt(k, m[k]) for k in GROUP_METRICS])
     table = group_table(per, GROUP_METRICS, alpha=opts.alpha)
     header, rows = group_rows(table)
     print(text_table(header, rows), file=out)
     print(f'\nmean +- sigma [95 % CI] letters; groups sharing a letter do not differ '
           f'(Tukey HSD, alpha {opts.alpha:g})', file=out)
+    for row in rep_rows:
+        print(f'{row[0]} {row[1]}: style {row[2]}; preset {row[3]}', file=out)
     doc = Document('Boom roll group report')
     doc.para(f'Replicates per condition. Cells: mean +- sigma [95 % CI of the mean, t] and '
              f'Tukey HSD letters (alpha = {opts.alpha:g}): groups sharing a letter do not differ; '
@@ -149,7 +156,7 @@ def report_groups(groups: dict[str, list[BagRun]], opts: argparse.Namespace,
     doc.table(header, rows)
     doc.heading('Replicates')
     from boom_roll_study.report.tables import label
-    doc.table(['group', 'bag'] + [label(k) for k in GROUP_METRICS], rep_rows)
+    doc.table(['group', 'bag', 'style', 'preset'] + [label(k) for k in GROUP_METRICS], rep_rows)
     if opts.out is not None and opts.format != 'text':
         for k in BAR_METRICS:
             c = table.comparisons.get(k)
