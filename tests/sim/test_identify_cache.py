@@ -155,3 +155,18 @@ def test_a_cache_that_is_no_regular_file_is_refused_before_reading(tmp_path, spe
         os.mkfifo(path)
     with pytest.raises(CacheError, match=r'--cache .*: a (device|FIFO); allowed a regular file'):
         Cache(path)
+
+
+def test_write_fails_cleanly_on_a_machine_file_without_the_parameter(tmp_path, monkeypatch, capsys):
+    """A machine file that extends another has no line to set: exit 1, the file unchanged."""
+    monkeypatch.setattr(identify, 'figures', _figures_by_settings([]))
+    machine = tmp_path / 'm.yaml'
+    machine.write_text('extends: 30m\nparameters: {}\n')
+    code = identify.main(['--machine', str(machine), '--cache', str(tmp_path / 'c.json'),
+                          '--free', 'mr_yield_fraction_0A,damper_lever_arm', '--lhs', '2', '--nm', '0',
+                          '--write'])
+    assert code == 1
+    assert capsys.readouterr().err == (f'identify: --write: {machine}: no line for '
+                                       'mr_yield_fraction_0A; the machine file is unchanged\n')
+    assert machine.read_text() == 'extends: 30m\nparameters: {}\n'
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['c.json', 'm.yaml']

@@ -38,7 +38,7 @@ from boom_roll_controller.params import ControllerParams
 
 from .batch import closed_loop
 from .errors import SimError
-from .identify_cache import Cache, Settings
+from .identify_cache import Cache, Settings, write_atomic
 from .machine import MachineParams, config_dir, load_machine
 from .metrics import settling_time, study_metrics
 from .scenarios import load_scenario
@@ -328,7 +328,8 @@ def _best(cache: Cache, base: MachineParams, free: Sequence[Free], seeds: Sequen
 
 
 def write_machine(path: Path, values: dict[str, float], note: str) -> None:
-    """Set each value in the machine file in place, its source 'identified (...)'."""
+    """Set each value in the machine file in place, its source 'identified (...)' (KeyError
+    naming the parameter, the file unchanged, when the file has no line for one)."""
     lines = path.read_text().splitlines()
     for name, v in values.items():
         for i, line in enumerate(lines):
@@ -339,7 +340,7 @@ def write_machine(path: Path, values: dict[str, float], note: str) -> None:
                 break
         else:
             raise KeyError(f'{path}: no line for {name}')
-    path.write_text('\n'.join(lines) + '\n')
+    write_atomic(path, '\n'.join(lines) + '\n')
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -432,8 +433,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         if 'friction_breakaway' in vals:
             vals['friction_breakaway'] = max(vals['friction_breakaway'],
                                              vals.get('suspension_friction', base.suspension_friction))
-        write_machine(path, vals, f'boom_roll_sim.identify, objective {best["objective"]:.3f}, '
-                                  f'{len(cache.rows)} evaluations; docs/model.md')
+        try:
+            write_machine(path, vals, f'boom_roll_sim.identify, objective {best["objective"]:.3f}, '
+                                      f'{len(cache.rows)} evaluations; docs/model.md')
+        except (KeyError, OSError) as e:  # the search ran; its result is in the cache and above
+            print(f'identify: --write: {str(e).strip(chr(39))}; the machine file is unchanged',
+                  file=sys.stderr)
+            return 1
         print(f'wrote {path}')
     return 0
 

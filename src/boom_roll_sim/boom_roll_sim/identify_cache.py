@@ -87,6 +87,20 @@ def _read(path: Path) -> dict[str, dict[str, Any]]:
                      '"rows": {...}}})')
 
 
+def write_atomic(path: Path, text: str) -> None:
+    """`text` into `path` through a temporary file beside it and a rename: a reader sees the
+    old content or the new, never a part; nothing is left behind when it fails."""
+    fd, tmp = tempfile.mkstemp(prefix=f'.{path.name}.', suffix='.tmp', dir=path.parent)
+    try:
+        with os.fdopen(fd, 'w', encoding='utf-8') as out:
+            out.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
 class Cache:
     """Evaluations by settings and parameter vector, in a JSON file written after each one."""
 
@@ -119,16 +133,7 @@ class Cache:
         self.failures[self.key(settings, values)] = reason
 
     def _write(self, path: Path) -> None:
-        text = json.dumps({'format': FORMAT, 'rows': self.rows}, indent=1, sort_keys=True)
-        fd, tmp = tempfile.mkstemp(prefix=f'.{path.name}.', suffix='.tmp', dir=path.parent)
-        try:
-            with os.fdopen(fd, 'w', encoding='utf-8') as out:
-                out.write(text)
-            os.replace(tmp, path)
-        except BaseException:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp)
-            raise
+        write_atomic(path, json.dumps({'format': FORMAT, 'rows': self.rows}, indent=1, sort_keys=True))
 
     def best(self, settings: Settings, names: Sequence[str],
              objective: Callable[[dict[str, float], Sequence[str]], float]) -> dict[str, Any] | None:
