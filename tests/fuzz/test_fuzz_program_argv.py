@@ -65,7 +65,13 @@ def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
     (root / 'garbage').write_bytes(b'\x00\xff garbage {[')
     (root / 'params.yaml').write_text('/**/controller:\n  ros__parameters:\n    style: wing\n')
     os.mkfifo(root / 'fifo')
-    return {k: str(root / k) for k in ('dir', 'garbage', 'params.yaml', 'fifo', 'missing')}
+    from boom_roll_controller.params import ControllerParams
+    from boom_roll_sim.batch import Case, run_batch
+    from boom_roll_study.report.bagio import write_series_bag
+
+    run = run_batch([Case('wing_raise', ControllerParams(), seed=0, duration=1.0)])[0]
+    write_series_bag(root / 'bag', run.series)  # a real bag: report and validate get past it
+    return {k: str(root / k) for k in ('dir', 'garbage', 'params.yaml', 'fifo', 'missing', 'bag')}
 
 
 def parser_of(main: Callable[[list[str]], int]) -> argparse.ArgumentParser:
@@ -116,8 +122,10 @@ def argv_of(parser: argparse.ArgumentParser, paths: list[str]) -> st.SearchStrat
     options = [a for a in parser._actions
                if a.option_strings and not isinstance(a, (argparse._HelpAction, argparse._VersionAction))]
     positionals = [a for a in parser._actions if not a.option_strings]
-    pos = st.tuples(*[st.lists(_values(a, paths), min_size=_count(a.nargs)[0],
-                               max_size=_count(a.nargs)[1]) for a in positionals])
+    # a positional is most often a file (report's and validate's bags): the real bag first
+    pos = st.tuples(*[st.lists(st.one_of(st.just(paths[-1]), _values(a, paths)),
+                               min_size=_count(a.nargs)[0], max_size=_count(a.nargs)[1])
+                      for a in positionals])
     opts = st.lists(st.one_of(*[_option(a, paths) for a in options]), max_size=4)
     junk = st.lists(st.sampled_from(['--bogus', '-z', '--', '--ros-args', '-p', 'a:=1']), max_size=1)
     return st.tuples(pos, opts, junk).map(
