@@ -2,7 +2,7 @@
 (its options, their choices and defaults, edge numbers, special files, junk), run in-process
 through its main(argv) up to the point where it would start its work (that call is replaced
 by a stop), asserting: exit 0, 1 or 2 only, never a traceback, and a refusal (2) is one line
-naming the program after argparse's usage. Derandomized and bounded: FUZZ's example count
+naming the program after argparse's usage. Derandomized and bounded: ARGV_FUZZ's 60 examples
 per program, the work never runs, an argv that blocks fails after BLOCK_S, the files involved
 live in a temporary directory."""
 from __future__ import annotations
