@@ -37,7 +37,7 @@ ROS = frozenset({'rclpy', 'rosidl_runtime_py', 'rpyutils', 'boom_roll_msgs', 'ca
 PURE: dict[str, frozenset[str]] = {
     **{f'boom_roll_common.{m}': ROS | {'can'} for m in (
         'samples', 'damper', 'stamps', 'config_files', 'lockstep', 'domains', 'failsafe_tally',
-        'graph_guard', 'package_checks', 'param_specs', 'suspension')},
+        'graph_guard', 'package_checks', 'param_specs', 'suspension', 'cli_args')},
     **{f'boom_roll_controller.{m}': ROS | {'can'} for m in (
         'errors', 'params', 'filters', 'triggers', 'state_machine', 'inputs', 'core', 'presets', 'estimator',
         'pendulum_estimator', 'param_spec', 'output', 'estimator_params', 'laws', 'laws.base', 'laws.constant',
@@ -49,7 +49,7 @@ PURE: dict[str, frozenset[str]] = {
     **{f'boom_roll_sim.{m}': ROS | {'can'} for m in (
         'simulation', 'batch', 'batch_cli', 'metrics', 'model', 'plant_rhs', 'compiled_plant', 'machine',
         'scenarios', 'terrain', 'sensors', 'series_io', 'series_columns', 'errors', 'sweep', 'identify',
-        'model_card', 'estimator_plant', 'frames')},
+        'identify_cache', 'model_card', 'estimator_plant', 'frames')},
     **{f'boom_roll_recorder.{m}': ROS for m in ('typestore', 'writer', 'background', 'recover', 'errors')},
     **{f'boom_roll_bringup.{m}': ROS | {'can'} for m in ('bench_report', 'ros_args', 'urdf_cli')},
     # The study's analysis; experiments.graph runs the bench graph (rclpy) when called.
@@ -59,7 +59,7 @@ PURE: dict[str, frozenset[str]] = {
         'experiments.model_round3', 'experiments.power', 'experiments.ramp', 'experiments.skyhook',
         'experiments.styles', 'experiments.terrain_damping', 'experiments.timing', 'experiments.verdicts', 'experiments.wing_trigger',
         'report', 'report.analysis', 'report.bagio', 'report.cli', 'report.errors', 'report.events',
-        'report.plots', 'report.render', 'report.settings', 'report.stats', 'report.tables',
+        'report.plots', 'report.provenance', 'report.render', 'report.settings', 'report.stats', 'report.tables',
         'tuning', 'tuning.cache', 'tuning.cli', 'tuning.design', 'tuning.errors', 'tuning.evaluate',
         'tuning.optimise', 'tuning.pareto', 'tuning.preset', 'tuning.report', 'tuning.study', 'tuning.suites')},
 }

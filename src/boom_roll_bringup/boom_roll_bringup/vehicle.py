@@ -35,6 +35,7 @@ from boom_roll_bringup.ros_args import (
     split_argv,
 )
 from boom_roll_bringup.run_summary import ReplayCut, StatusListener, bag_end_seconds, recording_line
+from boom_roll_common.cli_args import regular_file
 from boom_roll_common.config_files import config_file
 from boom_roll_common.graph_guard import LockstepConflict
 from boom_roll_common.lockstep import LockstepDriver
@@ -77,12 +78,12 @@ def build_parser() -> argparse.ArgumentParser:
         '(--params, default constant), then --ros-args, then --set; the bridge\'s: --ros-args, '
         'then the options above. What cannot be applied (a parameter no node has, one vehicle '
         'sets itself, one name for all nodes) is refused.')
-    parser.add_argument('--params', type=Path,
+    parser.add_argument('--params', type=regular_file,
                         help='controller params YAML (default: the production constant preset '
                         'share/boom_roll_controller/config/controller_constant.yaml)')
     parser.add_argument('--set', dest='overrides', action='append', default=[],
                         metavar='NAME=VALUE', help='a controller parameter (repeatable)')
-    parser.add_argument('--bridge-config', type=Path,
+    parser.add_argument('--bridge-config', type=regular_file,
                         help='bridge mapping YAML (default: share/boom_roll_bridge/config/bridge.yaml)')
     parser.add_argument('--interface', help='python-can interface (default: the mapping file\'s)')
     parser.add_argument('--channel', help='CAN channel, e.g. can0 (default: the mapping file\'s)')

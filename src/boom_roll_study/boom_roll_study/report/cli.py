@@ -10,11 +10,13 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TextIO
 
+from boom_roll_common.cli_args import float_in, output_dir, significance_level
 from boom_roll_sim.metrics import RunSeries
 from boom_roll_study.report import events, plots
 from boom_roll_study.report.analysis import group_rows, group_table, resolve_window, run_metrics
 from boom_roll_study.report.bagio import BagRun, check_sensor, read_bag
 from boom_roll_study.report.errors import ReportError
+from boom_roll_study.report.provenance import read_settings
 from boom_roll_study.report.render import Document
 from boom_roll_study.report.tables import GROUP_METRICS, fmt, metric_rows, text_table
 
@@ -51,17 +53,6 @@ def _unique_names(runs: Sequence[BagRun]) -> list[str]:
     return names
 
 
-def significance_level(text: str) -> float:
-    """argparse type of --alpha: a number strictly between 0 and 1."""
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not 0.0 < value < 1.0:
-        raise argparse.ArgumentTypeError(f'{text!r}: allowed a significance level in (0, 1), e.g. 0.05')
-    return value
-
-
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog='report', description=__doc__,
@@ -77,12 +68,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help='time zero: auto (default), first sensor sample, or raw stamps')
     ap.add_argument('--format', choices=('text', 'md', 'html'), default='text',
                     help='text (terminal only, default), md or html (needs --out)')
-    ap.add_argument('--out', type=Path, help='directory for the report and its PNGs')
+    ap.add_argument('--out', type=output_dir, help='directory for the report and its PNGs')
     ap.add_argument('--alpha', type=significance_level, default=0.05,
                     help='significance level, in (0, 1) (0.05)')
     ap.add_argument('--sensor', default='R2', help='height sensor plotted (default R2)')
-    ap.add_argument('--peak-threshold-deg', type=float, default=0.25,
-                    help='boom angle to ground beyond which an excursion is a peak event')
+    ap.add_argument('--peak-threshold-deg', type=float_in(0.0, 90.0, lo_open=True, what='an angle in deg'),
+                    default=0.25, help='boom angle to ground beyond which an excursion is a peak '
+                    'event, deg in (0, 90] (default 0.25)')
     return ap
 
 
@@ -100,16 +92,20 @@ def report_runs(runs: Sequence[BagRun], opts: argparse.Namespace, out: TextIO | 
     windows = [_window(r.series, opts) for r in runs]
     metrics = [run_metrics(r.series, w, thr) for r, w in zip(runs, windows, strict=False)]
     cols = list(zip(names, metrics, strict=False))
-    print(text_table(['metric'] + names, metric_rows(cols)), file=out)
+    rows = metric_rows(cols, peak_threshold_deg=opts.peak_threshold_deg)
+    print(text_table(['metric'] + names, rows), file=out)
+    settings = [read_settings(r.path) for r in runs]
+    for n, st in zip(names, settings, strict=True):
+        print(f'{n}: {st.describe()}', file=out)
     doc = Document('Boom roll report')
     doc.para('Study metrics (filters of the study, docs/field_figures.md: 10 Hz hold, MA5 angles, '
              'rates by difference and MA5; sample StDev). Out-of-range ultrasonic samples are '
              'excluded and counted.')
-    doc.table(['bag', 'window [s]', 'messages'],
-              [[n, f'{w[0]:.2f} - {w[1]:.2f}', str(sum(r.counts.values()))]
-               for n, r, w in zip(names, runs, windows, strict=False)])
+    doc.table(['bag', 'window [s]', 'messages', 'style', 'preset'],
+              [[n, f'{w[0]:.2f} - {w[1]:.2f}', str(sum(r.counts.values())), st.style, st.preset]
+               for n, r, w, st in zip(names, runs, windows, settings, strict=False)])
     doc.heading('Metrics')
-    doc.table(['metric'] + names, metric_rows(cols))
+    doc.table(['metric'] + names, rows)
     if opts.out is not None and opts.format != 'text':
         for n, r, w, _m in zip(names, runs, windows, metrics, strict=False):
             doc.heading(f'Run {n}')
@@ -143,12 +139,15 @@ def report_groups(groups: dict[str, list[BagRun]], opts: argparse.Namespace,
         for r in runs:
             m = run_metrics(r.series, _window(r.series, opts), thr)
             per[g].append(m)
-            rep_rows.append([g, r.path.name] + [fmt(k, m[k]) for k in GROUP_METRICS])
+            st = read_settings(r.path)
+            rep_rows.append([g, r.path.name, st.style, st.preset] + [fmt(k, m[k]) for k in GROUP_METRICS])
     table = group_table(per, GROUP_METRICS, alpha=opts.alpha)
     header, rows = group_rows(table)
     print(text_table(header, rows), file=out)
     print(f'\nmean +- sigma [95 % CI] letters; groups sharing a letter do not differ '
           f'(Tukey HSD, alpha {opts.alpha:g})', file=out)
+    for row in rep_rows:
+        print(f'{row[0]} {row[1]}: style {row[2]}; preset {row[3]}', file=out)
     doc = Document('Boom roll group report')
     doc.para(f'Replicates per condition. Cells: mean +- sigma [95 % CI of the mean, t] and '
              f'Tukey HSD letters (alpha = {opts.alpha:g}): groups sharing a letter do not differ; '
@@ -157,7 +156,7 @@ def report_groups(groups: dict[str, list[BagRun]], opts: argparse.Namespace,
     doc.table(header, rows)
     doc.heading('Replicates')
     from boom_roll_study.report.tables import label
-    doc.table(['group', 'bag'] + [label(k) for k in GROUP_METRICS], rep_rows)
+    doc.table(['group', 'bag', 'style', 'preset'] + [label(k) for k in GROUP_METRICS], rep_rows)
     if opts.out is not None and opts.format != 'text':
         for k in BAR_METRICS:
             c = table.comparisons.get(k)
