@@ -37,6 +37,11 @@ def test_pass_is_the_tolerance(card):
             assert r.tolerance == pytest.approx(0.20)
 
 
+# The exact set is a property of the model on the pinned libraries (`make test`), not of the
+# libraries: with Ubuntu 24.04's numpy 1.26 / scipy 1.11 the same seeds give other terrain
+# surfaces, and medium-terrain StDev R2 (183.2 vs 191.0 mm against the field's 234 mm) falls
+# on the other side of the row's 20 % edge. `make test-noble` leaves the slow tests out.
+@pytest.mark.slow
 def test_unmet_rows_are_exactly_the_documented_ones(card):
     failing = {r.key for r in card if not r.passed}
     assert failing == set(model_card.UNMET), (failing, set(model_card.UNMET))
