@@ -18,7 +18,7 @@ from typing import Any
 
 import yaml
 
-from boom_roll_controller.params import key_matches_node
+from boom_roll_common.param_specs import key_matches_node
 
 # rcl's --ros-args flags: those taking one value, those taking none (rcl/arguments.h).
 _WITH_VALUE = frozenset({'-e', '--enclave', '--log-level', '--log-config-file', '--log-file-name'})

@@ -8,7 +8,6 @@ its ROS name, so a params file has one flat `ros__parameters:` mapping."""
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -17,6 +16,7 @@ from typing import Any
 import yaml
 
 from boom_roll_common.damper import RATE_MAX_NS_M, RATE_MIN_NS_M, current_to_rate
+from boom_roll_common.param_specs import key_matches_node as key_matches_node
 
 from .errors import ParameterError
 from .estimator_params import ESTIMATOR_MODELS as ESTIMATOR_MODELS
@@ -293,22 +293,6 @@ def _node_matches(key: Any, node_name: str) -> bool:
     if not isinstance(key, str):
         return False
     return key == '/**' or key.lstrip('/').split('/')[-1] == node_name
-
-
-def key_matches_node(key: Any, fqn: str) -> bool:
-    """True when a ROS params-file key applies to the node with fully qualified name `fqn`
-    (`/sprayer1/controller`), as rcl matches them: a key without a leading `/` is rooted
-    (`controller` is `/controller` only), `*` is one name token, `/**` any number of them
-    (`/**/controller` is a controller in any namespace, `/**` every node)."""
-    if not isinstance(key, str) or not key:
-        return False
-    pattern = ''
-    for token in key.strip('/').split('/'):
-        if token == '**':
-            pattern += '(?:/[^/]+)*'
-        else:
-            pattern += '/' + '[^/]*'.join(re.escape(part) for part in token.split('*'))
-    return re.fullmatch(pattern, fqn) is not None
 
 
 def _read_params_doc(path: Path, node_name: str) -> dict[Any, Any]:

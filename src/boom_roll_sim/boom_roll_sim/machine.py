@@ -192,50 +192,63 @@ def _check(path: str, name: str, entry: Any) -> Any:
     return float(value)
 
 
-def load_machine(name_or_path: str | Path = '30m') -> MachineParams:
-    """Machine parameters by name ('30m', '36m', '30m_imu': config/machine_<name>.yaml) or
-    file path. A file with `extends: <name>` takes that machine's parameters and overrides the
-    ones it lists.
-
-    Raises MachineError naming the file and the parameter on any missing or bad value."""
+def _machine_path(name_or_path: str | Path) -> Path:
     p = Path(name_or_path)
     if p.suffix in ('.yaml', '.yml') or p.is_file():
-        path = p
-    else:
-        path = config_dir() / f'machine_{name_or_path}.yaml'
-        if not path.is_file():
-            known = sorted(f.stem[len('machine_'):] for f in config_dir().glob('machine_*.yaml'))
-            raise MachineError(f'unknown machine {str(name_or_path)!r}: no {path}; known: {known}')
+        return p
+    path = config_dir() / f'machine_{name_or_path}.yaml'
+    if not path.is_file():
+        known = sorted(f.stem[len('machine_'):] for f in config_dir().glob('machine_*.yaml'))
+        raise MachineError(f'unknown machine {str(name_or_path)!r}: no {path}; known: {known}')
+    return path
+
+
+def _read_doc(path: Path) -> dict[str, Any]:
     try:
         doc = yaml.safe_load(path.read_text())
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
         raise MachineError(f'{path}: cannot read machine file: {e}') from None
     if not isinstance(doc, dict) or not isinstance(doc.get('parameters'), dict):
         raise MachineError(f'{path}: expected a mapping with a "parameters" mapping')
+    return doc
+
+
+def _extended(path: Path, base: Any, params: dict[str, Any]) -> dict[str, Any]:
+    """A variant's parameters over those of the machine it `extends`."""
+    # a variant (say the same machine with the optional IMU) names its base machine and
+    # gives only the values it changes, each with its own unit and source
+    if not isinstance(base, str) or Path(base).name != base or base == path.stem[len('machine_'):]:
+        raise MachineError(f'{path}: field \'extends\' = {base!r} must name another machine '
+                           f'(config/machine_<name>.yaml)')
+    base_path = path.parent / f'machine_{base}.yaml'
+    if not base_path.is_file():
+        base_path = config_dir() / f'machine_{base}.yaml'
+    try:
+        base_doc = yaml.safe_load(base_path.read_text())
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
+        raise MachineError(f'{path}: field \'extends\' = {base!r}: cannot read {base_path}: '
+                           f'{e}') from None
+    if not isinstance(base_doc, dict) or not isinstance(base_doc.get('parameters'), dict) \
+            or 'extends' in base_doc:
+        raise MachineError(f'{path}: field \'extends\' = {base!r}: {base_path} must be a full '
+                           'machine file (with "parameters", not itself a variant)')
+    unknown = set(params) - set(_SPECS)
+    if unknown:
+        raise MachineError(f'{path}: unknown parameter(s) {sorted(unknown)}')
+    return {**base_doc['parameters'], **params}
+
+
+def load_machine(name_or_path: str | Path = '30m') -> MachineParams:
+    """Machine parameters by name ('30m', '36m', '30m_imu': config/machine_<name>.yaml) or
+    file path. A file with `extends: <name>` takes that machine's parameters and overrides the
+    ones it lists.
+
+    Raises MachineError naming the file and the parameter on any missing or bad value."""
+    path = _machine_path(name_or_path)
+    doc = _read_doc(path)
     params = dict(doc['parameters'])
-    base = doc.get('extends')
-    if base is not None:
-        # a variant (say the same machine with the optional IMU) names its base machine and
-        # gives only the values it changes, each with its own unit and source
-        if not isinstance(base, str) or Path(base).name != base or base == path.stem[len('machine_'):]:
-            raise MachineError(f'{path}: field \'extends\' = {base!r} must name another machine '
-                               f'(config/machine_<name>.yaml)')
-        base_path = path.parent / f'machine_{base}.yaml'
-        if not base_path.is_file():
-            base_path = config_dir() / f'machine_{base}.yaml'
-        try:
-            base_doc = yaml.safe_load(base_path.read_text())
-        except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
-            raise MachineError(f'{path}: field \'extends\' = {base!r}: cannot read {base_path}: '
-                               f'{e}') from None
-        if not isinstance(base_doc, dict) or not isinstance(base_doc.get('parameters'), dict) \
-                or 'extends' in base_doc:
-            raise MachineError(f'{path}: field \'extends\' = {base!r}: {base_path} must be a full '
-                               'machine file (with "parameters", not itself a variant)')
-        unknown = set(params) - set(_SPECS)
-        if unknown:
-            raise MachineError(f'{path}: unknown parameter(s) {sorted(unknown)}')
-        params = {**base_doc['parameters'], **params}
+    if doc.get('extends') is not None:
+        params = _extended(path, doc['extends'], params)
     values: dict[str, Any] = {'name': str(doc.get('name', path.stem))}
     for name in _SPECS:
         if name == 'name':

@@ -263,19 +263,9 @@ def _num(path: Path, name: str, key: str, value: Any, lo: float = -math.inf,
     return float(value)
 
 
-def _build(path: Path, name: str, d: Mapping[str, Any], machine: MachineParams,
-           extra: Mapping[str, Any], drive: Any = None, ground_profile: Any = None) -> Scenario:
-    if not isinstance(d, Mapping):
-        raise ScenarioError(f'{path}: scenario {name!r} must be a mapping, got {d!r}')
-    kind = d.get('kind')
-    if kind not in KINDS:
-        raise ScenarioError(f'{path}: scenario {name!r} field \'kind\' = {kind!r} must be one of '
-                            f'{", ".join(KINDS)}')
-    d = {**d, **extra}
-    unknown = set(d) - _COMMON - _KIND_KEYS[kind]
-    if unknown:
-        raise ScenarioError(f'{path}: scenario {name!r} has unknown field(s) {sorted(unknown)}; '
-                            f'allowed: {sorted(_COMMON | _KIND_KEYS[kind])}')
+def _window_and_ground(path: Path, name: str, kind: str, d: Mapping[str, Any]
+                       ) -> tuple[float, tuple[float, float], str]:
+    """(duration s, metric window (t0, t1) s, boom ground) of a scenario entry."""
     duration = _num(path, name, 'duration', d.get('duration'), 0.01, 1e5)
     win = d.get('metric_window', [0.0, duration])
     if not (isinstance(win, (list, tuple)) and len(win) == 2):
@@ -290,6 +280,53 @@ def _build(path: Path, name: str, d: Mapping[str, Any], machine: MachineParams,
     if ground == 'surface' and kind not in ('terrain', 'drive_file'):
         raise ScenarioError(f'{path}: scenario {name!r} field \'boom_ground\' = \'surface\' needs '
                             'kind terrain (a drive file takes it from its ground file)')
+    return duration, (t0, t1), ground
+
+
+def _terrain_options(path: Path, name: str, d: Mapping[str, Any], ground: str) -> dict[str, Any]:
+    """The terrain kind's own options: coherence, boom offset, realisation, waterway."""
+    opts: dict[str, Any] = {}
+    if ground != 'surface' and 'coherence_n' not in d:
+        raise ScenarioError(f'{path}: scenario {name!r} is missing field \'coherence_n\' (the '
+                            f'two-track terrain of boom_ground {ground!r} needs it)')
+    if 'coherence_n' in d:
+        opts['coherence_n'] = _num(path, name, 'coherence_n', d['coherence_n'], 1e-6, 1e3)
+    opts['boom_behind_axle'] = _num(path, name, 'boom_behind_axle',
+                                    d.get('boom_behind_axle', BOOM_BEHIND_AXLE), 0.0, 50.0)
+    real = d.get('realisation_of')
+    if real is not None and not (isinstance(real, str) and real):
+        raise ScenarioError(f'{path}: scenario {name!r} field \'realisation_of\' = {real!r} must '
+                            'be a scenario name')
+    opts['realisation_of'] = real
+    ww = d.get('waterway')
+    if ww is not None:
+        need = {'distance', 'width', 'depth', 'angle_deg'}
+        if not isinstance(ww, Mapping) or set(ww) != need:
+            raise ScenarioError(f'{path}: scenario {name!r} field \'waterway\' must have '
+                                f'exactly {sorted(need)}')
+        for k in need:
+            _num(path, name, f'waterway.{k}', ww[k], 0.0, 1e5)
+        if not ww['angle_deg'] < 89.0:
+            raise ScenarioError(f'{path}: scenario {name!r} field \'waterway.angle_deg\' must '
+                                'be below 89')
+    opts['waterway'] = ww
+    return opts
+
+
+def _build(path: Path, name: str, d: Mapping[str, Any], machine: MachineParams,
+           extra: Mapping[str, Any], drive: Any = None, ground_profile: Any = None) -> Scenario:
+    if not isinstance(d, Mapping):
+        raise ScenarioError(f'{path}: scenario {name!r} must be a mapping, got {d!r}')
+    kind = d.get('kind')
+    if kind not in KINDS:
+        raise ScenarioError(f'{path}: scenario {name!r} field \'kind\' = {kind!r} must be one of '
+                            f'{", ".join(KINDS)}')
+    d = {**d, **extra}
+    unknown = set(d) - _COMMON - _KIND_KEYS[kind]
+    if unknown:
+        raise ScenarioError(f'{path}: scenario {name!r} has unknown field(s) {sorted(unknown)}; '
+                            f'allowed: {sorted(_COMMON | _KIND_KEYS[kind])}')
+    duration, (t0, t1), ground = _window_and_ground(path, name, kind, d)
     opts: dict[str, Any] = {}
     speed = 0.0
     rel0 = 0.0
@@ -304,30 +341,7 @@ def _build(path: Path, name: str, d: Mapping[str, Any], machine: MachineParams,
                                 'or right')
         opts['side'] = side
     if kind == 'terrain':
-        if ground != 'surface' and 'coherence_n' not in d:
-            raise ScenarioError(f'{path}: scenario {name!r} is missing field \'coherence_n\' (the '
-                                f'two-track terrain of boom_ground {ground!r} needs it)')
-        if 'coherence_n' in d:
-            opts['coherence_n'] = _num(path, name, 'coherence_n', d['coherence_n'], 1e-6, 1e3)
-        opts['boom_behind_axle'] = _num(path, name, 'boom_behind_axle',
-                                        d.get('boom_behind_axle', BOOM_BEHIND_AXLE), 0.0, 50.0)
-        real = d.get('realisation_of')
-        if real is not None and not (isinstance(real, str) and real):
-            raise ScenarioError(f'{path}: scenario {name!r} field \'realisation_of\' = {real!r} must '
-                                'be a scenario name')
-        opts['realisation_of'] = real
-        ww = d.get('waterway')
-        if ww is not None:
-            need = {'distance', 'width', 'depth', 'angle_deg'}
-            if not isinstance(ww, Mapping) or set(ww) != need:
-                raise ScenarioError(f'{path}: scenario {name!r} field \'waterway\' must have '
-                                    f'exactly {sorted(need)}')
-            for k in need:
-                _num(path, name, f'waterway.{k}', ww[k], 0.0, 1e5)
-            if not ww['angle_deg'] < 89.0:
-                raise ScenarioError(f'{path}: scenario {name!r} field \'waterway.angle_deg\' must '
-                                    'be below 89')
-        opts['waterway'] = ww
+        opts.update(_terrain_options(path, name, d, ground))
     if kind in ('sine',) and opts['period'] <= 0:
         raise ScenarioError(f'{path}: scenario {name!r} field \'period\' must be > 0')
     if 'speed_kmh' in opts:

@@ -120,12 +120,15 @@ def minimise_batched(evaluate_many: EvaluateMany, starts: Sequence[F], max_evals
             t.join(timeout=10.0)
     if errors:
         raise errors[0]
-    out = [r for r in results if r is not None]
-    for r in out:
-        # minimize reports its own best; the history's best is the same point unless the
-        # objective is flat at the rounding resolution, where it is the first one reached.
-        if r.history:
-            i = int(np.argmin([v for _, v in r.history]))
-            if r.history[i][1] < r.fun:
-                r.x, r.fun = r.history[i]
-    return out
+    return [_history_best(r) for r in results if r is not None]
+
+
+def _history_best(r: StartResult) -> StartResult:
+    """r with its history's best point where that is lower than minimize's own best."""
+    # minimize reports its own best; the history's best is the same point unless the
+    # objective is flat at the rounding resolution, where it is the first one reached.
+    if r.history:
+        i = int(np.argmin([v for _, v in r.history]))
+        if r.history[i][1] < r.fun:
+            r.x, r.fun = r.history[i]
+    return r
