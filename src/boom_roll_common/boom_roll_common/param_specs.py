@@ -28,9 +28,8 @@ class ParamSpecError(ValueError):
 
 @dataclass(frozen=True)
 class ParamSpec:
-    """One public parameter: its ROS type, default, allowed range or choices, unit, meaning.
-    The fields and `allowed()` wording are the controller's table's (boom_roll_controller.params),
-    so one class can serve every node."""
+    """One public parameter of a node: its ROS type, default, allowed range or choices, unit,
+    meaning (the controller's, the bridge's and the other nodes' tables)."""
 
     name: str
     type: type
@@ -39,7 +38,7 @@ class ParamSpec:
     max: float | None = None
     unit: str = ''
     description: str = ''
-    choices: tuple[str, ...] = ()
+    choices: Sequence[str] = ()
     read_only: bool = False
 
     def allowed(self) -> str:

@@ -1,4 +1,5 @@
-"""One public controller parameter (`ParamSpec`) and the live list of style names.
+"""The controller's parameter spec (`ParamSpec`, the one every node's table uses) and the live list of
+style names.
 
 Kept apart from params.py so that the control laws, which declare their own parameter groups,
 and params.py, which assembles the groups, import it without importing each other.
@@ -6,35 +7,11 @@ and params.py, which assembles the groups, import it without importing each othe
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
-from typing import Any, overload
+from typing import overload
+
+from boom_roll_common.param_specs import ParamSpec as ParamSpec
 
 K_NS_M = 'kN*s/m'
-
-
-@dataclass(frozen=True)
-class ParamSpec:
-    """One public parameter: its ROS type, default, allowed range or choices, unit, meaning."""
-
-    name: str
-    type: type
-    default: Any
-    min: float | None = None
-    max: float | None = None
-    unit: str = ''
-    description: str = ''
-    choices: Sequence[str] = ()
-    read_only: bool = False
-
-    def allowed(self) -> str:
-        """The allowed values in words, for error messages."""
-        if self.choices:
-            return 'one of ' + ', '.join(repr(c) for c in self.choices)
-        if self.type is bool:
-            return 'true or false'
-        if self.min is not None and self.max is not None:
-            return f'[{self.min:g}, {self.max:g}]{(" " + self.unit) if self.unit else ""}'
-        return f'a {self.type.__name__}'
 
 
 class LiveNames(Sequence[str]):
