@@ -50,9 +50,11 @@ class Graph:
         self.nodes.append(node)
         return node
 
-    def start(self) -> Any:
-        """The executor with every node added so far (lockstep_executor)."""
-        self.executor = lockstep_executor(self.context, self.nodes)
+    def start(self, nodes_may_add_guards: bool = False) -> Any:
+        """The executor with every node added so far (lockstep_executor). `nodes_may_add_guards`:
+        a node may create a guard condition after this (one configured later by an external
+        lifecycle manager), which only the SingleThreadedExecutor serves."""
+        self.executor = lockstep_executor(self.context, self.nodes, nodes_may_add_guards)
         return self.executor
 
     def recorder_error(self, recorder: Any) -> str | None:
@@ -94,11 +96,11 @@ def running_graph(ros_args: Sequence[str] = (), domain_id: int | None = None) ->
             rclpy.try_shutdown(context=context)
 
 
-def lockstep_executor(context: Context, nodes: Sequence[Node]) -> Any:
+def lockstep_executor(context: Context, nodes: Sequence[Node], guards: bool = False) -> Any:
     """An executor on `context` with `nodes` added: rclpy's EventsExecutor, or the
-    SingleThreadedExecutor where this rclpy has none or a node has a guard condition (both:
-    spin_once(timeout_sec), shutdown(timeout_sec))."""
-    executor = _new_executor(context, any(any(True for _ in node.guards) for node in nodes))
+    SingleThreadedExecutor where this rclpy has none, a node has a guard condition or `guards`
+    says one may come (both: spin_once(timeout_sec), shutdown(timeout_sec))."""
+    executor = _new_executor(context, guards or any(any(True for _ in node.guards) for node in nodes))
     for node in nodes:
         executor.add_node(node)
     return executor

@@ -215,7 +215,8 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
 
                 recorder = graph.add(RecorderNode(RecorderConfig(output=opts.bag, storage=opts.storage),
                                                   context=context, parameter_overrides=sim_time))
-            executor = graph.start()
+            # managed: the bridge is configured (and makes its guard condition) later
+            executor = graph.start(nodes_may_add_guards=opts.managed)
             if replaying:
                 _wait_until_connected(executor, context, bridge, recorder, lockstep is None)
                 if lockstep is not None:
