@@ -161,3 +161,17 @@ def test_docs_list_every_parameter() -> None:
     doc = (REPO / 'docs' / 'controller.md').read_text()
     for spec in PARAMETERS:
         assert f'| `{spec.name}` |' in doc, spec.name
+
+
+@pytest.mark.parametrize('style', ['constant', 'wing', '5', 'skyhook', 'estimated'])
+def test_a_style_with_its_own_preset_starts_from_it(style: str) -> None:
+    """`bench --style S` runs S's own preset: a style without one takes the style 5 field preset,
+    which for `estimated` would mean the kinematic estimator and no mode term."""
+    from boom_roll_controller.presets import STYLE_PRESETS, config_file, controller_params
+
+    params, path = controller_params(style, None, [])
+    assert path.name == STYLE_PRESETS[style]
+    assert params.style == style
+    assert params == load_params_file(config_file(STYLE_PRESETS[style]), {'style': style})
+    if style == 'estimated':
+        assert params.estimator_model == 'pendulum'

@@ -14,7 +14,8 @@ from boom_roll_controller.params import ControllerParams, check_value, load_para
 # The preset each style starts from; styles without their own take the study's chassis
 # trigger settings of the style 5 field preset with the style replaced.
 STYLE_PRESETS = {'constant': 'controller_constant.yaml', 'wing': 'controller_wing.yaml',
-                 '5': 'controller_style5_field.yaml', 'skyhook': 'controller_skyhook.yaml'}
+                 '5': 'controller_style5_field.yaml', 'skyhook': 'controller_skyhook.yaml',
+                 'estimated': 'controller_estimated.yaml'}
 CHASSIS_PRESET = 'controller_style5_field.yaml'
 
 
