@@ -63,7 +63,7 @@ def experiment_id(name: str) -> list[str]:
 
 def assemble(docs_dir: Path) -> Path:
     """docs/results.md from the header and every docs/results/exp<N>.md present (and the
-    issue 15 section, expissue15.md, written from boom_roll_study.experiments.estimated's
+    estimated style's section, expissue15.md, written from boom_roll_study.experiments.estimated's
     tables: docs/controller2.md)."""
     parts = [block('header')]
     for k in [*NAMES, 'graph', 'issue15']:

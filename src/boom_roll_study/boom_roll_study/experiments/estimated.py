@@ -1,4 +1,4 @@
-"""Issue 15: the lag-compensating estimator and the 'estimated' semi-active law, judged against
+"""The lag-compensating estimator and the 'estimated' semi-active law, judged against
 constant 0 A / 2 A, style 5 (field preset) and skyhook on the GPS and IMU machines, over the
 default plant and an ensemble of perturbed plants (docs/controller2.md).
 
@@ -56,11 +56,11 @@ def preset(name: str) -> Path:
 # the ensemble runs these; the default plant runs every candidate
 ENSEMBLE_CONTROLLERS = ('constant 0 A', 'estimated (preset)', 'est gate, kinematic estimator (round-3)',
                         'est mode LP2, ungated (round-2 preset)')
-# the third round's preset (commit bb1dd67): the gate on the kinematic estimator
+# the preset's gate on the kinematic estimator (no plant model)
 ROUND3 = dict(estimator_model='kinematic')
-# the second round's preset (commit 6557f1f): the mode term low-passed at 0.6 Hz, always on
+# the mode term low-passed at 0.6 Hz, always on (no terrain gate)
 ROUND2 = dict(ROUND3, estimated_mode_filter='lowpass', estimated_terrain_ratio=0.0)
-# the first round's preset (commit 0866222): the end-stop term alone
+# the end-stop term alone (no mode term)
 PREVIOUS = dict(ROUND2, skyhook_gain=60e3, estimated_mode_gain=0.0)
 
 
@@ -394,8 +394,8 @@ def sweep(specs: Sequence[str], seeds: int, workers: int | None, plants: int = 0
 # ---------------------------------------------------------------------- per-tick cost
 def tick_cost(ticks: int = 5000, repeats: int = 3) -> dict[str, tuple[float, float]]:
     """p50 and p99 (s) of one control tick of one case, its share of the samples included (2 pot,
-    0.2 GPS, 0.4 heights per 50 Hz tick), for style 5 (field preset), the first, second and
-    third rounds' presets and the preset (on the pendulum model), interleaved in the same run
+    0.2 GPS, 0.4 heights per 50 Hz tick), for style 5 (field preset), the end-stop, ungated
+    low-pass and kinematic-gate variants and the preset (on the pendulum model), interleaved in the same run
     (best p50/p99 of `repeats` passes each)."""
     import time
 

@@ -1,4 +1,4 @@
-"""Issue 15: why damping raises the outer height error on natural terrain (docs/controller2.md,
+"""Why damping raises the outer height error on natural terrain (docs/controller2.md,
 "Why damping hurts on terrain"). Closed-loop runs of the batch simulator with the controller
 core, the plant's truth recorded at every control tick, then spectra:
 
