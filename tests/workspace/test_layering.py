@@ -55,6 +55,7 @@ PURE: dict[str, frozenset[str]] = {
     # The study's analysis; experiments.graph runs the bench graph (rclpy) when called.
     **{f'boom_roll_study.{m}': ROS | {'can'} for m in (
         'stationary', 'validate', 'experiments', 'experiments.cli', 'experiments.common',
+        'experiments.bracket', 'experiments.bracket_plants', 'experiments.bracket_table',
         'experiments.constant_current', 'experiments.estimated', 'experiments.field_plan',
         'experiments.model_round3', 'experiments.power', 'experiments.ramp', 'experiments.skyhook',
         'experiments.styles', 'experiments.terrain_damping', 'experiments.timing', 'experiments.verdicts', 'experiments.wing_trigger',

@@ -28,6 +28,7 @@ from boom_roll_common.cli_args import int_in
 from boom_roll_controller.errors import ControllerError
 from boom_roll_sim.errors import SimError
 from boom_roll_study.experiments import (
+    bracket,
     constant_current,
     field_plan,
     ramp,
@@ -122,6 +123,8 @@ def main(args: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if args is None else args)
     if argv[:1] == ['field-plan']:  # a command with its own options (experiments.field_plan)
         return field_plan.main(argv[1:])
+    if argv[:1] == ['bracket']:  # experiments.bracket: the presets on the plants of the bracket
+        return bracket.main(argv[1:])
     opts = ap.parse_args(argv)
     try:
         ids = experiment_id(opts.name)

@@ -12,7 +12,6 @@ Runs from its own main (run_cases on all cores); writes nothing but the PNG give
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import math
 import sys
@@ -22,7 +21,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from boom_roll_controller.core import Controller
 from boom_roll_controller.errors import ControllerError
@@ -30,23 +28,16 @@ from boom_roll_controller.params import ControllerParams, load_params_file
 from boom_roll_controller.presets import config_file as preset_file
 from boom_roll_sim.batch import Case, RunResult
 from boom_roll_sim.errors import SimError
-from boom_roll_sim.machine import MachineParams, load_machine
+from boom_roll_sim.machine import load_machine
 from boom_roll_sim.scenarios import load_scenario
 from boom_roll_sim.simulation import Simulation
 from boom_roll_sim.sweep import run_cases
+from boom_roll_study.experiments.bracket_plants import PERTURB as PERTURB
+from boom_roll_study.experiments.bracket_plants import perturbation, write_variant
 
 SINES = tuple(f'sine_{a}deg_{p}s' for a in (1, 2, 3.5) for p in (2, 3, 4, 5))
 TERRAINS = ('terrain_mild', 'terrain_medium', 'terrain_aggressive')
 FAMILIES = {'sine': SINES, 'ramp': ('ramp',), **{t[len('terrain_'):]: (t,) for t in TERRAINS}}
-
-# Perturbed machine parameters (name, relative spread): the identified values +-20-30 %
-PERTURB = (('mr_yield_fraction_0A', 0.2), ('mr_yield_fraction_2A', 0.08),
-           ('suspension_friction', 0.3), ('friction_breakaway', 0.3),
-           ('wing_flex_frequency', 0.25), ('wing_flex_damping_ratio', 0.3),
-           ('damper_lever_arm', 0.2), ('gps_latency', 0.3), ('mr_time_constant', 0.3),
-           ('centering_stiffness', 0.2))
-_UNIT_CAP = {'mr_yield_fraction_0A': 0.99, 'mr_yield_fraction_2A': 0.99}
-
 
 def preset(name: str) -> Path:
     # The controller's presets live with the controller package, not with the sim's machines.
@@ -100,20 +91,8 @@ def candidates(quick: bool = False) -> dict[str, ControllerParams]:
 
 def machine_file(tmp: Path, base: str, i: int, rng: np.random.Generator) -> str:
     """A variant of `base` with PERTURB values drawn uniformly within their spread."""
-    m = load_machine(base)  # the sim's loader: a variant's `extends` resolved as every tool does
-    units = {f.name: f.metadata['unit'] for f in dataclasses.fields(MachineParams)}
-    params = {}
-    for name, spread in PERTURB:
-        v = float(getattr(m, name)) * (1.0 + rng.uniform(-spread, spread))
-        if name in _UNIT_CAP:
-            v = min(v, _UNIT_CAP[name])
-        if name == 'gps_latency':  # on the 0.01 s integration grid
-            v = round(v / 0.01) * 0.01
-        params[name] = {'value': v, 'unit': units[name], 'source': f'estimated (ensemble member {i})'}
-    doc = {'name': f'{base}_ens{i}', 'extends': base, 'parameters': params}
-    path = tmp / f'machine_{base}_ens{i}.yaml'
-    path.write_text(yaml.safe_dump(doc))
-    return str(path)
+    # the sim's loader: a variant's `extends` resolved as every tool does
+    return write_variant(tmp, f'{base}_ens{i}', base, perturbation(load_machine(base), i, rng))
 
 
 def estimator_latency(machine: str) -> float:
