@@ -224,8 +224,9 @@ def test_mode_term_leaves_a_still_boom_alone_under_a_rolling_chassis() -> None:
 def test_mode_term_off_is_the_end_stop_law() -> None:
     p = load_params_file(REPO / 'config' / 'controller_estimated.yaml').replace(
         skyhook_gain=60e3, estimated_terrain_ratio=0.0)
-    a = run_script(p.replace(estimated_mode_gain=0.0))
-    b = run_script(p.replace(estimated_mode_gain=0.0, estimated_mode_cutoff=3.0,
+    off = dict(estimated_mode_gain=0.0, estimated_mode_damping_ratio=0.0)  # the preset's gain is the ratio's
+    a = run_script(p.replace(**off))
+    b = run_script(p.replace(**off, estimated_mode_cutoff=3.0, estimated_mode_cutoff_ratio=0.0,
                              estimated_mode_filter='lowpass', estimated_mode_max_current=0.2))
     c = run_script(p)
     assert [o.current[0] for _, o in a] == [o.current[0] for _, o in b]

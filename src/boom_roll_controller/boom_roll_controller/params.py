@@ -185,6 +185,8 @@ class ControllerParams:
     estimated_free_ratio: float = _d('estimated_free_ratio')
     estimated_terrain_window: float = _d('estimated_terrain_window')
     estimated_mode_max_current: float = _d('estimated_mode_max_current')
+    estimated_mode_cutoff_ratio: float = _d('estimated_mode_cutoff_ratio')
+    estimated_mode_damping_ratio: float = _d('estimated_mode_damping_ratio')
     # estimator
     estimator_track: str = _d('estimator_track')
     estimator_latency: float = _d('estimator_latency')

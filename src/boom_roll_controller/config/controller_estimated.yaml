@@ -10,19 +10,30 @@
 # the boom swings more than the chassis rolls (its own mode, a swing after a bump). The earlier end-stop term (skyhook_gain
 # on the unfiltered estimate, gated near the stops) is off: skyhook_gain 0. The rates come from the
 # model-based estimator (estimator_model pendulum): the suspension torque the 100 Hz pot gives
-# drives a model of the boom and its wing flex between the late GPS samples.
+# drives a model of the boom and its wing flex between the late GPS samples. The mode term's
+# corner and gain follow the estimator model's pendulum (its frequency from the centring spring,
+# gravity and the boom's inertia, generated from the machine file: controller_estimated_<machine>.yaml):
+# a stiff suspension whose boom follows the chassis has its mode near 1 Hz, and the term moves
+# with it (docs/controller3.md). The study's wing trigger (1 A while a wing cylinder moves) runs
+# beside it: the law itself does not see a wing raise.
 /**/controller:
   ros__parameters:
     style: 'estimated'            # trigger style (string): law on the estimator's outputs
-    estimated_mode_gain: 90000.0  # N*s/m, force-law gain on the low-passed boom rate to ground
+    estimated_mode_damping_ratio: 4.2  # mode term's gain as a damping ratio of the model's pendulum (30 m: 90 kN*s/m)
+    estimated_mode_cutoff_ratio: 3.0   # mode term's low-pass corner / the model's pendulum frequency (30 m: 0.6 Hz)
+    estimated_mode_gain: 90000.0  # N*s/m, force-law gain (unused with estimated_mode_damping_ratio > 0)
     estimated_mode_filter: 'lowpass'  # mode term's filter (string): two poles at the cutoff
-    estimated_mode_cutoff: 0.6    # Hz, two-pole low-pass of the mode term's rate
+    estimated_mode_cutoff: 0.6    # Hz, two-pole low-pass (unused with estimated_mode_cutoff_ratio > 0)
     estimated_mode_frequency: 0.14  # Hz, 'bandpass' resonator's centre (unused with 'lowpass')
     estimated_mode_q: 1.0         # 'bandpass' resonator's quality factor (unused)
     estimated_terrain_ratio: 0.3  # mode term only while chassis roll RMS 1-3 Hz > 0.3 x 0.1-0.7 Hz
     estimated_free_ratio: 1.0     # ... or the boom's angle to ground 0.1-0.7 Hz > 1.0 x chassis roll
     estimated_terrain_window: 5.0 # s, the gate's power estimates
-    estimated_mode_max_current: 1.0  # A per damper, the mode term's largest current
+    estimated_mode_max_current: 2.0  # A per damper, the mode term's largest current
+    wing_trigger: true            # the study's wing trigger beside the law
+    wing_triggered_current: 1.0   # A per damper while a wing cylinder moves (64 kN*s/m)
+    wing_hold_time: 0.5           # s, hold after the cylinders stop
+    wing_ramp_time: 0.5           # s, linear ramp down after the hold
     estimated_reference_rate: 0.05  # rad/s, 0.075 m/s over the 1.49 m damper lever arm
     skyhook_gain: 0.0             # N*s/m, end-stop term off (docs/controller2.md, previous preset: 60000)
     skyhook_mode: 'continuous'    # law (string): unused with estimated_force_law true

@@ -78,9 +78,21 @@ ESTIMATED_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('estimated_mode_max_current', float, 2.0, 0.0, 2.0, 'A',
               "style 'estimated': the mode term's largest current per damper (small, continuous "
               'torques instead of 2 A pulses that ring the 1 Hz wing flex)'),
+    ParamSpec('estimated_mode_cutoff_ratio', float, 0.0, 0.0, 50.0, '1',
+              "style 'estimated': the mode term's low-pass corner as this times the estimator "
+              "model's pendulum frequency, sqrt((estimator_centering_stiffness + "
+              'estimator_gravity_stiffness) / estimator_boom_inertia) / 2 pi (a stiffer '
+              'suspension moves the mode and the term with it); 0 = estimated_mode_cutoff'),
+    ParamSpec('estimated_mode_damping_ratio', float, 0.0, 0.0, 100.0, '1',
+              "style 'estimated': the mode term's gain as a damping ratio of the estimator "
+              "model's pendulum: the yield-dominated damper torque asked for is 2 * this * "
+              'estimator_boom_inertia * w_p * |rate| (w_p its pendulum frequency, rad/s), the '
+              'damper force at 0.075 m/s times estimator_damper_lever_arm; 0 = '
+              'estimated_mode_gain'),
 )
 OUTPUTS = ('est_chassis_roll', 'est_chassis_rate', 'est_boom_angle_to_ground',
            'est_boom_rate_to_ground', 'est_mode_gate_open')
+TABLE_VELOCITY = 0.075  # m/s, the damper velocity at which the MR table's rates hold
 _TRIGGERED, _DEFAULT = int(DamperMode.TRIGGERED), int(DamperMode.DEFAULT)
 _CH, _BR = int(Input.CHASSIS), int(Input.BOOM_ROLL)
 
@@ -120,6 +132,30 @@ def _arr(plist: Sequence[ControllerParams], name: str) -> F:
     return np.array([getattr(p, name) for p in plist], dtype=np.float64)
 
 
+def pendulum_frequency(p: ControllerParams) -> float:
+    """Hz, the rigid boom's pendulum frequency in the estimator's model: centring spring and
+    gravity against the boom's inertia."""
+    k = p.estimator_centering_stiffness + p.estimator_gravity_stiffness
+    return math.sqrt(max(k, 0.0) / p.estimator_boom_inertia) / (2.0 * math.pi)
+
+
+def mode_terms(p: ControllerParams) -> tuple[float, float]:
+    """(N*s/m, Hz) the mode term's gain and low-pass corner: estimated_mode_gain and
+    estimated_mode_cutoff, or where their ratios are set, derived from the estimator model's
+    pendulum (a skyhook of that damping ratio, a corner at that multiple of its frequency)."""
+    f_p = pendulum_frequency(p)
+    gain, cutoff = p.estimated_mode_gain, p.estimated_mode_cutoff
+    if p.estimated_mode_damping_ratio > 0.0:
+        # the force law's rate is gain |v| / v_ref and gives a torque of rate * 0.075 m/s * arm
+        torque_per_rate = (2.0 * p.estimated_mode_damping_ratio * p.estimator_boom_inertia
+                           * 2.0 * math.pi * f_p)
+        gain = (torque_per_rate * p.estimated_reference_rate
+                / (TABLE_VELOCITY * p.estimator_damper_lever_arm))
+    if p.estimated_mode_cutoff_ratio > 0.0:
+        cutoff = p.estimated_mode_cutoff_ratio * f_p
+    return gain, cutoff
+
+
 class EstimatedLaw(ControlLaw):
     """See the module docstring. Owns the estimator, which the samples and commands feed."""
 
@@ -150,8 +186,9 @@ class EstimatedLaw(ControlLaw):
         self._ref = _arr(plist, 'estimated_reference_rate')
         self._vmin = _arr(plist, 'estimated_min_relative_rate')
         self._smooth = _arr(plist, 'estimated_smoothing')
-        self._mode_gain = _arr(plist, 'estimated_mode_gain')
-        self._mode_w = 2.0 * math.pi * _arr(plist, 'estimated_mode_cutoff')
+        gain, cutoff = np.array([mode_terms(p) for p in plist], dtype=np.float64).reshape(-1, 2).T
+        self._mode_gain = gain
+        self._mode_w = 2.0 * math.pi * cutoff
         self._mode_bp = np.array([p.estimated_mode_filter == 'bandpass' for p in plist])
         self._mode_f0 = _arr(plist, 'estimated_mode_frequency')
         self._mode_k = 1.0 / _arr(plist, 'estimated_mode_q')
