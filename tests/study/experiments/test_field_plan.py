@@ -69,3 +69,31 @@ def test_bad_input_is_refused_in_one_line(args: list[str], match: str, capsys) -
     assert len(err.strip().splitlines()) == 1
     assert err.startswith('experiment field-plan: ')
     assert re.search(match, err), err
+
+
+def test_each_plant_gets_its_table_and_the_plan_is_sized_for_the_worst(capsys) -> None:
+    k40 = 'docs/model_round3/machine_k40.yaml'
+    assert experiment(['field-plan', '--presets', 'estimated', '--terrains', 'mild', '--seeds', '2',
+                       '--duration', '4', '--machine', f'30m,{k40}']) == 0
+    out = capsys.readouterr().out
+    assert out.count('| estimated | mild |') == 3  # one per plant, one over both
+    assert f'over the 2 plants (30m, {k40}), N = 4' in out
+
+
+def test_the_estimated_preset_takes_each_plants_constants() -> None:
+    from boom_roll_study.experiments.field_plan import for_plant, preset_params
+    p = preset_params('estimated')
+    assert for_plant('estimated', p, 'docs/model_round3/machine_k40.yaml'
+                     ).estimator_centering_stiffness == 1e6
+    assert for_plant('estimated', p, '36m').estimator_boom_inertia != p.estimator_boom_inertia
+    assert for_plant('style5_field', p, '36m') is p
+
+
+def test_over_the_plants_the_most_passes_and_the_least_power() -> None:
+    from boom_roll_study.experiments.field_plan import over_plants
+    a = make_plan([0.23, 0.24, 0.25], [0.20, 0.21, 0.22], None, 4, 0.05, 0.8)
+    b = make_plan([0.23, 0.24, 0.25], [0.225, 0.235, 0.245], None, 4, 0.05, 0.8)
+    (row,) = over_plants({'p1': [('estimated', 'mild', a)], 'p2': [('estimated', 'mild', b)]})
+    assert row[3] == str(max(a.needed, b.needed)) and row[4] == f'{100 * b.power_at_n:.0f} %'
+    assert row[2] == f'{100 * a.change / a.baseline_mean:+.1f} to {100 * b.change / b.baseline_mean:+.1f} %'
+    assert row[5] == 'no'

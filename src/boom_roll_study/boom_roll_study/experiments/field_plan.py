@@ -2,7 +2,7 @@
 constant damping to show its predicted change of StDev R2 on a terrain class.
 
     experiment field-plan [--presets estimated,style5_field] [--terrains mild,medium,aggressive]
-                          [--machine 30m] [--baseline-current 0] [--seeds 8]
+                          [--machine 30m,30m_terrain,30m_wing] [--baseline-current 0] [--seeds 8]
                           [--spread MM] [--passes 4] [--alpha 0.05] [--power 0.8]
 
 For each preset and terrain the model runs `--seeds` passes of each arm (terrain
@@ -12,6 +12,12 @@ spread is the pooled sample standard deviation of the arms' passes, or `--spread
 one, mm). From them: the passes per arm a two-sided two-sample t-test needs at `--alpha` to
 reach `--power` (experiments.power: noncentral t), the power of `--passes` passes, and the
 smallest change `--passes` passes detect.
+
+`--machine` takes several plants (the bracket's): one table per plant, then one row per preset
+and terrain over them: the range of the predicted change, the most passes any plant needs and
+the least power `--passes` passes have on any. A preset named `estimated` runs with the
+estimator's plant constants and chassis latency of each plant's machine file (as the generated
+controller_estimated_<machine>.yaml do).
 """
 from __future__ import annotations
 
@@ -30,6 +36,7 @@ from boom_roll_controller.params import ControllerParams, load_params_file
 from boom_roll_controller.presets import config_file as preset_file
 from boom_roll_sim.batch import Case, run_batch
 from boom_roll_sim.errors import SimError
+from boom_roll_sim.estimator_plant import chassis_latency, estimator_plant
 from boom_roll_sim.machine import load_machine
 from boom_roll_study.experiments.common import MEASURED_R2
 from boom_roll_study.experiments.power import PowerError, detectable_effect, passes_needed, power
@@ -108,6 +115,14 @@ def preset_params(name: str) -> ControllerParams:
     return load_params_file(path)
 
 
+def for_plant(name: str, p: ControllerParams, machine: str) -> ControllerParams:
+    """The preset `name` on `machine`: the estimated preset with that plant's estimator
+    constants and chassis latency; any other (or a file) as it is."""
+    if name != 'estimated':
+        return p
+    return p.replace(**estimator_plant(machine), estimator_latency=chassis_latency(machine))
+
+
 def r2_per_pass(params: Sequence[ControllerParams], terrain: str, machine: str,
                 seeds: int, duration: float | None = None) -> list[list[float]]:
     """StDev R2 (m, ultrasonic) of every seed, per controller, on terrain_<terrain>."""
@@ -150,7 +165,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument('--presets', default='estimated', help='controller presets (names or '
                     'files), comma-separated')
     ap.add_argument('--terrains', default='mild,medium,aggressive', help=', '.join(TERRAINS))
-    ap.add_argument('--machine', default='30m', help='machine name or file (a plant of the bracket)')
+    ap.add_argument('--machine', default='30m', help='machine names or files, comma-separated '
+                    '(the plants of the bracket)')
     ap.add_argument('--baseline-current', type=float, default=0.0,
                     help='the constant-damping arm, A in [0, 2]')
     ap.add_argument('--seeds', type=int, default=8, help='model passes per arm, >= 2')
@@ -181,27 +197,59 @@ def _validate(a: argparse.Namespace) -> None:
         raise PowerError(f'--power {a.power:g}: allowed ({a.alpha:g}, 1)')
 
 
+OVER_HEAD = ('preset', 'terrain', 'predicted change over the plants', 'most passes per arm needed',
+             'least power of N', 'N could show it on every plant')
+
+
+def plans(a: argparse.Namespace, machine: str, presets: dict[str, ControllerParams],
+          terrains: Sequence[str]) -> list[tuple[str, str, Plan]]:
+    """(preset, terrain, plan) on one plant."""
+    base = ControllerParams(style='constant', default_current=a.baseline_current)
+    spread = None if a.spread is None else a.spread * 1e-3
+    out = []
+    for t in terrains:
+        ctl = [base, *(for_plant(n, p, machine) for n, p in presets.items())]
+        runs = r2_per_pass(ctl, t, machine, a.seeds, a.duration)
+        out += [(name, t, make_plan(runs[0], arm, spread, a.passes, a.alpha, a.power))
+                for name, arm in zip(presets, runs[1:])]
+    return out
+
+
+def over_plants(by_plant: dict[str, list[tuple[str, str, Plan]]]) -> list[list[str]]:
+    """One row per preset and terrain over every plant: what the field test must be sized for."""
+    rows = []
+    first = next(iter(by_plant.values()))
+    for i, (name, t, _) in enumerate(first):
+        ps = [v[i][2] for v in by_plant.values()]
+        ch = [100 * p.change / p.baseline_mean for p in ps]
+        needed = [p.needed for p in ps]
+        most = 'never (no change on some plant)' if None in needed else str(max(n for n in needed if n))
+        rows.append([name, t, f'{min(ch):+.1f} to {max(ch):+.1f} %', most,
+                     f'{100 * min(p.power_at_n for p in ps):.0f} %',
+                     'yes' if all(p.shows for p in ps) else 'no'])
+    return rows
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     a = build_parser().parse_args(argv)
     try:
         _validate(a)
         terrains = _names(a.terrains, 'terrains', TERRAINS)
         presets = {n: preset_params(n) for n in _names(a.presets, 'presets')}
-        load_machine(a.machine)
-        base = ControllerParams(style='constant', default_current=a.baseline_current)
-        spread = None if a.spread is None else a.spread * 1e-3
-        rows = []
-        for t in terrains:
-            runs = r2_per_pass([base, *presets.values()], t, a.machine, a.seeds, a.duration)
-            for name, arm in zip(presets, runs[1:]):
-                p = make_plan(runs[0], arm, spread, a.passes, a.alpha, a.power)
-                rows.append(row(name, t, p))
+        machines = _names(a.machine, 'machine')
+        for m in machines:
+            load_machine(m)
+        by_plant = {m: plans(a, m, presets, terrains) for m in machines}
     except (PowerError, SimError, ControllerError) as e:
         print(f'experiment field-plan: {e}', file=sys.stderr)
         return 2
-    print(f'machine {a.machine}, constant {a.baseline_current:g} A, N = {a.passes} passes per arm, '
-          f'two-sided t-test alpha {a.alpha:g}, power {a.power:g}')
-    print(md_table(list(HEAD), rows))
+    for m, rows in by_plant.items():
+        print(f'machine {m}, constant {a.baseline_current:g} A, N = {a.passes} passes per arm, '
+              f'two-sided t-test alpha {a.alpha:g}, power {a.power:g}')
+        print(md_table(list(HEAD), [row(n, t, p) for n, t, p in rows]) + '\n')
+    if len(by_plant) > 1:
+        print(f'over the {len(by_plant)} plants ({", ".join(by_plant)}), N = {a.passes}')
+        print(md_table(list(OVER_HEAD), over_plants(by_plant)))
     return 0
 
 
