@@ -15,9 +15,10 @@ from boom_roll_sim.simulation import Simulation
 
 needs_numba = pytest.mark.skipif(not compiled_plant.available(), reason='numba does not import here')
 
-# every nonlinear term on: Bouc-Wen MR damper, LuGre friction, wing flex, the cab, the stops
+# every nonlinear term on: Bouc-Wen MR damper, LuGre friction, wing flex, the cab, the stops,
+# the centring preload
 ALL_ON = load_machine('30m').replace(mr_model='bouc_wen', friction_model='lugre', wing_flex_enabled=True,
-                                     cab_enabled=True)
+                                     cab_enabled=True, centering_preload=3000.0)
 KINDS = ('wing_raise', 'sine_3.5deg_4s', 'step_5deg', 'release_5deg', 'ramp', 'terrain_medium',
          'terrain_medium_plane', 'drive_file')
 

@@ -101,6 +101,7 @@ class Physics(NamedTuple):
     coil_rate: Fn
     coil_step: Fn
     suspension_torque: Fn
+    preload_torque: Fn
 
 
 def _damper(o: Ops) -> dict[str, Fn]:
@@ -180,7 +181,7 @@ def _friction(o: Ops, hysteretic_rate: Fn) -> dict[str, Fn]:
 
 
 def _frame(o: Ops) -> dict[str, Fn]:
-    pos, neg = o.pos, o.neg
+    pos, neg, tanh = o.pos, o.neg, o.tanh
 
     def stop_penetration(rel: Any, stop: Any) -> Any:
         """rad, how far the relative roll is beyond the roll stops at +-stop (0 between)."""
@@ -206,8 +207,16 @@ def _frame(o: Ops) -> dict[str, Fn]:
         return (-k_c * rel - c_s * reld - r_d * f_mr - t_f
                 - k_stop * pen - c_stop * reld * (pen != 0.0))
 
+    def preload_torque(rel: Any, p: Any, inv_w: Any) -> Any:
+        """N*m on the boom from preloaded centring springs at relative roll rel (rad): each
+        spring sits in a cage at its preload p (N*m about P), so off centre the pair pushes
+        back with at least p; -p tanh(rel / w), the cage's play w = 1 / inv_w (rad) smoothing
+        the sign so that RK4 stays smooth. Conservative: potential p w ln cosh(rel / w)."""
+        return -p * tanh(rel * inv_w)
+
     return {'stop_penetration': stop_penetration, 'stop_torque': stop_torque, 'coil_rate': coil_rate,
-            'coil_step': coil_step, 'suspension_torque': suspension_torque}
+            'coil_step': coil_step, 'suspension_torque': suspension_torque,
+            'preload_torque': preload_torque}
 
 
 def physics(o: Ops) -> Physics:

@@ -57,6 +57,9 @@ class MachineParams:
     center_cg_below_pivot: float = _p('m', -3, 5)
     center_inertia: float = _p('kg*m^2', 0, 1e6)
     centering_stiffness: float = _p('N*m/rad', 0, 1e8)
+    # preloaded centring springs: off centre they push back with at least the preload
+    centering_preload: float = _p('N*m', 0, 1e6)
+    centering_preload_play: float = _p('rad', 1e-5, 0.1)
     suspension_damping: float = _p('N*m*s/rad', 0, 1e8)
     suspension_friction: float = _p('N*m', 0, 1e6)
     friction_velocity: float = _p('rad/s', 1e-4, 1.0)

@@ -231,7 +231,8 @@ class Plant:
                         m.suspension_friction, m.friction_breakaway - m.suspension_friction,
                         1.0 / m.stribeck_velocity, m.bristle_stiffness, m.bristle_damping,
                         m.suspension_friction, 1.0 / m.friction_velocity, m.centering_stiffness,
-                        m.suspension_damping, self.k_stop, self.c_stop, self.inv_tau_mr),
+                        m.suspension_damping, self.k_stop, self.c_stop, self.inv_tau_mr,
+                        m.centering_preload, 1.0 / m.centering_preload_play),
             flex=(self.kq, self.cq, self.lq, 1.0 / self.mq if flex else 0.0,
                   2.0 * self.mq * g,  # the modal masses' weight, carried by the wheel preload
                   self.inv_rc),
@@ -318,7 +319,8 @@ class Plant:
     def energy(self, X: Sequence[Any]) -> Any:
         """J, mechanical energy with ground at rest and wings fixed (for the no-input check):
         rigid bodies, springs, gravity, the modal masses of the wing flex (normal motion), the
-        friction bristles (sigma0 z^2 / 2) and the Bouc-Wen state (F_y delta w^2 / 2)."""
+        friction bristles (sigma0 z^2 / 2), the centring preload (p w ln cosh(rel / w)) and the
+        Bouc-Wen state (F_y delta w^2 / 2)."""
         m = self.m
         z, zd, ph, phd, th, thd = (np.asarray(X[i], dtype=float) for i in range(6))
         bL, bR = self.wing_angle(np.asarray(X[IXL])), self.wing_angle(np.asarray(X[IXR]))
@@ -355,6 +357,9 @@ class Plant:
                 py_, pz_ = sgn * (yh + lq * np.cos(bL if sgn > 0 else bR)), \
                     -dh + lq * np.sin(bL if sgn > 0 else bR)
                 pot = pot + GRAVITY * self.mq * (py_ * np.sin(th) + pz_ * np.cos(th))
+        if m.centering_preload != 0.0:
+            w = m.centering_preload_play
+            pot = pot + m.centering_preload * w * np.log(np.cosh(rel / w))
         if m.friction_model == 'lugre':
             pot = pot + 0.5 * m.bristle_stiffness * np.asarray(X[IZF], dtype=float) ** 2
         if m.mr_model == 'bouc_wen':

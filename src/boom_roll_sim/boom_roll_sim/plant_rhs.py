@@ -28,7 +28,7 @@ class RhsParams(NamedTuple):
     # a, kw, cw, inv_mtot, hp, g, mb, M11, mbhp_mchc, flex, cab
     chassis: tuple[float, ...]
     # stop, rd, mr_kind, f0, dfi, vy, inv_v0, inv_delta, inv_lmax, use_lugre, Tc, dTs, inv_vs,
-    # s0, s1, tf, inv_vf, kc, cs, ks, cst, inv_tmr
+    # s0, s1, tf, inv_vf, kc, cs, ks, cst, inv_tmr, preload, inv_preload_w
     suspension: tuple[float, ...]
     # kq, cq, lq, inv_mq, w_modal, inv_rc
     flex: tuple[float, ...]
@@ -69,13 +69,14 @@ def _suspension_part(o: Ops, ph: Physics) -> Fn:
     rate = o.table_rate
     stop_penetration, yield_split, mr_force = ph.stop_penetration, ph.yield_split, ph.mr_force
     bingham_shape, bouc_wen_rate, lugre, coulomb = ph.bingham_shape, ph.bouc_wen_rate, ph.lugre, ph.coulomb
-    suspension_torque = ph.suspension_torque
+    suspension_torque, preload_torque = ph.suspension_torque, ph.preload_torque
 
     def suspension(ps: tuple[float, ...], rel: Any, reld: Any, imr: Any, wmr: Any, zf: Any) -> tuple[Any, Any, Any]:
-        """(torque on the boom N*m, dw_mr/dt, dz_fric/dt): centring springs, dampers, the MR
-        damper (linear table rate, Bingham or Bouc-Wen), friction (tanh or LuGre), stops."""
+        """(torque on the boom N*m, dw_mr/dt, dz_fric/dt): centring springs (and their
+        preload), dampers, the MR damper (linear table rate, Bingham or Bouc-Wen), friction
+        (tanh or LuGre), stops."""
         (stop, rd, mr_kind, f0, dfi, vy, inv_v0, inv_delta, inv_lmax, use_lugre, Tc, dTs, inv_vs,
-         s0, s1, tf, inv_vf, kc, cs_, ks, cst, _) = ps
+         s0, s1, tf, inv_vf, kc, cs_, ks, cst, _, preload, inv_pw) = ps
         pen = stop_penetration(rel, stop)
         vd = reld * rd
         c_eq = rate(imr)
@@ -95,7 +96,10 @@ def _suspension_part(o: Ops, ph: Physics) -> Fn:
         else:
             Tf = coulomb(reld, tf, inv_vf)
             dzf = 0.0 * zf
-        return suspension_torque(rel, reld, Fmr, Tf, pen, kc, cs_, rd, ks, cst), dw, dzf
+        tau = suspension_torque(rel, reld, Fmr, Tf, pen, kc, cs_, rd, ks, cst)
+        if preload != 0.0:
+            tau = tau + preload_torque(rel, preload, inv_pw)
+        return tau, dw, dzf
 
     return suspension
 
