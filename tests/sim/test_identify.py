@@ -34,6 +34,27 @@ def test_objective_is_zero_at_the_field_and_grows():
     assert identify.objective(off, exclude=('wing_roll_0A',)) == pytest.approx(0.0, abs=1e-12)
 
 
+def test_weights_scale_their_figure_groups_only():
+    field = _fake_figures(load_machine('30m').replace(mr_yield_fraction_0A=0.3, damper_lever_arm=1.0))
+    off = dict(field, wing_roll_0A=0.53 * 2, terrain_boom_rate_medium=0.42 * 2)
+    one = identify.objective(dict(field, wing_roll_0A=0.53 * 2))
+    both = identify.objective(off)
+    assert identify.objective(off, weights={'terrain': 3.0}) == pytest.approx(both + 2.0 * (both - one))
+    assert identify.objective(off, weights={'wing': 0.0}) == pytest.approx(both - one)
+    assert identify.objective(off, weights={'wing_roll_0A': 2.0, 'wing': 0.5}) == pytest.approx(both)
+
+
+@pytest.mark.parametrize('item, message', [
+    ('chassis=2', r"--weight 'chassis=2': unknown figure group 'chassis'; known: terrain, wing or a figure key"),
+    ('terrain=-1', r"--weight 'terrain=-1': allowed GROUP=W with W a finite number >= 0"),
+    ('terrain', r"--weight 'terrain': allowed GROUP=W"),
+    ('wing=x', r"--weight 'wing=x': allowed GROUP=W")])
+def test_bad_weight_names_the_option_and_the_rule(item, message):
+    with pytest.raises(ValueError, match=message):
+        identify.parse_weight(item)
+    assert identify.parse_weight('terrain=2.5') == ('terrain', 2.5)
+
+
 def test_identify_finds_the_point_resumes_from_cache_and_writes(tmp_path, monkeypatch):
     monkeypatch.setattr(identify, 'figures', _fake_figures)
     cache_path = tmp_path / 'cache.json'

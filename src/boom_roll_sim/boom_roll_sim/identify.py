@@ -1,7 +1,7 @@
 """Identification of the unmeasured plant parameters against all the field figures at once.
 
     python -m boom_roll_sim.identify [--machine 30m] [--cache FILE] [--lhs 24] [--nm 40] [--seed 1]
-        [--free a,b,...] [--bound name=lo:hi] [--exclude figure,...] [--write]
+        [--free a,b,...] [--bound name=lo:hi] [--exclude figure,...] [--weight group=w] [--write]
 
 The field figures (docs/field_figures.md) and how each is measured here, the way the field measured it
 (study_metrics: every stream read at 10 Hz, MA5 angles, rate = difference / 0.1 s, MA5; sample
@@ -196,13 +196,35 @@ def shape_ok(model: dict[str, float]) -> tuple[bool, str]:
                               'of 0.75 A')
 
 
-def objective(model: dict[str, float], exclude: Sequence[str] = ()) -> float:
+def figure_groups() -> dict[str, tuple[str, ...]]:
+    """The figure groups a weight can name: 'terrain' (the terrain passes), 'wing' (the wing
+    raise), and every figure key on its own."""
+    groups = {'terrain': tuple(k for k in FIGURE_KEYS if k.startswith('terrain_')),
+              'wing': tuple(k for k in FIGURE_KEYS if k.startswith('wing_'))}
+    groups.update({k: (k,) for k in FIGURE_KEYS})
+    return groups
+
+
+def figure_weights(weights: dict[str, float] | None) -> dict[str, float]:
+    """Per figure key, the product of the weights of the groups it is in (1 unless named)."""
+    out = {k: 1.0 for k in FIGURE_KEYS}
+    groups = figure_groups()
+    for name, w in (weights or {}).items():
+        for k in groups[name]:
+            out[k] *= w
+    return out
+
+
+def objective(model: dict[str, float], exclude: Sequence[str] = (),
+              weights: dict[str, float] | None = None) -> float:
     """Robust sum over every figure: a Cauchy loss log(1 + (r / r_tol)^2) of the log-ratio r of
     model to field, scaled to the 20 % tolerance (r_tol = log 1.2): a figure within tolerance
     costs < 0.7, one the physics cannot reach costs only logarithmically more, so it does not
-    drag the others out of their tolerance ('below': the relative excess, same scale)."""
+    drag the others out of their tolerance ('below': the relative excess, same scale).
+    `weights`: factors per figure group (figure_groups), 1 for the rest."""
     total = 0.0
     r_tol = math.log(1.2)
+    wf = figure_weights(weights)
     for f in FIGURES:
         if f.key in exclude:
             continue
@@ -211,8 +233,24 @@ def objective(model: dict[str, float], exclude: Sequence[str] = ()) -> float:
         else:
             r = math.log(max(model[f.key], 1e-9) / f.field)
         w = 0.5 if f.key == 'wing_r2_0A' else 1.0  # the same run as wing_r2_0.00A
-        total += w * math.log1p((r / r_tol) ** 2)
+        total += w * wf[f.key] * math.log1p((r / r_tol) ** 2)
     return total
+
+
+def parse_weight(item: str) -> tuple[str, float]:
+    """'group=w' -> (group, w) (ValueError naming the option and the rule)."""
+    name, eq, text = item.partition('=')
+    groups = figure_groups()
+    if name not in groups:
+        raise ValueError(f'--weight {item!r}: unknown figure group {name!r}; known: terrain, '
+                         'wing or a figure key')
+    try:
+        w = float(text)
+    except ValueError:
+        w = math.nan
+    if not (eq and math.isfinite(w) and w >= 0.0):
+        raise ValueError(f'--weight {item!r}: allowed GROUP=W with W a finite number >= 0')
+    return name, w
 
 
 # --- the free parameters ------------------------------------------------------------------
@@ -251,7 +289,12 @@ FREE: tuple[Free, ...] = (
     Free('wing_flex_frequency', 1.0, 3.0),
     Free('wing_flex_damping_ratio', 0.01, 0.05),
     Free('mr_preyield_displacement', 2e-4, 5e-3, log=True),
+    # the suspension's structure (docs/model_round3.md): searched only when named in --free
+    Free('centering_stiffness', 1e4, 1e6, log=True),
+    Free('centering_preload', 100.0, 30000.0, log=True),
+    Free('centering_preload_play', 2e-4, 5e-3, log=True),
 )
+DEFAULT_FREE = tuple(f.name for f in FREE[:10])  # the second round's parameters
 
 
 def apply(machine: MachineParams, values: dict[str, float]) -> MachineParams:
@@ -272,13 +315,13 @@ def evaluate(base: MachineParams, free: Sequence[Free], u: Sequence[float], cach
     settings = Settings.of(base, seeds, terrain_duration)
     hit = cache.get(settings, values)
     if hit is not None:  # the figures are cached; the objective is recomputed from them
-        return objective(hit['model'], cache.exclude)
+        return objective(hit['model'], cache.exclude, cache.weights)
     if cache.failure(settings, values) is not None:
         return 1e6
     t0 = time.perf_counter()
     try:
         model = figures(apply(base, values), seeds, terrain_duration)
-        obj = objective(model, cache.exclude)
+        obj = objective(model, cache.exclude, cache.weights)
         if not math.isfinite(obj):
             raise ValueError(f'objective {obj} (a figure is not finite)')
     except (ValueError, FloatingPointError) as e:  # a machine that cannot exist
@@ -320,7 +363,8 @@ def identify(base: MachineParams, free: Sequence[Free], cache: Cache, n_lhs: int
 
 def _best(cache: Cache, base: MachineParams, free: Sequence[Free], seeds: Sequence[int],
           terrain_duration: float | None) -> dict[str, Any]:
-    best = cache.best(Settings.of(base, seeds, terrain_duration), [f.name for f in free], objective)
+    best = cache.best(Settings.of(base, seeds, terrain_duration), [f.name for f in free],
+                      lambda model, exclude: objective(model, exclude, cache.weights))
     if best is None:
         raise IdentifyError(f'no evaluation succeeded ({len(cache.failures)} failed; last: '
                             f'{next(reversed(cache.failures.values()), "none")})')
@@ -357,12 +401,15 @@ def build_parser() -> argparse.ArgumentParser:
                     help=f'terrain seeds 0..N-1 (N in 1..{MAX_SEEDS})')
     ap.add_argument('--terrain-duration', type=positive_float, default=None,
                     help='s, > 0 (default 60)')
-    ap.add_argument('--free', default=','.join(f.name for f in FREE),
+    ap.add_argument('--free', default=','.join(DEFAULT_FREE),
                     help='comma-separated free parameters (of: {})'.format(','.join(f.name for f in FREE)))
     ap.add_argument('--bound', action='append', default=[], metavar='NAME=LO:HI',
                     help='other bounds for a free parameter, LO < HI (repeat)')
     ap.add_argument('--exclude', default='', help='comma-separated figure keys left out of the '
                     'objective (figures shown unreachable; docs/model.md)')
+    ap.add_argument('--weight', action='append', default=[], metavar='GROUP=W',
+                    help='factor W >= 0 on a figure group in the objective: terrain, wing or a '
+                    'figure key (repeat; default 1)')
     ap.add_argument('--write', action='store_true', help='write the best point to the machine file')
     return ap
 
@@ -411,8 +458,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         unknown = set(exclude) - set(FIGURE_KEYS)
         if unknown:
             raise ValueError(f'--exclude: unknown figure(s) {sorted(unknown)}')
+        weights = dict(parse_weight(w) for w in ns.weight)
         base = load_machine(ns.machine)
-        cache = Cache(Path(ns.cache), exclude)
+        cache = Cache(Path(ns.cache), exclude, weights)
     except ValueError as e:  # MachineError and CacheError are ValueErrors too
         print(f'identify: {e}', file=sys.stderr)
         return 2

@@ -104,9 +104,11 @@ def write_atomic(path: Path, text: str) -> None:
 class Cache:
     """Evaluations by settings and parameter vector, in a JSON file written after each one."""
 
-    def __init__(self, path: Path | None, exclude: Sequence[str] = ()) -> None:
+    def __init__(self, path: Path | None, exclude: Sequence[str] = (),
+                 weights: dict[str, float] | None = None) -> None:
         self.path = path
         self.exclude = tuple(exclude)
+        self.weights = dict(weights or {})  # figure group -> factor in the objective
         self.rows: dict[str, dict[str, Any]] = {} if path is None else _read(path)
         self.failures: dict[str, str] = {}  # this process only, never written
 
