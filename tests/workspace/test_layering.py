@@ -49,7 +49,7 @@ PURE: dict[str, frozenset[str]] = {
     **{f'boom_roll_sim.{m}': ROS | {'can'} for m in (
         'simulation', 'batch', 'batch_cli', 'metrics', 'model', 'plant_rhs', 'compiled_plant', 'machine',
         'scenarios', 'terrain', 'sensors', 'series_io', 'series_columns', 'errors', 'sweep', 'identify',
-        'identify_cache', 'model_card', 'estimator_plant', 'frames')},
+        'identify_cache', 'model_card', 'estimator_plant', 'frames', 'open_loop')},
     **{f'boom_roll_recorder.{m}': ROS for m in ('typestore', 'writer', 'background', 'recover', 'errors')},
     **{f'boom_roll_bringup.{m}': ROS | {'can'} for m in ('bench_report', 'ros_args', 'urdf_cli')},
     # The study's analysis; experiments.graph runs the bench graph (rclpy) when called.

@@ -81,8 +81,8 @@ def _source_stamp() -> str:
     return hashlib.sha256(b''.join(f.read_bytes() for f in files)).hexdigest()
 
 
-def _build() -> Any:
-    """The compiled RK4 kernel (numba dispatcher)."""
+def _build() -> tuple[Any, Any]:
+    """The compiled kernels (numba dispatchers): one RK4 step, and a run of steps."""
     ops, phys = suspension.SCALAR_OPS, suspension.SCALAR
     rhs = plant_rhs.make_rhs(ops, phys)
     # every Python function the kernel reaches becomes callable from compiled code
@@ -99,65 +99,96 @@ def _build() -> Any:
                  and getattr(v, '__module__', '') in (suspension.__name__, plant_rhs.__name__)]
     global _RHS
     _RHS = rhs
-    return _kernel(_source_stamp())
+    numba.extending.register_jitable(error_model='numpy')(_rk4_case)
+    return _kernels(_source_stamp())
 
 
 _RHS: Any = None  # the rhs the kernel calls, a global: numba resolves it when it compiles
 
 
-def _kernel(stamp: str) -> Any:
-    # `stamp` is the kernel's one closure cell: numba's cache key hashes the cells, so the
+def _rk4_case(X: F, out: F, j: int, h: float, G: F, row: int, c: float, ul: float, ur: float,
+              stroke: float, p: Any, x: F, xs: F, acc: F) -> None:
+    """One RK4 step of case j: X[:, j] -> out[:, j]; ground rows row, row + 1, row + 2 of G
+    (4, rows, n) at t, t + h/2, t + h; the cylinders stop at their stroke ends. x, xs, acc:
+    scratch (N_STATE,)."""
+    for q in range(N_STATE):
+        x[q] = X[q, j]
+    if (x[IXL] >= stroke and ul > 0) or (x[IXL] <= 0 and ul < 0):
+        ul = 0.0
+    if (x[IXR] >= stroke and ur > 0) or (x[IXR] <= 0 and ur < 0):
+        ur = 0.0
+    h2, h6 = 0.5 * h, h / 6.0
+    for stage in range(4):
+        r = row if stage == 0 else (row + 2 if stage == 3 else row + 1)
+        s = x if stage == 0 else xs
+        k = _RHS(p, s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11],
+                 s[12], s[13], s[14], s[15], s[16], s[17], s[18],
+                 G[0, r, j], G[1, r, j], G[2, r, j], G[3, r, j], c, ul, ur)
+        w = 1.0 if stage == 0 or stage == 3 else 2.0
+        step = h if stage == 2 else h2
+        for q in range(N_STATE):
+            kq = k[q]
+            acc[q] = kq if stage == 0 else acc[q] + w * kq
+            xs[q] = x[q] + step * kq
+    for q in range(N_STATE):
+        out[q, j] = x[q] + h6 * acc[q]
+
+
+def _kernels(stamp: str) -> tuple[Any, Any]:
+    # `stamp` is the kernels' one closure cell: numba's cache key hashes the cells, so the
     # compiled code is keyed by the physics sources as well as by this file
     def rk4(X: F, h: float, G: F, row: int, ccmd: F, uL: F, uR: F, stroke: float, p: Any) -> F:
-        """One RK4 step of every case j of X (N_STATE, n): ground rows row, row + 1, row + 2
-        of G (4, rows, n) at t, t + h/2, t + h; the cylinders stop at their stroke ends."""
+        """One RK4 step of every case j of X (N_STATE, n) (see _rk4_case)."""
         if len(stamp) == 0:
             raise ValueError('no source stamp')
-        n = X.shape[1]
         out = np.empty_like(X)
-        x = np.empty(N_STATE)
-        xs = np.empty(N_STATE)
-        acc = np.empty(N_STATE)
-        h2, h6 = 0.5 * h, h / 6.0
-        for j in range(n):
-            for q in range(N_STATE):
-                x[q] = X[q, j]
-            ul, ur = uL[j], uR[j]
-            if (x[IXL] >= stroke and ul > 0) or (x[IXL] <= 0 and ul < 0):
-                ul = 0.0
-            if (x[IXR] >= stroke and ur > 0) or (x[IXR] <= 0 and ur < 0):
-                ur = 0.0
-            c = ccmd[j]
-            for stage in range(4):
-                r = row if stage == 0 else (row + 2 if stage == 3 else row + 1)
-                s = x if stage == 0 else xs
-                k = _RHS(p, s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11],
-                        s[12], s[13], s[14], s[15], s[16], s[17], s[18],
-                        G[0, r, j], G[1, r, j], G[2, r, j], G[3, r, j], c, ul, ur)
-                w = 1.0 if stage == 0 or stage == 3 else 2.0
-                step = h if stage == 2 else h2
-                for q in range(N_STATE):
-                    kq = k[q]
-                    acc[q] = kq if stage == 0 else acc[q] + w * kq
-                    xs[q] = x[q] + step * kq
-            for q in range(N_STATE):
-                out[q, j] = x[q] + h6 * acc[q]
+        x, xs, acc = np.empty(N_STATE), np.empty(N_STATE), np.empty(N_STATE)
+        for j in range(X.shape[1]):
+            _rk4_case(X, out, j, h, G, row, ccmd[j], uL[j], uR[j], stroke, p, x, xs, acc)
         return out
 
-    return numba.njit(cache=True, error_model='numpy')(rk4)
+    def rk4_run(X: F, h: float, G: F, row: int, ccmd: F, uL: F, uR: F, stroke: float,
+                p: Any) -> F:
+        """len(ccmd) RK4 steps of every case from X (N_STATE, n): step s reads ground rows
+        row + 2 s .. row + 2 s + 2 and inputs ccmd[s], uL[s], uR[s] (n,); returns the states
+        after each step (steps, N_STATE, n)."""
+        if len(stamp) == 0:
+            raise ValueError('no source stamp')
+        n_steps, n = ccmd.shape[0], X.shape[1]
+        traj = np.empty((n_steps, N_STATE, n))
+        x, xs, acc = np.empty(N_STATE), np.empty(N_STATE), np.empty(N_STATE)
+        for s in range(n_steps):
+            src = X if s == 0 else traj[s - 1]
+            dst = traj[s]
+            for j in range(n):
+                _rk4_case(src, dst, j, h, G, row + 2 * s, ccmd[s, j], uL[s, j], uR[s, j], stroke,
+                          p, x, xs, acc)
+        return traj
+
+    jit = numba.njit(cache=True, error_model='numpy')
+    return jit(rk4), jit(rk4_run)
 
 
-_RK4: Any = None
+_KERNELS: tuple[Any, Any] | None = None
+
+
+def _kernels_built() -> tuple[Any, Any]:
+    global _KERNELS
+    if _KERNELS is None:
+        if numba is None:
+            raise SimulationError('the compiled plant needs numba, which does not import here')
+        _KERNELS = _build()
+    return _KERNELS
 
 
 def rk4_kernel() -> Any:
-    """The compiled RK4 kernel, built on first use (numba must import)."""
-    global _RK4
-    if _RK4 is None:
-        if numba is None:
-            raise SimulationError('the compiled plant needs numba, which does not import here')
-        _RK4 = _build()
-    return _RK4
+    """The compiled RK4 step kernel, built on first use (numba must import)."""
+    return _kernels_built()[0]
+
+
+def rk4_run_kernel() -> Any:
+    """The compiled kernel of a run of RK4 steps, built on first use (numba must import)."""
+    return _kernels_built()[1]
 
 
 def warm_up() -> float:

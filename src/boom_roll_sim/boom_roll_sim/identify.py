@@ -36,11 +36,11 @@ from boom_roll_common.cli_args import seed as seed_type
 from boom_roll_controller.core import Controller
 from boom_roll_controller.params import ControllerParams
 
-from .batch import closed_loop
 from .errors import SimError
 from .identify_cache import Cache, Settings, write_atomic
 from .machine import MachineParams, config_dir, load_machine
 from .metrics import settling_time, study_metrics
+from .open_loop import open_loop
 from .scenarios import load_scenario
 from .simulation import Simulation
 
@@ -98,11 +98,12 @@ def _constant(current: float) -> ControllerParams:
 def _run(machine: MachineParams, scenarios: Sequence[Any], seeds: Sequence[int],
          currents: Sequence[float], duration: float, dt: float | None = None,
          keep: list[Any] | None = None) -> list[dict[str, float]]:
-    """Closed loop (constant-current controller core) of one vectorised batch; metrics (the
+    """One vectorised batch at the currents a constant-current controller core commands, open
+    loop (open_loop: the closed loop's samples, integrated in one compiled run); metrics (the
     recorded series appended to `keep` if given)."""
     sim = Simulation(machine, list(scenarios), seed=list(seeds), n_cases=len(scenarios), dt=dt)
     ctl = Controller([_constant(c) for c in currents])
-    series = closed_loop(sim, ctl, duration)
+    series = open_loop(sim, duration, ctl.peek(0.0).current, ctl.control_period)
     if keep is not None:
         keep.extend(series)
     out = []

@@ -21,12 +21,12 @@ from boom_roll_common.damper import CURRENT_MAX_A
 from boom_roll_common.samples import BoomSample, ChassisSample, ChassisSource, HeightsSample, SensorSample
 from boom_roll_common.suspension import ARRAY
 
-from .compiled_plant import CompiledStepper, resolve_backend
+from .compiled_plant import CompiledStepper, resolve_backend, rk4_run_kernel
 from .errors import SimulationError
 from .machine import MachineParams
 from .model import IPHI, IPHID, IPSI, ITH, ITHD, IXL, IXR, N_STATE, Plant
 from .scenarios import Scenario
-from .sensors import NoiseBank, ground_under_boom, make_stream, range_limited
+from .sensors import NoiseBank, Stream, ground_under_boom, make_stream, range_limited
 
 F = npt.NDArray[np.float64]
 DEFAULT_DT = 0.01  # s; RK4 error at this step is far below the 1 % dt-halving bound
@@ -58,6 +58,18 @@ class SimTruthSample:
     roll_stop_torque: Any
     ground_left_wheel: Any
     ground_right_wheel: Any
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """What Simulation.integrate() stepped through: index a is step step0 + a. states (steps +
+    1, N_STATE, n), the wheels' ground (zl, zr) (steps + 1, 2, n), the ground under each
+    ultrasonic sensor (steps + 1, n, n_sensors) when the boom's ground is a surface, else None."""
+
+    step0: int
+    states: F
+    wheels: F
+    sensor_ground: F | None
 
 
 class Simulation:
@@ -118,6 +130,7 @@ class Simulation:
         self._hc_cmd = np.zeros((2, n_cases))
         self._wing_sensors = (int(np.argmax(self._positions)), int(np.argmin(self._positions)))
         self._step = 0
+        self._spent = False  # integrate() ran: no sensor state to advance() from
         self._table_start = -1
         self._pending: list[tuple[float, int, SensorSample]] = []
         self._seq = 0
@@ -146,6 +159,16 @@ class Simulation:
     @property
     def n_cases(self) -> int:
         return self.n
+
+    @property
+    def streams(self) -> tuple[Stream, Stream, Stream]:
+        """The sensor schedules: (chassis GPS or IMU, pots, ultrasonics)."""
+        return self._chassis, self._pots, self._us
+
+    @property
+    def sensor_drop(self) -> float:
+        """m, how far the ultrasonic sensors hang below the boom points boom_points gives."""
+        return float(self._sensor_drop)
 
     def _ground_tables(self, step0: int) -> None:
         """Ground heights/velocities at half steps for steps [step0, step0 + TABLE_CHUNK]."""
@@ -236,6 +259,9 @@ class Simulation:
         """Integrate to t_end (s) holding `current` (A per damper, float or (n_cases,),
         clamped to [0, 2], NaN = 0 A) over (t, t_end]; returns the sensor samples with stamps
         in (t, t_end], in time order (float values for one case, arrays for a batch)."""
+        if self._spent:
+            raise SimulationError('this simulation was integrated without its sensors '
+                                  '(integrate()): it cannot advance() any more')
         n_steps = round((t_end - self.t) / self.dt)
         if n_steps < 0:
             raise SimulationError(f't_end = {t_end!r} s is before the simulation time {self.t!r} s')
@@ -277,6 +303,70 @@ class Simulation:
         self._pending = [p for p in self._pending if p[0] > t_end + 1e-9]
         out.sort(key=lambda p: (p[0], p[1]))
         return [p[2] for p in out]
+
+    def integrate(self, currents: F) -> Trajectory:
+        """Integrate len(currents) steps from sim.t, step s with currents[s] (A, (steps,
+        n_cases), clamped and NaN = 0 A as advance() does), through the compiled run kernel,
+        without sensor samples: the states and grounds of every step instead (the sensors
+        are computed from them afterwards, open_loop.py). Steps, states and the height control
+        (its ultrasonic readings at their sample steps) are those advance() takes; the
+        simulation cannot advance() afterwards. Needs the compiled plant."""
+        if self._compiled is None:
+            raise SimulationError('integrate() needs the compiled plant (plant = compiled)')
+        if self._spent:
+            raise SimulationError('this simulation was integrated already')
+        cur = np.asarray(currents, dtype=float).reshape(-1, self.n)
+        cc = np.ascontiguousarray(np.clip(np.where(np.isfinite(cur), cur, 0.0), 0.0, CURRENT_MAX_A))
+        self._spent = True
+        step0, total = self._step, cc.shape[0]
+        traj = Trajectory(step0, np.empty((total + 1, N_STATE, self.n)),
+                          np.empty((total + 1, 2, self.n)),
+                          np.empty((total + 1, self.n, self.machine.n_sensors))
+                          if self.boom_ground == 'surface' else None)
+        self._record(traj, 0, np.array(self._X, dtype=float).reshape(N_STATE, self.n), 0)
+        run, stroke, hc = rk4_run_kernel(), float(self.machine.cylinder_stroke), bool(self._hc.any())
+        while self._step < step0 + total:
+            i = self._step - self._table_start
+            if i + 1 > TABLE_CHUNK:
+                self._ground_tables(self._step)
+                i = 0
+            seg = min(TABLE_CHUNK - i, step0 + total - self._step)
+            if hc:  # the height control reads the ultrasonics: stop at their next sample
+                us = self._us
+                seg = min(seg, (-(self._step + us.latency)) % us.period or us.period)
+            a = self._step - step0
+            uL, uR = (np.ascontiguousarray(
+                (self._u_tab[side][i:i + seg] if self._any_script else np.zeros((seg, self.n)))
+                + (np.where(self._hc, self._hc_cmd[side], 0.0) if hc else 0.0)) for side in (0, 1))
+            X = np.ascontiguousarray(traj.states[a])
+            out = run(X, self.dt, self._G, 2 * i, cc[a:a + seg], uL, uR, stroke, self._compiled.p)
+            self._record(traj, a + 1, out, 2 * i + 2)
+            self._step += seg
+            self._X = out[-1][:, 0].tolist() if self.scalar else out[-1]
+            g = self._g_tab[2 * (i + seg)]
+            self._ground_now = g[:2]
+            if hc and self._us.measures_at(self._step):
+                k = self._sample_k[self._us.name]
+                self._sample_k[self._us.name] = k + 1
+                m = self.machine
+                meas, _ = range_limited(self._true_heights(), self._noise.get(self._us.name, k),
+                                        m.ultrasonic_noise, m.ultrasonic_min_range,
+                                        m.ultrasonic_max_range)
+                self._height_control(meas)
+        return traj
+
+    def _record(self, traj: Trajectory, a: int, states: F, row: int) -> None:
+        """Store states (seg, N_STATE, n) or one (N_STATE, n) from trajectory index a; their
+        wheel grounds from ground row `row` on (every other row: the full steps)."""
+        seg = states.shape[0] if states.ndim == 3 else 1
+        traj.states[a:a + seg] = states
+        if a == 0:
+            traj.wheels[0] = np.asarray(self._ground_now, dtype=float).reshape(2, self.n)
+        else:
+            traj.wheels[a:a + seg] = self._G[:2, row:row + 2 * seg:2].transpose(1, 0, 2)
+        if traj.sensor_ground is not None:
+            i = self._step - self._table_start + (a > 0)
+            traj.sensor_ground[a:a + seg] = self._sg_tab[i:i + seg]
 
     def _compiled_step(self, X: Any, dt: float, i: int, ccmd: Any, uL: Any, uR: Any) -> Any:
         assert self._compiled is not None
