@@ -1,6 +1,7 @@
 """Model speed, the numpy plant (the reference) beside the compiled one in the same run:
 simulated seconds per wall second for one open-loop run, one closed-loop run, the 48-case batch
-(12 sinusoids x 4 controller settings, 30 s) and 200 cases; the compiled path's first call
+(12 sinusoids x 4 controller settings, 30 s) and 200 cases, and the open-loop run on the
+held-current path (open_loop); the compiled path's first call
 (compilation, or loading numba's cache) is timed apart. Prints numbers only.
 
     python tests/benchmarks/bench_sim.py [--paths numpy,compiled] [--repeat N]
@@ -16,6 +17,7 @@ from boom_roll_controller.params import ControllerParams as P
 from boom_roll_sim import compiled_plant
 from boom_roll_sim.batch import Case, run_batch
 from boom_roll_sim.machine import load_machine
+from boom_roll_sim.open_loop import open_loop as held_run
 from boom_roll_sim.scenarios import load_scenario
 from boom_roll_sim.simulation import Simulation
 
@@ -31,10 +33,18 @@ def open_loop() -> None:
         sim.advance(k * 0.02, 0.0)
 
 
+def open_loop_fast() -> None:
+    # the held-current fast path (one compiled run, sensors afterwards); on the numpy plant the
+    # stepping loop it stands for
+    m = load_machine('30m')
+    held_run(Simulation(m, load_scenario('sine_3.5deg_4s', m)), 30.0, 0.0)
+
+
 def parts() -> list[tuple[str, float, Callable[[], object]]]:
     """(label, simulated seconds, run)."""
     return [
         ('one run open loop (sim only, 30 s)', 30.0, open_loop),
+        ('one run open loop, held-current path', 30.0, open_loop_fast),
         ('one run closed loop (+controller)', 30.0, lambda: run_batch([Case('sine_3.5deg_4s', P(style='5'))])),
         ('batch 48 cases x 30 s closed loop', 48 * 30.0,
          lambda: run_batch([Case(s, c) for s in SINES for c in CTL])),
@@ -52,6 +62,7 @@ def main() -> None:
     if 'compiled' in paths:
         t0 = time.perf_counter()
         compiled_plant.rk4_kernel()
+        compiled_plant.warm_up()
         m = load_machine('30m')
         Simulation(m, load_scenario('wing_raise', m), plant='compiled').advance(0.02, 0.0)
         print(f'compiled plant, first call in this process (compile or cache load): '

@@ -192,13 +192,16 @@ def rk4_run_kernel() -> Any:
 
 
 def warm_up() -> float:
-    """Compile the kernel (or load it from numba's cache) by one step of a level machine at
-    rest; returns the wall time it took (s)."""
+    """Compile both kernels (or load them from numba's cache) by one step of a level machine
+    at rest; returns the wall time it took (s)."""
     t0 = time.perf_counter()
     m = load_machine('30m')
     plant = Plant(m, scalar=False)
     X = np.asarray(plant.nominal_state(), dtype=np.float64).reshape(N_STATE, 1)
-    CompiledStepper(plant.rhs_params(), 1, m.cylinder_stroke).step(X, 0.01, np.zeros((4, 3, 1)), 0, 0.0, 0.0, 0.0)
+    stepper = CompiledStepper(plant.rhs_params(), 1, m.cylinder_stroke)
+    stepper.step(X, 0.01, np.zeros((4, 3, 1)), 0, 0.0, 0.0, 0.0)
+    zero = np.zeros((1, 1))
+    rk4_run_kernel()(X, 0.01, np.zeros((4, 3, 1)), 0, zero, zero, zero, stepper.stroke, stepper.p)
     return time.perf_counter() - t0
 
 
