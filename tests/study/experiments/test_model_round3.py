@@ -61,3 +61,26 @@ def test_bad_input_is_refused_in_one_line(args: list[str], match: str, capsys) -
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and err.startswith('model_round3: ')
     assert re.search(match, err), err
+
+
+def test_factors_every_row_shows_every_figure_and_the_rows_met(monkeypatch) -> None:
+    from boom_roll_sim.identify import FIGURES
+    from boom_roll_study.experiments import model_round3
+
+    def fake(machine, seeds):
+        out = {f.key: f.field for f in FIGURES}  # the field itself: every value row met
+        out['terrain_chassis_rate_mild'] = 0.5
+        if machine.centering_preload > 0.0:
+            out['terrain_boom_rate_medium'] = 0.42 * 2  # one row off
+        return out
+
+    monkeypatch.setattr(model_round3, 'figures', fake)
+    table = model_round3.factors_table(['30m', 'docs/model_round3/machine_preload3.yaml'], 1,
+                                       every_row=True)
+    lines = table.splitlines()
+    assert len(lines) == 2 + len(FIGURES) + 2
+    assert any(line.startswith('| terrain medium, height control off: StDev boom roll rate | 0.42 deg/s | 0.42 | 0.84 |')
+               for line in lines)
+    # the field's own values meet every row of the card, one figure off costs one row
+    met = [line for line in lines if 'card rows met' in line][0]
+    assert met.split('|')[3:5] == [' **19** ', ' **18** ']

@@ -4,7 +4,7 @@ deciding rows over machine-file variants.
 
     python -m boom_roll_study.experiments.model_round3 decay   [--machine M]
     python -m boom_roll_study.experiments.model_round3 design  [--machine M] [--seeds N]
-    python -m boom_roll_study.experiments.model_round3 factors FILE... [--seeds N]
+    python -m boom_roll_study.experiments.model_round3 factors FILE... [--seeds N] [--every-row]
 
 Every table is Markdown on stdout. Bad input (unknown machine, file that is no machine)
 answers one line and exit 2.
@@ -26,9 +26,11 @@ from boom_roll_controller.errors import ControllerError
 from boom_roll_controller.params import ControllerParams
 from boom_roll_sim.batch import Case, RunResult, run_batch
 from boom_roll_sim.errors import SimError
-from boom_roll_sim.identify import DEFAULT_SEEDS, FIGURES, SETTLE_RUN, figures
+from boom_roll_sim.identify import DEFAULT_SEEDS, FIGURE_KEYS, FIGURES, SETTLE_RUN, figures
 from boom_roll_sim.machine import load_machine
 from boom_roll_sim.metrics import settling_time
+from boom_roll_sim.model_card import Row as CardRow
+from boom_roll_sim.model_card import rows as card_rows
 from boom_roll_study.experiments.common import (
     CONSTANT,
     CONSTANT_2A,
@@ -231,9 +233,11 @@ def design_table(machine: str, seeds: int) -> str:
     return md_table(head, rows)
 
 
-def factors_table(files: Sequence[str], seeds: int, cache: Path | None = None) -> str:
-    """The model card's deciding rows (CARD_ROWS) per machine file, the first the reference.
-    `cache`: a JSON file of figures per (file, seeds), read and extended, so a long run resumes."""
+def factors_table(files: Sequence[str], seeds: int, cache: Path | None = None,
+                  every_row: bool = False) -> str:
+    """The model card's deciding rows (CARD_ROWS; `every_row`: every figure and the rows met of
+    the card) per machine file, the first the reference. `cache`: a JSON file of figures per
+    (file, seeds), read and extended, so a long run resumes."""
     labels = {f.key: (f.label, f.field, f.unit) for f in FIGURES}
     known = json.loads(cache.read_text()) if cache is not None and cache.is_file() else {}
     cols = []
@@ -245,10 +249,20 @@ def factors_table(files: Sequence[str], seeds: int, cache: Path | None = None) -
                 cache.write_text(json.dumps(known, indent=1, sort_keys=True))
         cols.append(known[key])
     rows = []
-    for key in CARD_ROWS:
+    for key in (FIGURE_KEYS if every_row else CARD_ROWS):
         label, field, unit = labels[key]
         rows.append([label, f'{field:.3g} {unit}'] + [f'{c[key]:.3g}' for c in cols])
+    if every_row:
+        cards = [card_rows(model=c) for c in cols]
+        rows.append(['wing raise vs current: shape', '-'] + ['met' if _passed(c, 'wing_shape') else 'not met'
+                                                            for c in cards])
+        rows.append(['**card rows met**', f'of {len(cards[0])}'] + [f'**{sum(r.passed for r in c)}**'
+                                                                   for c in cards])
     return md_table(['figure', 'field'] + list(files), rows)
+
+
+def _passed(card: Sequence[CardRow], key: str) -> bool:
+    return next(r.passed for r in card if r.key == key)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -261,6 +275,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument('--seeds', type=int, default=len(DEFAULT_SEEDS),
                     help='terrain (factors) or sensor-noise (design) seeds, >= 1')
     ap.add_argument('--cache', type=Path, default=None, help='factors: JSON cache of the figures')
+    ap.add_argument('--every-row', action='store_true',
+                    help='factors: every card figure and the rows met, not only the deciding ones')
     a = ap.parse_args(argv)
     try:
         if a.seeds < 1:
@@ -274,7 +290,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         elif a.what == 'design':
             print(design_table(a.machine, a.seeds))
         else:
-            print(factors_table(a.files, a.seeds, a.cache))
+            print(factors_table(a.files, a.seeds, a.cache, a.every_row))
     except (SimError, ControllerError) as e:
         print(f'model_round3: {e}', file=sys.stderr)
         return 2
