@@ -1,0 +1,18 @@
+# The 30 m machine with the third round's suspension structure, identified with the terrain figures weighted first (identify --weight terrain=5).
+# One plant of the bracket (docs/model.md, the bracket; docs/model_round3.md): every value not listed is 30m's.
+name: 30m_terrain
+extends: 30m
+parameters:
+  wheel_stiffness: {value: 139300.0, unit: N/m, source: identified (boom_roll_sim.identify over the third round structure, --weight terrain=5, objective 26.299, 441 evaluations in docs/model_round3/identify_cache_30m_terrain.json; docs/model_round3.md)}
+  wheel_damping: {value: 12430.0, unit: N*s/m, source: identified (boom_roll_sim.identify over the third round structure, --weight terrain=5, objective 26.299, 441 evaluations in docs/model_round3/identify_cache_30m_terrain.json; docs/model_round3.md)}
+  centering_stiffness: {value: 21880.0, unit: N*m/rad, source: identified (boom_roll_sim.identify over the third round structure, --weight terrain=5, objective 26.299, 441 evaluations in docs/model_round3/identify_cache_30m_terrain.json; docs/model_round3.md)}
+  centering_preload: {value: 624.8, unit: N*m, source: identified (boom_roll_sim.identify over the third round structure, --weight terrain=5, objective 26.299, 441 evaluations in docs/model_round3/identify_cache_30m_terrain.json; docs/model_round3.md)}
+  suspension_friction: {value: 1389.0, unit: N*m, source: identified (boom_roll_sim.identify over the third round structure, --weight terrain=5, objective 26.299, 441 evaluations in docs/model_round3/identify_cache_30m_terrain.json; docs/model_round3.md)}
+  damper_lever_arm: {value: 2.0, unit: m, source: identified (boom_roll_sim.identify over the third round structure, --weight terrain=5, objective 26.299, 441 evaluations in docs/model_round3/identify_cache_30m_terrain.json; docs/model_round3.md)}
+  mr_yield_fraction_0A: {value: 0.5722, unit: '-', source: identified (boom_roll_sim.identify over the third round structure, --weight terrain=5, objective 26.299, 441 evaluations in docs/model_round3/identify_cache_30m_terrain.json; docs/model_round3.md)}
+  mr_yield_fraction_2A: {value: 0.4901, unit: '-', source: identified (boom_roll_sim.identify over the third round structure, --weight terrain=5, objective 26.299, 441 evaluations in docs/model_round3/identify_cache_30m_terrain.json; docs/model_round3.md)}
+  mr_preyield_displacement: {value: 0.0004337, unit: m, source: identified (boom_roll_sim.identify over the third round structure, --weight terrain=5, objective 26.299, 441 evaluations in docs/model_round3/identify_cache_30m_terrain.json; docs/model_round3.md)}
+  friction_breakaway: {value: 1389.0, unit: N*m, source: identified (boom_roll_sim.identify over the third round structure, --weight terrain=5, objective 26.299, 441 evaluations in docs/model_round3/identify_cache_30m_terrain.json; docs/model_round3.md)}
+  bristle_stiffness: {value: 7161000.0, unit: N*m/rad, source: identified (boom_roll_sim.identify over the third round structure, --weight terrain=5, objective 26.299, 441 evaluations in docs/model_round3/identify_cache_30m_terrain.json; docs/model_round3.md)}
+  wing_flex_frequency: {value: 2.701, unit: Hz, source: identified (boom_roll_sim.identify over the third round structure, --weight terrain=5, objective 26.299, 441 evaluations in docs/model_round3/identify_cache_30m_terrain.json; docs/model_round3.md)}
+  wing_flex_damping_ratio: {value: 0.01, unit: '-', source: identified (boom_roll_sim.identify over the third round structure, --weight terrain=5, objective 26.299, 441 evaluations in docs/model_round3/identify_cache_30m_terrain.json; docs/model_round3.md)}
