@@ -1,0 +1,1 @@
+../src/boom_roll_controller/config/controller_estimated_30m_balanced.yaml

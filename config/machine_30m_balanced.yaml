@@ -1,0 +1,1 @@
+../src/boom_roll_sim/config/machine_30m_balanced.yaml

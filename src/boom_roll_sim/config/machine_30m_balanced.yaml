@@ -1,0 +1,18 @@
+# The 30 m machine with the third round's suspension structure, identified with every figure weighted alike.
+# One plant of the bracket (docs/model.md, the bracket; docs/model_round3.md): every value not listed is 30m's.
+name: 30m_balanced
+extends: 30m
+parameters:
+  wheel_stiffness: {value: 130600.0, unit: N/m, source: identified (boom_roll_sim.identify over the third round structure, every figure weight 1, objective 8.284, 442 evaluations in docs/model_round3/identify_cache_30m_balanced.json; docs/model_round3.md)}
+  wheel_damping: {value: 14170.0, unit: N*s/m, source: identified (boom_roll_sim.identify over the third round structure, every figure weight 1, objective 8.284, 442 evaluations in docs/model_round3/identify_cache_30m_balanced.json; docs/model_round3.md)}
+  centering_stiffness: {value: 10000.0, unit: N*m/rad, source: identified (boom_roll_sim.identify over the third round structure, every figure weight 1, objective 8.284, 442 evaluations in docs/model_round3/identify_cache_30m_balanced.json; docs/model_round3.md)}
+  centering_preload: {value: 972.8, unit: N*m, source: identified (boom_roll_sim.identify over the third round structure, every figure weight 1, objective 8.284, 442 evaluations in docs/model_round3/identify_cache_30m_balanced.json; docs/model_round3.md)}
+  suspension_friction: {value: 714.8, unit: N*m, source: identified (boom_roll_sim.identify over the third round structure, every figure weight 1, objective 8.284, 442 evaluations in docs/model_round3/identify_cache_30m_balanced.json; docs/model_round3.md)}
+  damper_lever_arm: {value: 2.0, unit: m, source: identified (boom_roll_sim.identify over the third round structure, every figure weight 1, objective 8.284, 442 evaluations in docs/model_round3/identify_cache_30m_balanced.json; docs/model_round3.md)}
+  mr_yield_fraction_0A: {value: 0.4953, unit: '-', source: identified (boom_roll_sim.identify over the third round structure, every figure weight 1, objective 8.284, 442 evaluations in docs/model_round3/identify_cache_30m_balanced.json; docs/model_round3.md)}
+  mr_yield_fraction_2A: {value: 0.5145, unit: '-', source: identified (boom_roll_sim.identify over the third round structure, every figure weight 1, objective 8.284, 442 evaluations in docs/model_round3/identify_cache_30m_balanced.json; docs/model_round3.md)}
+  mr_preyield_displacement: {value: 0.0005339, unit: m, source: identified (boom_roll_sim.identify over the third round structure, every figure weight 1, objective 8.284, 442 evaluations in docs/model_round3/identify_cache_30m_balanced.json; docs/model_round3.md)}
+  friction_breakaway: {value: 714.8, unit: N*m, source: identified (boom_roll_sim.identify over the third round structure, every figure weight 1, objective 8.284, 442 evaluations in docs/model_round3/identify_cache_30m_balanced.json; docs/model_round3.md)}
+  bristle_stiffness: {value: 3611000.0, unit: N*m/rad, source: identified (boom_roll_sim.identify over the third round structure, every figure weight 1, objective 8.284, 442 evaluations in docs/model_round3/identify_cache_30m_balanced.json; docs/model_round3.md)}
+  wing_flex_frequency: {value: 2.612, unit: Hz, source: identified (boom_roll_sim.identify over the third round structure, every figure weight 1, objective 8.284, 442 evaluations in docs/model_round3/identify_cache_30m_balanced.json; docs/model_round3.md)}
+  wing_flex_damping_ratio: {value: 0.01496, unit: '-', source: identified (boom_roll_sim.identify over the third round structure, every figure weight 1, objective 8.284, 442 evaluations in docs/model_round3/identify_cache_30m_balanced.json; docs/model_round3.md)}
