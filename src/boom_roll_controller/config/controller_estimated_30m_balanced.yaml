@@ -5,6 +5,8 @@
   ros__parameters:
     # common
     style: estimated
+    # trigger
+    wing_trigger: true
     # skyhook
     skyhook_gain: 0.0
     # estimated
@@ -13,7 +15,8 @@
     estimated_force_law: true
     estimated_mode_gain: 90000.0
     estimated_terrain_ratio: 0.3
-    estimated_mode_max_current: 1.0
+    estimated_mode_cutoff_ratio: 3.0
+    estimated_mode_damping_ratio: 4.2
     # estimator
     estimator_latency: 0.1
     estimator_model: pendulum
