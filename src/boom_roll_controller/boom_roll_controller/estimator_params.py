@@ -47,7 +47,7 @@ ESTIMATOR_PARAMETERS: tuple[ParamSpec, ...] = (
               "estimator_model pendulum: wings' first bending mode, clamped"),
     ParamSpec('estimator_flex_damping_ratio', float, 0.01, 0.0, 1.0, '1',
               "estimator_model pendulum: its damping ratio"),
-    ParamSpec('estimator_centering_stiffness', float, 25000.0, 0.0, 1000000.0, 'N*m/rad',
+    ParamSpec('estimator_centering_stiffness', float, 25000.0, 0.0, 10000000.0, 'N*m/rad',
               "estimator_model pendulum: centring spring on the relative roll"),
     ParamSpec('estimator_suspension_damping', float, 5000.0, 0.0, 1000000.0, 'N*m*s/rad',
               'estimator_model pendulum: viscous suspension damping on the relative rate'),

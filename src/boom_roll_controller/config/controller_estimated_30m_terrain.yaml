@@ -21,19 +21,19 @@
     estimator_pivot_coupling: -630.0
     estimator_gravity_stiffness: 5150.25
     estimator_flex_inertia: 22500.0
-    estimator_flex_frequency: 2.701
-    estimator_flex_damping_ratio: 0.01
-    estimator_centering_stiffness: 21880.0
+    estimator_flex_frequency: 1.079
+    estimator_flex_damping_ratio: 0.02935
+    estimator_centering_stiffness: 1560000.0
     estimator_suspension_damping: 5000.0
-    estimator_friction: 1389.0
-    estimator_friction_breakaway: 1389.0
-    estimator_bristle_stiffness: 7161000.0
+    estimator_friction: 167.6
+    estimator_friction_breakaway: 1341.0
+    estimator_bristle_stiffness: 4181000.0
     estimator_bristle_damping: 22560.0
     estimator_stribeck_velocity: 0.005
-    estimator_damper_lever_arm: 2.0
-    estimator_yield_fraction_0A: 0.5722
-    estimator_yield_fraction_2A: 0.4901
-    estimator_preyield_displacement: 0.0004337
+    estimator_damper_lever_arm: 1.554
+    estimator_yield_fraction_0A: 0.4256
+    estimator_yield_fraction_2A: 0.8052
+    estimator_preyield_displacement: 0.00465
     estimator_coil_time_constant: 0.02
     estimator_stop_angle: 0.0436332
     estimator_stop_stiffness: 50000000.0
