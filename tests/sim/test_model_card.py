@@ -10,6 +10,7 @@ import pytest
 
 from boom_roll_sim import model_card
 from boom_roll_sim.identify import FIGURES
+from boom_roll_sim.machine import load_machine
 
 
 @pytest.fixture(scope='module')
@@ -50,3 +51,21 @@ def test_unmet_rows_are_exactly_the_documented_ones(card):
 def test_card_prints(card, capsys):
     text = model_card.format_rows(card, markdown=True)
     assert text.count('\n') == len(card) + 1
+
+
+# The bracket's cards as docs/model.md shows them (slow for the same reason as above).
+BRACKET_UNMET = {
+    '30m_balanced': {'wing_roll_0A', 'terrain_boom_rate_mild', 'terrain_boom_rate_medium'},
+    '30m_terrain': {'wing_r2_0A', 'wing_roll_0A', 'wing_rate_0A', 'wing_r2_0.00A',
+                    'terrain_chassis_rate_medium', 'wing_shape', 'wing_table'},
+    '30m_wing': {'wing_roll_0A', 'wing_rate_0A', 'terrain_chassis_rate_medium',
+                 'terrain_boom_rate_mild', 'terrain_boom_rate_medium', 'terrain_r2_medium',
+                 'wing_shape'},
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('machine', sorted(BRACKET_UNMET))
+def test_the_bracket_cards_miss_exactly_the_documented_rows(machine):
+    failing = {r.key for r in model_card.rows(load_machine(machine)) if not r.passed}
+    assert failing == BRACKET_UNMET[machine]
