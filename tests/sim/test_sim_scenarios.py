@@ -88,7 +88,7 @@ def test_malformed_machine_file(tmp_path, edit, match):
 
 
 def test_unknown_machine():
-    with pytest.raises(MachineError, match=r"unknown machine '99m'.*known: \['30m', '30m_imu', '36m'\]"):
+    with pytest.raises(MachineError, match=r"unknown machine '99m'.*known: \['30m', '30m_balanced', '30m_imu', '30m_terrain', '30m_wing', '36m'\]"):
         load_machine('99m')
 
 

@@ -105,7 +105,7 @@ def test_help_and_bad_arguments(capsys):
 
 
 @pytest.mark.parametrize('machine,match', [
-    ('40m', r"unknown machine '40m'.*known: \['30m', '30m_imu', '36m'\]"),
+    ('40m', r"unknown machine '40m'.*known: \['30m', '30m_balanced', '30m_imu', '30m_terrain', '30m_wing', '36m'\]"),
     ('/nonexistent/m.yaml', r'/nonexistent/m.yaml'),
 ])
 def test_bad_machine_fails_before_simulating(capsys, tmp_path, machine, match):
