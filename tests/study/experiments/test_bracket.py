@@ -98,7 +98,7 @@ def test_the_tables_compare_each_member_with_its_own_baseline_and_best_constant(
     (['--machines', 'bogus'], r"unknown machine 'bogus'"),
     (['--presets', 'style5'], r"--presets 'style5': allowed style 5 field, tuned, skyhook, estimated"),
     (['--variant', 'estimated_mode_gain=-1'], r'estimated_mode_gain'),
-    (['--ensemble', '-1'], r'--ensemble -1 / --seeds 2: allowed >= 0 / >= 1'),
+    (['--ensemble', '-1'], r'--ensemble -1 / --seeds 1: allowed >= 0 / >= 1'),
 ])
 def test_bad_options_are_refused_in_one_line(capsys, argv, match) -> None:
     assert experiment(['bracket', *argv]) == 2

@@ -1,9 +1,8 @@
 """`experiment bracket`: every controller preset judged on the plants of the bracket and their
 perturbed ensembles, on every machine; one table per machine, family x plant.
 
-    experiment bracket [--plants 30m,docs/model_round3/machine_k40.yaml]
-                       [--machines 30m,30m_imu,36m] [--ensemble 2] [--seeds 2]
-                       [--currents 0.5,1,2] [--sines full|short] [--presets ...]
+    experiment bracket [--plants 30m,30m_terrain,30m_wing] [--machines 30m,30m_imu,36m]
+                       [--ensemble 1] [--seeds 1] [--currents 1,2] [--sines short|full] [--presets ...]
                        [--variant 'name=value,...']
                        [--save FILE | --load FILE] [--workers N]
 
@@ -22,7 +21,8 @@ out-of-range samples excluded); on the ramp, where the ultrasonics leave their r
 the boom's angle to ground after it (t >= 3 s, the plant's truth). StDev chassis roll beside.
 A family's value on a plant is the mean over its scenarios and seeds; mean and worst are over
 the nominal plant and its ensemble members, of each member's change against the same member's
-constant 0 A (or best constant).
+constant 0 A (or best constant). The defaults (3 machines x 3 plants x 2 members x 7 controllers
+x 8 runs) took 11.5 min with two workers on the shared 2-core machine.
 
 Targets checked for the estimated preset (and each variant): StDev R2 below constant 0 A
 (worst change < 0; 'tie' up to +0.5 %), no more than 2 % above the best constant (worst), chassis
@@ -150,13 +150,13 @@ def _floats(text: str, what: str, low: float, high: float) -> list[float]:
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog='experiment bracket', description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument('--plants', default='30m,docs/model_round3/machine_k40.yaml',
+    ap.add_argument('--plants', default='30m,30m_terrain,30m_wing',
                     help='plants of the bracket: 30 m machine names or files, comma-separated')
     ap.add_argument('--machines', default='30m,30m_imu,36m', help='shipped machines')
-    ap.add_argument('--ensemble', type=int, default=2, help='perturbed members per plant, >= 0')
-    ap.add_argument('--seeds', type=int, default=2, help='terrain seeds per family, >= 1')
-    ap.add_argument('--currents', default='0.5,1,2', help='constant currents besides 0 A, A')
-    ap.add_argument('--sines', choices=('full', 'short'), default='full')
+    ap.add_argument('--ensemble', type=int, default=1, help='perturbed members per plant, >= 0')
+    ap.add_argument('--seeds', type=int, default=1, help='terrain seeds per family, >= 1')
+    ap.add_argument('--currents', default='1,2', help='constant currents besides 0 A, A')
+    ap.add_argument('--sines', choices=('short', 'full'), default='short')
     ap.add_argument('--presets', default=','.join(PRESETS),
                     help=f'the presets besides the constants, of {", ".join(PRESETS)}')
     ap.add_argument('--variant', action='append', default=[],
