@@ -37,7 +37,7 @@ ROS = frozenset({'rclpy', 'rosidl_runtime_py', 'rpyutils', 'boom_roll_msgs', 'ca
 PURE: dict[str, frozenset[str]] = {
     **{f'boom_roll_common.{m}': ROS | {'can'} for m in (
         'samples', 'damper', 'stamps', 'config_files', 'lockstep', 'domains', 'failsafe_tally',
-        'graph_guard', 'package_checks', 'param_specs', 'suspension', 'cli_args')},
+        'graph_guard', 'package_checks', 'param_specs', 'suspension', 'cli_args', 'guard')},
     **{f'boom_roll_controller.{m}': ROS | {'can'} for m in (
         'errors', 'params', 'filters', 'triggers', 'state_machine', 'inputs', 'core', 'presets', 'estimator',
         'pendulum_estimator', 'param_spec', 'output', 'estimator_params', 'laws', 'laws.base', 'laws.constant',

@@ -23,6 +23,14 @@ import can
 from boom_roll_bridge.errors import BridgeConfigError, BusOpenError
 from boom_roll_bridge.mapping import BusSpec
 
+# What python-can's drivers raise on open: CanError (CanInitializationError,
+# CanInterfaceNotImplementedError), OSError (no such device, permission), ImportError (a driver's
+# optional library missing), ValueError/TypeError (an option the interface does not take).
+_OPEN_ERRORS = (can.CanError, OSError, ImportError, ValueError, TypeError)
+# What a driver raises on send or shutdown: CanOperationError (ENOBUFS, a full queue, bus-off),
+# OSError (the interface went away), ValueError (a frame the interface cannot carry).
+_IO_ERRORS = (can.CanError, OSError, ValueError)
+
 # linux/can/error.h: error class bits in the identifier of an error frame, details in data[1].
 CAN_ERR_TX_TIMEOUT = 0x001
 CAN_ERR_CRTL = 0x004
@@ -139,7 +147,7 @@ def open_bus(spec: BusSpec, can_filters: Sequence[dict[str, Any]] | None) -> can
     try:
         return can.Bus(interface=spec.interface, channel=spec.channel,
                        can_filters=list(can_filters) if can_filters else None, **kwargs)
-    except Exception as exc:  # drivers raise CanError, OSError, ImportError, ValueError...
+    except _OPEN_ERRORS as exc:
         raise BusOpenError(f'cannot open CAN interface {spec.interface!r} channel '
                            f'{spec.channel!r}: {exc}') from exc
 
@@ -239,13 +247,13 @@ class ManagedBus:
     def _try_open(self, now: float) -> None:
         try:
             bus = self._opener()
-        except Exception as exc:
+        except (BusOpenError, *_OPEN_ERRORS) as exc:
             self._schedule_retry(now, f'open failed: {exc}')
             return
         self._fault = None  # before the receive thread starts: it may report a fault at once
         try:
             notifier = can.Notifier(bus, [self.listener], timeout=self._notifier_timeout)
-        except Exception as exc:  # e.g. the bus already has a Notifier
+        except (ValueError, RuntimeError) as exc:  # the bus already has a Notifier; no thread
             self._close_bus(bus)
             self._schedule_retry(now, f'cannot start receive thread: {exc}')
             return
@@ -275,7 +283,7 @@ class ManagedBus:
         if notifier is not None:
             try:
                 notifier.stop(timeout=2.0 * self._notifier_timeout + 0.1)
-            except Exception:  # a dying driver may raise from its own shutdown path
+            except (*_IO_ERRORS, RuntimeError):  # a dying driver raises from its own shutdown
                 pass
         if bus is not None:
             self._close_bus(bus)
@@ -284,7 +292,7 @@ class ManagedBus:
         if self._owns_bus:
             try:
                 bus.shutdown()
-            except Exception:
+            except _IO_ERRORS:  # a dying driver: the bus is gone either way
                 pass
 
     def send(self, frame: can.Message) -> bool:
@@ -295,7 +303,7 @@ class ManagedBus:
             return False
         try:
             bus.send(frame, timeout=0.0)
-        except Exception as exc:  # ENOBUFS/full queue (CanOperationError), dead interface (OSError)
+        except _IO_ERRORS as exc:
             self.send_failures += 1
             self._consecutive_send_failures += 1
             self.last_error = f'send failed: {exc}'

@@ -21,7 +21,7 @@ from boom_roll_bridge.imu_math import chassis_attitude, invalid_attitude, rotati
 from boom_roll_common.node_params import declare_table, refuse_undeclared
 from boom_roll_common.param_specs import ParamSpec, ParamSpecError, check_params_files
 from boom_roll_common.param_specs import params_files as find_params_files
-from boom_roll_common.program import run_node
+from boom_roll_common.program import ROS_ARGS_ERRORS, run_node
 from boom_roll_common.ros_qos import (
     SENSOR_SUB_QOS,
     QosOverrideError,
@@ -97,7 +97,7 @@ def main(args: Sequence[str] | None = None) -> int:
 
     try:
         user_args = remove_ros_args(argv)[1:]
-    except Exception as error:  # a broken --params-file or bad --ros-args
+    except ROS_ARGS_ERRORS as error:  # a broken --params-file or bad --ros-args
         print(f'imu_adapter: cannot start ROS: {error}', file=sys.stderr)
         return 2
     if user_args:

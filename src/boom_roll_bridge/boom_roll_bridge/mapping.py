@@ -183,7 +183,9 @@ def load_dbc(path: Path) -> cantools.database.can.Database:
         db = cantools.database.load_file(str(path), database_format='dbc', strict=True)
     except FileNotFoundError as exc:
         raise BridgeConfigError(f'{path}: DBC file not found') from exc
-    except Exception as exc:  # cantools raises several unrelated types for a bad file
+    # With a format given, cantools wraps every parse failure in UnsupportedDatabaseFormatError
+    # (a cantools Error); reading the file raises OSError, decoding it UnicodeDecodeError.
+    except (cantools.errors.Error, OSError, ValueError) as exc:
         raise BridgeConfigError(f'{path}: malformed DBC: {exc}') from exc
     return db  # type: ignore[return-value]
 

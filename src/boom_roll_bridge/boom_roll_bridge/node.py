@@ -67,7 +67,7 @@ from boom_roll_common.managed_node import AUTOSTART_HELP, ManagedNode
 from boom_roll_common.node_params import declare_table, refuse_undeclared
 from boom_roll_common.param_specs import ParamSpec, ParamSpecError, check_params_files
 from boom_roll_common.param_specs import params_files as find_params_files
-from boom_roll_common.program import run_node
+from boom_roll_common.program import ROS_ARGS_ERRORS, run_node
 from boom_roll_common.ros_qos import QosOverrideError, check_frame_id, check_qos_overrides, publisher, subscription
 from boom_roll_common.samples import BoomSample, ChassisSample, HeightsSample
 from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, DamperCommand
@@ -531,7 +531,7 @@ def main(args: Sequence[str] | None = None) -> int:
 
     try:
         user_args = remove_ros_args(argv)[1:]
-    except Exception as error:  # a broken --params-file or bad --ros-args
+    except ROS_ARGS_ERRORS as error:  # a broken --params-file or bad --ros-args
         print(f'bridge: cannot start ROS: {error}', file=sys.stderr)
         return 2
     _parser().parse_args(user_args)

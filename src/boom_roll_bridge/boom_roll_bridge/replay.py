@@ -25,8 +25,11 @@ import heapq
 import io
 import math
 import re
+import sqlite3
+import struct
 import threading
 import time
+import zlib
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -53,6 +56,31 @@ _ASC_BLOCK_BEGIN = re.compile(r'^\s*begin\s+triggerblock', re.IGNORECASE)
 _ASC_BLOCK_END = re.compile(r'^\s*end\s+triggerblock', re.IGNORECASE)
 _TEXT_READERS: dict[str, Any] = {'.asc': can.ASCReader, '.log': can.CanutilsLogReader,
                                  '.trc': can.TRCReader, '.csv': can.CSVReader}
+# What python-can's readers raise on a file they cannot parse. Text: ValueError (int(),
+# bytes.fromhex, a date, UnicodeDecodeError), IndexError (too few columns), KeyError (a TRC
+# column or .asc type it does not know), TypeError, NotImplementedError (a TRC version), and
+# ArithmeticError (a huge or NaN stamp). BLF adds BLFParseError, struct.error (a short
+# object), zlib.error (a corrupt container) and MemoryError (an absurd object size).
+_TEXT_ERRORS = (ValueError, IndexError, KeyError, TypeError, NotImplementedError, ArithmeticError,
+                can.CanError)
+_BLF_ERRORS = (*_TEXT_ERRORS, can.io.blf.BLFParseError, struct.error, zlib.error, OSError, MemoryError)
+# A rosbag2 bag: rosbags' ReaderError / AnyReaderError / SerdeError (all Exception subclasses,
+# imported only with the bag), sqlite3's errors of a corrupt .db3, OSError, and what a
+# damaged CDR message or MCAP record gives its decoders (MemoryError: an absurd length).
+_BAG_ERRORS: tuple[type[Exception], ...] = (sqlite3.Error, OSError, struct.error, zlib.error, ValueError,
+                                            IndexError, KeyError, TypeError, ArithmeticError, MemoryError)
+
+
+def bag_errors() -> tuple[type[Exception], ...]:
+    """What reading a damaged rosbag2 bag raises: the above, with rosbags' own and its chunk
+    decompressors' (zstd's ZstdError, lz4's RuntimeError) and its sqlite driver's (apsw)."""
+    import apsw
+    from rosbags.highlevel import AnyReaderError
+    from rosbags.rosbag2 import ReaderError
+    from rosbags.rosbag2.storage_mcap import zstd
+    from rosbags.serde import SerdeError
+
+    return (AnyReaderError, ReaderError, SerdeError, zstd.ZstdError, RuntimeError, apsw.Error, *_BAG_ERRORS)
 
 # Lines of the text formats that carry no frame by design (header, comments, markers).
 _BENIGN = {
@@ -209,7 +237,7 @@ def _text_frames(path: Path, report: ReplayReport) -> Iterator[tuple[str, can.Me
         # .asc stores times relative to a "date" header; absolute ones are what a ROS stamp needs.
         kwargs = {'relative_timestamp': False} if suffix == '.asc' else {}
         reader = _TEXT_READERS[suffix](lines, **kwargs)
-    except Exception as exc:
+    except _TEXT_ERRORS as exc:
         lines.close()
         raise ReplayError(f'{path}: cannot open CAN log: {exc}') from exc
     try:
@@ -222,7 +250,7 @@ def _text_frames(path: Path, report: ReplayReport) -> Iterator[tuple[str, can.Me
                 lines.settle()
                 _check_text_end(lines, suffix, report)
                 return
-            except Exception as exc:  # the reader is done for: note the line, start it again
+            except _TEXT_ERRORS as exc:  # the reader is done for: note the line, start it again
                 lines.used()
                 report.bad.append((f'line {lines.lineno}', _reason(exc)))
                 if lines.lineno == at:
@@ -255,7 +283,7 @@ def _reason(exc: BaseException) -> str:
 def _blf_frames(path: Path, report: ReplayReport) -> Iterator[tuple[str, can.Message]]:
     try:
         reader = can.BLFReader(str(path))
-    except Exception as exc:
+    except _BLF_ERRORS as exc:
         raise ReplayError(f'{path}: cannot open CAN log: {_reason(exc)}') from exc
     n = 0
     try:
@@ -263,7 +291,7 @@ def _blf_frames(path: Path, report: ReplayReport) -> Iterator[tuple[str, can.Mes
             n += 1
             yield f'frame {n}', msg
         _check_blf_end(path, reader, n, report)
-    except Exception as exc:  # binary: no line to resume at; the rest of the file is lost
+    except _BLF_ERRORS as exc:  # binary: no line to resume at; the rest of the file is lost
         report.truncated = f'after frame {n}: {_reason(exc)}'
         report.missing = max(int(getattr(reader, 'object_count', 0)) - n, 0)
     finally:
@@ -293,7 +321,7 @@ def _open_bag(path: Path) -> Any:
     try:
         reader = AnyReader([path], default_typestore=_frame_typestore())
         reader.open()
-    except Exception as exc:  # rosbags' ReaderError, a corrupt file's parser errors, ...
+    except bag_errors() as exc:
         raise ReplayError(f'{path}: cannot open rosbag2 bag: {_reason(exc)}') from None
     return reader
 
@@ -308,7 +336,8 @@ def _frame_typestore() -> Any:
         from ament_index_python.packages import get_package_share_directory
 
         text = (Path(get_package_share_directory('can_msgs')) / 'msg' / 'Frame.msg').read_text()
-    except Exception:  # not installed: a bag without definitions then fails to decode, named
+    except (ImportError, LookupError, OSError):  # not installed (PackageNotFoundError is a
+        # KeyError): a bag without definitions then fails to decode, named
         return store
     store.register(get_types_from_msg(text, FRAME_TYPE))
     return store
@@ -354,6 +383,7 @@ def _bag_frames(path: Path, report: ReplayReport, topic: str = '') -> Iterator[t
     or is no CAN 2.0 frame is listed as bad and skipped, a corrupt storage file ends there."""
     reader = _open_bag(path)
     n = 0
+    errors = bag_errors()
     try:
         topic = _bag_topic(path, reader, topic)
         connections = [c for c in reader.connections if c.topic == topic]
@@ -363,11 +393,11 @@ def _bag_frames(path: Path, report: ReplayReport, topic: str = '') -> Iterator[t
                 where = f'{topic} message {n}'
                 try:
                     frame = from_frame(reader.deserialize(raw, connection.msgtype))
-                except Exception as exc:  # AnyReaderError (bad CDR), FrameError, a bad field
+                except errors as exc:  # a bad CDR message; no CAN 2.0 frame (FrameError)
                     report.bad.append((where, _reason(exc)))
                     continue
                 yield where, frame
-        except Exception as exc:  # a corrupt chunk or page: nothing after it can be read
+        except errors as exc:  # a corrupt chunk or page: nothing after it can be read
             report.truncated = f'after {topic} message {n}: {_reason(exc)}'
     finally:
         reader.close()
@@ -557,5 +587,5 @@ def open_log_writer(path: str | Path) -> can.Listener:
     _check_suffix(path)
     try:
         return can.Logger(str(path))
-    except Exception as exc:
+    except (OSError, ValueError, ImportError) as exc:  # unwritable; a suffix without a writer
         raise ReplayError(f'{path}: cannot open CAN log for writing: {exc}') from exc

@@ -226,13 +226,14 @@ def _drain_final_period(executor: Any, context: Context, nodes: list[Node],
 
 
 def _recorder(context: Context, bag: Path, storage: str) -> Any:
+    from boom_roll_recorder.errors import RecordingError
     from boom_roll_recorder.node import RecorderConfig, RecorderNode
 
     config = RecorderConfig(output=bag, storage=storage)
     try:
         return RecorderNode(config, context=context,
                             parameter_overrides=[Parameter('use_sim_time', value=True)])
-    except Exception as error:  # BagOpenError: unwritable path, full disk
+    except (RecordingError, OSError) as error:  # BagOpenError: unwritable path, full disk
         raise SimError(f'cannot record to {bag}: {error}') from error
 
 

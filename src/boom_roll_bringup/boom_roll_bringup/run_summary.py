@@ -43,10 +43,12 @@ def bag_end_seconds(bag: Path | None) -> float | None:
         return None
     from rosbags.rosbag2 import Reader
 
+    from boom_roll_bridge.replay import bag_errors
+
     try:
         with Reader(bag) as reader:
             return ns_to_seconds(reader.end_time) if reader.message_count else None
-    except Exception:  # noqa: BLE001 - a bag too broken to read holds nothing we can count
+    except bag_errors():  # a bag too broken to read holds nothing we can count
         return None
 
 

@@ -38,6 +38,7 @@ from boom_roll_bringup.run_summary import ReplayCut, StatusListener, bag_end_sec
 from boom_roll_common.cli_args import regular_file
 from boom_roll_common.config_files import config_file
 from boom_roll_common.graph_guard import LockstepConflict
+from boom_roll_common.guard import contained
 from boom_roll_common.lockstep import LockstepDriver
 from boom_roll_common.lockstep_node import LockstepEdge
 from boom_roll_common.program import Interrupted, spin_once, spin_or_raise, stop_on_signals
@@ -274,11 +275,11 @@ def stop_managed(managed: Sequence[Any]) -> None:
     """Deactivate (active ones) then clean up the managed nodes, last started first."""
     for node in reversed(managed):
         for transition, label in (('deactivate', 'active'), ('cleanup', 'inactive')):
-            try:
+            # A stop never raises: the rest still stops.
+            with contained(lambda error, t=transition, n=node: print(
+                    f'vehicle: {n.get_name()}: {t}: {error}', file=sys.stderr)):
                 if node._state_machine.current_state[1] == label:
                     getattr(node, f'trigger_{transition}')()
-            except Exception as error:  # a stop never raises: the rest still stops
-                print(f'vehicle: {node.get_name()}: {transition}: {error}', file=sys.stderr)
 
 
 def _summarize(summary: StatusListener | None, bag: Path | None, recording_error: str | None,

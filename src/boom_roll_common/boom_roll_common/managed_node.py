@@ -27,6 +27,7 @@ from lifecycle_msgs.srv import ChangeState
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 
+from boom_roll_common.guard import noted
 from boom_roll_common.node_params import overrides
 
 AUTOSTART = 'autostart'
@@ -111,17 +112,20 @@ class ManagedNode(LifecycleNode):
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         self.transition_error = None
         try:
-            self._configure()
+            # A bug is kept for on_error and the composer, then rclpy's error processing
+            # (on_error) takes over; a refusal is kept too, and handled here.
+            with noted(self._keep_transition_error):
+                self._configure()
         except self.refusals as error:  # kept for the composer; the node stays unconfigured
             self.transition_error = error
             if self.report_transition_errors:  # autostart or a composer raise it: one line
                 self.get_logger().error(f'configure failed: {error}')
             self._release()
             return _FAILURE
-        except Exception as error:  # a bug: kept for on_error and the composer, then rclpy's
-            self.transition_error = error  # error processing (on_error) takes over
-            raise
         return _SUCCESS
+
+    def _keep_transition_error(self, error: Exception) -> None:
+        self.transition_error = error
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._active = True

@@ -24,6 +24,10 @@ from rclpy.signals import SignalHandlerOptions
 
 from boom_roll_common.graph_guard import LockstepConflict
 
+# What rclpy.init and remove_ros_args raise on a broken --params-file or --ros-args: rcl's
+# RCLError / RCLInvalidROSArgsError / UnknownROSArgsError (RuntimeErrors), ValueError.
+ROS_ARGS_ERRORS = (RuntimeError, ValueError)
+
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 _requested: int | None = None  # the signal number that asked us to stop
@@ -86,7 +90,7 @@ def spin_once(executor: Any, context: Any, timeout_sec: float = 0.1) -> bool:
         executor.spin_once(timeout_sec=timeout_sec)
     except ExternalShutdownException:
         return False
-    except Exception:
+    except RuntimeError:  # RCLError / InvalidHandle: a handle of the shut-down context
         if context.ok():
             raise
         return False
@@ -114,7 +118,7 @@ def run_node(prog: str, ros_argv: Sequence[str], make_node: Callable[[], Any],
     with stop_on_signals():
         try:
             rclpy.init(args=list(ros_argv), signal_handler_options=SignalHandlerOptions.NO)
-        except Exception as error:
+        except ROS_ARGS_ERRORS as error:
             print(f'{prog}: cannot start ROS: {error}', file=sys.stderr)
             return 2
         node = None

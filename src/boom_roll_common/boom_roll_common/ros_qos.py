@@ -14,9 +14,10 @@ from collections.abc import Callable
 from typing import Any
 
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.qos_overriding_options import QoSOverridingOptions
+from rclpy.qos_overriding_options import InvalidQosOverridesError, QoSOverridingOptions
 
 SENSOR_SUB_QOS = QoSProfile(depth=50, history=HistoryPolicy.KEEP_LAST,
                             reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -46,6 +47,12 @@ class QosOverrideError(ValueError):
     """A qos_overrides.* parameter this node cannot honour."""
 
 
+# What rclpy raises for a bad override: InvalidQosOverridesError (a policy it rejects), the
+# ParameterException family (a wrong type or value at declaration), ValueError (an invalid
+# profile), TypeError, RuntimeError (RCLError from rcl).
+_OVERRIDE_ERRORS = (InvalidQosOverridesError, ParameterException, ValueError, TypeError, RuntimeError)
+
+
 def _options() -> QoSOverridingOptions:
     return QoSOverridingOptions.with_default_policies()
 
@@ -54,7 +61,7 @@ def publisher(node: Node, msg_type: Any, topic: str, qos: QoSProfile | int) -> A
     """create_publisher with QoS overrides honoured; QosOverrideError names a bad override."""
     try:
         return node.create_publisher(msg_type, topic, _own(qos), qos_overriding_options=_options())
-    except Exception as error:  # rclpy: RuntimeError / ParameterException on a bad value
+    except _OVERRIDE_ERRORS as error:
         hint = _qos_param_hint(error, node, topic, 'publisher')
         raise QosOverrideError(f'{hint}: {error} (allowed {QOS_ALLOWED})') from None
 
@@ -65,7 +72,7 @@ def subscription(node: Node, msg_type: Any, topic: str, callback: Callable[[Any]
     try:
         return node.create_subscription(msg_type, topic, callback, _own(qos),
                                         qos_overriding_options=_options())
-    except Exception as error:
+    except _OVERRIDE_ERRORS as error:
         hint = _qos_param_hint(error, node, topic, 'subscription')
         raise QosOverrideError(f'{hint}: {error} (allowed {QOS_ALLOWED})') from None
 

@@ -26,6 +26,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.parameter import Parameter
 
 from boom_roll_common import conversions as conv
+from boom_roll_common.guard import contained
 from boom_roll_common.managed_node import AUTOSTART, AUTOSTART_HELP, ManagedNode
 from boom_roll_common.node_params import descriptor
 from boom_roll_common.param_specs import ParamSpecError, check_params_files, params_files, refuse_unknown
@@ -217,14 +218,13 @@ class ControllerNode(ManagedNode):
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _on_msg(self, msg: Any, convert: Any, feed: Any, publish_change: bool = True) -> None:
-        try:
+        out = None
+        # A bad message, whatever it breaks, is counted and dropped: it never kills the node.
+        with contained(lambda error: self._dropped(msg, error)):
             feed(convert(msg))
-            if not publish_change or self._sim_time:
-                return
-            out = self._ctl.peek(self._now())
-        except Exception as e:  # a bad message, whatever it breaks, never kills the node
-            self._errors += 1
-            self.get_logger().warning(f'{type(msg).__name__} dropped: {e}', throttle_duration_sec=5.0)
+            if publish_change and not self._sim_time:
+                out = self._ctl.peek(self._now())
+        if out is None:
             return
         if self._key(out) != self._last_key:
             try:
@@ -232,6 +232,10 @@ class ControllerNode(ManagedNode):
             except RuntimeError:  # rclpy's RCLError / InvalidHandle: the context shut down
                 if self.context.ok():
                     raise
+
+    def _dropped(self, msg: Any, error: Exception) -> None:
+        self._errors += 1
+        self.get_logger().warning(f'{type(msg).__name__} dropped: {error}', throttle_duration_sec=5.0)
 
     def _take_pending(self) -> None:
         """Feed every sample already delivered but not yet handed to a callback, in stamp order.
@@ -260,12 +264,13 @@ class ControllerNode(ManagedNode):
         if not self._active:  # unconfigured or inactive: no step, no command
             return
         self._take_pending()
-        try:
+        # A failed tick is logged and the next one runs: never fatal.
+        with contained(self._tick_failed):
             self._publish(self._ctl.step(self._now()))
-        except Exception as e:  # a failed tick is logged, the next one runs: never fatal
-            if not self.context.ok():  # shutting down (Ctrl-C) between the tick and its publish
-                return
-            self.get_logger().error(f'control tick failed: {e}', throttle_duration_sec=5.0)
+
+    def _tick_failed(self, error: Exception) -> None:
+        if self.context.ok():  # else shutting down (Ctrl-C) between the tick and its publish
+            self.get_logger().error(f'control tick failed: {error}', throttle_duration_sec=5.0)
 
     @staticmethod
     def _key(out: ControlOutput) -> tuple:

@@ -11,10 +11,10 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable
-from contextlib import suppress
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Union
 
+from boom_roll_common.guard import contained
 from boom_roll_recorder.errors import RecordingError
 
 if TYPE_CHECKING:
@@ -153,7 +153,7 @@ class BackgroundWriter:
             self._accepting = self._open_error is None
             opened.set()
         next_checkpoint = time.monotonic() + self.checkpoint_period_s
-        try:
+        with contained(self._failed):  # the thread must report, never die silently
             while True:
                 stopping = self._stop.wait(self.poll_s)
                 self._drain()
@@ -164,17 +164,20 @@ class BackgroundWriter:
                     self.bag.checkpoint()
                     next_checkpoint = now + self.checkpoint_period_s
             self.bag.close()
-        except Exception as exc:  # noqa: BLE001 - the thread must report, never die silently
-            err = exc if isinstance(exc, RecordingError) else RecordingError(
-                f'bag {self.bag.path}: writer failed: {exc!r}'
-            )
-            self._accepting = False
-            self._queue.clear()
-            with suppress(Exception):  # after an arbitrary failure the first error is the one
-                self.bag.close()  # to report, whatever a second close raises
-            self.error = err
-            if self.on_error is not None:
-                self.on_error(err)
+
+    def _failed(self, exc: Exception) -> None:
+        err = exc if isinstance(exc, RecordingError) else RecordingError(
+            f'bag {self.bag.path}: writer failed: {exc!r}'
+        )
+        self._accepting = False
+        self._queue.clear()
+        # After an arbitrary failure the first error is the one to report, whatever a second
+        # close raises.
+        with contained(lambda _second: None):
+            self.bag.close()
+        self.error = err
+        if self.on_error is not None:
+            self.on_error(err)
 
     def _drain(self) -> None:
         queue = self._queue

@@ -16,7 +16,7 @@ from rclpy.utilities import remove_ros_args
 from rclpy.validate_topic_name import validate_topic_name
 
 from boom_roll_common.cli_args import int_in, non_negative_float, positive_float
-from boom_roll_common.program import spin_once, stop_on_signals
+from boom_roll_common.program import ROS_ARGS_ERRORS, spin_once, stop_on_signals
 from boom_roll_recorder.errors import BagOpenError, RecordingError
 from boom_roll_recorder.node import RecorderConfig, RecorderNode, StampSource
 from boom_roll_recorder.recover import recover_bag
@@ -134,7 +134,7 @@ def main(args: list[str] | None = None) -> int:
 def _run(argv: list[str], config: RecorderConfig, ns: argparse.Namespace) -> int:
     try:
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    except Exception as err:  # rcl's own parse of --ros-args: RCLError, ValueError, ...
+    except ROS_ARGS_ERRORS as err:  # rcl's own parse of --ros-args
         print(f'record: cannot start ROS: {str(err).splitlines()[0]}', file=sys.stderr)
         return 2
     node: RecorderNode | None = None

@@ -14,7 +14,6 @@ from __future__ import annotations
 import shutil
 import sqlite3
 import struct
-from contextlib import suppress
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -25,6 +24,7 @@ from rosbags.rosbag2 import Reader
 from rosbags.rosbag2.metadata import parse_qos
 from ruamel.yaml import YAML
 
+from boom_roll_common.guard import contained
 from boom_roll_recorder.errors import BagRecoverError, RecordingError
 from boom_roll_recorder.typestore import MessageTypes, TypeDefinition
 from boom_roll_recorder.writer import BagWriter, StorageFormat, storage_file_name
@@ -39,12 +39,12 @@ def _bag_opens(path: Path) -> int | None:
     Opening reads only the summary: a bag with an intact summary and a corrupt chunk opens
     and then fails on the first read of that chunk, so every message is read here.
     """
-    try:
+    count: int | None = None
+    with contained(lambda _error: None):  # a corrupt file raises anything (OverflowError, ...)
         with Reader(path) as reader:
-            count = sum(1 for _ in reader.messages())
-            return count if count == reader.message_count else None
-    except (Exception, MemoryError):  # a corrupt file raises anything (OverflowError, ...)
-        return None
+            read = sum(1 for _ in reader.messages())
+            count = read if read == reader.message_count else None
+    return count
 
 
 def _recorded_hashes(path: Path) -> dict[str, str]:
@@ -140,7 +140,7 @@ def recover_bag(path: Path | str) -> int:
         shutil.move(str(work / path.name / recovered), path / recovered)
         shutil.move(str(work / path.name / 'metadata.yaml'), path / 'metadata.yaml')
     except (OSError, KeyError, RecordingError) as err:
-        with suppress(Exception):
+        with contained(lambda _second: None):  # the first error is the one to report
             writer.close()
         raise BagRecoverError(f'bag {path}: recovery failed: {err!r}') from err
     finally:

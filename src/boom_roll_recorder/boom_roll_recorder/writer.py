@@ -39,6 +39,7 @@ from rosbags.rosbag2.enums import StoragePlugin
 from rosbags.rosbag2.storage_mcap import Channel, McapWriter, write_channel, write_string
 from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
 
+from boom_roll_common.guard import contained
 from boom_roll_recorder.errors import BagOpenError, BagWriteError, RecordingError
 
 if TYPE_CHECKING:
@@ -301,7 +302,7 @@ class _DurableSqlite3Writer(Sqlite3Writer):
 
     def abort(self) -> None:
         # Keep what was committed; only the open transaction goes.
-        with suppress(Exception):
+        with suppress(sqlite3.Error):
             self.conn.rollback()
         self.conn.close()
 
@@ -518,7 +519,7 @@ class BagWriter:
         lost = self.pending_count
         self.pending_count = 0
         if writer is not None:
-            with suppress(Exception):
+            with contained(lambda _second: None):  # the first error is the one to report
                 writer.abort()
         raise BagWriteError(
             f'bag {self.path}: {reason}; recording stopped, the bag keeps the '

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from boom_roll_common.guard import converted
 from boom_roll_common.stamps import seconds_to_ns, split_ns
 from boom_roll_sim.metrics import RunSeries
 from boom_roll_sim.series_io import SERIES_TOPICS, SeriesBuilder
@@ -86,32 +87,11 @@ def read_bag(path: str | Path, time_origin: str = 'auto') -> BagRun:
         raise BagReadError(f'bag {p}: does not exist')
     builder = SeriesBuilder()
     counts: dict[str, int] = {}
-    try:
-        with AnyReader([p], default_typestore=project_typestore()) as reader:
-            conns = [c for c in reader.connections if c.topic in SERIES_TOPICS]
-            if not conns:
-                have = sorted({c.topic for c in reader.connections})
-                raise BagReadError(f'bag {p}: none of the topics {", ".join(SERIES_TOPICS)} '
-                                   f'(has {", ".join(have) or "no topics"})')
-            for conn, _, raw in reader.messages(connections=conns):
-                try:
-                    msg = reader.deserialize(raw, conn.msgtype)
-                except AnyReaderError as e:  # a bad CDR buffer (rosbags' SerdeError, converted)
-                    raise BagReadError(f'bag {p}: topic {conn.topic} ({conn.msgtype}): cannot '
-                                       f'decode a message: {e}') from None
-                builder.add(conn.topic, msg)
-                counts[conn.topic] = counts.get(conn.topic, 0) + 1
-    except BagReadError:
-        raise
-    except AnyReaderError as e:
-        raise BagReadError(f'bag {p}: cannot open: {e}') from None
-    except FileNotFoundError as e:  # a directory without metadata.yaml, or a non-bag file
-        raise BagReadError(f'bag {p}: not a rosbag2 bag ({e})') from None
-    except (Exception, MemoryError) as e:
-        # A corrupt chunk or record: the MCAP/sqlite parsers raise ReaderError, OverflowError,
-        # UnicodeDecodeError, MemoryError (an absurd length), ... Every one names the bag here.
-        raise BagReadError(f'bag {p}: corrupt, cannot read it: {type(e).__name__}: '
-                           f'{str(e)[:200] or "(no detail)"}') from None
+    # A corrupt chunk or record: the MCAP/sqlite parsers raise ReaderError, OverflowError,
+    # UnicodeDecodeError, MemoryError (an absurd length), ... Every one names the bag here.
+    with converted(lambda e: BagReadError(f'bag {p}: corrupt, cannot read it: {type(e).__name__}: '
+                                          f'{str(e)[:200] or "(no detail)"}'), keep=(BagReadError,)):
+        _read_series(p, builder, counts, AnyReader, AnyReaderError)
     if builder.empty:
         raise BagReadError(f'bag {p}: no /chassis/state, /boom/state or /boom/heights messages')
     series = builder.series()
@@ -121,6 +101,30 @@ def read_bag(path: str | Path, time_origin: str = 'auto') -> BagRun:
         origin = t_first
     return BagRun(path=p, series=shift_series(series, origin), origin=origin, counts=counts,
                   ignored=builder.ignored)
+
+
+def _read_series(p: Path, builder: SeriesBuilder, counts: dict[str, int], any_reader: Any,
+                 any_reader_error: type[Exception]) -> None:
+    """Feed the bag's series topics to `builder`, counting them; BagReadError names the bag."""
+    try:
+        with any_reader([p], default_typestore=project_typestore()) as reader:
+            conns = [c for c in reader.connections if c.topic in SERIES_TOPICS]
+            if not conns:
+                have = sorted({c.topic for c in reader.connections})
+                raise BagReadError(f'bag {p}: none of the topics {", ".join(SERIES_TOPICS)} '
+                                   f'(has {", ".join(have) or "no topics"})')
+            for conn, _, raw in reader.messages(connections=conns):
+                try:
+                    msg = reader.deserialize(raw, conn.msgtype)
+                except any_reader_error as e:  # a bad CDR buffer (rosbags' SerdeError, converted)
+                    raise BagReadError(f'bag {p}: topic {conn.topic} ({conn.msgtype}): cannot '
+                                       f'decode a message: {e}') from None
+                builder.add(conn.topic, msg)
+                counts[conn.topic] = counts.get(conn.topic, 0) + 1
+    except any_reader_error as e:
+        raise BagReadError(f'bag {p}: cannot open: {e}') from None
+    except FileNotFoundError as e:  # a directory without metadata.yaml, or a non-bag file
+        raise BagReadError(f'bag {p}: not a rosbag2 bag ({e})') from None
 
 
 def check_sensor(sensor: str, runs: Iterable[BagRun]) -> None:

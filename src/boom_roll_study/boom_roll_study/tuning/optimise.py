@@ -17,6 +17,8 @@ import numpy as np
 import numpy.typing as npt
 from scipy.optimize import minimize
 
+from boom_roll_common.guard import contained
+
 F = npt.NDArray[np.float64]
 EvaluateMany = Callable[[list[F]], list[float]]
 
@@ -59,7 +61,11 @@ def minimise_batched(evaluate_many: EvaluateMany, starts: Sequence[F], max_evals
     alive = [n]
     abort = [False]
     results: list[StartResult | None] = [None] * n
-    errors: list[BaseException] = []
+    errors: list[Exception] = []
+
+    def keep(error: Exception) -> None:  # handed to the caller's thread, raised there
+        if not isinstance(error, _Aborted):
+            errors.append(error)
 
     def objective(k: int, x: F) -> float:
         with cond:
@@ -78,18 +84,15 @@ def minimise_batched(evaluate_many: EvaluateMany, starts: Sequence[F], max_evals
         x0 = starts[k]
         results[k] = StartResult(x0=x0, x=x0, fun=float('inf'), nfev=0, message='')
         try:
-            res = minimize(lambda x: objective(k, x), x0, method='Nelder-Mead',
-                           bounds=[(0.0, 1.0)] * x0.size,
-                           options={'maxfev': max_evals, 'xatol': xatol, 'fatol': fatol,
-                                    'initial_simplex': initial_simplex(x0, step)})
-            r = results[k]
-            assert r is not None
-            r.x, r.fun, r.nfev, r.message = np.asarray(res.x), float(res.fun), int(res.nfev), \
-                str(res.message)
-        except _Aborted:
-            pass
-        except BaseException as e:  # noqa: BLE001 - handed to the caller's thread
-            errors.append(e)
+            with contained(keep):
+                res = minimize(lambda x: objective(k, x), x0, method='Nelder-Mead',
+                               bounds=[(0.0, 1.0)] * x0.size,
+                               options={'maxfev': max_evals, 'xatol': xatol, 'fatol': fatol,
+                                        'initial_simplex': initial_simplex(x0, step)})
+                r = results[k]
+                assert r is not None
+                r.x, r.fun, r.nfev, r.message = np.asarray(res.x), float(res.fun), int(res.nfev), \
+                    str(res.message)
         finally:
             with cond:
                 alive[0] -= 1
