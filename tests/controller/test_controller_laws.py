@@ -22,8 +22,10 @@ from boom_roll_controller.params import (
     PARAMETERS,
     STYLES,
     ControllerParams,
+    ParamSpec,
     group_values,
     load_params_file,
+    params_from_mapping,
     params_yaml,
 )
 from support import synthetic as syn
@@ -127,7 +129,7 @@ def test_parameter_groups_partition_the_table() -> None:
     assert names == [s.name for s in PARAMETERS] and len(set(names)) == len(names)
     assert all(n.startswith('estimated_') for n in (s.name for s in PARAMETER_GROUPS['estimated']))
     assert all(n.startswith('estimator_') for n in (s.name for s in PARAMETER_GROUPS['estimator']))
-    assert [f.name for f in dataclasses.fields(ControllerParams)] == names
+    assert [f.name for f in dataclasses.fields(ControllerParams)] == [*names, 'law_values']
     assert group_values(ControllerParams(), 'skyhook') == {'skyhook_mode': 'continuous', 'skyhook_gain': 60e3}
     with pytest.raises(ParameterError, match="unknown parameter group 'x'; known: common, trigger"):
         group_values(ControllerParams(), 'x')
@@ -143,3 +145,84 @@ def test_every_shipped_preset_round_trips(preset: str, only_changed: bool, tmp_p
     assert load_params_file(out) == params
     groups = re.findall(r'^    # (\w+)$', text, flags=re.MULTILINE)
     assert groups[0] == 'common' and set(groups) <= set(PARAMETER_GROUPS)
+
+
+FRACTION = ParamSpec('fraction_of_triggered', float, 0.5, 0.0, 1.0, '',
+                     'share of the way from the default to the triggered rate while the chassis rolls right')
+
+
+class FractionLaw(HalfwayLaw):
+    """The toy law with a parameter of its own (no ControllerParams field): `fraction_of_triggered`
+    of the way to the triggered rate instead of half."""
+
+    key = 'fraction'
+    outputs = ()
+    parameter_groups = (('fraction', (FRACTION,)),)
+
+    def configure(self, plist: Sequence[ControllerParams], mask: B) -> None:
+        self.mask = mask
+        self.share = np.array([p.value('fraction_of_triggered') for p in plist])
+
+    def rate(self, state: int, inp: TickInputs) -> LawStep:
+        on = self.mask & ~inp.failsafe & (inp.chassis_rate > 0.0)
+        rate = np.where(on, inp.default_rate + self.share * (inp.triggered_rate - inp.default_rate),
+                        inp.default_rate)
+        return LawStep(rate, np.where(on, int(DamperMode.TRIGGERED), int(DamperMode.DEFAULT)), state)
+
+
+@pytest.fixture
+def fraction(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(laws.LAWS, 'fraction', FractionLaw)  # the one registry line
+
+
+def _rate_at(share: float) -> float:
+    lo, hi = current_to_rate(0.0), current_to_rate(2.0)
+    return float(lo + share * (hi - lo))
+
+
+@pytest.mark.usefixtures('fraction')
+def test_a_registered_laws_own_parameter_is_in_the_table_the_presets_and_the_core() -> None:
+    assert PARAMETER_GROUPS['fraction'] == (FRACTION,) and FRACTION in PARAMETERS
+    assert 'fraction_of_triggered' not in {f.name for f in dataclasses.fields(ControllerParams)}
+    assert ControllerParams(style='fraction').value('fraction_of_triggered') == 0.5
+    p = params_from_mapping({'style': 'fraction', 'fraction_of_triggered': 0.25})
+    assert p.value('fraction_of_triggered') == 0.25 and p != ControllerParams(style='fraction')
+    assert p.replace(fraction_of_triggered=0.75).value('fraction_of_triggered') == 0.75
+    assert group_values(p, 'fraction') == {'fraction_of_triggered': 0.25}
+    assert 'fraction_of_triggered: 0.25' in params_yaml(p)
+    with pytest.raises(ParameterError, match=r"parameter 'fraction_of_triggered' = 1.5 out of range: allowed "):
+        p.replace(fraction_of_triggered=1.5)
+    last = _drive(Controller([p, p.replace(fraction_of_triggered=1.0)]), 0.02)[-1]
+    assert last.damping_rate.tolist() == pytest.approx([_rate_at(0.25), _rate_at(1.0)])
+
+
+def test_without_the_law_its_parameter_is_unknown() -> None:
+    with pytest.raises(ParameterError, match=r"unknown parameter 'fraction_of_triggered'; known: style"):
+        params_from_mapping({'fraction_of_triggered': 0.25})
+    assert ControllerParams().law_values == ()
+
+
+@pytest.mark.usefixtures('fraction')
+def test_a_registered_laws_own_parameter_is_declared_on_the_node_settable_and_read_by_the_law(
+        ros_context: object) -> None:
+    from rclpy.parameter import Parameter
+
+    from boom_roll_controller.node import ControllerNode, usage
+
+    assert 'fraction_of_triggered (float, default 0.5, [0, 1]' in usage()
+    node = ControllerNode(context=ros_context, start_parameter_services=False, parameter_overrides=[
+        Parameter('style', value='fraction'), Parameter('fraction_of_triggered', value=0.25)])
+    try:
+        assert node.get_parameter('fraction_of_triggered').value == 0.25
+        descriptor = node.describe_parameter('fraction_of_triggered')
+        assert descriptor.floating_point_range[0].to_value == 1.0
+        assert node.controller.params[0].value('fraction_of_triggered') == 0.25
+        result = node.set_parameters([Parameter('fraction_of_triggered', value=0.75)])[0]
+        assert result.successful, result.reason
+        ctl = node.controller
+        assert ctl.params[0].value('fraction_of_triggered') == 0.75
+        assert _drive(ctl, 0.02)[-1].damping_rate[0] == pytest.approx(_rate_at(0.75))
+        refused = node.set_parameters([Parameter('fraction_of_triggered', value=1.5)])[0]
+        assert not refused.successful and ctl.params[0].value('fraction_of_triggered') == 0.75
+    finally:
+        node.destroy_node()

@@ -14,8 +14,8 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 def test_table_and_dataclass_agree() -> None:
-    fields = {f.name: f.default for f in dataclasses.fields(ControllerParams)}
-    assert list(fields) == [s.name for s in PARAMETERS]
+    fields = {f.name: f.default for f in dataclasses.fields(ControllerParams) if f.name != 'law_values'}
+    assert list(fields) == [s.name for s in PARAMETERS]  # the shipped laws' groups all have fields
     for spec in PARAMETERS:
         assert fields[spec.name] == spec.default, spec.name
         assert spec.description, spec.name

@@ -3,28 +3,32 @@ validation and the ROS node's ParameterDescriptors come from, the frozen Control
 the loader for ROS params YAML files (config/controller*.yaml).
 
 The table is assembled from groups: 'common' here, and each control law's own (laws/: trigger,
-skyhook, estimated, estimator). ControllerParams keeps every parameter as a flat field under
-its ROS name, so a params file has one flat `ros__parameters:` mapping."""
+skyhook, estimated, estimator), read from the law registry at every use, so a law registered
+later (a plug-in, a test's) brings its parameters with it. ControllerParams keeps the shipped
+laws' parameters as flat fields under their ROS names; the parameters of a group without
+fields (a new law's own) are in `law_values`, and `value(name)` reads either. A params file
+has one flat `ros__parameters:` mapping."""
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import yaml
 
 from boom_roll_common.damper import RATE_MAX_NS_M, RATE_MIN_NS_M, current_to_rate
 from boom_roll_common.param_specs import key_matches_node as key_matches_node
 
+from . import laws as _laws
 from .errors import ParameterError
 from .estimator_params import ESTIMATOR_MODELS as ESTIMATOR_MODELS
 from .estimator_params import ESTIMATOR_TRACKS as ESTIMATOR_TRACKS
-from .laws import LAWS, OVERLAYS, law_classes, style_names
+from .laws import LAWS, law_classes, style_names
 from .laws.estimated import MODE_FILTERS as MODE_FILTERS
 from .laws.skyhook import SKYHOOK_MODES as SKYHOOK_MODES
-from .param_spec import K_NS_M, LiveNames
+from .param_spec import K_NS_M, LiveMapping, LiveNames, LiveSequence
 from .param_spec import ParamSpec as ParamSpec
 
 STYLES: Sequence[str] = LiveNames(style_names)  # every style of the law registry
@@ -73,9 +77,16 @@ COMMON_PARAMETERS: tuple[ParamSpec, ...] = (
 )
 
 
+class _Tables(NamedTuple):
+    groups: dict[str, tuple[ParamSpec, ...]]
+    parameters: tuple[ParamSpec, ...]
+    group_of: dict[str, str]
+    specs: dict[str, ParamSpec]
+
+
 def _groups() -> dict[str, tuple[ParamSpec, ...]]:
     groups = {'common': COMMON_PARAMETERS}
-    for cls in (*law_classes(), *OVERLAYS):
+    for cls in (*law_classes(), *_laws.OVERLAYS):
         for name, specs in cls.parameter_groups:
             if name in groups and groups[name] != specs:
                 raise ParameterError(f'parameter group {name!r} declared twice, differently')
@@ -83,11 +94,30 @@ def _groups() -> dict[str, tuple[ParamSpec, ...]]:
     return groups
 
 
-# group name -> its specs: common, trigger, skyhook, estimated, estimator
-PARAMETER_GROUPS: dict[str, tuple[ParamSpec, ...]] = _groups()
-PARAMETERS: tuple[ParamSpec, ...] = tuple(s for g in PARAMETER_GROUPS.values() for s in g)
-GROUP_OF: dict[str, str] = {s.name: g for g, specs in PARAMETER_GROUPS.items() for s in specs}
-SPECS: dict[str, ParamSpec] = {s.name: s for s in PARAMETERS}
+_built: list[Any] = [None, None]  # [the registry it was built from, _Tables]
+
+
+def _tables() -> _Tables:
+    """The parameter tables of the law registry as it is now (rebuilt when it changed)."""
+    key = (tuple(LAWS.items()), tuple(_laws.OVERLAYS))
+    if _built[0] != key:
+        groups = _groups()
+        parameters = tuple(s for g in groups.values() for s in g)
+        names = [s.name for s in parameters]
+        if len(set(names)) != len(names):
+            twice = sorted({n for n in names if names.count(n) > 1})
+            raise ParameterError(f'parameter {", ".join(twice)} declared by two groups')
+        _built[:] = [key, _Tables(groups, parameters, {s.name: g for g, specs in groups.items() for s in specs},
+                                  {s.name: s for s in parameters})]
+    tables: _Tables = _built[1]
+    return tables
+
+
+# group name -> its specs: common, trigger, skyhook, estimated, estimator (and a registered law's)
+PARAMETER_GROUPS: Mapping[str, tuple[ParamSpec, ...]] = LiveMapping(lambda: _tables().groups)
+PARAMETERS: Sequence[ParamSpec] = LiveSequence(lambda: _tables().parameters)
+GROUP_OF: Mapping[str, str] = LiveMapping(lambda: _tables().group_of)
+SPECS: Mapping[str, ParamSpec] = LiveMapping(lambda: _tables().specs)
 
 
 def _d(name: str) -> Any:
@@ -216,10 +246,14 @@ class ControllerParams:
     estimator_model_noise: float = _d('estimator_model_noise')
     estimator_flex_noise: float = _d('estimator_flex_noise')
     estimator_pot_bandwidth_model: float = _d('estimator_pot_bandwidth_model')
+    # (name, value) of every parameter of a group without fields here (a registered law's own),
+    # in table order, defaults filled in; read with value()
+    law_values: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            object.__setattr__(self, f.name, check_value(f.name, getattr(self, f.name)))
+        for name in _FIELDS:
+            object.__setattr__(self, name, check_value(name, getattr(self, name)))
+        object.__setattr__(self, 'law_values', _law_values(dict(self.law_values)))
         for name in ('default_rate_kNs_m', 'triggered_rate_kNs_m', 'wing_triggered_rate_kNs_m'):
             v = getattr(self, name)
             if 0.0 < v < RATE_MIN_NS_M / 1e3:
@@ -263,14 +297,39 @@ class ControllerParams:
         """s."""
         return 1.0 / self.control_rate
 
+    def value(self, name: str) -> Any:
+        """The value of parameter `name`: a field, or a registered law's own parameter."""
+        if name in _FIELDS:
+            return getattr(self, name)
+        for key, value in self.law_values:
+            if key == name:
+                return value
+        raise ParameterError(f'unknown parameter {name!r}; known: {", ".join(SPECS)}')
+
     def replace(self, **changes: Any) -> ControllerParams:
         """A copy with `changes` applied, validated."""
-        values = {f.name: getattr(self, f.name) for f in fields(self)}
-        for name in changes:
-            if name not in values:
-                raise ParameterError(f'unknown parameter {name!r}; known: {", ".join(SPECS)}')
-        values.update(changes)
-        return ControllerParams(**values)
+        values = {name: getattr(self, name) for name in _FIELDS}
+        return _build({**values, **dict(self.law_values), **changes})
+
+
+_FIELDS = tuple(f.name for f in fields(ControllerParams) if f.name != 'law_values')
+
+
+def _law_values(given: dict[str, Any]) -> tuple[tuple[str, Any], ...]:
+    own = [s for s in PARAMETERS if s.name not in _FIELDS]
+    unknown = sorted(set(given) - {s.name for s in own})
+    if unknown:
+        raise ParameterError(f'unknown parameter {unknown[0]!r}; known: {", ".join(SPECS)}')
+    return tuple((s.name, check_value(s.name, given.get(s.name, s.default))) for s in own)
+
+
+def _build(values: Mapping[str, Any]) -> ControllerParams:
+    """ControllerParams from name -> value, a law's own parameters into law_values."""
+    unknown = [name for name in values if name not in SPECS]
+    if unknown:
+        raise ParameterError(f'unknown parameter {unknown[0]!r}; known: {", ".join(SPECS)}')
+    fielded = {name: v for name, v in values.items() if name in _FIELDS}
+    return ControllerParams(**fielded, law_values=tuple((n, v) for n, v in values.items() if n not in _FIELDS))
 
 
 def params_from_mapping(values: Mapping[str, Any], source: str = '') -> ControllerParams:
@@ -284,7 +343,7 @@ def params_from_mapping(values: Mapping[str, Any], source: str = '') -> Controll
             continue
         checked[name] = check_value(name, value, source)
     try:
-        return ControllerParams(**checked)
+        return _build(checked)
     except ParameterError as e:
         raise ParameterError(f'{source}: {e}' if source else str(e)) from None
 
@@ -375,7 +434,7 @@ def group_values(params: ControllerParams, group: str) -> dict[str, Any]:
     except KeyError:
         raise ParameterError(f'unknown parameter group {group!r}; known: '
                              f'{", ".join(PARAMETER_GROUPS)}') from None
-    return {s.name: getattr(params, s.name) for s in specs}
+    return {s.name: params.value(s.name) for s in specs}
 
 
 def params_yaml(params: ControllerParams, node_key: str = '/**/controller',
@@ -386,8 +445,8 @@ def params_yaml(params: ControllerParams, node_key: str = '/**/controller',
     lines = [f'{node_key}:', '  ros__parameters:']
     keep = {'style', *always}
     for group, specs in PARAMETER_GROUPS.items():
-        rows = [(s.name, getattr(params, s.name)) for s in specs
-                if not only_changed or s.name in keep or getattr(params, s.name) != s.default]
+        rows = [(s.name, params.value(s.name)) for s in specs
+                if not only_changed or s.name in keep or params.value(s.name) != s.default]
         if rows:
             lines.append(f'    # {group}')
             lines += [f'    {name}: {yaml.safe_dump(value, default_flow_style=True).splitlines()[0]}'

@@ -5,7 +5,6 @@ The sensor and command conversions every package shares are in boom_roll_common.
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Sequence
 
@@ -95,6 +94,4 @@ def diagnostics_msg(out: ControlOutput, style: str, node_name: str, dropped: int
 
 def params_to_ros(params: ControllerParams) -> list[Parameter]:
     """ControllerParams -> the controller node's ROS parameters (parameter_overrides)."""
-    values = dataclasses.asdict(params)
-    return [Parameter(spec.name, value=values[spec.name]) for spec in PARAMETERS
-            if spec.name in values]
+    return [Parameter(spec.name, value=params.value(spec.name)) for spec in PARAMETERS]

@@ -123,7 +123,10 @@ def _drive_digest(scenario: str) -> str:
 
 def case_record(case: Case) -> dict[str, Any]:
     """What identifies a case, as plain JSON values."""
-    return {'scenario': case.scenario, 'params': asdict(case.controller), 'seed': case.seed,
+    params = asdict(case.controller)
+    if not params['law_values']:  # no registered law's own parameters: the key as before them
+        del params['law_values']
+    return {'scenario': case.scenario, 'params': params, 'seed': case.seed,
             'machine': case.machine, 'duration': case.duration}
 
 

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
@@ -45,12 +44,11 @@ def preset_text(params: ControllerParams, header: Sequence[str], footer: Sequenc
     """The YAML text: `header` and `footer` lines become comments around the parameters."""
     names = list(ALWAYS) + (list(SKYHOOK) if params.style == 'skyhook' else [])
     defaults = ControllerParams()
-    names += [f.name for f in fields(ControllerParams)
-              if f.name not in names and getattr(params, f.name) != getattr(defaults, f.name)]
+    names += [name for name in SPECS if name not in names and params.value(name) != defaults.value(name)]
     lines = [f'# {h}'.rstrip() for h in header]
     lines += [f'{NODE_KEY}:', '  ros__parameters:']
     for name in names:
-        v = getattr(params, name)
+        v = params.value(name)
         left = f'    {name}: {_value(v)}'
         lines.append(f'{left:<33} # {_comment(name, v, params)}')
     lines += [f'# {f}'.rstrip() for f in footer]
