@@ -11,6 +11,7 @@ from boom_roll_common.param_specs import (
     check_params_files,
     key_matches_node,
     params_files,
+    read_params_doc,
     refuse_unknown,
 )
 
@@ -79,3 +80,28 @@ def test_params_files_only_inside_ros_args() -> None:
     argv = ['--params-file', 'a', '--ros-args', '--params-file', 'b', '--', '--params-file', 'c',
             '--ros-args', '-p', 'x:=1', '--params-file', 'd']
     assert params_files(argv) == ['b', 'd']
+
+
+@pytest.mark.parametrize('content, reason', [
+    (None, r'cannot read it: No such file or directory'),
+    (b'controller: [\n', r'not valid YAML'),
+    (b'\xb0/s\n', r'not a UTF-8 text file \(byte 0\)'),
+    (b'- 1\n', r'expected a mapping of node names \(NODE: ros__parameters: ...\)'),
+    (b'', r'expected a mapping of node names'),
+])
+def test_one_params_file_reader_gives_every_reader_the_same_reason(tmp_path, content, reason) -> None:
+    from boom_roll_bringup.ros_args import RosArgsError, parse_ros_args
+    from boom_roll_controller.errors import ParameterError
+    from boom_roll_controller.params import load_params_file
+
+    path = tmp_path / 'p.yaml'
+    if content is not None:
+        path.write_bytes(content)
+    with pytest.raises(ParamSpecError, match=rf'^params file {path}: {reason}'):
+        read_params_doc(path)
+    with pytest.raises(ParamSpecError, match=rf'^params file {path}: {reason}'):
+        check_params_files([str(path)], '/controller')
+    with pytest.raises(ParameterError, match=rf'^params file {path}: {reason}'):
+        load_params_file(path)
+    with pytest.raises(RosArgsError, match=rf'^--params-file {path}: {reason}'):
+        parse_ros_args(['--params-file', str(path)])

@@ -123,7 +123,7 @@ def test_load_params_file_not_utf8(tmp_path: Path) -> None:
 
 
 def test_load_params_file_missing(tmp_path: Path) -> None:
-    with pytest.raises(ParameterError, match=r'nope.yaml: cannot read parameter file'):
+    with pytest.raises(ParameterError, match=r'params file .*nope.yaml: cannot read it: No such file'):
         load_params_file(tmp_path / 'nope.yaml')
 
 

@@ -13,12 +13,11 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import yaml
 
-from boom_roll_common.param_specs import key_matches_node
+from boom_roll_common.param_specs import ParamSpecError, key_matches_node, read_params_doc
 
 # rcl's --ros-args flags: those taking one value, those taking none (rcl/arguments.h).
 _WITH_VALUE = frozenset({'-e', '--enclave', '--log-level', '--log-config-file', '--log-file-name'})
@@ -165,13 +164,9 @@ def _remap(text: str) -> Remap:
 
 def _params_file(path: str) -> list[ParamSource]:
     try:
-        doc = yaml.safe_load(Path(path).read_text(encoding='utf-8'))
-    except OSError as error:
-        raise RosArgsError(f'--params-file {path}: cannot read it: {error.strerror}') from None
-    except (UnicodeDecodeError, yaml.YAMLError) as error:
-        raise RosArgsError(f'--params-file {path}: not a YAML parameter file: {error}') from None
-    if not isinstance(doc, dict) or not doc:
-        raise RosArgsError(f'--params-file {path}: no node entries (expected NODE: ros__parameters: ...)')
+        doc = read_params_doc(path, '--params-file')
+    except ParamSpecError as error:
+        raise RosArgsError(str(error)) from None
     sources = []
     for key, entry in doc.items():
         if not isinstance(entry, dict) or not isinstance(entry.get('ros__parameters'), dict):

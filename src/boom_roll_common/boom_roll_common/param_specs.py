@@ -142,24 +142,28 @@ def key_matches_node(key: Any, fqn: str) -> bool:
     return re.fullmatch(pattern, fqn) is not None
 
 
-def _read_params_doc(path: Path) -> dict[Any, Any]:
+def read_params_doc(path: str | Path, label: str = 'params file') -> dict[Any, Any]:
+    """The top-level mapping (node key -> entry) of a ROS params file: the one reader of every
+    program and node. ParamSpecError says `label`, the path and why it cannot be used."""
+    path = Path(path)
     try:
         doc = yaml.safe_load(path.read_text(encoding='utf-8'))
     except OSError as e:
-        raise ParamSpecError(f'params file {path}: cannot read it: {e.strerror}') from None
+        raise ParamSpecError(f'{label} {path}: cannot read it: {e.strerror}') from None
     except UnicodeDecodeError as e:
-        raise ParamSpecError(f'params file {path}: not a UTF-8 text file (byte {e.start})') from None
+        raise ParamSpecError(f'{label} {path}: not a UTF-8 text file (byte {e.start})') from None
     except yaml.YAMLError as e:
-        raise ParamSpecError(f'params file {path}: not valid YAML: {e}') from None
-    if not isinstance(doc, dict):
-        raise ParamSpecError(f'params file {path}: expected a mapping of node names')
+        raise ParamSpecError(f'{label} {path}: not valid YAML: {e}') from None
+    if not isinstance(doc, dict) or not doc:
+        raise ParamSpecError(f'{label} {path}: expected a mapping of node names (NODE: '
+                             'ros__parameters: ...)')
     return doc
 
 
 def entries_for_node(path: str | Path, fqn: str) -> tuple[list[str], list[str]]:
     """(the keys of a ROS params file that apply to node `fqn` (see key_matches_node), all its
     keys), in file order. ParamSpecError names the file when it cannot be read."""
-    doc = _read_params_doc(Path(path))
+    doc = read_params_doc(path)
     return [k for k in doc if key_matches_node(k, fqn)], [str(k) for k in doc]
 
 

@@ -19,6 +19,8 @@ from typing import Any, NamedTuple
 import yaml
 
 from boom_roll_common.damper import RATE_MAX_NS_M, RATE_MIN_NS_M, current_to_rate
+from boom_roll_common.param_specs import ParamSpecError, read_params_doc
+from boom_roll_common.param_specs import entries_for_node as common_entries_for_node
 from boom_roll_common.param_specs import key_matches_node as key_matches_node
 
 from . import laws as _laws
@@ -354,26 +356,20 @@ def _node_matches(key: Any, node_name: str) -> bool:
     return key == '/**' or key.lstrip('/').split('/')[-1] == node_name
 
 
-def _read_params_doc(path: Path, node_name: str) -> dict[Any, Any]:
+def _read_params_doc(path: Path) -> dict[Any, Any]:
     try:
-        doc = yaml.safe_load(path.read_text(encoding='utf-8'))
-    except OSError as e:
-        raise ParameterError(f'{path}: cannot read parameter file: {e.strerror}') from None
-    except UnicodeDecodeError as e:
-        raise ParameterError(f'{path}: not a UTF-8 text file (byte {e.start}): a YAML parameter '
-                             'file is expected') from None
-    except yaml.YAMLError as e:
-        raise ParameterError(f'{path}: not valid YAML: {e}') from None
-    if not isinstance(doc, dict):
-        raise ParameterError(f'{path}: expected a mapping with a {node_name!r} or "/**" key')
-    return doc
+        return read_params_doc(path)
+    except ParamSpecError as e:
+        raise ParameterError(str(e)) from None
 
 
 def entries_for_node(path: str | Path, fqn: str) -> tuple[list[str], list[str]]:
     """(the keys of a ROS params file that apply to node `fqn` (see key_matches_node), all its
     keys), in file order. Raises ParameterError naming the file when it cannot be read."""
-    doc = _read_params_doc(Path(path), fqn.rsplit('/', 1)[-1])
-    return [k for k in doc if key_matches_node(k, fqn)], [str(k) for k in doc]
+    try:
+        return common_entries_for_node(path, fqn)
+    except ParamSpecError as e:
+        raise ParameterError(str(e)) from None
 
 
 def load_params_file(path: str | Path, overrides: Mapping[str, Any] | None = None,
@@ -385,7 +381,7 @@ def load_params_file(path: str | Path, overrides: Mapping[str, Any] | None = Non
     Raises ParameterError naming the file and the parameter.
     """
     path = Path(path)
-    doc = _read_params_doc(path, node_name)
+    doc = _read_params_doc(path)
     values: dict[str, Any] = {}
     keys = sorted((k for k in doc if _node_matches(k, node_name)), key=lambda k: k != '/**')
     if not keys:
