@@ -63,10 +63,10 @@ def experiment_id(name: str) -> list[str]:
 
 def assemble(docs_dir: Path) -> Path:
     """docs/results.md from the header and every docs/results/exp<N>.md present (and the
-    estimated style's section, expissue15.md, written from boom_roll_study.experiments.estimated's
+    estimated style's section, expestimated.md, written from boom_roll_study.experiments.estimated's
     tables: docs/controller2.md)."""
     parts = [block('header')]
-    for k in [*NAMES, 'graph', 'issue15']:
+    for k in [*NAMES, 'graph', 'estimated']:
         f = docs_dir / 'results' / f'exp{k}.md'
         if f.is_file():
             parts.append(f.read_text(encoding='utf-8'))

@@ -54,8 +54,8 @@ def preset(name: str) -> Path:
 
 
 # the ensemble runs these; the default plant runs every candidate
-ENSEMBLE_CONTROLLERS = ('constant 0 A', 'estimated (preset)', 'est gate, kinematic estimator (round-3)',
-                        'est mode LP2, ungated (round-2 preset)')
+ENSEMBLE_CONTROLLERS = ('constant 0 A', 'estimated (preset)', 'est gate, kinematic estimator',
+                        'est mode LP2, ungated, kinematic')
 # the preset's gate on the kinematic estimator (no plant model)
 ROUND3 = dict(estimator_model='kinematic')
 # the mode term low-passed at 0.6 Hz, always on (no terrain gate)
@@ -74,9 +74,9 @@ def candidates(quick: bool = False) -> dict[str, ControllerParams]:
         'skyhook': load_params_file(preset('skyhook')),
         'estimated (preset)': load_params_file(preset('estimated')),
         'est end-stop (previous preset)': load_params_file(preset('estimated')).replace(**PREVIOUS),
-        'est gate, kinematic estimator (round-3)': load_params_file(preset('estimated')).replace(
+        'est gate, kinematic estimator': load_params_file(preset('estimated')).replace(
             **ROUND3),
-        'est mode LP2, ungated (round-2 preset)': load_params_file(preset('estimated')).replace(
+        'est mode LP2, ungated, kinematic': load_params_file(preset('estimated')).replace(
             **ROUND2),
         'est mode band-pass, ungated': load_params_file(preset('estimated')).replace(
             estimated_mode_filter='bandpass', estimated_terrain_ratio=0.0),
@@ -402,9 +402,9 @@ def tick_cost(ticks: int = 5000, repeats: int = 3) -> dict[str, tuple[float, flo
     from boom_roll_common.samples import BoomSample, ChassisSample, ChassisSource, HeightsSample
     ctls = {'style 5 field': load_params_file(preset('style5_field')),
             'est end-stop (previous preset)': load_params_file(preset('estimated')).replace(**PREVIOUS),
-            'est mode LP2, ungated (round-2 preset)': load_params_file(preset('estimated')).replace(
+            'est mode LP2, ungated, kinematic': load_params_file(preset('estimated')).replace(
                 **ROUND2),
-            'est gate, kinematic estimator (round-3)': load_params_file(preset('estimated')).replace(
+            'est gate, kinematic estimator': load_params_file(preset('estimated')).replace(
                 **ROUND3),
             'estimated (preset)': load_params_file(preset('estimated'))}
     names = ('L2', 'L1', 'R1', 'R2')

@@ -180,7 +180,7 @@ def _run(a: argparse.Namespace) -> int:
     ctls = {'0 A': ControllerParams(style='constant', default_current=0.0),
             '2 A': ControllerParams(style='constant', default_current=2.0),
             'end-stop (previous preset)': est.replace(**PREVIOUS),
-            'mode, LP2 ungated (round-2 preset)': est.replace(**ROUND2),
+            'mode, LP2 ungated, kinematic': est.replace(**ROUND2),
             'mode (preset)': est}
     for e in a.extra:
         name, _, p = e.partition('=')
