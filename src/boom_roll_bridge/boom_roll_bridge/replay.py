@@ -74,10 +74,10 @@ _BAG_ERRORS: tuple[type[Exception], ...] = (sqlite3.Error, OSError, struct.error
 def bag_errors() -> tuple[type[Exception], ...]:
     """What reading a damaged rosbag2 bag raises: the above, with rosbags' own and its chunk
     decompressors' (zstd's ZstdError, lz4's RuntimeError) and its sqlite driver's (apsw)."""
-    import apsw
     from rosbags.highlevel import AnyReaderError
     from rosbags.rosbag2 import ReaderError
     from rosbags.rosbag2.storage_mcap import zstd
+    from rosbags.rosbag2.storage_sqlite3 import apsw  # rosbags' own dependencies, as it loads them
     from rosbags.serde import SerdeError
 
     return (AnyReaderError, ReaderError, SerdeError, zstd.ZstdError, RuntimeError, apsw.Error, *_BAG_ERRORS)
