@@ -32,13 +32,19 @@ def topics(bag: Path) -> set[str]:
         return {c.topic for c in reader.connections if reader.message_count}
 
 
-def test_vehicle_applies_a_params_file_to_its_controller(sim_can_log: Path, ros_subprocess_env) -> None:
+def test_vehicle_applies_a_params_file_to_its_controller(sim_can_log: Path, tmp_path: Path,
+                                                        ros_subprocess_env) -> None:
+    from boom_roll_study.report.provenance import read_settings
+
+    bag = tmp_path / 'bag'
     done = run([exe('boom_roll_bringup', 'vehicle'), '--replay', str(sim_can_log), '--replay-rate', '0',
-                '--ros-args', '--params-file', preset(STYLE5)], ros_subprocess_env(4))
+                '--bag', str(bag), '--ros-args', '--params-file', preset(STYLE5)], ros_subprocess_env(4))
     assert done.returncode == 0, done.stderr[-3000:]
     assert "[controller]: style '5'" in done.stderr  # the node's own log of what it runs
     assert "vehicle: controller style '5' from " in done.stdout
     assert f"then params file {preset(STYLE5)} entry '/**/controller'" in done.stdout
+    # the bag names both layers: the vehicle's default preset, then the params file over it
+    assert read_settings(bag).preset == 'controller_constant.yaml, controller_style5_field.yaml'
 
 
 def test_vehicle_under_a_namespace_moves_every_topic_and_its_summary(

@@ -191,7 +191,7 @@ def run_bench(config: BenchConfig) -> BenchResult:
     from boom_roll_bringup.bench_graph import run_graph  # rclpy: only when a run starts
 
     with _domain(config.ros_domain) as lease:
-        run = run_graph(config, params, lease.domain_id)
+        run = run_graph(config, params, lease.domain_id, preset)
     metrics = dict(run.metrics)
     if run.interrupted:
         metrics['interrupted'] = 1.0

@@ -28,6 +28,7 @@ from boom_roll_sim.metrics import RunSeries, study_metrics
 from boom_roll_sim.series_io import SERIES_TOPICS, MetricSeriesBuilder, SeriesBuilder
 
 START_TIMEOUT_S = 20.0  # wall time for the graph's endpoints to find each other
+TF_TOPICS = ('/tf', '/tf_static')  # a bench bag's frames, as a vehicle bag's
 
 
 class GraphSettings(Protocol):
@@ -112,12 +113,14 @@ class SeriesCollector(Node):
             self.last_command_stamp = header_seconds(msg)
 
 
-def run_graph(config: GraphSettings, params: ControllerParams, domain_id: int) -> GraphRun:
-    """One run of the graph in ROS domain `domain_id` with the controller on `params`;
-    interrupted after SIGINT/SIGTERM. SimError: the graph did not connect, or another graph
-    shares the domain (a foreign /clock, status or command publisher)."""
+def run_graph(config: GraphSettings, params: ControllerParams, domain_id: int,
+              preset: Path | None = None) -> GraphRun:
+    """One run of the graph in ROS domain `domain_id` with the controller on `params` (from
+    the params file `preset`, named on its start line); interrupted after SIGINT/SIGTERM.
+    SimError: the graph did not connect, or another graph shares the domain (a foreign /clock,
+    status or command publisher)."""
     with stop_on_signals():
-        return _run_graph(config, params, domain_id)
+        return _run_graph(config, params, domain_id, preset)
 
 
 class _Nodes(NamedTuple):
@@ -129,21 +132,23 @@ class _Nodes(NamedTuple):
     subscribers: int  # per sensor topic: controller, collector (+ recorder)
 
 
-def _build(graph: Graph, config: GraphSettings, params: ControllerParams) -> _Nodes:
-    from boom_roll_controller.node import ControllerNode
+def _build(graph: Graph, config: GraphSettings, params: ControllerParams, preset: Path | None) -> _Nodes:
+    from boom_roll_controller.node import PRESET, ControllerNode
     from boom_roll_sim.node import SimNode
 
     context = graph.context
+    named = [Parameter(PRESET, value=str(preset))] if preset is not None else []
     controller = graph.add(ControllerNode(context=context, parameter_overrides=[
-        Parameter('use_sim_time', value=True), *params_to_ros(params)]))
+        Parameter('use_sim_time', value=True), *params_to_ros(params), *named]))
     sim_kwargs: dict[str, Any] = {}
     bridge = None
     if config.through_can:
         sim_kwargs, bridge = _through_can(graph)
     collector = graph.add(SeriesCollector(keep_series=config.keep_series, context=context))
     recorder = None
-    if config.bag is not None:
+    if config.bag is not None:  # the bag holds the machine's frames as a vehicle bag does
         recorder = graph.add(_recorder(context, config.bag, config.storage))
+        graph.add(_frames(context, config.machine))
     sim_parameters = [
         Parameter('scenario', value=config.scenario), Parameter('seed', value=int(config.seed)),
         Parameter('machine', value=str(config.machine)),
@@ -156,7 +161,7 @@ def _build(graph: Graph, config: GraphSettings, params: ControllerParams) -> _No
     return _Nodes(controller, sim_node, collector, recorder, bridge, 2 + (recorder is not None))
 
 
-def _run_graph(config: GraphSettings, params: ControllerParams, domain: int) -> GraphRun:
+def _run_graph(config: GraphSettings, params: ControllerParams, domain: int, preset: Path | None) -> GraphRun:
     interrupted = False
     started = time.monotonic()
     nodes: _Nodes | None = None
@@ -165,7 +170,7 @@ def _run_graph(config: GraphSettings, params: ControllerParams, domain: int) -> 
     with running_graph(['bench'], domain_id=domain) as graph:
         context = graph.context
         try:
-            nodes = _build(graph, config, params)
+            nodes = _build(graph, config, params, preset)
             sim_node = nodes.sim
             executor = graph.start()
             _wait_for_graph(executor, context, sim_node, nodes.controller, nodes.subscribers,
@@ -237,6 +242,14 @@ def _recorder(context: Context, bag: Path, storage: str) -> Any:
         raise SimError(f'cannot record to {bag}: {error}') from error
 
 
+def _frames(context: Context, machine: str) -> Node:
+    """The TF broadcaster of the machine's frames, on sim time: /tf_static, /tf per boom/state."""
+    from boom_roll_bringup.tf_broadcaster import FrameBroadcaster
+
+    return FrameBroadcaster(context=context, parameter_overrides=[
+        Parameter('use_sim_time', value=True), Parameter('machine', value=str(machine))])
+
+
 def _through_can(graph: Graph) -> tuple[dict[str, Any], Node]:
     """A virtual CAN channel with the bridge (added to `graph`) on one end and the virtual
     damper ECU on the other, both buses shut down after the graph; returns the SimNode keyword
@@ -282,7 +295,7 @@ def _wait_for_graph(executor: Any, context: Context, sim_node: Any,
             if recorder.error is not None:  # it would never subscribe: say why, not 'no connect'
                 raise SimError(f'the recorder stopped before the run began: {recorder.error}')
             recorded = set(recorder.recorded_topics)
-            if not set(SERIES_TOPICS) <= recorded:
+            if not {*SERIES_TOPICS, *TF_TOPICS} <= recorded:
                 return False
         return True
 

@@ -143,7 +143,7 @@ def composition(opts: argparse.Namespace) -> Composition:
     sets itself."""
     from boom_roll_bridge.bridge_params import PARAMETERS as BRIDGE_PARAMETERS
     from boom_roll_bringup.tf_broadcaster import PARAMETERS as TF_PARAMETERS
-    from boom_roll_controller.node import FRAME_PARAMETERS
+    from boom_roll_controller.node import FRAME_PARAMETERS, PRESET
     from boom_roll_controller.params import ROS_OWN_PARAMETERS, SPECS
 
     helpers = ['run_summary']
@@ -153,7 +153,7 @@ def composition(opts: argparse.Namespace) -> Composition:
         helpers.append('recorder')
     nodes = {'bridge': known_names([*(spec.name for spec in BRIDGE_PARAMETERS), *ROS_OWN_PARAMETERS],
                                    ('j1939.', 'qos_overrides.')),
-             'controller': known_names([*SPECS, *FRAME_PARAMETERS, *ROS_OWN_PARAMETERS], ('qos_overrides.',)),
+             'controller': known_names([*SPECS, *FRAME_PARAMETERS, PRESET, *ROS_OWN_PARAMETERS], ('qos_overrides.',)),
              'tf_broadcaster': known_names([*TF_PARAMETERS, *ROS_OWN_PARAMETERS]),
              **{name: known_names(()) for name in helpers}}
     return Composition(nodes, reserved=RESERVED_PARAMETERS)
@@ -351,10 +351,13 @@ def _params_origin(opts: argparse.Namespace) -> str:
 def _controller_overrides(opts: argparse.Namespace, params: Any) -> list[Any]:
     """The controller node's parameter overrides: its core parameters as resolved, then the
     others --ros-args gives it (frame id, QoS)."""
+    from boom_roll_controller.node import PRESET
     from boom_roll_controller.params import SPECS
 
     extra = opts.ros_nodes['controller'].values
-    return [*params_to_ros(params),
+    # the preset's name on the controller's start line, so the bag says which one ran
+    preset = [] if PRESET in extra else [Parameter(PRESET, value=_params_origin(opts))]
+    return [*params_to_ros(params), *preset,
             *(Parameter(name, value=value) for name, value in extra.items() if name not in SPECS)]
 
 

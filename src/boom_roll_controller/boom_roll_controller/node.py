@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.msg import SetParametersResult
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.parameter import Parameter
 
@@ -66,13 +66,18 @@ N_DAMPERS = 4
 FRAME_PARAMETERS = {
     'command_frame_id': ('boom_link', 'header.frame_id of damper/command and controller/status'),
 }
+# Where a program that hands the controller a preset's values as overrides (bench, vehicle) says
+# they came from: named on the start line, so a bag's /rosout (and report) names the preset.
+PRESET = 'preset'
+PRESET_HELP = ('the params file the values came from, when a program passes them as overrides '
+               "(bench, vehicle); named on the start line (so in a bag's /rosout); informational")
 
 
 def usage() -> str:
     lines = [f'  {s.name} ({s.type.__name__}, default {s.default!r}, {s.allowed()}'
              f'{", read-only" if s.read_only else ""}): {s.description}' for s in PARAMETERS]
     lines += [f'  {name} (str, default {default!r}, read-only): {text}'
-              for name, (default, text) in FRAME_PARAMETERS.items()]
+              for name, (default, text) in (*FRAME_PARAMETERS.items(), (PRESET, ('', PRESET_HELP)))]
     lines.append(AUTOSTART_HELP)
     return USAGE + '\n'.join(lines) + '\n'
 
@@ -121,7 +126,7 @@ class ControllerNode(ManagedNode):
         self._source = self._check_params_files(self._files, kwargs)
         try:  # rclpy would ignore unknown names silently; a typo in a preset must not pass
             refuse_unknown(self.get_fully_qualified_name(), overrides,
-                           [*(s.name for s in PARAMETERS), *FRAME_PARAMETERS, AUTOSTART], ('qos_overrides.',))
+                           [*(s.name for s in PARAMETERS), *FRAME_PARAMETERS, PRESET, AUTOSTART], ('qos_overrides.',))
         except ParamSpecError as e:
             raise ParameterError(str(e)) from None
         values = {}
@@ -190,7 +195,14 @@ class ControllerNode(ManagedNode):
             sources = check_params_files(files, self.get_fully_qualified_name())
         except ParamSpecError as e:
             raise ParameterError(str(e)) from None
-        given = [p.name for p in kwargs.get('parameter_overrides') or ()]
+        try:
+            preset = self.declare_parameter(PRESET, '', ParameterDescriptor(
+                description=PRESET_HELP, read_only=True)).value
+        except ParameterException as e:
+            raise ParameterError(f'parameter {PRESET!r}: {e} (allowed a string)') from None
+        if preset:
+            sources.insert(0, f'preset {preset}')
+        given = [p.name for p in kwargs.get('parameter_overrides') or () if p.name != PRESET]
         if given:
             sources.append('overrides ' + ', '.join(given))
         return '; '.join(sources) or 'defaults (no params file, no overrides)'

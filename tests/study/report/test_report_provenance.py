@@ -95,8 +95,9 @@ def test_report_prints_the_settings_line_of_every_bag(tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_a_bench_bag_names_its_style_and_how_the_values_came(tmp_path, ros_subprocess_env):
+def test_a_bench_bag_names_its_style_and_preset_and_holds_the_frames(tmp_path, ros_subprocess_env):
     from ament_index_python.packages import get_package_prefix
+    from rosbags.rosbag2 import Reader
 
     bench = Path(get_package_prefix('boom_roll_bringup')) / 'lib' / 'boom_roll_bringup' / 'bench'
     done = subprocess.run([str(bench), '--style', '5', '--duration', '1', '--bag',
@@ -105,5 +106,8 @@ def test_a_bench_bag_names_its_style_and_how_the_values_came(tmp_path, ros_subpr
     assert done.returncode == 0, done.stderr[-3000:]
     got = read_settings(tmp_path / 'bag')
     assert got.style == '5'
-    assert got.preset == 'not recorded (the program gave the controller its values as overrides)'
+    assert got.preset == 'controller_style5_field.yaml'
     assert got.values is not None and got.values.startswith('50 Hz, default ')
+    with Reader(tmp_path / 'bag') as reader:  # TF as a vehicle bag: static frames, the boom's roll
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert counts['/tf_static'] == 1 and counts['/tf'] >= 90 and counts['/robot_description'] == 1

@@ -3,8 +3,10 @@
 and ramp, and where the values came from: the params file(s) it was started with, or
 overrides) and its later 'parameters changed' lines.
 
-The preset is named when the start line names a file. The bench and the vehicle hand the
-controller its values as overrides, so their bags say so instead of naming a preset.
+The preset is named when the start line names a file: the params file(s) a controller was
+started with, or the one the bench or the vehicle took the values from (they hand the values
+over as overrides and name the file in the controller's `preset` parameter, which the start
+line gives first). A controller given bare overrides says so instead.
 """
 from __future__ import annotations
 
