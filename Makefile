@@ -12,6 +12,8 @@
 # `source /opt/ros/jazzy/setup.bash && colcon build` (see README).
 
 SHELL := /bin/bash
+comma := ,
+space := $(empty) $(empty)
 .SHELLFLAGS := -eo pipefail -c
 PYTHON ?= python3.11
 VENV := .venv
@@ -35,14 +37,15 @@ ROS_ENV := source $(VENV)/ros_env.sh
 
 .PHONY: bench test test-noble lint build setup clean distclean estimator-presets
 
+BENCH_STYLES := constant 5 estimated
 bench: build
-	# Constant damping vs style 5 on the study's 3.5 deg / 4 s sinusoid, with the test machine's
-	# 10 Hz GPS and with the 100 Hz IMU the study recommends; bags and a Markdown report in runs/.
+	# Constant damping (0 A), the study's style 5 (field preset) and the shipped estimated preset
+	# on the study's 3.5 deg / 4 s sinusoid, with the test machine's 10 Hz GPS and with the 100 Hz
+	# IMU the study recommends; bags and a Markdown report with plots in runs/.
 	$(ROS_ENV) && B=install/boom_roll_bringup/lib/boom_roll_bringup && S=install/boom_roll_study/lib/boom_roll_study && rm -rf runs/bench && \
-	  $$B/bench --compare constant,5 --bag runs/bench/gps $(BENCH_ARGS) && \
-	  $$B/bench --compare constant,5 --machine 30m_imu --bag runs/bench/imu $(BENCH_ARGS) && \
-	  $$S/report --format md --out runs/bench/report runs/bench/gps/gps_constant \
-	    runs/bench/gps/gps_5 runs/bench/imu/imu_constant runs/bench/imu/imu_5 && \
+	  $$B/bench --compare $(subst $(space),$(comma),$(BENCH_STYLES)) --bag runs/bench/gps $(BENCH_ARGS) && \
+	  $$B/bench --compare $(subst $(space),$(comma),$(BENCH_STYLES)) --machine 30m_imu --bag runs/bench/imu $(BENCH_ARGS) && \
+	  $$S/report --format md --out runs/bench/report $(foreach m,gps imu,$(foreach s,$(BENCH_STYLES),runs/bench/$(m)/$(m)_$(s))) && \
 	  echo "bench: bags in runs/bench/{gps,imu}, report runs/bench/report/report.md"
 
 estimator-presets: build

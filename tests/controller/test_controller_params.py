@@ -175,3 +175,17 @@ def test_a_style_with_its_own_preset_starts_from_it(style: str) -> None:
     assert params == load_params_file(config_file(STYLE_PRESETS[style]), {'style': style})
     if style == 'estimated':
         assert params.estimator_model == 'pendulum'
+
+
+@pytest.mark.parametrize('machine, name, latency', [
+    ('30m', 'controller_estimated_30m.yaml', 0.1), ('30m_imu', 'controller_estimated_30m_imu.yaml', 0.01),
+    ('config/machine_30m.yaml', 'controller_estimated.yaml', 0.1)])
+def test_estimated_on_a_shipped_machine_starts_from_its_own_preset(machine: str, name: str, latency: float) -> None:
+    """`bench --style estimated --machine M` runs the preset generated for M (the estimator's
+    plant constants and sensor latency of that machine); a machine file of the user's, the
+    general one. The other styles have one preset for every machine."""
+    from boom_roll_controller.presets import controller_params
+
+    params, path = controller_params('estimated', None, [], machine)
+    assert path.name == name and params.estimator_latency == latency
+    assert controller_params('5', None, [], machine)[1].name == 'controller_style5_field.yaml'

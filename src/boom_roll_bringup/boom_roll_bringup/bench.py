@@ -105,8 +105,8 @@ class BenchConfig:
         if self.params is not None:
             return self.params, None
         if not self.ros_parameters:
-            return controller_params(self.style, self.params_file, list(self.overrides))
-        params, path = controller_params(self.style, self.params_file, [])
+            return controller_params(self.style, self.params_file, list(self.overrides), self.machine)
+        params, path = controller_params(self.style, self.params_file, [], self.machine)
         layers = (dict(self.ros_parameters), {name: check_value(name, value, '--set') for name, value
                                               in parse_assignments(self.overrides).items()})
         for layer in layers:
