@@ -12,7 +12,9 @@ sections of docs/results.md (with PNGs under docs/results/), the study's figures
 Each run writes DOCS/results/exp<N>.md and rebuilds DOCS/results.md from the sections there,
 so one experiment can be re-run alone. DOCS is --docs, by default ./experiment_results (beside
 the command); the committed results are rewritten only when named, --docs docs in the source
-tree. --quick runs a reduced grid (for tests). The fixed text of the sections is in
+tree. --machine M runs every experiment on that one machine instead of the GPS and IMU
+machines (30m, 30m_imu); its results go to --docs DIR only, never to the committed ones.
+--quick runs a reduced grid (for tests). The fixed text of the sections is in
 docs/experiments.md.
 """
 from __future__ import annotations
@@ -36,7 +38,7 @@ from boom_roll_study.experiments import (
     timing,
     wing_trigger,
 )
-from boom_roll_study.experiments.common import Context, block, source_docs_dir, text
+from boom_roll_study.experiments.common import Context, block, machine_set, source_docs_dir, text
 from boom_roll_study.experiments.graph import GRAPH_HEADER, graph_summary
 from boom_roll_study.report.errors import ReportError
 from boom_roll_study.report.render import Document
@@ -86,6 +88,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument('--docs', type=Path, default=Path(DEFAULT_DOCS),
                     help='directory to write results.md and results/ into (default '
                     f'./{DEFAULT_DOCS}; the committed ones: --docs {source_docs_dir()})')
+    ap.add_argument('--machine', help='run on this machine alone (a name, e.g. 30m_terrain, or '
+                    'a machine file) instead of 30m and 30m_imu; not with --docs '
+                    f'{source_docs_dir()}')
     ap.add_argument('--with-graph', action='store_true', help='also run one case per experiment '
                     'through the full node graph (bench) and print batch vs graph metrics')
     ap.add_argument('--no-progress', action='store_true', help='no progress bar')
@@ -129,9 +134,14 @@ def main(args: Sequence[str] | None = None) -> int:
         docs = opts.docs
         if docs.exists() and not docs.is_dir():
             raise ReportError(f'--docs {docs}: not a directory')
+        if opts.machine is not None and docs.resolve() == source_docs_dir().resolve():
+            raise ReportError(f'--machine {opts.machine}: writes to ./{DEFAULT_DOCS} or another '
+                              f'--docs DIR, not over the committed {docs / "results.md"}')
+        machines, machine_text = machine_set(opts.machine)
         replaced = [k for k in ids if (docs / 'results' / f'exp{k}.md').exists()]
         ctx = Context(quick=opts.quick, replicates=reps, results_dir=docs / 'results',
-                      progress=not opts.no_progress, with_graph=opts.with_graph)
+                      progress=not opts.no_progress, with_graph=opts.with_graph,
+                      machines=machines, machine_text=machine_text)
         ctx.results_dir.mkdir(parents=True, exist_ok=True)
         command = 'experiment ' + ' '.join(a for a in argv if not a.startswith('--docs')
                                            and a != str(opts.docs))

@@ -1,4 +1,4 @@
-"""What the experiments share: the two machines, which R2 a scenario reports, the study's
+"""What the experiments share: the two machines (or one named), which R2 a scenario reports, the study's
 controller settings, the run cache (`Context`), the summary helpers, and the fixed text of
 the sections (docs/experiments.md)."""
 from __future__ import annotations
@@ -16,6 +16,7 @@ import numpy as np
 from boom_roll_common.damper import RATE_MAX_NS_M, RATE_MIN_NS_M
 from boom_roll_controller.params import CHASSIS_STYLES, ControllerParams
 from boom_roll_sim.batch import Case, RunResult, run_batch
+from boom_roll_sim.machine import load_machine
 from boom_roll_study.experiments.graph import graph_rows
 from boom_roll_study.report.analysis import group_table
 from boom_roll_study.report.errors import ReportError
@@ -29,6 +30,17 @@ DEG = 180.0 / math.pi
 # recommended upgrade (100 Hz IMU, 0.01 s, measured rate): docs/model.md, Sensors.
 MACHINES = {'GPS': '30m', 'IMU': '30m_imu'}
 MACHINE_TEXT = {'GPS': 'GPS (`30m`, 10 Hz)', 'IMU': 'IMU (`30m_imu`, 100 Hz)'}
+
+
+def machine_set(name: str | None) -> tuple[dict[str, str], dict[str, str]]:
+    """(machines, their labels) the experiments run on: the GPS and IMU machines above, or
+    with `name` that one machine alone (under the role 'GPS', its sensor named from its file).
+
+    Raises MachineError (naming the known machines) for a machine that does not load."""
+    if name is None:
+        return dict(MACHINES), dict(MACHINE_TEXT)
+    imu = load_machine(name).imu_enabled
+    return {'GPS': name}, {'GPS': f'{"IMU" if imu else "GPS"} (`{name}`, {100 if imu else 10} Hz)'}
 
 EXACT_R2 = 'exact_std_r2_height_m'
 MEASURED_R2 = 'std_r2_height_m'
@@ -106,6 +118,18 @@ class Context:
     with_graph: bool = False
     cache: dict[Case, RunResult] = field(default_factory=dict)
     graph_rows: list[list[str]] = field(default_factory=list)
+    # role ('GPS', 'IMU') -> machine name, and its label in the text (machine_set)
+    machines: dict[str, str] = field(default_factory=lambda: dict(MACHINES))
+    machine_text: dict[str, str] = field(default_factory=lambda: dict(MACHINE_TEXT))
+
+    @property
+    def machine(self) -> str:
+        """The machine of the experiments that run on one (the first role's)."""
+        return next(iter(self.machines.values()))
+
+    def role(self, name: str) -> str:
+        """The machine of role `name`, the first role's when this run has no such role."""
+        return self.machines.get(name, self.machine)
 
     def run(self, cases: Sequence[Case]) -> list[RunResult]:
         """run_batch on the cases not run before in this process (experiments share cases);

@@ -12,7 +12,6 @@ from boom_roll_sim.batch import Case
 from boom_roll_study.experiments import verdicts
 from boom_roll_study.experiments.common import (
     DEG,
-    MACHINE_TEXT,
     Context,
     ci_text,
     compare,
@@ -73,7 +72,8 @@ def run(ctx: Context, doc: Document) -> None:
         study = text(f'exp4.study.{scen}')
         key = r2_key(scen)
         groups = {f'{c:g} A': ctx.run([Case(scen, ControllerParams(style='constant', default_current=c),
-                                             seed=s, duration=dur) for s in ctx.seeds()])
+                                             seed=s, duration=dur, machine=ctx.machine)
+                                        for s in ctx.seeds()])
                   for c in cur}
         ci = ci_text(groups, key)
         base = mean_of(groups[f'{cur[0]:g} A'], key)
@@ -83,7 +83,7 @@ def run(ctx: Context, doc: Document) -> None:
                  fmt('std_boom_roll_rate_rad_s', mean_of(g, 'std_boom_roll_rate_rad_s'))]
                 for n, g in groups.items()]
         doc.heading(f'{scen}', 3)
-        doc.para(f'Constant current on {MACHINE_TEXT["GPS"]}, {ctx.replicates} replicates (seeds: '
+        doc.para(f'Constant current on {ctx.machine_text["GPS"]}, {ctx.replicates} replicates (seeds: '
                  'sensor noise' + (', terrain profile' if scen.startswith('terrain') else '')
                  + f'), {dur or "full"}{" s" if dur else " scenario length"}. R2: {r2_source(scen)}.'
                  + dropout_note([r for g in groups.values() for r in g]) + f' Study: {study}.')
@@ -132,4 +132,5 @@ def run(ctx: Context, doc: Document) -> None:
                   [[t] + [mm(v[x]) for x in shown_c]
                    + [pct(v[max(v)], v[0.0]), words[t]] for t, v in summary.items()])
         doc.para(verdicts.terrain_tally(words) + ' ' + text('exp4.terrain_method'))
-    ctx.graph_case('4', Case('wing_raise', ControllerParams(style='constant', default_current=1.0), seed=0))
+    ctx.graph_case('4', Case('wing_raise', ControllerParams(style='constant', default_current=1.0),
+                             seed=0, machine=ctx.machine))

@@ -12,8 +12,6 @@ from boom_roll_study.experiments.common import (
     CONSTANT,
     DEG,
     EXACT_R2,
-    MACHINE_TEXT,
-    MACHINES,
     STYLE5_FIELD,
     Context,
     change,
@@ -72,12 +70,12 @@ def _later_peaks_change(const: RunResult, style5: RunResult) -> float:
 def run(ctx: Context, doc: Document) -> None:
     settings = {'constant': CONSTANT, 'style 5 (field)': STYLE5_FIELD}
     res = {(m, n): ctx.run([Case('ramp', p, seed=0, machine=mach)])[0]
-           for m, mach in MACHINES.items() for n, p in settings.items()}
+           for m, mach in ctx.machines.items() for n, p in settings.items()}
     doc.para(text('exp5.intro'))
-    for m in MACHINES:
-        doc.heading(MACHINE_TEXT[m], 3)
+    for m in ctx.machines:
+        doc.heading(ctx.machine_text[m], 3)
         _ramp_events_table(doc, {n: res[(m, n)] for n in settings})
-    mrows = [[MACHINE_TEXT[m], n,
+    mrows = [[ctx.machine_text[m], n,
               fmt('max_abs_boom_angle_to_ground_rad', r.metrics['max_abs_boom_angle_to_ground_rad']),
               fmt('std_boom_angle_to_ground_rad', r.metrics['std_boom_angle_to_ground_rad']),
               fmt('std_boom_angle_to_ground_rad',
@@ -88,22 +86,22 @@ def run(ctx: Context, doc: Document) -> None:
     doc.table(['machine', 'setting', 'max abs boom angle to ground [deg]',
                'StDev boom angle to ground [deg]', 'same, exact [deg]', 'max abs chassis roll [deg]',
                'exact StDev R2 [mm]', 'last excursion > 0.25 deg [s]', 'duty [%]'], mrows)
-    c = {m: res[(m, 'constant')].metrics['std_boom_angle_to_ground_rad'] for m in MACHINES}
-    s5 = {m: res[(m, 'style 5 (field)')].metrics['std_boom_angle_to_ground_rad'] for m in MACHINES}
+    c = {m: res[(m, 'constant')].metrics['std_boom_angle_to_ground_rad'] for m in ctx.machines}
+    s5 = {m: res[(m, 'style 5 (field)')].metrics['std_boom_angle_to_ground_rad'] for m in ctx.machines}
     last = {m: (_last_excursion(res[(m, 'constant')]), _last_excursion(res[(m, 'style 5 (field)')]))
-            for m in MACHINES}
-    std_change = {m: change(s5[m], c[m]) for m in MACHINES}
+            for m in ctx.machines}
+    std_change = {m: change(s5[m], c[m]) for m in ctx.machines}
     later = {m: _later_peaks_change(res[(m, 'constant')], res[(m, 'style 5 (field)')])
-             for m in MACHINES}
+             for m in ctx.machines}
     doc.para(verdicts.ramp_reading(last, std_change, later)
              + ' Largest excursion: '
              + ', '.join(f'{m} {pct(res[(m, "style 5 (field)")].metrics[k], res[(m, "constant")].metrics[k])}'
-                         for m in MACHINES for k in ('max_abs_boom_angle_to_ground_rad',))
+                         for m in ctx.machines for k in ('max_abs_boom_angle_to_ground_rad',))
              + '. Study: about 8 deg chassis roll (here '
              f'{np.nanmax(np.abs(res[("GPS", "constant")].series.chassis_roll)) * DEG:.1f} deg) and '
              'about 6 s of boom oscillation after the ramp (here: the last excursion column). '
              + text('exp5.no_percentages'))
-    for m in MACHINES:
+    for m in ctx.machines:
         path, rel = ctx.png(f'exp5_ramp_{m.lower()}.png')
         r = res[(m, 'style 5 (field)')]
         plots.run_timeseries(path, r.series, r.window, title=f'ramp, style 5 (field), {m}')
@@ -112,4 +110,4 @@ def run(ctx: Context, doc: Document) -> None:
     r = res[('GPS', 'constant')]
     plots.run_timeseries(path, r.series, r.window, title='ramp, constant 0 A')
     doc.image(rel, 'ramp time series, constant')
-    ctx.graph_case('5', Case('ramp', STYLE5_FIELD, seed=0, machine=MACHINES['IMU']))
+    ctx.graph_case('5', Case('ramp', STYLE5_FIELD, seed=0, machine=ctx.role('IMU')))

@@ -5,7 +5,6 @@ from boom_roll_sim.batch import Case
 from boom_roll_study.experiments import verdicts
 from boom_roll_study.experiments.common import (
     CONSTANT,
-    MACHINES,
     SKYHOOK,
     STYLE5_SIM,
     Context,
@@ -36,13 +35,13 @@ def run(ctx: Context, doc: Document) -> None:
                  ('terrain_medium', None, ctx.replicates)]
     settings = {'constant': CONSTANT, 'style 5': STYLE5_SIM, 'skyhook': SKYHOOK}
     cases = {(s, m, k, i): Case(s, p, seed=i, duration=d, machine=mach)
-             for s, d, n in scen for m, mach in MACHINES.items()
+             for s, d, n in scen for m, mach in ctx.machines.items()
              for k, p in settings.items() for i in range(n)}
     out = dict(zip(cases, ctx.run(list(cases.values())), strict=True))
     rows = []
     for s, _, n in scen:
         key = r2_key(s)
-        for m in MACHINES:
+        for m in ctx.machines:
             res = {k: [out[(s, m, k, i)] for i in range(n)] for k in settings}
             base_r2 = mean_of(res['constant'], key)
             base_ag = mean_of(res['constant'], 'std_boom_angle_to_ground_rad')
@@ -61,11 +60,11 @@ def run(ctx: Context, doc: Document) -> None:
              '(mean shown). ' + text('exp6.no_study'))
     doc.table(['scenario', 'machine', 'R2', *settings, 'style 5 duty [%]'], rows)
     duty = {m: [mean_of([out[(s, m, 'style 5', i)] for i in range(n)], 'trigger_duty_cycle') * 100
-                for s, _, n in scen] for m in MACHINES}
+                for s, _, n in scen] for m in ctx.machines}
     means = {(s, m, k): mean_of([out[(s, m, k, i)] for i in range(n)], r2_key(s))
-             for s, _, n in scen for m in MACHINES for k in settings}
+             for s, _, n in scen for m in ctx.machines for k in settings}
     lines = []
-    for m in MACHINES:
+    for m in ctx.machines:
         lines.append(f'{m}: style 5 (hold 0.5 / ramp 0.5, no dead band) fires '
                      f'{min(duty[m]):.0f}-{max(duty[m]):.0f} % of the time over these scenarios.')
         for k in ('style 5', 'skyhook'):
@@ -73,7 +72,10 @@ def run(ctx: Context, doc: Document) -> None:
                 m, [s for s, _, _ in scen if means[(s, m, k)] > means[(s, m, 'constant')]],
                 [s for s, _, _ in scen if means[(s, m, k)] <= means[(s, m, 'constant')]], k))
     sine = 'sine_3.5deg_4s'
-    lines.append(verdicts.skyhook_lag(change(means[(sine, 'GPS', 'skyhook')], means[(sine, 'GPS', 'constant')]),
-                                      change(means[(sine, 'IMU', 'skyhook')], means[(sine, 'IMU', 'constant')])))
-    doc.para(' '.join(lines) + ' ' + text('exp6.skyhook_lag'))
-    ctx.graph_case('6', Case('sine_3.5deg_4s', SKYHOOK, seed=0, duration=dur, machine=MACHINES['GPS']))
+    if {'GPS', 'IMU'} <= set(ctx.machines):  # the sensor lag's effect needs both sensors
+        lines.append(verdicts.skyhook_lag(
+            change(means[(sine, 'GPS', 'skyhook')], means[(sine, 'GPS', 'constant')]),
+            change(means[(sine, 'IMU', 'skyhook')], means[(sine, 'IMU', 'constant')])))
+        lines.append(text('exp6.skyhook_lag'))
+    doc.para(' '.join(lines))
+    ctx.graph_case('6', Case('sine_3.5deg_4s', SKYHOOK, seed=0, duration=dur, machine=ctx.role('GPS')))

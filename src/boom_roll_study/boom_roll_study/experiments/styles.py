@@ -6,8 +6,6 @@ from boom_roll_study.experiments import verdicts
 from boom_roll_study.experiments.common import (
     CONSTANT,
     CONSTANT_2A,
-    MACHINE_TEXT,
-    MACHINES,
     STUDY_STYLES,
     STYLE5_SIM,
     Context,
@@ -41,16 +39,17 @@ def run(ctx: Context, doc: Document) -> None:
              'constant 2 A': '-', 'style 5 ramp 0.1 s': '-'}
     groups = {(m, n): ctx.run([Case(scen, p, seed=s, duration=dur, machine=mach)
                                for s in ctx.seeds()])
-              for m, mach in MACHINES.items() for n, p in settings.items()}
+              for m, mach in ctx.machines.items() for n, p in settings.items()}
     doc.para(f'`{scen}` ({dur or 30:g} s), chassis trigger 123 kN*s/m (2.0 A) over the default '
              f'0 A, hold 0.5 s, ramp 0.5 s, no dead band, ma5 filter; {ctx.replicates} sensor-noise '
-             'seeds per cell (the sine is deterministic). Both sensor set-ups side by side: '
-             f'{MACHINE_TEXT["GPS"]} and {MACHINE_TEXT["IMU"]}. StDev R2: {r2_source(scen)} '
+             'seeds per cell (the sine is deterministic). '
+             + ('Both sensor set-ups side by side: ' if len(ctx.machines) > 1 else 'Machine: ')
+             + ' and '.join(ctx.machine_text.values()) + f'. StDev R2: {r2_source(scen)} '
              '(about a quarter of the ultrasonic samples are out of range at 0 A); letters: '
              'Tukey HSD within each machine.')
     cuts: dict[str, dict[str, float]] = {}
     cells: dict[str, dict[str, str]] = {}
-    for m in MACHINES:
+    for m in ctx.machines:
         g = {n: groups[(m, n)] for n in settings}
         base = mean_of(g['constant 0 A'], key)
         ci = ci_text(g, key)
@@ -58,13 +57,13 @@ def run(ctx: Context, doc: Document) -> None:
         cells[m] = {n: f'{ci[n]} ({pct(mean_of(rs, key), base)}, '
                        f'{fmt("trigger_duty_cycle", mean_of(rs, "trigger_duty_cycle"))} %)'
                     for n, rs in g.items()}
-    rows = [[n] + [cells[m][n] for m in MACHINES] + [study.get(n, 'worse than 5')]
+    rows = [[n] + [cells[m][n] for m in ctx.machines] + [study.get(n, 'worse than 5')]
             for n in settings]
-    doc.table(['setting'] + [f'{MACHINE_TEXT[m]}: exact StDev R2 [mm] mean +- sigma [CI] letters '
-                             '(vs 0 A, duty)' for m in MACHINES] + ['study (simulation)'], rows)
+    doc.table(['setting'] + [f'{ctx.machine_text[m]}: exact StDev R2 [mm] mean +- sigma [CI] letters '
+                             '(vs 0 A, duty)' for m in ctx.machines] + ['study (simulation)'], rows)
     styles = [f'style {s}' for s in STUDY_STYLES]
     lines = []
-    for m in MACHINES:
+    for m in ctx.machines:
         c = compare({n: groups[(m, n)] for n in settings}, key)
         same = [n for n in settings if n != 'style 5' and c is not None
                 and set(c.letters.get(n, '')) & set(c.letters.get('style 5', ''))]
@@ -73,7 +72,7 @@ def run(ctx: Context, doc: Document) -> None:
         duty5 = mean_of(groups[(m, 'style 5')], 'trigger_duty_cycle') * 100
         c2a = cuts[m]['constant 2 A'] * 100
         ok = c5 <= -40 and best == 'style 5'
-        lines.append(f'{MACHINE_TEXT[m]}: style 5 {c5:+.0f} % (study about -50 %), duty {duty5:.0f} %, '
+        lines.append(f'{ctx.machine_text[m]}: style 5 {c5:+.0f} % (study about -50 %), duty {duty5:.0f} %, '
                      f'constant 2 A {c2a:+.0f} %; best of styles 2-6: {best}. '
                      + ('Agrees with the study on the order (best by the mean, and a cut of at least '
                         '40 % against the study\'s about 50 %).' if ok else
@@ -81,7 +80,7 @@ def run(ctx: Context, doc: Document) -> None:
                         + '.')
                      + (f' Tukey HSD does not separate style 5 from {", ".join(same)} (shared '
                         'letter).' if same else ' Tukey HSD separates style 5 from every other row.'))
-    for m in MACHINES:
+    for m in ctx.machines:
         duty = {n: mean_of(groups[(m, n)], 'trigger_duty_cycle') for n in settings}
         r2 = {n: mean_of(groups[(m, n)], key) for n in settings}
         lines.append(verdicts.stiff_damper(f'{m}: style 5', duty['style 5'], r2['style 5'],
@@ -93,9 +92,9 @@ def run(ctx: Context, doc: Document) -> None:
     doc.para(text('exp2.why'))
     path, rel = ctx.png('exp2_styles.png')
     names = list(settings)
-    vals = {m: [mean_of(groups[(m, n)], key) * 1e3 for n in names] for m in MACHINES}
-    plots.lines(path, list(range(len(names))), {MACHINE_TEXT[m]: vals[m] for m in MACHINES},
+    vals = {m: [mean_of(groups[(m, n)], key) * 1e3 for n in names] for m in ctx.machines}
+    plots.lines(path, list(range(len(names))), {ctx.machine_text[m]: vals[m] for m in ctx.machines},
                 'setting: ' + ', '.join(f'{i}={n.replace("constant ", "c")}' for i, n in enumerate(names)),
                 'exact StDev R2 [mm]', f'{scen}: GPS vs IMU')
     doc.image(rel, 'exact StDev R2 per trigger style, GPS and IMU')
-    ctx.graph_case('2', Case(scen, STYLE5_SIM, seed=0, duration=dur, machine=MACHINES['IMU']))
+    ctx.graph_case('2', Case(scen, STYLE5_SIM, seed=0, duration=dur, machine=ctx.role('IMU')))

@@ -7,8 +7,6 @@ from boom_roll_sim.batch import Case
 from boom_roll_study.experiments import verdicts
 from boom_roll_study.experiments.common import (
     CONSTANT,
-    MACHINE_TEXT,
-    MACHINES,
     Context,
     change,
     chassis_style,
@@ -36,13 +34,13 @@ def run(ctx: Context, doc: Document) -> None:
     scen = [f'sine_{a:g}deg_{p:g}s' for a in amps for p in periods]
     key = r2_key(scen[0])
     cases = {(m, s, n): Case(s, prm, seed=0, duration=dur, machine=mach)
-             for m, mach in MACHINES.items() for s in scen for n, prm in settings.items()}
+             for m, mach in ctx.machines.items() for s in scen for n, prm in settings.items()}
     res = dict(zip(cases, ctx.run(list(cases.values())), strict=True))
     doc.para(f'Style 5, 123 kN*s/m triggered over 0 A, three (hold, ramp) timings against '
              f'constant 0 A, over amplitude x period ({dur or 30:g} s runs, seed 0), on both '
              f'machines. Cells: StDev R2 [mm], {r2_source(scen[0])} (change vs constant, trigger '
              'duty). ' + text('exp3.study'))
-    for m in MACHINES:
+    for m in ctx.machines:
         rows = []
         for s in scen:
             base = res[(m, s, 'constant')].metrics[key]
@@ -51,7 +49,7 @@ def run(ctx: Context, doc: Document) -> None:
                 f' ({pct(res[(m, s, n)].metrics[key], base)}, '
                 f'{fmt("trigger_duty_cycle", res[(m, s, n)].metrics["trigger_duty_cycle"])} %)')
                 for n in settings])
-        doc.heading(MACHINE_TEXT[m], 3)
+        doc.heading(ctx.machine_text[m], 3)
         doc.table(['scenario'] + list(settings), rows)
         cuts = {n: float(np.mean([change(res[(m, s, n)].metrics[key],
                                          res[(m, s, 'constant')].metrics[key]) * 100 for s in scen]))
@@ -67,7 +65,7 @@ def run(ctx: Context, doc: Document) -> None:
         plots.lines(path, list(range(len(scen))),
                     {n: [res[(m, s, n)].metrics[key] * 1e3 for s in scen] for n in settings},
                     'case: ' + ', '.join(f'{i}={s[5:]}' for i, s in enumerate(scen))[:120],
-                    'exact StDev R2 [mm]', f'Style 5 timing, {MACHINE_TEXT[m]}')
+                    'exact StDev R2 [mm]', f'Style 5 timing, {ctx.machine_text[m]}')
         doc.image(rel, f'StDev R2 per timing and sinusoid, {m}')
     fast = 'hold 0.5 ramp 0.1'
     doc.para('Reading: ' + ' '.join(
@@ -76,6 +74,6 @@ def run(ctx: Context, doc: Document) -> None:
                                 [x[5:] for x in scen if res[(m, x, fast)].metrics[key]
                                  <= res[(m, x, 'constant')].metrics[key]],
                                 f'style 5 with {fast}')
-        for m in MACHINES) + ' ' + text('exp3.gps_vs_imu'))
+        for m in ctx.machines) + ' ' + text('exp3.gps_vs_imu'))
     ctx.graph_case('3', Case(scen[-1], chassis_style('5', 0.5, 0.1), seed=0, duration=dur,
-                             machine=MACHINES['GPS']))
+                             machine=ctx.role('GPS')))

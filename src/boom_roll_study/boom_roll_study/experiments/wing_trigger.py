@@ -6,7 +6,6 @@ import math
 from boom_roll_sim.batch import Case, RunResult
 from boom_roll_study.experiments import verdicts
 from boom_roll_study.experiments.common import (
-    MACHINE_TEXT,
     Context,
     ci_text,
     dropout_note,
@@ -35,7 +34,7 @@ def run(ctx: Context, doc: Document) -> None:
         p, a = wing_rate(r)
         name = f'{r:g}'
         applied[name] = a
-        groups[name] = ctx.run([Case('wing_raise', p, seed=s) for s in ctx.seeds()])
+        groups[name] = ctx.run([Case('wing_raise', p, seed=s, machine=ctx.machine) for s in ctx.seeds()])
     key = r2_key('wing_raise')
     base = mean_of(groups[f'{rates[0]:g}'], key)
     ci = ci_text(groups, key)
@@ -43,7 +42,7 @@ def run(ctx: Context, doc: Document) -> None:
              fmt('trigger_duty_cycle', mean_of(g, 'trigger_duty_cycle'))]
             for n, g in groups.items()]
     doc.para('Wing trigger alone (hold 0.5 s, ramp 0.5 s, default 0 A = 5 kN*s/m) during the '
-             f'stationary wing raise (`wing_raise`, 6 s), machine {MACHINE_TEXT["GPS"]} (the '
+             f'stationary wing raise (`wing_raise`, 6 s), machine {ctx.machine_text["GPS"]} (the '
              f'chassis sensor plays no part in a wing trigger), {ctx.replicates} sensor-noise seeds '
              f'per rate. R2: {r2_source("wing_raise")}.'
              + dropout_note([r for g in groups.values() for r in g]) + ' ' + text('exp1.mr_table'))
@@ -68,4 +67,4 @@ def run(ctx: Context, doc: Document) -> None:
                                                                  for n in names]},
                 'applied wing triggered rate [kN*s/m]', 'StDev R2 [mm]', 'Wing trigger: wing raise')
     doc.image(rel, 'StDev R2 vs wing triggered rate')
-    ctx.graph_case('1', Case('wing_raise', wing_rate(88.0)[0], seed=0))
+    ctx.graph_case('1', Case('wing_raise', wing_rate(88.0)[0], seed=0, machine=ctx.machine))
