@@ -127,6 +127,10 @@ class Context:
         """The machine of the experiments that run on one (the first role's)."""
         return next(iter(self.machines.values()))
 
+    def on_machines(self) -> str:
+        """'both machines', or the one machine's label when this run has one."""
+        return 'both machines' if len(self.machines) > 1 else self.machine_text[next(iter(self.machines))]
+
     def role(self, name: str) -> str:
         """The machine of role `name`, the first role's when this run has no such role."""
         return self.machines.get(name, self.machine)

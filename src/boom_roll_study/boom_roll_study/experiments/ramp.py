@@ -71,7 +71,7 @@ def run(ctx: Context, doc: Document) -> None:
     settings = {'constant': CONSTANT, 'style 5 (field)': STYLE5_FIELD}
     res = {(m, n): ctx.run([Case('ramp', p, seed=0, machine=mach)])[0]
            for m, mach in ctx.machines.items() for n, p in settings.items()}
-    doc.para(text('exp5.intro'))
+    doc.para(text('exp5.intro').replace('on both machines', f'on {ctx.on_machines()}'))
     for m in ctx.machines:
         doc.heading(ctx.machine_text[m], 3)
         _ramp_events_table(doc, {n: res[(m, n)] for n in settings})

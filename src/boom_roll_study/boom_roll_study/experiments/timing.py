@@ -37,8 +37,8 @@ def run(ctx: Context, doc: Document) -> None:
              for m, mach in ctx.machines.items() for s in scen for n, prm in settings.items()}
     res = dict(zip(cases, ctx.run(list(cases.values())), strict=True))
     doc.para(f'Style 5, 123 kN*s/m triggered over 0 A, three (hold, ramp) timings against '
-             f'constant 0 A, over amplitude x period ({dur or 30:g} s runs, seed 0), on both '
-             f'machines. Cells: StDev R2 [mm], {r2_source(scen[0])} (change vs constant, trigger '
+             f'constant 0 A, over amplitude x period ({dur or 30:g} s runs, seed 0), on '
+             f'{ctx.on_machines()}. Cells: StDev R2 [mm], {r2_source(scen[0])} (change vs constant, trigger '
              'duty). ' + text('exp3.study'))
     for m in ctx.machines:
         rows = []
