@@ -62,6 +62,10 @@ def test_the_ramp_by_default_is_the_committed_section_and_a_bracket_plant_differ
     md = (bracket / 'results' / 'exp5.md').read_text(encoding='utf-8')
     assert 'Produced by `experiment 5 --machine 30m_terrain --no-progress`' in md
     assert '### GPS (`30m_terrain`, 10 Hz)' in md and '30m_imu' not in md
+    assert 'against constant 0 A, on GPS (`30m_terrain`, 10 Hz).' in md
+    assert '**This run: every section on the machine `30m_terrain` alone**' in (
+        bracket / 'results.md').read_text(encoding='utf-8')
+    assert '**This run' not in (default / 'results.md').read_text(encoding='utf-8')
     rows, base = _ramp_rows(md), _ramp_rows(ours)
     assert list(rows) == ['GPS (`30m_terrain`, 10 Hz) / constant',
                           'GPS (`30m_terrain`, 10 Hz) / style 5 (field)']

@@ -63,11 +63,14 @@ def experiment_id(name: str) -> list[str]:
                       + ', '.join(f'{k} ({v})' for k, v in NAMES.items()))
 
 
-def assemble(docs_dir: Path) -> Path:
+def assemble(docs_dir: Path, machine: str | None = None) -> Path:
     """docs/results.md from the header and every docs/results/exp<N>.md present (and the
     estimated style's section, expissue15.md, written from boom_roll_study.experiments.estimated's
-    tables: docs/controller2.md)."""
+    tables: docs/controller2.md); with `machine`, a line saying the sections ran on it alone."""
     parts = [block('header')]
+    if machine is not None:
+        parts.append(f'**This run: every section on the machine `{machine}` alone** (`experiment '
+                     f'--machine {machine}`), not on the two sensor set-ups the header names.\n')
     for k in [*NAMES, 'graph', 'issue15']:
         f = docs_dir / 'results' / f'exp{k}.md'
         if f.is_file():
@@ -154,7 +157,7 @@ def main(args: Sequence[str] | None = None) -> int:
         elif opts.name == 'all':
             # a graph section from an earlier run would not be this run's
             (ctx.results_dir / 'expgraph.md').unlink(missing_ok=True)
-        out = assemble(docs)
+        out = assemble(docs, opts.machine)
         print(f'experiment: {len(ctx.cache)} batch cases, {time.monotonic() - total:.1f} s wall '
               f'({os.cpu_count()} cores); wrote {out}'
               + (f', replacing section(s) {", ".join(replaced)} of an earlier run' if replaced else ''))
