@@ -120,3 +120,25 @@ def test_history_holds_a_signal_where_a_sample_is_not_good_and_interpolates_per_
     h.push(0.5)  # back in time: the sample before does not count any more
     h.set_held(2, np.array([5.0, 6.0]), np.array([False, False]), -1.0)
     np.testing.assert_array_equal(h.newest(2), [-1.0, -1.0])
+
+
+def test_all_cases_path_equals_the_per_case_path() -> None:
+    # a batch whose every case takes the sample runs a path of its own (spare buffers): each
+    # case must come out as it does alone, where a masked neighbour sends it the general way
+    rng = np.random.default_rng(3)
+    n = 4
+    batch = AngleRateFilter([5, 3, 5, 3], [5, 3, 5, 3])
+    alone = [AngleRateFilter([t], [t]) for t in (5, 3, 5, 3)]
+    gap = np.full(n, 0.5)
+    t = 0.0
+    for k in range(300):
+        t += 0.8 if k == 150 else 0.01  # one gap: every case restarts
+        angle = rng.standard_normal(n)
+        rate = np.where(rng.random(n) < 0.3, rng.standard_normal(n), np.nan)
+        mask = np.ones(n, bool) if k % 9 else rng.random(n) < 0.5
+        batch.update(t, angle, rate, mask, gap)
+        for j, f in enumerate(alone):
+            f.update(t, angle[j:j + 1], rate[j:j + 1], mask[j:j + 1], gap[j:j + 1])
+        for j, f in enumerate(alone):
+            assert np.array_equal(batch.angle[j:j + 1], f.angle, equal_nan=True), k
+            assert np.array_equal(batch.rate[j:j + 1], f.rate, equal_nan=True), k

@@ -15,7 +15,7 @@ from boom_roll_controller.errors import ParameterError
 from boom_roll_controller.estimator import RollEstimator
 from boom_roll_controller.laws.estimated import EstimatedLaw
 from boom_roll_controller.params import ControllerParams
-from boom_roll_controller.pendulum_estimator import PendulumEstimator, estimator_for
+from boom_roll_controller.pendulum_estimator import PendulumEstimator, estimator_for, finite
 
 LAT = 0.1
 # a linear boom for the reference: no friction, no yield, no flex, no pivot coupling
@@ -179,3 +179,9 @@ def _estimator(ctl: Controller) -> RollEstimator:
     law = ctl.law('estimated')
     assert isinstance(law, EstimatedLaw)
     return law.estimator
+
+
+def test_finite_is_nan_to_num_in_a_new_array() -> None:
+    for x in (np.array([1.0, -2.5]), np.array([np.nan, np.inf, -np.inf, 3.0])):
+        got = finite(x)
+        assert got is not x and np.array_equal(got, np.nan_to_num(x))

@@ -131,6 +131,8 @@ class Controller:
         self.n_cases = len(plist)
         n = self.n_cases
         self._rows = np.arange(n)
+        self._shape = (n,)
+        self._ones = np.ones(n)
         # Sample-side state: only the on_* methods change it.
         self._period = [math.nan] * _N_INPUTS  # s, smoothed sample interval (lag matching)
         self._heights_map: dict[tuple[str, ...], tuple[Ints, Ints, B]] = {}
@@ -276,6 +278,10 @@ class Controller:
 
     # ----------------------------------------------------------------- samples
     def _vec(self, x: Any, what: str) -> F:
+        if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == self._shape:
+            return x  # a batch's own arrays: no conversion (this runs ~10 times per sample)
+        if type(x) is float:
+            return self._ones * x  # one case's floats: one ufunc, not np.full (x * 1.0 is x)
         a = np.asarray(x, dtype=np.float64)
         if a.ndim == 0:
             return np.full(self.n_cases, float(a))
@@ -284,6 +290,10 @@ class Controller:
         return a
 
     def _flag(self, x: Any, what: str) -> B:
+        if type(x) is np.ndarray and x.dtype == np.bool_ and x.shape == self._shape:
+            return x
+        if type(x) is bool:
+            return self._ones > 0.0 if x else self._ones < 0.0
         a = np.asarray(x, dtype=bool)
         if a.ndim == 0:
             return np.full(self.n_cases, bool(a))
@@ -323,8 +333,11 @@ class Controller:
         p = self._period[inp]
         self._period[inp] = dt if math.isnan(p) else 0.9 * p + 0.1 * dt
 
-    @staticmethod
-    def _code(flag_ok: B, finite: B, in_range: B) -> Ints:
+    def _code(self, flag_ok: B, finite: B, in_range: B) -> Ints:
+        if (flag_ok & finite & in_range).all():
+            out = np.empty(self.n_cases, dtype=np.int64)  # the usual case: 2 arrays, not 6
+            out.fill(_OK)
+            return out
         return np.where(~flag_ok, _FLAGGED,
                         np.where(~finite, _NOT_FINITE,
                                  np.where(~in_range, _OUT_OF_RANGE, _OK)))

@@ -57,6 +57,7 @@ class AngleRateFilter:
         self._wr = self._weights(self.nr)
         self.angle_buf = np.zeros((n, int(self.na.max())))
         self.rate_buf = np.zeros((n, int(self.nr.max())))
+        self._spare = (np.zeros_like(self.angle_buf), np.zeros_like(self.rate_buf))
         self.angle = np.full(n, np.nan)  # filtered angle, NaN until the first sample
         self.rate = np.full(n, np.nan)  # filtered rate
         self.last_stamp = np.full(n, -np.inf)
@@ -76,9 +77,25 @@ class AngleRateFilter:
         if not mask.any():
             return
         dt = stamp - self.last_stamp
-        restart = mask & (~self.started | ~((dt > 0.0) & (dt <= reset_gap)))
-        cont = mask & ~restart
+        cont = mask & self.started & (dt > 0.0) & (dt <= reset_gap)
         has_rate = np.isfinite(rate_measured)
+        if cont.all():
+            # The usual case: every case takes the sample; shift into the spare buffers (no
+            # temporaries), then swap.
+            ab, rb = self._spare
+            ab[:, 1:] = self.angle_buf[:, :-1]
+            ab[:, 0] = angle
+            new_angle = np.einsum('ij,ij->i', ab, self._wa)
+            r = np.where(has_rate, rate_measured, (new_angle - self.angle) / dt)
+            rb[:, 1:] = self.rate_buf[:, :-1]
+            rb[:, 0] = r
+            self._spare = (self.angle_buf, self.rate_buf)
+            self.angle_buf, self.rate_buf = ab, rb
+            self.angle = new_angle
+            self.rate = np.einsum('ij,ij->i', rb, self._wr)
+            self.last_stamp.fill(stamp)  # its own array (np.where below makes a new one)
+            return
+        restart = mask & ~cont
         if restart.any():
             r0 = np.where(has_rate, rate_measured, 0.0)
             self.angle_buf[restart] = angle[restart, None]
@@ -86,15 +103,7 @@ class AngleRateFilter:
             self.angle[restart] = angle[restart]
             self.rate[restart] = r0[restart]
             self.started |= restart
-        if cont.all():
-            # The usual case: every case takes the sample; shift in place, no copies.
-            self._push_all(self.angle_buf, angle)
-            new_angle = np.einsum('ij,ij->i', self.angle_buf, self._wa)
-            r = np.where(has_rate, rate_measured, (new_angle - self.angle) / (stamp - self.last_stamp))
-            self._push_all(self.rate_buf, r)
-            self.angle = new_angle
-            self.rate = np.einsum('ij,ij->i', self.rate_buf, self._wr)
-        elif cont.any():
+        if cont.any():
             ab = self.angle_buf
             shifted = np.empty_like(ab)
             shifted[:, 0] = angle
@@ -114,11 +123,6 @@ class AngleRateFilter:
             self.angle = np.where(cont, new_angle, self.angle)
             self.rate = np.where(cont, np.einsum('ij,ij->i', rb, self._wr), self.rate)
         self.last_stamp = np.where(mask, stamp, self.last_stamp)
-
-    @staticmethod
-    def _push_all(buf: F, x: F) -> None:
-        buf[:, 1:] = buf[:, :-1].copy()
-        buf[:, 0] = x
 
     def reset(self, mask: B) -> None:
         """Forget the cases in `mask` (next sample restarts them)."""

@@ -52,6 +52,16 @@ _EPS_T = 1e-7  # s, instants closer than this are one (float stamps minus float 
 _CACHE_MAX = 64
 _H_TORQUE, _H_RATE = 1, 2  # signals of the pot history beside the relative roll
 
+
+def finite(x: F) -> F:
+    """np.nan_to_num(x) (NaN 0, +-inf the largest finite floats), a new array; the all-finite
+    usual case without nan_to_num's own cost (~20 us a call, ~20 calls a tick)."""
+    if np.isfinite(x).all():
+        return x.copy()
+    out: F = np.nan_to_num(x)
+    return out
+
+
 # the ControllerParams fields of the model, in PlantModel order
 PLANT_FIELDS = (
     'estimator_boom_inertia', 'estimator_pivot_coupling', 'estimator_gravity_stiffness',
@@ -157,7 +167,8 @@ class PendulumEstimator(RollEstimator):
         M[:, 1, _NX] = self._inv_ie * key
         M[:, 3, _NX] = -self._inv_ie * key
         E = _expm(M)
-        Phi, Gam = E[:, :_NX, :_NX], E[:, :_NX, _NX]
+        # contiguous, as a row selection of them is: the einsums take the same loops either way
+        Phi, Gam = np.ascontiguousarray(E[:, :_NX, :_NX]), np.ascontiguousarray(E[:, :_NX, _NX])
         W = np.zeros((n, 2 * _NX, 2 * _NX))
         W[:, :_NX, :_NX] = -self._A * key
         W[:, 4, _NX + 4] = self.c['model_noise'] * key
@@ -174,12 +185,22 @@ class PendulumEstimator(RollEstimator):
     def _advance(self, x: F, P: F | None, h: F, tau_bar: F, dw: F, mask: B) -> tuple[F, F | None]:
         """Propagate the rows in `mask` over their own steps h (n,), torque tau_bar held, the
         pot rate jumping by dw at the end (the pivot coupling's impulse)."""
-        x = x.copy()
-        P = None if P is None else P.copy()
         mask = mask & (h > _EPS_T)
         if not mask.any():
-            return x, P
+            return x.copy(), None if P is None else P.copy()
         keys = np.round(np.where(mask, h, 0.0), 7)
+        if mask.all() and (keys == keys[0]).all():
+            # every row one step (one case, or a batch in step): no row selection
+            Phi, Gam, Qd = self._disc(float(keys[0]))
+            xr = np.einsum('nij,nj->ni', Phi, x) + Gam * tau_bar[:, None]
+            k = self._kappa * dw
+            xr[:, 1] += k
+            xr[:, 3] -= k
+            if P is not None:
+                P = np.einsum('nij,njk,nlk->nil', Phi, P, Phi) + Qd
+            return xr, P
+        x = x.copy()
+        P = None if P is None else P.copy()
         km = keys[mask]
         for key in (km[:1] if (km == km[0]).all() else np.unique(km)):
             rows = mask & (keys == key)
@@ -196,7 +217,7 @@ class PendulumEstimator(RollEstimator):
     # ------------------------------------------------------------------ suspension torque
     def on_command(self, current: F) -> None:
         """The damper current commanded at a tick (A per damper): in force until the next."""
-        self.i_cmd = np.nan_to_num(np.asarray(current, dtype=np.float64), nan=0.0)
+        self.i_cmd = finite(np.asarray(current, dtype=np.float64))
 
     def _torque(self, dt: F, dphi: F, restart: B) -> F:
         """Advance the coil current over dt and the damper's and the friction's hysteretic
@@ -207,10 +228,10 @@ class PendulumEstimator(RollEstimator):
         pot (whose lag and noise the rate has), only its increments, each step exact for a
         monotone increment."""
         c = self.c
-        v = np.nan_to_num(self.f_rate)
-        phi = np.nan_to_num(self.f_angle)
+        v = finite(self.f_rate)
+        phi = finite(self.f_angle)
         h = np.where(restart | ~np.isfinite(dt), 0.0, np.maximum(dt, 0.0))
-        dphi = np.where(restart, 0.0, np.nan_to_num(dphi))
+        dphi = np.where(restart, 0.0, finite(dphi))
         tmr = c['coil_time_constant']
         with np.errstate(divide='ignore', invalid='ignore'):
             a = np.where(tmr > 0.0, np.exp(-h / np.where(tmr > 0.0, tmr, 1.0)), 0.0)
@@ -243,14 +264,14 @@ class PendulumEstimator(RollEstimator):
         upd = good & ~restart
         tau = self._torque(np.where(good, dt, 0.0), self.f_angle - phi_prev, restart)
         self._tau = np.where(good, tau, self._tau)
-        tau_now, w_now = np.nan_to_num(self._tau), np.nan_to_num(self.f_rate)
+        tau_now, w_now = finite(self._tau), finite(self.f_rate)
         self.hist.set_held(_H_TORQUE, tau_now, good, tau_now)
         self.hist.set_held(_H_RATE, w_now, good, w_now)
         # the state "now" follows the pot (a restarted pot leaves the boom where it was)
         live = upd & np.isfinite(self.xn[:, 0]) & (stamp > self.tn)
         h = np.where(live, stamp - self.tn, 0.0)
         self.xn, _ = self._advance(self.xn, None, h, 0.5 * (tau_prev + tau),
-                                   np.nan_to_num(self.f_rate - w_prev), live)
+                                   finite(self.f_rate - w_prev), live)
         self.tn = np.where(live, stamp, self.tn)
 
     def _run(self, x: F, P: F | None, t0: F, t1: F, mask: B) -> tuple[F, F | None]:
@@ -290,7 +311,7 @@ class PendulumEstimator(RollEstimator):
         restart = good & (~np.isfinite(self.xm[:, 0]) | (tm - self.tm <= 0.0)
                           | (stamp - g_prev > stale) | (self.tm < oldest))
         upd = good & ~restart
-        x, P_ = self._run(np.nan_to_num(self.xm), self.Pm, self.tm, tm, upd)
+        x, P_ = self._run(finite(self.xm), self.Pm, self.tm, tm, upd)
         assert P_ is not None
         P = P_
         xu, Pu = kalman_update(x, P, z, self.r)
@@ -308,7 +329,7 @@ class PendulumEstimator(RollEstimator):
         # the state "now": re-run from the measurement instant to the newest pot sample
         t_last = self.hist.stamps()[-1] if self.hist.count else -np.inf
         t1 = np.maximum(np.full(self.n, t_last), tm)
-        xn, _ = self._run(np.nan_to_num(self.xm), None, tm, t1, good)
+        xn, _ = self._run(finite(self.xm), None, tm, t1, good)
         self.xn = np.where(good[:, None], xn, self.xn)
         self.tn = np.where(good, t1, self.tn)
 
@@ -319,7 +340,7 @@ class PendulumEstimator(RollEstimator):
             return kin
         tau = np.where(np.isfinite(self.tn), np.maximum(now - self.tn, 0.0), np.nan)
         x = self.xn
-        acc = np.einsum('nj,nj->n', self._A[:, 1, :], x) + np.nan_to_num(self._tau) * self._inv_ie
+        acc = np.einsum('nj,nj->n', self._A[:, 1, :], x) + finite(self._tau) * self._inv_ie
         a = x[:, 0] + x[:, 1] * tau + 0.5 * acc * tau * tau
         w = x[:, 1] + acc * tau
         tb = np.maximum(now - self.b_stamp, 0.0)

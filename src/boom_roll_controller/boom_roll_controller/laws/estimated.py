@@ -18,7 +18,7 @@ from ..estimator import RollEstimator
 from ..estimator_params import ESTIMATOR_PARAMETERS
 from ..inputs import Input
 from ..param_spec import ParamSpec
-from ..pendulum_estimator import estimator_for
+from ..pendulum_estimator import estimator_for, finite
 from ..triggers import skyhook_rate
 from .base import B, ControlLaw, F, LawStep, TickInputs
 
@@ -208,7 +208,7 @@ class EstimatedLaw(ControlLaw):
             # force is the desired one is proportional to |v_des|, not to v_des / v_rel
             force = np.where(v_des * wb > 0.0, np.clip(
                 self._sky_gain * np.abs(v_des) / self._ref, dflt, inp.triggered_rate), dflt)
-            er = np.where(self._force, np.nan_to_num(force, nan=0.0), er)
+            er = np.where(self._force, finite(force), er)
             er = np.where(np.abs(wb) > self._vmin, er, dflt)
         # end-stop gate: act only when the relative roll heads for the stops
         near = (self._gate_angle <= 0.0) | (np.abs(est.b_angle + est.b_rate * self._look)
