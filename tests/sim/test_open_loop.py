@@ -10,11 +10,11 @@ import pytest
 from boom_roll_controller.core import Controller
 from boom_roll_controller.params import ControllerParams
 from boom_roll_sim import compiled_plant
-from boom_roll_sim.batch import closed_loop
+from boom_roll_sim.batch import Case, closed_loop, run_batch
 from boom_roll_sim.errors import SimulationError
 from boom_roll_sim.machine import load_machine
 from boom_roll_sim.metrics import RunSeries
-from boom_roll_sim.open_loop import HeldCommand, open_loop
+from boom_roll_sim.open_loop import HeldCommand, holds_constant, open_loop
 from boom_roll_sim.scenarios import load_scenario
 from boom_roll_sim.simulation import Simulation
 
@@ -97,3 +97,19 @@ def test_integrate_needs_the_compiled_plant():
     sim = Simulation(M30, load_scenario('wing_raise', M30), plant='numpy')
     with pytest.raises(SimulationError, match=r'integrate\(\) needs the compiled plant'):
         sim.integrate(np.zeros((1, 1)))
+
+
+@needs_numba
+def test_run_batch_runs_the_held_cases_apart_with_the_same_results(monkeypatch):
+    monkeypatch.setenv(compiled_plant.ENV_VAR, 'compiled')
+    ctl = [ControllerParams(), ControllerParams(style='5'),
+           ControllerParams(default_current=1.0, triggered_current=1.0),
+           ControllerParams(style='wing')]
+    cases = [Case(s, c, duration=3.0) for s in ('wing_raise', 'sine_3.5deg_4s') for c in ctl]
+    assert [holds_constant(c.controller) for c in cases] == [True, False, True, False] * 2
+    got = run_batch(cases)
+    scen = [load_scenario(c.scenario, M30) for c in cases]
+    whole = Simulation(M30, scen, seed=[0] * len(cases), n_cases=len(cases))
+    ref = closed_loop(whole, Controller([c.controller for c in cases]), 3.0)
+    for r, s in zip(got, ref):
+        _equal(r.series, s)

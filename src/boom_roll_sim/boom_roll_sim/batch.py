@@ -166,12 +166,15 @@ def closed_loop(sim: Simulation, controller: Controller, duration: float, record
 def run_batch(cases: Sequence[Case], progress: bool = False, truth: bool = False,
               dt: float | None = None) -> list[RunResult]:
     """Run every case closed-loop; cases with the same machine, duration and control rate run
-    vectorised in one Simulation. Results in the order of `cases`."""
+    vectorised in one Simulation, the cases holding a constant current apart (without truth
+    on open_loop's fast path: the same samples). Results in the order of `cases`."""
+    from .open_loop import holds_constant, open_loop  # it builds on closed_loop
+
     machines: dict[str, MachineParams] = {}
     # one Scenario object per (machine, name): loading is not free, and the Simulation
     # computes the ground input once per distinct (scenario object, seed)
     scenarios: dict[tuple[str, str], Scenario] = {}
-    groups: dict[tuple[str, float, float, bool, str], list[int]] = {}
+    groups: dict[tuple[str, float, float, bool, str, bool], list[int]] = {}
     scen = []
     for i, c in enumerate(cases):
         m = machines.get(c.machine)
@@ -183,19 +186,25 @@ def run_batch(cases: Sequence[Case], progress: bool = False, truth: bool = False
         scen.append(s)
         dur = float(c.duration if c.duration is not None else s.duration)
         groups.setdefault((c.machine, dur, c.controller.control_rate, s.roll_stops,
-                           s.boom_ground), []).append(i)
+                           s.boom_ground, holds_constant(c.controller)), []).append(i)
     results: list[RunResult | None] = [None] * len(cases)
     bar = None
     if progress:
         from tqdm import tqdm
         bar = tqdm(total=sum(round(k[1] * k[2]) for k in groups), unit='tick', desc='sim_batch')
     try:
-        for (mname, dur, _, _, _), idx in groups.items():
+        for (mname, dur, _, _, _, held), idx in groups.items():
             sim = Simulation(machines[mname], [scen[i] for i in idx],
                              seed=[cases[i].seed for i in idx], n_cases=len(idx), dt=dt)
             ctl = Controller([cases[i].controller for i in idx])
-            tick = None if bar is None else (lambda k, n, b=bar: b.update(1))
-            series = closed_loop(sim, ctl, dur, truth=truth, on_tick=tick)
+            if held and not truth:
+                # one held current per case: the same samples in one compiled run
+                series = open_loop(sim, dur, ctl.peek(0.0).current, ctl.control_period)
+                if bar is not None:
+                    bar.update(round(dur * ctl.params[0].control_rate))
+            else:
+                tick = None if bar is None else (lambda k, n, b=bar: b.update(1))
+                series = closed_loop(sim, ctl, dur, truth=truth, on_tick=tick)
             for j, i in enumerate(idx):
                 w = scen[i].metric_window
                 w = (min(w[0], dur), min(w[1], dur))

@@ -18,6 +18,8 @@ import numpy as np
 import numpy.typing as npt
 
 from boom_roll_common.samples import DamperMode
+from boom_roll_controller.laws import OVERLAYS, ConstantLaw, law_for
+from boom_roll_controller.params import ControllerParams
 
 from .batch import closed_loop
 from .errors import SimulationError
@@ -48,6 +50,12 @@ class HeldCommand:
 
     def step(self, now: float) -> HeldCommand.Output:
         return HeldCommand.Output(self.current.copy(), self._mode.copy())
+
+
+def holds_constant(p: ControllerParams) -> bool:
+    """Whether a case's controller commands one current at every tick whatever it reads: the
+    constant law and no overlay (it needs no input, so it never fails safe either)."""
+    return law_for(p.style) is ConstantLaw and not any(o.active(p) for o in OVERLAYS)
 
 
 def _tick_steps(sim: Simulation, period: float, n_ticks: int) -> list[int]:
