@@ -54,12 +54,13 @@ def _sims(m, name: str, n: int, **replace):
 def test_open_loop_equals_the_stepping_closed_loop(m, name, currents, duration, replace):
     step_sim, fast_sim = _sims(m, name, len(currents), **replace)
     held = currents[0] if len(currents) == 1 else np.array(currents)
-    ref = closed_loop(step_sim, HeldCommand(currents, 0.02), duration)
-    got = open_loop(fast_sim, duration, held, 0.02)
+    ref = closed_loop(step_sim, HeldCommand(currents, 0.02), duration, truth=True)
+    got = open_loop(fast_sim, duration, held, 0.02, truth=True)
     assert len(got) == len(currents)
     for a, b in zip(ref, got):
         _equal(a, b)
         assert b.heights.shape == (round(duration * m.ultrasonic_rate), m.n_sensors)
+        assert b.truth_heights is not None and b.truth_heights.shape == (round(duration / 0.02), m.n_sensors)
 
 
 @needs_numba
@@ -107,9 +108,9 @@ def test_run_batch_runs_the_held_cases_apart_with_the_same_results(monkeypatch):
            ControllerParams(style='wing')]
     cases = [Case(s, c, duration=3.0) for s in ('wing_raise', 'sine_3.5deg_4s') for c in ctl]
     assert [holds_constant(c.controller) for c in cases] == [True, False, True, False] * 2
-    got = run_batch(cases)
+    got = run_batch(cases, truth=True)
     scen = [load_scenario(c.scenario, M30) for c in cases]
     whole = Simulation(M30, scen, seed=[0] * len(cases), n_cases=len(cases))
-    ref = closed_loop(whole, Controller([c.controller for c in cases]), 3.0)
+    ref = closed_loop(whole, Controller([c.controller for c in cases]), 3.0, truth=True)
     for r, s in zip(got, ref):
         _equal(r.series, s)

@@ -166,8 +166,8 @@ def closed_loop(sim: Simulation, controller: Controller, duration: float, record
 def run_batch(cases: Sequence[Case], progress: bool = False, truth: bool = False,
               dt: float | None = None) -> list[RunResult]:
     """Run every case closed-loop; cases with the same machine, duration and control rate run
-    vectorised in one Simulation, the cases holding a constant current apart (without truth
-    on open_loop's fast path: the same samples). Results in the order of `cases`."""
+    vectorised in one Simulation, the cases holding a constant current apart (on open_loop's
+    fast path: the same samples). Results in the order of `cases`."""
     from .open_loop import holds_constant, open_loop  # it builds on closed_loop
 
     machines: dict[str, MachineParams] = {}
@@ -197,9 +197,9 @@ def run_batch(cases: Sequence[Case], progress: bool = False, truth: bool = False
             sim = Simulation(machines[mname], [scen[i] for i in idx],
                              seed=[cases[i].seed for i in idx], n_cases=len(idx), dt=dt)
             ctl = Controller([cases[i].controller for i in idx])
-            if held and not truth:
+            if held:
                 # one held current per case: the same samples in one compiled run
-                series = open_loop(sim, dur, ctl.peek(0.0).current, ctl.control_period)
+                series = open_loop(sim, dur, ctl.peek(0.0).current, ctl.control_period, truth)
                 if bar is not None:
                     bar.update(round(dur * ctl.params[0].control_rate))
             else:

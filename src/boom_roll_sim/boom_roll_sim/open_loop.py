@@ -12,6 +12,7 @@ closed_loop with a HeldCommand.
 """
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -69,15 +70,16 @@ def _tick_steps(sim: Simulation, period: float, n_ticks: int) -> list[int]:
 
 
 def open_loop(sim: Simulation, duration: float, current: Any,
-              control_period: float = DEFAULT_CONTROL_PERIOD) -> list[RunSeries]:
+              control_period: float = DEFAULT_CONTROL_PERIOD, truth: bool = False) -> list[RunSeries]:
     """One RunSeries per case of `sim` (fresh, at t = 0) run for `duration` s, the dampers at
-    `current` (A, float or (n_cases,)) from the first control tick on; see the module."""
+    `current` (A, float or (n_cases,)) from the first control tick on, with the ground truth
+    at every tick if `truth`; see the module."""
     if sim.t != 0.0:
         raise SimulationError(f'open_loop starts a fresh simulation at t = 0, not {sim.t!r} s')
     held = HeldCommand(np.broadcast_to(np.asarray(current, dtype=float), (sim.n_cases,)),
                        control_period)
     if sim.backend != 'compiled':
-        return closed_loop(sim, held, duration)  # type: ignore[arg-type]
+        return closed_loop(sim, held, duration, truth=truth)  # type: ignore[arg-type]
     n_ticks = round(duration / control_period)
     steps = _tick_steps(sim, control_period, n_ticks)
     cur = np.repeat(np.vstack([np.zeros(sim.n_cases), np.tile(held.current, (n_ticks - 1, 1))])
@@ -85,7 +87,24 @@ def open_loop(sim: Simulation, duration: float, current: Any,
     traj = sim.integrate(cur)
     t_end = n_ticks * control_period
     cmd_t = np.array([k * control_period for k in range(1, n_ticks + 1)], dtype=float)
-    return _series(sim, traj, t_end, cmd_t, held)
+    series = _series(sim, traj, t_end, cmd_t, held)
+    return _with_truth(sim, traj, np.cumsum(steps), series) if truth else series
+
+
+def _with_truth(sim: Simulation, traj: Trajectory, tick_steps: Any,
+                series: list[RunSeries]) -> list[RunSeries]:
+    """series with Simulation.truth's fields at the ticks' steps (their stamps step * dt)."""
+    idx = np.asarray(tick_steps, dtype=np.int64) - traj.step0
+    X, n, k = traj.states, sim.n_cases, sim.machine.n_sensors
+    stamps = np.array([int(s) * sim.dt for s in tick_steps], dtype=float)
+    heights = (_true_heights(sim, traj, idx).reshape(len(idx), n, k) if len(idx)
+               else np.zeros((0, n, k)))
+    ch, th = X[idx, IPHI], X[idx, ITH]
+    rel = th - ch
+    return [dataclasses.replace(
+        s, truth_t=stamps.copy(), truth_chassis_roll=ch[:, j].copy(), truth_boom_roll=rel[:, j].copy(),
+        truth_boom_angle_to_ground=th[:, j].copy(), truth_heights=heights[:, j].copy())
+        for j, s in enumerate(series)]
 
 
 def _samples(s: Stream, traj: Trajectory, t_end: float, dt: float) -> tuple[F, F, F]:
@@ -150,13 +169,21 @@ def _heights(sim: Simulation, traj: Trajectory, idx: F, noise: F) -> F:
     m, n, k = sim.machine, sim.n_cases, sim.machine.n_sensors
     if len(idx) == 0:
         return np.zeros((0, n, k))
+    true = _true_heights(sim, traj, idx)
+    meas, _ = range_limited(true, noise.reshape(-1, k), m.ultrasonic_noise,
+                            m.ultrasonic_min_range, m.ultrasonic_max_range)
+    return meas.reshape(len(idx), n, k)
+
+
+def _true_heights(sim: Simulation, traj: Trajectory, idx: F) -> F:
+    """The true heights at trajectory indices idx (as Simulation.truth gives them): (samples
+    * n_cases, n_sensors), sample-major."""
+    m, k = sim.machine, sim.machine.n_sensors
     states = traj.states[idx].transpose(1, 0, 2).reshape(traj.states.shape[1], -1)
     y, z = sim.plant.boom_points(states, np.asarray(m.sensor_positions, dtype=float))
     wheels = traj.wheels[idx]  # (samples, 2, n)
     under = (traj.sensor_ground[idx].reshape(-1, k) if traj.sensor_ground is not None else None)
     ground = ground_under_boom(sim.boom_ground, y, wheels[:, 0].reshape(-1), wheels[:, 1].reshape(-1),
                                m.track_width, under)
-    true = z - sim.sensor_drop - ground
-    meas, _ = range_limited(true, noise.reshape(-1, k), m.ultrasonic_noise,
-                            m.ultrasonic_min_range, m.ultrasonic_max_range)
-    return meas.reshape(len(idx), n, k)
+    true: F = z - sim.sensor_drop - ground
+    return true
