@@ -1,7 +1,7 @@
 """Model speed, the numpy plant (the reference) beside the compiled one in the same run:
 simulated seconds per wall second for one open-loop run, one closed-loop run, the 48-case batch
 (12 sinusoids x 4 controller settings, 30 s) and 200 cases, and the open-loop run on the
-held-current path (open_loop); the compiled path's first call
+held-current path (open_loop; the open-loop rows take the machine loaded once); the compiled path's first call
 (compilation, or loading numba's cache) is timed apart. Prints numbers only.
 
     python tests/benchmarks/bench_sim.py [--paths numpy,compiled] [--repeat N]
@@ -26,8 +26,11 @@ CTL = [P(), P(default_current=1.0, triggered_current=1.0), P(style='5'),
        P(style='5', triggered_current=1.5, hold_time=0.5, ramp_time=0.5)]
 
 
+_M30 = load_machine('30m')  # the open-loop rows time the run, not the YAML parse (~0.2 s)
+
+
 def open_loop() -> None:
-    m = load_machine('30m')
+    m = _M30
     sim = Simulation(m, load_scenario('sine_3.5deg_4s', m))
     for k in range(1, 1501):
         sim.advance(k * 0.02, 0.0)
@@ -36,7 +39,7 @@ def open_loop() -> None:
 def open_loop_fast() -> None:
     # the held-current fast path (one compiled run, sensors afterwards); on the numpy plant the
     # stepping loop it stands for
-    m = load_machine('30m')
+    m = _M30
     held_run(Simulation(m, load_scenario('sine_3.5deg_4s', m)), 30.0, 0.0)
 
 

@@ -13,6 +13,7 @@ closed_loop with a HeldCommand.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from typing import Any
 
 import numpy as np
@@ -59,14 +60,29 @@ def holds_constant(p: ControllerParams) -> bool:
     return law_for(p.style) is ConstantLaw and not any(o.active(p) for o in OVERLAYS)
 
 
-def _tick_steps(sim: Simulation, period: float, n_ticks: int) -> list[int]:
+@functools.lru_cache(maxsize=32)
+def _tick_steps(dt: float, period: float, n_ticks: int) -> tuple[int, ...]:
     """The steps closed_loop's advance() takes in each tick (its rounding, from t = 0)."""
     out, step = [], 0
     for k in range(1, n_ticks + 1):
-        n = round((k * period - step * sim.dt) / sim.dt)
+        n = round((k * period - step * dt) / dt)
         out.append(n)
         step += n
-    return out
+    return tuple(out)
+
+
+@functools.lru_cache(maxsize=64)
+def _stamps(step0: int, n_steps: int, period: int, latency: int, dt: float) -> tuple[F, F]:
+    """(trajectory indices, stamps) of a stream's samples over steps step0 .. step0 + n_steps,
+    as Simulation._sense takes them (none at step 0 without latency); read-only arrays."""
+    steps = step0 + np.arange(n_steps + 1)
+    on = (steps + latency) % period == 0
+    if latency == 0:
+        on &= steps != 0
+    idx = np.flatnonzero(on)
+    stamps = np.array([round((int(st) + latency) * dt, 9) for st in steps[idx]], dtype=float)
+    idx.flags.writeable = stamps.flags.writeable = False
+    return idx, stamps
 
 
 def open_loop(sim: Simulation, duration: float, current: Any,
@@ -81,7 +97,7 @@ def open_loop(sim: Simulation, duration: float, current: Any,
     if sim.backend != 'compiled':
         return closed_loop(sim, held, duration, truth=truth)  # type: ignore[arg-type]
     n_ticks = round(duration / control_period)
-    steps = _tick_steps(sim, control_period, n_ticks)
+    steps = _tick_steps(sim.dt, control_period, n_ticks)
     cur = np.repeat(np.vstack([np.zeros(sim.n_cases), np.tile(held.current, (n_ticks - 1, 1))])
                     if n_ticks > 0 else np.zeros((0, sim.n_cases)), steps, axis=0)
     traj = sim.integrate(cur)
@@ -107,24 +123,12 @@ def _with_truth(sim: Simulation, traj: Trajectory, tick_steps: Any,
         for j, s in enumerate(series)]
 
 
-def _samples(s: Stream, traj: Trajectory, t_end: float, dt: float) -> tuple[F, F, F]:
-    """(trajectory indices, sample numbers k, stamps) of stream s's samples stamped up to
-    t_end, as Simulation._sense takes them (none at step 0 without latency)."""
-    steps = traj.step0 + np.arange(traj.states.shape[0])
-    on = (steps + s.latency) % s.period == 0
-    if s.latency == 0:
-        on &= steps != 0
-    idx = np.flatnonzero(on)
-    stamps = np.array([round((int(st) + s.latency) * dt, 9) for st in steps[idx]], dtype=float)
-    keep = stamps <= t_end + 1e-9
-    return idx[keep], np.arange(idx.size)[keep], stamps[keep]
-
-
-def _noise(bank: NoiseBank, s: Stream, ks: F) -> F:
-    """The noise of samples ks (in order) of stream s: (len(ks), n_cases, width)."""
-    if len(ks) == 0:
-        return np.zeros((0, 1, s.width))
-    return np.stack([bank.get(s.name, int(k)) for k in ks])
+def _samples(s: Stream, traj: Trajectory, t_end: float, dt: float) -> tuple[F, F]:
+    """(trajectory indices, stamps) of stream s's samples stamped up to t_end (samples 0, 1,
+    ... of the stream: the stamps increase)."""
+    idx, stamps = _stamps(traj.step0, traj.states.shape[0] - 1, s.period, s.latency, dt)
+    keep = int(np.count_nonzero(stamps <= t_end + 1e-9))
+    return idx[:keep], stamps[:keep].copy()
 
 
 def _series(sim: Simulation, traj: Trajectory, t_end: float, cmd_t: F,
@@ -133,24 +137,24 @@ def _series(sim: Simulation, traj: Trajectory, t_end: float, cmd_t: F,
     bank = NoiseBank(sim.seeds, sim.streams)
     ch, pots, us = sim.streams
     # chassis: the GPS on the cab roof reads the cab's roll; the IMU the chassis' and its rate
-    ci, ck, ct = _samples(ch, traj, t_end, dt)
-    cn = _noise(bank, ch, ck)
+    ci, ct = _samples(ch, traj, t_end, dt)
+    cn = bank.first(ch.name, len(ci), n)
     if ch.name == 'gps':
         c_roll = X[ci, IPHI] + X[ci, IPSI] + m.gps_roll_noise * cn[:, :, 0]
         c_rate = np.full(c_roll.shape, np.nan)
     else:
         c_roll = X[ci, IPHI] + m.imu_roll_noise * cn[:, :, 0]
         c_rate = X[ci, IPHID] + m.imu_rate_noise * cn[:, :, 1]
-    bi, bk, bt = _samples(pots, traj, t_end, dt)
-    bn = _noise(bank, pots, bk)
+    bi, bt = _samples(pots, traj, t_end, dt)
+    bn = bank.first(pots.name, len(bi), n)
     b_roll = X[bi, ITH] - X[bi, IPHI] + m.pot_roll_noise * bn[:, :, 0]
     xl = X[bi, IXL] + m.pot_extension_noise * bn[:, :, 1]
     xr = X[bi, IXR] + m.pot_extension_noise * bn[:, :, 2]
     b_rate = np.full(b_roll.shape, np.nan)
     if m.pot_rates_differenced and len(bt) > 1:
         b_rate[1:] = (b_roll[1:] - b_roll[:-1]) / (bt[1:] - bt[:-1])[:, None]
-    hi, hk, ht = _samples(us, traj, t_end, dt)
-    heights = _heights(sim, traj, hi, _noise(bank, us, hk))
+    hi, ht = _samples(us, traj, t_end, dt)
+    heights = _heights(sim, traj, hi, bank.first(us.name, len(hi), n))
     cmd = np.broadcast_to(held.current, (len(cmd_t), n))
     out = []
     for j in range(n):

@@ -64,6 +64,17 @@ class NoiseBank:
             self._chunks[stream] = (c, block)
         return self._chunks[stream][1][k % NOISE_CHUNK]
 
+    def first(self, stream: str, count: int, n_cases: int) -> F:
+        """The noise of samples 0 .. count - 1 of `stream` at once: (count, n_cases, width),
+        the numbers get() gives (the bank must not have passed its first chunk)."""
+        blocks = []
+        for c in range(-(-count // NOISE_CHUNK)):
+            self.get(stream, c * NOISE_CHUNK)
+            blocks.append(self._chunks[stream][1])
+        if not blocks:
+            return np.zeros((0, n_cases, self._width[stream]))
+        return np.concatenate(blocks)[:count]
+
 
 def ground_under_boom(mode: str, y: F, zgl: Any, zgr: Any, track: float,
                       under_sensors: Any = None) -> F:
