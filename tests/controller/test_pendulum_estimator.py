@@ -13,9 +13,10 @@ from boom_roll_common.samples import BoomSample, ChassisSample, ChassisSource
 from boom_roll_controller.core import Controller
 from boom_roll_controller.errors import ParameterError
 from boom_roll_controller.estimator import RollEstimator
+from boom_roll_controller.filters import finite
 from boom_roll_controller.laws.estimated import EstimatedLaw
 from boom_roll_controller.params import ControllerParams
-from boom_roll_controller.pendulum_estimator import PendulumEstimator, estimator_for, finite
+from boom_roll_controller.pendulum_estimator import PendulumEstimator, estimator_for
 
 LAT = 0.1
 # a linear boom for the reference: no friction, no yield, no flex, no pivot coupling

@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from .filters import History
+from .filters import History, finite
 
 F = npt.NDArray[np.float64]
 B = npt.NDArray[np.bool_]
@@ -147,7 +147,7 @@ class RollEstimator:
             Q[:, 1, 2] = Q[:, 2, 1] = T ** 2 / 2.0
             Q[:, 2, 2] = T
             Q *= q[:, None, None]
-            x = np.einsum('nij,nj->ni', Phi, np.nan_to_num(self.x))
+            x = np.einsum('nij,nj->ni', Phi, finite(self.x))
             P = np.einsum('nij,njk,nlk->nil', Phi, self.P, Phi) + Q
             x, P = kalman_update(x, P, z, self.r)
             self.x = np.where(upd[:, None], x, self.x)

@@ -23,6 +23,15 @@ F = npt.NDArray[np.float64]
 B = npt.NDArray[np.bool_]
 
 
+def finite(x: F) -> F:
+    """np.nan_to_num(x) (NaN 0, +-inf the largest finite floats), a new array; the all-finite
+    usual case without nan_to_num's own cost (~20 us a call, ~20 calls a tick)."""
+    if np.isfinite(x).all():
+        return x.copy()
+    out: F = np.nan_to_num(x)
+    return out
+
+
 @dataclass(frozen=True)
 class FilterSpec:
     name: str
@@ -267,12 +276,13 @@ class History:
         order = self._order()
         ts = self.t[order]
         k = np.searchsorted(ts, t, side='right')
-        lo = np.clip(k - 1, 0, self.count - 1)
-        hi = np.clip(k, 0, self.count - 1)
+        # np.minimum/np.maximum, not np.clip: the same values, without clip's own cost
+        lo = np.minimum(np.maximum(k - 1, 0), self.count - 1)
+        hi = np.minimum(np.maximum(k, 0), self.count - 1)
         t_lo, t_hi = ts[lo], ts[hi]
         with np.errstate(invalid='ignore', divide='ignore'):
             w = np.where(hi > lo, (t - t_lo) / (t_hi - t_lo), 0.0)
-        w = np.clip(np.nan_to_num(w), 0.0, 1.0)
+        w = np.minimum(np.maximum(finite(w), 0.0), 1.0)
         v = self.v[which]
         rows = self._rows if t.ndim == 1 else self._rows[:, None]
         out: F = v[rows, order[lo]] * (1.0 - w) + v[rows, order[hi]] * w

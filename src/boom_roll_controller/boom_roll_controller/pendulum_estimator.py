@@ -39,6 +39,7 @@ from boom_roll_common.suspension import ARRAY as S
 from boom_roll_common.suspension import table_rate_array
 
 from .estimator import RollEstimator, alpha_beta, kalman_update
+from .filters import finite
 
 if TYPE_CHECKING:
     from .params import ControllerParams
@@ -51,15 +52,6 @@ _NX = 5  # theta, theta', eta, eta', d
 _EPS_T = 1e-7  # s, instants closer than this are one (float stamps minus float latencies)
 _CACHE_MAX = 64
 _H_TORQUE, _H_RATE = 1, 2  # signals of the pot history beside the relative roll
-
-
-def finite(x: F) -> F:
-    """np.nan_to_num(x) (NaN 0, +-inf the largest finite floats), a new array; the all-finite
-    usual case without nan_to_num's own cost (~20 us a call, ~20 calls a tick)."""
-    if np.isfinite(x).all():
-        return x.copy()
-    out: F = np.nan_to_num(x)
-    return out
 
 
 # the ControllerParams fields of the model, in PlantModel order

@@ -16,9 +16,10 @@ from boom_roll_common.samples import DamperMode
 
 from ..estimator import RollEstimator
 from ..estimator_params import ESTIMATOR_PARAMETERS
+from ..filters import finite
 from ..inputs import Input
 from ..param_spec import ParamSpec
-from ..pendulum_estimator import estimator_for, finite
+from ..pendulum_estimator import estimator_for
 from ..triggers import skyhook_rate
 from .base import B, ControlLaw, F, LawStep, TickInputs
 
