@@ -118,9 +118,10 @@ def test_chunks_keep_groups_and_spread_them():
     cache: dict = {}
     for p in parts:
         assert len({sweep._group_key(CASES[i], cache) for i in p}) == 1
-    # 4 groups (terrain 3 s, sine 3 s, wing raise 2 s on 30m and on 30m_imu): 6, 6, 6, 1 cases,
-    # each spread over the 2 workers
-    assert sorted(len(p) for p in parts) == [1, 3, 3, 3, 3, 3, 3]
+    # 7 groups (terrain 3 s, sine 3 s, wing raise 2 s on 30m, each with the held-current and
+    # the style 5 controller apart; the wing raise on 30m_imu): 3 cases each but the last, each
+    # spread over the 2 workers
+    assert sorted(len(p) for p in parts) == [1] * 7 + [2] * 6
     assert all(len(p) <= 2 for p in sweep.chunks(CASES, n_workers=8, chunk_size=2))
 
 

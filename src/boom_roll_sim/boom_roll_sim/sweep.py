@@ -2,7 +2,8 @@
 
 The batch simulator (batch.run_batch) stays the unit of work: the cases are split into chunks
 of cases that vectorise together (run_batch's own groups: machine, run length, control rate,
-roll stops, ground model), each chunk is one task, and the results come back in case order.
+roll stops, ground model, whether the controller holds a constant current), each chunk is one
+task, and the results come back in case order.
 A case's numbers do not depend on the chunk it runs in (noise and terrain are drawn per case
 seed), so every backend and chunking gives the same numbers for the same seeds.
 
@@ -32,6 +33,7 @@ from .batch import Case, RunResult, run_batch
 from .errors import SimulationError
 from .machine import load_machine
 from .metrics import RunSeries
+from .open_loop import holds_constant
 from .scenarios import load_scenario
 
 MAX_CHUNK = 1000  # cases per task at most (tuning.evaluate: the batch's sweet spot, ~320 MB of
@@ -79,7 +81,7 @@ def _group_key(c: Case, cache: dict[tuple[str, str], tuple[Any, ...]]) -> tuple[
         cache[k] = (s.duration, s.roll_stops, s.boom_ground)
     dur, stops, ground = cache[k]
     return (c.machine, float(c.duration if c.duration is not None else dur),
-            c.controller.control_rate, stops, ground)
+            c.controller.control_rate, stops, ground, holds_constant(c.controller))
 
 
 def chunks(cases: Sequence[Case], n_workers: int, chunk_size: int | None = None
