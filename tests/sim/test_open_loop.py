@@ -10,11 +10,11 @@ import pytest
 from boom_roll_controller.core import Controller
 from boom_roll_controller.params import ControllerParams
 from boom_roll_sim import compiled_plant
-from boom_roll_sim.batch import closed_loop
+from boom_roll_sim.batch import Case, closed_loop, run_batch
 from boom_roll_sim.errors import SimulationError
 from boom_roll_sim.machine import load_machine
 from boom_roll_sim.metrics import RunSeries
-from boom_roll_sim.open_loop import HeldCommand, open_loop
+from boom_roll_sim.open_loop import HeldCommand, holds_constant, open_loop
 from boom_roll_sim.scenarios import load_scenario
 from boom_roll_sim.simulation import Simulation
 
@@ -54,12 +54,13 @@ def _sims(m, name: str, n: int, **replace):
 def test_open_loop_equals_the_stepping_closed_loop(m, name, currents, duration, replace):
     step_sim, fast_sim = _sims(m, name, len(currents), **replace)
     held = currents[0] if len(currents) == 1 else np.array(currents)
-    ref = closed_loop(step_sim, HeldCommand(currents, 0.02), duration)
-    got = open_loop(fast_sim, duration, held, 0.02)
+    ref = closed_loop(step_sim, HeldCommand(currents, 0.02), duration, truth=True)
+    got = open_loop(fast_sim, duration, held, 0.02, truth=True)
     assert len(got) == len(currents)
     for a, b in zip(ref, got):
         _equal(a, b)
         assert b.heights.shape == (round(duration * m.ultrasonic_rate), m.n_sensors)
+        assert b.truth_heights is not None and b.truth_heights.shape == (round(duration / 0.02), m.n_sensors)
 
 
 @needs_numba
@@ -97,3 +98,19 @@ def test_integrate_needs_the_compiled_plant():
     sim = Simulation(M30, load_scenario('wing_raise', M30), plant='numpy')
     with pytest.raises(SimulationError, match=r'integrate\(\) needs the compiled plant'):
         sim.integrate(np.zeros((1, 1)))
+
+
+@needs_numba
+def test_run_batch_runs_the_held_cases_apart_with_the_same_results(monkeypatch):
+    monkeypatch.setenv(compiled_plant.ENV_VAR, 'compiled')
+    ctl = [ControllerParams(), ControllerParams(style='5'),
+           ControllerParams(default_current=1.0, triggered_current=1.0),
+           ControllerParams(style='wing')]
+    cases = [Case(s, c, duration=3.0) for s in ('wing_raise', 'sine_3.5deg_4s') for c in ctl]
+    assert [holds_constant(c.controller) for c in cases] == [True, False, True, False] * 2
+    got = run_batch(cases, truth=True)
+    scen = [load_scenario(c.scenario, M30) for c in cases]
+    whole = Simulation(M30, scen, seed=[0] * len(cases), n_cases=len(cases))
+    ref = closed_loop(whole, Controller([c.controller for c in cases]), 3.0, truth=True)
+    for r, s in zip(got, ref):
+        _equal(r.series, s)
