@@ -105,8 +105,8 @@ class BenchConfig:
         if self.params is not None:
             return self.params, None
         if not self.ros_parameters:
-            return controller_params(self.style, self.params_file, list(self.overrides))
-        params, path = controller_params(self.style, self.params_file, [])
+            return controller_params(self.style, self.params_file, list(self.overrides), self.machine)
+        params, path = controller_params(self.style, self.params_file, [], self.machine)
         layers = (dict(self.ros_parameters), {name: check_value(name, value, '--set') for name, value
                                               in parse_assignments(self.overrides).items()})
         for layer in layers:
@@ -191,7 +191,7 @@ def run_bench(config: BenchConfig) -> BenchResult:
     from boom_roll_bringup.bench_graph import run_graph  # rclpy: only when a run starts
 
     with _domain(config.ros_domain) as lease:
-        run = run_graph(config, params, lease.domain_id)
+        run = run_graph(config, params, lease.domain_id, preset)
     metrics = dict(run.metrics)
     if run.interrupted:
         metrics['interrupted'] = 1.0

@@ -38,6 +38,7 @@ from boom_roll_bringup.run_summary import ReplayCut, StatusListener, bag_end_sec
 from boom_roll_common.cli_args import regular_file
 from boom_roll_common.config_files import config_file
 from boom_roll_common.graph_guard import LockstepConflict
+from boom_roll_common.guard import contained
 from boom_roll_common.lockstep import LockstepDriver
 from boom_roll_common.lockstep_node import LockstepEdge
 from boom_roll_common.program import Interrupted, spin_once, spin_or_raise, stop_on_signals
@@ -142,7 +143,7 @@ def composition(opts: argparse.Namespace) -> Composition:
     sets itself."""
     from boom_roll_bridge.bridge_params import PARAMETERS as BRIDGE_PARAMETERS
     from boom_roll_bringup.tf_broadcaster import PARAMETERS as TF_PARAMETERS
-    from boom_roll_controller.node import FRAME_PARAMETERS
+    from boom_roll_controller.node import FRAME_PARAMETERS, PRESET
     from boom_roll_controller.params import ROS_OWN_PARAMETERS, SPECS
 
     helpers = ['run_summary']
@@ -152,7 +153,7 @@ def composition(opts: argparse.Namespace) -> Composition:
         helpers.append('recorder')
     nodes = {'bridge': known_names([*(spec.name for spec in BRIDGE_PARAMETERS), *ROS_OWN_PARAMETERS],
                                    ('j1939.', 'qos_overrides.')),
-             'controller': known_names([*SPECS, *FRAME_PARAMETERS, *ROS_OWN_PARAMETERS], ('qos_overrides.',)),
+             'controller': known_names([*SPECS, *FRAME_PARAMETERS, PRESET, *ROS_OWN_PARAMETERS], ('qos_overrides.',)),
              'tf_broadcaster': known_names([*TF_PARAMETERS, *ROS_OWN_PARAMETERS]),
              **{name: known_names(()) for name in helpers}}
     return Composition(nodes, reserved=RESERVED_PARAMETERS)
@@ -274,11 +275,11 @@ def stop_managed(managed: Sequence[Any]) -> None:
     """Deactivate (active ones) then clean up the managed nodes, last started first."""
     for node in reversed(managed):
         for transition, label in (('deactivate', 'active'), ('cleanup', 'inactive')):
-            try:
+            # A stop never raises: the rest still stops.
+            with contained(lambda error, t=transition, n=node: print(
+                    f'vehicle: {n.get_name()}: {t}: {error}', file=sys.stderr)):
                 if node._state_machine.current_state[1] == label:
                     getattr(node, f'trigger_{transition}')()
-            except Exception as error:  # a stop never raises: the rest still stops
-                print(f'vehicle: {node.get_name()}: {transition}: {error}', file=sys.stderr)
 
 
 def _summarize(summary: StatusListener | None, bag: Path | None, recording_error: str | None,
@@ -350,10 +351,13 @@ def _params_origin(opts: argparse.Namespace) -> str:
 def _controller_overrides(opts: argparse.Namespace, params: Any) -> list[Any]:
     """The controller node's parameter overrides: its core parameters as resolved, then the
     others --ros-args gives it (frame id, QoS)."""
+    from boom_roll_controller.node import PRESET
     from boom_roll_controller.params import SPECS
 
     extra = opts.ros_nodes['controller'].values
-    return [*params_to_ros(params),
+    # the preset's name on the controller's start line, so the bag says which one ran
+    preset = [] if PRESET in extra else [Parameter(PRESET, value=_params_origin(opts))]
+    return [*params_to_ros(params), *preset,
             *(Parameter(name, value=value) for name, value in extra.items() if name not in SPECS)]
 
 

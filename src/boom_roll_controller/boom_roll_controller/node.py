@@ -21,11 +21,12 @@ from typing import Any
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.msg import SetParametersResult
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.parameter import Parameter
 
 from boom_roll_common import conversions as conv
+from boom_roll_common.guard import contained
 from boom_roll_common.managed_node import AUTOSTART, AUTOSTART_HELP, ManagedNode
 from boom_roll_common.node_params import descriptor
 from boom_roll_common.param_specs import ParamSpecError, check_params_files, params_files, refuse_unknown
@@ -65,13 +66,18 @@ N_DAMPERS = 4
 FRAME_PARAMETERS = {
     'command_frame_id': ('boom_link', 'header.frame_id of damper/command and controller/status'),
 }
+# Where a program that hands the controller a preset's values as overrides (bench, vehicle) says
+# they came from: named on the start line, so a bag's /rosout (and report) names the preset.
+PRESET = 'preset'
+PRESET_HELP = ('the params file the values came from, when a program passes them as overrides '
+               "(bench, vehicle); named on the start line (so in a bag's /rosout); informational")
 
 
 def usage() -> str:
     lines = [f'  {s.name} ({s.type.__name__}, default {s.default!r}, {s.allowed()}'
              f'{", read-only" if s.read_only else ""}): {s.description}' for s in PARAMETERS]
     lines += [f'  {name} (str, default {default!r}, read-only): {text}'
-              for name, (default, text) in FRAME_PARAMETERS.items()]
+              for name, (default, text) in (*FRAME_PARAMETERS.items(), (PRESET, ('', PRESET_HELP)))]
     lines.append(AUTOSTART_HELP)
     return USAGE + '\n'.join(lines) + '\n'
 
@@ -120,7 +126,7 @@ class ControllerNode(ManagedNode):
         self._source = self._check_params_files(self._files, kwargs)
         try:  # rclpy would ignore unknown names silently; a typo in a preset must not pass
             refuse_unknown(self.get_fully_qualified_name(), overrides,
-                           [*(s.name for s in PARAMETERS), *FRAME_PARAMETERS, AUTOSTART], ('qos_overrides.',))
+                           [*(s.name for s in PARAMETERS), *FRAME_PARAMETERS, PRESET, AUTOSTART], ('qos_overrides.',))
         except ParamSpecError as e:
             raise ParameterError(str(e)) from None
         values = {}
@@ -189,7 +195,14 @@ class ControllerNode(ManagedNode):
             sources = check_params_files(files, self.get_fully_qualified_name())
         except ParamSpecError as e:
             raise ParameterError(str(e)) from None
-        given = [p.name for p in kwargs.get('parameter_overrides') or ()]
+        try:
+            preset = self.declare_parameter(PRESET, '', ParameterDescriptor(
+                description=PRESET_HELP, read_only=True)).value
+        except ParameterException as e:
+            raise ParameterError(f'parameter {PRESET!r}: {e} (allowed a string)') from None
+        if preset:
+            sources.insert(0, f'preset {preset}')
+        given = [p.name for p in kwargs.get('parameter_overrides') or () if p.name != PRESET]
         if given:
             sources.append('overrides ' + ', '.join(given))
         return '; '.join(sources) or 'defaults (no params file, no overrides)'
@@ -217,14 +230,13 @@ class ControllerNode(ManagedNode):
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _on_msg(self, msg: Any, convert: Any, feed: Any, publish_change: bool = True) -> None:
-        try:
+        out = None
+        # A bad message, whatever it breaks, is counted and dropped: it never kills the node.
+        with contained(lambda error: self._dropped(msg, error)):
             feed(convert(msg))
-            if not publish_change or self._sim_time:
-                return
-            out = self._ctl.peek(self._now())
-        except Exception as e:  # a bad message, whatever it breaks, never kills the node
-            self._errors += 1
-            self.get_logger().warning(f'{type(msg).__name__} dropped: {e}', throttle_duration_sec=5.0)
+            if publish_change and not self._sim_time:
+                out = self._ctl.peek(self._now())
+        if out is None:
             return
         if self._key(out) != self._last_key:
             try:
@@ -232,6 +244,10 @@ class ControllerNode(ManagedNode):
             except RuntimeError:  # rclpy's RCLError / InvalidHandle: the context shut down
                 if self.context.ok():
                     raise
+
+    def _dropped(self, msg: Any, error: Exception) -> None:
+        self._errors += 1
+        self.get_logger().warning(f'{type(msg).__name__} dropped: {error}', throttle_duration_sec=5.0)
 
     def _take_pending(self) -> None:
         """Feed every sample already delivered but not yet handed to a callback, in stamp order.
@@ -260,12 +276,13 @@ class ControllerNode(ManagedNode):
         if not self._active:  # unconfigured or inactive: no step, no command
             return
         self._take_pending()
-        try:
+        # A failed tick is logged and the next one runs: never fatal.
+        with contained(self._tick_failed):
             self._publish(self._ctl.step(self._now()))
-        except Exception as e:  # a failed tick is logged, the next one runs: never fatal
-            if not self.context.ok():  # shutting down (Ctrl-C) between the tick and its publish
-                return
-            self.get_logger().error(f'control tick failed: {e}', throttle_duration_sec=5.0)
+
+    def _tick_failed(self, error: Exception) -> None:
+        if self.context.ok():  # else shutting down (Ctrl-C) between the tick and its publish
+            self.get_logger().error(f'control tick failed: {error}', throttle_duration_sec=5.0)
 
     @staticmethod
     def _key(out: ControlOutput) -> tuple:
