@@ -1,5 +1,5 @@
 # Tuned by `tune --suite full --samples 100 --seed 0 --opt-evals 20 --starts 2 --machine 30m_imu --cache /tmp/br_tune_imu/cache --out /tmp/br_tune_imu --write-preset config/controller_tuned_imu.yaml --no-progress`
-# (model version a1cab086fb8190d1, suite full, machine 30m_imu, seed 0). Regenerate with the same command; see docs/tuning.md.
+# (model version 39d27adcae09a2f1, suite full, machine 30m_imu, seed 0). Regenerate with the same command; see docs/tuning.md.
 # style skyhook, 23 kN*s/m, gate 0.67 deg/s.
 # Tuning suite: StDev R2 0.971 x constant 0 A (family-weighted geometric mean of per-scenario ratios), chassis roll +0.11 % (limit 5 %).
 /**/controller:
