@@ -33,6 +33,17 @@ def test_a_replay_cut_short_is_a_loss_naming_what_the_log_held(capsys: pytest.Ca
         '(replay x.blf: 10 frames read; the log holds 750 frames over 3.00 s)')
 
 
+def test_a_replay_cut_before_the_first_status_still_names_the_bag_incomplete(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A stop so early that no controller status came: the bag line is not left out."""
+    cut = ReplayCut('replay x.blf: 3 frames read', 5000, 1.7e9, 1.7e9 + 19.99)
+    bag = tmp_path / 'bag'
+    assert _summarize(_summary(), bag, None, 0, None, cut) == 1
+    assert capsys.readouterr().err.splitlines()[-1] == (
+        f'vehicle: bag {bag}: INCOMPLETE, 0.00 of 19.99 s recorded: the replay was interrupted '
+        "before the end of its log, before the controller's first status")
+
+
 def test_a_replay_cut_reads_the_logs_span(sim_can_log: Path) -> None:
     import can
 

@@ -307,6 +307,11 @@ def _summarize(summary: StatusListener | None, bag: Path | None, recording_error
             error = error or 'the replay was interrupted before the end of its log'
         line = recording_line(bag, ns_to_seconds(summary.first_ns), end, error, until)
         print(f'vehicle: {line}', file=sys.stderr if error else sys.stdout)
+    elif bag is not None and cut is not None:  # stopped before the controller's first status
+        error = recording_error or ('the replay was interrupted before the end of its log, '
+                                    "before the controller's first status")
+        line = recording_line(bag, cut.log_start_s, cut.log_end_s, error, None)
+        print(f'vehicle: {line}', file=sys.stderr)
     elif recording_error is not None:
         print(f'vehicle: bag {bag}: INCOMPLETE: {recording_error}', file=sys.stderr)
     return code or (1 if lost else 0)
