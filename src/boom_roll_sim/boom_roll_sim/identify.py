@@ -294,11 +294,11 @@ FREE: tuple[Free, ...] = (
     Free('centering_stiffness', 1e4, 1e6, log=True),
     Free('centering_preload', 100.0, 30000.0, log=True),
     Free('centering_preload_play', 2e-4, 5e-3, log=True),
-    # the chassis' roll support (tyres in series with the air bags), candidate 3
+    # the chassis' roll support (tyres in series with the air bags)
     Free('wheel_stiffness', 4e4, 6e5, log=True),
     Free('wheel_damping', 4e3, 4e4, log=True),
 )
-DEFAULT_FREE = tuple(f.name for f in FREE[:10])  # the second round's parameters
+DEFAULT_FREE = tuple(f.name for f in FREE[:10])  # the MR damper, friction and wing flex
 
 
 def apply(machine: MachineParams, values: dict[str, float]) -> MachineParams:

@@ -48,11 +48,11 @@ def preset(name: str) -> Path:
 ENSEMBLE_CONTROLLERS = ('constant 0 A', 'estimated (preset)', 'est gate, kinematic estimator',
                         'est mode LP2, ungated, kinematic')
 # the preset's gate on the kinematic estimator (no plant model)
-ROUND3 = dict(estimator_model='kinematic')
+KINEMATIC_GATE = dict(estimator_model='kinematic')
 # the mode term low-passed at 0.6 Hz, always on (no terrain gate)
-ROUND2 = dict(ROUND3, estimated_mode_filter='lowpass', estimated_terrain_ratio=0.0)
+UNGATED_LOWPASS_MODE = dict(KINEMATIC_GATE, estimated_mode_filter='lowpass', estimated_terrain_ratio=0.0)
 # the end-stop term alone (no mode term)
-PREVIOUS = dict(ROUND2, skyhook_gain=60e3, estimated_mode_gain=0.0)
+END_STOP_ONLY = dict(UNGATED_LOWPASS_MODE, skyhook_gain=60e3, estimated_mode_gain=0.0)
 
 
 def candidates(quick: bool = False) -> dict[str, ControllerParams]:
@@ -64,20 +64,20 @@ def candidates(quick: bool = False) -> dict[str, ControllerParams]:
         'style 5 field': load_params_file(preset('style5_field')),
         'skyhook': load_params_file(preset('skyhook')),
         'estimated (preset)': load_params_file(preset('estimated')),
-        'est end-stop (previous preset)': load_params_file(preset('estimated')).replace(**PREVIOUS),
+        'est end-stop (previous preset)': load_params_file(preset('estimated')).replace(**END_STOP_ONLY),
         'est gate, kinematic estimator': load_params_file(preset('estimated')).replace(
-            **ROUND3),
+            **KINEMATIC_GATE),
         'est mode LP2, ungated, kinematic': load_params_file(preset('estimated')).replace(
-            **ROUND2),
+            **UNGATED_LOWPASS_MODE),
         'est mode band-pass, ungated': load_params_file(preset('estimated')).replace(
             estimated_mode_filter='bandpass', estimated_terrain_ratio=0.0),
         'est mode band-pass + gate': load_params_file(preset('estimated')).replace(
             estimated_mode_filter='bandpass'),
         'est mode + end-stop': load_params_file(preset('estimated')).replace(skyhook_gain=60e3),
         'est end-stop, gate 2.0 deg': load_params_file(preset('estimated')).replace(
-            **PREVIOUS, estimated_gate_angle=math.radians(2.0)),
+            **END_STOP_ONLY, estimated_gate_angle=math.radians(2.0)),
         'est end-stop, no gate': load_params_file(preset('estimated')).replace(
-            **PREVIOUS, estimated_gate_angle=0.0),
+            **END_STOP_ONLY, estimated_gate_angle=0.0),
     }
     if not quick:
         out.update({
@@ -380,11 +380,11 @@ def tick_cost(ticks: int = 5000, repeats: int = 3) -> dict[str, tuple[float, flo
 
     from boom_roll_common.samples import BoomSample, ChassisSample, ChassisSource, HeightsSample
     ctls = {'style 5 field': load_params_file(preset('style5_field')),
-            'est end-stop (previous preset)': load_params_file(preset('estimated')).replace(**PREVIOUS),
+            'est end-stop (previous preset)': load_params_file(preset('estimated')).replace(**END_STOP_ONLY),
             'est mode LP2, ungated, kinematic': load_params_file(preset('estimated')).replace(
-                **ROUND2),
+                **UNGATED_LOWPASS_MODE),
             'est gate, kinematic estimator': load_params_file(preset('estimated')).replace(
-                **ROUND3),
+                **KINEMATIC_GATE),
             'estimated (preset)': load_params_file(preset('estimated'))}
     names = ('L2', 'L1', 'R1', 'R2')
     pos = np.array([12.5, 7.0, -7.0, -12.5])

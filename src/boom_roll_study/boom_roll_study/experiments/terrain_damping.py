@@ -32,7 +32,7 @@ from boom_roll_sim.model import IQL, IQR
 from boom_roll_sim.scenarios import load_scenario
 from boom_roll_sim.simulation import Simulation
 
-from .estimated import PREVIOUS, ROUND2, count_arg, preset
+from .estimated import END_STOP_ONLY, UNGATED_LOWPASS_MODE, count_arg, preset
 
 BANDS = ((0.0, 0.1), (0.1, 0.3), (0.3, 0.7), (0.7, 1.3), (1.3, 2.5), (2.5, 25.0))
 
@@ -179,8 +179,8 @@ def _run(a: argparse.Namespace) -> int:
     est = load_params_file(preset('estimated'))
     ctls = {'0 A': ControllerParams(style='constant', default_current=0.0),
             '2 A': ControllerParams(style='constant', default_current=2.0),
-            'end-stop (previous preset)': est.replace(**PREVIOUS),
-            'mode, LP2 ungated, kinematic': est.replace(**ROUND2),
+            'end-stop (previous preset)': est.replace(**END_STOP_ONLY),
+            'mode, LP2 ungated, kinematic': est.replace(**UNGATED_LOWPASS_MODE),
             'mode (preset)': est}
     for e in a.extra:
         name, _, p = e.partition('=')
