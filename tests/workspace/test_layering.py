@@ -57,7 +57,7 @@ PURE: dict[str, frozenset[str]] = {
         'stationary', 'validate', 'experiments', 'experiments.cli', 'experiments.common',
         'experiments.bracket', 'experiments.bracket_plants', 'experiments.bracket_table',
         'experiments.constant_current', 'experiments.estimated', 'experiments.field_plan',
-        'experiments.model_round3', 'experiments.power', 'experiments.ramp', 'experiments.skyhook',
+        'experiments.model_structure', 'experiments.power', 'experiments.ramp', 'experiments.skyhook',
         'experiments.styles', 'experiments.terrain_damping', 'experiments.timing', 'experiments.verdicts', 'experiments.wing_trigger',
         'report', 'report.analysis', 'report.bagio', 'report.cli', 'report.errors', 'report.events',
         'report.plots', 'report.provenance', 'report.render', 'report.settings', 'report.stats', 'report.tables',

@@ -9,7 +9,7 @@ import re
 import numpy as np
 import pytest
 
-from boom_roll_study.experiments.model_round3 import fit_decay, harmonic, main, zeta_for_settling
+from boom_roll_study.experiments.model_structure import fit_decay, harmonic, main, zeta_for_settling
 
 
 def _decay(f: float, zeta: float, t: np.ndarray) -> np.ndarray:
@@ -59,13 +59,13 @@ def test_harmonic_gain_and_phase() -> None:
 def test_bad_input_is_refused_in_one_line(args: list[str], match: str, capsys) -> None:
     assert main(args) == 2
     err = capsys.readouterr().err
-    assert len(err.strip().splitlines()) == 1 and err.startswith('model_round3: ')
+    assert len(err.strip().splitlines()) == 1 and err.startswith('model_structure: ')
     assert re.search(match, err), err
 
 
 def test_factors_every_row_shows_every_figure_and_the_rows_met(monkeypatch) -> None:
     from boom_roll_sim.identify import FIGURES
-    from boom_roll_study.experiments import model_round3
+    from boom_roll_study.experiments import model_structure
 
     def fake(machine, seeds):
         out = {f.key: f.field for f in FIGURES}  # the field itself: every value row met
@@ -74,8 +74,8 @@ def test_factors_every_row_shows_every_figure_and_the_rows_met(monkeypatch) -> N
             out['terrain_boom_rate_medium'] = 0.42 * 2  # one row off
         return out
 
-    monkeypatch.setattr(model_round3, 'figures', fake)
-    table = model_round3.factors_table(['30m', 'docs/model_round3/machine_preload3.yaml'], 1,
+    monkeypatch.setattr(model_structure, 'figures', fake)
+    table = model_structure.factors_table(['30m', 'docs/model_round3/machine_preload3.yaml'], 1,
                                        every_row=True)
     lines = table.splitlines()
     assert len(lines) == 2 + len(FIGURES) + 2

@@ -2,9 +2,9 @@
 study's design case (3.5 deg / 4 s sine) dissected, and one-factor tables of the model card's
 deciding rows over machine-file variants.
 
-    python -m boom_roll_study.experiments.model_round3 decay   [--machine M]
-    python -m boom_roll_study.experiments.model_round3 design  [--machine M] [--seeds N]
-    python -m boom_roll_study.experiments.model_round3 factors FILE... [--seeds N] [--every-row]
+    python -m boom_roll_study.experiments.model_structure decay   [--machine M]
+    python -m boom_roll_study.experiments.model_structure design  [--machine M] [--seeds N]
+    python -m boom_roll_study.experiments.model_structure factors FILE... [--seeds N] [--every-row]
 
 Every table is Markdown on stdout. Bad input (unknown machine, file that is no machine)
 answers one line and exit 2.
@@ -266,7 +266,7 @@ def _passed(card: Sequence[CardRow], key: str) -> bool:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog='boom_roll_study.experiments.model_round3',
+    ap = argparse.ArgumentParser(prog='boom_roll_study.experiments.model_structure',
                                  description=__doc__.split('\n')[0])
     ap.add_argument('what', choices=('decay', 'design', 'factors'))
     ap.add_argument('files', nargs='*', help='machine names or files (factors: the first is the '
@@ -292,7 +292,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         else:
             print(factors_table(a.files, a.seeds, a.cache, a.every_row))
     except (SimError, ControllerError) as e:
-        print(f'model_round3: {e}', file=sys.stderr)
+        print(f'model_structure: {e}', file=sys.stderr)
         return 2
     return 0
 
