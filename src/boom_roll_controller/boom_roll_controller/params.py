@@ -219,6 +219,10 @@ class ControllerParams:
     estimated_mode_max_current: float = _d('estimated_mode_max_current')
     estimated_mode_cutoff_ratio: float = _d('estimated_mode_cutoff_ratio')
     estimated_mode_damping_ratio: float = _d('estimated_mode_damping_ratio')
+    estimated_lock_rate: float = _d('estimated_lock_rate')
+    estimated_lock_ratio: float = _d('estimated_lock_ratio')
+    estimated_lock_window: float = _d('estimated_lock_window')
+    estimated_lock_current: float = _d('estimated_lock_current')
     # estimator
     estimator_track: str = _d('estimator_track')
     estimator_latency: float = _d('estimator_latency')

@@ -15,7 +15,9 @@
 # gravity and the boom's inertia, generated from the machine file: controller_estimated_<machine>.yaml):
 # a stiff suspension whose boom follows the chassis has its mode near 1 Hz, and the term moves
 # with it (docs/controller3.md). The study's wing trigger (1 A while a wing cylinder moves) runs
-# beside it: the law itself does not see a wing raise.
+# beside it: the law itself does not see a wing raise. A lock term holds the boom to a chassis
+# that stands still while the boom swings on it (after a ramp or a bump): 2 A while the chassis
+# roll rate's RMS over 0.3 s is below 0.05 rad/s and the boom's rate to ground is larger.
 /**/controller:
   ros__parameters:
     style: 'estimated'            # trigger style (string): law on the estimator's outputs
@@ -30,6 +32,10 @@
     estimated_free_ratio: 1.0     # ... or the boom's angle to ground 0.1-0.7 Hz > 1.0 x chassis roll
     estimated_terrain_window: 5.0 # s, the gate's power estimates
     estimated_mode_max_current: 2.0  # A per damper, the mode term's largest current
+    estimated_lock_rate: 0.05     # rad/s: lock term while the chassis roll rate's RMS is below this
+    estimated_lock_ratio: 1.0     # ... and the boom rate to ground's RMS above 1.0 x the chassis'
+    estimated_lock_window: 0.3    # s, the lock term's power estimates
+    estimated_lock_current: 2.0   # A per damper, the lock (the boom held to a still chassis)
     wing_trigger: true            # the study's wing trigger beside the law
     wing_triggered_current: 1.0   # A per damper while a wing cylinder moves (64 kN*s/m)
     wing_hold_time: 0.5           # s, hold after the cylinders stop

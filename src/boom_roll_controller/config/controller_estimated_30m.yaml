@@ -17,6 +17,9 @@
     estimated_terrain_ratio: 0.3
     estimated_mode_cutoff_ratio: 3.0
     estimated_mode_damping_ratio: 4.2
+    estimated_lock_rate: 0.05
+    estimated_lock_ratio: 1.0
+    estimated_lock_window: 0.3
     # estimator
     estimator_latency: 0.1
     estimator_model: pendulum

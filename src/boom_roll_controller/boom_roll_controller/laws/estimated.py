@@ -1,7 +1,8 @@
 """Style 'estimated': a semi-active skyhook-angle hybrid on the lag-compensating estimator's
 boom angle and rate to ground, with an end-stop gate, an optional pendulum-mode term behind a
-terrain gate, and smoothing of the commanded rate (docs/controller2.md). Parameter groups
-'estimated' (the law) and 'estimator' (estimator_params.py); it also reads the skyhook group.
+terrain gate, an optional lock term (the boom held to a still chassis) and smoothing of the
+commanded rate (docs/controller2.md, docs/controller3.md). Parameter groups 'estimated' (the
+law) and 'estimator' (estimator_params.py); it also reads the skyhook group.
 """
 from __future__ import annotations
 
@@ -90,6 +91,22 @@ ESTIMATED_PARAMETERS: tuple[ParamSpec, ...] = (
               'estimator_boom_inertia * w_p * |rate| (w_p its pendulum frequency, rad/s), the '
               'damper force at 0.075 m/s times estimator_damper_lever_arm; 0 = '
               'estimated_mode_gain'),
+    ParamSpec('estimated_lock_rate', float, 0.0, 0.0, 0.5, 'rad/s',
+              "style 'estimated': the lock term: while the estimated chassis roll rate's RMS over "
+              'estimated_lock_window is below this and the boom rate to ground\'s is above '
+              'estimated_lock_ratio times it (a chassis that stands still, the boom swinging on '
+              'it), the damper goes to estimated_lock_current whatever the other '
+              'terms ask (its force resists the relative motion, which is then the boom\'s own); '
+              '0 = off'),
+    ParamSpec('estimated_lock_ratio', float, 0.0, 0.0, 100.0, '1',
+              "style 'estimated', lock term: it acts only while the estimated boom rate to "
+              "ground's RMS exceeds this times the chassis roll rate's (the boom swings on a "
+              'still chassis; a slow sine or a reversal of the chassis roll moves the chassis '
+              'more than the isolated boom); 0 = the chassis rate test alone'),
+    ParamSpec('estimated_lock_window', float, 1.0, 0.05, 10.0, 's',
+              "style 'estimated': time constant of the lock term's chassis rate power"),
+    ParamSpec('estimated_lock_current', float, 2.0, 0.0, 2.0, 'A',
+              "style 'estimated': the lock term's current per damper"),
 )
 OUTPUTS = ('est_chassis_roll', 'est_chassis_rate', 'est_boom_angle_to_ground',
            'est_boom_rate_to_ground', 'est_mode_gate_open')
@@ -127,6 +144,7 @@ class EstimatedState(NamedTuple):
     rate: F | None = None  # N*s/m, the smoothed damping rate of the last tick (n,)
     lf: F | None = None  # (2, n) the mode term's filter (low- or band-pass)
     gate: F | None = None  # (11, n) the terrain gate's filters and powers
+    lock: F | None = None  # (rad/s)^2, the lock term's chassis and boom rate powers (2, n)
 
 
 def _arr(plist: Sequence[ControllerParams], name: str) -> F:
@@ -200,6 +218,12 @@ class EstimatedLaw(ControlLaw):
         self._mode_max = np.maximum(
             np.asarray(current_to_rate(_arr(plist, 'estimated_mode_max_current')), dtype=np.float64),
             default_rate)
+        self._lock_rate = _arr(plist, 'estimated_lock_rate')
+        self._lock_tau = _arr(plist, 'estimated_lock_window')
+        self._lock_ratio = _arr(plist, 'estimated_lock_ratio')
+        self._lock_c = np.asarray(current_to_rate(_arr(plist, 'estimated_lock_current')),
+                                  dtype=np.float64)
+        self._any_lock = bool((mask & (self._lock_rate > 0.0)).any())
         self._any_mode = bool((mask & (self._mode_gain > 0.0)).any())
         self._est = estimator_for(self._est, bool(mask.any()), plist, est_args)
         mode_key = tuple(p.estimated_mode_filter for p in plist)
@@ -232,7 +256,7 @@ class EstimatedLaw(ControlLaw):
         est = self.estimator
         dflt, failsafe, m = inp.default_rate, inp.failsafe, self._mask
         values = self.estimator.estimate(inp.now)
-        _, _, e_ang, e_rate = values
+        _, e_ch_rate, e_ang, e_rate = values
         # Semi-active skyhook-angle hybrid on the estimates: desired force ~ gain * (w_bg +
         # k_theta * theta_bg); the damper gives it when it resists the relative motion of now
         # (the pot tracker's rate), clipped to the MR range.
@@ -257,6 +281,10 @@ class EstimatedLaw(ControlLaw):
         if self._any_mode:
             er, lf, gate, mode_open = self._mode_term(inp, state, e_rate, e_ang, wb, ok_e, er)
             e_on = m & inp.gate_open & ~failsafe & (er > dflt)
+        lock = state.lock
+        if self._any_lock:
+            er, lock = self._lock_term(lock, inp.dt, np.stack([e_ch_rate, e_rate]), ok_e, er)
+            e_on = m & inp.gate_open & ~failsafe & (er > dflt)
         if state.rate is not None and (self._smooth > 0.0).any():
             with np.errstate(divide='ignore', invalid='ignore'):
                 k = np.where(self._smooth > 0.0, 1.0 - np.exp(-inp.dt / self._smooth), 1.0)
@@ -266,7 +294,23 @@ class EstimatedLaw(ControlLaw):
         out['est_mode_gate_open'] = (np.zeros(self.n, bool) if mode_open is None
                                      else m & (self._mode_gain > 0.0) & ~failsafe & mode_open)
         return LawStep(np.where(e_on, er, dflt), np.where(e_on, _TRIGGERED, _DEFAULT),
-                       EstimatedState(np.where(failsafe, dflt, er), lf, gate), out)
+                       EstimatedState(np.where(failsafe, dflt, er), lf, gate, lock), out)
+
+    def _lock_term(self, lock: F | None, dt: float, rates: F, ok_e: B, er: F) -> tuple[F, F]:
+        """The lock term: estimated_lock_current where the estimated chassis roll rate's mean
+        power (first-order over estimated_lock_window) is below estimated_lock_rate squared and
+        the boom rate to ground's is above estimated_lock_ratio squared times it; restarted
+        as a moving chassis where the estimate is not usable. The larger of it and `er`.
+        Returns (rate, the powers (2, n): chassis, boom)."""
+        big = np.stack([self._lock_rate ** 2 * 4.0, np.zeros(self.n)])  # a restart: no lock
+        if lock is None:
+            lock = big
+        k = 1.0 - np.exp(-dt / self._lock_tau)
+        x = np.where(ok_e, rates, 0.0)
+        lock = np.where(ok_e, lock + (x * x - lock) * k, big)
+        on = (ok_e & (self._lock_rate > 0.0) & (lock[0] < self._lock_rate ** 2)
+              & (lock[1] >= self._lock_ratio ** 2 * lock[0]))
+        return np.where(on, np.maximum(er, self._lock_c), er), lock
 
     def _mode_term(self, inp: TickInputs, st: EstimatedState, e_rate: F, e_ang: F, wb: F, ok_e: B,
                    er: F) -> tuple[F, F, F | None, B]:
