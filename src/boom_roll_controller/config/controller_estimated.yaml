@@ -32,7 +32,7 @@
     estimated_free_ratio: 1.0     # ... or the boom's angle to ground 0.1-0.7 Hz > 1.0 x chassis roll
     estimated_terrain_window: 5.0 # s, the gate's power estimates
     estimated_mode_max_current: 2.0  # A per damper, the mode term's largest current
-    estimated_lock_rate: 0.05     # rad/s: lock term while the chassis roll rate's RMS is below this
+    estimated_lock_rate: 0.0      # rad/s, lock term off (docs/controller3.md: it costs the 30 m sines); 0.05: lock while the chassis roll rate RMS is below this
     estimated_lock_ratio: 1.0     # ... and the boom rate to ground's RMS above 1.0 x the chassis'
     estimated_lock_window: 0.3    # s, the lock term's power estimates
     estimated_lock_current: 2.0   # A per damper, the lock (the boom held to a still chassis)

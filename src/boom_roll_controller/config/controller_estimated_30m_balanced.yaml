@@ -1,4 +1,4 @@
-# Style estimated on machine 30m_balanced: controller_estimated.yaml with the estimator's plant constants of machine_30m_balanced.yaml
+# Style estimated on machine 30m_balanced: controller_estimated.yaml with the estimator's plant constants and wing trigger of machine_30m_balanced.yaml
 # (boom_roll_sim.estimator_plant). Generated: do not edit; regenerate with
 #   python -m boom_roll_sim.estimator_plant --out src/boom_roll_controller/config
 /**/controller:
@@ -7,6 +7,8 @@
     style: estimated
     # trigger
     wing_trigger: true
+    wing_triggered_current: 0.69
+    wing_hold_time: 0.5
     # skyhook
     skyhook_gain: 0.0
     # estimated
@@ -17,7 +19,6 @@
     estimated_terrain_ratio: 0.3
     estimated_mode_cutoff_ratio: 3.0
     estimated_mode_damping_ratio: 4.2
-    estimated_lock_rate: 0.05
     estimated_lock_ratio: 1.0
     estimated_lock_window: 0.3
     # estimator

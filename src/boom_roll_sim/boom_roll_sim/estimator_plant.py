@@ -3,8 +3,10 @@
 `estimator_plant(machine)` gives the controller's `estimator_*` model constants from the
 plant's own quantities (`Plant`: the rigid boom's inertia and first moment, the pivot
 coupling, the wing flex modal masses) and the machine's suspension, friction, damper and stop
-values. `estimated_preset(machine)` is the text of `controller_estimated_<machine>.yaml`: the
-estimated preset (controller_estimated.yaml) with the machine's constants and chassis latency.
+values; `wing_trigger(machine)` the wing trigger's current and hold from the boom's inertia and
+the damper lever arm. `estimated_preset(machine)` is the text of
+`controller_estimated_<machine>.yaml`: the estimated preset (controller_estimated.yaml) with the
+machine's constants, chassis latency and wing trigger.
 
     python -m boom_roll_sim.estimator_plant --out src/boom_roll_controller/config   # regenerate
     python -m boom_roll_sim.estimator_plant --check src/boom_roll_controller/config # exit 1 if stale
@@ -16,6 +18,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from boom_roll_common.damper import current_to_rate, rate_to_current
 from boom_roll_controller.errors import ControllerError
 from boom_roll_controller.params import load_params_file, params_yaml
 from boom_roll_controller.presets import config_file
@@ -25,6 +28,10 @@ from .machine import MachineParams, config_dir, load_machine
 from .model import GRAVITY, Plant
 
 BASE_PRESET = 'controller_estimated.yaml'
+# The study's wing trigger (1 A, hold 0.5 s) on its 30 m machine: the reference the other
+# machines' wing triggers are scaled from.
+WING_REFERENCE = ('30m', 1.0, 0.5)  # machine, A, s
+MAX_CURRENT = 2.0  # A, the dampers' largest
 
 
 def estimator_plant(machine: MachineParams | str | Path) -> dict[str, float]:
@@ -69,6 +76,23 @@ def chassis_latency(machine: MachineParams | str | Path) -> float:
     return m.imu_latency if m.imu_enabled else m.gps_latency
 
 
+def wing_trigger(machine: MachineParams | str | Path) -> dict[str, float]:
+    """The wing trigger's current (A) and hold (s) for a machine: the damper rate that gives
+    the boom's relative roll the decay rate c r^2 / J (c the damping rate, r the damper lever
+    arm, J the boom's inertia) of the study's trigger on its 30 m machine, at most 2 A; where
+    2 A falls short, the hold is lengthened by the same factor (the same c r^2 / J x hold, the
+    impulse per inertia the damper gives after the wings stop)."""
+    m = machine if isinstance(machine, MachineParams) else load_machine(machine)
+    ref_name, ref_current, ref_hold = WING_REFERENCE
+    ref = estimator_plant(ref_name)
+    decay = (current_to_rate(ref_current) * ref['estimator_damper_lever_arm'] ** 2
+             / ref['estimator_boom_inertia'])  # 1/s
+    want = decay * estimator_plant(m)['estimator_boom_inertia'] / m.damper_lever_arm ** 2
+    got = min(want, current_to_rate(MAX_CURRENT))
+    return {'wing_triggered_current': round(rate_to_current(got), 3),
+            'wing_hold_time': round(ref_hold * want / got, 2)}
+
+
 def machine_names() -> list[str]:
     """The shipped machines (config/machine_<name>.yaml)."""
     return sorted(f.stem[len('machine_'):] for f in config_dir().glob('machine_*.yaml'))
@@ -76,10 +100,11 @@ def machine_names() -> list[str]:
 
 def estimated_preset(machine: str) -> str:
     """The text of controller_estimated_<machine>.yaml (see the module docstring)."""
-    constants = {**estimator_plant(machine), 'estimator_latency': chassis_latency(machine)}
+    constants = {**estimator_plant(machine), 'estimator_latency': chassis_latency(machine),
+                 **wing_trigger(machine)}
     params = load_params_file(config_file(BASE_PRESET)).replace(**constants)
     header = [f'# Style estimated on machine {machine}: {BASE_PRESET} with the estimator\'s plant '
-              f'constants of machine_{machine}.yaml',
+              f'constants and wing trigger of machine_{machine}.yaml',
               '# (boom_roll_sim.estimator_plant). Generated: do not edit; regenerate with',
               '#   python -m boom_roll_sim.estimator_plant --out src/boom_roll_controller/config']
     return '\n'.join(header) + '\n' + params_yaml(params, always=tuple(constants))

@@ -46,7 +46,7 @@ from boom_roll_controller.params import ControllerParams, load_params_file, pars
 from boom_roll_controller.presets import config_file as preset_file
 from boom_roll_sim.batch import Case, RunResult
 from boom_roll_sim.errors import SimError
-from boom_roll_sim.estimator_plant import chassis_latency, estimator_plant
+from boom_roll_sim.estimator_plant import chassis_latency, estimator_plant, wing_trigger
 from boom_roll_sim.machine import load_machine
 from boom_roll_sim.sweep import run_cases
 from boom_roll_study.experiments.bracket_plants import PlantFile, bracket_plants
@@ -71,9 +71,9 @@ def _preset(name: str) -> ControllerParams:
 
 
 def estimated_for(nominal: str, variant: str = '') -> ControllerParams:
-    """The estimated preset with the estimator constants and latency of machine file `nominal`,
-    and the changes `variant` ('name=value,...')."""
-    p = _preset('estimated').replace(**estimator_plant(nominal),
+    """The estimated preset with the estimator constants, latency and wing trigger of machine
+    file `nominal`, and the changes `variant` ('name=value,...')."""
+    p = _preset('estimated').replace(**estimator_plant(nominal), **wing_trigger(nominal),
                                      estimator_latency=chassis_latency(nominal))
     return p.replace(**parse_assignments(variant.split(','))) if variant else p
 
