@@ -1,6 +1,6 @@
 """Style 'estimated': the lock term (estimated_lock_rate, _ratio, _window, _current): the
 boom held to a chassis that stands still while the boom swings on it, not while the chassis
-rolls (fast, or slowly with the boom isolated), the shipped preset's ramp closer to constant
+rolls (fast, or slowly with the boom isolated), the preset's ramp with it closer to constant
 2 A than without it, and the range checks."""
 from __future__ import annotations
 
@@ -79,9 +79,9 @@ def test_a_slow_sine_under_an_isolated_boom_is_not_locked() -> None:
     assert rate_only[100:].max() == 2.0
 
 
-def test_the_presets_ramp_comes_close_to_constant_2a() -> None:
-    p = estimated_for('30m')
-    arms = [p, p.replace(estimated_lock_rate=0.0),
+def test_with_the_lock_the_presets_ramp_comes_close_to_constant_2a() -> None:
+    p = estimated_for('30m')  # the shipped preset has it off: it costs the sines
+    arms = [p.replace(**LOCK), p,
             ControllerParams(style='constant', default_current=2.0)]
     res = run_cases([Case(scenario='ramp', controller=c, seed=0, machine='30m') for c in arms],
                     workers=1, truth=True, series=True)

@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from boom_roll_common.damper import current_to_rate
 from boom_roll_controller.params import SPECS, load_params_file
 from boom_roll_sim import estimator_plant as ep
 from boom_roll_sim.machine import load_machine
@@ -77,3 +78,25 @@ def test_an_unknown_machine_is_refused_in_one_line(capsys: pytest.CaptureFixture
     monkeypatch.setattr(ep, 'machine_names', lambda: ['nonesuch'])
     assert ep.main(['--out', str(tmp_path)]) == 2
     assert capsys.readouterr().err.startswith("estimator_plant: unknown machine 'nonesuch'")
+
+
+def test_the_wing_trigger_is_the_studys_on_its_machine_and_scaled_elsewhere(tmp_path: Path) -> None:
+    assert ep.wing_trigger('30m') == {'wing_triggered_current': 1.0, 'wing_hold_time': 0.5}
+    assert ep.wing_trigger('30m_imu') == ep.wing_trigger('30m')
+    # the 36 m boom: 3.7x the inertia on a 0.8 m lever arm asks for more than 2 A gives; the
+    # hold makes up the rest, the same c r^2 / J x hold as the study's trigger
+    m36, c30, c36 = load_machine('36m'), ep.estimator_plant('30m'), ep.estimator_plant('36m')
+    want = (current_to_rate(1.0) * load_machine('30m').damper_lever_arm ** 2 / c30['estimator_boom_inertia']
+            * c36['estimator_boom_inertia'] / m36.damper_lever_arm ** 2)
+    w36 = ep.wing_trigger('36m')
+    assert w36['wing_triggered_current'] == 2.0
+    assert w36['wing_hold_time'] == pytest.approx(0.5 * want / current_to_rate(2.0), abs=0.005)
+    # a longer lever arm on the same boom needs less current, by its square
+    path = tmp_path / 'machine_long_arm.yaml'
+    path.write_text(yaml.safe_dump({'name': 'long_arm', 'extends': '30m', 'parameters': {
+        'damper_lever_arm': {'value': 1.488 * math.sqrt(2.0), 'unit': 'm',
+                             'source': 'estimated (test)'}}}))
+    long_arm = ep.wing_trigger(path)
+    assert current_to_rate(long_arm['wing_triggered_current']) == pytest.approx(
+        current_to_rate(1.0) / 2.0, rel=2e-3)
+    assert long_arm['wing_hold_time'] == 0.5

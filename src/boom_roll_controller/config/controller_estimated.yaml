@@ -14,10 +14,10 @@
 # corner and gain follow the estimator model's pendulum (its frequency from the centring spring,
 # gravity and the boom's inertia, generated from the machine file: controller_estimated_<machine>.yaml):
 # a stiff suspension whose boom follows the chassis has its mode near 1 Hz, and the term moves
-# with it (docs/controller3.md). The study's wing trigger (1 A while a wing cylinder moves) runs
-# beside it: the law itself does not see a wing raise. A lock term holds the boom to a chassis
-# that stands still while the boom swings on it (after a ramp or a bump): 2 A while the chassis
-# roll rate's RMS over 0.3 s is below 0.05 rad/s and the boom's rate to ground is larger.
+# with it (docs/controller3.md). The study's wing trigger (1 A while a wing cylinder moves, on
+# the 30 m machine; each machine's current and hold generated from its boom inertia and damper
+# lever arm) runs beside it: the law itself does not see a wing raise. The lock term (the boom
+# held to a still chassis) is off: over the bracket it costs the 30 m sines (docs/controller3.md).
 /**/controller:
   ros__parameters:
     style: 'estimated'            # trigger style (string): law on the estimator's outputs
@@ -32,13 +32,13 @@
     estimated_free_ratio: 1.0     # ... or the boom's angle to ground 0.1-0.7 Hz > 1.0 x chassis roll
     estimated_terrain_window: 5.0 # s, the gate's power estimates
     estimated_mode_max_current: 2.0  # A per damper, the mode term's largest current
-    estimated_lock_rate: 0.0      # rad/s, lock term off (docs/controller3.md: it costs the 30 m sines); 0.05: lock while the chassis roll rate RMS is below this
+    estimated_lock_rate: 0.0      # rad/s, lock term off; tried: 0.05 (lock while the chassis roll rate RMS is below this)
     estimated_lock_ratio: 1.0     # ... and the boom rate to ground's RMS above 1.0 x the chassis'
     estimated_lock_window: 0.3    # s, the lock term's power estimates
     estimated_lock_current: 2.0   # A per damper, the lock (the boom held to a still chassis)
     wing_trigger: true            # the study's wing trigger beside the law
-    wing_triggered_current: 1.0   # A per damper while a wing cylinder moves (64 kN*s/m)
-    wing_hold_time: 0.5           # s, hold after the cylinders stop
+    wing_triggered_current: 1.0   # A per damper while a wing cylinder moves (64 kN*s/m; generated per machine)
+    wing_hold_time: 0.5           # s, hold after the cylinders stop (generated per machine)
     wing_ramp_time: 0.5           # s, linear ramp down after the hold
     estimated_reference_rate: 0.05  # rad/s, 0.075 m/s over the 1.49 m damper lever arm
     skyhook_gain: 0.0             # N*s/m, end-stop term off (docs/controller2.md, previous preset: 60000)
