@@ -65,24 +65,35 @@ def to_fields(frame: can.Message, channel: str) -> FrameFields:
     for a frame that Frame cannot hold: CAN FD with more than 8 bytes, an id beyond its
     format's range, a stamp that is not finite or outside int32 seconds. rclpy would publish
     the last two without an error, cast to the field's width."""
+    sec, nanosec, frame_id, can_id, is_rtr, is_extended, is_error, dlc, data = frame_row(
+        frame, channel)
+    return FrameFields(stamp=(sec, nanosec), frame_id=frame_id, id=can_id, is_rtr=is_rtr,
+                       is_extended=is_extended, is_error=is_error, dlc=dlc, data=data)
+
+
+FrameRow = tuple[int, int, str, int, bool, bool, bool, int, bytes]
+
+
+def frame_row(frame: can.Message, channel: str, stamp_ns: int | None = None) -> FrameRow:
+    """``to_fields`` as a plain tuple, in can_msgs/Frame's field order: header stamp sec and
+    nanosec, frame_id, id, is_rtr, is_extended, is_error, dlc, data (8 bytes). `stamp_ns`:
+    the frame's time in ns where the caller has it already (else from ``timestamp``)."""
     payload = bytes(frame.data or b'')
     if frame.dlc > DATA_BYTES or len(payload) > DATA_BYTES:
         raise FrameError(f'frame {frame.arbitration_id:#x}: {max(frame.dlc, len(payload))} data '
                          f'bytes; can_msgs/Frame holds at most {DATA_BYTES} (no CAN FD)')
     _check_id(int(frame.arbitration_id), bool(frame.is_extended_id))
     try:
-        stamp = split_ns(seconds_to_ns(frame.timestamp))
+        sec, nanosec = split_ns(seconds_to_ns(frame.timestamp) if stamp_ns is None else stamp_ns)
     except ValueError as exc:
         raise FrameError(f'frame {frame.arbitration_id:#x}: {exc}') from exc
-    if not STAMP_SEC_MIN <= stamp[0] <= STAMP_SEC_MAX:
+    if not STAMP_SEC_MIN <= sec <= STAMP_SEC_MAX:
         raise FrameError(f'frame {frame.arbitration_id:#x}: stamp {frame.timestamp!r} s is '
                          f'outside ROS time\'s int32 seconds ({STAMP_SEC_MIN}..{STAMP_SEC_MAX})')
     own = frame.channel if isinstance(frame.channel, str) and frame.channel else channel
-    return FrameFields(
-        stamp=stamp, frame_id=own,
-        id=int(frame.arbitration_id), is_rtr=bool(frame.is_remote_frame),
-        is_extended=bool(frame.is_extended_id), is_error=bool(frame.is_error_frame),
-        dlc=int(frame.dlc), data=payload.ljust(DATA_BYTES, b'\0'))
+    return (sec, nanosec, own, int(frame.arbitration_id), bool(frame.is_remote_frame),
+            bool(frame.is_extended_id), bool(frame.is_error_frame), int(frame.dlc),
+            payload.ljust(DATA_BYTES, b'\0'))
 
 
 def from_frame(msg: Any, channel: str | None = None) -> can.Message:

@@ -3,12 +3,13 @@ replay (`vehicle --replay LOG --replay-rate 0`) at the core's own speed.
 
 Per control period of log time, as the lock-step replay does it (vehicle.ReplayLockstep): the
 frames stamped up to t_k = t_0 + k * period (t_0 the first frame's time, integer ns) are
-decoded into samples, each sample becomes the message the bridge publishes and back the
-sample the controller node takes from it, then the core ticks at t_k. The bag gets what the
-vehicle's bag gets from the bridge and the controller: can/rx, chassis/state, boom/state,
-boom/heights, /clock, damper/command, controller/status, the controller's /diagnostics, the
-same messages (not the same bytes: rclpy's serialize_message leaves the CDR alignment padding
-as it finds it in memory, where DDS sends zeros). Log times: a period's frames and samples at
+decoded into samples and handed to the core as the controller node takes them from the
+bridge's messages (their stamps through the header's integer sec/nanosec and back to float
+seconds), then the core ticks at t_k. No message object is built: the bag gets the CDR bytes
+of what the vehicle's bag gets from the bridge and the controller (can/rx, chassis/state,
+boom/state, boom/heights, /clock, damper/command, controller/status; replay_cdr packs them
+from the samples and the tick's output), the controller's /diagnostics as rclpy serializes
+them, written a few thousand messages at a time. Log times: a period's frames and samples at
 t_{k-1}, /clock and the tick's output at t_k.
 Samples reach the core in decode order (the lock-step replay's subscriptions deliver them in
 publish order per topic; the inputs of different topics are independent of each other's order).
@@ -22,26 +23,23 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 from builtin_interfaces.msg import Time
-from can_msgs.msg import Frame
 from rclpy.qos import QoSProfile
 from rclpy.serialization import serialize_message
-from rosgraph_msgs.msg import Clock
-from std_msgs.msg import Header
 
 from boom_roll_bridge.bridge_params import PARAMETERS as BRIDGE_PARAMETERS
 from boom_roll_bridge.codec import Codec
 from boom_roll_bridge.mapping import load_bridge_config
 from boom_roll_bridge.node import RAW_QOS, default_config_file
-from boom_roll_bridge.raw_frames import RX_TOPIC, FrameError, to_fields
+from boom_roll_bridge.raw_frames import RX_TOPIC, FrameError, frame_row
 from boom_roll_bridge.replay import ReplayReport, read_log
-from boom_roll_common import conversions as conv
+from boom_roll_bringup.replay_cdr import ReplayPacker, stamp
 from boom_roll_common.failsafe_tally import FailsafeTally
 from boom_roll_common.lockstep import LockstepDriver
-from boom_roll_common.samples import BoomSample, ChassisSample
+from boom_roll_common.samples import BoomSample, ChassisSample, HeightsSample
 from boom_roll_common.stamps import seconds_to_ns, split_ns
 from boom_roll_controller.core import Controller, ControlOutput
 from boom_roll_controller.params import ControllerParams
-from boom_roll_controller.ros_conversions import diagnostics_due, diagnostics_msg, output_key, status_msg
+from boom_roll_controller.ros_conversions import diagnostics_due, diagnostics_msg, output_key
 from boom_roll_recorder.node import offered_qos
 from boom_roll_recorder.typestore import MessageTypes
 from boom_roll_recorder.writer import BagWriter, StorageFormat
@@ -86,11 +84,18 @@ class OfflineReplayResult(NamedTuple):
 
 
 class _Bag:
-    """The replay's bag: one topic id per topic, messages as rclpy's CDR bytes."""
+    """The replay's bag: one topic id per topic; messages (CDR bytes) collected and written
+    BATCH at a time. Without a writer nothing is packed (`on` false) and nothing written."""
+
+    BATCH = 4096
 
     def __init__(self, writer: BagWriter | None, raw_frames: bool) -> None:
         self.writer, self.messages = writer, 0
-        self._ids: dict[str, int] = {}
+        self.on = writer is not None
+        self.raw = self.on and raw_frames
+        self._pending: list[tuple[int, int, bytes]] = []
+        self.ids: dict[str, int] = {}
+        self.rx_id = -1
         if writer is None:
             return
         types = MessageTypes()
@@ -98,13 +103,19 @@ class _Bag:
         if raw_frames:
             topics[f'/{RX_TOPIC}'] = ('can_msgs/msg/Frame', RAW_QOS.depth)
         for topic, (msgtype, depth) in topics.items():
-            self._ids[topic] = writer.add_topic(topic, types.definition(msgtype),
-                                                [offered_qos(QoSProfile(depth=depth))])
+            self.ids[topic] = writer.add_topic(topic, types.definition(msgtype),
+                                               [offered_qos(QoSProfile(depth=depth))])
+        self.rx_id = self.ids.get(f'/{RX_TOPIC}', -1)
 
-    def write(self, topic: str, t_ns: int, msg: Any) -> None:
-        if self.writer is not None and topic in self._ids:
-            self.writer.write(self._ids[topic], t_ns, serialize_message(msg))
-            self.messages += 1
+    def add(self, topic_id: int, t_ns: int, data: bytes) -> None:
+        self._pending.append((topic_id, t_ns, data))
+
+    def flush(self, at_least: int = 1) -> None:
+        """Write what is pending once it is `at_least` messages."""
+        if self.writer is not None and len(self._pending) >= at_least:
+            self.writer.write_many(self._pending)
+            self.messages += len(self._pending)
+            self._pending = []
 
 
 def _ros_time(t_ns: int) -> Time:
@@ -112,23 +123,13 @@ def _ros_time(t_ns: int) -> Time:
     return Time(sec=sec, nanosec=nanosec)
 
 
-class _SampleTopics:
-    """Samples -> the bridge's messages and, taken back, the controller node's samples."""
+class _Route(NamedTuple):
+    """Where a sample type goes: its topic's id in the bag (-1: none), its packer, the core's
+    input."""
 
-    def __init__(self) -> None:
-        defaults = {spec.name: spec.default for spec in BRIDGE_PARAMETERS}
-        chassis_frame, boom_frame = str(defaults['chassis_frame_id']), str(defaults['boom_frame_id'])
-        self.routes: dict[type, tuple[str, Callable[[Any], Any], Callable[[Any], Any]]] = {
-            ChassisSample: ('/chassis/state', lambda s: conv.chassis_to_msg(s, chassis_frame),
-                            conv.chassis_from_msg),
-            BoomSample: ('/boom/state', lambda s: conv.boom_to_msg(s, boom_frame),
-                         conv.boom_from_msg),
-        }
-        self.heights = ('/boom/heights', lambda s: conv.heights_to_msg(s, boom_frame),
-                        conv.heights_from_msg)
-
-    def route(self, sample: Any) -> tuple[str, Callable[[Any], Any], Callable[[Any], Any]]:
-        return self.routes.get(type(sample), self.heights)
+    topic_id: int
+    pack: Callable[[Any, int, int], bytes]
+    feed: Callable[[Any], None]
 
 
 class OfflineReplay:
@@ -144,11 +145,13 @@ class OfflineReplay:
         self.controller = Controller(config.params)
         self.report = ReplayReport(config.log)
         self._frames: Iterator[Any] = read_log(config.log, self.report)
-        self._topics = _SampleTopics()
+        defaults = {spec.name: spec.default for spec in BRIDGE_PARAMETERS}
+        self.packer = ReplayPacker(str(defaults['chassis_frame_id']), str(defaults['boom_frame_id']),
+                                   COMMAND_FRAME)
         self.tally = FailsafeTally()
         self._last_key: tuple[object, ...] | None = None
         self._last_diag_ns = -1
-        self.dropped = 0  # messages the core could not take (the node's messages_dropped)
+        self.dropped = 0  # samples the core could not take (the node's messages_dropped)
 
     def run(self) -> OfflineReplayResult:
         started = time.monotonic()
@@ -159,6 +162,7 @@ class OfflineReplay:
         bag = _Bag(writer, self.config.raw_frames)
         try:
             driver = self._run(bag)
+            bag.flush()
         finally:
             if writer is not None:
                 writer.close()
@@ -168,65 +172,78 @@ class OfflineReplay:
             failsafe=self.tally, report=self.report, codec=self.codec,
             wall_seconds=time.monotonic() - started, messages=bag.messages)
 
+    def _routes(self, bag: _Bag) -> dict[type, _Route]:
+        ctl, packer, ids = self.controller, self.packer, bag.ids
+        return {
+            ChassisSample: _Route(ids.get('/chassis/state', -1), packer.chassis, ctl.on_chassis),
+            BoomSample: _Route(ids.get('/boom/state', -1), packer.boom, ctl.on_boom),
+            HeightsSample: _Route(ids.get('/boom/heights', -1), packer.heights, ctl.on_heights),
+        }
+
     def _run(self, bag: _Bag) -> LockstepDriver:
-        frame = next(self._frames, None)
+        frames, ctl = self._frames, self.controller
+        frame = next(frames, None)
         origin = seconds_to_ns(frame.timestamp) if frame is not None else 0
-        driver = LockstepDriver(seconds_to_ns(self.controller.control_period), origin)
+        driver = LockstepDriver(seconds_to_ns(ctl.control_period), origin)
+        routes, clock_id = self._routes(bag), bag.ids.get('/clock', -1)
         while frame is not None:
             before = driver.now_ns
             t_k = driver.advance()
-            samples = []
-            while frame is not None and seconds_to_ns(frame.timestamp) <= t_k:
-                samples += self._frame(bag, before, frame)
-                frame = next(self._frames, None)
-            bag.write('/clock', t_k, Clock(clock=_ros_time(t_k)))
-            for feed, msg, from_msg in samples:
-                self._feed(feed, msg, from_msg)
-            self._publish(bag, t_k, self.controller.step(t_k * 1e-9))
+            inputs: list[tuple[Callable[[Any], None], Any]] = []
+            while frame is not None:
+                frame_ns = seconds_to_ns(frame.timestamp)
+                if frame_ns > t_k:
+                    break
+                self._frame(bag, before, frame, frame_ns, routes, inputs)
+                frame = next(frames, None)
+            if bag.on:
+                bag.add(clock_id, t_k, self.packer.clock(t_k))
+            for feed, sample in inputs:
+                self._feed(feed, sample)
+            self._publish(bag, t_k, ctl.step(t_k * 1e-9))
             driver.stop_waiting()
+            bag.flush(at_least=bag.BATCH)
         return driver
 
-    def _frame(self, bag: _Bag, t_ns: int, frame: Any) -> list[tuple[Any, Any, Any]]:
-        """One frame: can/rx, its samples' messages; returns (core input, message, its
-        conversion back to a sample) per sample."""
-        if self.config.raw_frames:
+    def _frame(self, bag: _Bag, t_ns: int, frame: Any, frame_ns: int, routes: dict[type, _Route],
+               inputs: list[tuple[Callable[[Any], None], Any]]) -> None:
+        """One frame: its can/rx message, its samples' messages, and (core input, sample as
+        the controller takes it) per sample into `inputs`."""
+        if bag.raw:
             try:
-                f = to_fields(frame, self.channel)
-                sec, nanosec = f.stamp
-                bag.write(f'/{RX_TOPIC}', t_ns, Frame(
-                    header=Header(stamp=Time(sec=sec, nanosec=nanosec), frame_id=f.frame_id),
-                    **f.as_kwargs()))
+                bag.add(bag.rx_id, t_ns, self.packer.frame(*frame_row(frame, self.channel, frame_ns)))
             except FrameError:  # what can_msgs/Frame cannot hold: the bridge skips it too
                 pass
-        ctl = self.controller
-        feeds = {ChassisSample: ctl.on_chassis, BoomSample: ctl.on_boom}
-        out = []
         try:
             for sample in self.codec.decode_all(frame):  # counts what it cannot decode
-                topic, to_msg, from_msg = self._topics.route(sample)
-                msg = to_msg(sample)  # MessageError (a ValueError): the bridge drops the frame
-                bag.write(topic, t_ns, msg)
-                out.append((feeds.get(type(sample), ctl.on_heights), msg, from_msg))
+                route = routes[type(sample)]
+                sec, nanosec = stamp(sample.stamp)  # the bridge drops a frame it cannot stamp
+                if route.topic_id >= 0:
+                    bag.add(route.topic_id, t_ns, route.pack(sample, sec, nanosec))
+                # the stamp the controller node reads from the header (stamps.stamp_seconds)
+                inputs.append((route.feed, dataclasses.replace(
+                    sample, stamp=float(sec) + float(nanosec) * 1e-9)))
         except ValueError:
             self.codec.stats.undecodable += 1
-        return out
 
-    def _feed(self, feed: Callable[[Any], None], msg: Any, from_msg: Callable[[Any], Any]) -> None:
+    def _feed(self, feed: Callable[[Any], None], sample: Any) -> None:
         """As the controller node takes a message: one it cannot use is counted, never fatal."""
         try:
-            feed(from_msg(msg))
-        except ValueError:  # MessageError, InputShapeError
+            feed(sample)
+        except ValueError:  # InputShapeError
             self.dropped += 1
 
     def _publish(self, bag: _Bag, t_ns: int, out: ControlOutput) -> None:
         style = self.config.params.style
-        status = status_msg(out, style, frame_id=COMMAND_FRAME)
-        bag.write('/damper/command', t_ns, conv.command_to_msg(out.command(0), COMMAND_FRAME))
-        bag.write('/controller/status', t_ns, status)
-        self.tally.add(t_ns, bool(status.failsafe), str(status.failsafe_reason))
+        self.tally.add(t_ns, bool(out.failsafe[0]), str(out.failsafe_reason[0]))
+        if bag.on:
+            sec, nanosec = stamp(out.stamp)
+            bag.add(bag.ids['/damper/command'], t_ns, self.packer.command(out, sec, nanosec))
+            bag.add(bag.ids['/controller/status'], t_ns, self.packer.status(out, style, sec, nanosec))
         key = output_key(out)
         if diagnostics_due(key, self._last_key, t_ns, self._last_diag_ns):
-            bag.write('/diagnostics', t_ns,
-                      diagnostics_msg(out, style, CONTROLLER_NAME, self.dropped, _ros_time(t_ns)))
+            if bag.on:
+                bag.add(bag.ids['/diagnostics'], t_ns, serialize_message(diagnostics_msg(
+                    out, style, CONTROLLER_NAME, self.dropped, _ros_time(t_ns))))
             self._last_diag_ns = t_ns
         self._last_key = key

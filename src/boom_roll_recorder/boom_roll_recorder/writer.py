@@ -25,6 +25,7 @@ import shutil
 import sqlite3
 import textwrap
 import threading
+from collections import Counter
 from contextlib import contextmanager, suppress
 from enum import Enum
 from io import BytesIO
@@ -35,11 +36,12 @@ import yaml
 from rosbags.rosbag2 import Writer, WriterError
 from rosbags.rosbag2 import storage_mcap as rosbags_mcap
 from rosbags.rosbag2 import writer as rosbags_writer
-from rosbags.rosbag2.enums import StoragePlugin
+from rosbags.rosbag2.enums import CompressionMode, StoragePlugin
 from rosbags.rosbag2.storage_mcap import Channel, McapWriter, write_channel, write_string
 from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
 
 from boom_roll_common.guard import contained
+from boom_roll_recorder import mcap_records
 from boom_roll_recorder.errors import BagOpenError, BagWriteError, RecordingError
 
 if TYPE_CHECKING:
@@ -47,7 +49,6 @@ if TYPE_CHECKING:
     from types import TracebackType
 
     from rosbags.interfaces import Connection, ConnectionExtRosbag2, Qos
-    from rosbags.rosbag2.enums import CompressionMode
 
     from boom_roll_recorder.typestore import TypeDefinition
 
@@ -221,7 +222,7 @@ class _DurableMcapWriter(McapWriter):
         self.bio = buf
         try:
             if self.chunk.bio.tell():
-                McapWriter.close_chunk(self)
+                mcap_records.close_chunk(self)
             new_data_end = buf.tell()
             McapWriter.close(self, version, metadata)
         finally:
@@ -326,6 +327,24 @@ class _CheckpointingWriter(Writer):
     def durable_storage(self) -> _DurableStorage:
         assert self.storage is not None
         return cast('_DurableStorage', self.storage)
+
+    def write_many(self, connections: Sequence[Connection],
+                   messages: Sequence[tuple[int, int, bytes]]) -> None:
+        """write() of each (index into `connections`, log time ns, data), the MCAP records
+        in one call."""
+        storage = self.durable_storage
+        if not messages:
+            return
+        if self.compression_mode is CompressionMode.MESSAGE or not isinstance(storage, _DurableMcapWriter):
+            for topic, t_ns, data in messages:
+                self.write(connections[topic], t_ns, data)
+            return
+        mcap_records.append_messages(storage, [c.id for c in connections], messages)
+        for topic, n in Counter(m[0] for m in messages).items():
+            self.counts[connections[topic].id] += n
+        stamps = [m[1] for m in messages]
+        self.min_timestamp = min(self.min_timestamp, min(stamps))
+        self.max_timestamp = max(self.max_timestamp, max(stamps))
 
     def checkpoint(self) -> None:
         storage = self.durable_storage
@@ -461,6 +480,23 @@ class BagWriter:
         except _WRITE_ERRORS as err:  # sqlite inserts touch the disk
             self._abort(f'writing failed: {err}', err)
         self.pending_count += 1
+        if writer.durable_storage.chunk_full:
+            self.checkpoint()
+
+    def write_many(self, messages: Sequence[tuple[int, int, bytes]]) -> None:
+        """Append serialized messages, (topic id, log time ns, CDR bytes) each, in their order:
+        the bag write() would make, in one call (MCAP: one chunk append)."""
+        writer = self._require_open()
+        unknown = {m[0] for m in messages}.difference(range(len(self._connections)))
+        if unknown:
+            raise RecordingError(f'bag {self.path}: unknown topic id {min(unknown)}')
+        if not messages:
+            return
+        try:
+            writer.write_many(self._connections, messages)
+        except _WRITE_ERRORS as err:
+            self._abort(f'writing failed: {err}', err)
+        self.pending_count += len(messages)
         if writer.durable_storage.chunk_full:
             self.checkpoint()
 
