@@ -54,8 +54,23 @@ def messages(bag: Path) -> dict[str, list[Any]]:
     return out
 
 
-def test_offline_replay_equals_the_lock_step_replay(sim_can_log: Path, tmp_path: Path,
+@pytest.fixture(scope='module', params=['epoch 1.7e9', 'epoch 100.33 s'])
+def any_epoch_log(request: pytest.FixtureRequest, sim_can_log: Path,
+                  tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The wing-raise log near 1.7e9 s (floats coarser than 1 ns: a header's stamp reads back
+    as the frame's own) and near 100 s (it reads back rounded to the ns)."""
+    if request.param == 'epoch 1.7e9':
+        return sim_can_log
+    from support.can_logs import write_sim_can_log
+
+    path = tmp_path_factory.mktemp('canlog') / 'wing_raise_100s.blf'
+    assert write_sim_can_log(path, epoch=100.0 + 1 / 3) > 0
+    return path
+
+
+def test_offline_replay_equals_the_lock_step_replay(any_epoch_log: Path, tmp_path: Path,
                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    sim_can_log = any_epoch_log
     args = ['--set', 'style=wing']
     assert vehicle(['--replay', str(sim_can_log), '--replay-rate', '0', *args,
                     '--bag', str(tmp_path / 'lockstep')]) == 0

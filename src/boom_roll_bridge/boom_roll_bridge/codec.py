@@ -9,7 +9,8 @@ cantools'; values are SI in samples, DBC units on the wire.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+import struct
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -130,6 +131,31 @@ def _signal_codec(sig: Any, ref: SignalRef) -> SignalCodec:
     )
 
 
+# struct codes of a whole-byte little-endian integer signal: (length in bits, signed) -> code
+_STRUCT_CODES = {(8, False): 'B', (8, True): 'b', (16, False): 'H', (16, True): 'h',
+                 (32, False): 'I', (32, True): 'i', (64, False): 'Q', (64, True): 'q'}
+
+
+def _byte_aligned_unpack(message: Any, names: Sequence[str]) -> struct.Struct | None:
+    """One ``struct`` that unpacks the raw values of signals `names` (in order of their start
+    bit) of a frame of `message`, when each is a whole-byte little-endian integer and the
+    message has no multiplexer: what cantools decodes with ``scaling=False`` there, without its
+    bit-level machinery. None otherwise (cantools decodes those)."""
+    if message.is_multiplexed():
+        return None
+    parts, pos = ['<'], 0
+    for name in names:
+        sig = message.get_signal_by_name(name)
+        code = _STRUCT_CODES.get((sig.length, bool(sig.is_signed)))
+        offset = sig.start // 8
+        if (code is None or sig.is_float or sig.byte_order != 'little_endian' or sig.start % 8
+                or offset < pos or offset + sig.length // 8 > message.length):
+            return None
+        parts.append(f'{offset - pos}x{code}' if offset > pos else code)
+        pos = offset + sig.length // 8
+    return struct.Struct(''.join(parts))
+
+
 class MessageCodec:
     """One DBC message with its mapped signals."""
 
@@ -139,6 +165,23 @@ class MessageCodec:
         self.length: int = message.length
         self.signals: dict[str, SignalCodec] = {}  # mapped signals only
         self.completes: list[str] = []  # sample kinds this message publishes
+        self._unpack: struct.Struct | None = None
+        self._unpack_names: tuple[str, ...] = ()
+
+    def compile(self) -> None:
+        """Prepare ``raws`` once every mapped signal is known."""
+        self._unpack_names = tuple(sorted(self.signals, key=lambda n: (
+            self.message.get_signal_by_name(n).start)))
+        self._unpack = _byte_aligned_unpack(self.message, self._unpack_names) if self.signals else None
+
+    def raws(self, data: bytes) -> Mapping[str, int | float]:
+        """Raw (unscaled) values of a frame's signals, at least the mapped ones (cantools'
+        DecodeError for a payload it cannot decode)."""
+        if self._unpack is not None:
+            return dict(zip(self._unpack_names, self._unpack.unpack_from(data), strict=True))
+        result: Mapping[str, int | float] = self.message.decode(data, decode_choices=False,
+                                                                scaling=False)
+        return result
 
     def value(self, sc: SignalCodec, raw: int | float) -> float:
         """SI value of a raw signal; REP 117 for special codes: +inf for an OutOfRange code
@@ -191,6 +234,8 @@ class Codec:
         self._cmd = self._by_name[cmd.message]
         for ref in cmd.currents:
             self._add_signal(ref)
+        for mc in self._by_name.values():
+            mc.compile()
         self._cmd_checksum = CHECKSUMS[cmd.checksum_algorithm]
         sig = self._cmd.message.get_signal_by_name(cmd.checksum_signal)
         self._cmd_checksum_byte = sig.start // 8
@@ -292,7 +337,7 @@ class Codec:
             self.stats.wrong_length += 1
             return []
         try:
-            raws = mc.message.decode(bytes(frame.data), decode_choices=False, scaling=False)
+            raws = mc.raws(bytes(frame.data))
         except DecodeError:  # e.g. an unknown multiplexer value
             self.stats.undecodable += 1
             return []

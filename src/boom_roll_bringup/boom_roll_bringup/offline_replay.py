@@ -220,9 +220,11 @@ class OfflineReplay:
                 sec, nanosec = stamp(sample.stamp)  # the bridge drops a frame it cannot stamp
                 if route.topic_id >= 0:
                     bag.add(route.topic_id, t_ns, route.pack(sample, sec, nanosec))
-                # the stamp the controller node reads from the header (stamps.stamp_seconds)
-                inputs.append((route.feed, dataclasses.replace(
-                    sample, stamp=float(sec) + float(nanosec) * 1e-9)))
+                # The stamp the controller node reads from the header (stamps.stamp_seconds):
+                # the frame's own where floats are coarser than 1 ns (a log near 1.7e9 s).
+                taken = float(sec) + float(nanosec) * 1e-9
+                inputs.append((route.feed, sample if taken == sample.stamp else
+                               dataclasses.replace(sample, stamp=taken)))
         except ValueError:
             self.codec.stats.undecodable += 1
 
