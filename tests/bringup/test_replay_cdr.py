@@ -136,3 +136,16 @@ def test_status_and_command(style: str, trigger: str, reason: str, law_values: d
           'boom_roll_msgs/msg/ControllerStatus')
     _same(PACKER.command(out, sec, nanosec), conv.command_to_msg(out.command(0), 'boom_link'),
           'boom_roll_msgs/msg/DamperCommand')
+
+
+@pytest.mark.parametrize('reason,dropped', [('', 0), ('boom state (/boom/state): stale', 12), ('höhe ä', 3)])
+def test_diagnostics(reason: str, dropped: int) -> None:
+    from builtin_interfaces.msg import Time
+
+    from boom_roll_controller.ros_conversions import diagnostics_entry, diagnostics_msg
+
+    out = _output('style5' if not reason else '', reason, {}, (4, 1, 99, 0))
+    msg = diagnostics_msg(out, '5', '/sprayer1/controller', dropped, Time(sec=1_700_000_000, nanosec=20))
+    packed = PACKER.diagnostics(*diagnostics_entry(out, '5', '/sprayer1/controller', dropped),
+                                1_700_000_000, 20)
+    _same(packed, msg, 'diagnostic_msgs/msg/DiagnosticArray')

@@ -7,9 +7,9 @@ decoded into samples and handed to the core as the controller node takes them fr
 bridge's messages (their stamps through the header's integer sec/nanosec and back to float
 seconds), then the core ticks at t_k. No message object is built: the bag gets the CDR bytes
 of what the vehicle's bag gets from the bridge and the controller (can/rx, chassis/state,
-boom/state, boom/heights, /clock, damper/command, controller/status; replay_cdr packs them
-from the samples and the tick's output), the controller's /diagnostics as rclpy serializes
-them, written a few thousand messages at a time. Log times: a period's frames and samples at
+boom/state, boom/heights, /clock, damper/command, controller/status, the controller's
+/diagnostics; replay_cdr packs them from the samples and the tick's output), written a few
+thousand messages at a time. Log times: a period's frames and samples at
 t_{k-1}, /clock and the tick's output at t_k.
 Samples reach the core in decode order (the lock-step replay's subscriptions deliver them in
 publish order per topic; the inputs of different topics are independent of each other's order).
@@ -22,9 +22,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from builtin_interfaces.msg import Time
 from rclpy.qos import QoSProfile
-from rclpy.serialization import serialize_message
 
 from boom_roll_bridge.bridge_params import PARAMETERS as BRIDGE_PARAMETERS
 from boom_roll_bridge.codec import Codec
@@ -39,7 +37,7 @@ from boom_roll_common.samples import BoomSample, ChassisSample, HeightsSample
 from boom_roll_common.stamps import seconds_to_ns, split_ns
 from boom_roll_controller.core import Controller, ControlOutput
 from boom_roll_controller.params import ControllerParams
-from boom_roll_controller.ros_conversions import diagnostics_due, diagnostics_msg, output_key
+from boom_roll_controller.ros_conversions import diagnostics_due, diagnostics_entry, output_key
 from boom_roll_recorder.node import offered_qos
 from boom_roll_recorder.typestore import MessageTypes
 from boom_roll_recorder.writer import BagWriter, StorageFormat
@@ -116,11 +114,6 @@ class _Bag:
             self.writer.write_many(self._pending)
             self.messages += len(self._pending)
             self._pending = []
-
-
-def _ros_time(t_ns: int) -> Time:
-    sec, nanosec = split_ns(t_ns)
-    return Time(sec=sec, nanosec=nanosec)
 
 
 class _Route(NamedTuple):
@@ -245,7 +238,8 @@ class OfflineReplay:
         key = output_key(out)
         if diagnostics_due(key, self._last_key, t_ns, self._last_diag_ns):
             if bag.on:
-                bag.add(bag.ids['/diagnostics'], t_ns, serialize_message(diagnostics_msg(
-                    out, style, CONTROLLER_NAME, self.dropped, _ros_time(t_ns))))
+                entry = diagnostics_entry(out, style, CONTROLLER_NAME, self.dropped)
+                bag.add(bag.ids['/diagnostics'], t_ns, self.packer.diagnostics(
+                    *entry, *split_ns(t_ns)))
             self._last_diag_ns = t_ns
         self._last_key = key

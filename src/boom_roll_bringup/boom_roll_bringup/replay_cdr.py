@@ -3,7 +3,7 @@ with precompiled ``struct`` layouts. No rclpy here.
 
 The bag holds what rclpy would serialize, field for field: the layouts follow the ``.msg``
 files (the bridge's can_msgs/Frame, chassis/boom/heights messages, /clock, the controller's
-DamperCommand and ControllerStatus) with CDR's little-endian encapsulation and alignment
+DamperCommand, ControllerStatus and DiagnosticArray) with CDR's little-endian encapsulation and alignment
 (each primitive at a multiple of its size from the start of the body), and zero padding, as
 DDS and rosbags write it (rclpy's ``serialize_message`` leaves the padding bytes as it finds
 them in memory). tests/bringup/test_replay_cdr.py holds every layout byte for byte equal to
@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import struct
+from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
 from boom_roll_common.stamps import seconds_to_ns, split_ns
@@ -191,6 +192,38 @@ class ReplayPacker:
             _estimate(est.get('est_chassis_roll')), _estimate(est.get('est_chassis_rate')),
             _estimate(est.get('est_boom_angle_to_ground')), _estimate(est.get('est_boom_rate_to_ground')),
             gate is not None and bool(gate[0]))
+
+
+    def diagnostics(self, level: int, name: str, message: str, hardware_id: str,
+                    values: Mapping[str, str], sec: int, nanosec: int) -> bytes:
+        """diagnostic_msgs/DiagnosticArray of one status (header frame_id empty)."""
+        buf = bytearray(ENCAPSULATION)
+        buf += _STAMP.pack(sec, nanosec)
+        _put_string(buf, '')
+        _put_u32(buf, 1)
+        buf.append(level)
+        for text in (name, message, hardware_id):
+            _put_string(buf, text)
+        _put_u32(buf, len(values))
+        for key, value in values.items():
+            _put_string(buf, key)
+            _put_string(buf, value)
+        return bytes(buf)
+
+
+_STAMP = struct.Struct('<iI')
+
+
+def _put_u32(buf: bytearray, n: int) -> None:
+    buf += bytes(-(len(buf) - len(ENCAPSULATION)) % 4)
+    buf += n.to_bytes(4, 'little')
+
+
+def _put_string(buf: bytearray, text: str) -> None:
+    raw = text.encode()
+    _put_u32(buf, len(raw) + 1)
+    buf += raw
+    buf.append(0)
 
 
 def _u32(x: Any) -> int:

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -63,19 +64,23 @@ def diagnostics_due(key: tuple[int, bool, str, str, float], last_key: tuple[obje
     return changed or now_ns - last_ns >= DIAGNOSTICS_PERIOD_S * 1e9 or now_ns < last_ns
 
 
-def diagnostics_msg(out: ControlOutput, style: str, node_name: str, dropped: int,
-                    stamp: Time) -> DiagnosticArray:
+class DiagnosticsEntry(NamedTuple):
+    """The controller's /diagnostics status for case 0 of a tick, as plain values."""
+
+    level: int  # DiagnosticStatus.OK (0) or WARN (1)
+    name: str
+    message: str
+    hardware_id: str
+    values: dict[str, str]
+
+
+def diagnostics_entry(out: ControlOutput, style: str, node_name: str, dropped: int) -> DiagnosticsEntry:
     """The controller's /diagnostics entry for case 0 of a tick; `node_name` its fully qualified
     name, `dropped` the messages it could not use."""
     fs = bool(out.failsafe[0])
-    st = DiagnosticStatus(
-        level=DiagnosticStatus.WARN if fs else DiagnosticStatus.OK,
-        name=f'{node_name.lstrip("/")}: boom roll damper control',
-        hardware_id='mr_dampers',
-        message=('fail-safe: ' + out.failsafe_reason[0]) if fs else
-        f'{DamperMode(int(out.mode[0])).name.lower()} {float(out.current[0]):.2f} A')
+    mode = DamperMode(int(out.mode[0]))
     vals = {
-        'style': style, 'mode': DamperMode(int(out.mode[0])).name,
+        'style': style, 'mode': mode.name,
         'current_A': f'{float(out.current[0]):.3f}', 'trigger': out.trigger[0],
         'failsafe_reason': out.failsafe_reason[0],
         'terrain_severity_deg_s': f'{float(out.terrain_severity[0]) * 57.29577951308232:.3f}',
@@ -86,7 +91,19 @@ def diagnostics_msg(out: ControlOutput, style: str, node_name: str, dropped: int
         'messages_rejected': str(int(out.messages_rejected[0])),
         'messages_dropped': str(dropped),
     }
-    st.values = [KeyValue(key=k, value=v) for k, v in vals.items()]
+    return DiagnosticsEntry(
+        level=1 if fs else 0, name=f'{node_name.lstrip("/")}: boom roll damper control',
+        message=('fail-safe: ' + out.failsafe_reason[0]) if fs else
+        f'{mode.name.lower()} {float(out.current[0]):.2f} A', hardware_id='mr_dampers', values=vals)
+
+
+def diagnostics_msg(out: ControlOutput, style: str, node_name: str, dropped: int,
+                    stamp: Time) -> DiagnosticArray:
+    """The controller's /diagnostics message for case 0 of a tick (diagnostics_entry)."""
+    entry = diagnostics_entry(out, style, node_name, dropped)
+    st = DiagnosticStatus(level=bytes([entry.level]), name=entry.name, hardware_id=entry.hardware_id,
+                          message=entry.message)
+    st.values = [KeyValue(key=k, value=v) for k, v in entry.values.items()]
     arr = DiagnosticArray(status=[st])
     arr.header.stamp = stamp
     return arr
