@@ -4,15 +4,23 @@ simulator's open-loop default scenario (support.can_logs, as bench_soak.py write
 5 field preset; each program in its own process, wall time from its start to its exit. The
 lock-step replay runs a shorter log (`--lockstep-seconds`), the reference of the same run.
 Prints numbers only: wall time, and CPU time (user + system), the fairer of the two on a
-machine other work shares.
+machine other work shares, each also as the ratio to the lock-step replay's of the same run.
+`--profile`: then, on the shorter log in this process, the offline replay's loop against the
+controller core alone fed the same samples at the same ticks (decoded beforehand), CPU time,
+best of 3 each, alternating: the core's share, and the speed the core alone caps the replay
+at; and the replay once more under cProfile, the share of its loop each part took (the
+controller core, log reading, DBC decoding, CDR packing, bag writing, the rest; cProfile
+weighs many small Python calls more than numpy's).
 
     source .venv/ros_env.sh && python tests/benchmarks/bench_replay.py [--duration 3600]
-        [--lockstep-seconds 60] [--workdir DIR]
+        [--lockstep-seconds 60] [--workdir DIR] [--profile]
 """
 from __future__ import annotations
 
 import argparse
+import cProfile
 import os
+import pstats
 import resource
 import subprocess
 import sys
@@ -47,12 +55,97 @@ def timed(command: list[str], env: dict[str, str]) -> tuple[float, float]:
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
+# The parts of the replay loop, by the functions whose cumulative time they are (file, name).
+PARTS = {
+    'controller core': [('core.py', n) for n in ('on_chassis', 'on_boom', 'on_heights', 'step')],
+    'log reading': [('replay.py', 'read_log')],
+    'DBC decoding': [('codec.py', 'decode_all')],
+    'CDR packing': [('raw_frames.py', 'frame_row')] + [('replay_cdr.py', n) for n in (
+        'frame', 'chassis', 'boom', 'heights', 'clock', 'command', 'status', 'diagnostics', 'stamp')],
+    'bag writing': [('writer.py', 'write_many')],
+}
+
+
+def _core_alone(log: Path) -> float:
+    """CPU s of the controller core fed the log's samples, decoded beforehand, at its ticks."""
+    from boom_roll_bridge.codec import Codec
+    from boom_roll_bridge.mapping import load_bridge_config
+    from boom_roll_bridge.node import default_config_file
+    from boom_roll_bridge.replay import ReplayReport, read_log
+    from boom_roll_common.stamps import seconds_to_ns
+    from boom_roll_controller.core import Controller
+    from boom_roll_controller.params import load_params_file
+
+    codec = Codec(*load_bridge_config(default_config_file()))
+    frames = [(seconds_to_ns(f.timestamp), codec.decode_all(f)) for f in read_log(log, ReplayReport(log))]
+    ctl = Controller(load_params_file(STYLE5_FIELD, {}))
+    feeds = {'ChassisSample': ctl.on_chassis, 'BoomSample': ctl.on_boom, 'HeightsSample': ctl.on_heights}
+    period, origin, i, k = seconds_to_ns(ctl.control_period), frames[0][0], 0, 0
+    started = time.process_time()
+    while i < len(frames):
+        k += 1
+        t_k = origin + k * period
+        while i < len(frames) and frames[i][0] <= t_k:
+            for sample in frames[i][1]:
+                feeds[type(sample).__name__](sample)
+            i += 1
+        ctl.step(t_k * 1e-9)
+    return time.process_time() - started
+
+
+def _replay_loop(log: Path, bag: Path) -> float:
+    """CPU s of the offline replay of `log`, bag and all, in this process."""
+    from boom_roll_bringup.offline_replay import OfflineReplay, OfflineReplayConfig
+    from boom_roll_controller.params import load_params_file
+
+    replay = OfflineReplay(OfflineReplayConfig(log=log, params=load_params_file(STYLE5_FIELD, {}),
+                                               bag=bag))
+    started = time.process_time()
+    replay.run()
+    return time.process_time() - started
+
+
+def core_share(log: Path, seconds: float, work: Path) -> None:
+    core, loop = [], []
+    for k in range(3):
+        core.append(_core_alone(log))
+        loop.append(_replay_loop(log, work / f'bag_{time.time_ns()}_loop{k}'))
+    print(f'  in process, CPU, best of 3: the offline replay loop {min(loop):.2f} s ({seconds / min(loop):.1f}x '
+          f'real time), the controller core alone {min(core):.2f} s ({seconds / min(core):.1f}x): '
+          f'the core {100 * min(core) / min(loop):.0f} % of the loop')
+
+
+def profile_split(log: Path, bag: Path) -> None:
+    """The offline replay of `log` under cProfile: each part's share of the replay loop."""
+    from boom_roll_bringup.offline_replay import OfflineReplay, OfflineReplayConfig
+    from boom_roll_controller.params import load_params_file
+
+    replay = OfflineReplay(OfflineReplayConfig(log=log, params=load_params_file(STYLE5_FIELD, {}),
+                                               bag=bag))
+    profiler = cProfile.Profile()
+    profiler.runcall(replay.run)
+    stats = pstats.Stats(profiler).stats  # type: ignore[attr-defined]
+
+    def cumulative(keys: list[tuple[str, str]]) -> float:
+        return sum(v[3] for (path, _, name), v in stats.items()
+                   if any(path.endswith(f) and name == n for f, n in keys))
+
+    loop = cumulative([('offline_replay.py', 'run')])
+    parts = {label: cumulative(keys) for label, keys in PARTS.items()}
+    parts['the rest (loop, stamps, ticks\' output, bag open/close)'] = loop - sum(parts.values())
+    print(f'  profile of the offline replay, {log.name} (cProfile, {loop:.2f} s):')
+    for label, seconds in parts.items():
+        print(f'    {label:52s} {seconds:6.2f} s  {100 * seconds / loop:5.1f} %')
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--duration', type=float, default=3600.0, help='s of log (3600)')
     parser.add_argument('--lockstep-seconds', type=float, default=60.0,
                         help='s of log for the lock-step reference (60)')
     parser.add_argument('--workdir', type=Path)
+    parser.add_argument('--profile', action='store_true',
+                        help='profile the offline replay of the shorter log')
     args = parser.parse_args()
     work = args.workdir or Path(tempfile.mkdtemp(prefix='bench_replay_'))
     work.mkdir(parents=True, exist_ok=True)
@@ -66,16 +159,24 @@ def main() -> None:
     with reserve_domain() as lease:
         env = {**os.environ, 'ROS_DOMAIN_ID': str(lease.domain_id)}
         rows = [('lock-step vehicle', args.lockstep_seconds, [program('vehicle'), '--replay']),
-                ('offline replay', args.lockstep_seconds, [program('replay')]),
-                ('offline replay', args.duration, [program('replay')])]
+                ('offline replay', args.lockstep_seconds, [program('replay')])]
+        if args.duration != args.lockstep_seconds:
+            rows.append(('offline replay', args.duration, [program('replay')]))
+        reference: tuple[float, float] | None = None
         for k, (label, seconds, command) in enumerate(rows):
-            bag = work / f'bag_{k}'
+            bag = work / f'bag_{time.time_ns()}_{k}'
             extra = ['--replay-rate', '0'] if label.startswith('lock') else []
             wall, cpu = timed([*command, str(logs[seconds]), *extra, '--params', str(STYLE5_FIELD),
                           '--bag', str(bag)], env)
+            speed = (seconds / wall, seconds / cpu)
+            reference = reference or speed
             print(f'  {label:18s} {seconds:7.0f} s of log  {wall:7.1f} s wall  '
-                  f'{seconds / wall:6.1f}x real time  ({cpu:7.1f} s CPU: {seconds / cpu:6.1f}x)  '
+                  f'{speed[0]:6.1f}x real time  ({cpu:7.1f} s CPU: {speed[1]:6.1f}x)  '
+                  f'{speed[0] / reference[0]:5.1f}x / {speed[1] / reference[1]:5.1f}x the lock-step\'s  '
                   f'load {os.getloadavg()[0]:.1f}', flush=True)
+    if args.profile:
+        core_share(logs[args.lockstep_seconds], args.lockstep_seconds, work)
+        profile_split(logs[args.lockstep_seconds], work / f'bag_{time.time_ns()}_profile')
 
 
 if __name__ == '__main__':
