@@ -107,3 +107,13 @@ def test_bad_input_is_refused_in_one_line(sim_can_log: Path, tmp_path: Path, arg
     assert replay(args) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and re.match(match, err[0]), err
+
+
+def test_a_sqlite3_bag_holds_what_an_mcap_bag_holds(sim_can_log: Path, tmp_path: Path) -> None:
+    args = [str(sim_can_log), '--set', 'style=wing']
+    assert replay([*args, '--bag', str(tmp_path / 'mcap')]) == 0
+    assert replay([*args, '--storage', 'sqlite3', '--bag', str(tmp_path / 'sqlite3')]) == 0
+    mcap, sqlite3 = messages(tmp_path / 'mcap'), messages(tmp_path / 'sqlite3')
+    assert set(sqlite3) == set(COMPARED)
+    assert sqlite3 == mcap
+    assert (tmp_path / 'sqlite3' / 'sqlite3_0.db3').is_file()
