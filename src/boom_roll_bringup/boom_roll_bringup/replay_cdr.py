@@ -3,9 +3,9 @@ with precompiled ``struct`` layouts. No rclpy here.
 
 The bag holds what rclpy would serialize, field for field: the layouts follow the ``.msg``
 files (the bridge's can_msgs/Frame, chassis/boom/heights messages, /clock, the controller's
-DamperCommand, ControllerStatus and DiagnosticArray) with CDR's little-endian encapsulation and alignment
-(each primitive at a multiple of its size from the start of the body), and zero padding, as
-DDS and rosbags write it (rclpy's ``serialize_message`` leaves the padding bytes as it finds
+DamperCommand, ControllerStatus and DiagnosticArray) with CDR's little-endian encapsulation
+and alignment (each primitive at a multiple of its size from the start of the body), and zero
+padding, as DDS and rosbags write it (rclpy's ``serialize_message`` leaves the padding bytes as it finds
 them in memory). tests/bringup/test_replay_cdr.py holds every layout byte for byte equal to
 rosbags' serializer and to what rclpy reads back.
 
@@ -91,7 +91,8 @@ def stamp(t: float) -> tuple[int, int]:
 class ReplayPacker:
     """CDR bytes of the replay's messages, headers stamped (sec, nanosec): the bridge's sensor
     messages with its frame ids (`boom_frame` for boom/state and boom/heights), the
-    controller's command and status with `command_frame`, can/rx with each frame's own."""
+    controller's command and status with `command_frame`, can/rx with each frame's own,
+    /diagnostics with none."""
 
     def __init__(self, chassis_frame: str, boom_frame: str, command_frame: str) -> None:
         self._chassis_id, self._boom_id = chassis_frame.encode(), boom_frame.encode()
