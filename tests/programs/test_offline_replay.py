@@ -117,3 +117,15 @@ def test_a_sqlite3_bag_holds_what_an_mcap_bag_holds(sim_can_log: Path, tmp_path:
     assert set(sqlite3) == set(COMPARED)
     assert sqlite3 == mcap
     assert (tmp_path / 'sqlite3' / 'sqlite3_0.db3').is_file()
+
+
+def test_without_a_bag_the_run_is_the_same(sim_can_log: Path, tmp_path: Path,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    args = [str(sim_can_log), '--set', 'style=wing']
+    summaries = []
+    for extra in (['--bag', str(tmp_path / 'b')], []):
+        assert replay([*args, *extra]) == 0
+        lines = capsys.readouterr().out.splitlines()
+        summaries.append([line.split(' (')[0] for line in lines if ' bag ' not in line])
+    assert summaries[0] == summaries[1]
+    assert any('fail-safe' in line for line in summaries[1]), summaries[1]
