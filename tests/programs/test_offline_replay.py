@@ -54,8 +54,23 @@ def messages(bag: Path) -> dict[str, list[Any]]:
     return out
 
 
-def test_offline_replay_equals_the_lock_step_replay(sim_can_log: Path, tmp_path: Path,
+@pytest.fixture(scope='module', params=['epoch 1.7e9', 'epoch 100.33 s'])
+def any_epoch_log(request: pytest.FixtureRequest, sim_can_log: Path,
+                  tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The wing-raise log near 1.7e9 s (floats coarser than 1 ns: a header's stamp reads back
+    as the frame's own) and near 100 s (it reads back rounded to the ns)."""
+    if request.param == 'epoch 1.7e9':
+        return sim_can_log
+    from support.can_logs import write_sim_can_log
+
+    path = tmp_path_factory.mktemp('canlog') / 'wing_raise_100s.blf'
+    assert write_sim_can_log(path, epoch=100.0 + 1 / 3) > 0
+    return path
+
+
+def test_offline_replay_equals_the_lock_step_replay(any_epoch_log: Path, tmp_path: Path,
                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    sim_can_log = any_epoch_log
     args = ['--set', 'style=wing']
     assert vehicle(['--replay', str(sim_can_log), '--replay-rate', '0', *args,
                     '--bag', str(tmp_path / 'lockstep')]) == 0
@@ -92,3 +107,25 @@ def test_bad_input_is_refused_in_one_line(sim_can_log: Path, tmp_path: Path, arg
     assert replay(args) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and re.match(match, err[0]), err
+
+
+def test_a_sqlite3_bag_holds_what_an_mcap_bag_holds(sim_can_log: Path, tmp_path: Path) -> None:
+    args = [str(sim_can_log), '--set', 'style=wing']
+    assert replay([*args, '--bag', str(tmp_path / 'mcap')]) == 0
+    assert replay([*args, '--storage', 'sqlite3', '--bag', str(tmp_path / 'sqlite3')]) == 0
+    mcap, sqlite3 = messages(tmp_path / 'mcap'), messages(tmp_path / 'sqlite3')
+    assert set(sqlite3) == set(COMPARED)
+    assert sqlite3 == mcap
+    assert (tmp_path / 'sqlite3' / 'sqlite3_0.db3').is_file()
+
+
+def test_without_a_bag_the_run_is_the_same(sim_can_log: Path, tmp_path: Path,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    args = [str(sim_can_log), '--set', 'style=wing']
+    summaries = []
+    for extra in (['--bag', str(tmp_path / 'b')], []):
+        assert replay([*args, *extra]) == 0
+        lines = capsys.readouterr().out.splitlines()
+        summaries.append([line.split(' (')[0] for line in lines if ' bag ' not in line])
+    assert summaries[0] == summaries[1]
+    assert any('fail-safe' in line for line in summaries[1]), summaries[1]
