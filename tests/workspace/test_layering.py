@@ -36,10 +36,10 @@ ROS = frozenset({'rclpy', 'rosidl_runtime_py', 'rpyutils', 'boom_roll_msgs', 'ca
 # module -> top-level modules it must never load (ROS, plus CAN outside the bridge)
 PURE: dict[str, frozenset[str]] = {
     **{f'boom_roll_common.{m}': ROS | {'can'} for m in (
-        'samples', 'damper', 'stamps', 'config_files', 'lockstep', 'domains', 'failsafe_tally',
+        'samples', 'damper', 'stamps', 'config_files', 'backends', 'lockstep', 'domains', 'failsafe_tally',
         'graph_guard', 'package_checks', 'param_specs', 'suspension', 'cli_args', 'guard')},
     **{f'boom_roll_controller.{m}': ROS | {'can'} for m in (
-        'errors', 'params', 'filters', 'triggers', 'state_machine', 'inputs', 'core', 'presets', 'estimator',
+        'errors', 'params', 'filters', 'triggers', 'state_machine', 'inputs', 'core', 'presets', 'estimator', 'estimator_kernels',
         'pendulum_estimator', 'param_spec', 'output', 'estimator_params', 'laws', 'laws.base', 'laws.constant',
         'laws.trigger', 'laws.skyhook', 'laws.estimated')},
     **{f'boom_roll_bridge.{m}': ROS for m in (

@@ -13,6 +13,7 @@ difference, so only the rate average's lag remains.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -273,6 +274,10 @@ class History:
     def at(self, t: F, which: int) -> F:
         """Signal `which` at times t (n,) or (n, m), linear between the kept samples (at least
         one kept)."""
+        return self.at_signals(t, (which,))[0]
+
+    def at_signals(self, t: F, which: Sequence[int]) -> list[F]:
+        """`at` of each signal in `which`, the times looked up once."""
         order = self._order()
         ts = self.t[order]
         k = np.searchsorted(ts, t, side='right')
@@ -283,7 +288,6 @@ class History:
         with np.errstate(invalid='ignore', divide='ignore'):
             w = np.where(hi > lo, (t - t_lo) / (t_hi - t_lo), 0.0)
         w = np.minimum(np.maximum(finite(w), 0.0), 1.0)
-        v = self.v[which]
         rows = self._rows if t.ndim == 1 else self._rows[:, None]
-        out: F = v[rows, order[lo]] * (1.0 - w) + v[rows, order[hi]] * w
-        return out
+        i_lo, i_hi, w_lo = order[lo], order[hi], 1.0 - w
+        return [self.v[s][rows, i_lo] * w_lo + self.v[s][rows, i_hi] * w for s in which]

@@ -38,6 +38,7 @@ import numpy.typing as npt
 from boom_roll_common.suspension import ARRAY as S
 from boom_roll_common.suspension import table_rate_array
 
+from . import estimator_kernels
 from .estimator import RollEstimator, alpha_beta, kalman_update
 from .filters import finite
 
@@ -73,6 +74,12 @@ def plant_arrays(plist: Sequence[ControllerParams]) -> dict[str, F]:
             for f in PLANT_FIELDS}
 
 
+def _keys(h: F, mask: B) -> F:
+    """The steps h (s) where `mask`, else 0, rounded as the discretisations are cached."""
+    out: F = np.asarray(np.round(np.where(mask, h, 0.0), 7), dtype=np.float64)
+    return out
+
+
 def _expm(A: F) -> F:
     """exp(A) of a stack of small matrices (n, k, k): scaling and squaring, Taylor order 10.
     The scaling is each matrix's own, so a case's result does not depend on its batch."""
@@ -99,8 +106,10 @@ class PendulumEstimator(RollEstimator):
     HISTORY_SIGNALS = 3
 
     def __init__(self, n: int, latency: F, process_noise: F, meas_noise: F, pot_bandwidth: F,
-                 track_boom: B, plant: dict[str, F], pendulum: B) -> None:
+                 track_boom: B, plant: dict[str, F], pendulum: B, backend: str | None = None) -> None:
         super().__init__(n, latency, process_noise, meas_noise, pot_bandwidth, track_boom)
+        # 'compiled' or 'numpy' (estimator_kernels): the same floats either way
+        self.backend = estimator_kernels.resolve_backend(backend)
         self.set_plant(plant, pendulum)
         # suspension model states: coil current, Bouc-Wen yield state, LuGre bristle state
         self.i_cmd = np.zeros(n)
@@ -144,6 +153,7 @@ class PendulumEstimator(RollEstimator):
         self._kappa = c['pivot_coupling'] / ie  # theta' jump per unit jump of w_b
         # the discretisations depend on the plant only (A, I_e, the noises): set_plant clears them
         self._cache: dict[float, tuple[F, F, F]] = {}
+        self._stacks: dict[tuple[float, ...], tuple[F, F]] = {}
 
     # ------------------------------------------------------------------ discretisation
     def _disc(self, h: float) -> tuple[F, F, F]:
@@ -180,8 +190,14 @@ class PendulumEstimator(RollEstimator):
         mask = mask & (h > _EPS_T)
         if not mask.any():
             return x.copy(), None if P is None else P.copy()
-        keys = np.round(np.where(mask, h, 0.0), 7)
-        if mask.all() and (keys == keys[0]).all():
+        keys = _keys(h, mask)
+        return self._apply(x, P, keys, mask, bool(mask.all() and (keys == keys[0]).all()), tau_bar, dw)
+
+    def _apply(self, x: F, P: F | None, keys: F, mask: B, uniform: bool, tau_bar: F,
+               dw: F) -> tuple[F, F | None]:
+        """_advance's step on its rounded steps `keys` (n,), the rows in `mask` (at least one);
+        `uniform`: every row steps, all by the same key."""
+        if uniform:
             # every row one step (one case, or a batch in step): no row selection
             Phi, Gam, Qd = self._disc(float(keys[0]))
             xr = np.einsum('nij,nj->ni', Phi, x) + Gam * tau_bar[:, None]
@@ -205,6 +221,32 @@ class PendulumEstimator(RollEstimator):
             if P is not None:
                 P[rows] = np.einsum('nij,njk,nlk->nil', Phi[rows], P[rows], Phi[rows]) + Qd[rows]
         return x, P
+
+    def _steps(self, x: F, keys: F, M: B, tau_bar: F, dw: F) -> F:
+        """x (n, 5) propagated through the steps j of (n, J) arrays: the rows in M[:, j] over
+        their rounded steps keys[:, j] (s), torque tau_bar[:, j], rate jump dw[:, j] (see
+        _advance); compiled or on numpy, the same floats."""
+        if self.backend == 'compiled':
+            ks = np.unique(keys[M])
+            phi, gam = self._stack(tuple(ks.tolist()))
+            kidx = np.where(M, np.searchsorted(ks, keys), -1)
+            out: F = estimator_kernels.propagate_kernel()(x, phi, gam, kidx, tau_bar, dw, self._kappa)
+            return out
+        uniform = M.all(axis=0) & (keys == keys[:1]).all(axis=0)
+        for j in np.flatnonzero(M.any(axis=0)).tolist():
+            x, _ = self._apply(x, None, keys[:, j], M[:, j], bool(uniform[j]), tau_bar[:, j], dw[:, j])
+        return x
+
+    def _stack(self, ks: tuple[float, ...]) -> tuple[F, F]:
+        """(Phi (K, n, 5, 5), Gamma (K, n, 5)) of the steps ks, cached."""
+        got = self._stacks.get(ks)
+        if got is None:
+            discs = [self._disc(k) for k in ks]
+            got = (np.stack([d[0] for d in discs]), np.stack([d[1] for d in discs]))
+            if len(self._stacks) >= _CACHE_MAX:
+                self._stacks.clear()
+            self._stacks[ks] = got
+        return got
 
     # ------------------------------------------------------------------ suspension torque
     def on_command(self, current: F) -> None:
@@ -262,8 +304,10 @@ class PendulumEstimator(RollEstimator):
         # the state "now" follows the pot (a restarted pot leaves the boom where it was)
         live = upd & np.isfinite(self.xn[:, 0]) & (stamp > self.tn)
         h = np.where(live, stamp - self.tn, 0.0)
-        self.xn, _ = self._advance(self.xn, None, h, 0.5 * (tau_prev + tau),
-                                   finite(self.f_rate - w_prev), live)
+        steps = live & (h > _EPS_T)
+        if steps.any():
+            self.xn = self._steps(self.xn, _keys(h, steps)[:, None], steps[:, None],
+                                  (0.5 * (tau_prev + tau))[:, None], finite(self.f_rate - w_prev)[:, None])
         self.tn = np.where(live, stamp, self.tn)
 
     def _run(self, x: F, P: F | None, t0: F, t1: F, mask: B) -> tuple[F, F | None]:
@@ -279,12 +323,14 @@ class PendulumEstimator(RollEstimator):
         ends = np.concatenate([np.minimum(inner[None, :], t1[:, None]), t1[:, None]], axis=1)
         ends = np.maximum(ends, t0[:, None])
         pts = np.concatenate([t0[:, None], ends], axis=1)
-        u, w = self.hist.at(pts, _H_TORQUE), self.hist.at(pts, _H_RATE)
-        for j in range(ends.shape[1]):
-            h = pts[:, j + 1] - pts[:, j]
-            m = mask & (h > _EPS_T)
-            if m.any():
-                x, _ = self._advance(x, None, h, 0.5 * (u[:, j] + u[:, j + 1]), w[:, j + 1] - w[:, j], m)
+        u, w = self.hist.at_signals(pts, (_H_TORQUE, _H_RATE))
+        # every step's inputs, masks and rounded lengths at once; the loop only propagates
+        H = pts[:, 1:] - pts[:, :-1]
+        tau_bar = 0.5 * (u[:, :-1] + u[:, 1:])
+        dw = w[:, 1:] - w[:, :-1]
+        M = mask[:, None] & (H > _EPS_T)
+        if M.any():
+            x = self._steps(x, _keys(H, M), M, tau_bar, dw)
         if P is not None:
             _, P = self._advance(x, P, np.where(mask, t1 - t0, 0.0), np.zeros(self.n), np.zeros(self.n), mask)
         return x, P

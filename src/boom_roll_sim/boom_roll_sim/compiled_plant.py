@@ -12,7 +12,6 @@ so a change there compiles anew.
 from __future__ import annotations
 
 import hashlib
-import os
 import time
 import warnings
 from pathlib import Path
@@ -22,6 +21,8 @@ import numpy as np
 import numpy.typing as npt
 
 from boom_roll_common import suspension
+from boom_roll_common.backends import BACKENDS as BACKENDS
+from boom_roll_common.backends import backend_name
 
 from . import plant_rhs
 from .errors import SimulationError
@@ -30,7 +31,6 @@ from .model import IXL, IXR, N_STATE, Plant
 
 F = npt.NDArray[np.float64]
 ENV_VAR = 'BOOM_ROLL_PLANT'
-BACKENDS = ('numpy', 'compiled', 'auto')
 
 
 
@@ -57,11 +57,10 @@ def resolve_backend(choice: str | None = None) -> str:
     """'numpy' or 'compiled' for a Simulation's `plant` argument (None: $BOOM_ROLL_PLANT,
     else auto)."""
     global _warned
-    raw = choice if choice is not None else os.environ.get(ENV_VAR, 'auto')
-    name = raw.strip().lower() or 'auto'
-    if name not in BACKENDS:
-        where = f'${ENV_VAR}' if choice is None else 'plant'
-        raise SimulationError(f'{where} = {raw!r} must be one of {", ".join(BACKENDS)}')
+    try:
+        name = backend_name(choice, ENV_VAR, 'plant')
+    except ValueError as e:
+        raise SimulationError(str(e)) from e
     if name == 'compiled' and numba is None:
         raise SimulationError('plant = compiled needs numba, which does not import here '
                               '(use numpy, or auto to fall back)')

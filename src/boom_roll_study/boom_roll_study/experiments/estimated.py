@@ -371,11 +371,13 @@ def sweep(specs: Sequence[str], seeds: int, workers: int | None, plants: int = 0
 
 
 # ---------------------------------------------------------------------- per-tick cost
-def tick_cost(ticks: int = 5000, repeats: int = 3) -> dict[str, tuple[float, float]]:
-    """p50 and p99 (s) of one control tick of one case, its share of the samples included (2 pot,
-    0.2 GPS, 0.4 heights per 50 Hz tick), for style 5 (field preset), the end-stop, ungated
-    low-pass and kinematic-gate variants and the preset (on the pendulum model), interleaved in the same run
-    (best p50/p99 of `repeats` passes each)."""
+def tick_cost(ticks: int = 5000, repeats: int = 3,
+              cpu: bool = False) -> dict[str, tuple[float, float]]:
+    """p50 and p99 (s, wall clock; `cpu`: this thread's CPU time) of one control tick of one
+    case, its share of the samples included (2 pot, 0.2 GPS, 0.4 heights per 50 Hz tick), for
+    style 5 (field preset), the end-stop, ungated low-pass and kinematic-gate variants and the
+    preset (on the pendulum model), interleaved in the same run (best p50/p99 of `repeats`
+    passes each)."""
     import time
 
     from boom_roll_common.samples import BoomSample, ChassisSample, ChassisSource, HeightsSample
@@ -388,13 +390,14 @@ def tick_cost(ticks: int = 5000, repeats: int = 3) -> dict[str, tuple[float, flo
             'estimated (preset)': load_params_file(preset('estimated'))}
     names = ('L2', 'L1', 'R1', 'R2')
     pos = np.array([12.5, 7.0, -7.0, -12.5])
+    clock = time.thread_time if cpu else time.perf_counter
     best: dict[str, list[float]] = {c: [math.inf, math.inf] for c in ctls}
     for _ in range(repeats):
         for name, p in ctls.items():
             ctl = Controller(p)
             dts = np.empty(ticks)
             for k in range(ticks):
-                t0 = time.perf_counter()
+                t0 = clock()
                 for j in (1, 2):
                     t = k * 0.02 + j * 0.01
                     ctl.on_boom(BoomSample(stamp=t, roll=0.01 * math.sin(t), roll_rate=math.nan,
@@ -411,7 +414,7 @@ def tick_cost(ticks: int = 5000, repeats: int = 3) -> dict[str, tuple[float, flo
                                                  heights=np.full(4, 1.0), valid=np.ones(4, bool),
                                                  target_height=1.0))
                 ctl.step(t)
-                dts[k] = time.perf_counter() - t0
+                dts[k] = clock() - t0
             p50, p99 = float(np.percentile(dts, 50)), float(np.percentile(dts, 99))
             best[name] = [min(best[name][0], p50), min(best[name][1], p99)]
     return {c: (v[0], v[1]) for c, v in best.items()}
@@ -464,6 +467,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help='accuracy: the scenarios')
     ap.add_argument('--ensemble', type=count_arg(0), default=20)
     ap.add_argument('--ticks', type=count_arg(1), default=5000, help='cost: ticks per pass')
+    ap.add_argument('--cpu', action='store_true',
+                    help="cost: time the thread's CPU, not the wall clock (a loaded machine's preemption left out)")
     ap.add_argument('--seeds', type=count_arg(1), default=2)
     ap.add_argument('--machines', default='30m,30m_imu')
     ap.add_argument('--quick', action='store_true', help='baselines and the preset only')
@@ -498,7 +503,7 @@ def _run(a: argparse.Namespace) -> int:
         print(sweep(a.specs, a.seeds, a.workers, a.plants))
         return 0
     if a.what == 'cost':
-        res = tick_cost(ticks=a.ticks)
+        res = tick_cost(ticks=a.ticks, cpu=a.cpu)
         ref = res['style 5 field']
         for c, (p50, p99) in res.items():
             print(f'{c}: per tick p50 {p50 * 1e6:.0f} us, p99 {p99 * 1e6:.0f} us '
