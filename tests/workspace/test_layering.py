@@ -39,7 +39,7 @@ PURE: dict[str, frozenset[str]] = {
         'samples', 'damper', 'stamps', 'config_files', 'backends', 'lockstep', 'domains', 'failsafe_tally',
         'graph_guard', 'package_checks', 'param_specs', 'suspension', 'cli_args', 'guard')},
     **{f'boom_roll_controller.{m}': ROS | {'can'} for m in (
-        'errors', 'params', 'filters', 'triggers', 'state_machine', 'inputs', 'core', 'presets', 'estimator', 'estimator_kernels',
+        'errors', 'params', 'filters', 'triggers', 'state_machine', 'inputs', 'core', 'presets', 'estimator', 'estimator_kernels', 'filter_kernels', 'compiled',
         'pendulum_estimator', 'param_spec', 'output', 'estimator_params', 'laws', 'laws.base', 'laws.constant',
         'laws.trigger', 'laws.skyhook', 'laws.estimated')},
     **{f'boom_roll_bridge.{m}': ROS for m in (

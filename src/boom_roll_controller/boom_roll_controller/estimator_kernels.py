@@ -1,71 +1,18 @@
-"""The pendulum estimator's state propagation through a run of steps, compiled by numba, with
-the loops over cases and steps inside the compiled code. The numpy path (PendulumEstimator's
-step loop) is the reference: each compiled step does its float operations in its order, the
-5x5 product summed the way numpy's einsum sums a length-5 row (two interleaved partial sums),
-so here the two agree to the last bit (tests/controller/test_estimator_kernels.py).
-
-Which path an estimator takes: $BOOM_ROLL_ESTIMATOR (`numpy`, `compiled`, `auto`), else `auto`
-= compiled when numba imports, numpy (said once, as a warning) when it does not (the noble lock
-has no numba). numba is imported on first use only: a controller without the pendulum model
-never loads it. Compiled code is cached on disk (numba's cache=True).
+"""The pendulum estimator's state propagation through a run of steps, compiled by numba
+(compiled.py chooses the path), with the loops over cases and steps inside the compiled code.
+The numpy path (PendulumEstimator's step loop) is the reference: each compiled step does its
+float operations in its order, the 5x5 product summed the way numpy's einsum sums a length-5
+row (two interleaved partial sums), so here the two agree to the last bit
+(tests/controller/test_compiled_core.py).
 """
 from __future__ import annotations
-
-import warnings
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from boom_roll_common.backends import backend_name
-
-from .errors import ParameterError
+from .compiled import Kernel
 
 F = npt.NDArray[np.float64]
-ENV_VAR = 'BOOM_ROLL_ESTIMATOR'
-
-_numba: Any = None
-_tried = False
-_warned = False
-_kernel: Any = None
-
-
-def _import_numba() -> Any:
-    global _numba, _tried
-    if not _tried:
-        _tried = True
-        try:
-            import numba
-        except ImportError:  # the noble lock has no numba: the numpy path runs
-            numba = None
-        _numba = numba
-    return _numba
-
-
-def available() -> bool:
-    """Whether numba imports here (the compiled path can run)."""
-    return _import_numba() is not None
-
-
-def resolve_backend(choice: str | None = None) -> str:
-    """'numpy' or 'compiled' for `choice` (None: $BOOM_ROLL_ESTIMATOR, else auto)."""
-    global _warned
-    try:
-        name = backend_name(choice, ENV_VAR, 'estimator backend')
-    except ValueError as e:
-        raise ParameterError(str(e)) from e
-    if name == 'numpy':
-        return name
-    if not available():
-        if name == 'compiled':
-            raise ParameterError('estimator backend compiled needs numba, which does not import '
-                                 'here (use numpy, or auto to fall back)')
-        if not _warned:
-            warnings.warn('numba does not import: the pendulum estimator runs on the numpy path '
-                          '(slower)', RuntimeWarning, stacklevel=2)
-            _warned = True
-        return 'numpy'
-    return 'compiled'
 
 
 def _propagate(x: F, phi: F, gam: F, kidx: npt.NDArray[np.int64], tau: F, dw: F, kappa: F) -> F:
@@ -92,12 +39,4 @@ def _propagate(x: F, phi: F, gam: F, kidx: npt.NDArray[np.int64], tau: F, dw: F,
     return out
 
 
-def propagate_kernel() -> Any:
-    """The compiled _propagate, built (or loaded from numba's cache) on first use."""
-    global _kernel
-    if _kernel is None:
-        numba = _import_numba()
-        if numba is None:
-            raise ParameterError('the compiled estimator needs numba, which does not import here')
-        _kernel = numba.njit(cache=True)(_propagate)
-    return _kernel
+propagate = Kernel(_propagate)

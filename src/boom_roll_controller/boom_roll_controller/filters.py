@@ -20,6 +20,8 @@ from typing import NamedTuple
 import numpy as np
 import numpy.typing as npt
 
+from . import compiled, filter_kernels
+
 F = npt.NDArray[np.float64]
 B = npt.NDArray[np.bool_]
 
@@ -58,7 +60,10 @@ class AngleRateFilter:
     never differentiated across an outage.
     """
 
-    def __init__(self, taps_angle: npt.ArrayLike, taps_rate: npt.ArrayLike) -> None:
+    def __init__(self, taps_angle: npt.ArrayLike, taps_rate: npt.ArrayLike,
+                 backend: str | None = None) -> None:
+        # 'compiled' or 'numpy' (compiled.py): the same floats either way
+        self.backend = compiled.resolve_backend(backend)
         self.na = np.asarray(taps_angle, dtype=np.int64)
         self.nr = np.asarray(taps_rate, dtype=np.int64)
         n = self.na.shape[0]
@@ -85,6 +90,11 @@ class AngleRateFilter:
         """Push one sample (arrays (n,)) for the cases in `mask`; a stamp not after the case's
         last one (a clock reset) restarts the case like a gap does."""
         if not mask.any():
+            return
+        if self.backend == 'compiled':
+            self.angle, self.rate, self.last_stamp = filter_kernels.update(
+                stamp, angle, rate_measured, mask, reset_gap, self.started, self.last_stamp,
+                self.angle_buf, self.rate_buf, self._wa, self._wr, self.angle, self.rate)
             return
         dt = stamp - self.last_stamp
         cont = mask & self.started & (dt > 0.0) & (dt <= reset_gap)

@@ -38,7 +38,7 @@ import numpy.typing as npt
 from boom_roll_common.suspension import ARRAY as S
 from boom_roll_common.suspension import table_rate_array
 
-from . import estimator_kernels
+from . import compiled, estimator_kernels
 from .estimator import RollEstimator, alpha_beta, kalman_update
 from .filters import finite
 
@@ -108,8 +108,8 @@ class PendulumEstimator(RollEstimator):
     def __init__(self, n: int, latency: F, process_noise: F, meas_noise: F, pot_bandwidth: F,
                  track_boom: B, plant: dict[str, F], pendulum: B, backend: str | None = None) -> None:
         super().__init__(n, latency, process_noise, meas_noise, pot_bandwidth, track_boom)
-        # 'compiled' or 'numpy' (estimator_kernels): the same floats either way
-        self.backend = estimator_kernels.resolve_backend(backend)
+        # 'compiled' or 'numpy' (compiled.py): the same floats either way
+        self.backend = compiled.resolve_backend(backend)
         self.set_plant(plant, pendulum)
         # suspension model states: coil current, Bouc-Wen yield state, LuGre bristle state
         self.i_cmd = np.zeros(n)
@@ -227,10 +227,14 @@ class PendulumEstimator(RollEstimator):
         their rounded steps keys[:, j] (s), torque tau_bar[:, j], rate jump dw[:, j] (see
         _advance); compiled or on numpy, the same floats."""
         if self.backend == 'compiled':
-            ks = np.unique(keys[M])
-            phi, gam = self._stack(tuple(ks.tolist()))
-            kidx = np.where(M, np.searchsorted(ks, keys), -1)
-            out: F = estimator_kernels.propagate_kernel()(x, phi, gam, kidx, tau_bar, dw, self._kappa)
+            k0 = keys[0, 0]
+            if M.all() and (keys == k0).all():  # every row steps alike (a pot sample's step)
+                ks, kidx = [float(k0)], np.zeros(keys.shape, dtype=np.int64)
+            else:
+                found = np.unique(keys[M])
+                ks, kidx = found.tolist(), np.where(M, np.searchsorted(found, keys), -1)
+            phi, gam = self._stack(tuple(ks))
+            out: F = estimator_kernels.propagate(x, phi, gam, kidx, tau_bar, dw, self._kappa)
             return out
         uniform = M.all(axis=0) & (keys == keys[:1]).all(axis=0)
         for j in np.flatnonzero(M.any(axis=0)).tolist():
