@@ -227,9 +227,9 @@ class PendulumEstimator(RollEstimator):
         their rounded steps keys[:, j] (s), torque tau_bar[:, j], rate jump dw[:, j] (see
         _advance); compiled or on numpy, the same floats."""
         if self.backend == 'compiled':
-            k0 = keys[0, 0]
-            if M.all() and (keys == k0).all():  # every row steps alike (a pot sample's step)
-                ks, kidx = [float(k0)], np.zeros(keys.shape, dtype=np.int64)
+            km = keys[M]
+            if (km == km[0]).all():  # one step length (a pot sample's step)
+                ks, kidx = [float(km[0])], np.where(M, 0, -1)
             else:
                 found = np.unique(keys[M])
                 ks, kidx = found.tolist(), np.where(M, np.searchsorted(found, keys), -1)

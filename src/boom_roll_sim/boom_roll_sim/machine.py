@@ -2,6 +2,7 @@
 unit checked against the spec and its source (measured / estimated / calibrated) kept."""
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -206,9 +207,23 @@ def _machine_path(name_or_path: str | Path) -> Path:
     return path
 
 
+_DOCS: dict[str, Any] = {}
+_DOCS_MAX = 256
+
+
+def _parsed(text: str) -> Any:
+    """yaml.safe_load(text), a copy of it: a sweep loads the same machine files hundreds of
+    times (its groups, its workers), and parsing them is most of a load."""
+    if text not in _DOCS:
+        if len(_DOCS) >= _DOCS_MAX:
+            _DOCS.clear()
+        _DOCS[text] = yaml.safe_load(text)
+    return copy.deepcopy(_DOCS[text])
+
+
 def _read_doc(path: Path) -> dict[str, Any]:
     try:
-        doc = yaml.safe_load(path.read_text())
+        doc = _parsed(path.read_text())
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
         raise MachineError(f'{path}: cannot read machine file: {e}') from None
     if not isinstance(doc, dict) or not isinstance(doc.get('parameters'), dict):
@@ -227,7 +242,7 @@ def _extended(path: Path, base: Any, params: dict[str, Any]) -> dict[str, Any]:
     if not base_path.is_file():
         base_path = config_dir() / f'machine_{base}.yaml'
     try:
-        base_doc = yaml.safe_load(base_path.read_text())
+        base_doc = _parsed(base_path.read_text())
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
         raise MachineError(f'{path}: field \'extends\' = {base!r}: cannot read {base_path}: '
                            f'{e}') from None
