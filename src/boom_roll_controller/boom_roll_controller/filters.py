@@ -13,11 +13,14 @@ difference, so only the rate average's lag remains.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
+
+from . import compiled, filter_kernels
 
 F = npt.NDArray[np.float64]
 B = npt.NDArray[np.bool_]
@@ -57,7 +60,10 @@ class AngleRateFilter:
     never differentiated across an outage.
     """
 
-    def __init__(self, taps_angle: npt.ArrayLike, taps_rate: npt.ArrayLike) -> None:
+    def __init__(self, taps_angle: npt.ArrayLike, taps_rate: npt.ArrayLike,
+                 backend: str | None = None) -> None:
+        # 'compiled' or 'numpy' (compiled.py): the same floats either way
+        self.backend = compiled.resolve_backend(backend)
         self.na = np.asarray(taps_angle, dtype=np.int64)
         self.nr = np.asarray(taps_rate, dtype=np.int64)
         n = self.na.shape[0]
@@ -84,6 +90,11 @@ class AngleRateFilter:
         """Push one sample (arrays (n,)) for the cases in `mask`; a stamp not after the case's
         last one (a clock reset) restarts the case like a gap does."""
         if not mask.any():
+            return
+        if self.backend == 'compiled':
+            self.angle, self.rate, self.last_stamp = filter_kernels.update(
+                stamp, angle, rate_measured, mask, reset_gap, self.started, self.last_stamp,
+                self.angle_buf, self.rate_buf, self._wa, self._wr, self.angle, self.rate)
             return
         dt = stamp - self.last_stamp
         cont = mask & self.started & (dt > 0.0) & (dt <= reset_gap)
@@ -273,6 +284,10 @@ class History:
     def at(self, t: F, which: int) -> F:
         """Signal `which` at times t (n,) or (n, m), linear between the kept samples (at least
         one kept)."""
+        return self.at_signals(t, (which,))[0]
+
+    def at_signals(self, t: F, which: Sequence[int]) -> list[F]:
+        """`at` of each signal in `which`, the times looked up once."""
         order = self._order()
         ts = self.t[order]
         k = np.searchsorted(ts, t, side='right')
@@ -283,7 +298,6 @@ class History:
         with np.errstate(invalid='ignore', divide='ignore'):
             w = np.where(hi > lo, (t - t_lo) / (t_hi - t_lo), 0.0)
         w = np.minimum(np.maximum(finite(w), 0.0), 1.0)
-        v = self.v[which]
         rows = self._rows if t.ndim == 1 else self._rows[:, None]
-        out: F = v[rows, order[lo]] * (1.0 - w) + v[rows, order[hi]] * w
-        return out
+        i_lo, i_hi, w_lo = order[lo], order[hi], 1.0 - w
+        return [self.v[s][rows, i_lo] * w_lo + self.v[s][rows, i_hi] * w for s in which]
