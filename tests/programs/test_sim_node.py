@@ -76,3 +76,25 @@ def test_a_second_clock_in_the_domain_stops_the_sim_naming_it(ros_context: Any, 
     err = capsys.readouterr().err
     assert 'sim: stopped: lock-step: another graph shares ROS domain ' in err
     assert '/clock: 2 publishers (' in err
+
+
+def test_a_refused_sim_node_leaves_the_graph(ros_context: Any, spin: Any) -> None:
+    # The refusal's traceback holds the half-built node: it must not keep an rcl node alive
+    # (in the graph, and finalised whenever the traceback happens to be collected).
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+
+    from boom_roll_sim.errors import SimError
+    from boom_roll_sim.node import SimNode
+
+    with pytest.raises(SimError, match="unknown parameter 'bogus'") as refused:
+        SimNode(context=ros_context, autostart=False, parameter_overrides=[Parameter('bogus', value=1)])
+    observer = Node('observer', context=ros_context, start_parameter_services=False)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(observer)
+    try:
+        assert refused.value is not None  # the traceback is still held here
+        assert spin(executor, lambda: 'sim' not in observer.get_node_names(), 5.0), observer.get_node_names()
+    finally:
+        executor.shutdown()
+        observer.destroy_node()

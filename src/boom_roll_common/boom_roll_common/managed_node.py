@@ -64,6 +64,7 @@ class ManagedNode(LifecycleNode):
         self._active = False
         given = overrides(self).get(AUTOSTART, True)
         if not isinstance(given, bool):
+            self.destroy_node()  # the caller gets no node: its entities must leave the graph
             raise self.config_error(f'parameter {AUTOSTART!r} = {given!r} invalid: allowed true or false')
         self.declare_parameter(AUTOSTART, given, ParameterDescriptor(
             description='configure and activate at start; false: wait for a lifecycle manager',

@@ -69,12 +69,17 @@ class SimNode(Node):
         boom_roll_bridge.damper_ecu.CanTransport); `autostart=False`: wait for start() (the
         bench first connects the graph)."""
         super().__init__('sim', **kwargs)
-        p = self._declare_parameters()
         try:
+            p = self._declare_parameters()
             machine = load_machine(p['machine'])
             scenario = load_scenario(p['scenario'], machine)
             self.sim = Simulation(machine, scenario, seed=p['seed'])
         except (SimError, OSError, ValueError) as error:
+            # The caller gets no node: its rcl node is destroyed here, while the context is
+            # up, not whenever the exception's traceback (which holds it) is collected.
+            self.destroy_node()
+            if isinstance(error, SimError):
+                raise
             raise SimError(str(error)) from error
         self.duration = p['duration'] if p['duration'] > 0 else float(scenario.duration)
         self.metric_window = (float(scenario.metric_window[0]),
