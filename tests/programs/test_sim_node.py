@@ -87,9 +87,10 @@ def test_a_refused_sim_node_leaves_the_graph(ros_context: Any, spin: Any) -> Non
     from boom_roll_sim.errors import SimError
     from boom_roll_sim.node import SimNode
 
+    # (the observer first: the context's DDS participant then outlives the refused node)
+    observer = Node('observer', context=ros_context, start_parameter_services=False)
     with pytest.raises(SimError, match="unknown parameter 'bogus'") as refused:
         SimNode(context=ros_context, autostart=False, parameter_overrides=[Parameter('bogus', value=1)])
-    observer = Node('observer', context=ros_context, start_parameter_services=False)
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(observer)
     try:
