@@ -290,7 +290,7 @@ FREE: tuple[Free, ...] = (
     Free('wing_flex_frequency', 1.0, 3.0),
     Free('wing_flex_damping_ratio', 0.01, 0.05),
     Free('mr_preyield_displacement', 2e-4, 5e-3, log=True),
-    # the suspension's structure (docs/model_round3.md): searched only when named in --free
+    # the suspension's structure (docs/model_structure.md): searched only when named in --free
     Free('centering_stiffness', 1e4, 1e6, log=True),
     Free('centering_preload', 100.0, 30000.0, log=True),
     Free('centering_preload_play', 2e-4, 5e-3, log=True),

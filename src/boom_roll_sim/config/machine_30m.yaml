@@ -23,7 +23,7 @@ parameters:
   center_cg_below_pivot: {value: 0.45, unit: m, source: estimated (the twin-link's instantaneous centre sits about 0.4 m above the boom CG, gravity stiffness 5.5 kN*m/rad, docs/model.md)}
   center_inertia: {value: 800.0, unit: kg*m^2, source: estimated (about its own CG)}
   centering_stiffness: {value: 25000.0, unit: N*m/rad, source: calibrated (boom mode 0.14 Hz with gravity, rate/angle ratio of the real wing raise; 82 % of parallel on a slope; docs/model.md)}
-  centering_preload: {value: 0.0, unit: N*m, source: estimated (0 = off, centring springs without preload; a preload makes them push back with at least this torque off centre, docs/model_round3.md)}
+  centering_preload: {value: 0.0, unit: N*m, source: estimated (0 = off, centring springs without preload; a preload makes them push back with at least this torque off centre, docs/model_structure.md)}
   centering_preload_play: {value: 0.001, unit: rad, source: estimated (the spring cages' play over which the preload's sign is smoothed, about 0.06 deg; used only with a preload)}
   suspension_damping: {value: 5000.0, unit: N*m*s/rad, source: estimated (link bushings, hoses; viscous part, about the 0 A MR set's own)}
   suspension_friction: {value: 1200.0, unit: N*m, source: identified (boom_roll_sim.identify run 4, sliding friction bounded to keep the static dead band inside the stops, Cauchy objective 7.53 over all field figures but the two terrain boom roll rates, 64 evaluations, docs/model.md)}

@@ -23,7 +23,7 @@ parameters:
   center_cg_below_pivot: {value: 0.45, unit: m, source: estimated (as the 30 m machine, instantaneous centre about 0.4 m above the boom CG)}
   center_inertia: {value: 800.0, unit: kg*m^2, source: estimated (about its own CG)}
   centering_stiffness: {value: 25000.0, unit: N*m/rad, source: calibrated (on the 30 m machine, kept)}
-  centering_preload: {value: 0.0, unit: N*m, source: estimated (0 = off, centring springs without preload; a preload makes them push back with at least this torque off centre, docs/model_round3.md)}
+  centering_preload: {value: 0.0, unit: N*m, source: estimated (0 = off, centring springs without preload; a preload makes them push back with at least this torque off centre, docs/model_structure.md)}
   centering_preload_play: {value: 0.001, unit: rad, source: estimated (the spring cages' play over which the preload's sign is smoothed, about 0.06 deg; used only with a preload)}
   suspension_damping: {value: 5000.0, unit: N*m*s/rad, source: estimated (as the 30 m machine, link bushings, hoses; viscous part)}
   suspension_friction: {value: 800.0, unit: N*m, source: calibrated (on the 30 m machine, kept) (Coulomb friction of links, bushings, seals, MR off-state yield)}

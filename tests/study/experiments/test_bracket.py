@@ -18,7 +18,7 @@ from boom_roll_study.experiments.bracket_plants import (
 from boom_roll_study.experiments.bracket_table import Results, tables, verdict
 from boom_roll_study.experiments.cli import main as experiment
 
-K40 = 'docs/model_round3/machine_k40.yaml'
+K40 = 'docs/model_structure/machine_k40.yaml'
 
 
 @pytest.fixture

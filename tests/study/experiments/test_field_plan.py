@@ -72,7 +72,7 @@ def test_bad_input_is_refused_in_one_line(args: list[str], match: str, capsys) -
 
 
 def test_each_plant_gets_its_table_and_the_plan_is_sized_for_the_worst(capsys) -> None:
-    k40 = 'docs/model_round3/machine_k40.yaml'
+    k40 = 'docs/model_structure/machine_k40.yaml'
     assert experiment(['field-plan', '--presets', 'estimated', '--terrains', 'mild', '--seeds', '2',
                        '--duration', '4', '--machine', f'30m,{k40}']) == 0
     out = capsys.readouterr().out
@@ -83,7 +83,7 @@ def test_each_plant_gets_its_table_and_the_plan_is_sized_for_the_worst(capsys) -
 def test_the_estimated_preset_takes_each_plants_constants() -> None:
     from boom_roll_study.experiments.field_plan import for_plant, preset_params
     p = preset_params('estimated')
-    assert for_plant('estimated', p, 'docs/model_round3/machine_k40.yaml'
+    assert for_plant('estimated', p, 'docs/model_structure/machine_k40.yaml'
                      ).estimator_centering_stiffness == 1e6
     assert for_plant('estimated', p, '36m').estimator_boom_inertia != p.estimator_boom_inertia
     assert for_plant('style5_field', p, '36m') is p

@@ -75,7 +75,7 @@ def test_factors_every_row_shows_every_figure_and_the_rows_met(monkeypatch) -> N
         return out
 
     monkeypatch.setattr(model_structure, 'figures', fake)
-    table = model_structure.factors_table(['30m', 'docs/model_round3/machine_preload3.yaml'], 1,
+    table = model_structure.factors_table(['30m', 'docs/model_structure/machine_preload3.yaml'], 1,
                                        every_row=True)
     lines = table.splitlines()
     assert len(lines) == 2 + len(FIGURES) + 2

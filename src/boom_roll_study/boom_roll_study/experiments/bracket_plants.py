@@ -45,7 +45,7 @@ class PlantFile:
 
 
 def plant_label(plant: str) -> str:
-    """'30m_terrain' for a shipped name, 'k40' for docs/model_round3/machine_k40.yaml."""
+    """'30m_terrain' for a shipped name, 'k40' for docs/model_structure/machine_k40.yaml."""
     stem = Path(plant).stem if plant.endswith(('.yaml', '.yml')) else plant
     return stem[len('machine_'):] if stem.startswith('machine_') else stem
 

@@ -1,4 +1,4 @@
-"""The model's measured diagnosis (docs/model_round3.md): free decay of the boom mode, the
+"""The model's measured diagnosis (docs/model_structure.md): free decay of the boom mode, the
 study's design case (3.5 deg / 4 s sine) dissected, and one-factor tables of the model card's
 deciding rows over machine-file variants.
 

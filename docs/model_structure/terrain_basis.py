@@ -1,9 +1,9 @@
-"""Why a seeded terrain differs between library versions (docs/model_round3.md): one set of
+"""Why a seeded terrain differs between library versions (docs/model_structure.md): one set of
 surface lines from `terrain.surface_lines` (seed [0, 123, 2]) and the eigenvectors of the lines'
 coherence matrix at 0.05 / 0.5 / 3 cycles/m, then the same lines with the symmetric square root
 V sqrt(lam) V^T. Run it with .venv and .venv-noble and compare. A measurement script.
 
-    python docs/model_round3/terrain_basis.py
+    python docs/model_structure/terrain_basis.py
 """
 import numpy as np, sys
 from boom_roll_sim import terrain

@@ -1,8 +1,8 @@
-"""The terrain figures with another ISO 8608 waviness w and roughness scale (docs/model_round3.md,
+"""The terrain figures with another ISO 8608 waviness w and roughness scale (docs/model_structure.md,
 candidate 7): terrain.surface_lines patched for this process only (the scenarios have no
 waviness field). A measurement script, not part of the package.
 
-    python docs/model_round3/terrain_waviness.py MACHINE W GD_SCALE
+    python docs/model_structure/terrain_waviness.py MACHINE W GD_SCALE
 """
 import sys, functools
 from boom_roll_sim import terrain

@@ -1,9 +1,9 @@
-"""Where the terrain's filtered roll rates have their power (docs/model_round3.md, the new
+"""Where the terrain's filtered roll rates have their power (docs/model_structure.md, the new
 structure): one medium pass at 0 A, height control off, seed 0; the StDev of the study-filtered
 chassis, relative and boom-to-ground roll rates and their power per frequency band, and the
 StDev of the relative roll. A measurement script, not part of the package.
 
-    python docs/model_round3/terrain_spectrum.py [MACHINE]
+    python docs/model_structure/terrain_spectrum.py [MACHINE]
 """
 import sys, dataclasses, math
 import numpy as np

@@ -1,12 +1,12 @@
-# The 30 m machine with the third round's suspension structure, identified with the wing raise figures weighted first (identify --weight wing=5).
-# One plant of the bracket (docs/model.md, the bracket; docs/model_round3.md): every value not listed is 30m's.
-name: 30m_wing
+# The 30 m machine with the third round's suspension structure, identified with every figure weighted alike.
+# One plant of the bracket (docs/model.md, the bracket; docs/model_structure.md): every value not listed is 30m's.
+name: 30m_balanced
 extends: 30m
 parameters:
   wheel_stiffness: {value: 450000.0, unit: N/m, source: estimated (per side, tyres in series with air bags, both axles)}
   wheel_damping: {value: 20000.0, unit: N*s/m, source: estimated (per side, air-bag dampers + tyres, about 0.25 of critical in roll)}
   centering_stiffness: {value: 25000.0, unit: N*m/rad, source: calibrated (boom mode 0.14 Hz with gravity, rate/angle ratio of the real wing raise; 82 % of parallel on a slope; docs/model.md)}
-  centering_preload: {value: 0.0, unit: N*m, source: estimated (0 = off, centring springs without preload; a preload makes them push back with at least this torque off centre, docs/model_round3.md)}
+  centering_preload: {value: 0.0, unit: N*m, source: estimated (0 = off, centring springs without preload; a preload makes them push back with at least this torque off centre, docs/model_structure.md)}
   suspension_friction: {value: 1200.0, unit: N*m, source: identified (boom_roll_sim.identify run 4, sliding friction bounded to keep the static dead band inside the stops, Cauchy objective 7.53 over all field figures but the two terrain boom roll rates, 64 evaluations, docs/model.md)}
   damper_lever_arm: {value: 1.488, unit: m, source: identified (boom_roll_sim.identify run 4, sliding friction bounded to keep the static dead band inside the stops, Cauchy objective 7.53 over all field figures but the two terrain boom roll rates, 64 evaluations, docs/model.md)}
   mr_yield_fraction_0A: {value: 0.7653, unit: '-', source: identified (boom_roll_sim.identify run 4, sliding friction bounded to keep the static dead band inside the stops, Cauchy objective 7.53 over all field figures but the two terrain boom roll rates, 64 evaluations, docs/model.md)}

@@ -1,6 +1,0 @@
-# One-factor variant of the 30 m machine for the model's third-round diagnosis
-# (docs/model_round3.md): candidate 4, current-independent breakaway friction 2.5x. Not a shipped machine.
-name: break2p5
-extends: 30m
-parameters:
-  friction_breakaway: {value: 15000.0, unit: 'N*m', source: estimated (hypothesis, docs/model_round3.md)}
