@@ -1,6 +1,7 @@
 """The controller core's compiled kernels against its numpy path, the reference: the same floats
 to the last bit. The pendulum estimator's propagation (estimator_kernels) on a batch whose cases
-step differently (their own GPS latencies, an outage, a restart), the angle/rate filters
+step differently (their own GPS latencies, an outage, a restart; the numpy path's suspension
+physics on libm's exp, as the compiled one is: test_compiled_estimator.py), the angle/rate filters
 (filter_kernels) on mixed filters, gaps, a measured rate and a clock reset; and how the path is
 chosen (compiled.py)."""
 from __future__ import annotations
@@ -11,7 +12,8 @@ import warnings
 import numpy as np
 import pytest
 
-from boom_roll_controller import compiled
+from boom_roll_common import suspension
+from boom_roll_controller import compiled, pendulum_estimator
 from boom_roll_controller.errors import ParameterError
 from boom_roll_controller.filters import AngleRateFilter
 from boom_roll_controller.params import ControllerParams
@@ -54,7 +56,9 @@ def _feed(est: PendulumEstimator) -> list[np.ndarray]:
 
 
 @needs_numba
-def test_compiled_propagation_is_the_numpy_path_to_the_last_bit() -> None:
+def test_compiled_propagation_is_the_numpy_path_to_the_last_bit(monkeypatch: pytest.MonkeyPatch) -> None:
+    libm = np.vectorize(math.exp, otypes=[float])
+    monkeypatch.setattr(pendulum_estimator, 'S', suspension.physics(suspension.ARRAY_OPS._replace(exp=libm)))
     ref, got = _feed(_estimator('numpy')), _feed(_estimator('compiled'))
     assert len(ref) == len(got) > 300
     assert all(np.isfinite(a).all() for a in ref[-8:])

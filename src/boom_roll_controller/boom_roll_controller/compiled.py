@@ -3,12 +3,17 @@ kernels that do the same float operations in the same order (estimator_kernels,
 filter_kernels): $BOOM_ROLL_CONTROLLER_CORE (`numpy`, `compiled`, `auto`), else `auto` =
 compiled when numba imports, numpy (said once, as a warning) when it does not (the noble lock
 has no numba). numba is imported on first use only. Compiled code is cached on disk (numba's
-cache=True): the first process compiles, the next ones load it.
+cache=True): the first process compiles, the next ones load it; a kernel that calls code of
+other modules (the suspension physics) carries a hash of their sources in its cache key, so a
+change there compiles anew.
 """
 from __future__ import annotations
 
+import hashlib
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 from boom_roll_common.backends import backend_name
@@ -60,11 +65,41 @@ def resolve_backend(choice: str | None = None) -> str:
     return 'compiled'
 
 
-class Kernel:
-    """A Python function compiled by numba on its first call (or loaded from numba's cache)."""
+def source_stamp(modules: Sequence[ModuleType]) -> str:
+    """SHA-256 over the source files of `modules`: a kernel's cache key for the code it calls."""
+    return hashlib.sha256(b''.join(Path(str(m.__file__)).read_bytes() for m in modules)).hexdigest()
 
-    def __init__(self, fn: Callable[..., Any]) -> None:
+
+_registered: set[int] = set()  # ids of the functions made callable from compiled code
+
+
+def _register(numba: Any, roots: Sequence[Callable[..., Any]], error_model: str) -> None:
+    """Make `roots` and every Python function they reach (closure cells, and globals of the
+    roots' own modules) callable from compiled code, each once per process."""
+    modules = {getattr(f, '__module__', '') for f in roots}
+    todo = list(roots)
+    while todo:
+        f = todo.pop()
+        if id(f) in _registered or not hasattr(f, '__code__'):
+            continue  # registered already, or a builtin (math's) numba knows itself
+        _registered.add(id(f))
+        numba.extending.register_jitable(error_model=error_model)(f)
+        todo += [c.cell_contents for c in f.__closure__ or () if callable(c.cell_contents)]
+        todo += [v for k, v in f.__globals__.items() if k in f.__code__.co_names and callable(v)
+                 and getattr(v, '__module__', '') in modules]
+
+
+class Kernel:
+    """A Python function compiled by numba on its first call (or loaded from numba's cache).
+    `uses`: the Python functions it calls (made callable from compiled code first);
+    `error_model`: numba's ('python' raises on a division by zero, 'numpy' gives inf/NaN as
+    numpy does)."""
+
+    def __init__(self, fn: Callable[..., Any], uses: Sequence[Callable[..., Any]] = (),
+                 error_model: str = 'python') -> None:
         self._fn = fn
+        self._uses = tuple(uses)
+        self._error_model = error_model
         self._compiled: Any = None
 
     def __call__(self, *args: Any) -> Any:
@@ -72,5 +107,8 @@ class Kernel:
             numba = _import_numba()
             if numba is None:
                 raise ParameterError('the compiled controller core needs numba, which does not import here')
-            self._compiled = numba.njit(cache=True)(self._fn)
+            if self._uses:
+                import numba.extending
+                _register(numba, self._uses, self._error_model)
+            self._compiled = numba.njit(cache=True, error_model=self._error_model)(self._fn)
         return self._compiled(*args)

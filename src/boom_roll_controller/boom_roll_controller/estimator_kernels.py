@@ -15,6 +15,19 @@ from .compiled import Kernel
 F = npt.NDArray[np.float64]
 
 
+def step_row(out: F, a: int, p: F, g: F, tau: float, k: float, y: F) -> None:
+    """Row a of out (n, 5) over one step: x <- p x + g tau (p (5, 5), g (5,) the step's
+    discretisation), then the rate impulse k (+ on theta', - on eta'); y: scratch (5,)."""
+    for i in range(5):
+        r = p[i]
+        s = (r[0] * out[a, 0] + r[2] * out[a, 2]) + r[4] * out[a, 4]
+        y[i] = s + (r[1] * out[a, 1] + r[3] * out[a, 3]) + g[i] * tau
+    y[1] += k
+    y[3] -= k
+    for i in range(5):
+        out[a, i] = y[i]
+
+
 def _propagate(x: F, phi: F, gam: F, kidx: npt.NDArray[np.int64], tau: F, dw: F, kappa: F) -> F:
     """x (n, 5) propagated through the steps j of kidx (n, J): row a takes step j with the
     discretisation kidx[a, j] of phi (K, n, 5, 5) and gam (K, n, 5), torque tau[a, j] held and
@@ -25,18 +38,9 @@ def _propagate(x: F, phi: F, gam: F, kidx: npt.NDArray[np.int64], tau: F, dw: F,
     for a in range(n):
         for j in range(steps):
             q = kidx[a, j]
-            if q < 0:
-                continue
-            for i in range(5):
-                p = phi[q, a, i]
-                s = (p[0] * out[a, 0] + p[2] * out[a, 2]) + p[4] * out[a, 4]
-                y[i] = s + (p[1] * out[a, 1] + p[3] * out[a, 3]) + gam[q, a, i] * tau[a, j]
-            k = kappa[a] * dw[a, j]
-            y[1] += k
-            y[3] -= k
-            for i in range(5):
-                out[a, i] = y[i]
+            if q >= 0:
+                step_row(out, a, phi[q, a], gam[q, a], tau[a, j], kappa[a] * dw[a, j], y)
     return out
 
 
-propagate = Kernel(_propagate)
+propagate = Kernel(_propagate, uses=(step_row,))

@@ -38,7 +38,7 @@ import numpy.typing as npt
 from boom_roll_common.suspension import ARRAY as S
 from boom_roll_common.suspension import table_rate_array
 
-from . import compiled, estimator_kernels
+from . import compiled, estimator_kernels, pendulum_kernels
 from .estimator import RollEstimator, alpha_beta, kalman_update
 from .filters import finite
 
@@ -53,6 +53,7 @@ _NX = 5  # theta, theta', eta, eta', d
 _EPS_T = 1e-7  # s, instants closer than this are one (float stamps minus float latencies)
 _CACHE_MAX = 64
 _H_TORQUE, _H_RATE = 1, 2  # signals of the pot history beside the relative roll
+_POT_KEYS = 4  # step lengths whose discretisations the compiled on_pot gets at hand
 
 
 # the ControllerParams fields of the model, in PlantModel order
@@ -154,6 +155,31 @@ class PendulumEstimator(RollEstimator):
         # the discretisations depend on the plant only (A, I_e, the noises): set_plant clears them
         self._cache: dict[float, tuple[F, F, F]] = {}
         self._stacks: dict[tuple[float, ...], tuple[F, F]] = {}
+        self._kernel_constants()
+
+    def set_params(self, latency: F, process_noise: F, meas_noise: F, pot_bandwidth: F,
+                   track_boom: B) -> None:
+        super().set_params(latency, process_noise, meas_noise, pot_bandwidth, track_boom)
+        if hasattr(self, 'c'):  # (the base class's __init__ sets them before the plant)
+            self._kernel_constants()
+
+    def _kernel_constants(self) -> None:
+        """The compiled on_pot's inputs that depend on the parameters only: the constants of
+        every case (pendulum_kernels.PARAMS, computed as _torque computes them), the
+        exponents' factors of the trackers and the coil, the discretisations of its steps."""
+        c = self.c
+        derived = {'yield_slope': (c['yield_fraction_2A'] - c['yield_fraction_0A']) * 0.5,
+                   'friction_excess': c['friction_breakaway'] - c['friction'],
+                   'inv_stribeck_velocity': 1.0 / c['stribeck_velocity']}
+        self._kc = np.ascontiguousarray(np.stack([derived[k] if k in derived else c[k]
+                                                  for k in pendulum_kernels.PARAMS], axis=1))
+        tmr = c['coil_time_constant']
+        self._neg_w = -np.stack([self.pot_bw, c['pot_bandwidth']])
+        self._neg_tmr = -np.where(tmr > 0.0, tmr, 1.0)
+        self._ex = np.empty((3, self.n))
+        self._need, self._carry = np.empty(self.n), np.empty((self.n, 2))
+        self._pot_keys: tuple[float, ...] = ()
+        self._pot_stack = (np.empty(0), *self._stack(()))
 
     # ------------------------------------------------------------------ discretisation
     def _disc(self, h: float) -> tuple[F, F, F]:
@@ -246,7 +272,8 @@ class PendulumEstimator(RollEstimator):
         got = self._stacks.get(ks)
         if got is None:
             discs = [self._disc(k) for k in ks]
-            got = (np.stack([d[0] for d in discs]), np.stack([d[1] for d in discs]))
+            got = (np.stack([d[0] for d in discs]) if ks else np.empty((0, self.n, _NX, _NX)),
+                   np.stack([d[1] for d in discs]) if ks else np.empty((0, self.n, _NX)))
             if len(self._stacks) >= _CACHE_MAX:
                 self._stacks.clear()
             self._stacks[ks] = got
@@ -293,6 +320,9 @@ class PendulumEstimator(RollEstimator):
         return tau
 
     def on_pot(self, stamp: float, roll: F, rate: F, good: B, stale: F) -> None:
+        if self.backend == 'compiled':
+            self._on_pot_compiled(stamp, roll, rate, good, stale)
+            return
         dt = stamp - self.b_stamp
         w_prev, tau_prev, phi_prev = self.f_rate, self._tau, self.f_angle
         super().on_pot(stamp, roll, rate, good, stale)
@@ -313,6 +343,42 @@ class PendulumEstimator(RollEstimator):
             self.xn = self._steps(self.xn, _keys(h, steps)[:, None], steps[:, None],
                                   (0.5 * (tau_prev + tau))[:, None], finite(self.f_rate - w_prev)[:, None])
         self.tn = np.where(live, stamp, self.tn)
+
+    def _on_pot_compiled(self, stamp: float, roll: F, rate: F, good: B, stale: F) -> None:
+        """on_pot in one kernel call (pendulum_kernels.on_pot); the exponentials of the
+        trackers' and the coil's step on numpy, as the numpy path computes them (the values
+        the kernel uses are those of its updating cases, whose step is in (0, stale])."""
+        dt = stamp - self.b_stamp
+        dtc = np.minimum(np.maximum(dt, 0.0), stale)
+        ex = self._ex
+        np.multiply(self._neg_w, dtc, out=ex[:2])
+        np.divide(dtc, self._neg_tmr, out=ex[2])
+        np.exp(ex, out=ex)
+        hist = self.hist
+        hist.push(stamp)
+        prev = (hist.pos - 2) % hist.size if hist.count > 1 else -1
+        keys, phi, gam = self._pot_stack
+        left = pendulum_kernels.on_pot(
+            stamp, roll, rate, good, stale, dt, ex, self.b_angle, self.b_rate, self.b_stamp,
+            self.f_angle, self.f_rate, self.i_cmd, self.i_mr, self.w_mr, self.z_f, self._tau,
+            self._kc, hist.v, (hist.pos - 1) % hist.size, prev, self.xn, self.tn, keys, phi, gam,
+            self._kappa, self._need, self._carry)
+        if left:
+            self._pot_steps()
+
+    def _pot_steps(self) -> None:
+        """The state now's steps the kernel left (their length not among the pot stack's):
+        taken here, and their lengths added to the stack (the newest few kept)."""
+        need = self._need
+        rows = need > 0.0
+        found = np.unique(need[rows])
+        phi, gam = self._stack(tuple(found.tolist()))
+        kidx = np.where(rows, np.searchsorted(found, need), -1)[:, None]
+        self.xn = estimator_kernels.propagate(self.xn, phi, gam, kidx, self._carry[:, :1],
+                                              self._carry[:, 1:], self._kappa)
+        ks = tuple(dict.fromkeys(found.tolist() + list(self._pot_keys)))[:_POT_KEYS]
+        self._pot_keys = ks
+        self._pot_stack = (np.array(ks), *self._stack(ks))
 
     def _run(self, x: F, P: F | None, t0: F, t1: F, mask: B) -> tuple[F, F | None]:
         """Propagate the rows in `mask` from t0 to t1 (n,) through the torque history (its

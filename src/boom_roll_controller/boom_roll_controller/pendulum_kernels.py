@@ -1,0 +1,191 @@
+"""The pendulum estimator's per-pot-sample path compiled by numba (compiled.py chooses the path):
+both alpha-beta trackers, the suspension torque, the pot history's three signals and the state
+"now", one loop over the cases in one call. The numpy path (PendulumEstimator.on_pot) is the
+reference; this does its float operations in its order.
+
+The suspension physics is boom_roll_common.suspension's own SCALAR definition, compiled here
+(its source hash is part of the kernel's cache key); the MR table is looked up the way
+np.interp computes it. Exactness: every operation but a transcendental gives numpy's bits. The
+trackers' and the coil's exponentials depend on the step only and come in computed by numpy
+(`ex`), so the trackers stay numpy's to the bit; the hysteretic states' exponentials (Bouc-Wen,
+LuGre) depend on the state and are libm's here, which differs from numpy's SIMD exp by an ulp
+in a few per cent of values: the torque, and what it drives, agree to ~1e-15 relative, not to
+the bit (tests/controller/test_compiled_estimator.py holds them to a bound).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+
+from boom_roll_common import suspension
+from boom_roll_common.damper import CURRENT_TABLE_A, RATE_TABLE_NS_M
+
+from . import estimator_kernels
+from .compiled import Kernel, source_stamp
+from .estimator_kernels import step_row
+
+F = npt.NDArray[np.float64]
+B = npt.NDArray[np.bool_]
+
+V_REF = 0.075  # m/s, the damper velocity at which the study's current/rate table holds
+EPS_T = 1e-7  # s, instants closer than this are one (PendulumEstimator's)
+_MAX = float(np.finfo(np.float64).max)
+_TI = np.asarray(CURRENT_TABLE_A, dtype=np.float64)
+_TC = np.asarray(RATE_TABLE_NS_M, dtype=np.float64)
+
+# the columns of the per-case constants (PendulumEstimator.set_plant builds them)
+PARAMS = ('pot_bandwidth', 'coil_time_constant', 'damper_lever_arm', 'preyield_displacement',
+          'yield_fraction_0A', 'yield_slope', 'friction', 'friction_excess', 'inv_stribeck_velocity',
+          'bristle_stiffness', 'bristle_damping', 'stop_angle', 'centering_stiffness',
+          'suspension_damping', 'stop_stiffness', 'stop_damping')
+
+_S = suspension.SCALAR
+coil_step, bouc_wen_step, yield_split, mr_force = _S.coil_step, _S.bouc_wen_step, _S.yield_split, _S.mr_force
+lugre_g, lugre_step, friction_torque = _S.lugre_g, _S.lugre_step, _S.friction_torque
+stop_penetration, suspension_torque = _S.stop_penetration, _S.suspension_torque
+
+
+def finite(x: float) -> float:
+    """np.nan_to_num of one float: NaN 0, +-inf the largest finite floats."""
+    if x != x:
+        return 0.0
+    if x > _MAX:
+        return _MAX
+    if x < -_MAX:
+        return -_MAX
+    return x
+
+
+def table_rate(i: float) -> float:
+    """N*s/m, the MR table rate at coil current i (A): np.interp's arithmetic on the table."""
+    last = _TI.shape[0] - 1
+    if i != i:
+        return i
+    if i < _TI[0]:
+        return float(_TC[0])
+    if i > _TI[last]:
+        return float(_TC[last])
+    j = 0
+    while j < last and _TI[j + 1] <= i:
+        j += 1
+    if j == last or _TI[j] == i:
+        return float(_TC[j])
+    slope = (_TC[j + 1] - _TC[j]) / (_TI[j + 1] - _TI[j])
+    return float(slope * (i - _TI[j]) + _TC[j])
+
+
+def tracker(angle: float, rate: float, dt: float, roll: float, meas: float, good: bool,
+            stale: float, z: float) -> tuple[float, float, bool]:
+    """estimator.alpha_beta of one case, z = exp(-w dt) given: (angle, rate, restarted)."""
+    restart = good and (not math.isfinite(angle) or dt <= 0.0 or dt > stale)
+    measured = math.isfinite(meas)
+    if restart:
+        return roll, (meas if measured else 0.0), True
+    if not good:
+        return angle, rate, False
+    alpha = 1.0 - z * z
+    d = 1.0 - z
+    beta = d * d / dt
+    pred = angle + rate * dt
+    res = roll - pred
+    return pred + alpha * res, (meas if measured else rate + beta * res), False
+
+
+def torque(a: int, st: tuple[F, F, F], i_cmd: float, h: float, decay: float, dphi: float,
+           restart: bool, phi: float, v: float, c: F) -> float:
+    """PendulumEstimator._torque of case a: row a of st = (i_mr, w_mr, z_f) advanced over the step h
+    (s, coil decay exp(-h / tau) given) and the relative roll increment dphi; returns the
+    suspension torque (N*m) at relative roll phi, rate v; c: the case's constants (PARAMS)."""
+    rd = c[2]
+    if restart:
+        i_mr, w_mr = i_cmd, 0.0
+    else:
+        i_mr = coil_step(st[0][a], i_cmd, decay)
+        w_mr = bouc_wen_step(st[1][a], rd * dphi, c[3])
+    f_y, c0 = yield_split(table_rate(i_mr), min(max(i_mr, 0.0), 2.0), c[4], c[5], V_REF)
+    f_mr = mr_force(f_y, w_mr, c0, rd * v)
+    tc, s0 = c[6], c[9]
+    g = max(lugre_g(v, tc, c[7], c[8]), 1e-9)
+    z_old = st[2][a]
+    z_f = 0.0 if restart else lugre_step(z_old, dphi, g, s0)
+    dz = (z_f - z_old) / h if h > 0.0 else 0.0
+    t_f = friction_torque(z_f, dz, s0, c[10])
+    pen = stop_penetration(phi, c[11])
+    st[0][a], st[1][a], st[2][a] = i_mr, w_mr, z_f
+    return float(suspension_torque(phi, v, f_mr, t_f, pen, c[12], c[13], rd, c[14], c[15]))
+
+
+def held(hv: F, s: int, a: int, col: int, prev: int, value: float, good: bool, default: float) -> None:
+    """History.set_held of one case: signal s at column col is value where good, else the
+    column prev's (default when prev < 0)."""
+    if good:
+        hv[s, a, col] = value
+    else:
+        hv[s, a, col] = hv[s, a, prev] if prev >= 0 else default
+
+
+def _make(stamp: str):  # type: ignore[no-untyped-def]
+    # `stamp` (the physics sources' hash) is the kernel's one closure cell: numba's cache key
+    # hashes the cells, so a change in suspension.py compiles anew
+    def on_pot(t: float, roll: F, rate: F, good: B, stale: F, dt: F, ex: F, b_angle: F, b_rate: F,
+               b_stamp: F, f_angle: F, f_rate: F, i_cmd: F, i_mr: F, w_mr: F, z_f: F, tau_last: F,
+               c: F, hv: F, col: int, prev: int, xn: F, tn: F, ks: F, phi: F, gam: F, kappa: F,
+               need: F, carry: F) -> int:
+        """One pot sample at t of every case: both trackers' (angle, rate), b_stamp, the
+        suspension states (i_mr, w_mr, z_f), tau_last, the history's newest column and the
+        state now xn, tn advanced in place (n,); ex (3, n): exp(-w dt) of both trackers and
+        exp(-dt / tau) of the coil. The step of xn takes the discretisation of ks[q] (phi
+        (K, n, 5, 5), gam (K, n, 5)) equal to its rounded length; a row whose length is not in
+        ks is left to the caller: need[a] its key (else -1), carry[a] its (torque, rate jump).
+        Returns how many rows were left."""
+        if len(stamp) == 0:
+            raise ValueError('no source stamp')
+        y = np.empty(5)
+        st = (i_mr, w_mr, z_f)
+        left = 0
+        for a in range(roll.shape[0]):
+            g, d, r, m = good[a], dt[a], roll[a], rate[a]
+            b_angle[a], b_rate[a], _ = tracker(b_angle[a], b_rate[a], d, r, m, g, stale[a], ex[0, a])
+            if g:
+                b_stamp[a] = t
+            held(hv, 0, a, col, prev, r, g, math.nan)
+            phi_prev, w_prev = f_angle[a], f_rate[a]
+            fa, fr, restart = tracker(phi_prev, w_prev, d, r, m, g, stale[a], ex[1, a])
+            f_angle[a], f_rate[a] = fa, fr
+            upd = g and not restart
+            d_t = d if g else 0.0
+            h = 0.0 if restart or not math.isfinite(d_t) else max(d_t, 0.0)
+            decay = (1.0 if h == 0.0 else ex[2, a]) if c[a, 1] > 0.0 else 0.0
+            dphi = 0.0 if restart else finite(fa - phi_prev)
+            tau = torque(a, st, i_cmd[a], h, decay, dphi, restart, finite(fa), finite(fr), c[a])
+            tau_prev = tau_last[a]
+            if g:
+                tau_last[a] = tau
+            tau_now, w_now = finite(tau_last[a]), finite(fr)
+            held(hv, 1, a, col, prev, tau_now, g, tau_now)
+            held(hv, 2, a, col, prev, w_now, g, w_now)
+            need[a] = -1.0
+            if not (upd and math.isfinite(xn[a, 0]) and t > tn[a]):
+                continue
+            hn = t - tn[a]
+            tn[a] = t
+            if hn <= EPS_T:
+                continue
+            key = np.rint(hn * 1e7) / 1e7
+            tau_bar, dw = 0.5 * (tau_prev + tau), finite(fr - w_prev)
+            q = 0
+            while q < ks.shape[0] and ks[q] != key:
+                q += 1
+            if q < ks.shape[0]:
+                step_row(xn, a, phi[q, a], gam[q, a], tau_bar, kappa[a] * dw, y)
+            else:
+                need[a], carry[a, 0], carry[a, 1] = key, tau_bar, dw
+                left += 1
+        return left
+    return on_pot
+
+
+on_pot = Kernel(_make(source_stamp([suspension, estimator_kernels])),
+                uses=(finite, table_rate, tracker, torque, held, step_row, *_S), error_model='numpy')
