@@ -2,7 +2,10 @@
 command out latency through rclpy in one process at 100 Hz input, beside a bare rclpy pub/sub
 round trip measured in the same run. Prints numbers; asserts nothing.
 
-    source .venv/ros_env.sh && python tests/benchmarks/bench_controller.py [--seconds 10]
+    source .venv/ros_env.sh && PYTHONPATH=tests python tests/benchmarks/bench_controller.py [--seconds 10]
+
+The core part also times the `estimated` preset (pendulum estimator) per message: a boom pot
+sample (100 Hz), a GPS sample (10 Hz), a tick (50 Hz), one case.
 
 Paths measured (one SingleThreadedExecutor, one process, loopback DDS):
   reference  driver publishes BoomState on /bench/ping, an echo node republishes it on
@@ -89,6 +92,36 @@ def bench_core(iterations: int) -> None:
         ticks.append(time.perf_counter() - p0)
     print(line(f'tick, {n} cases', ticks))
     print(f'{"  = per case per tick":<46} p50={pct(ticks, 50) / n * 1e6:9.3f} us')
+
+
+def bench_estimated(iterations: int) -> None:
+    from boom_roll_controller.core import Controller
+    from boom_roll_controller.params import load_params_file
+    from boom_roll_controller.presets import config_file
+    from support import synthetic as syn
+
+    print('== core (no ROS), one case, estimated preset (pendulum estimator), per call')
+    ctl = Controller(load_params_file(config_file('controller_estimated.yaml')))
+    times: dict[str, list[float]] = {'on_boom (pot sample, 100 Hz)': [], 'on_chassis (GPS sample, 10 Hz)': [],
+                                     'step (one control tick, 50 Hz)': []}
+    t_bo, t_ch, t_st = times.values()
+    for k in range(iterations):
+        t = k * 0.01
+        b = syn.boom(t, roll=0.01 * np.sin(0.9 * t))
+        p0 = time.perf_counter()
+        ctl.on_boom(b)
+        t_bo.append(time.perf_counter() - p0)
+        if k % 10 == 0:
+            c = syn.chassis(t, roll=0.02 * np.sin(0.5 * t))
+            p0 = time.perf_counter()
+            ctl.on_chassis(c)
+            t_ch.append(time.perf_counter() - p0)
+        if k % 2 == 1:
+            p0 = time.perf_counter()
+            ctl.step(t)
+            t_st.append(time.perf_counter() - p0)
+    for name, xs in times.items():
+        print(line(name, xs[len(xs) // 10:]))  # after a warm-up (the kernels' first calls)
 
 
 def bench_ros(seconds: float) -> None:
@@ -211,6 +244,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     print(f'python {sys.version.split()[0]}, numpy {np.__version__}, {os.cpu_count()} CPUs')
     bench_core(args.iterations)
+    bench_estimated(args.iterations)
     if not args.no_ros:
         bench_ros(args.seconds)
     return 0

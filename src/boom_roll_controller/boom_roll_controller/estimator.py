@@ -125,7 +125,11 @@ class RollEstimator:
     def on_gps(self, stamp: float, roll: F, good: B, stale: F) -> None:
         """A chassis roll sample stamped `stamp`, measured at stamp - latency."""
         tm = stamp - self.latency
-        phi_b = self.pot_at(tm)
+        self._track_gps(stamp, tm, roll, self.pot_at(tm), good, stale)
+
+    def _track_gps(self, stamp: float, tm: F, roll: F, phi_b: F, good: B, stale: F) -> None:
+        """on_gps's filter update, the pot's relative roll phi_b at the measurement instants tm
+        given."""
         z = np.where(self.track_boom, roll + phi_b, roll)
         good = good & np.isfinite(z)
         dt = tm - self.t_meas

@@ -53,6 +53,9 @@ _NX = 5  # theta, theta', eta, eta', d
 _EPS_T = 1e-7  # s, instants closer than this are one (float stamps minus float latencies)
 _CACHE_MAX = 64
 _H_TORQUE, _H_RATE = 1, 2  # signals of the pot history beside the relative roll
+# a restarted posterior's variances of theta' (rad/s), eta (rad), eta' (rad/s), d (rad/s^2)
+# (theta's is the GPS's own)
+_P0 = np.array([0.0, 0.05 ** 2, 0.01 ** 2, 0.06 ** 2, 0.3 ** 2])
 _POT_KEYS = 4  # step lengths whose discretisations the compiled on_pot gets at hand
 
 
@@ -386,6 +389,20 @@ class PendulumEstimator(RollEstimator):
         does not depend on the input: one step over the whole interval gives it exactly."""
         if not self.hist.count or not mask.any():
             return x, P
+        h = self.hist
+        if self.backend == 'compiled':
+            keys, tau_bar, dw, M = pendulum_kernels.run_inputs(h.t, h.pos, h.count, h.v, t0, t1, mask)
+        else:
+            keys, tau_bar, dw, M = self._run_inputs(t0, t1, mask)
+        if M.any():
+            x = self._steps(x, keys, M, tau_bar, dw)
+        if P is not None:
+            _, P = self._advance(x, P, np.where(mask, t1 - t0, 0.0), np.zeros(self.n), np.zeros(self.n), mask)
+        return x, P
+
+    def _run_inputs(self, t0: F, t1: F, mask: B) -> tuple[F, F, F, B]:
+        """_run's steps, each (n, J): their rounded lengths, torques held, rate jumps, and
+        which rows step."""
         ts = self.hist.stamps()
         lo, hi = float(np.min(t0[mask])), float(np.max(t1[mask]))
         inner = ts[(ts > lo + _EPS_T) & (ts < hi - _EPS_T)]
@@ -394,25 +411,19 @@ class PendulumEstimator(RollEstimator):
         ends = np.maximum(ends, t0[:, None])
         pts = np.concatenate([t0[:, None], ends], axis=1)
         u, w = self.hist.at_signals(pts, (_H_TORQUE, _H_RATE))
-        # every step's inputs, masks and rounded lengths at once; the loop only propagates
         H = pts[:, 1:] - pts[:, :-1]
-        tau_bar = 0.5 * (u[:, :-1] + u[:, 1:])
-        dw = w[:, 1:] - w[:, :-1]
         M = mask[:, None] & (H > _EPS_T)
-        if M.any():
-            x = self._steps(x, _keys(H, M), M, tau_bar, dw)
-        if P is not None:
-            _, P = self._advance(x, P, np.where(mask, t1 - t0, 0.0), np.zeros(self.n), np.zeros(self.n), mask)
-        return x, P
+        return _keys(H, M), 0.5 * (u[:, :-1] + u[:, 1:]), w[:, 1:] - w[:, :-1], M
 
     # ------------------------------------------------------------------ GPS
     def on_gps(self, stamp: float, roll: F, good: B, stale: F) -> None:
         g_prev = self.g_stamp.copy()
-        super().on_gps(stamp, roll, good, stale)  # the kinematic filter runs beside
+        tm = stamp - self.latency
+        phi_b = self.pot_at(tm)
+        self._track_gps(stamp, tm, roll, phi_b, good, stale)  # the kinematic filter runs beside
         if not self.pendulum.any():
             return
-        tm = stamp - self.latency
-        z = roll + self.pot_at(tm)
+        z = roll + phi_b
         good = good & np.isfinite(z) & self.pendulum
         oldest = self.hist.stamps()[0] if self.hist.count else np.inf
         # (a previous instant older than the kept torque history cannot be run forward)
@@ -421,18 +432,17 @@ class PendulumEstimator(RollEstimator):
         upd = good & ~restart
         x, P_ = self._run(finite(self.xm), self.Pm, self.tm, tm, upd)
         assert P_ is not None
-        P = P_
-        xu, Pu = kalman_update(x, P, z, self.r)
-        x0 = np.zeros((self.n, _NX))
-        x0[:, 0] = z
-        P0 = np.zeros((self.n, _NX, _NX))
-        P0[:, 0, 0] = self.r
-        P0[:, 1, 1] = 0.05 ** 2
-        P0[:, 2, 2] = 0.01 ** 2
-        P0[:, 3, 3] = 0.06 ** 2
-        P0[:, 4, 4] = 0.3 ** 2
-        self.xm = np.where(restart[:, None], x0, np.where(upd[:, None], xu, self.xm))
-        self.Pm = np.where(restart[:, None, None], P0, np.where(upd[:, None, None], Pu, self.Pm))
+        if self.backend == 'compiled':
+            self.xm, self.Pm = pendulum_kernels.gps_update(x, P_, z, self.r, restart, upd, self.xm, self.Pm, _P0)
+        else:
+            xu, Pu = kalman_update(x, P_, z, self.r)
+            x0 = np.zeros((self.n, _NX))
+            x0[:, 0] = z
+            P0 = np.zeros((self.n, _NX, _NX))
+            P0[:, 0, 0] = self.r
+            P0[:, np.arange(1, _NX), np.arange(1, _NX)] = _P0[1:]
+            self.xm = np.where(restart[:, None], x0, np.where(upd[:, None], xu, self.xm))
+            self.Pm = np.where(restart[:, None, None], P0, np.where(upd[:, None, None], Pu, self.Pm))
         self.tm = np.where(good, tm, self.tm)
         # the state "now": re-run from the measurement instant to the newest pot sample
         t_last = self.hist.stamps()[-1] if self.hist.count else -np.inf

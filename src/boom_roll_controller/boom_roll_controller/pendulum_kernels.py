@@ -1,7 +1,9 @@
 """The pendulum estimator's per-pot-sample path compiled by numba (compiled.py chooses the path):
 both alpha-beta trackers, the suspension torque, the pot history's three signals and the state
-"now", one loop over the cases in one call. The numpy path (PendulumEstimator.on_pot) is the
-reference; this does its float operations in its order.
+"now", one loop over the cases in one call; for a GPS sample, the runs' steps through the
+history (their lengths and interpolated inputs; estimator_kernels propagates) and the posterior's
+update. The numpy path (PendulumEstimator) is the reference; this does its float operations in
+its order.
 
 The suspension physics is boom_roll_common.suspension's own SCALAR definition, compiled here
 (its source hash is part of the kernel's cache key); the MR table is looked up the way
@@ -124,6 +126,90 @@ def held(hv: F, s: int, a: int, col: int, prev: int, value: float, good: bool, d
         hv[s, a, col] = value
     else:
         hv[s, a, col] = hv[s, a, prev] if prev >= 0 else default
+
+
+def _lookup(ts: F, tq: float) -> tuple[int, int, float]:
+    """History.at_signals' lookup of one time tq in the kept stamps ts (oldest first): the
+    indices into ts of the samples below and above, and the weight of the one above."""
+    count = ts.shape[0]
+    k, top = 0, count  # np.searchsorted(ts, tq, side='right'), NaN past the end
+    while k < top:
+        mid = (k + top) // 2
+        if ts[mid] <= tq or tq != tq:
+            k = mid + 1
+        else:
+            top = mid
+    lo, hi = min(max(k - 1, 0), count - 1), min(max(k, 0), count - 1)
+    w = (tq - ts[lo]) / (ts[hi] - ts[lo]) if hi > lo else 0.0
+    return lo, hi, min(max(finite(w), 0.0), 1.0)
+
+
+def _run_inputs(t: F, pos: int, count: int, hv: F, t0: F, t1: F,
+                mask: B) -> tuple[F, F, F, B]:
+    """PendulumEstimator._run's steps from t0 to t1 (n,) through the history (stamps t, ring
+    position pos, count kept; signals hv (3, n, size)): (their rounded lengths, torques held,
+    rate jumps, which rows step), each (n, J)."""
+    size, n = t.shape[0], t0.shape[0]
+    order = np.empty(count, dtype=np.int64)
+    ts = np.empty(count)
+    for i in range(count):
+        order[i] = (pos - count + i) % size
+        ts[i] = t[order[i]]
+    lo, hi = math.inf, -math.inf
+    for a in range(n):
+        if mask[a]:
+            lo, hi = min(lo, t0[a]), max(hi, t1[a])
+    inner = [s for s in ts if s > lo + EPS_T and s < hi - EPS_T]
+    steps = len(inner) + 1
+    keys, tau_bar, dw = np.zeros((n, steps)), np.empty((n, steps)), np.empty((n, steps))
+    M = np.zeros((n, steps), dtype=np.bool_)
+    for a in range(n):
+        p0, u0, w0 = t0[a], 0.0, 0.0
+        for j in range(steps + 1):
+            p = t0[a] if j == 0 else max(min(inner[j - 1], t1[a]) if j < steps else t1[a], t0[a])
+            i_lo, i_hi, wq = _lookup(ts, p)
+            u = hv[1, a, order[i_lo]] * (1.0 - wq) + hv[1, a, order[i_hi]] * wq
+            w = hv[2, a, order[i_lo]] * (1.0 - wq) + hv[2, a, order[i_hi]] * wq
+            if j > 0:
+                h = p - p0
+                tau_bar[a, j - 1], dw[a, j - 1] = 0.5 * (u0 + u), w - w0
+                M[a, j - 1] = mask[a] and h > EPS_T
+                if M[a, j - 1]:
+                    keys[a, j - 1] = np.rint(h * 1e7) / 1e7
+            p0, u0, w0 = p, u, w
+    return keys, tau_bar, dw, M
+
+
+run_inputs = Kernel(_run_inputs, uses=(_lookup, finite), error_model='numpy')
+
+
+def _gps_update(x: F, P: F, z: F, r: F, restart: B, upd: B, xm: F, Pm: F, p0: F) -> tuple[F, F]:
+    """The posterior after a GPS value z (n,) of variance r: where `upd`, estimator's
+    kalman_update of the propagated (x (n, 5), P (n, 5, 5)); where `restart`, z with the
+    diagonal covariance (r, p0[1:]); elsewhere (xm, Pm) as they were. New arrays."""
+    xo, Po = xm.copy(), Pm.copy()
+    k = np.empty(5)
+    for a in range(x.shape[0]):
+        if restart[a]:
+            xo[a, :] = 0.0
+            xo[a, 0] = z[a]
+            Po[a, :, :] = 0.0
+            Po[a, 0, 0] = r[a]
+            for i in range(1, 5):
+                Po[a, i, i] = p0[i]
+        elif upd[a]:
+            s = P[a, 0, 0] + r[a]
+            res = z[a] - x[a, 0]
+            for i in range(5):
+                k[i] = P[a, i, 0] / s
+                xo[a, i] = x[a, i] + k[i] * res
+            for i in range(5):
+                for j in range(5):
+                    Po[a, i, j] = 0.5 * ((P[a, i, j] - k[i] * P[a, 0, j]) + (P[a, j, i] - k[j] * P[a, 0, i]))
+    return xo, Po
+
+
+gps_update = Kernel(_gps_update, error_model='numpy')
 
 
 def _make(stamp: str):  # type: ignore[no-untyped-def]
