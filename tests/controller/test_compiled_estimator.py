@@ -37,10 +37,12 @@ def libm_exp(monkeypatch: pytest.MonkeyPatch) -> None:
 
 
 def _pair() -> tuple[PendulumEstimator, PendulumEstimator]:
+    """The numpy and the compiled estimator of PARAMS, the last case on the kinematic model
+    tracking the chassis."""
     n = len(PARAMS)
     args = (np.array([p.estimator_latency for p in PARAMS]), np.full(n, 2.0), np.full(n, 5e-4),
-            np.full(n, 60.0), np.ones(n, dtype=bool))
-    return tuple(PendulumEstimator(n, *args, plant=plant_arrays(PARAMS), pendulum=np.ones(n, dtype=bool),
+            np.full(n, 60.0), np.array([True, True, False]))
+    return tuple(PendulumEstimator(n, *args, plant=plant_arrays(PARAMS), pendulum=np.array([True, True, False]),
                                    backend=b) for b in ('numpy', 'compiled'))  # type: ignore[return-value]
 
 
@@ -81,7 +83,7 @@ def test_with_libms_exp_the_kernel_is_the_numpy_path_to_the_last_bit(libm_exp: N
         if k % 50 == 0:
             for a, b in zip(ref.estimate(k * 0.01), got.estimate(k * 0.01), strict=True):
                 np.testing.assert_array_equal(b, a)
-    assert np.isfinite(ref.xn).all() and np.ptp(ref.w_mr) > 0.0
+    assert np.isfinite(ref.xn[:2]).all() and np.isfinite(ref.x).all() and np.ptp(ref.w_mr) > 0.0
     # the jittered stamps' steps were taken outside the kernel too (their lengths new to it)
     assert len(got._pot_keys) == (4 if jitter else 2)
 

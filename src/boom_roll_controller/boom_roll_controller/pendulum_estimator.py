@@ -153,6 +153,7 @@ class PendulumEstimator(RollEstimator):
         A[:, 3, 2] -= wq2
         A[:, 3, 3] -= cq
         self._A = A
+        self._a1 = np.ascontiguousarray(A[:, 1, :])
         self._inv_ie = 1.0 / ie
         self._kappa = c['pivot_coupling'] / ie  # theta' jump per unit jump of w_b
         # the discretisations depend on the plant only (A, I_e, the noises): set_plant clears them
@@ -453,6 +454,11 @@ class PendulumEstimator(RollEstimator):
 
     # ------------------------------------------------------------------ estimates at a tick
     def estimate(self, now: float) -> tuple[F, F, F, F]:
+        if self.backend == 'compiled':
+            out: tuple[F, F, F, F] = pendulum_kernels.estimate(
+                now, self.x, self.t_meas, self.b_angle, self.b_rate, self.b_stamp, self.track_boom,
+                self.pendulum, self.xn, self.tn, self._a1, self._tau, self._inv_ie, self.f_angle, self.f_rate)
+            return out
         kin = super().estimate(now)
         if not self.pendulum.any():
             return kin

@@ -2,7 +2,7 @@
 both alpha-beta trackers, the suspension torque, the pot history's three signals and the state
 "now", one loop over the cases in one call; for a GPS sample, the runs' steps through the
 history (their lengths and interpolated inputs; estimator_kernels propagates) and the posterior's
-update. The numpy path (PendulumEstimator) is the reference; this does its float operations in
+update; the estimates at a tick. The numpy path (PendulumEstimator) is the reference; this does its float operations in
 its order.
 
 The suspension physics is boom_roll_common.suspension's own SCALAR definition, compiled here
@@ -210,6 +210,48 @@ def _gps_update(x: F, P: F, z: F, r: F, restart: B, upd: B, xm: F, Pm: F, p0: F)
 
 
 gps_update = Kernel(_gps_update, error_model='numpy')
+
+
+def _max0(v: float) -> float:
+    """np.maximum(v, 0.0) (NaN and -0.0 kept)."""
+    return v if v >= 0.0 or v != v else 0.0
+
+
+def _lead(x: F, a: int, tau: float, acc: float) -> tuple[float, float]:
+    """(angle, rate) of row a of x (angle, rate first) extrapolated over tau at acceleration acc."""
+    return x[a, 0] + x[a, 1] * tau + 0.5 * acc * tau * tau, x[a, 1] + acc * tau
+
+
+def _estimate(now: float, xk: F, t_meas: F, b_angle: F, b_rate: F, b_stamp: F, track_boom: B,
+              pendulum: B, xn: F, tn: F, a1: F, tau_last: F, inv_ie: F, f_angle: F,
+              f_rate: F) -> tuple[F, F, F, F]:
+    """PendulumEstimator.estimate at now: (chassis roll, chassis rate, boom angle to ground,
+    boom rate to ground), the model's where `pendulum`, the kinematic filter's (state xk
+    (n, 3) at t_meas, RollEstimator.estimate) elsewhere; a1 (n, 5): theta'' per state."""
+    n = xn.shape[0]
+    out = np.empty((4, n))
+    for a in range(n):
+        if pendulum[a]:
+            tau = _max0(now - tn[a]) if math.isfinite(tn[a]) else math.nan
+            acc = ((a1[a, 0] * xn[a, 0] + a1[a, 2] * xn[a, 2]) + a1[a, 4] * xn[a, 4]) \
+                + (a1[a, 1] * xn[a, 1] + a1[a, 3] * xn[a, 3])  # einsum's order
+            ang, w = _lead(xn, a, tau, acc + finite(tau_last[a]) * inv_ie[a])
+            pa, pr, boom = f_angle[a], f_rate[a], True
+        else:
+            tk = now - t_meas[a]
+            tau = _max0(tk) if math.isfinite(tk) else math.nan
+            ang, w = _lead(xk, a, tau, xk[a, 2])
+            pa, pr, boom = b_angle[a], b_rate[a], track_boom[a]
+        tb = _max0(now - b_stamp[a])
+        pb = pa + pr * (tb if math.isfinite(tb) else 0.0)
+        if boom:
+            out[0, a], out[1, a], out[2, a], out[3, a] = ang - pb, w - pr, ang, w
+        else:
+            out[0, a], out[1, a], out[2, a], out[3, a] = ang, w, ang + pb, w + pr
+    return out[0], out[1], out[2], out[3]
+
+
+estimate = Kernel(_estimate, uses=(_max0, _lead, finite), error_model='numpy')
 
 
 def _make(stamp: str):  # type: ignore[no-untyped-def]
