@@ -112,7 +112,8 @@ class PendulumEstimator(RollEstimator):
     def __init__(self, n: int, latency: F, process_noise: F, meas_noise: F, pot_bandwidth: F,
                  track_boom: B, plant: dict[str, F], pendulum: B, backend: str | None = None) -> None:
         super().__init__(n, latency, process_noise, meas_noise, pot_bandwidth, track_boom)
-        # 'compiled' or 'numpy' (compiled.py): the same floats either way
+        # 'compiled' or 'numpy' (compiled.py): the same floats but for the hysteretic states' exp
+        # (libm's in the kernels, numpy's SIMD one here: an ulp apart; pendulum_kernels)
         self.backend = compiled.resolve_backend(backend)
         self.set_plant(plant, pendulum)
         # suspension model states: coil current, Bouc-Wen yield state, LuGre bristle state
