@@ -5,7 +5,7 @@ round trip measured in the same run. Prints numbers; asserts nothing.
     source .venv/ros_env.sh && PYTHONPATH=tests python tests/benchmarks/bench_controller.py [--seconds 10]
 
 The core part also times the `estimated` preset (pendulum estimator) per message: a boom pot
-sample (100 Hz), a GPS sample (10 Hz), a tick (50 Hz), one case.
+sample (100 Hz), a GPS sample (10 Hz), a tick (50 Hz), one case (`--cpu`: in thread CPU time).
 
 Paths measured (one SingleThreadedExecutor, one process, loopback DDS):
   reference  driver publishes BoomState on /bench/ping, an echo node republishes it on
@@ -21,6 +21,7 @@ import argparse
 import os
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -94,13 +95,14 @@ def bench_core(iterations: int) -> None:
     print(f'{"  = per case per tick":<46} p50={pct(ticks, 50) / n * 1e6:9.3f} us')
 
 
-def bench_estimated(iterations: int) -> None:
+def bench_estimated(iterations: int, clock: Callable[[], float] = time.perf_counter) -> None:
     from boom_roll_controller.core import Controller
     from boom_roll_controller.params import load_params_file
     from boom_roll_controller.presets import config_file
     from support import synthetic as syn
 
-    print('== core (no ROS), one case, estimated preset (pendulum estimator), per call')
+    print('== core (no ROS), one case, estimated preset (pendulum estimator), per call'
+          + (', thread CPU time' if clock is time.thread_time else ''))
     ctl = Controller(load_params_file(config_file('controller_estimated.yaml')))
     times: dict[str, list[float]] = {'on_boom (pot sample, 100 Hz)': [], 'on_chassis (GPS sample, 10 Hz)': [],
                                      'step (one control tick, 50 Hz)': []}
@@ -108,18 +110,18 @@ def bench_estimated(iterations: int) -> None:
     for k in range(iterations):
         t = k * 0.01
         b = syn.boom(t, roll=0.01 * np.sin(0.9 * t))
-        p0 = time.perf_counter()
+        p0 = clock()
         ctl.on_boom(b)
-        t_bo.append(time.perf_counter() - p0)
+        t_bo.append(clock() - p0)
         if k % 10 == 0:
             c = syn.chassis(t, roll=0.02 * np.sin(0.5 * t))
-            p0 = time.perf_counter()
+            p0 = clock()
             ctl.on_chassis(c)
-            t_ch.append(time.perf_counter() - p0)
+            t_ch.append(clock() - p0)
         if k % 2 == 1:
-            p0 = time.perf_counter()
+            p0 = clock()
             ctl.step(t)
-            t_st.append(time.perf_counter() - p0)
+            t_st.append(clock() - p0)
     for name, xs in times.items():
         print(line(name, xs[len(xs) // 10:]))  # after a warm-up (the kernels' first calls)
 
@@ -241,10 +243,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--seconds', type=float, default=10.0, help='duration of each rclpy path (s)')
     ap.add_argument('--iterations', type=int, default=20000, help='core iterations')
     ap.add_argument('--no-ros', action='store_true', help='core only')
+    ap.add_argument('--cpu', action='store_true',
+                    help="the estimated preset's per-call times in thread CPU time (a loaded machine's preemption left out)")
     args = ap.parse_args(argv)
     print(f'python {sys.version.split()[0]}, numpy {np.__version__}, {os.cpu_count()} CPUs')
     bench_core(args.iterations)
-    bench_estimated(args.iterations)
+    bench_estimated(args.iterations, time.thread_time if args.cpu else time.perf_counter)
     if not args.no_ros:
         bench_ros(args.seconds)
     return 0
