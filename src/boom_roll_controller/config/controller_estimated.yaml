@@ -41,7 +41,7 @@
     wing_hold_time: 0.5           # s, hold after the cylinders stop (generated per machine)
     wing_ramp_time: 0.5           # s, linear ramp down after the hold
     estimated_reference_rate: 0.05  # rad/s, 0.075 m/s over the 1.49 m damper lever arm
-    skyhook_gain: 0.0             # N*s/m, end-stop term off (docs/controller2.md, previous preset: 60000)
+    skyhook_gain: 0.0             # N*s/m, end-stop term off (docs/controller2.md's end-stop-only variant: 60000)
     skyhook_mode: 'continuous'    # law (string): unused with estimated_force_law true
     estimated_force_law: true     # end-stop term's law (unused with skyhook_gain 0)
     estimated_gate_angle: 0.02618 # rad (1.5 deg): end-stop term's gate (unused with skyhook_gain 0)

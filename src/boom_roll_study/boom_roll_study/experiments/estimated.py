@@ -64,7 +64,7 @@ def candidates(quick: bool = False) -> dict[str, ControllerParams]:
         'style 5 field': load_params_file(preset('style5_field')),
         'skyhook': load_params_file(preset('skyhook')),
         'estimated (preset)': load_params_file(preset('estimated')),
-        'est end-stop (previous preset)': load_params_file(preset('estimated')).replace(**END_STOP_ONLY),
+        'est end-stop term only': load_params_file(preset('estimated')).replace(**END_STOP_ONLY),
         'est gate, kinematic estimator': load_params_file(preset('estimated')).replace(
             **KINEMATIC_GATE),
         'est mode LP2, ungated, kinematic': load_params_file(preset('estimated')).replace(
@@ -382,7 +382,7 @@ def tick_cost(ticks: int = 5000, repeats: int = 3,
 
     from boom_roll_common.samples import BoomSample, ChassisSample, ChassisSource, HeightsSample
     ctls = {'style 5 field': load_params_file(preset('style5_field')),
-            'est end-stop (previous preset)': load_params_file(preset('estimated')).replace(**END_STOP_ONLY),
+            'est end-stop term only': load_params_file(preset('estimated')).replace(**END_STOP_ONLY),
             'est mode LP2, ungated, kinematic': load_params_file(preset('estimated')).replace(
                 **UNGATED_LOWPASS_MODE),
             'est gate, kinematic estimator': load_params_file(preset('estimated')).replace(

@@ -179,7 +179,7 @@ def _run(a: argparse.Namespace) -> int:
     est = load_params_file(preset('estimated'))
     ctls = {'0 A': ControllerParams(style='constant', default_current=0.0),
             '2 A': ControllerParams(style='constant', default_current=2.0),
-            'end-stop (previous preset)': est.replace(**END_STOP_ONLY),
+            'end-stop term only': est.replace(**END_STOP_ONLY),
             'mode, LP2 ungated, kinematic': est.replace(**UNGATED_LOWPASS_MODE),
             'mode (preset)': est}
     for e in a.extra:
