@@ -40,6 +40,7 @@ PURE: dict[str, frozenset[str]] = {
         'graph_guard', 'package_checks', 'param_specs', 'suspension', 'cli_args', 'guard')},
     **{f'boom_roll_controller.{m}': ROS | {'can'} for m in (
         'errors', 'params', 'filters', 'triggers', 'state_machine', 'inputs', 'core', 'presets', 'estimator', 'estimator_kernels', 'filter_kernels', 'compiled',
+        'law_kernels',
         'pendulum_estimator', 'param_spec', 'output', 'estimator_params', 'laws', 'laws.base', 'laws.constant',
         'laws.trigger', 'laws.skyhook', 'laws.estimated')},
     **{f'boom_roll_bridge.{m}': ROS for m in (

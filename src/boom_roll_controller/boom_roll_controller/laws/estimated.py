@@ -15,6 +15,8 @@ import numpy as np
 from boom_roll_common.damper import current_to_rate
 from boom_roll_common.samples import DamperMode
 
+from .. import compiled
+from .. import law_kernels as lk
 from ..estimator import RollEstimator
 from ..estimator_params import ESTIMATOR_PARAMETERS
 from ..filters import finite
@@ -121,6 +123,9 @@ _GATE_HI_HZ, _GATE_HI_K = math.sqrt(1.0 * 3.0), 2.0 / math.sqrt(3.0)
 _GATE_LO_HZ, _GATE_LO_K = math.sqrt(0.1 * 0.7), 0.6 / math.sqrt(0.07)
 _GATE_F = np.array([[_GATE_HI_HZ], [_GATE_LO_HZ], [_GATE_LO_HZ]])
 _GATE_K = np.array([[_GATE_HI_K], [_GATE_LO_K], [_GATE_LO_K]])
+# the compiled path's: the three first stages' centres and k, then the second stage's
+_GATE_F0 = _GATE_F[:, 0].copy()
+_GATE_GAIN = np.array([_GATE_HI_K, _GATE_LO_K, _GATE_LO_K, _GATE_HI_K])
 
 
 def resonator(state: F, x: F, f_dt: F | float, k: F | float) -> tuple[F, F]:
@@ -229,6 +234,19 @@ class EstimatedLaw(ControlLaw):
         mode_key = tuple(p.estimated_mode_filter for p in plist)
         self._mode_changed = mode_key != self._mode_key
         self._mode_key = mode_key
+        self._configure_compiled()
+
+    def _configure_compiled(self) -> None:
+        """The compiled path's packed parameters (law_kernels); its coefficients restart."""
+        # 'compiled' or 'numpy' (compiled.py): the same floats either way
+        self._backend = compiled.resolve_backend()
+        self._any_terrain = bool((self._terrain_ratio > 0.0).any())
+        self._any_smooth = bool((self._smooth > 0.0).any())
+        self._end_par = np.stack([self._angle_gain, self._sky_gain, self._ref, self._vmin,
+                                  self._gate_angle, self._look])
+        self._lock_par = np.stack([self._lock_rate, self._lock_ratio, self._lock_c])
+        self._zeros = np.zeros((11, self.n))
+        self._coef: tuple[float, lk.Coefficients] | None = None
 
     def initial(self) -> EstimatedState:
         return EstimatedState()
@@ -253,9 +271,58 @@ class EstimatedLaw(ControlLaw):
         self.estimator.on_command(current)  # the model estimator's torque input
 
     def rate(self, state: EstimatedState, inp: TickInputs) -> LawStep:
+        values = self.estimator.estimate(inp.now)
+        if self._backend == 'compiled':
+            return self._rate_compiled(state, inp, values)
+        return self._rate_numpy(state, inp, values)
+
+    def _outputs(self, values: tuple[F, F, F, F], mode_open: B | None, failsafe: B) -> dict[str, F | B]:
+        out: dict[str, F | B] = dict(zip(OUTPUTS, (np.where(self._mask, v, np.nan) for v in values),
+                                         strict=False))
+        out['est_mode_gate_open'] = (np.zeros(self.n, bool) if mode_open is None
+                                     else self._mask & (self._mode_gain > 0.0) & ~failsafe & mode_open)
+        return out
+
+    def _coefficients(self, dt: float) -> lk.Coefficients:
+        """The compiled path's transcendentals for `dt`, kept while dt repeats."""
+        if self._coef is None or self._coef[0] != dt:
+            self._coef = (dt, lk.coefficients(dt, self._mode_f0, self._mode_w, self._terrain_tau,
+                                              self._lock_tau, self._smooth, _GATE_F0, _GATE_HI_HZ))
+        return self._coef[1]
+
+    def _rate_compiled(self, state: EstimatedState, inp: TickInputs, values: tuple[F, F, F, F]) -> LawStep:
+        """The tick on law_kernels: the numpy path's floats (`_rate_numpy`)."""
+        est, co, z2 = self.estimator, self._coefficients(inp.dt), self._zeros[:2]
+        dflt, fs, m, go = inp.default_rate, inp.failsafe, self._mask, inp.gate_open
+        _, e_ch_rate, e_ang, e_rate = values
+        wb = est.b_rate
+        er, ok_e, on = lk.endstop(e_rate, e_ang, wb, est.b_angle, inp.usable[_CH], inp.usable[_BR],
+                                  go, fs, m, dflt, inp.triggered_rate, self._end_par,
+                                  self._sky_onoff, self._force)
+        lf, gate, mode_open = state.lf, state.gate, None
+        if self._any_mode:
+            mode_open = ok_e
+            if self._any_terrain:
+                gate, terrain = lk.terrain(self._zeros if gate is None else gate, ok_e, self._chassis_last,
+                                           e_ang, co.g_gate, _GATE_GAIN, co.e_terrain,
+                                           self._terrain_ratio, self._free_ratio)
+                mode_open = ok_e & terrain
+            lf, er, on = lk.mode(z2 if lf is None else lf, ok_e, e_rate, wb, er, mode_open, self._mode_bp,
+                                 co.g_mode, self._mode_k, co.e_mode, self._mode_gain, self._ref,
+                                 dflt, self._mode_max, on, m, go, fs)
+        lock, smooth = state.lock, state.rate is not None and self._any_smooth
+        rate, raised, srate, new_lock = lk.finish(
+            er, on, ok_e, z2 if lock is None else lock, lock is not None, self._any_lock,
+            np.stack([e_ch_rate, e_rate]) if self._any_lock else z2, co.e_lock, self._lock_par,
+            state.rate if state.rate is not None else dflt, smooth, co.e_smooth, self._smooth, m, go,
+            fs, dflt)
+        return LawStep(rate, np.where(raised, _TRIGGERED, _DEFAULT),
+                       EstimatedState(srate, lf, gate, new_lock if self._any_lock else lock),
+                       self._outputs(values, mode_open, fs))
+
+    def _rate_numpy(self, state: EstimatedState, inp: TickInputs, values: tuple[F, F, F, F]) -> LawStep:
         est = self.estimator
         dflt, failsafe, m = inp.default_rate, inp.failsafe, self._mask
-        values = self.estimator.estimate(inp.now)
         _, e_ch_rate, e_ang, e_rate = values
         # Semi-active skyhook-angle hybrid on the estimates: desired force ~ gain * (w_bg +
         # k_theta * theta_bg); the damper gives it when it resists the relative motion of now
@@ -290,11 +357,9 @@ class EstimatedLaw(ControlLaw):
                 k = np.where(self._smooth > 0.0, 1.0 - np.exp(-inp.dt / self._smooth), 1.0)
             er = state.rate + (er - state.rate) * k
             e_on = m & ~failsafe & (er > dflt * (1.0 + 1e-9))
-        out = dict(zip(OUTPUTS, (np.where(m, v, np.nan) for v in values), strict=False))
-        out['est_mode_gate_open'] = (np.zeros(self.n, bool) if mode_open is None
-                                     else m & (self._mode_gain > 0.0) & ~failsafe & mode_open)
         return LawStep(np.where(e_on, er, dflt), np.where(e_on, _TRIGGERED, _DEFAULT),
-                       EstimatedState(np.where(failsafe, dflt, er), lf, gate, lock), out)
+                       EstimatedState(np.where(failsafe, dflt, er), lf, gate, lock),
+                       self._outputs(values, mode_open, failsafe))
 
     def _lock_term(self, lock: F | None, dt: float, rates: F, ok_e: B, er: F) -> tuple[F, F]:
         """The lock term: estimated_lock_current where the estimated chassis roll rate's mean
@@ -340,7 +405,7 @@ class EstimatedLaw(ControlLaw):
                 v = np.where(self._mode_bp, v_bp, v)
         s1, s2, v = (np.where(ok_e, a, 0.0) for a in (s1, s2, v))
         gate, terrain = st.gate, ok_e
-        if (self._terrain_ratio > 0.0).any():
+        if self._any_terrain:
             gate, terrain = self._terrain_gate(gate, dt, ok_e, e_ang)
         with np.errstate(invalid='ignore'):
             c = np.clip(self._mode_gain * np.abs(v) / self._ref, inp.default_rate, self._mode_max)
