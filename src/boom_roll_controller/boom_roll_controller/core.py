@@ -28,15 +28,14 @@ from boom_roll_common.samples import BoomSample, ChassisSample, DamperMode, Heig
 from .errors import InputShapeError, ParameterError
 from .filters import FILTER_SPECS, AngleRateFilter, History, RollingStd, WindowState
 from .inputs import (
-    BOOM_RATE_MAX,
-    BOOM_ROLL_MAX,
-    CHASSIS_RATE_MAX,
-    CHASSIS_ROLL_MAX,
-    CYLINDER_EXTENSION_RANGE,
-    CYLINDER_RATE_MAX,
     HEIGHT_RANGE,
     Health,
     Input,
+    boom_code,
+    boom_codes,
+    chassis_code,
+    chassis_codes,
+    first_failing,
     reason_key,
     reason_texts,
 )
@@ -53,7 +52,7 @@ _OK = int(Health.OK)
 _M_DEFAULT, _M_TRIGGERED, _M_FAILSAFE = (int(DamperMode.DEFAULT), int(DamperMode.TRIGGERED),
                                         int(DamperMode.FAILSAFE))
 _STALE, _NO_SAMPLE, _AHEAD = int(Health.STALE), int(Health.NO_SAMPLE), int(Health.AHEAD)
-_FLAGGED, _NOT_FINITE, _OUT_OF_RANGE = int(Health.FLAGGED), int(Health.NOT_FINITE), int(Health.OUT_OF_RANGE)
+_NOT_FINITE = int(Health.NOT_FINITE)
 _BACKWARDS, _BAD_SHAPE, _MISSING_SENSOR = (int(Health.BACKWARDS), int(Health.BAD_SHAPE),
                                           int(Health.MISSING_SENSOR))
 _CH, _BR, _CY, _HE = int(Input.CHASSIS), int(Input.BOOM_ROLL), int(Input.CYLINDERS), int(Input.HEIGHTS)
@@ -94,9 +93,10 @@ class TickState(NamedTuple):
 def _health(a: Arrival, now: float, stale_timeout: F) -> tuple[Ints, Ints | None]:
     """Health of every input at `now` (n_inputs, n), and the arrival codes with AHEAD marked
     if a tick finds a sample ahead (else None)."""
-    last_good = np.stack(a.last_good)
+    # (np.array: a copy like np.stack, a fifth of its cost on small arrays)
+    last_good = np.array(a.last_good)
     age = now - last_good
-    code = np.stack(a.code)
+    code = np.array(a.code)
     ok = code == _OK
     # A stamp far ahead of the clock would look fresh until the clock caught up, hiding a
     # dead sensor: invalid, and it stays so until a new sample replaces it.
@@ -133,6 +133,11 @@ class Controller:
         self._rows = np.arange(n)
         self._shape = (n,)
         self._ones = np.ones(n)
+        # one case's samples of plain floats are checked without numpy (inputs.chassis_code):
+        # their codes are these shared arrays, read-only as every stored code is
+        self._codes = tuple(np.full(n, int(h), dtype=np.int64) for h in Health)
+        for c in self._codes:
+            c.flags.writeable = False
         # Sample-side state: only the on_* methods change it.
         self._period = [math.nan] * _N_INPUTS  # s, smoothed sample interval (lag matching)
         self._heights_map: dict[tuple[str, ...], tuple[Ints, Ints, B]] = {}
@@ -333,14 +338,9 @@ class Controller:
         p = self._period[inp]
         self._period[inp] = dt if math.isnan(p) else 0.9 * p + 0.1 * dt
 
-    def _code(self, flag_ok: B, finite: B, in_range: B) -> Ints:
-        if (flag_ok & finite & in_range).all():
-            out = np.empty(self.n_cases, dtype=np.int64)  # the usual case: 2 arrays, not 6
-            out.fill(_OK)
-            return out
-        return np.where(~flag_ok, _FLAGGED,
-                        np.where(~finite, _NOT_FINITE,
-                                 np.where(~in_range, _OUT_OF_RANGE, _OK)))
+    def _plain(self, *values: Any) -> bool:
+        """One case whose sample fields are plain floats and bools (the node's, the replay's)."""
+        return self.n_cases == 1 and all(type(v) is float or type(v) is bool for v in values)
 
     def _accept(self, inputs: Sequence[int], stamp: float, codes: Sequence[Ints]) -> list[B]:
         """Record an accepted stamp and its inputs' health codes (arrays (n,)); returns, per
@@ -364,15 +364,15 @@ class Controller:
         self.messages_received += 1
         roll = self._vec(s.roll, 'ChassisSample.roll')
         rate = self._vec(s.roll_rate, 'ChassisSample.roll_rate')
-        valid = self._flag(s.valid, 'ChassisSample.valid')
+        valid = None if self._plain(s.roll, s.roll_rate, s.valid) else self._flag(s.valid, 'ChassisSample.valid')
         stamp, ok, newer = self._arrive(_CH_ONLY, s.stamp)
         if not ok:
             self.messages_rejected += 1
             return
-        with np.errstate(invalid='ignore'):
-            finite = np.isfinite(roll) & ~np.isinf(rate)
-            in_range = (np.abs(roll) <= CHASSIS_ROLL_MAX) & ~(np.abs(rate) > CHASSIS_RATE_MAX)
-        code = self._code(valid, finite, in_range)
+        if valid is None:
+            code = self._codes[chassis_code(float(s.roll), float(s.roll_rate), bool(s.valid))]
+        else:
+            code = chassis_codes(roll, rate, valid)
         good, = self._accept(_CH_ONLY, stamp, (code,))
         self.messages_rejected += ~good
         if newer:
@@ -390,21 +390,21 @@ class Controller:
         lv = self._vec(s.left_cylinder_rate, 'BoomSample.left_cylinder_rate')
         rx = self._vec(s.right_cylinder_extension, 'BoomSample.right_cylinder_extension')
         rv = self._vec(s.right_cylinder_rate, 'BoomSample.right_cylinder_rate')
-        roll_valid = self._flag(s.roll_valid, 'BoomSample.roll_valid')
-        cyl_valid = self._flag(s.cylinders_valid, 'BoomSample.cylinders_valid')
+        raw = (s.left_cylinder_extension, s.left_cylinder_rate, s.right_cylinder_extension,
+               s.right_cylinder_rate)
+        flags = None if self._plain(s.roll, s.roll_rate, *raw, s.roll_valid, s.cylinders_valid) else (
+            self._flag(s.roll_valid, 'BoomSample.roll_valid'),
+            self._flag(s.cylinders_valid, 'BoomSample.cylinders_valid'))
         stamp, ok, newer = self._arrive(_BOOM_INPUTS, s.stamp)
         if not ok:
             self.messages_rejected += 1
             return
-        lo, hi = CYLINDER_EXTENSION_RANGE
-        with np.errstate(invalid='ignore'):
-            roll_code = self._code(roll_valid, np.isfinite(roll) & ~np.isinf(rate),
-                                   (np.abs(roll) <= BOOM_ROLL_MAX) & ~(np.abs(rate) > BOOM_RATE_MAX))
-            cyl_code = self._code(
-                cyl_valid,
-                np.isfinite(lx) & np.isfinite(rx) & ~np.isinf(lv) & ~np.isinf(rv),
-                (lx >= lo) & (lx <= hi) & (rx >= lo) & (rx <= hi)
-                & ~(np.abs(lv) > CYLINDER_RATE_MAX) & ~(np.abs(rv) > CYLINDER_RATE_MAX))
+        if flags is None:
+            rc, cc = boom_code(float(s.roll), float(s.roll_rate), tuple(float(x) for x in raw),
+                               bool(s.roll_valid), bool(s.cylinders_valid))
+            roll_code, cyl_code = self._codes[rc], self._codes[cc]
+        else:
+            roll_code, cyl_code = boom_codes(roll, rate, (lx, lv, rx, rv), *flags)
         roll_good, cyl_good = self._accept(_BOOM_INPUTS, stamp, (roll_code, cyl_code))
         # A machine without string pots sends cylinders_valid false: only count it if used.
         self.messages_rejected += ~roll_good | (~cyl_good & self._need[_CY])
@@ -452,8 +452,8 @@ class Controller:
             lo, hi = HEIGHT_RANGE
             with np.errstate(invalid='ignore'):
                 code = np.where(~found, _MISSING_SENSOR,
-                                self._code(np.ones(n, bool), np.isfinite(target),
-                                           (target >= lo) & (target <= hi)))
+                                first_failing(np.ones(n, bool), np.isfinite(target),
+                                              (target >= lo) & (target <= hi)))
             li0, ri0 = np.maximum(li, 0), np.maximum(ri, 0)
             hl, hr = h[self._rows, li0], h[self._rows, ri0]
             with np.errstate(invalid='ignore'):
