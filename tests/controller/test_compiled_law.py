@@ -147,3 +147,32 @@ def test_without_numba_the_law_runs_its_numpy_path(monkeypatch: pytest.MonkeyPat
     monkeypatch.setenv(compiled.ENV_VAR, 'numpy')
     law = Controller(_params()[0]).law('estimated')
     assert isinstance(law, EstimatedLaw) and law._backend == 'numpy'
+
+
+@needs_numba
+def test_the_compiled_state_machine_is_the_numpy_one(monkeypatch: pytest.MonkeyPatch) -> None:
+    from boom_roll_controller.state_machine import TriggerStateMachine
+
+    hold = np.array([0.5, 0.0, 0.5, 0.0, 2.0, 0.13])
+    ramp = np.array([0.1, 0.5, 0.0, 0.0, 3.0, 0.07])
+    rates = (np.full(6, 5e3), np.array([123e3, 64e3, 123e3, 9e3, 5e3, 40e3]), hold, ramp)
+    machines = {}
+    for backend in ('numpy', 'compiled'):
+        monkeypatch.setenv(compiled.ENV_VAR, backend)
+        machines[backend] = TriggerStateMachine(*rates)
+        assert machines[backend].backend == backend
+    rng = np.random.default_rng(3)
+    states = {b: m.initial() for b, m in machines.items()}
+    seen = set()
+    for k in range(3000):
+        now = k * 0.02 + 1e-4 * float(rng.standard_normal())
+        event = rng.random(6) < (0.3 if (k // 100) % 2 else 0.02)
+        reset = rng.random(6) < 0.01 if k % 3 else None
+        got = {}
+        for b, m in machines.items():
+            rate, mode, states[b] = m.step(states[b], now, event, reset)
+            got[b] = (rate, mode, *states[b])
+        for a, c in zip(got['numpy'], got['compiled'], strict=True):
+            np.testing.assert_array_equal(a, c)
+        seen |= set(got['numpy'][1].tolist())
+    assert len(seen) == 4  # triggered, hold, ramp and default all ran

@@ -1,7 +1,8 @@
-"""The estimated law's tick (laws/estimated.py) compiled by numba (compiled.py chooses the path):
-one loop over the cases per part (end-stop term, terrain gate, mode term, lock term with the
-smoothing and the outputs) instead of ~150 numpy calls on (n,) arrays. Each part does the numpy
-path's float operations in its order, so the two agree to the last bit
+"""The control laws' per-tick work compiled by numba (compiled.py chooses the path): the
+estimated law's tick (laws/estimated.py), one loop over the cases per part (end-stop term,
+terrain gate, mode term, lock term with the smoothing and the outputs) instead of ~150 numpy
+calls on (n,) arrays, and the trigger state machine's step (state_machine.py) instead of ~20.
+Each does the numpy path's float operations in its order, so the two agree to the last bit
 (tests/controller/test_compiled_law.py). The transcendentals (tan, exp) depend only on
 parameters and the tick's dt: `coefficients` takes them from numpy (one call each, on the
 numpy path's arguments), whose results do not depend on an array's length or a value's place
@@ -237,3 +238,38 @@ def _finish(er: F, on: B, ok_e: B, lock: F, have_lock: bool, run_lock: bool, rat
 
 
 finish = Kernel(_finish)
+
+
+# ------------------------------------------------------------------ the trigger state machine
+def _machine(t_off: F, active: B, now: float, event: B, reset: B, has_reset: bool, hold: F, ramp: F,
+             low: F, high: F, modes: npt.NDArray[np.int64]) -> tuple[F, npt.NDArray[np.int64], F, B]:
+    """state_machine.TriggerStateMachine.step: (rate, mode, t_off, active) after the tick;
+    modes = DamperMode's (triggered, hold, ramp, default)."""
+    n = t_off.shape[0]
+    rate, mode, t_new = np.empty(n), np.empty(n, dtype=np.int64), np.empty(n)
+    for i in range(n):
+        t, act, ev = t_off[i], active[i], event[i]
+        if has_reset and reset[i]:
+            t, act = math.nan, False
+        if ev:
+            t = math.nan
+        elif act:
+            t = now
+        elapsed = now - t
+        in_hold = elapsed < hold[i]
+        left = hold[i] + ramp[i] - elapsed
+        # with ramp 0 the ramp never runs (left > 0 is in_hold): no division by 0
+        in_ramp = (not in_hold) & (left > 0.0) & (ramp[i] > 0.0)
+        r, k = low[i], 3
+        if ev or in_hold:
+            r, k = high[i], 0 if ev else 1
+        elif in_ramp:
+            frac = left / ramp[i]
+            frac = frac if frac < 1.0 else 1.0  # left > 0: the lower bound 0 never binds
+            r, k = low[i] + (high[i] - low[i]) * frac, 2
+        rate[i], mode[i] = r, modes[k]
+        t_new[i] = math.nan if k == 3 else t
+    return rate, mode, t_new, event.copy()
+
+
+machine = Kernel(_machine)

@@ -4,6 +4,8 @@ goes straight back to triggered.
 
 The machine holds only its rates and times; its state is a `MachineState` value that `step`
 takes and returns, so a caller can evaluate a tick without committing it (Controller.peek).
+`step` runs on numpy or on a compiled kernel (law_kernels.machine; compiled.py chooses): the
+same floats either way.
 """
 from __future__ import annotations
 
@@ -14,11 +16,15 @@ import numpy.typing as npt
 
 from boom_roll_common.samples import DamperMode
 
+from . import compiled
+from . import law_kernels as lk
+
 _TRIGGERED, _HOLD, _RAMP, _DEFAULT = (int(DamperMode.TRIGGERED), int(DamperMode.HOLD),
                                       int(DamperMode.RAMP), int(DamperMode.DEFAULT))
 F = npt.NDArray[np.float64]
 B = npt.NDArray[np.bool_]
 Ints = npt.NDArray[np.int64]
+_MODES = np.array([_TRIGGERED, _HOLD, _RAMP, _DEFAULT], dtype=np.int64)
 
 
 class MachineState(NamedTuple):
@@ -33,6 +39,7 @@ class TriggerStateMachine:
 
     def __init__(self, default_rate: F, triggered_rate: F, hold_time: F, ramp_time: F) -> None:
         self.set_rates(default_rate, triggered_rate, hold_time, ramp_time)
+        self.backend = compiled.resolve_backend()
 
     def set_rates(self, default_rate: F, triggered_rate: F, hold_time: F, ramp_time: F) -> None:
         self.default_rate = np.asarray(default_rate, dtype=np.float64)
@@ -50,6 +57,11 @@ class TriggerStateMachine:
         """Tick `now` with this tick's events, from state `st` (the cases in `reset` first drop
         to default: fail-safe); returns (rate N*s/m, DamperMode, the state after the tick)."""
         t_off, active = st
+        if self.backend == 'compiled':
+            rate_c, mode_c, t_c, active_c = lk.machine(
+                t_off, active, float(now), event, event if reset is None else reset, reset is not None,
+                self.hold_time, self.ramp_time, self.default_rate, self.triggered_rate, _MODES)
+            return rate_c, mode_c, MachineState(t_c, active_c)
         if reset is not None:
             t_off = np.where(reset, np.nan, t_off)
             active = active & ~reset
