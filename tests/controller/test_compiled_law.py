@@ -11,8 +11,9 @@ import math
 import numpy as np
 import pytest
 
+from boom_roll_common import suspension
 from boom_roll_common.samples import BoomSample, ChassisSample, ChassisSource
-from boom_roll_controller import compiled
+from boom_roll_controller import compiled, pendulum_estimator
 from boom_roll_controller.core import Controller
 from boom_roll_controller.laws import TickInputs
 from boom_roll_controller.laws.estimated import EstimatedLaw, EstimatedState
@@ -85,6 +86,9 @@ def _values(o: object) -> list[np.ndarray]:
 
 @needs_numba
 def test_compiled_law_is_the_numpy_path_to_the_last_bit(monkeypatch: pytest.MonkeyPatch) -> None:
+    # the pendulum estimator's numpy path on libm's exp, as its kernels are (test_compiled_estimator.py)
+    libm = np.vectorize(math.exp, otypes=[float])
+    monkeypatch.setattr(pendulum_estimator, 'S', suspension.physics(suspension.ARRAY_OPS._replace(exp=libm)))
     (ref, rates), (got, _) = _run(monkeypatch, 'numpy'), _run(monkeypatch, 'compiled')
     assert len(ref) == len(got) > 5000
     # every estimated case's terms raised the rate at times, and each fell back in the outage
