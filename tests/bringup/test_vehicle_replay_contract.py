@@ -68,6 +68,25 @@ def test_a_log_stamped_beyond_2038_replays_and_records(tmp_path, ros_subprocess_
     shifted = [line for line in done.stderr.splitlines() if 'outside ROS time' in line]
     assert len(shifted) == 1 and 'shifted by -1459565876 s' in shifted[0]
     assert read_bag(tmp_path / 'bag', time_origin='first').counts['/boom/state'] == 100
+    assert f'vehicle: bag {tmp_path / "bag"}: bag holds every message published: ' in done.stdout
+
+
+def test_a_recorder_that_loses_messages_is_rc_1_naming_the_topic(tmp_path, ros_subprocess_env):
+    """The bag writer drops 7 /boom/state messages (a fault injected, not a race): the
+    vehicle compares its bag with what the graph published and says what is missing."""
+    import sys
+
+    log = tmp_path / 'drive.blf'
+    write_sim_can_log(log, seconds=1.0)
+    bag = tmp_path / 'bag'
+    lossy = Path(__file__).with_name('lossy_recorder_vehicle.py')
+    done = subprocess.run([sys.executable, str(lossy), '/boom/state', '7', '--replay', str(log),
+                           '--replay-rate', '0', '--bag', str(bag)],
+                          capture_output=True, text=True, timeout=120, env=ros_subprocess_env(6))
+    assert done.returncode == 1, done.stderr[-3000:]
+    assert (f'vehicle: bag {bag}: INCOMPLETE: the bag lost 7 of the messages the graph published: '
+            '/boom/state 93 of 100') in done.stderr.splitlines()
+    assert 'Traceback' not in done.stderr
 
 
 def test_an_unknown_interface_is_refused_at_once(ros_subprocess_env):

@@ -98,3 +98,18 @@ def test_failure_stops_recording_and_reports_once(tmp_path, monkeypatch):
 def test_periods_are_checked(tmp_path, kwargs, match):
     with pytest.raises(ValueError, match=match):
         BackgroundWriter(BagWriter(tmp_path / 'bag'), **kwargs)
+
+
+def test_the_writer_counts_what_it_gave_the_bag_per_topic(tmp_path):
+    """What the vehicle compares with what its graph published: per topic, after close, the
+    messages the bag was given (two ids of one name add up; refused ones are not counted)."""
+    writer = BackgroundWriter(BagWriter(tmp_path / 'bag', fsync=False), checkpoint_period_s=0.2)
+    writer.start()
+    a, b = writer.add_topic('/a', FLOAT64), writer.add_topic('/b', FLOAT64)
+    for i in range(30):
+        writer.write(a if i % 3 else b, i, _cdr(i))
+    writer.close()
+    assert not writer.write(a, 99, _cdr(99))  # after close: refused, not in the bag
+    assert writer.written_by_topic() == {'/a': 20, '/b': 10}
+    with Reader(tmp_path / 'bag') as reader:
+        assert {c.topic: c.msgcount for c in reader.connections} == {'/a': 20, '/b': 10}

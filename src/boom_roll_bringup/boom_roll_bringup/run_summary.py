@@ -27,9 +27,11 @@ class StatusListener(Node):
         self.tally = FailsafeTally()
         self.first_ns: int | None = None
         self.last_ns: int | None = None
+        self.taken = 0
         self.create_subscription(ControllerStatus, 'controller/status', self._on_status, 1000)
 
     def _on_status(self, msg: Any) -> None:
+        self.taken += 1
         stamp = stamp_ns(msg.header.stamp)
         self.tally.add(stamp, bool(msg.failsafe), str(msg.failsafe_reason))
         self.first_ns = stamp if self.first_ns is None else min(self.first_ns, stamp)

@@ -74,11 +74,14 @@ class FrameBroadcaster(Node):
             raise SimError(f'{NODE_NAME}: parameter machine / imu_xyz / imu_rpy: {error}') from None
         self.prefix = str(p['frame_prefix'])
         self.skipped = 0  # boom/state samples without a valid roll
+        self.taken = 0  # boom/state samples handled
         self._send_static, self._send = _senders(self)
         self.static = static_transforms(machine, imu)
         self._send_static([self._stamped(t, self.get_clock().now().to_msg()) for t in self.static])
         description = self.create_publisher(String, 'robot_description', STATIC_QOS)
         description.publish(String(data=urdf(machine, imu)))
+        # What went out here, before a composer could count its publications.
+        self.latched_published = {'/tf_static': 1, description.topic_name: 1}
         sim_time = bool(self.get_parameter('use_sim_time').value)
         self.create_subscription(BoomState, 'boom/state', self._on_boom, sensor_sub_qos(sim_time))
 
@@ -93,6 +96,7 @@ class FrameBroadcaster(Node):
         return msg
 
     def _on_boom(self, msg: Any) -> None:
+        self.taken += 1
         try:
             if not msg.roll_valid:
                 raise SimError('roll_valid false')

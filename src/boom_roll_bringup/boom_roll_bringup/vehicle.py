@@ -25,6 +25,8 @@ from rosgraph_msgs.msg import Clock
 
 from boom_roll_bridge.errors import BridgeError
 from boom_roll_bringup.graph_runner import running_graph
+from boom_roll_bringup.publish_counts import PublishCounts
+from boom_roll_bringup.replay_end import Consumer, end_replay
 from boom_roll_bringup.ros_args import (
     Composition,
     RosArgs,
@@ -182,7 +184,7 @@ def check_rcl_args(ros: RosArgs) -> None:
 
 def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
     code = 0
-    recorder = summary = lockstep = None
+    recorder = summary = lockstep = ending = None
     replay_finished = False
     with running_graph(['vehicle', *ros_args]) as graph:
         context = graph.context
@@ -205,12 +207,15 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
             graph.before_stop.append(lambda: stop_managed(managed))
             start_managed(managed, opts.managed)
             summary = graph.add(StatusListener(context=context))  # the fail-safe share for the summary
-            graph.add(_frames(opts, context, sim_time))
+            frames = graph.add(_frames(opts, context, sim_time))
+            consumers = [Consumer('controller', lambda: int(controller.controller.messages_received[0]),
+                                  SENSOR_TOPICS),
+                         Consumer.of(summary, ('controller/status',)), Consumer.of(frames, ('boom/state',))]
             if replaying and opts.replay_rate == 0:
                 lockstep = graph.add(ReplayLockstep(bridge, opts.replay, params.control_period,
                                                     context=context))
             elif replaying:
-                graph.add(ReplayClock(context=context))
+                consumers.append(Consumer.of(graph.add(ReplayClock(context=context)), SENSOR_TOPICS))
             if opts.bag is not None:
                 from boom_roll_recorder.node import RecorderConfig, RecorderNode
 
@@ -219,7 +224,10 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
             # managed: the bridge is configured (and makes its guard condition) later
             executor = graph.start(nodes_may_add_guards=opts.managed)
             if replaying:
+                counts = PublishCounts().tap(graph.nodes)
+                counts.add(frames.latched_published)
                 _wait_until_connected(executor, context, bridge, recorder, lockstep is None)
+                counts.mark_start()
                 if lockstep is not None:
                     lockstep.start()
                 else:
@@ -227,7 +235,8 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
             while spin_once(executor, context):
                 done = lockstep.finished if lockstep is not None else bridge.replay_finished
                 if replaying and done:
-                    _drain(executor, context, 0.5)
+                    ending = end_replay(executor, context, counts, recorder,
+                                        [c.resolved(bridge) for c in consumers])
                     code = bridge.finish_replay()  # its summary; 1 lost lines or no usable frame
                     replay_finished = True
                     break
@@ -239,10 +248,14 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
             code = 2
         except Interrupted:
             pass
-    return _summarize(summary, opts.bag if recorder is not None else None,
+    code = _summarize(summary, opts.bag if recorder is not None else None,
                       graph.recorder_error(recorder), code,
                       lockstep.driver if lockstep is not None else None,
                       replay_cut(graph.nodes, opts.replay, replay_finished, code))
+    if ending is None:
+        return code
+    # A recorder that stopped (disk reserve, write error) is already the bag's INCOMPLETE line.
+    return ending.account(None if graph.recorder_error(recorder) else opts.bag, recorder, code)
 
 
 def transition_or_raise(node: Any, transition: str) -> None:
@@ -406,13 +419,6 @@ def _wait_until_connected(executor: Any, context: Context, bridge: Any, recorder
     raise BridgeError(f'replay: the graph did not connect within {timeout_s:.0f} s')
 
 
-def _drain(executor: Any, context: Context, seconds: float) -> None:
-    """Let the last commands and their recording through before stopping."""
-    deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline and spin_once(executor, context, 0.02):
-        pass
-
-
 class ReplayClock(Node):
     """/clock from the newest sensor stamp the bridge published: the log's own time line."""
 
@@ -420,10 +426,12 @@ class ReplayClock(Node):
         super().__init__('replay_clock', **kwargs)
         self._pub = self.create_publisher(Clock, '/clock', 10)
         self._latest = -1
+        self.taken = 0  # sensor samples handled
         for msg_type, topic in zip((ChassisState, BoomState, BoomHeights), SENSOR_TOPICS, strict=True):
             self.create_subscription(msg_type, topic, self._on_sample, 100)
 
     def _on_sample(self, msg: Any) -> None:
+        self.taken += 1
         stamp = stamp_ns(msg.header.stamp)
         if stamp > self._latest:
             self._latest = stamp

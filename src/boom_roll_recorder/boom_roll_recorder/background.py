@@ -77,6 +77,8 @@ class BackgroundWriter:
         self._thread: threading.Thread | None = None
         self._next_topic_id = 0
         self._bag_ids: dict[int, int] = {}
+        self._topic_names: list[str] = []
+        self._written_by_id: list[int] = []
         self._accepted = 0
         self._refused = 0
         self._written = 0
@@ -96,6 +98,13 @@ class BackgroundWriter:
             durable=self.bag.durable_count,
             queue_high_water=self._high_water,
         )
+
+    def written_by_topic(self) -> dict[str, int]:
+        """Messages given to the bag per topic (final once closed)."""
+        counts: dict[str, int] = {}
+        for topic, count in zip(self._topic_names, self._written_by_id, strict=True):
+            counts[topic] = counts.get(topic, 0) + count
+        return counts
 
     def start(self, timeout_s: float = 10.0) -> None:
         """Start the thread and open the bag there; a BagOpenError is raised here."""
@@ -118,6 +127,9 @@ class BackgroundWriter:
         """Queue a new topic; returns the id for write() (valid at once)."""
         topic_id = self._next_topic_id
         self._next_topic_id += 1
+        # Before the topic's first message can be queued, so the writer thread finds its slot.
+        self._topic_names.append(topic)
+        self._written_by_id.append(0)
         self._queue.append(_NewTopic(topic_id, topic, definition, tuple(qos)))
         return topic_id
 
@@ -183,6 +195,7 @@ class BackgroundWriter:
         queue = self._queue
         self._high_water = max(self._high_water, len(queue))
         bag_ids = self._bag_ids
+        written_by_id = self._written_by_id
         write = self.bag.write
         while queue:
             item = queue.popleft()
@@ -191,6 +204,7 @@ class BackgroundWriter:
                 if bag_id is not None:
                     write(bag_id, item[1], item[2])
                     self._written += 1
+                    written_by_id[item[0]] += 1
             else:
                 assert isinstance(item, _NewTopic)
                 bag_ids[item.topic_id] = self.bag.add_topic(item.topic, item.definition, item.qos)

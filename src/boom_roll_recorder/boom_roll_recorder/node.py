@@ -171,6 +171,7 @@ class _TopicRecorder:
         self.clock = clock
         self.header = header
         self.subscription: Subscription | None = None
+        self.taken = 0  # messages taken from the subscription (handed to the writer or refused)
 
     def stamp(self, data: bytes) -> int:
         if self.header:
@@ -185,6 +186,7 @@ class _TopicRecorder:
     def __call__(self, data: bytes) -> None:
         write, topic_id, stamp = self.write, self.topic_id, self.stamp
         write(topic_id, stamp(data), data)
+        self.taken += 1
         sub = self.subscription
         if sub is None:
             return
@@ -196,6 +198,7 @@ class _TopicRecorder:
                     if taken is None:
                         break
                     write(topic_id, stamp(taken[0]), taken[0])
+                    self.taken += 1
         except _rclpy.InvalidHandle:
             pass  # destroyed while shutting down
 
@@ -217,6 +220,7 @@ class RecorderNode(Node):
         self._types = MessageTypes()
         self._wanted = {self.resolve_topic_name(t) for t in config.topics}
         self._recorded: dict[str, Subscription] = {}
+        self._takers: dict[str, _TopicRecorder] = {}
         self._skipped: set[str] = set()
         self._stamp_clock = self.get_clock()
         bag = BagWriter(
@@ -252,6 +256,14 @@ class RecorderNode(Node):
     @property
     def stats(self) -> WriterStats:
         return self._writer.stats
+
+    def taken_by_topic(self) -> dict[str, int]:
+        """Messages taken from each recorded topic's subscription so far."""
+        return {topic: taker.taken for topic, taker in self._takers.items()}
+
+    def written_by_topic(self) -> dict[str, int]:
+        """Messages the bag was given per topic (what it holds once closed)."""
+        return self._writer.written_by_topic()
 
     def wants(self, topic: str) -> bool:
         """Whether `topic` is to be recorded under this configuration."""
@@ -299,7 +311,7 @@ class RecorderNode(Node):
             topic, definition, [offered_qos(p.qos_profile) for p in publishers]
         )
         header = definition.has_header and self.config.stamp is StampSource.HEADER
-        callback = self._callback(topic_id, header)
+        callback = self._takers[topic] = self._callback(topic_id, header)
         callback.subscription = self._recorded[topic] = self.create_subscription(
             msg_class,
             topic,
