@@ -56,7 +56,10 @@ def test_a_corrupt_line_is_skipped_named_and_the_rest_replayed(tmp_path, ros_sub
     assert read_bag(tmp_path / 'bag', time_origin='first').counts['/boom/state'] >= 95  # past the bad line
 
 
-@pytest.mark.parametrize('rate', ['0', '50'])
+# 1: recorded timing (the replay clock's path); 0: lock-step. A rate far above real time
+# (50: the whole log in 20 ms) outruns the graph under load, which is exit 1 naming the samples
+# not taken (tests/bringup/test_replay_end.py), so it cannot be the rate of a clean replay.
+@pytest.mark.parametrize('rate', ['0', '1'])
 def test_a_log_stamped_beyond_2038_replays_and_records(tmp_path, ros_subprocess_env, rate):
     from boom_roll_study.report.bagio import read_bag
 

@@ -53,7 +53,7 @@ PURE: dict[str, frozenset[str]] = {
     **{f'boom_roll_recorder.{m}': ROS for m in ('typestore', 'writer', 'background', 'recover', 'errors',
                                                   'mcap_records')},
     **{f'boom_roll_bringup.{m}': ROS | {'can'} for m in ('bench_report', 'ros_args', 'urdf_cli', 'replay_cdr',
-                                                           'bag_accounting')},
+                                                           'bag_accounting', 'core_warmup')},
     # The study's analysis; experiments.graph runs the bench graph (rclpy) when called.
     **{f'boom_roll_study.{m}': ROS | {'can'} for m in (
         'stationary', 'validate', 'experiments', 'experiments.cli', 'experiments.common',

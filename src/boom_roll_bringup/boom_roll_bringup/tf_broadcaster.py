@@ -30,6 +30,9 @@ from boom_roll_sim.machine import load_machine
 STATIC_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 DYNAMIC_QOS = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
+# A replay's samples come out of the bridge in bursts; this node takes one per executor
+# cycle, so it keeps as deep a queue as the recorder's for the /tf of each one.
+BOOM_QUEUE = 1000
 NODE_NAME = 'tf_broadcaster'
 PARAMETERS = {
     'machine': ('30m', 'machine name (30m, 30m_imu, 36m) or machine YAML: the geometry of the frames'),
@@ -83,7 +86,9 @@ class FrameBroadcaster(Node):
         # What went out here, before a composer could count its publications.
         self.latched_published = {'/tf_static': 1, description.topic_name: 1}
         sim_time = bool(self.get_parameter('use_sim_time').value)
-        self.create_subscription(BoomState, 'boom/state', self._on_boom, sensor_sub_qos(sim_time))
+        reliability = sensor_sub_qos(sim_time).reliability
+        self.create_subscription(BoomState, 'boom/state', self._on_boom, QoSProfile(
+            depth=BOOM_QUEUE, history=HistoryPolicy.KEEP_LAST, reliability=reliability))
 
     def _stamped(self, transform: Transform, stamp: Any) -> TransformStamped:
         msg = TransformStamped()
