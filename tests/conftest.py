@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from support.pure_tests import is_ros_module
-from support.ros import DOMAIN_BASE, WORKER_INDEX, ros_context_on
+from support.ros import WORKER_DOMAIN_ID, ros_context_on, subprocess_env
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = REPO / 'config'
@@ -26,15 +26,8 @@ os.environ.pop('ROS_AUTOMATIC_DISCOVERY_RANGE', None)
 # pytest-xdist workers (gw0, gw1, ...) each get their own domain so parallel test
 # processes never see each other's topics. Domains 100+ (the default base) keep clear of a
 # developer's graph.
-DOMAIN_ID = DOMAIN_BASE + WORKER_INDEX * 10
+DOMAIN_ID = WORKER_DOMAIN_ID
 os.environ['ROS_DOMAIN_ID'] = str(DOMAIN_ID)
-
-
-def free_domain_id(offset: int) -> int:
-    """A domain id for a subprocess of this worker (offset 1-9), distinct across workers."""
-    if not 1 <= offset <= 9:
-        raise ValueError(f'offset must be in [1, 9], got {offset}')
-    return DOMAIN_ID + offset
 
 
 @pytest.fixture
@@ -58,13 +51,7 @@ def spin_until(executor: object, condition: Callable[[], bool], timeout_s: float
 def ros_subprocess_env() -> Callable[[int], dict[str, str]]:
     """Environment for a ROS subprocess of this test: loopback DDS, its own domain id."""
 
-    def make(offset: int) -> dict[str, str]:
-        env = dict(os.environ)
-        env['ROS_DOMAIN_ID'] = str(free_domain_id(offset))
-        env.pop('_ROS_WHEELS_BOOTSTRAP_COMPLETE', None)
-        return env
-
-    return make
+    return subprocess_env
 
 
 @pytest.fixture

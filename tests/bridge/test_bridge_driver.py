@@ -15,6 +15,8 @@ import pytest
 
 from boom_roll_bridge.errors import BridgeConfigError
 from boom_roll_common.samples import DamperMode
+from support.refused_nodes import Refusal, Refusals, refuse_in_a_process
+from support.ros import subprocess_env
 
 REPO = Path(__file__).resolve().parents[2]
 BRIDGE_YAML = REPO / 'config' / 'bridge.yaml'
@@ -169,7 +171,7 @@ def test_qos_overrides_honoured(rig: Any) -> None:
     assert r.bridge._sub_command.qos_profile.depth == 2
 
 
-@pytest.mark.parametrize('name,value,match', [
+BAD_PARAMETERS = [
     ('replay_rate', -1.0, r"parameter 'replay_rate' = -1.0 invalid: allowed \[0, 1000\]"),
     ('command_timeout', 'x', r"parameter 'command_timeout' = 'x' invalid: allowed \[0, 10\]"),
     ('bitrate', 9_000_000, r"parameter 'bitrate' = 9000000 invalid: allowed an integer in \[0, 8000000\]"),
@@ -177,14 +179,19 @@ def test_qos_overrides_honoured(rig: Any) -> None:
     ('boom_frame_id', '', r"parameter 'boom_frame_id' = '' invalid: allowed a non-empty tf2 frame"),
     ('qos_overrides./damper/command.subscription.deph', 1,
      r"parameter 'qos_overrides./damper/command.subscription.deph' overrides no QoS of node /bridge"),
-])
-def test_bad_parameters_refused_in_one_line(ros_context: Any, channel: str, name: str, value: Any,
-                                            match: str) -> None:
-    from rclpy.parameter import Parameter
+]
 
-    from boom_roll_bridge.node import BridgeNode
-    values = {'config_file': str(BRIDGE_YAML), 'interface': 'virtual', 'channel': channel, name: value}
+
+@pytest.fixture(scope='module')
+def refused() -> Refusals:
+    """Each bad parameter's bridge, constructed in one process of its own (support.refused_nodes)."""
+    base = {'config_file': str(BRIDGE_YAML), 'interface': 'virtual', 'channel': 'refusals'}
+    return refuse_in_a_process({name: Refusal('bridge', {**base, name: value}) for name, value, _ in BAD_PARAMETERS},
+                               subprocess_env(5))
+
+
+@pytest.mark.parametrize('name,value,match', BAD_PARAMETERS)
+def test_bad_parameters_refused_in_one_line(refused: Refusals, name: str, value: Any, match: str) -> None:
     with pytest.raises(BridgeConfigError, match=match) as info:
-        BridgeNode(context=ros_context, start_parameter_services=False,
-                   parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
+        refused.raise_for(name)
     assert '\n' not in str(info.value)

@@ -20,6 +20,8 @@ from boom_roll_bridge.j1939 import (
     request_for_address_claimed,
 )
 from boom_roll_common.samples import BoomSample, ChassisSample, ChassisSource, HeightsSample
+from support.refused_nodes import Refusal, Refusals, refuse_in_a_process
+from support.ros import subprocess_env
 
 REPO = Path(__file__).resolve().parents[2]
 BRIDGE_YAML = REPO / 'config' / 'bridge.yaml'
@@ -322,22 +324,28 @@ def test_the_name_comes_from_the_parameters(rig, spin) -> None:
     assert int.from_bytes(claim.data, 'little') == J1939Name(function=255, identity_number=4242).value
 
 
-@pytest.mark.parametrize('name, value, why', [
+BAD_J1939_PARAMETERS = [
     ('j1939.preferred_address', 254, r'allowed an integer in \[0, 253\]'),
     ('j1939.industry_group', 8, r'allowed an integer in \[0, 7\]'),
     ('j1939.identity_number', -1, r'allowed an integer in \[0, 2097151\]'),
     ('j1939.address_claim', 'yes', r'allowed true or false'),
-])
-def test_bad_j1939_parameters_refused_in_one_line(ros_context, channel, name, value, why) -> None:
-    from rclpy.parameter import Parameter
+]
 
+
+@pytest.fixture(scope='module')
+def refused() -> Refusals:
+    """Each bad parameter's bridge, constructed in one process of its own (support.refused_nodes)."""
+    base = {'config_file': str(BRIDGE_YAML), 'interface': 'virtual', 'channel': 'refusals'}
+    return refuse_in_a_process({name: Refusal('bridge', {**base, name: value})
+                                for name, value, _ in BAD_J1939_PARAMETERS}, subprocess_env(5))
+
+
+@pytest.mark.parametrize('name, value, why', BAD_J1939_PARAMETERS)
+def test_bad_j1939_parameters_refused_in_one_line(refused, name, value, why) -> None:
     from boom_roll_bridge.errors import BridgeConfigError
-    from boom_roll_bridge.node import BridgeNode
 
     with pytest.raises(BridgeConfigError, match=rf"parameter '{name}' = .* invalid: {why}"):
-        BridgeNode(context=ros_context, start_parameter_services=False, parameter_overrides=[
-            Parameter('config_file', value=str(BRIDGE_YAML)), Parameter('interface', value='virtual'),
-            Parameter('channel', value=channel), Parameter(name, value=value)])
+        refused.raise_for(name)
 
 
 @pytest.mark.parametrize('by_pgn', [True, False], ids=['match by PGN', 'exact IDs'])

@@ -17,6 +17,8 @@ from boom_roll_common.samples import (
     DamperMode,
     HeightsSample,
 )
+from support.refused_nodes import Refusal, refuse_in_a_process
+from support.ros import subprocess_env
 
 REPO = Path(__file__).resolve().parents[2]
 BRIDGE_YAML = REPO / 'config' / 'bridge.yaml'
@@ -252,19 +254,17 @@ def test_injected_bus_not_shut_down_by_node(ros_context, channel):
         bus.shutdown()
 
 
-def test_bad_mapping_refuses_to_start(ros_context, tmp_path):
-    from rclpy.parameter import Parameter
-
+def test_bad_mapping_refuses_to_start(tmp_path):
     from boom_roll_bridge.errors import BridgeConfigError
-    from boom_roll_bridge.node import BridgeNode
 
     bad = tmp_path / 'bad.yaml'
     bad.write_text(BRIDGE_YAML.read_text().replace('signal: RollAngle', 'signal: Roll')
                    .replace('dbc: boom_roll.dbc', f'dbc: {REPO / "config" / "boom_roll.dbc"}'))
+    # In a process of its own (support.refused_nodes): a refused node's teardown has hung a worker.
+    refused = refuse_in_a_process({'bad mapping': Refusal('bridge', {'config_file': str(bad)})}, subprocess_env(5))
     with pytest.raises(BridgeConfigError, match=r'bad\.yaml: chassis\.fields\.roll\.signal: '
                                                 r'signal Roll not in message SSI'):
-        BridgeNode(context=ros_context, start_parameter_services=False,
-                   parameter_overrides=[Parameter('config_file', value=str(bad))])
+        refused.raise_for('bad mapping')
 
 
 def test_replay_file_and_log_file(harness, sim_codec, spin, tmp_path):

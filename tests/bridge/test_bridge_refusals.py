@@ -9,6 +9,8 @@ import pytest
 
 from boom_roll_bridge.bus import check_interface
 from boom_roll_bridge.errors import BridgeConfigError
+from support.refused_nodes import Refusal, refuse_in_a_process
+from support.ros import subprocess_env
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -53,20 +55,19 @@ def test_check_interface_names_the_known_ones():
         check_interface('sockectan', 'bridge.yaml: bus.interface')
 
 
-def test_a_typo_in_the_mapping_file_interface_is_refused(ros_context, tmp_path):
+def test_a_typo_in_the_mapping_file_interface_is_refused(tmp_path):
     import yaml
-    from rclpy.parameter import Parameter
     from tests.bridge.conftest import BRIDGE_YAML
-
-    from boom_roll_bridge.node import BridgeNode
 
     config = yaml.safe_load(BRIDGE_YAML.read_text())
     config['bus']['interface'] = 'pcann'
     config['dbc'] = str((BRIDGE_YAML.parent / config['dbc']).resolve())
     path = tmp_path / 'bridge.yaml'
     path.write_text(yaml.safe_dump(config))
+    # In a process of its own (support.refused_nodes): a refused node's teardown has hung a worker.
+    refused = refuse_in_a_process({'typo': Refusal('bridge', {'config_file': str(path)})}, subprocess_env(5))
     with pytest.raises(BridgeConfigError, match=f"{path}: bus.interface: unknown CAN interface type 'pcann'"):
-        BridgeNode(context=ros_context, parameter_overrides=[Parameter('config_file', value=str(path))])
+        refused.raise_for('typo')
 
 
 REPLAY_RATE_INT = ("bridge: refusing to start: parameter 'replay_rate' = 0 invalid: an integer where ROS "

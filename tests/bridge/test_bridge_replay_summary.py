@@ -5,6 +5,9 @@ from __future__ import annotations
 import pytest
 from tests.bridge.test_bridge_replay import T0, recorded, write_log
 
+from support.refused_nodes import Refusal, refuse_in_a_process
+from support.ros import subprocess_env
+
 
 def _replay(ros_context, spin, path):
     from rclpy.executors import SingleThreadedExecutor
@@ -53,13 +56,16 @@ def test_a_bad_line_is_skipped_the_rest_replayed_and_rc_1(ros_context, spin, tmp
     assert '19 frames read, 19 decoded' in text and '1 bad (line 5: ValueError' in text
 
 
-def test_an_unreadable_log_is_refused_at_configure(ros_context, spin, tmp_path):
+def test_an_unreadable_log_is_refused_at_configure(tmp_path):
     from boom_roll_bridge.errors import ReplayError
 
     path = tmp_path / 'broken.blf'
     path.write_bytes(b'not a blf file' * 10)
+    # In a process of its own (support.refused_nodes): a refused node's teardown has hung a worker.
+    refused = refuse_in_a_process({'unreadable': Refusal('bridge', {
+        'replay_file': str(path), 'replay_rate': 0.0})}, subprocess_env(5))
     with pytest.raises(ReplayError, match=f'{path}: cannot open CAN log: BLFParseError'):
-        _replay(ros_context, spin, path)
+        refused.raise_for('unreadable')
 
 
 def test_stamps_beyond_2038_replay_as_valid_ros_time(ros_context, spin, tmp_path, sim_codec):

@@ -10,6 +10,9 @@ import numpy as np
 import pytest
 from tests.bridge.conftest import BRIDGE_YAML
 
+from support.refused_nodes import Refusal, refuse_in_a_process
+from support.ros import subprocess_env
+
 rclpy = pytest.importorskip('rclpy')
 
 
@@ -122,15 +125,14 @@ def test_with_the_j1939_claim_only_the_claim_and_the_command_go_out(rig: Any, sp
     assert 0xEE00 in pgns and 0xEF00 in pgns
 
 
-def test_the_placeholder_name_is_refused_behind_the_topics_too(ros_context: Any) -> None:
-    from rclpy.parameter import Parameter
-
+def test_the_placeholder_name_is_refused_behind_the_topics_too() -> None:
     from boom_roll_bridge.errors import BridgeConfigError
-    from boom_roll_bridge.node import BridgeNode
 
+    # In a process of its own (support.refused_nodes): a refused node's teardown has hung a worker.
+    refused = refuse_in_a_process({'placeholder': Refusal('bridge', {
+        'config_file': str(BRIDGE_YAML), 'transport': 'topics'})}, subprocess_env(5))
     with pytest.raises(BridgeConfigError, match=r'J1939 NAME is the shipped placeholder'):
-        BridgeNode(context=ros_context, start_parameter_services=False, parameter_overrides=[
-            Parameter('config_file', value=str(BRIDGE_YAML)), Parameter('transport', value='topics')])
+        refused.raise_for('placeholder')
 
 
 def test_a_frame_that_is_no_can_frame_is_counted_not_fatal(rig: Any, spin: Any) -> None:

@@ -12,6 +12,8 @@ import pytest
 
 from boom_roll_bridge.errors import BridgeConfigError
 from boom_roll_bridge.imu_math import body_rates_from_euler_rates, quaternion_from_rotation, rotation_rpy
+from support.refused_nodes import Refusal, Refusals, refuse_in_a_process
+from support.ros import subprocess_env
 
 REPO = Path(__file__).resolve().parents[2]
 EXE = REPO / 'install' / 'boom_roll_bridge' / 'lib' / 'boom_roll_bridge' / 'imu_adapter'
@@ -127,7 +129,7 @@ def test_namespace_moves_both_topics(ros_context: Any, spin: Any) -> None:
         r.close()
 
 
-@pytest.mark.parametrize('name,value,match', [
+BAD_PARAMETERS = [
     ('mounting_roll', 4.0, r"parameter 'mounting_roll' = 4.0 invalid: allowed \[-3.14159, 3.14159\] rad"),
     ('mounting_roll', 1, r"parameter 'mounting_roll' = 1 invalid: an integer where ROS needs a double: "
                          r"write 1.0 \(allowed \[-3.14159, 3.14159\] rad\)"),
@@ -136,14 +138,20 @@ def test_namespace_moves_both_topics(ros_context: Any, spin: Any) -> None:
     ('frame_id', '/base link', r"parameter 'frame_id' = '/base link' invalid: allowed a non-empty tf2 frame"),
     ('qos_overrides./imu/data.subscription.depht', 3, r"parameter 'qos_overrides./imu/data.subscription.depht' "
                                                       r"overrides no QoS of node /imu_adapter"),
-])
-def test_bad_parameters_refused(ros_context: Any, name: str, value: Any, match: str) -> None:
-    from rclpy.parameter import Parameter
+]
 
-    from boom_roll_bridge.imu_adapter import ImuAdapterNode
+
+@pytest.fixture(scope='module')
+def refused() -> Refusals:
+    """Each bad parameter's adapter, constructed in one process of its own (support.refused_nodes)."""
+    return refuse_in_a_process({f'{name}={value!r}': Refusal('imu_adapter', {name: value})
+                                for name, value, _ in BAD_PARAMETERS}, subprocess_env(5))
+
+
+@pytest.mark.parametrize('name,value,match', BAD_PARAMETERS)
+def test_bad_parameters_refused(refused: Refusals, name: str, value: Any, match: str) -> None:
     with pytest.raises(BridgeConfigError, match=match):
-        ImuAdapterNode(context=ros_context, start_parameter_services=False,
-                       parameter_overrides=[Parameter(name, value=value)])
+        refused.raise_for(f'{name}={value!r}')
 
 
 def test_executable_help_and_refusal(ros_subprocess_env: Any) -> None:

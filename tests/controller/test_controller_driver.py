@@ -15,6 +15,8 @@ import pytest
 
 from boom_roll_controller.errors import ParameterError
 from boom_roll_controller.params import entries_for_node, key_matches_node, load_params_file
+from support.refused_nodes import Refusal, Refusals, refuse_in_a_process
+from support.ros import subprocess_env
 
 REPO = Path(__file__).resolve().parents[2]
 CONFIG = REPO / 'config'
@@ -78,20 +80,32 @@ def test_preset_applies_under_a_namespace_in_process() -> None:
         rclpy.try_shutdown(context=ctx)
 
 
-def test_params_file_without_an_entry_for_the_node_is_refused(tmp_path: Path) -> None:
-    import rclpy
+BAD_DRIVER_PARAMETERS = [
+    ('qos_overrides./damper/comand.publisher.depth', 3,
+     r"parameter 'qos_overrides./damper/comand.publisher.depth' overrides no QoS of node /controller"),
+    ('qos_overrides./damper/command.publisher.reliability', 'sometimes',
+     r"parameter 'qos_overrides./damper/command.publisher.reliability'.*sometimes.*allowed history"),
+    ('command_frame_id', '/boom link', r"parameter 'command_frame_id' = '/boom link' invalid: allowed a non-empty"),
+    ('command_frame_id', '', r"parameter 'command_frame_id' = '' invalid"),
+]
 
-    from boom_roll_controller.node import ControllerNode
-    path = tmp_path / 'old_style.yaml'
-    path.write_text("controller:\n  ros__parameters:\n    style: '5'\n")
-    ctx = _ns_context(['-r', '__ns:=/sprayer1'])
-    try:
-        with pytest.raises(ParameterError, match=r"old_style.yaml: no entry for node /sprayer1/controller "
-                                                 r"\(keys: 'controller'\); key it '/\*\*/controller:'"):
-            ControllerNode(context=ctx, start_parameter_services=False,
-                           cli_args=['--ros-args', '--params-file', str(path)])
-    finally:
-        rclpy.try_shutdown(context=ctx)
+
+@pytest.fixture(scope='module')
+def refused(tmp_path_factory: pytest.TempPathFactory) -> Refusals:
+    """This module's refused controllers, constructed in one process of its own
+    (support.refused_nodes: a refused node's teardown has hung a pytest worker)."""
+    old_style = tmp_path_factory.mktemp('refused') / 'old_style.yaml'
+    old_style.write_text("controller:\n  ros__parameters:\n    style: '5'\n")
+    cases = {f'{name}={value!r}': Refusal('controller', {name: value}) for name, value, _ in BAD_DRIVER_PARAMETERS}
+    cases['old style'] = Refusal('controller', cli_args=('--ros-args', '--params-file', str(old_style)),
+                                 context_args=('-r', '__ns:=/sprayer1'))
+    return refuse_in_a_process(cases, subprocess_env(5))
+
+
+def test_params_file_without_an_entry_for_the_node_is_refused(refused: Refusals) -> None:
+    with pytest.raises(ParameterError, match=r"old_style.yaml: no entry for node /sprayer1/controller "
+                                             r"\(keys: 'controller'\); key it '/\*\*/controller:'"):
+        refused.raise_for('old style')
 
 
 class Graph:
@@ -214,21 +228,10 @@ def test_qos_overrides_are_honoured(ros_context: Any) -> None:
         node.destroy_node()
 
 
-@pytest.mark.parametrize('name,value,match', [
-    ('qos_overrides./damper/comand.publisher.depth', 3,
-     r"parameter 'qos_overrides./damper/comand.publisher.depth' overrides no QoS of node /controller"),
-    ('qos_overrides./damper/command.publisher.reliability', 'sometimes',
-     r"parameter 'qos_overrides./damper/command.publisher.reliability'.*sometimes.*allowed history"),
-    ('command_frame_id', '/boom link', r"parameter 'command_frame_id' = '/boom link' invalid: allowed a non-empty"),
-    ('command_frame_id', '', r"parameter 'command_frame_id' = '' invalid"),
-])
-def test_bad_driver_parameters_refused(ros_context: Any, name: str, value: Any, match: str) -> None:
-    from rclpy.parameter import Parameter
-
-    from boom_roll_controller.node import ControllerNode
+@pytest.mark.parametrize('name,value,match', BAD_DRIVER_PARAMETERS)
+def test_bad_driver_parameters_refused(refused: Refusals, name: str, value: Any, match: str) -> None:
     with pytest.raises(ParameterError, match=match):
-        ControllerNode(context=ros_context, start_parameter_services=False,
-                       parameter_overrides=[Parameter(name, value=value)])
+        refused.raise_for(f'{name}={value!r}')
 
 
 def test_executable_under_a_namespace_runs_the_preset(ros_subprocess_env: Callable[[int], dict],

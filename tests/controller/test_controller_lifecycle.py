@@ -17,6 +17,8 @@ from boom_roll_common.samples import DamperMode  # noqa: E402
 from boom_roll_controller.errors import ParameterError  # noqa: E402
 from boom_roll_controller.node import ControllerNode  # noqa: E402
 from boom_roll_msgs.msg import DamperCommand  # noqa: E402
+from support.refused_nodes import Refusal, refuse_in_a_process  # noqa: E402
+from support.ros import subprocess_env  # noqa: E402
 
 
 def state(node: Any) -> str:
@@ -110,6 +112,11 @@ def test_bad_parameter_fails_configure_with_the_reason(ros_context: Any) -> None
         assert 'no_such_parameter' in str(node.transition_error)
     finally:
         node.destroy_node()
+
+
+def test_bad_parameter_refuses_construction_under_autostart() -> None:
+    # In a process of its own (support.refused_nodes): a refused node's teardown has hung a worker.
+    refused = refuse_in_a_process({'autostart': Refusal('controller', {'no_such_parameter': 1.0})},
+                                  subprocess_env(5))
     with pytest.raises(ParameterError, match="unknown parameter 'no_such_parameter'"):
-        ControllerNode(context=ros_context, start_parameter_services=False,
-                       parameter_overrides=[Parameter('no_such_parameter', value=1.0)])
+        refused.raise_for('autostart')

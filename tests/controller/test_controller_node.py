@@ -25,6 +25,8 @@ from boom_roll_controller.errors import ParameterError  # noqa: E402
 from boom_roll_controller.node import ControllerNode  # noqa: E402
 from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, ControllerStatus, DamperCommand  # noqa: E402
 from support import synthetic as syn  # noqa: E402
+from support.refused_nodes import Refusal, Refusals, refuse_in_a_process  # noqa: E402
+from support.ros import subprocess_env  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 EXE = REPO / 'install' / 'boom_roll_controller' / 'lib' / 'boom_roll_controller' / 'controller'
@@ -167,17 +169,27 @@ def test_bad_messages_survived_and_counted(harness: Callable[..., Harness], spin
     assert h.commands[-1].trigger == 'style6'
 
 
-@pytest.mark.parametrize('name, value, match', [
+INVALID_PARAMETERS = [
     ('hold_time', 20.0, r"parameter 'hold_time' = 20.0 out of range: allowed \[0, 10\] s"),
     ('style', '9', r"parameter 'style' = '9' invalid: allowed one of 'constant'"),
     ('triggered_current', 2, r"parameter 'triggered_current' = 2 is an integer; ROS needs a double: write 2.0"),
     ('holdtime', 1.0, r"unknown parameter 'holdtime'; known: style, default_current"),
     ('triggered_rate_kNs_m', 3.0, r"'triggered_rate_kNs_m' = 3.0 out of range: allowed 0 \(use the current\) or \[5, 123\]"),
-])
-def test_invalid_parameter_refused(ros_context: Any, name: str, value: Any, match: str) -> None:
+]
+
+
+@pytest.fixture(scope='module')
+def refused() -> Refusals:
+    """Each invalid parameter's controller, constructed in one process of its own
+    (support.refused_nodes: a refused node's teardown has hung a pytest worker)."""
+    return refuse_in_a_process({name: Refusal('controller', {name: value}) for name, value, _ in INVALID_PARAMETERS},
+                               subprocess_env(5))
+
+
+@pytest.mark.parametrize('name, value, match', INVALID_PARAMETERS)
+def test_invalid_parameter_refused(refused: Refusals, name: str, value: Any, match: str) -> None:
     with pytest.raises(ParameterError, match=match):
-        ControllerNode(context=ros_context, parameter_overrides=[Parameter(name, value=value)],
-                       start_parameter_services=False)
+        refused.raise_for(name)
 
 
 def test_descriptors_carry_units_ranges_read_only(ros_context: Any) -> None:

@@ -14,7 +14,8 @@ from boom_roll_recorder.errors import BagOpenError
 from boom_roll_recorder.node import RecorderConfig, RecorderNode, StampSource
 from boom_roll_recorder.typestore import MessageTypes
 from boom_roll_recorder.writer import StorageFormat
-from support.ros import DOMAIN_BASE, WORKER_INDEX, ros_context_on
+from support.refused_nodes import Refusal, refuse_in_a_process
+from support.ros import DOMAIN_BASE, WORKER_INDEX, ros_context_on, subprocess_env
 from support.rosidl import installed_type_hash
 
 rclpy = pytest.importorskip('rclpy')
@@ -242,11 +243,13 @@ def test_header_stamp_as_log_time(graph, ros_context, spin, tmp_path):
     assert all(t >= before for t in stamps['/value'])  # no header: receive time
 
 
-def test_unwritable_output_is_an_error_at_start(ros_context, tmp_path):
+def test_unwritable_output_is_an_error_at_start(tmp_path):
     (tmp_path / 'file').write_text('')
     output = tmp_path / 'file' / 'bag'
+    # In a process of its own (support.refused_nodes): a refused node's teardown has hung a worker.
+    refused = refuse_in_a_process({'unwritable': Refusal('recorder', {'output': str(output)})}, subprocess_env(5))
     with pytest.raises(BagOpenError, match=f'bag {output}: cannot create it'):
-        RecorderNode(RecorderConfig(output=output), context=ros_context)
+        refused.raise_for('unwritable')
 
 
 @pytest.mark.parametrize(

@@ -18,6 +18,25 @@ DOMAIN_BASE = int(os.environ.get(DOMAIN_BASE_ENV) or 100)
 if not 0 <= DOMAIN_BASE <= 232 - 22:
     raise ValueError(f'{DOMAIN_BASE_ENV}={DOMAIN_BASE} must be in [0, {232 - 22}]')
 
+# This worker's domain; its subprocesses take the next nine.
+WORKER_DOMAIN_ID = DOMAIN_BASE + WORKER_INDEX * 10
+
+
+def subprocess_domain_id(offset: int) -> int:
+    """A domain id for a subprocess of this worker (offset 1-9), distinct across workers."""
+    if not 1 <= offset <= 9:
+        raise ValueError(f'offset must be in [1, 9], got {offset}')
+    return WORKER_DOMAIN_ID + offset
+
+
+def subprocess_env(offset: int) -> dict[str, str]:
+    """Environment for a ROS subprocess of this worker: this environment (loopback DDS), the
+    domain of `offset`, and the wheels' re-exec bootstrap to run again in the child."""
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(subprocess_domain_id(offset))
+    env.pop('_ROS_WHEELS_BOOTSTRAP_COMPLETE', None)
+    return env
+
 
 @contextmanager
 def ros_context_on(domain_id: int) -> Iterator[Any]:
