@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from support.pure_tests import is_ros_module
-from support.ros import WORKER_DOMAIN_ID, ros_context_on, subprocess_env
+from support.ros import WORKER_DOMAIN_ID, lease_worker_domains, ros_context_on, subprocess_env
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = REPO / 'config'
@@ -28,6 +28,16 @@ os.environ.pop('ROS_AUTOMATIC_DISCOVERY_RANGE', None)
 # developer's graph.
 DOMAIN_ID = WORKER_DOMAIN_ID
 os.environ['ROS_DOMAIN_ID'] = str(DOMAIN_ID)
+
+
+@pytest.fixture(scope='session', autouse=True)
+def worker_domains_leased() -> Iterator[None]:
+    """This worker's ROS domains held for the session (support.ros.lease_worker_domains): no
+    bench and no other suite on the machine runs a graph in them meanwhile."""
+    leases = lease_worker_domains()
+    yield
+    for lease in leases:
+        lease.release()
 
 
 @pytest.fixture

@@ -33,7 +33,7 @@ def bag_numbers(bag: Path) -> tuple[int, dict[str, tuple[int, int]]]:
     return sum(p.stat().st_size for p in bag.rglob('*') if p.is_file()), per
 
 
-def run(log: Path, bag: Path, raw: bool) -> float:
+def run(log: Path, bag: Path, raw: bool, pass_fds: tuple[int, ...]) -> float:
     from ament_index_python.packages import get_package_prefix
 
     exe = Path(get_package_prefix('boom_roll_bringup')) / 'lib' / 'boom_roll_bringup' / 'vehicle'
@@ -41,7 +41,7 @@ def run(log: Path, bag: Path, raw: bool) -> float:
     if not raw:
         args.append('--no-raw-frames')
     started = time.perf_counter()
-    done = subprocess.run(args, capture_output=True, text=True, timeout=600)
+    done = subprocess.run(args, capture_output=True, text=True, timeout=600, pass_fds=pass_fds)
     wall = time.perf_counter() - started
     if done.returncode != 0:
         raise SystemExit(f'vehicle failed ({done.returncode}): {done.stderr[-2000:]}')
@@ -101,7 +101,7 @@ def main() -> None:
             results = {}
             for raw in (False, True):
                 bag = Path(tmp) / f'bag_{k}_{raw}'
-                wall = run(log, bag, raw)
+                wall = run(log, bag, raw, lease.pass_fds)
                 results[raw] = (wall, *bag_numbers(bag))
             (w0, size0, _), (w1, size1, per) = results[False], results[True]
             print(f'  run {k + 1}: without raw frames {w0:6.2f} s wall, bag {size0 / 1e3:7.0f} kB; '

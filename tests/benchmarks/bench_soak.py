@@ -97,8 +97,9 @@ def dir_bytes(path: Path) -> int:
 
 
 def monitor(name: str, command: list[str], bag: Path, sample_s: float, env: dict[str, str],
-            log_dir: Path) -> Run:
-    """Run `command`, sampling its RSS, its bag's size and the load average until it ends."""
+            log_dir: Path, pass_fds: tuple[int, ...] = ()) -> Run:
+    """Run `command`, sampling its RSS, its bag's size and the load average until it ends;
+    `pass_fds`: a domain lease's lock, held by the child too (it outlives this process)."""
     run = Run(name, command)
     out_path, err_path = log_dir / f'{name}.stdout', log_dir / f'{name}.stderr'
     csv_path = log_dir / f'{name}_rss.csv'  # kept as it goes: a run cut short still has it
@@ -106,7 +107,7 @@ def monitor(name: str, command: list[str], bag: Path, sample_s: float, env: dict
     with open(out_path, 'w') as out, open(err_path, 'w') as err, open(csv_path, 'w') as csv:
         csv.write('wall_s,rss_mb,bag_bytes,load1\n')
         started = time.monotonic()
-        proc = subprocess.Popen(command, stdout=out, stderr=err, env=env)
+        proc = subprocess.Popen(command, stdout=out, stderr=err, env=env, pass_fds=pass_fds)
         last_report = started
         while proc.poll() is None:
             rss = rss_mb(proc.pid)
@@ -335,7 +336,7 @@ def main() -> None:
             env['ROS_DOMAIN_ID'] = str(lease.domain_id)
             run = monitor('vehicle', [program('boom_roll_bringup', 'vehicle'), '--replay', str(log),
                                       '--replay-rate', '0', '--params', str(STYLE5_FIELD),
-                                      '--bag', str(bag)], bag, args.sample_s, env, work)
+                                      '--bag', str(bag)], bag, args.sample_s, env, work, lease.pass_fds)
         ticks = read_bag(bag, None)
         # The replay's ticks run from its first frame until one reaches the last frame.
         span_ns = round((contents.last_s - contents.first_s) * 1e9)

@@ -11,8 +11,29 @@ from boom_roll_common.domains import AUTO_DOMAINS, DomainError, DomainLease, res
 
 
 def test_the_auto_range_keeps_clear_of_the_tests_domains() -> None:
-    # tests/conftest.py: 100 + 10 per xdist worker (+ offsets 1-9), a developer's graph 0-99.
+    # support.ros: base (0-128) + 11 per xdist worker, 22 for a run; a developer's graph 0-99.
+    from support import ros
+
     assert AUTO_DOMAINS.start >= 150 and AUTO_DOMAINS.stop - 1 <= 232
+    assert ros._AUTO_START == AUTO_DOMAINS.start and ros._MAX_BASE + ros._RUN_SPAN - 1 < AUTO_DOMAINS.start
+
+
+def test_this_workers_domains_are_held_for_the_session() -> None:
+    # conftest's worker_domains_leased: a bench's reservation (or another suite's) cannot take them.
+    from support.ros import WORKER_DOMAINS
+
+    for domain_id in (WORKER_DOMAINS.start, WORKER_DOMAINS.stop - 1):
+        with pytest.raises(DomainError, match=rf'ROS domain {domain_id}: held by other runs'):
+            reserve_domain([domain_id])
+
+
+def test_a_base_that_reaches_the_benchs_domains_is_refused() -> None:
+    done = subprocess.run([sys.executable, '-c', 'import support.ros'], capture_output=True, text=True,
+                          timeout=60, cwd=Path(__file__).resolve().parents[1],
+                          env={'BOOM_ROLL_TEST_DOMAIN_BASE': '129', 'PATH': '/usr/bin:/bin'})
+    assert done.returncode == 1
+    assert ("ValueError: BOOM_ROLL_TEST_DOMAIN_BASE=129 must be in [0, 128]: a run takes base..base+21, "
+            "and the bench's own domains start at 150") in done.stderr
 
 
 def test_two_leases_get_two_domains_and_a_released_one_is_free_again(tmp_path: Path) -> None:
@@ -62,3 +83,17 @@ def test_an_unlocked_lease_is_the_domain_as_given() -> None:
     lease = DomainLease.unlocked(7)
     assert (lease.domain_id, lease.reserved) == (7, False)
     lease.release()
+
+
+def test_a_child_given_the_lease_holds_the_domain_after_its_parent_lets_go(tmp_path: Path) -> None:
+    lease = reserve_domain([190], tmp_path)
+    child = subprocess.Popen([sys.executable, '-c', 'import sys; sys.stdin.read()'], stdin=subprocess.PIPE,
+                             text=True, pass_fds=lease.pass_fds)
+    try:
+        lease.release()
+        with pytest.raises(DomainError, match=r'ROS domain 190: held by other runs'):
+            reserve_domain([190], tmp_path)
+    finally:
+        child.communicate('', timeout=10)
+    reserve_domain([190], tmp_path).release()
+    assert DomainLease.unlocked(7).pass_fds == ()

@@ -15,7 +15,7 @@ from boom_roll_recorder.node import RecorderConfig, RecorderNode, StampSource
 from boom_roll_recorder.typestore import MessageTypes
 from boom_roll_recorder.writer import StorageFormat
 from support.refused_nodes import Refusal, refuse_in_a_process
-from support.ros import DOMAIN_BASE, WORKER_INDEX, ros_context_on, subprocess_env
+from support.ros import WHOLE_DOMAIN_ID, ros_context_on, subprocess_env
 from support.rosidl import installed_type_hash
 
 rclpy = pytest.importorskip('rclpy')
@@ -36,9 +36,8 @@ LATCHED = QoSProfile(
 
 # These tests assert on every topic of their domain, so no other test may share it, not even
 # the lingering discovery of an earlier in-process graph of this worker (a vehicle's lifecycle
-# topics turned up once): a domain of their own per worker, clear of the workers' base+10k+0..9
-# and of the bench's reserved 150-230.
-RECORDER_DOMAIN = DOMAIN_BASE + 20 + WORKER_INDEX
+# topics turned up once): a domain of their own per worker, the last of its block (support.ros).
+RECORDER_DOMAIN = WHOLE_DOMAIN_ID
 
 
 @pytest.fixture

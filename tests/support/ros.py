@@ -10,16 +10,46 @@ from typing import Any
 _WORKER = os.environ.get('PYTEST_XDIST_WORKER', 'gw0')
 WORKER_INDEX = int(_WORKER[2:] or 0) if _WORKER.startswith('gw') else 0
 
-# The first of the test run's ROS domains: worker k uses BASE + 10 k (+ 1..9 for its
-# subprocesses), and BASE + 20 + k for the tests that own a whole domain. Two checkouts whose
-# suites run at once on one machine need bases 22 or more apart (DDS domains are machine-wide).
+# The test run's ROS domains, a block of 11 per worker from the base: worker k uses
+# BASE + 11 k, its subprocesses the next nine (offsets 1-9), the tests that own a whole domain
+# the last (BASE + 11 k + 10). With two workers a run takes BASE..BASE+21, below the bench's
+# own domains (boom_roll_common.domains.AUTO_DOMAINS, 150-230). Each worker holds its block's
+# lock files in the machine-wide lock dir the bench reserves from (`lease_worker_domains`), so
+# a bench never takes a test's domain and two suites whose blocks overlap stop at the start
+# instead of sharing a domain.
 DOMAIN_BASE_ENV = 'BOOM_ROLL_TEST_DOMAIN_BASE'
+_BLOCK = 11
+_RUN_SPAN = 2 * _BLOCK  # `make test`'s two workers
+_AUTO_START = 150  # boom_roll_common.domains.AUTO_DOMAINS.start (tests/common/test_domains.py)
+_MAX_BASE = _AUTO_START - _RUN_SPAN
 DOMAIN_BASE = int(os.environ.get(DOMAIN_BASE_ENV) or 100)
-if not 0 <= DOMAIN_BASE <= 232 - 22:
-    raise ValueError(f'{DOMAIN_BASE_ENV}={DOMAIN_BASE} must be in [0, {232 - 22}]')
+if not 0 <= DOMAIN_BASE <= _MAX_BASE:
+    raise ValueError(f'{DOMAIN_BASE_ENV}={DOMAIN_BASE} must be in [0, {_MAX_BASE}]: a run takes '
+                     f'base..base+{_RUN_SPAN - 1}, and the bench\'s own domains start at {_AUTO_START}')
 
 # This worker's domain; its subprocesses take the next nine.
-WORKER_DOMAIN_ID = DOMAIN_BASE + WORKER_INDEX * 10
+WORKER_DOMAIN_ID = DOMAIN_BASE + WORKER_INDEX * _BLOCK
+# This worker's domain for the tests that assert on every topic of their domain.
+WHOLE_DOMAIN_ID = WORKER_DOMAIN_ID + _BLOCK - 1
+WORKER_DOMAINS = range(WORKER_DOMAIN_ID, WORKER_DOMAIN_ID + _BLOCK)
+
+
+def lease_worker_domains() -> list[Any]:
+    """The lock of every domain of this worker's block (boom_roll_common.domains' lock files),
+    held until released. DomainError naming the domain when another run holds one."""
+    from boom_roll_common.domains import DomainError, reserve_domain
+
+    leases: list[Any] = []
+    try:
+        for domain_id in WORKER_DOMAINS:
+            leases.append(reserve_domain([domain_id]))
+    except DomainError as error:
+        for lease in leases:
+            lease.release()
+        raise DomainError(f'{error}: another test run or bench uses this worker\'s domains '
+                          f'{WORKER_DOMAINS.start}-{WORKER_DOMAINS.stop - 1}; give this run another '
+                          f'{DOMAIN_BASE_ENV} (0-{_MAX_BASE}, {_RUN_SPAN} apart)') from None
+    return leases
 
 
 def subprocess_domain_id(offset: int) -> int:

@@ -5,7 +5,8 @@ jumps between two sims). A bench therefore picks a domain id no other bench hold
 `fcntl.flock` on `<lock dir>/<id>.lock` for the run, so the lock goes with the process even
 on SIGKILL. The lock dir is machine-wide (/tmp/boom_roll_domains, or $BOOM_ROLL_DOMAIN_LOCKS)
 because DDS domains are machine-wide, whoever runs the graph. The range keeps clear of the
-tests' domains (tests/conftest.py: 100 + 10 per xdist worker by default) and of a developer's 0-99.
+tests' domains (tests/support/ros.py: from 100 by default, 22 for a run, each worker holding
+its own domains' lock files here too) and of a developer's 0-99.
 No ROS here: the caller passes the id to rclpy.init(domain_id=...).
 """
 from __future__ import annotations
@@ -45,6 +46,13 @@ class DomainLease:
     @property
     def reserved(self) -> bool:
         return self.path is not None
+
+    @property
+    def pass_fds(self) -> tuple[int, ...]:
+        """The lock's descriptor for `subprocess.Popen(pass_fds=...)`: a child that runs the
+        graph in this domain then holds the lock as long as it runs, though this process end
+        first (a flock lasts while any process holds the descriptor). () when unlocked."""
+        return () if self._fd is None else (self._fd,)
 
     def release(self) -> None:
         fd, self._fd = self._fd, None

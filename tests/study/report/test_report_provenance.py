@@ -35,13 +35,12 @@ def _zero(cls, **given):
     return cls(**values)
 
 
-def _controller_bag(path: Path, styles: list[str], log: list[tuple[str, str]]) -> Path:
+def _controller_bag(path: Path, styles: list[str], log: list[tuple]) -> Path:
     from rosbags.rosbag2 import Writer
     from rosbags.typesys import Stores, get_typestore
 
     ours, jazzy = project_typestore(), get_typestore(Stores.ROS2_JAZZY)
     T, J = ours.types, jazzy.types
-    stamp = J['builtin_interfaces/msg/Time'](sec=0, nanosec=0)
     header = T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](sec=0, nanosec=0),
                                       frame_id='')
     with Writer(path, version=9) as w:
@@ -49,7 +48,8 @@ def _controller_bag(path: Path, styles: list[str], log: list[tuple[str, str]]) -
                                   typestore=ours)
         rosout = w.add_connection('/rosout', 'rcl_interfaces/msg/Log', typestore=jazzy)
         t = 1
-        for name, text in log:
+        for name, text, *logged in log:  # logged: the line's log stamp (s), 0 if not given
+            stamp = J['builtin_interfaces/msg/Time'](sec=logged[0] if logged else 0, nanosec=0)
             msg = J['rcl_interfaces/msg/Log'](stamp=stamp, level=20, name=name, msg=text, file='',
                                               function='', line=0)
             w.write(rosout, t, jazzy.serialize_cdr(msg, 'rcl_interfaces/msg/Log'))
@@ -78,6 +78,31 @@ def test_overrides_a_style_change_and_parameter_changes_are_named(tmp_path):
     assert got.style == 'wing, 5 (changed during the run)'
     assert got.preset == ('not recorded (the program gave the controller its values as '
                           'overrides); 1 parameter change(s) during the run')
+
+
+FIVE = START.replace("style 'wing'", "style '5'").replace('controller_wing.yaml', 'controller_style5_field.yaml')
+
+
+def test_another_graphs_start_line_of_another_style_is_not_the_bags(tmp_path):
+    # /rosout is transient local: a live controller of another graph in the domain hands the bag
+    # its recent lines, here before the bag's own; the bag's statuses say style 5.
+    bag = _controller_bag(tmp_path / 'b', ['5', '5'], [('controller', START, 100), ('controller', FIVE, 103),
+                                                       ('recorder', f'recording to {tmp_path / "b"} (mcap): all topics', 104)])
+    got = read_settings(bag)
+    assert got.style == '5' and got.preset == 'controller_style5_field.yaml'
+
+
+def test_of_two_start_lines_of_the_bags_style_the_one_nearest_its_recorders_start_counts(tmp_path):
+    other = FIVE.replace('controller_style5_field.yaml', 'controller_tuned.yaml')
+    recording = f'recording to {tmp_path / "b"} (mcap): all topics'
+    bag = _controller_bag(tmp_path / 'b', ['5'], [
+        ('recorder', f'recording to {tmp_path / "elsewhere"} (mcap): all topics', 96),  # the other graph's
+        ('controller', other, 95), ('controller', "parameters changed: hold_time=1.0", 97),
+        ('controller', FIVE, 102), ('recorder', recording, 103),
+        ('controller', "parameters changed: ramp_time=0.2", 104)])
+    got = read_settings(bag)
+    assert got.preset == 'controller_style5_field.yaml; 1 parameter change(s) during the run'
+    assert got.changes == ('ramp_time=0.2',)
 
 
 def test_a_bag_without_controller_topics_says_so():

@@ -7,6 +7,13 @@ The preset is named when the start line names a file: the params file(s) a contr
 started with, or the one the bench or the vehicle took the values from (they hand the values
 over as overrides and name the file in the controller's `preset` parameter, which the start
 line gives first). A controller given bare overrides says so instead.
+
+The start line is the bag's own controller's, not any /rosout line: /rosout is transient local,
+so a bag also holds the recent lines of any live publisher in its domain, another graph's
+controller included. Of the controller start lines, only those of the style the bag's own
+/controller/status shows first count, and of those the one logged nearest to the bag's own
+recorder's start ('recording to DIR', the line naming this bag's directory first); the
+parameter changes are that controller's (its logger, logged after its start line).
 """
 from __future__ import annotations
 
@@ -21,6 +28,8 @@ ROSOUT_TOPIC = '/rosout'
 # The controller node's start line (boom_roll_controller.node), one field per value.
 _START = re.compile(r"^style '(?P<style>[^']*)', (?P<values>[^;]* Hz, [^;]*); from (?P<source>.*)$")
 _CHANGED = 'parameters changed: '
+# The recorder node's first line (boom_roll_recorder.node): 'recording to DIR (storage): topics'.
+_RECORDING = 'recording to '
 
 
 @dataclass(frozen=True)
@@ -56,8 +65,45 @@ class RunSettings:
         return f'style {self.style}; preset {self.preset}{values}'
 
 
-def _is_controller(name: str) -> bool:
-    return name == 'controller' or name.endswith('.controller')
+@dataclass(frozen=True)
+class _Line:
+    """One /rosout line: its log stamp (ns, the logging process's clock), logger, text."""
+
+    stamp_ns: int
+    name: str
+    text: str
+
+
+def _is_node(name: str, node: str) -> bool:
+    return name == node or name.endswith(f'.{node}')
+
+
+def _recording_start(lines: list[_Line], bag_name: str) -> int | None:
+    """The log stamp of this bag's recorder's first line, None when the bag holds none."""
+    starts = [line for line in lines
+              if _is_node(line.name, 'recorder') and line.text.startswith(_RECORDING)]
+    named = [line for line in starts
+             if Path(line.text[len(_RECORDING):].split(' (')[0]).name == bag_name]
+    chosen = named or starts
+    return chosen[0].stamp_ns if chosen else None
+
+
+def own_settings(styles: list[str], lines: list[_Line], bag_name: str) -> RunSettings:
+    """The settings of the bag's own controller: `styles` from its /controller/status in
+    order, `lines` its /rosout in bag order (see the module note for which line counts)."""
+    styles = list(dict.fromkeys(styles))
+    starts = [(line, m) for line in lines
+              if _is_node(line.name, 'controller') and (m := _START.match(line.text))]
+    if styles:
+        starts = [(line, m) for line, m in starts if m['style'] == styles[0]]
+    if not starts:
+        return RunSettings(styles=tuple(styles))
+    anchor = _recording_start(lines, bag_name)
+    line, start = starts[0] if anchor is None else min(starts, key=lambda s: abs(s[0].stamp_ns - anchor))
+    changes = tuple(c.text[len(_CHANGED):] for c in lines
+                    if c.name == line.name and c.stamp_ns >= line.stamp_ns and c.text.startswith(_CHANGED))
+    return RunSettings(styles=tuple(styles or [start['style']]), values=start['values'],
+                       source=start['source'], changes=changes)
 
 
 def read_settings(path: Path) -> RunSettings:
@@ -67,8 +113,7 @@ def read_settings(path: Path) -> RunSettings:
     from boom_roll_study.report.bagio import project_typestore
 
     styles: list[str] = []
-    start: re.Match[str] | None = None
-    changes: list[str] = []
+    lines: list[_Line] = []
     try:
         with AnyReader([path], default_typestore=project_typestore()) as reader:
             conns = [c for c in reader.connections if c.topic in (STATUS_TOPIC, ROSOUT_TOPIC)]
@@ -79,16 +124,10 @@ def read_settings(path: Path) -> RunSettings:
                 except (AnyReaderError, KeyError):  # a type this bag does not define: no answer
                     continue
                 if conn.topic == STATUS_TOPIC:
-                    if not styles or styles[-1] != msg.style:
-                        styles.append(msg.style)
-                elif _is_controller(msg.name):
-                    if start is None:
-                        start = _START.match(msg.msg)
-                    if msg.msg.startswith(_CHANGED):
-                        changes.append(msg.msg[len(_CHANGED):])
+                    styles.append(msg.style)
+                else:
+                    stamp = int(msg.stamp.sec) * 1_000_000_000 + int(msg.stamp.nanosec)
+                    lines.append(_Line(stamp, msg.name, msg.msg))
     except AnyReaderError as e:
         raise BagReadError(f'bag {path}: cannot read the controller topics: {e}') from None
-    if start is None:
-        return RunSettings(styles=tuple(dict.fromkeys(styles)), changes=tuple(changes))
-    return RunSettings(styles=tuple(dict.fromkeys(styles or [start['style']])),
-                       values=start['values'], source=start['source'], changes=tuple(changes))
+    return own_settings(styles, lines, (path if path.is_dir() else path.parent).name)
