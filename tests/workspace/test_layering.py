@@ -40,7 +40,7 @@ PURE: dict[str, frozenset[str]] = {
         'graph_guard', 'package_checks', 'param_specs', 'suspension', 'cli_args', 'guard')},
     **{f'boom_roll_controller.{m}': ROS | {'can'} for m in (
         'errors', 'params', 'filters', 'triggers', 'state_machine', 'inputs', 'core', 'presets', 'estimator', 'estimator_kernels', 'filter_kernels', 'compiled',
-        'law_kernels', 'pendulum_kernels',
+        'law_kernels', 'pendulum_kernels', 'core_warmup',
         'pendulum_estimator', 'param_spec', 'output', 'estimator_params', 'laws', 'laws.base', 'laws.constant',
         'laws.trigger', 'laws.skyhook', 'laws.estimated')},
     **{f'boom_roll_bridge.{m}': ROS for m in (
@@ -54,7 +54,7 @@ PURE: dict[str, frozenset[str]] = {
     **{f'boom_roll_recorder.{m}': ROS for m in ('typestore', 'writer', 'background', 'recover', 'errors',
                                                   'mcap_records')},
     **{f'boom_roll_bringup.{m}': ROS | {'can'} for m in ('bench_report', 'ros_args', 'urdf_cli', 'replay_cdr',
-                                                           'bag_accounting', 'core_warmup')},
+                                                           'bag_accounting')},
     # The study's analysis; experiments.graph runs the bench graph (rclpy) when called.
     **{f'boom_roll_study.{m}': ROS | {'can'} for m in (
         'stationary', 'validate', 'experiments', 'experiments.cli', 'experiments.common',

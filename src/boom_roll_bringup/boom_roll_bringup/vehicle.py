@@ -24,7 +24,6 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
 from boom_roll_bridge.errors import BridgeError
-from boom_roll_bringup.core_warmup import warm_up
 from boom_roll_bringup.graph_runner import running_graph
 from boom_roll_bringup.publish_counts import PublishCounts
 from boom_roll_bringup.replay_end import Consumer, end_replay
@@ -193,7 +192,6 @@ def _run(opts: argparse.Namespace, params: Any, ros_args: list[str]) -> int:
             from boom_roll_bridge.node import BridgeNode
             from boom_roll_controller.node import ControllerNode
 
-            warm_up(params)  # not in the first sample's callback, with the executor stalled
             replaying = opts.replay is not None
             sim_time = [Parameter('use_sim_time', value=True)] if replaying else []
             # Unless --managed, this program is their lifecycle manager: no lifecycle services

@@ -89,6 +89,15 @@ def _register(numba: Any, roots: Sequence[Callable[..., Any]], error_model: str)
                  and getattr(v, '__module__', '') in modules]
 
 
+_kernels: list[Kernel] = []  # every kernel made, in the order their modules made them
+
+
+def compiled_signatures() -> dict[str, tuple[str, ...]]:
+    """Each kernel's compiled signatures so far, by kernel name (module.function): what a
+    warm-up compiled, and what a later call would still compile."""
+    return {k.name: k.signatures for k in _kernels}
+
+
 class Kernel:
     """A Python function compiled by numba on its first call (or loaded from numba's cache).
     `uses`: the Python functions it calls (made callable from compiled code first);
@@ -101,6 +110,17 @@ class Kernel:
         self._uses = tuple(uses)
         self._error_model = error_model
         self._compiled: Any = None
+        _kernels.append(self)
+
+    @property
+    def name(self) -> str:
+        return f'{self._fn.__module__}.{self._fn.__qualname__}'
+
+    @property
+    def signatures(self) -> tuple[str, ...]:
+        """The argument types it is compiled (or loaded from the cache) for so far: one per set
+        of types it was called with; () before its first call."""
+        return () if self._compiled is None else tuple(str(s) for s in self._compiled.signatures)
 
     def __call__(self, *args: Any) -> Any:
         if self._compiled is None:

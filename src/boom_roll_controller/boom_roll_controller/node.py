@@ -5,6 +5,10 @@ on the node clock (sim time with use_sim_time), damper/command and controller/st
 each tick, plus at once when a sample changes the command (a peek that leaves the periodic
 tick sequence untouched), /diagnostics at 1 Hz or on a change.
 
+Configuring builds the core and, on the compiled path, runs its kernels once on made-up input
+(core_warmup) before the subscriptions exist, so numba's compile or cache load never stalls
+the first sample's callback, in any program that runs the node.
+
 Topic names are relative (a namespace, `-r __ns:=/sprayer1`, moves them; /diagnostics and
 /clock stay absolute). Live, sensor subscriptions are best effort, so reliable and best-effort
 (`qos_profile_sensor_data`) publishers both reach them; on sim time they are reliable, as a
@@ -44,7 +48,9 @@ from boom_roll_common.samples import DamperCommandSample, DamperMode
 from boom_roll_controller.ros_conversions import diagnostics_due, diagnostics_msg, output_key, status_msg
 from boom_roll_msgs.msg import BoomHeights, BoomState, ChassisState, ControllerStatus, DamperCommand
 
+from . import compiled
 from .core import Controller, ControlOutput
+from .core_warmup import warm_up
 from .errors import ParameterError
 from .params import (
     PARAMETERS,
@@ -151,6 +157,8 @@ class ControllerNode(ManagedNode):
             self.declare_parameter(name, frames[name], frame_descriptor(text))
         self._frame_id = frames['command_frame_id']
         self._ctl = Controller(self._params)
+        if compiled.resolve_backend() == 'compiled':  # before any subscription can take a sample
+            warm_up(self._params)
 
         self._inputs = []
         sim_time = bool(self.get_parameter('use_sim_time').value)

@@ -1,12 +1,14 @@
-"""Load the controller core's compiled kernels before a graph's first sample arrives.
+"""Load the controller core's compiled kernels before its first sample arrives.
 
 numba compiles (or loads from its cache) each kernel of the controller core on its first
-call, importing numba and scipy on the way: 0.3 s on a quiet machine, 1.3 s and more on a
-loaded one, all of it inside the controller's first sample callback, on the executor thread
-every node of a composed graph shares. A replay kept going meanwhile, so its frames came out
-of the bridge in one burst deeper than the subscribers' queues, and the fixed wait after
-the end of a replay ran out before the recorder's turn came. A throwaway core, fed a few
-samples of each kind and ticked, runs every kernel its parameters use first. No rclpy here.
+call with a given set of argument types, importing numba and scipy on the way: 0.3 s on a
+quiet machine, 1.3 s and more on a loaded one. Left to the first sample, all of it falls in
+the controller node's first sample callback, on the executor thread every node of a composed
+graph shares: a replay kept going meanwhile, so its frames came out of the bridge in one burst
+deeper than the subscribers' queues. The controller node therefore warms up when it is
+configured, before its subscriptions exist: a throwaway core, fed samples of each kind as the
+node feeds them (plain floats, the message's arrays) and ticked, runs every kernel its
+parameters use first. No rclpy here.
 """
 from __future__ import annotations
 
