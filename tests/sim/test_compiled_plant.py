@@ -101,8 +101,12 @@ def test_without_numba_auto_runs_numpy_and_says_so_once(monkeypatch):
 @needs_numba
 def test_the_kernel_is_keyed_by_the_physics_sources():
     # numba's cache key hashes the kernel's closure cells: the sources' stamp is one of them
+    from boom_roll_common import suspension
+    from boom_roll_common.backends import source_stamp
+    from boom_roll_sim import plant_rhs
+
     cells = [c.cell_contents for c in compiled_plant.rk4_kernel().py_func.__closure__]
-    assert compiled_plant._source_stamp() in cells
+    assert source_stamp([suspension, plant_rhs]) in cells
 
 
 @needs_numba

@@ -9,14 +9,12 @@ change there compiles anew.
 """
 from __future__ import annotations
 
-import hashlib
 import warnings
 from collections.abc import Callable, Sequence
-from pathlib import Path
-from types import ModuleType
 from typing import Any
 
-from boom_roll_common.backends import backend_name
+from boom_roll_common.backends import backend_name, register_reachable
+from boom_roll_common.backends import source_stamp as source_stamp
 
 from .errors import ParameterError
 
@@ -65,30 +63,6 @@ def resolve_backend(choice: str | None = None) -> str:
     return 'compiled'
 
 
-def source_stamp(modules: Sequence[ModuleType]) -> str:
-    """SHA-256 over the source files of `modules`: a kernel's cache key for the code it calls."""
-    return hashlib.sha256(b''.join(Path(str(m.__file__)).read_bytes() for m in modules)).hexdigest()
-
-
-_registered: set[int] = set()  # ids of the functions made callable from compiled code
-
-
-def _register(numba: Any, roots: Sequence[Callable[..., Any]], error_model: str) -> None:
-    """Make `roots` and every Python function they reach (closure cells, and globals of the
-    roots' own modules) callable from compiled code, each once per process."""
-    modules = {getattr(f, '__module__', '') for f in roots}
-    todo = list(roots)
-    while todo:
-        f = todo.pop()
-        if id(f) in _registered or not hasattr(f, '__code__'):
-            continue  # registered already, or a builtin (math's) numba knows itself
-        _registered.add(id(f))
-        numba.extending.register_jitable(error_model=error_model)(f)
-        todo += [c.cell_contents for c in f.__closure__ or () if callable(c.cell_contents)]
-        todo += [v for k, v in f.__globals__.items() if k in f.__code__.co_names and callable(v)
-                 and getattr(v, '__module__', '') in modules]
-
-
 _kernels: list[Kernel] = []  # every kernel made, in the order their modules made them
 
 
@@ -129,6 +103,6 @@ class Kernel:
                 raise ParameterError('the compiled controller core needs numba, which does not import here')
             if self._uses:
                 import numba.extending
-                _register(numba, self._uses, self._error_model)
+                register_reachable(numba, self._uses, self._error_model)
             self._compiled = numba.njit(cache=True, error_model=self._error_model)(self._fn)
         return self._compiled(*args)

@@ -11,10 +11,8 @@ so a change there compiles anew.
 """
 from __future__ import annotations
 
-import hashlib
 import time
 import warnings
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -22,7 +20,7 @@ import numpy.typing as npt
 
 from boom_roll_common import suspension
 from boom_roll_common.backends import BACKENDS as BACKENDS
-from boom_roll_common.backends import backend_name
+from boom_roll_common.backends import backend_name, register_reachable, source_stamp
 
 from . import plant_rhs
 from .errors import SimulationError
@@ -75,31 +73,14 @@ def resolve_backend(choice: str | None = None) -> str:
     return name
 
 
-def _source_stamp() -> str:
-    files = [Path(suspension.__file__), Path(plant_rhs.__file__)]
-    return hashlib.sha256(b''.join(f.read_bytes() for f in files)).hexdigest()
-
-
 def _build() -> tuple[Any, Any]:
     """The compiled kernels (numba dispatchers): one RK4 step, and a run of steps."""
     ops, phys = suspension.SCALAR_OPS, suspension.SCALAR
-    rhs = plant_rhs.make_rhs(ops, phys)
-    # every Python function the kernel reaches becomes callable from compiled code
-    todo, seen = [rhs], set()
-    while todo:
-        f = todo.pop()
-        if id(f) in seen or not hasattr(f, '__code__'):
-            continue  # math's builtins numba knows itself
-        seen.add(id(f))
-        numba.extending.register_jitable(error_model='numpy')(f)
-        cells = [c.cell_contents for c in f.__closure__ or ()]
-        todo += [c for c in cells if callable(c)]
-        todo += [v for k, v in f.__globals__.items() if k in f.__code__.co_names and callable(v)
-                 and getattr(v, '__module__', '') in (suspension.__name__, plant_rhs.__name__)]
     global _RHS
-    _RHS = rhs
-    numba.extending.register_jitable(error_model='numpy')(_rk4_case)
-    return _kernels(_source_stamp())
+    _RHS = plant_rhs.make_rhs(ops, phys)
+    # every Python function the kernel reaches becomes callable from compiled code
+    register_reachable(numba, [_RHS, _rk4_case], 'numpy', (suspension.__name__, plant_rhs.__name__))
+    return _kernels(source_stamp([suspension, plant_rhs]))
 
 
 _RHS: Any = None  # the rhs the kernel calls, a global: numba resolves it when it compiles
