@@ -171,19 +171,40 @@ def test_command_in_frames_out_clamped_then_timeout_to_zero(harness, sim, spin):
 
 
 def test_commands_repeated_at_command_rate(harness, sim, spin):
-    import time
+    """50 Hz repeats of the one command, each a frame with a new counter (none rejected as
+    frozen). Counted against the bridge's own command ticks, not the wall clock: a repeat is
+    never sooner than REPEAT_AT periods after the frame before it, and goes out at the first
+    tick once due, so each gap lies within one measured tick spacing of that (a loaded machine
+    spaces the ticks out, the rule holds all the same)."""
+    from boom_roll_bridge.command import CommandScheduler
 
     h = harness(command_timeout=5.0)
     wait_matched(spin, h)
     h.cmd_pub.publish(command_msg([1.0] * 4))
     assert spin(h.executor, lambda: sim.poll_command(0.0) is not None, 10.0)
+    ticks = []  # (scheduler time of a command tick, whether it sent a frame)
+    on_tick = h.bridge.scheduler.on_tick
+
+    def recorded(now):
+        tx = on_tick(now)
+        ticks.append((now, tx is not None))
+        return tx
+
+    h.bridge.scheduler.on_tick = recorded
+    while sim.poll_command(0.0) is not None:  # frames from before the recording: not counted
+        pass
     got = []
-    start = time.monotonic()
-    spin(h.executor, lambda: (got.extend(iter(lambda: sim.poll_command(0.0), None)),
-                              time.monotonic() - start > 0.5)[1], 5.0)
-    elapsed = time.monotonic() - start
-    # 50 Hz repeats of the one command, each with a new counter (none rejected as frozen).
-    assert 0.6 * 50 * elapsed <= len(got) <= 1.2 * 50 * elapsed + 1
+    assert spin(h.executor, lambda: (got.extend(iter(lambda: sim.poll_command(0.0), None)), len(got) >= 25)[1], 30.0)
+    got.extend(iter(lambda: sim.poll_command(0.0), None))
+    sent = [i for i, (_, tx) in enumerate(ticks) if tx]
+    assert len(got) == len(sent)  # every repeat the ticks decided is a frame on the bus
+    period = h.bridge.scheduler.period_s
+    assert period == pytest.approx(1.0 / 50)  # the mapping's command rate
+    due = CommandScheduler.REPEAT_AT * period
+    for a, b in zip(sent, sent[1:]):
+        gap = ticks[b][0] - ticks[a][0]
+        spacing = ticks[b][0] - ticks[b - 1][0]  # the tick that sent it after the one before
+        assert due - 1e-9 <= gap < due + spacing + 1e-9, (gap, spacing)
     assert all(np.allclose(c.currents, 1.0) for c in got)
     assert sim.codec.stats.commands_rejected_counter == 0
 
