@@ -57,14 +57,22 @@ def test_nothing_answers_when_nothing_is_awaited() -> None:
     assert not driver.answers(t_k, 1, 0) and not driver.overdue()
 
 
+def look_until(driver: LockstepDriver, clock: FakeClock, t: float, every_s: float = 0.05) -> bool:
+    """The watchdog's looks every `every_s` up to `t`: whether one found the tick overdue."""
+    overdue = False
+    while clock.t + every_s < t + 1e-12:
+        clock.t += every_s
+        overdue = driver.overdue() or overdue
+    clock.t = t
+    return driver.overdue() or overdue
+
+
 def test_no_answer_within_the_timeout_is_one_miss() -> None:
     clock = FakeClock()
     driver = LockstepDriver(PERIOD_NS, answer_timeout_s=2.0, monotonic=clock)
     driver.advance()
-    clock.t = 2.0
-    assert not driver.overdue()
-    clock.t = 2.01
-    assert driver.overdue()
+    assert not look_until(driver, clock, 1.99)
+    assert look_until(driver, clock, 2.01)
     assert driver.misses == 1 and driver.awaiting_ns is None
     assert not driver.overdue(), 'a miss is counted once'
     driver.advance()  # the timeout runs from the advance
@@ -76,12 +84,24 @@ def test_the_answer_timeout_runs_again_from_the_clock() -> None:
     clock = FakeClock()
     driver = LockstepDriver(PERIOD_NS, answer_timeout_s=2.0, monotonic=clock)
     driver.advance()
-    clock.t = 1.9  # the samples took long to be acknowledged
+    assert not look_until(driver, clock, 1.9)  # the samples took long to be acknowledged
     driver.clock_published()
-    clock.t = 3.9
+    assert not look_until(driver, clock, 3.9)
+    assert look_until(driver, clock, 3.91) and driver.misses == 1
+
+
+def test_a_stall_of_this_process_is_no_miss() -> None:
+    # Descheduled (or stopped) for longer than the timeout: the first look after it credits
+    # one gap's worth, and the answer waiting in the queue is taken before the timeout.
+    clock = FakeClock()
+    driver = LockstepDriver(PERIOD_NS, answer_timeout_s=2.0, monotonic=clock)
+    driver.advance()
+    clock.t = 5.0
     assert not driver.overdue()
-    clock.t = 3.91
-    assert driver.overdue() and driver.misses == 1
+    assert driver.answers(driver.awaiting_ns or 0, 1, 1) and driver.misses == 0
+    # Looks a second apart (a starved process) still time out, after the timeout's worth of looks.
+    assert not look_until(driver, clock, 5.0 + 7.0, every_s=1.0)
+    assert look_until(driver, clock, 5.0 + 8.0, every_s=1.0) and driver.misses == 1
 
 
 def test_miss_without_a_wait_counts_nothing() -> None:
