@@ -9,6 +9,8 @@ from typing import Any
 
 import pytest
 
+from support.refused_nodes import Refusal, refuse_in_a_process
+from support.ros import subprocess_env
 from support.rosidl import installed_type_hash
 
 # ROS 2 Jazzy's tf2_msgs/msg/TFMessage (ros2/geometry2): what tf2_ros graphs and bags carry.
@@ -70,11 +72,13 @@ def test_static_frames_reach_a_late_subscriber_and_the_roll_goes_on_tf(ros_conte
         broadcaster.destroy_node()
 
 
-def test_a_bad_machine_is_refused_naming_the_parameter(ros_context) -> None:
+def test_a_bad_machine_is_refused_naming_the_parameter() -> None:
     from boom_roll_sim.errors import SimError
 
+    # In a process of its own (support.refused_nodes): a refused node's teardown has hung a worker.
+    refused = refuse_in_a_process({'bad machine': Refusal('tf_broadcaster', {'machine': 'nope'})}, subprocess_env(5))
     with pytest.raises(SimError, match=r'tf_broadcaster: parameter machine / imu_xyz / imu_rpy: .*nope'):
-        _node(ros_context, machine='nope')
+        refused.raise_for('bad machine')
 
 
 def test_the_urdf_program_writes_the_machines_urdf(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

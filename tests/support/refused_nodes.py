@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import base64
 import gc
+import importlib
 import json
 import os
 import pickle
@@ -22,7 +23,7 @@ import signal
 import subprocess
 import sys
 import warnings
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -35,8 +36,8 @@ _TEARDOWN_S = 20
 
 @dataclass(frozen=True)
 class Refusal:
-    """One node construction that must raise. `node`: bridge, imu_adapter, controller (ROS
-    parameters `params`, node `cli_args`) or recorder (`params`: RecorderConfig's fields);
+    """One node construction that must raise. `node`: a key of NODES, a ROS node given the
+    parameters `params` and node `cli_args`, or the recorder (`params`: RecorderConfig's fields);
     `context_args`: the process's own `--ros-args` (a namespace remap, say)."""
 
     node: str
@@ -93,22 +94,34 @@ def _overrides(params: Mapping[str, Any]) -> list[Any]:
     return [Parameter(name, value=value) for name, value in params.items()]
 
 
+def _ros_node(module: str, name: str) -> Callable[[Refusal, Any], Any]:
+    """A factory of `module`.`name` nodes, the case's parameters as overrides."""
+    def make(case: Refusal, context: Any) -> Any:
+        node_class = getattr(importlib.import_module(module), name)
+        return node_class(context=context, start_parameter_services=False,
+                          parameter_overrides=_overrides(case.params), cli_args=list(case.cli_args) or None)
+    return make
+
+
+def _recorder(case: Refusal, context: Any) -> Any:
+    from boom_roll_recorder.node import RecorderConfig, RecorderNode
+
+    return RecorderNode(RecorderConfig(**case.params), context=context)
+
+
+NODES: dict[str, Callable[[Refusal, Any], Any]] = {
+    'bridge': _ros_node('boom_roll_bridge.node', 'BridgeNode'),
+    'imu_adapter': _ros_node('boom_roll_bridge.imu_adapter', 'ImuAdapterNode'),
+    'controller': _ros_node('boom_roll_controller.node', 'ControllerNode'),
+    'tf_broadcaster': _ros_node('boom_roll_bringup.tf_broadcaster', 'FrameBroadcaster'),
+    'recorder': _recorder,
+}
+
+
 def _construct(case: Refusal, context: Any) -> Any:
-    ros = {'context': context, 'start_parameter_services': False,
-           'parameter_overrides': _overrides(case.params), 'cli_args': list(case.cli_args) or None}
-    if case.node == 'bridge':
-        from boom_roll_bridge.node import BridgeNode
-        return BridgeNode(**ros)
-    if case.node == 'imu_adapter':
-        from boom_roll_bridge.imu_adapter import ImuAdapterNode
-        return ImuAdapterNode(**ros)
-    if case.node == 'controller':
-        from boom_roll_controller.node import ControllerNode
-        return ControllerNode(**ros)
-    if case.node == 'recorder':
-        from boom_roll_recorder.node import RecorderConfig, RecorderNode
-        return RecorderNode(RecorderConfig(**case.params), context=context)
-    raise ValueError(f'unknown node {case.node!r}: allowed bridge, imu_adapter, controller, recorder')
+    if case.node not in NODES:
+        raise ValueError(f'unknown node {case.node!r}: allowed {", ".join(NODES)}')
+    return NODES[case.node](case, context)
 
 
 def _context(args: tuple[str, ...], contexts: dict[tuple[str, ...], tuple[Any, Any]]) -> Any:
