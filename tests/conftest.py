@@ -33,8 +33,9 @@ os.environ['ROS_DOMAIN_ID'] = str(DOMAIN_ID)
 @pytest.fixture(scope='session', autouse=True)
 def worker_domains_leased() -> Iterator[None]:
     """This worker's ROS domains held for the session (support.ros.lease_worker_domains): no
-    bench and no other suite on the machine runs a graph in them meanwhile."""
-    leases = lease_worker_domains()
+    bench and no other suite on the machine runs a graph in them meanwhile. Without ROS (make
+    test-noble) no test runs a graph: nothing to hold."""
+    leases = lease_worker_domains() if ROS_HERE else []
     yield
     for lease in leases:
         lease.release()

@@ -20,6 +20,7 @@ def test_the_auto_range_keeps_clear_of_the_tests_domains() -> None:
 
 def test_this_workers_domains_are_held_for_the_session() -> None:
     # conftest's worker_domains_leased: a bench's reservation (or another suite's) cannot take them.
+    pytest.importorskip('rclpy')  # without ROS no graph runs and nothing is held
     from support.ros import WORKER_DOMAINS
 
     for domain_id in (WORKER_DOMAINS.start, WORKER_DOMAINS.stop - 1):
