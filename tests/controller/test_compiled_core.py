@@ -2,8 +2,8 @@
 to the last bit. The pendulum estimator's propagation (estimator_kernels) on a batch whose cases
 step differently (their own GPS latencies, an outage, a restart; the numpy path's suspension
 physics on libm's exp, as the compiled one is: test_compiled_estimator.py), the angle/rate filters
-(filter_kernels) on mixed filters, gaps, a measured rate and a clock reset; and how the path is
-chosen (compiled.py)."""
+(filter_kernels) on mixed filters, gaps, a measured rate and a clock reset, the rolling StDev's tick
+(filter_kernels.window_advance) over its ring's wraps; and how the path is chosen (compiled.py)."""
 from __future__ import annotations
 
 import math
@@ -15,7 +15,7 @@ import pytest
 from boom_roll_common import suspension
 from boom_roll_controller import compiled, pendulum_estimator
 from boom_roll_controller.errors import ParameterError
-from boom_roll_controller.filters import AngleRateFilter
+from boom_roll_controller.filters import AngleRateFilter, RollingStd
 from boom_roll_controller.params import ControllerParams
 from boom_roll_controller.pendulum_estimator import PendulumEstimator, plant_arrays
 
@@ -114,5 +114,33 @@ def _filter_run(backend: str) -> list[np.ndarray]:
 def test_compiled_filters_are_the_numpy_path_to_the_last_bit() -> None:
     ref, got = _filter_run('numpy'), _filter_run('compiled')
     assert np.isfinite(ref[-2]).all() and np.ptp([r[1] for r in ref[::3]]) > 0.0
+    for a, b in zip(ref, got, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def _window_run(backend: str) -> list[np.ndarray]:
+    """200 ticks of a rolling StDev over windows 5, 8 (the ring's width: it wraps every 8 ticks,
+    where the sums are recomputed on numpy) and 3, invalid ticks and a run of them among; each
+    tick's StDev and sums, a tick peeked and dropped every 7th, as the core's peek does."""
+    rs = RollingStd([5, 8, 3], backend=backend)
+    st = rs.initial()
+    rng = np.random.default_rng(9)
+    out = []
+    for k in range(200):
+        value = 0.01 * rng.standard_normal(3) + 1e-3 * k
+        ok = rng.random(3) > 0.2
+        ok[1] &= not 40 <= k < 52
+        if k % 7 == 0:
+            rs.advance(st, value * 2.0, ok)  # a peek: computed, not stored
+        sd, st = rs.advance(st, value, ok)
+        RollingStd.store(st)
+        out += [sd, st.s1.copy(), st.s2.copy(), st.cnt.copy()]
+    return out
+
+
+@needs_numba
+def test_compiled_rolling_stdev_is_the_numpy_path_to_the_last_bit() -> None:
+    ref, got = _window_run('numpy'), _window_run('compiled')
+    assert (ref[-4] > 0.0).all() and (np.array(ref[0::4]) == 0.0).any()  # both branches of the StDev
     for a, b in zip(ref, got, strict=True):
         np.testing.assert_array_equal(a, b)

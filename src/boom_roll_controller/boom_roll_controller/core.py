@@ -22,9 +22,10 @@ from typing import Any, NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from boom_roll_common.damper import CURRENT_MAX_A, CURRENT_MIN_A, current_to_rate, rate_to_current
+from boom_roll_common.damper import rate_to_current
 from boom_roll_common.samples import BoomSample, ChassisSample, DamperMode, HeightsSample, SensorSample
 
+from . import compiled
 from .errors import InputShapeError, ParameterError
 from .filters import FILTER_SPECS, AngleRateFilter, History, RollingStd, WindowState
 from .inputs import (
@@ -42,6 +43,7 @@ from .inputs import (
 from .laws import OVERLAYS, ControlLaw, Overlay, TickInputs, law_for
 from .output import ControlOutput as ControlOutput
 from .params import ControllerParams
+from .tick_parts import finish, health
 
 F = npt.NDArray[np.float64]
 B = npt.NDArray[np.bool_]
@@ -49,10 +51,8 @@ Ints = npt.NDArray[np.int64]
 
 # Plain ints in the hot path: Enum attribute access costs more than the numpy work on one case.
 _OK = int(Health.OK)
-_M_DEFAULT, _M_TRIGGERED, _M_FAILSAFE = (int(DamperMode.DEFAULT), int(DamperMode.TRIGGERED),
-                                        int(DamperMode.FAILSAFE))
-_STALE, _NO_SAMPLE, _AHEAD = int(Health.STALE), int(Health.NO_SAMPLE), int(Health.AHEAD)
-_NOT_FINITE = int(Health.NOT_FINITE)
+_M_DEFAULT = int(DamperMode.DEFAULT)
+_NO_SAMPLE, _NOT_FINITE = int(Health.NO_SAMPLE), int(Health.NOT_FINITE)
 _BACKWARDS, _BAD_SHAPE, _MISSING_SENSOR = (int(Health.BACKWARDS), int(Health.BAD_SHAPE),
                                           int(Health.MISSING_SENSOR))
 _CH, _BR, _CY, _HE = int(Input.CHASSIS), int(Input.BOOM_ROLL), int(Input.CYLINDERS), int(Input.HEIGHTS)
@@ -60,6 +60,12 @@ _CH_ONLY, _BOOM_INPUTS, _HE_ONLY = (_CH,), (_BR, _CY), (_HE,)
 
 
 _N_INPUTS = len(Input)
+
+
+def _plain_ok(*codes: Ints | int) -> bool:
+    """Whether `codes` are one case's plain Health ints, all OK: then a sample adds nothing to
+    the rejected count, and no ufunc needs to say so."""
+    return all(type(c) is int and c == _OK for c in codes)
 
 
 class Arrival(NamedTuple):
@@ -90,28 +96,6 @@ class TickState(NamedTuple):
     laws: Mapping[str, Any]  # each running law's and overlay's state, by its key
 
 
-def _health(a: Arrival, now: float, stale_timeout: F) -> tuple[Ints, Ints | None]:
-    """Health of every input at `now` (n_inputs, n), and the arrival codes with AHEAD marked
-    if a tick finds a sample ahead (else None)."""
-    # (np.array: a copy like np.stack, a fifth of its cost on small arrays)
-    last_good = np.array(a.last_good)
-    age = now - last_good
-    code = np.array(a.code)
-    ok = code == _OK
-    # A stamp far ahead of the clock would look fresh until the clock caught up, hiding a
-    # dead sensor: invalid, and it stays so until a new sample replaces it.
-    ahead = ok & (-age > stale_timeout)
-    ahead_code = None
-    if ahead.any():
-        code = ahead_code = np.where(ahead, _AHEAD, code)
-        ok = ok & ~ahead
-    stale = ok & (age > stale_timeout)  # also true while never received (-inf)
-    if not stale.any():
-        return code, ahead_code
-    never = np.isneginf(last_good)
-    return np.where(stale, np.where(never, _NO_SAMPLE, _STALE), code), ahead_code
-
-
 class Controller:
     """Semi-active damping for one or many cases, each case by its style's control law (see
     the module docstring and laws/)."""
@@ -130,13 +114,15 @@ class Controller:
                 f'parameter control_rate must be the same for all cases of a batch, got {sorted(rates)}')
         self.n_cases = len(plist)
         n = self.n_cases
+        self._backend = compiled.resolve_backend()  # of the tick's shared parts (tick_parts)
         self._rows = np.arange(n)
         self._shape = (n,)
         self._ones = np.ones(n)
         # one case's samples of plain floats are checked without numpy (inputs.chassis_code):
         # their codes are these shared arrays, read-only as every stored code is
         self._codes = tuple(np.full(n, int(h), dtype=np.int64) for h in Health)
-        for c in self._codes:
+        self._goods = tuple(c == _OK for c in self._codes)
+        for c in (*self._codes, *self._goods):
             c.flags.writeable = False
         # Sample-side state: only the on_* methods change it.
         self._period = [math.nan] * _N_INPUTS  # s, smoothed sample interval (lag matching)
@@ -342,18 +328,25 @@ class Controller:
         """One case whose sample fields are plain floats and bools (the node's, the replay's)."""
         return self.n_cases == 1 and all(type(v) is float or type(v) is bool for v in values)
 
-    def _accept(self, inputs: Sequence[int], stamp: float, codes: Sequence[Ints]) -> list[B]:
-        """Record an accepted stamp and its inputs' health codes (arrays (n,)); returns, per
-        input, which cases' samples are good."""
+    def _accept(self, inputs: Sequence[int], stamp: float, codes: Sequence[Ints | int]) -> list[B]:
+        """Record an accepted stamp and its inputs' health codes (arrays (n,), or one case's
+        Health ints: the plain path, whose arrays are shared and its good masks too); returns,
+        per input, which cases' samples are good."""
         st = self._state
         a = st.arrival
         code, last_good, last_stamp = list(a.code), list(a.last_good), list(a.last_stamp)
         goods = []
         for inp, c in zip(inputs, codes, strict=True):
-            good = c == _OK
+            if isinstance(c, int):
+                good = self._goods[c]
+                if c == _OK:  # (np.where(good, stamp, ...) on one good case, one ufunc fewer)
+                    last_good[inp] = self._ones * stamp
+                c = self._codes[c]
+            else:
+                good = c == _OK
+                last_good[inp] = np.where(good, stamp, last_good[inp])
             goods.append(good)
             code[inp] = c
-            last_good[inp] = np.where(good, stamp, last_good[inp])
             last_stamp[inp] = stamp
         # (the constructor, not _replace: this runs once per sample)
         self._state = TickState(Arrival(tuple(last_stamp), tuple(last_good), tuple(code)), *st[1:])
@@ -369,12 +362,11 @@ class Controller:
         if not ok:
             self.messages_rejected += 1
             return
-        if valid is None:
-            code = self._codes[chassis_code(float(s.roll), float(s.roll_rate), bool(s.valid))]
-        else:
-            code = chassis_codes(roll, rate, valid)
+        code: Ints | int = (chassis_code(float(s.roll), float(s.roll_rate), bool(s.valid)) if valid is None
+                            else chassis_codes(roll, rate, valid))
         good, = self._accept(_CH_ONLY, stamp, (code,))
-        self.messages_rejected += ~good
+        if not _plain_ok(code):
+            self.messages_rejected += ~good
         if newer:
             self._f_chassis.update(stamp, roll, rate, good, self._stale)
             for law in self._laws.values():
@@ -399,15 +391,14 @@ class Controller:
         if not ok:
             self.messages_rejected += 1
             return
-        if flags is None:
-            rc, cc = boom_code(float(s.roll), float(s.roll_rate), tuple(float(x) for x in raw),
-                               bool(s.roll_valid), bool(s.cylinders_valid))
-            roll_code, cyl_code = self._codes[rc], self._codes[cc]
-        else:
-            roll_code, cyl_code = boom_codes(roll, rate, (lx, lv, rx, rv), *flags)
-        roll_good, cyl_good = self._accept(_BOOM_INPUTS, stamp, (roll_code, cyl_code))
-        # A machine without string pots sends cylinders_valid false: only count it if used.
-        self.messages_rejected += ~roll_good | (~cyl_good & self._need[_CY])
+        codes: tuple[Ints | int, Ints | int] = (
+            boom_code(float(s.roll), float(s.roll_rate), tuple(float(x) for x in raw),
+                      bool(s.roll_valid), bool(s.cylinders_valid)) if flags is None
+            else boom_codes(roll, rate, (lx, lv, rx, rv), *flags))
+        roll_good, cyl_good = self._accept(_BOOM_INPUTS, stamp, codes)
+        if not _plain_ok(*codes):
+            # A machine without string pots sends cylinders_valid false: only count it if used.
+            self.messages_rejected += ~roll_good | (~cyl_good & self._need[_CY])
         if newer:
             self._f_boom.update(stamp, roll, rate, roll_good, self._stale)
             for law in self._laws.values():
@@ -527,22 +518,19 @@ class Controller:
             # the first of those is not "backwards".
             never = np.full(self.n_cases, -np.inf)
             arrival = Arrival((-math.inf,) * _N_INPUTS, (never,) * _N_INPUTS, arrival.code)
-        health, ahead_code = _health(arrival, now, self._stale)
-        if ahead_code is not None:
-            arrival = Arrival(arrival.last_stamp, arrival.last_good, tuple(ahead_code))
-        usable = health == _OK
-        failing = self._need & ~usable
-        failsafe = failing.any(axis=0)
-        cr = np.where(usable[_CH], self._f_chassis.rate, np.nan)
         b_angle, b_rate = self._boom_aligned(arrival.last_stamp[_CH])
-        br = np.where(usable[_BR], b_rate, np.nan)
-        severity, sev_state = self._severity.advance(st.severity, cr, np.isfinite(cr))
+        h = health(self._backend, now, arrival.last_good, arrival.code, self._stale, self._need,
+                   self._f_chassis.rate, b_rate)
+        if h.ahead_code is not None:
+            arrival = Arrival(arrival.last_stamp, arrival.last_good, tuple(h.ahead_code))
+        severity, sev_state = self._severity.advance(st.severity, h.chassis_rate, h.chassis_rate_ok)
         gate_open = (self._gate <= 0.0) | (severity > self._gate)
         dt = now - st.last_now if math.isfinite(st.last_now) and now > st.last_now else 0.0
-        inp = TickInputs(now, dt, usable, failsafe, gate_open, cr, br, cr + br, b_angle,
-                         self._f_chassis, self._f_boom, self._f_left, self._f_right,
-                         self._left_err, self._right_err, self._default_rate, self._trig_rate)
-        return inp, arrival, health, failing, severity, sev_state
+        inp = TickInputs(now, dt, h.usable, h.failsafe, gate_open, h.chassis_rate, h.boom_rate,
+                         h.rate_to_ground, b_angle, self._f_chassis, self._f_boom, self._f_left,
+                         self._f_right, self._left_err, self._right_err, self._default_rate,
+                         self._trig_rate)
+        return inp, arrival, h.health, h.failing, severity, sev_state
 
     def _tick(self, now: float, st: TickState) -> tuple[ControlOutput, TickState]:
         """The tick at `now` from state `st`: (its output, the state after it). Changes nothing."""
@@ -563,25 +551,12 @@ class Controller:
             if active:
                 rate, mode, wins, states[overlay.key] = overlay.apply(st.laws[overlay.key], inp, rate, mode)
                 code = np.where(wins, ocode, code)
-        raised = (mode != _M_DEFAULT) & ~failsafe
-        rate = np.where(raised, rate, self._default_rate)
-        mode = np.where(failsafe, _M_FAILSAFE, mode).astype(np.int64)
-        current = np.where(raised, rate_to_current(rate), self._default_current)
-        # Belt and braces: whatever happened above, a damper only ever sees a finite 0-2 A.
-        if not np.all(np.isfinite(current)):
-            current = np.nan_to_num(current, nan=CURRENT_MIN_A)
-            rate = np.asarray(current_to_rate(current), dtype=np.float64)
-        current = np.clip(current, CURRENT_MIN_A, CURRENT_MAX_A)
-        code = np.where(raised, code, 0)
-
-        prev = st.prev_mode
-        rising = ((prev == _M_DEFAULT) | (prev == _M_FAILSAFE)) & (mode == _M_TRIGGERED)
-        ticks = st.ticks + 1
-        trigger_count = st.trigger_count + rising
-        failsafe_count = st.failsafe_count + (failsafe & ~st.prev_failsafe)
-        raised_ticks = st.raised_ticks + raised
-        new = TickState(arrival, ticks, now, sev_state, mode, failsafe, raised_ticks, trigger_count,
-                        failsafe_count, states)
+        done = finish(self._backend, rate, mode, failsafe, self._default_rate, self._default_current,
+                      code, st.prev_mode, st.prev_failsafe, st.raised_ticks, st.trigger_count,
+                      st.failsafe_count, st.ticks + 1)
+        code = done.code
+        new = TickState(arrival, st.ticks + 1, now, sev_state, done.mode, failsafe, done.raised_ticks,
+                        done.trigger_count, done.failsafe_count, states)
         if self.n_cases == 1:
             trigger: tuple[str, ...] = (self._trigger_names[code[0]],)
             reason = reason_texts(reason_key(health, failing)) if failsafe[0] else ('',)
@@ -589,12 +564,12 @@ class Controller:
             trigger = tuple(self._trigger_names[code])
             reason = reason_texts(reason_key(health, failing)) if failsafe.any() else self._no_reasons
         out = ControlOutput(
-            stamp=now, current=current, damping_rate=rate, mode=mode,
+            stamp=now, current=done.current, damping_rate=done.rate, mode=done.mode,
             failsafe=failsafe, terrain_severity=severity, gate_open=inp.gate_open,
             chassis_rate_filtered=inp.chassis_rate, boom_rate_to_ground_filtered=inp.boom_rate_to_ground,
-            duty_cycle=raised_ticks / ticks,
+            duty_cycle=done.duty_cycle,
             trigger=trigger, failsafe_reason=reason,
-            trigger_count=trigger_count.copy(), failsafe_count=failsafe_count.copy(),
+            trigger_count=done.trigger_count.copy(), failsafe_count=done.failsafe_count.copy(),
             messages_received=self.messages_received.copy(),
             messages_rejected=self.messages_rejected.copy(), law_values=values)
         return out, new

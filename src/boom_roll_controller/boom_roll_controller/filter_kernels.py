@@ -63,3 +63,29 @@ def _update(stamp: float, angle: F, rate_measured: F, mask: B, reset_gap: F, sta
 
 
 update = Kernel(_update)
+
+
+def _window_advance(pos: int, window: npt.NDArray[np.int64], buf: F, ok_buf: B, s1: F, s2: F,
+                    cnt: F, value: F, ok: B) -> tuple[F, F, F, F, F]:
+    """RollingStd.advance's tick that does not wrap the ring: (StDev, s1, s2, count, the
+    tick's stored value), new arrays, the numpy path's float operations in its order (numpy's
+    maximum keeps a NaN and the first of two equal values)."""
+    n, width = buf.shape
+    out, n1, n2, nc, v = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    for i in range(n):
+        vi = value[i] if ok[i] else 0.0
+        j = (pos - window[i]) % width
+        old_ok = ok_buf[i, j]
+        old_v = buf[i, j]
+        a = (vi - (old_v if old_ok else 0.0)) + s1[i]
+        b = (vi * vi - (old_v * old_v if old_ok else 0.0)) + s2[i]
+        c = ((1.0 if ok[i] else 0.0) - (1.0 if old_ok else 0.0)) + cnt[i]
+        sd = 0.0
+        if c >= 2:
+            var = (b - a * a / c) / (c - 1.0)
+            sd = math.sqrt(var if (var >= 0.0 or var != var) else 0.0)
+        out[i], n1[i], n2[i], nc[i], v[i] = sd, a, b, c, vi
+    return out, n1, n2, nc, v
+
+
+window_advance = Kernel(_window_advance)

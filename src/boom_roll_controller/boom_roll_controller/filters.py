@@ -89,12 +89,12 @@ class AngleRateFilter:
     def update(self, stamp: float, angle: F, rate_measured: F, mask: B, reset_gap: F) -> None:
         """Push one sample (arrays (n,)) for the cases in `mask`; a stamp not after the case's
         last one (a clock reset) restarts the case like a gap does."""
-        if not mask.any():
-            return
-        if self.backend == 'compiled':
+        if self.backend == 'compiled':  # (no mask.any() first: the kernel's loop skips the cases)
             self.angle, self.rate, self.last_stamp = filter_kernels.update(
                 stamp, angle, rate_measured, mask, reset_gap, self.started, self.last_stamp,
                 self.angle_buf, self.rate_buf, self._wa, self._wr, self.angle, self.rate)
+            return
+        if not mask.any():
             return
         dt = stamp - self.last_stamp
         cont = mask & self.started & (dt > 0.0) & (dt <= reset_gap)
@@ -174,7 +174,9 @@ class RollingStd:
     `store` commits it (writes its column), so a tick can be evaluated and dropped.
     """
 
-    def __init__(self, window_ticks: npt.ArrayLike) -> None:
+    def __init__(self, window_ticks: npt.ArrayLike, backend: str | None = None) -> None:
+        # 'compiled' or 'numpy' (compiled.py): the same floats either way
+        self.backend = compiled.resolve_backend(backend)
         self.L = np.maximum(np.asarray(window_ticks, dtype=np.int64), 2)
         self.n = self.L.shape[0]
         self.width = int(self.L.max())
@@ -190,8 +192,13 @@ class RollingStd:
     def advance(self, st: WindowState, value: F, ok: B) -> tuple[F, WindowState]:
         """Add one tick to a stored state `st`; returns (StDev (rad/s), 0 until two valid
         ticks are in the window; the state after the tick, not yet stored)."""
-        v = np.where(ok, value, 0.0)
         pos = st.pos
+        nxt = (pos + 1) % self.width
+        if self.backend == 'compiled' and nxt != 0:
+            sd, s1, s2, cnt, v = filter_kernels.window_advance(pos, self.L, st.buf, st.ok, st.s1, st.s2,
+                                                               st.cnt, value, ok)
+            return sd, WindowState(st.buf, st.ok, nxt, s1, s2, cnt, v, ok)
+        v = np.where(ok, value, 0.0)
         old_idx = (pos - self.L) % self.width
         # Column `pos - L` leaves the window of a case with window L (zeros before filled);
         # L >= 2, so it is never the column of `st` itself, which may not be stored yet.
@@ -206,7 +213,6 @@ class RollingStd:
         cnt = ok.astype(np.float64)
         cnt -= old_ok
         cnt += st.cnt
-        nxt = (pos + 1) % self.width
         if nxt == 0:
             s1, s2, cnt = self._recompute(st, pos, v, ok)
         return self._value(s1, s2, cnt), WindowState(st.buf, st.ok, nxt, s1, s2, cnt, v, ok)
