@@ -1,7 +1,9 @@
-"""The control tick's shared parts (tick_parts: the inputs' health, the command's finishing),
-compiled against the numpy path, the reference: every output equal to the last bit, on random
-batches that reach every branch (fresh, stale, never received, ahead of the clock; raised, default
-and fail-safe; rising edges; NaN and out-of-table rates); and a whole controller on both paths."""
+"""The controller core's per-tick and per-heights-sample parts (tick_parts: the inputs' health,
+the command's finishing; height_errors: a heights sample's codes and wing errors), compiled
+against the numpy path, the reference: every output equal to the last bit, on random batches that
+reach every branch (fresh, stale, never received, ahead of the clock; raised, default and
+fail-safe; rising edges; NaN and out-of-table rates; heights out of range, no echo, a sensor not
+in the message)."""
 from __future__ import annotations
 
 import math
@@ -10,7 +12,7 @@ import numpy as np
 import pytest
 
 from boom_roll_common.samples import DamperMode
-from boom_roll_controller import compiled, tick_parts
+from boom_roll_controller import compiled, height_errors, tick_parts
 from boom_roll_controller.inputs import Health
 
 needs_numba = pytest.mark.skipif(not compiled.available(), reason='numba does not import here')
@@ -91,3 +93,42 @@ def test_a_non_finite_default_current_takes_the_numpy_repair_on_both_paths() -> 
     ref = tick_parts.finish('numpy', *args)
     _assert_same(ref, tick_parts.finish('compiled', *args))
     assert np.all(ref.current == 0.0)
+
+
+def _heights_case(rng: np.random.Generator) -> tuple[object, ...]:
+    k = 5
+    h = rng.uniform(-1.0, 22.0, (N, k))  # beyond the 0-20 m range at both ends
+    h[::6, 2] = math.nan
+    h[1::7, 0] = math.inf  # no echo
+    target = rng.uniform(-0.5, 21.0, N)
+    target[::8] = math.nan
+    li = rng.integers(-1, k, N)  # -1: the case's sensor not in the message
+    ri = rng.integers(0, k, N)
+    return (h, rng.random((N, k)) > 0.2, target, li, ri, (li >= 0) & (ri >= 0),
+            rng.normal(0.0, 0.1, N), rng.normal(0.0, 0.1, N))
+
+
+@needs_numba
+def test_the_compiled_wing_errors_are_the_numpy_path_to_the_last_bit() -> None:
+    rng = np.random.default_rng(5)
+    codes: set[int] = set()
+    for _ in range(30):
+        args = _heights_case(rng)
+        ref = height_errors.wing_errors('numpy', *args)
+        got = height_errors.wing_errors('compiled', *args)
+        for a, b in zip(ref, got, strict=True):
+            assert a.dtype == b.dtype and a.tobytes() == b.tobytes()
+        codes |= set(ref[0].tolist())
+    assert codes == {int(h) for h in (Health.OK, Health.NOT_FINITE, Health.OUT_OF_RANGE,
+                                      Health.MISSING_SENSOR)}
+
+
+@pytest.mark.parametrize('backend', ['numpy', pytest.param('compiled', marks=needs_numba)])
+def test_a_heights_sample_without_sensors_is_rejected_as_missing_them(backend: str) -> None:
+    left, right = np.array([0.1, 0.2]), np.array([0.3, 0.4])
+    empty = np.zeros((2, 0))
+    code, le, re = height_errors.wing_errors(backend, empty, empty > 0, np.full(2, 0.5),
+                                             np.full(2, -1), np.full(2, -1), np.zeros(2, bool),
+                                             left, right)
+    assert code.tolist() == [int(Health.MISSING_SENSOR)] * 2
+    assert le.tolist() == [0.1, 0.2] and re.tolist() == [0.3, 0.4]

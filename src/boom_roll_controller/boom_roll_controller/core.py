@@ -28,15 +28,14 @@ from boom_roll_common.samples import BoomSample, ChassisSample, DamperMode, Heig
 from . import compiled
 from .errors import InputShapeError, ParameterError
 from .filters import FILTER_SPECS, AngleRateFilter, History, RollingStd, WindowState
+from .height_errors import wing_errors
 from .inputs import (
-    HEIGHT_RANGE,
     Health,
     Input,
     boom_code,
     boom_codes,
     chassis_code,
     chassis_codes,
-    first_failing,
     reason_key,
     reason_texts,
 )
@@ -432,32 +431,16 @@ class Controller:
         h = np.asarray(s.heights, dtype=np.float64)
         v = np.asarray(s.valid, dtype=bool)
         target = self._vec(s.target_height, 'HeightsSample.target_height')
+        # every case the same heights: one case's a view (cheaper than broadcast_to)
         if h.ndim == 1 and h.shape == (k,):
-            h = np.broadcast_to(h, (n, k))
+            h = h[None, :] if n == 1 else np.broadcast_to(h, (n, k))
         if v.ndim == 1 and v.shape == (k,):
-            v = np.broadcast_to(v, (n, k))
+            v = v[None, :] if n == 1 else np.broadcast_to(v, (n, k))
         if h.shape != (n, k) or v.shape != (n, k):
             code = np.full(n, _BAD_SHAPE, dtype=np.int64)
         else:
-            li, ri, found = self._sensor_index(names)
-            lo, hi = HEIGHT_RANGE
-            with np.errstate(invalid='ignore'):
-                code = np.where(~found, _MISSING_SENSOR,
-                                first_failing(np.ones(n, bool), np.isfinite(target),
-                                              (target >= lo) & (target <= hi)))
-            li0, ri0 = np.maximum(li, 0), np.maximum(ri, 0)
-            hl, hr = h[self._rows, li0], h[self._rows, ri0]
-            with np.errstate(invalid='ignore'):
-                okl = found & v[self._rows, li0] & (hl >= lo) & (hl <= hi)
-                okr = found & v[self._rows, ri0] & (hr >= lo) & (hr <= hi)
-            good = code == _OK
-            # Out of range (no echo) is missing data, never a height, and never fail-safe.
-            # (np.where evaluates both branches: inf - inf of a rejected sample is discarded.)
-            with np.errstate(invalid='ignore'):
-                self._left_err = np.where(good & okl, hl - target,
-                                          np.where(good, np.nan, self._left_err))
-                self._right_err = np.where(good & okr, hr - target,
-                                           np.where(good, np.nan, self._right_err))
+            code, self._left_err, self._right_err = wing_errors(
+                self._backend, h, v, target, *self._sensor_index(names), self._left_err, self._right_err)
         good, = self._accept(_HE_ONLY, stamp, (code,))
         self.messages_rejected += ~good
 
