@@ -109,13 +109,13 @@ def _heights_case(rng: np.random.Generator) -> tuple[object, ...]:
 
 
 @needs_numba
-def test_the_compiled_wing_errors_are_the_numpy_path_to_the_last_bit() -> None:
+def test_the_compiled_height_errors_are_the_numpy_path_to_the_last_bit() -> None:
     rng = np.random.default_rng(5)
     codes: set[int] = set()
     for _ in range(30):
         args = _heights_case(rng)
-        ref = height_errors.wing_errors('numpy', *args)
-        got = height_errors.wing_errors('compiled', *args)
+        ref = height_errors.sensor_errors('numpy', *args)
+        got = height_errors.sensor_errors('compiled', *args)
         for a, b in zip(ref, got, strict=True):
             assert a.dtype == b.dtype and a.tobytes() == b.tobytes()
         codes |= set(ref[0].tolist())
@@ -127,7 +127,7 @@ def test_the_compiled_wing_errors_are_the_numpy_path_to_the_last_bit() -> None:
 def test_a_heights_sample_without_sensors_is_rejected_as_missing_them(backend: str) -> None:
     left, right = np.array([0.1, 0.2]), np.array([0.3, 0.4])
     empty = np.zeros((2, 0))
-    code, le, re = height_errors.wing_errors(backend, empty, empty > 0, np.full(2, 0.5),
+    code, le, re = height_errors.sensor_errors(backend, empty, empty > 0, np.full(2, 0.5),
                                              np.full(2, -1), np.full(2, -1), np.zeros(2, bool),
                                              left, right)
     assert code.tolist() == [int(Health.MISSING_SENSOR)] * 2

@@ -28,7 +28,7 @@ from boom_roll_common.samples import BoomSample, ChassisSample, DamperMode, Heig
 from . import compiled
 from .errors import InputShapeError, ParameterError
 from .filters import FILTER_SPECS, AngleRateFilter, History, RollingStd, WindowState
-from .height_errors import wing_errors
+from .height_errors import sensor_errors
 from .inputs import (
     Health,
     Input,
@@ -439,7 +439,7 @@ class Controller:
         if h.shape != (n, k) or v.shape != (n, k):
             code = np.full(n, _BAD_SHAPE, dtype=np.int64)
         else:
-            code, self._left_err, self._right_err = wing_errors(
+            code, self._left_err, self._right_err = sensor_errors(
                 self._backend, h, v, target, *self._sensor_index(names), self._left_err, self._right_err)
         good, = self._accept(_HE_ONLY, stamp, (code,))
         self.messages_rejected += ~good

@@ -72,7 +72,7 @@ def _kernel(h: F, v: B, target: F, li: Ints, ri: Ints, found: B, left_err: F,
 _compiled = Kernel(_kernel)
 
 
-def wing_errors(backend: str, h: F, v: B, target: F, li: Ints, ri: Ints, found: B, left_err: F,
+def sensor_errors(backend: str, h: F, v: B, target: F, li: Ints, ri: Ints, found: B, left_err: F,
                 right_err: F) -> tuple[Ints, F, F]:
     """(Health code (n,), left error, right error (m, NaN = none)) of heights `h` and their valid
     flags `v` (n, k) against `target` (n,): the sensor columns `li`, `ri` (n,) of each case,
