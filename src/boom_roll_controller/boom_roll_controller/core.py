@@ -121,7 +121,8 @@ class Controller:
         # their codes are these shared arrays, read-only as every stored code is
         self._codes = tuple(np.full(n, int(h), dtype=np.int64) for h in Health)
         self._goods = tuple(c == _OK for c in self._codes)
-        for c in (*self._codes, *self._goods):
+        self._default_mode = np.full(n, _M_DEFAULT, dtype=np.int64)
+        for c in (*self._codes, *self._goods, self._default_mode):
             c.flags.writeable = False
         # Sample-side state: only the on_* methods change it.
         self._period = [math.nan] * _N_INPUTS  # s, smoothed sample interval (lag matching)
@@ -520,12 +521,15 @@ class Controller:
         inp, arrival, health, failing, severity, sev_state = self._inputs(now, st)
         failsafe = inp.failsafe
         # Each law computes over all cases; each case takes its own law's rate and mode.
-        rate, mode = self._default_rate, np.full(self.n_cases, _M_DEFAULT, dtype=np.int64)
+        rate, mode = self._default_rate, self._default_mode
         states: dict[str, Any] = dict(st.laws)
         values: dict[str, Any] = {}
         for law, mask in self._law_masks:
             step = law.rate(st.laws[law.key], inp)
-            rate, mode = np.where(mask, step.rate, rate), np.where(mask, step.mode, mode)
+            if len(self._law_masks) == 1:  # one law runs every case: its arrays, read only
+                rate, mode = step.rate, step.mode
+            else:
+                rate, mode = np.where(mask, step.rate, rate), np.where(mask, step.mode, mode)
             states[law.key] = step.state
             if step.values:
                 values.update(step.values)
