@@ -59,6 +59,7 @@ _CH_ONLY, _BOOM_INPUTS, _HE_ONLY = (_CH,), (_BR, _CY), (_HE,)
 
 
 _N_INPUTS = len(Input)
+_PLAIN_TYPES = frozenset((float, bool))
 
 
 def _plain_ok(*codes: Ints | int) -> bool:
@@ -326,7 +327,7 @@ class Controller:
 
     def _plain(self, *values: Any) -> bool:
         """One case whose sample fields are plain floats and bools (the node's, the replay's)."""
-        return self.n_cases == 1 and all(type(v) is float or type(v) is bool for v in values)
+        return self.n_cases == 1 and all(map(_PLAIN_TYPES.__contains__, map(type, values)))
 
     def _accept(self, inputs: Sequence[int], stamp: float, codes: Sequence[Ints | int]) -> list[B]:
         """Record an accepted stamp and its inputs' health codes (arrays (n,), or one case's
@@ -376,17 +377,21 @@ class Controller:
     def on_boom(self, s: BoomSample) -> None:
         """Take a boom sample: relative roll (rad, rate rad/s or NaN) and cylinder extensions (m, m/s or NaN)."""
         self.messages_received += 1
-        roll = self._vec(s.roll, 'BoomSample.roll')
-        rate = self._vec(s.roll_rate, 'BoomSample.roll_rate')
-        lx = self._vec(s.left_cylinder_extension, 'BoomSample.left_cylinder_extension')
-        lv = self._vec(s.left_cylinder_rate, 'BoomSample.left_cylinder_rate')
-        rx = self._vec(s.right_cylinder_extension, 'BoomSample.right_cylinder_extension')
-        rv = self._vec(s.right_cylinder_rate, 'BoomSample.right_cylinder_rate')
         raw = (s.left_cylinder_extension, s.left_cylinder_rate, s.right_cylinder_extension,
                s.right_cylinder_rate)
-        flags = None if self._plain(s.roll, s.roll_rate, *raw, s.roll_valid, s.cylinders_valid) else (
-            self._flag(s.roll_valid, 'BoomSample.roll_valid'),
-            self._flag(s.cylinders_valid, 'BoomSample.cylinders_valid'))
+        flags = None
+        if self._plain(s.roll, s.roll_rate, *raw, s.roll_valid, s.cylinders_valid):
+            # one case's six floats: one array, a (1,) row each (six ufuncs otherwise)
+            roll, rate, lx, lv, rx, rv = np.array((s.roll, s.roll_rate, *raw), dtype=np.float64)[:, None]
+        else:
+            roll = self._vec(s.roll, 'BoomSample.roll')
+            rate = self._vec(s.roll_rate, 'BoomSample.roll_rate')
+            lx = self._vec(s.left_cylinder_extension, 'BoomSample.left_cylinder_extension')
+            lv = self._vec(s.left_cylinder_rate, 'BoomSample.left_cylinder_rate')
+            rx = self._vec(s.right_cylinder_extension, 'BoomSample.right_cylinder_extension')
+            rv = self._vec(s.right_cylinder_rate, 'BoomSample.right_cylinder_rate')
+            flags = (self._flag(s.roll_valid, 'BoomSample.roll_valid'),
+                     self._flag(s.cylinders_valid, 'BoomSample.cylinders_valid'))
         stamp, ok, newer = self._arrive(_BOOM_INPUTS, s.stamp)
         if not ok:
             self.messages_rejected += 1
