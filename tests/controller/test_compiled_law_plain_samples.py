@@ -1,6 +1,7 @@
 """One case's samples of plain floats (the node's, the offline replay's) are checked without
 numpy (inputs.chassis_code, boom_code): the same health codes as the batch form for every edge
-value, and a one-case controller fed floats gives the outputs of one fed (1,) arrays."""
+value, and a one-case controller fed floats gives the outputs of one fed (1,) arrays, on the
+compiled kernels as on the numpy path."""
 from __future__ import annotations
 
 import itertools
@@ -10,7 +11,7 @@ import numpy as np
 import pytest
 
 from boom_roll_common.samples import BoomSample, ChassisSample, ChassisSource, HeightsSample
-from boom_roll_controller import inputs
+from boom_roll_controller import compiled, inputs
 from boom_roll_controller.core import Controller
 from boom_roll_controller.params import ControllerParams
 
@@ -66,7 +67,8 @@ def _feed(plain: bool) -> list[np.ndarray]:
                                          source=ChassisSource.GPS,
                                          valid=(k != 250) if plain else np.array([k != 250])))
             ctl.on_heights(HeightsSample(stamp=t, names=('L2', 'R2'), positions=np.array([12.0, -12.0]),
-                                         heights=np.array([1.0, 1.1]), valid=np.ones(2, bool), target_height=1.0))
+                                         heights=np.array([1.0, 1.1 if k != 330 else math.inf]),
+                                         valid=np.ones(2, bool), target_height=1.0 if k != 340 else 25.0))
         if k % 2 == 0:
             o = ctl.step(t)
             out += [o.current, o.damping_rate, o.mode, o.failsafe, o.messages_rejected, o.trigger_count,
@@ -81,6 +83,16 @@ def test_a_case_of_plain_floats_runs_as_one_of_arrays() -> None:
         np.testing.assert_array_equal(a, b)
     assert plain[-3][0] >= 6  # the bad samples were counted
     assert (np.array(plain[1::7]) > 5e3).any()  # and the triggers fired
+
+
+@pytest.mark.skipif(not compiled.available(), reason='numba does not import here')
+def test_plain_floats_on_the_compiled_kernels_give_the_numpy_paths_outputs(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv(compiled.ENV_VAR, 'numpy')
+    reference = _feed(False)
+    monkeypatch.setenv(compiled.ENV_VAR, 'compiled')
+    got = _feed(True)
+    for a, b in zip(reference, got, strict=True):
+        assert np.asarray(a).tobytes() == np.asarray(b).tobytes()
 
 
 def test_the_shared_codes_are_read_only() -> None:
