@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 from boom_roll_common.samples import DamperMode
+from support.refused_nodes import Refusal, refuse_in_a_process
+from support.ros import subprocess_env
 
 REPO = Path(__file__).resolve().parents[2]
 BRIDGE_YAML = REPO / 'config' / 'bridge.yaml'
@@ -119,21 +121,14 @@ def test_autostart_default_is_active(ros_context, channel):
         bridge.destroy_node()
 
 
-def test_a_failed_configure_leaves_it_unconfigured_with_the_reason(ros_context, channel):
-    from rclpy.lifecycle import TransitionCallbackReturn as R
-    from rclpy.parameter import Parameter
-
+def test_a_failed_configure_leaves_it_unconfigured_with_the_reason():
     from boom_roll_bridge.errors import BridgeConfigError
-    from boom_roll_bridge.node import BridgeNode
 
-    bridge = BridgeNode(context=ros_context, start_parameter_services=False, autostart=False,
-                        parameter_overrides=[Parameter('config_file', value=str(BRIDGE_YAML)),
-                                             Parameter('interface', value='no_such_bus')])
-    try:
-        bridge.report_transition_errors = False
-        assert bridge.trigger_configure() == R.FAILURE
-        assert state(bridge) == 'unconfigured' and bridge.bus is None
-        assert isinstance(bridge.transition_error, BridgeConfigError)
-        assert 'no_such_bus' in str(bridge.transition_error)
-    finally:
-        bridge.destroy_node()
+    values = {'config_file': str(BRIDGE_YAML), 'interface': 'no_such_bus'}
+    # In a process of its own (support.refused_nodes): a failed node's teardown has hung a worker.
+    failed = refuse_in_a_process({'bus': Refusal('bridge', values, kwargs={'autostart': False},
+                                                 transitions=('configure',), probes=('bus',))},
+                                 subprocess_env(5)).transitions('bus')
+    assert failed.steps == [('configure', 'FAILURE', 'unconfigured')] and failed.probes == {'bus': 'None'}
+    assert isinstance(failed.error, BridgeConfigError)
+    assert 'no_such_bus' in str(failed.error)

@@ -87,21 +87,15 @@ def test_unknown_mistyped_and_foreign_parameters_refused_by_name(ros_subprocess_
     assert err[0].startswith(expected), err
 
 
-def test_a_managed_bridge_fails_configure_on_an_unknown_parameter(ros_context, channel):
-    from rclpy.lifecycle import TransitionCallbackReturn as R
-    from rclpy.parameter import Parameter
+def test_a_managed_bridge_fails_configure_on_an_unknown_parameter(channel):
     from tests.bridge.conftest import BRIDGE_YAML
 
-    from boom_roll_bridge.node import BridgeNode
-
     values = {'config_file': str(BRIDGE_YAML), 'interface': 'virtual', 'channel': channel, 'bogus': 1}
-    node = BridgeNode(context=ros_context, autostart=False,
-                      parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
-    try:
-        node.report_transition_errors = False
-        assert node.trigger_configure() == R.FAILURE and node.state_label == 'unconfigured'
-        assert isinstance(node.transition_error, BridgeConfigError)
-        assert "unknown parameter 'bogus'" in str(node.transition_error)
-        assert node.bus is None  # nothing left open
-    finally:
-        node.destroy_node()
+    # In a process of its own (support.refused_nodes): a failed node's teardown has hung a worker.
+    failed = refuse_in_a_process({'bogus': Refusal('bridge', values, kwargs={'autostart': False},
+                                                   transitions=('configure',), probes=('bus',))},
+                                 subprocess_env(5)).transitions('bogus')
+    assert failed.steps == [('configure', 'FAILURE', 'unconfigured')]
+    assert isinstance(failed.error, BridgeConfigError)
+    assert "unknown parameter 'bogus'" in str(failed.error)
+    assert failed.probes == {'bus': 'None'}  # nothing left open

@@ -2,6 +2,7 @@
 cleanup on stop (one 0 A frame last on the bus); a failed transition refuses in one line."""
 from __future__ import annotations
 
+import subprocess
 import threading
 import time
 from pathlib import Path
@@ -10,6 +11,7 @@ import numpy as np
 import pytest
 
 from boom_roll_common.samples import DamperMode
+from support.programs import exe
 
 REPO = Path(__file__).resolve().parents[2]
 BRIDGE_YAML = REPO / 'config' / 'bridge.yaml'
@@ -68,14 +70,16 @@ def test_vehicle_activates_then_deactivates_and_cleans_up(monkeypatch, capsys):
         bus.shutdown()
 
 
-def test_a_failed_configure_refuses_in_one_line(capsys):
-    from boom_roll_bringup import vehicle
-
-    rc = vehicle.main(['--bridge-config', str(BRIDGE_YAML), '--interface', 'no_such_bus'])
-    assert rc == 2
-    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+def test_a_failed_configure_refuses_in_one_line(ros_subprocess_env):
+    # As a process, as ros2 run starts it: the graph's nodes go on a failed configure, and in a
+    # long-lived pytest worker a failed node's participant teardown has hung it (README, Tests).
+    done = subprocess.run([exe('boom_roll_bringup', 'vehicle'), '--bridge-config', str(BRIDGE_YAML),
+                           '--interface', 'no_such_bus'], env=ros_subprocess_env(5), capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 2, done.stderr[-2000:]
+    err = [line for line in done.stderr.splitlines() if line.strip()]
     assert len(err) == 1 and err[0].startswith(
-        "vehicle: refusing to start: parameter interface: unknown CAN interface type 'no_such_bus'")
+        "vehicle: refusing to start: parameter interface: unknown CAN interface type 'no_such_bus'"), err
 
 
 def test_transition_or_raise_names_the_node_and_transition():

@@ -102,16 +102,14 @@ def test_autostart_default_is_active(graph: Any, spin: Any) -> None:
     assert spin(g.executor, lambda: g.commands, 10.0)
 
 
-def test_bad_parameter_fails_configure_with_the_reason(ros_context: Any) -> None:
-    node = ControllerNode(context=ros_context, start_parameter_services=False, autostart=False,
-                          parameter_overrides=[Parameter('no_such_parameter', value=1.0)])
-    try:
-        node.report_transition_errors = False
-        assert node.trigger_configure() == R.FAILURE and state(node) == 'unconfigured'
-        assert isinstance(node.transition_error, ParameterError)
-        assert 'no_such_parameter' in str(node.transition_error)
-    finally:
-        node.destroy_node()
+def test_bad_parameter_fails_configure_with_the_reason() -> None:
+    # In a process of its own (support.refused_nodes): a failed node's teardown has hung a worker.
+    failed = refuse_in_a_process({'configure': Refusal('controller', {'no_such_parameter': 1.0},
+                                                       kwargs={'autostart': False}, transitions=('configure',))},
+                                 subprocess_env(5)).transitions('configure')
+    assert failed.steps == [('configure', 'FAILURE', 'unconfigured')]
+    assert isinstance(failed.error, ParameterError)
+    assert 'no_such_parameter' in str(failed.error)
 
 
 def test_bad_parameter_refuses_construction_under_autostart() -> None:

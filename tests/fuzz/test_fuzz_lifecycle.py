@@ -20,6 +20,8 @@ from rclpy.parameter import Parameter  # noqa: E402
 
 from boom_roll_common.managed_node import REQUESTABLE  # noqa: E402
 from boom_roll_msgs.msg import DamperCommand  # noqa: E402
+from support.refused_nodes import Refusal, refuse_in_a_process  # noqa: E402
+from support.ros import subprocess_env  # noqa: E402
 
 REQUESTS_PER_STATE = 12
 _channels = itertools.count()
@@ -146,14 +148,13 @@ def test_commands_keep_flowing_through_refused_requests(manager: Any, spin: Any)
     assert m.state() == 'active'
 
 
-def test_a_node_without_the_lifecycle_services_still_refuses_by_trigger(ros_context: Any) -> None:
-    from boom_roll_controller.node import ControllerNode
-
-    node = ControllerNode(context=ros_context, autostart=False, enable_communication_interface=False)
-    try:
-        assert node.trigger_activate() == R.FAILURE and node.state_label == 'unconfigured'
-        assert node.trigger_shutdown() == R.SUCCESS and node.state_label == 'finalized'
-        assert node.trigger_configure() == R.FAILURE and node.state_label == 'finalized'
-        assert node._state_machine.current_state[0] == State.PRIMARY_STATE_FINALIZED
-    finally:
-        node.destroy_node()
+def test_a_node_without_the_lifecycle_services_still_refuses_by_trigger() -> None:
+    # In a process of its own (support.refused_nodes): a node refused and destroyed at once,
+    # its context's last, has hung a worker in its participant's teardown.
+    refused = refuse_in_a_process({'no services': Refusal(
+        'controller', kwargs={'autostart': False, 'enable_communication_interface': False},
+        transitions=('activate', 'shutdown', 'configure'), probes=('_state_machine.current_state',))},
+        subprocess_env(5)).transitions('no services')
+    assert refused.steps == [('activate', 'FAILURE', 'unconfigured'), ('shutdown', 'SUCCESS', 'finalized'),
+                             ('configure', 'FAILURE', 'finalized')]
+    assert refused.probes == {'_state_machine.current_state': repr((State.PRIMARY_STATE_FINALIZED, 'finalized'))}

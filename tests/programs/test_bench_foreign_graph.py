@@ -2,26 +2,32 @@
 /clock, status or command publisher), naming what it found."""
 from __future__ import annotations
 
+from collections.abc import Iterator
+from typing import Any
+
 import pytest
 
-from boom_roll_bringup.bench import BenchConfig, run_bench
-from boom_roll_bringup.bench_cli import main
 from boom_roll_sim.errors import SimError
-from support.ros import ros_context_on
+from support.refused_nodes import Refusal, Refusals, refuse_in_a_process
+from support.ros import ros_context_on, subprocess_env
 
 pytestmark = pytest.mark.slow
 
+OFFSET = 5  # the subprocess domain of this module's foreign graph and benches
+
 
 @pytest.fixture
-def foreign_domain(monkeypatch: pytest.MonkeyPatch, ros_subprocess_env):
-    """A domain of this test (ROS_DOMAIN_ID, for --ros-domain env) and a context in it."""
-    domain = int(ros_subprocess_env(5)['ROS_DOMAIN_ID'])
-    monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
-    with ros_context_on(domain) as context:
+def foreign_domain() -> Iterator[Any]:
+    """A context in the benches' domain (ROS_DOMAIN_ID of their process, for --ros-domain env)."""
+    with ros_context_on(int(subprocess_env(OFFSET)['ROS_DOMAIN_ID'])) as context:
         yield context
 
 
-def _foreign_publisher(context, topic: str):
+def _beside_a_foreign_publisher(context: Any, topic: str, case: Refusal) -> Refusals:
+    """`case` run while a node of `context` publishes `topic`. The bench runs in a process of
+    its own (support.refused_nodes): refused at its start, it tears its fresh graph down, and
+    in a long-lived pytest worker such a teardown has hung it (README, Tests). The foreign
+    node here lives through the bench's whole process, and goes after it, as any test's node."""
     from rclpy.node import Node
     from rosgraph_msgs.msg import Clock
 
@@ -30,28 +36,28 @@ def _foreign_publisher(context, topic: str):
     kind = {'/clock': Clock, '/controller/status': ControllerStatus,
             '/damper/command': DamperCommand}[topic]
     node = Node('intruder', context=context, start_parameter_services=False)
-    node.create_publisher(kind, topic, 10)
-    return node
+    try:
+        node.create_publisher(kind, topic, 10)
+        return refuse_in_a_process({'case': case}, subprocess_env(OFFSET), timeout_s=180.0)
+    finally:
+        node.destroy_node()
 
 
 @pytest.mark.parametrize('topic', ['/clock', '/controller/status', '/damper/command'])
-def test_a_foreign_publisher_in_the_domain_is_refused_naming_it(foreign_domain, topic: str) -> None:
-    node = _foreign_publisher(foreign_domain, topic)
-    try:
-        with pytest.raises(SimError, match=rf'another graph shares ROS domain \d+: {topic}: 2 '
-                           r'publishers \(.*\), at most 1'):
-            run_bench(BenchConfig(duration=4.0, ros_domain='env'))
-    finally:
-        node.destroy_node()
+def test_a_foreign_publisher_in_the_domain_is_refused_naming_it(foreign_domain: Any, topic: str) -> None:
+    refused = _beside_a_foreign_publisher(foreign_domain, topic, Refusal(
+        'bench', {'duration': 60.0, 'ros_domain': 'env'}))
+    with pytest.raises(SimError, match=rf'another graph shares ROS domain \d+: {topic}: 2 '
+                       r'publishers \(.*\), at most 1'):
+        refused.raise_for('case')
 
 
-def test_bench_with_a_foreign_clock_exits_2_with_one_line(foreign_domain,
-                                                          capsys: pytest.CaptureFixture[str]) -> None:
-    node = _foreign_publisher(foreign_domain, '/clock')
-    try:
-        assert main(['--duration', '4', '--ros-domain', 'env']) == 2
-    finally:
-        node.destroy_node()
-    err = [line for line in capsys.readouterr().err.splitlines() if line.startswith('bench:')]
+def test_bench_with_a_foreign_clock_exits_2_with_one_line(foreign_domain: Any) -> None:
+    refused = _beside_a_foreign_publisher(foreign_domain, '/clock', Refusal(
+        'bench_cli', cli_args=('--duration', '60', '--ros-domain', 'env')))
+    with pytest.raises(SystemExit) as exit_code:
+        refused.raise_for('case')
+    assert exit_code.value.code == 2
+    err = [line for line in refused.stderr.splitlines() if line.startswith('bench:')]
     assert len(err) == 1 and 'another graph shares ROS domain' in err[0]
     assert '--ros-domain auto' in err[0]

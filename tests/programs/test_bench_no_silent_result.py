@@ -145,16 +145,25 @@ def test_a_recorder_at_the_disk_reserve_makes_the_run_incomplete(
     assert read_bag(tmp_path / 'bag').counts['/boom/state'] > 0  # closed normally: readable
 
 
-def test_a_disk_already_below_the_reserve_is_refused_before_the_run(
-        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
-    checkpoint = BagWriter.checkpoint
+FULL_DISK_BENCH = """
+import sys
+from boom_roll_bringup.bench_cli import main
+from boom_roll_recorder.writer import BagWriter
+checkpoint = BagWriter.checkpoint
+def full(self):
+    self.min_free_bytes = 2**62
+    return checkpoint(self)
+BagWriter.checkpoint = full
+sys.exit(main(sys.argv[1:]))
+"""
 
-    def full(self):
-        self.min_free_bytes = 2**62
-        return checkpoint(self)
 
-    monkeypatch.setattr(BagWriter, 'checkpoint', full)
-    assert main(['--duration', '2', '--bag', str(tmp_path / 'bag')]) == 2
-    err = [line for line in capsys.readouterr().err.splitlines() if line.startswith('bench:')]
+def test_a_disk_already_below_the_reserve_is_refused_before_the_run(tmp_path: Path, ros_subprocess_env) -> None:
+    # As a process: the refusal tears down a graph just built, and in a long-lived pytest
+    # worker such a teardown has hung it (README, Tests).
+    done = subprocess.run([sys.executable, '-c', FULL_DISK_BENCH, '--duration', '2', '--bag', str(tmp_path / 'bag')],
+                          env=ros_subprocess_env(2), capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2, done.stderr[-2000:]
+    err = [line for line in done.stderr.splitlines() if line.startswith('bench:')]
     assert len(err) == 1 and err[0].startswith(f'bench: cannot record to {tmp_path / "bag"}: ')
     assert 'MiB left on the disk' in err[0]

@@ -60,22 +60,31 @@ def test_an_answered_command_is_applied_from_the_next_period(ros_context: Any, s
     assert truths[-1].damping_rate == pytest.approx(93e3, rel=0.01)  # the MR table at 1.5 A
 
 
-def test_a_second_clock_in_the_domain_stops_the_sim_naming_it(ros_context: Any, capsys: Any) -> None:
+def test_a_second_clock_in_the_domain_stops_the_sim_naming_it(ros_subprocess_env: Any) -> None:
+    import subprocess
+
     from rclpy.node import Node
     from rosgraph_msgs.msg import Clock
 
-    from boom_roll_sim.node import main
+    from support.programs import exe
+    from support.ros import ros_context_on
 
-    intruder = Node('intruder', context=ros_context, start_parameter_services=False)
-    intruder.create_publisher(Clock, '/clock', 10)
-    try:
-        # On the wall clock, so the run outlasts DDS discovery and the periodic guard must stop it.
-        assert main(['sim', '--ros-args', '-p', 'duration:=30.0', '-p', 'realtime:=true']) == 2
-    finally:
-        intruder.destroy_node()
-    err = capsys.readouterr().err
-    assert 'sim: stopped: lock-step: another graph shares ROS domain ' in err
-    assert '/clock: 2 publishers (' in err
+    env = ros_subprocess_env(4)
+    # The sim as a process, as ros2 run starts it: stopped at once, it tears its fresh graph down,
+    # and in a long-lived pytest worker such a teardown has hung it (README, Tests). The intruder
+    # here lives through the sim's whole process and goes after it, as any test's node.
+    with ros_context_on(int(env['ROS_DOMAIN_ID'])) as context:
+        intruder = Node('intruder', context=context, start_parameter_services=False)
+        try:
+            intruder.create_publisher(Clock, '/clock', 10)
+            # On the wall clock, so the run outlasts DDS discovery and the periodic guard must stop it.
+            done = subprocess.run([exe('boom_roll_sim', 'sim'), '--ros-args', '-p', 'duration:=30.0',
+                                   '-p', 'realtime:=true'], env=env, capture_output=True, text=True, timeout=120)
+        finally:
+            intruder.destroy_node()
+    assert done.returncode == 2, done.stderr[-2000:]
+    assert 'sim: stopped: lock-step: another graph shares ROS domain ' in done.stderr
+    assert '/clock: 2 publishers (' in done.stderr
 
 
 def test_a_refused_sim_node_leaves_the_graph(ros_context: Any, spin: Any) -> None:
@@ -87,7 +96,8 @@ def test_a_refused_sim_node_leaves_the_graph(ros_context: Any, spin: Any) -> Non
     from boom_roll_sim.errors import SimError
     from boom_roll_sim.node import SimNode
 
-    # (the observer first: the context's DDS participant then outlives the refused node)
+    # The observer first, destroyed last: the context's DDS participant outlives the refused
+    # node, whose destruction then never tears it down (README, Tests).
     observer = Node('observer', context=ros_context, start_parameter_services=False)
     with pytest.raises(SimError, match="unknown parameter 'bogus'") as refused:
         SimNode(context=ros_context, autostart=False, parameter_overrides=[Parameter('bogus', value=1)])

@@ -1,15 +1,21 @@
-"""Nodes that must refuse their parameters, constructed in a process of their own.
+"""Nodes that must refuse their parameters or fail a transition, and graphs that must refuse
+to run, in a process of their own.
 
-A test module lists its refusals as a table of `Refusal`s; `refuse_in_a_process` starts this
+A test module lists its cases as a table of `Refusal`s; `refuse_in_a_process` starts this
 file once as a script for the whole table, which constructs each node on one rclpy context and
 prints, per case, the exception the constructor raised (pickled) or that it constructed. The
 test then raises the reported exception inside its `pytest.raises(..., match=...)`, the same
-assertion as constructing the node there.
+assertion as constructing the node there. A case with `transitions` runs them on the node it
+constructed (autostart off) and reports each one's result and state, the node's
+`transition_error` and the attributes it names (`Refusals.transitions`). A program kind
+(`bench`, `bench_cli`) runs a whole graph on a context of its own instead, beside the
+observer; a `bench_cli` exit code other than 0 comes back as SystemExit.
 
 Why a process: in a long-lived pytest worker, rmw_fastrtps' participant teardown after a
-refused node (the context's last node) has hung with the GIL held, where pytest-timeout cannot
-fire (README, Tests). Here an observer node keeps each context's participant alive until every
-case has reported, and a hang in the final teardown costs this process its alarm, not the worker.
+refused or failed node (the context's last node) has hung with the GIL held, where
+pytest-timeout cannot fire (README, Tests). Here an observer node keeps each context's
+participant alive until every case has reported, and a hang in the final teardown costs this
+process its alarm, not the worker.
 """
 from __future__ import annotations
 
@@ -17,6 +23,7 @@ import base64
 import gc
 import importlib
 import json
+import operator
 import os
 import pickle
 import signal
@@ -25,10 +32,10 @@ import sys
 import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 # The runner's answer per case, one line each, then the end marker.
-_REFUSED, _CONSTRUCTED, _DONE = 'refused ', 'constructed ', 'done'
+_REFUSED, _CONSTRUCTED, _TRANSITIONS, _DONE = 'refused ', 'constructed ', 'transitions ', 'done'
 # Once every case has reported: the seconds the context teardown gets before SIGALRM's default
 # action ends the process (it ends one holding the GIL too).
 _TEARDOWN_S = 20
@@ -36,30 +43,55 @@ _TEARDOWN_S = 20
 
 @dataclass(frozen=True)
 class Refusal:
-    """One node construction that must raise. `node`: a key of NODES, a ROS node given the
-    parameters `params` and node `cli_args`, or the recorder (`params`: RecorderConfig's fields);
-    `context_args`: the process's own `--ros-args` (a namespace remap, say)."""
+    """One node construction that must raise, or fail a transition. `node`: a key of NODES, a
+    ROS node given the parameters `params`, node `cli_args` and constructor keywords `kwargs`,
+    the recorder (`params`: RecorderConfig's fields), `bench` (`params`: BenchConfig's fields)
+    or `bench_cli` (`cli_args`: its argv); `context_args`: the process's own `--ros-args` (a
+    namespace remap, say); `transitions`: trigger_<name>() run in order on the constructed
+    node; `probes`: its attributes (dotted paths) reported after them, as repr."""
 
     node: str
     params: Mapping[str, Any] = field(default_factory=dict)
     cli_args: tuple[str, ...] = ()
     context_args: tuple[str, ...] = ()
+    kwargs: Mapping[str, Any] = field(default_factory=dict)
+    transitions: tuple[str, ...] = ()
+    probes: tuple[str, ...] = ()
+
+
+class Transitions(NamedTuple):
+    """What a case's transitions did: (name, result, state label after) per transition, the
+    node's `transition_error` after the last, and the repr of each probed attribute."""
+
+    steps: list[tuple[str, str, str]]
+    error: BaseException | None
+    probes: dict[str, str]
 
 
 class Refusals:
     """What the runner reported for each case of a table."""
 
-    def __init__(self, reported: Mapping[str, BaseException | None], stderr: str) -> None:
+    def __init__(self, reported: Mapping[str, BaseException | Transitions | None], stderr: str) -> None:
         self._reported = reported
-        self._stderr = stderr
+        self.stderr = stderr  # the runner's, the cases' own lines (a program's refusal) among them
+
+    def _answer(self, case: str) -> BaseException | Transitions | None:
+        if case not in self._reported:
+            raise AssertionError(f'the refusal runner reported nothing for {case!r}:\n{self.stderr[-3000:]}')
+        return self._reported[case]
 
     def raise_for(self, case: str) -> None:
         """Raise the exception case `case`'s constructor raised; return if it constructed."""
-        if case not in self._reported:
-            raise AssertionError(f'the refusal runner reported nothing for {case!r}:\n{self._stderr[-3000:]}')
-        error = self._reported[case]
-        if error is not None:
+        error = self._answer(case)
+        if isinstance(error, BaseException):
             raise error
+
+    def transitions(self, case: str) -> Transitions:
+        """What case `case`'s transitions did (AssertionError if its constructor raised)."""
+        answer = self._answer(case)
+        if not isinstance(answer, Transitions):
+            raise AssertionError(f'{case!r}: no transitions ran (constructor: {answer!r})')
+        return answer
 
 
 def refuse_in_a_process(cases: Mapping[str, Refusal], env: Mapping[str, str],
@@ -68,12 +100,16 @@ def refuse_in_a_process(cases: Mapping[str, Refusal], env: Mapping[str, str],
     table = [{'case': name, **asdict(refusal)} for name, refusal in cases.items()]
     done = subprocess.run([sys.executable, __file__], input=json.dumps(table), env=dict(env),
                           capture_output=True, text=True, timeout=timeout_s)
-    reported: dict[str, BaseException | None] = {}
+    reported: dict[str, BaseException | Transitions | None] = {}
     finished = False
     for line in done.stdout.splitlines():
         if line.startswith(_REFUSED):
             answer = json.loads(line[len(_REFUSED):])
-            reported[answer['case']] = pickle.loads(base64.b64decode(answer['error']))
+            reported[answer['case']] = _unpickled(answer['error'])
+        elif line.startswith(_TRANSITIONS):
+            answer = json.loads(line[len(_TRANSITIONS):])
+            reported[answer['case']] = Transitions([tuple(step) for step in answer['steps']],
+                                                   _unpickled(answer['error']), answer['probes'])
         elif line.startswith(_CONSTRUCTED):
             reported[line[len(_CONSTRUCTED):]] = None
         finished = finished or line == _DONE
@@ -88,6 +124,10 @@ def refuse_in_a_process(cases: Mapping[str, Refusal], env: Mapping[str, str],
     return Refusals(reported, done.stderr)
 
 
+def _unpickled(blob: str | None) -> BaseException | None:
+    return None if blob is None else pickle.loads(base64.b64decode(blob))
+
+
 def _overrides(params: Mapping[str, Any]) -> list[Any]:
     from rclpy.parameter import Parameter
 
@@ -98,7 +138,7 @@ def _ros_node(module: str, name: str) -> Callable[[Refusal, Any], Any]:
     """A factory of `module`.`name` nodes, the case's parameters as overrides."""
     def make(case: Refusal, context: Any) -> Any:
         node_class = getattr(importlib.import_module(module), name)
-        return node_class(context=context, start_parameter_services=False,
+        return node_class(context=context, start_parameter_services=False, **case.kwargs,
                           parameter_overrides=_overrides(case.params), cli_args=list(case.cli_args) or None)
     return make
 
@@ -109,12 +149,27 @@ def _recorder(case: Refusal, context: Any) -> Any:
     return RecorderNode(RecorderConfig(**case.params), context=context)
 
 
+def _bench(case: Refusal, context: Any) -> None:
+    from boom_roll_bringup.bench import BenchConfig, run_bench
+
+    run_bench(BenchConfig(**case.params))  # on a context of its own, beside the observer's
+
+
+def _bench_cli(case: Refusal, context: Any) -> None:
+    from boom_roll_bringup.bench_cli import main
+
+    if (rc := main(list(case.cli_args))) != 0:
+        raise SystemExit(rc)
+
+
 NODES: dict[str, Callable[[Refusal, Any], Any]] = {
     'bridge': _ros_node('boom_roll_bridge.node', 'BridgeNode'),
     'imu_adapter': _ros_node('boom_roll_bridge.imu_adapter', 'ImuAdapterNode'),
     'controller': _ros_node('boom_roll_controller.node', 'ControllerNode'),
     'tf_broadcaster': _ros_node('boom_roll_bringup.tf_broadcaster', 'FrameBroadcaster'),
     'recorder': _recorder,
+    'bench': _bench,
+    'bench_cli': _bench_cli,
 }
 
 
@@ -139,7 +194,9 @@ def _context(args: tuple[str, ...], contexts: dict[tuple[str, ...], tuple[Any, A
     return contexts[args][0]
 
 
-def _pickled(error: Exception) -> str:
+def _pickled(error: BaseException | None) -> str | None:
+    if error is None:
+        return None
     try:
         blob = pickle.dumps(error)
     except (pickle.PicklingError, TypeError, AttributeError):
@@ -147,19 +204,39 @@ def _pickled(error: Exception) -> str:
     return base64.b64encode(blob).decode()
 
 
+def _transitions(name: str, case: Refusal, node: Any) -> str:
+    """Run the case's transitions on `node`; the runner's line saying what they did."""
+    node.report_transition_errors = False  # each result is reported, not raised
+    steps = []
+    for transition in case.transitions:
+        result = getattr(node, f'trigger_{transition}')()
+        steps.append((transition, result.name, node.state_label))
+    probes = {path: repr(operator.attrgetter(path)(node)) for path in case.probes}
+    return _TRANSITIONS + json.dumps({'case': name, 'steps': steps, 'probes': probes,
+                                      'error': _pickled(node.transition_error)})
+
+
+def _answer(name: str, case: Refusal, contexts: dict[tuple[str, ...], tuple[Any, Any]]) -> str:
+    """Construct (or run) the case; the runner's line saying what came of it."""
+    try:
+        node = _construct(case, _context(case.context_args, contexts))
+    except (Exception, SystemExit) as error:  # what the test asserts on, whatever it is
+        return _REFUSED + json.dumps({'case': name, 'error': _pickled(error)})
+    if node is None:  # a program kind ran to its end
+        return _CONSTRUCTED + name
+    try:
+        return _transitions(name, case, node) if case.transitions else _CONSTRUCTED + name
+    finally:
+        node.destroy_node()
+
+
 def _run(table: list[dict[str, Any]]) -> None:
     contexts: dict[tuple[str, ...], tuple[Any, Any]] = {}
     for row in table:
         name = row.pop('case')
-        case = Refusal(**{**row, 'cli_args': tuple(row['cli_args']),
-                          'context_args': tuple(row['context_args'])})
-        try:
-            node = _construct(case, _context(case.context_args, contexts))
-        except Exception as error:  # what the test asserts on, whatever it is
-            print(_REFUSED + json.dumps({'case': name, 'error': _pickled(error)}), flush=True)
-        else:
-            node.destroy_node()
-            print(_CONSTRUCTED + name, flush=True)
+        case = Refusal(**{**row, **{key: tuple(row[key]) for key in
+                                    ('cli_args', 'context_args', 'transitions', 'probes')}})
+        print(_answer(name, case, contexts), flush=True)
         gc.collect()  # the refused node goes while the observer holds the participant
     print(_DONE, flush=True)
     signal.alarm(_TEARDOWN_S)
