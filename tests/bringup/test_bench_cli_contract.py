@@ -37,6 +37,33 @@ def test_an_existing_bag_is_refused_before_any_run(tmp_path: Path,
     assert not (tmp_path / 'cmp' / 'cmp_5').exists()
 
 
+def test_ros_domain_env_on_a_domain_another_bench_holds_is_refused_naming_it(
+        monkeypatch: pytest.MonkeyPatch, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from boom_roll_common.domains import LOCK_DIR_ENV, reserve_domain
+
+    monkeypatch.setenv(LOCK_DIR_ENV, str(tmp_path))
+    monkeypatch.setenv('ROS_DOMAIN_ID', '77')
+    with reserve_domain([77]):  # the other bench's lease, as run_bench takes it
+        assert main(['--ros-domain', 'env', '--duration', '0.5']) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert err == [f'bench: --ros-domain env: ROS domain 77: held by other runs (lock files in {tmp_path}); '
+                   '--ros-domain auto takes a free one']
+    with reserve_domain([77]) as lease:  # the refused bench left no lock behind
+        assert lease.domain_id == 77
+
+
+def test_ros_domain_env_on_a_test_workers_domain_is_refused(monkeypatch: pytest.MonkeyPatch,
+                                                             capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip('rclpy')  # without ROS the session holds no domain (conftest)
+    from support.ros import WORKER_DOMAIN_ID
+
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(WORKER_DOMAIN_ID))  # this worker's, held for its session
+    assert main(['--ros-domain', 'env', '--duration', '0.5']) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert len(err) == 1 and err[0].startswith(
+        f'bench: --ros-domain env: ROS domain {WORKER_DOMAIN_ID}: held by other runs (lock files in '), err
+
+
 @pytest.mark.parametrize('argv,match', [
     (['--duration', '0'], r'BenchConfig\.duration = 0\.0: must be None .* > 0'),
     (['--duration', '-1'], r'BenchConfig\.duration = -1\.0'),

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from boom_roll_common.domains import AUTO_DOMAINS, DomainError, DomainLease, reserve_domain
+from boom_roll_common.domains import AUTO_DOMAINS, DomainError, reserve_domain
 
 
 def test_the_auto_range_keeps_clear_of_the_tests_domains() -> None:
@@ -41,7 +41,7 @@ def test_two_leases_get_two_domains_and_a_released_one_is_free_again(tmp_path: P
     first = reserve_domain(range(160, 163), tmp_path)
     second = reserve_domain(range(160, 163), tmp_path)
     assert (first.domain_id, second.domain_id) == (160, 161)
-    assert first.reserved and first.path == tmp_path / '160.lock'
+    assert first.path == tmp_path / '160.lock' and first.pass_fds
     first.release()
     with reserve_domain(range(160, 163), tmp_path) as again:
         assert again.domain_id == 160
@@ -80,12 +80,6 @@ def test_an_id_out_of_range_is_refused(tmp_path: Path) -> None:
         reserve_domain([233], tmp_path)
 
 
-def test_an_unlocked_lease_is_the_domain_as_given() -> None:
-    lease = DomainLease.unlocked(7)
-    assert (lease.domain_id, lease.reserved) == (7, False)
-    lease.release()
-
-
 def test_a_child_given_the_lease_holds_the_domain_after_its_parent_lets_go(tmp_path: Path) -> None:
     lease = reserve_domain([190], tmp_path)
     child = subprocess.Popen([sys.executable, '-c', 'import sys; sys.stdin.read()'], stdin=subprocess.PIPE,
@@ -97,4 +91,4 @@ def test_a_child_given_the_lease_holds_the_domain_after_its_parent_lets_go(tmp_p
     finally:
         child.communicate('', timeout=10)
     reserve_domain([190], tmp_path).release()
-    assert DomainLease.unlocked(7).pass_fds == ()
+    assert lease.pass_fds == ()  # released

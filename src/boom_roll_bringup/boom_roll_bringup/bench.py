@@ -25,7 +25,8 @@ DEFAULT_SCENARIO = 'sine_3.5deg_4s'
 DEFAULT_STYLE = '5'
 STORAGES = ('mcap', 'sqlite3')
 # ros_domain: 'auto' reserves a free domain of its own (boom_roll_common.domains), 'env'
-# takes ROS_DOMAIN_ID as it is (the run then shares that domain with whatever runs there).
+# ROS_DOMAIN_ID, held with the same lock file as any id (another bench or a test run there is
+# refused; a graph that takes no lock, a vehicle, is found by the lock-step guard instead).
 ROS_DOMAIN_CHOICES = ('auto', 'env')
 
 
@@ -134,7 +135,7 @@ class BenchResult:
     preset: Path | None = None  # the params file the controller's parameters came from
     series: Any = field(default=None, repr=False)  # boom_roll_sim.metrics.RunSeries
     domain: int | None = None  # the ROS domain the graph ran in
-    domain_reserved: bool = False  # True: a domain of its own (lock file), False: ROS_DOMAIN_ID
+    domain_reserved: bool = False  # True: a domain the bench chose, False: ROS_DOMAIN_ID (both locked)
     start_seconds: float = 0.0  # sim time at the run's start
     failsafe: Any = field(default=None, repr=False)  # boom_roll_common.failsafe_tally.FailsafeTally
     recording_error: str | None = None  # why the recorder stopped before the end
@@ -198,7 +199,7 @@ def run_bench(config: BenchConfig) -> BenchResult:
     return BenchResult(style=params.style, scenario=config.scenario, bag=config.bag,
                        metrics=metrics, sim_seconds=run.sim_seconds,
                        wall_seconds=run.wall_seconds, preset=preset, series=run.series,
-                       domain=run.domain_id, domain_reserved=lease.reserved,
+                       domain=run.domain_id, domain_reserved=config.ros_domain != 'env',
                        start_seconds=run.start_seconds, failsafe=run.failsafe,
                        recording_error=run.recording_error, recorded_until=run.recorded_until,
                        asked_seconds=_asked_seconds(config) if run.interrupted else None)
@@ -219,12 +220,17 @@ def _asked_seconds(config: BenchConfig) -> float | None:
 
 
 def _domain(choice: str | int) -> DomainLease:
+    """The lease of the run's domain: `env`'s ROS_DOMAIN_ID, an id, or the first free of
+    AUTO_DOMAINS; SimError naming the domain when another run (a bench, a test) holds it."""
     if choice == 'env':
         raw = os.environ.get('ROS_DOMAIN_ID', '').strip() or '0'
         if not raw.isdigit() or int(raw) > MAX_DOMAIN_ID:
             raise SimError(f'--ros-domain env: ROS_DOMAIN_ID={raw!r} must be an id in [0, {MAX_DOMAIN_ID}]')
-        return DomainLease.unlocked(int(raw))
+        candidates = [int(raw)]
+    else:
+        candidates = list(AUTO_DOMAINS) if choice == 'auto' else [int(choice)]
     try:
-        return reserve_domain(AUTO_DOMAINS if choice == 'auto' else [int(choice)])
+        return reserve_domain(candidates)
     except DomainError as error:
-        raise SimError(f'--ros-domain {choice}: {error}') from None
+        hint = '' if choice == 'auto' else '; --ros-domain auto takes a free one'
+        raise SimError(f'--ros-domain {choice}: {error}{hint}') from None

@@ -67,7 +67,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--ros-domain', default='auto', type=_ros_domain, metavar='auto|env|ID',
                         help='ROS domain of the graph: auto (default) reserves a free one of its own '
                         f'in {AUTO_DOMAINS.start}-{AUTO_DOMAINS.stop - 1}, so runs started at once never '
-                        'mix; env takes ROS_DOMAIN_ID; or an id, reserved like auto')
+                        'mix; env takes ROS_DOMAIN_ID, or an id: each reserved like auto (refused when held)')
     return parser
 
 

@@ -4,7 +4,8 @@ Two graphs in one ROS domain mix silently (each controller sees the other's samp
 jumps between two sims). A bench therefore picks a domain id no other bench holds: it takes
 `fcntl.flock` on `<lock dir>/<id>.lock` for the run, so the lock goes with the process even
 on SIGKILL. The lock dir is machine-wide (/tmp/boom_roll_domains, or $BOOM_ROLL_DOMAIN_LOCKS)
-because DDS domains are machine-wide, whoever runs the graph. The range keeps clear of the
+because DDS domains are machine-wide, whoever runs the graph. A bench takes one whichever
+way its domain is chosen (a free one, an id, ROS_DOMAIN_ID). The range keeps clear of the
 tests' domains (tests/support/ros.py: from 100 by default, 22 for a run, each worker holding
 its own domains' lock files here too) and of a developer's 0-99.
 No ROS here: the caller passes the id to rclpy.init(domain_id=...).
@@ -32,26 +33,18 @@ def lock_dir() -> Path:
 
 
 class DomainLease:
-    """A reserved domain id (`domain_id`); `release()` (or leaving the `with`) frees it.
-    `path` is the lock file, None for a domain taken as it is (`unlocked`)."""
+    """A reserved domain id (`domain_id`), its lock file `path`; `release()` (or leaving the
+    `with`) frees it."""
 
-    def __init__(self, domain_id: int, path: Path | None, fd: int | None) -> None:
-        self.domain_id, self.path, self._fd = domain_id, path, fd
-
-    @classmethod
-    def unlocked(cls, domain_id: int) -> DomainLease:
-        """The domain as given (ROS_DOMAIN_ID), without a reservation."""
-        return cls(domain_id, None, None)
-
-    @property
-    def reserved(self) -> bool:
-        return self.path is not None
+    def __init__(self, domain_id: int, path: Path, fd: int) -> None:
+        self.domain_id, self.path = domain_id, path
+        self._fd: int | None = fd
 
     @property
     def pass_fds(self) -> tuple[int, ...]:
         """The lock's descriptor for `subprocess.Popen(pass_fds=...)`: a child that runs the
         graph in this domain then holds the lock as long as it runs, though this process end
-        first (a flock lasts while any process holds the descriptor). () when unlocked."""
+        first (a flock lasts while any process holds the descriptor). () once released."""
         return () if self._fd is None else (self._fd,)
 
     def release(self) -> None:
