@@ -181,7 +181,10 @@ def test_commands_repeated_at_command_rate(harness, sim, spin):
     h = harness(command_timeout=5.0)
     wait_matched(spin, h)
     h.cmd_pub.publish(command_msg([1.0] * 4))
-    assert spin(h.executor, lambda: sim.poll_command(0.0) is not None, 10.0)
+    # Until the command's own frame: before the command arrives the ticks send 0 A frames, and
+    # its arrival sends a frame outside any tick, which must come before the recording starts.
+    assert spin(h.executor, lambda: (c := sim.poll_command(0.0)) is not None and np.allclose(c.currents, 1.0),
+                10.0)
     ticks = []  # (scheduler time of a command tick, whether it sent a frame)
     on_tick = h.bridge.scheduler.on_tick
 
