@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import struct
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -19,7 +19,16 @@ import numpy as np
 from cantools.database import DecodeError
 
 from boom_roll_bridge.errors import BridgeError
-from boom_roll_bridge.mapping import BridgeConfig, SignalRef
+from boom_roll_bridge.mapping import (
+    BOOM_FIELDS,
+    BOOM_FLAGS,
+    CHASSIS_FIELDS,
+    CHASSIS_FLAGS,
+    BridgeConfig,
+    HeightsSpec,
+    SampleSpec,
+    SignalRef,
+)
 from boom_roll_common.samples import (
     BoomSample,
     ChassisSample,
@@ -35,6 +44,7 @@ J1939_KEY_MASK = 0x03FFFF00
 SOURCE_ADDRESS_MASK = 0xFF  # the low byte of a 29-bit J1939 identifier
 EFF_MASK = 0x1FFFFFFF
 SFF_MASK = 0x7FF
+MAX_ROUTES = 4096  # identifiers whose decoding a codec keeps prepared
 
 
 def j1939_key(arbitration_id: int) -> int:
@@ -174,6 +184,16 @@ class MessageCodec:
             self.message.get_signal_by_name(n).start)))
         self._unpack = _byte_aligned_unpack(self.message, self._unpack_names) if self.signals else None
 
+    @property
+    def unpacker(self) -> struct.Struct | None:
+        """The struct of ``raws`` (None: cantools decodes this message)."""
+        return self._unpack
+
+    @property
+    def unpack_names(self) -> tuple[str, ...]:
+        """The mapped signals in the order ``unpacker`` unpacks them."""
+        return self._unpack_names
+
     def raws(self, data: bytes) -> Mapping[str, int | float]:
         """Raw (unscaled) values of a frame's signals, at least the mapped ones (cantools'
         DecodeError for a payload it cannot decode)."""
@@ -242,7 +262,15 @@ class Codec:
         self._cmd_counter_modulo = 1 << self._cmd.message.get_signal_by_name(
             cmd.counter_signal).length
         self._tx_counter = 0
-        self._latest: dict[tuple[str, str], tuple[float, float]] = {}
+        # The latest value of every mapped signal and the frame time it came at, one slot
+        # per (message, signal); a signal never seen is NaN from -inf (always too old).
+        self._slots: dict[tuple[str, str], int] = {}
+        self._values: list[float] = []
+        self._times: list[float] = []
+        self._assemblers = {kind: self._assembler(kind) for kind in ('chassis', 'boom', 'heights')
+                            if getattr(config, kind) is not None}
+        self._routes: dict[tuple[int, bool], Callable[[bytes | bytearray, float, float],
+                                                      list[SensorSample]]] = {}
 
     def _add_signal(self, ref: SignalRef) -> None:
         mc = self._by_name[ref.message]
@@ -321,67 +349,60 @@ class Codec:
         samples = self.decode_all(frame)
         return samples[0] if samples else None
 
-    def decode_all(self, frame: can.Message) -> list[SensorSample]:
-        """Every sample a frame completes (usually none or one)."""
+    def decode_all(self, frame: can.Message, stamp: float | None = None) -> list[SensorSample]:
+        """Every sample a frame completes (usually none or one), stamped `stamp` (default:
+        the frame's time; the age of the other messages' values is judged by the frame's)."""
         if frame.is_error_frame or frame.is_remote_frame:
             self.stats.ignored += 1
             return []
-        mc = self.lookup(frame.arbitration_id, frame.is_extended_id)
-        if mc is None and not self.is_command_id(frame.arbitration_id, frame.is_extended_id):
-            self.stats.unknown_id += 1
-            return []
-        if mc is None or mc is self._cmd or not mc.signals:  # None: a command from another SA
-            self.stats.ignored += 1
-            return []
-        if len(frame.data) != mc.length:
-            self.stats.wrong_length += 1
-            return []
-        try:
-            raws = mc.raws(bytes(frame.data))
-        except DecodeError:  # e.g. an unknown multiplexer value
-            self.stats.undecodable += 1
-            return []
-        self.stats.decoded += 1
-        stamp = float(frame.timestamp)
-        for name, sc in mc.signals.items():
-            value = mc.value(sc, raws[name])
-            if not math.isfinite(value):
-                self.stats.special_values += 1
-            self._latest[(mc.name, name)] = (value, stamp)
-        samples = [self._assemble(kind, stamp) for kind in mc.completes]
-        self.stats.samples += len(samples)
-        return samples
+        key = (frame.arbitration_id, frame.is_extended_id)
+        route = self._routes.get(key)
+        if route is None:
+            route = self._route(*key)
+        t = float(frame.timestamp)
+        return route(frame.data, t, t if stamp is None else stamp)
 
-    def _get(self, ref: SignalRef, stamp: float, max_age_s: float) -> float:
-        value, at = self._latest.get((ref.message, ref.signal), (NAN, -math.inf))
-        return value if stamp - at <= max_age_s else NAN
+    def _route(self, arbitration_id: int, is_extended: bool) -> Callable[
+            [bytes | bytearray, float, float], list[SensorSample]]:
+        """What a data frame of this identifier does, prepared once per identifier (up to
+        MAX_ROUTES of them: a bus full of foreign identifiers costs no memory)."""
+        mc = self.lookup(arbitration_id, is_extended)
+        route: Callable[[bytes | bytearray, float, float], list[SensorSample]]
+        if mc is None and not self.is_command_id(arbitration_id, is_extended):
+            route = self._unknown
+        elif mc is None or mc is self._cmd or not mc.signals:  # None: a command from another SA
+            route = self._ignored
+        else:
+            route = _MessageRoute(self, mc)
+        if len(self._routes) < MAX_ROUTES:
+            self._routes[(arbitration_id, is_extended)] = route
+        return route
 
-    def _assemble(self, kind: str, stamp: float) -> SensorSample:
+    def _unknown(self, data: bytes | bytearray, t: float, stamp: float) -> list[SensorSample]:
+        self.stats.unknown_id += 1
+        return []
+
+    def _ignored(self, data: bytes | bytearray, t: float, stamp: float) -> list[SensorSample]:
+        self.stats.ignored += 1
+        return []
+
+    def slot(self, message: str, signal: str) -> int:
+        """The index of a mapped signal's latest value and time in the codec's tables."""
+        key = (message, signal)
+        if key not in self._slots:
+            self._slots[key] = len(self._values)
+            self._values.append(NAN)
+            self._times.append(-math.inf)
+        return self._slots[key]
+
+    def _assembler(self, kind: str) -> Callable[[float, float], SensorSample]:
         if kind == 'heights':
             spec_h = self.config.heights
             assert spec_h is not None
-            heights = np.array([self._get(s.ref, stamp, spec_h.max_age_s) for s in spec_h.sensors])
-            return HeightsSample(
-                stamp=stamp, names=tuple(s.name for s in spec_h.sensors),
-                positions=np.array([s.position_m for s in spec_h.sensors]), heights=heights,
-                valid=np.isfinite(heights), target_height=spec_h.target_height_m)
+            return _HeightsAssembler(self, spec_h)
         spec = self.config.chassis if kind == 'chassis' else self.config.boom
         assert spec is not None
-        values = {name: self._get(ref, stamp, spec.max_age_s) for name, ref in spec.fields.items()}
-        flags = {flag: all(math.isfinite(values[f]) for f in names)
-                 for flag, names in spec.flags.items()}
-        if kind == 'chassis':
-            return ChassisSample(
-                stamp=stamp, roll=values['roll'], roll_rate=values.get('roll_rate', NAN),
-                pitch=values.get('pitch', NAN), yaw_rate=values.get('yaw_rate', NAN),
-                speed=values.get('speed', NAN), source=spec.source, valid=flags['valid'])
-        return BoomSample(
-            stamp=stamp, roll=values['roll'], roll_rate=values.get('roll_rate', NAN),
-            left_cylinder_extension=values.get('left_cylinder_extension', NAN),
-            left_cylinder_rate=values.get('left_cylinder_rate', NAN),
-            right_cylinder_extension=values.get('right_cylinder_extension', NAN),
-            right_cylinder_rate=values.get('right_cylinder_rate', NAN),
-            roll_valid=flags['roll_valid'], cylinders_valid=flags['cylinders_valid'])
+        return _SampleAssembler(self, kind, spec)
 
     # --- bridge side: command -> frame ------------------------------------------------------
 
@@ -411,6 +432,94 @@ class Codec:
         frame = build_frame(mc, raws, command.stamp if timestamp is None else timestamp)
         frame.data[self._cmd_checksum_byte] = self.command_checksum(frame.data)
         return frame
+
+
+class _MessageRoute:
+    """A data frame of one mapped DBC message: its length checked, its raw values unpacked,
+    each mapped signal's SI value and the frame's time stored in its slot, then the samples
+    it completes assembled. Every frame counted in the codec's stats."""
+
+    def __init__(self, codec: Codec, mc: MessageCodec) -> None:
+        self._codec, self._mc = codec, mc
+        self._length = mc.length
+        self._unpack = mc.unpacker
+        order = mc.unpack_names if self._unpack is not None else tuple(mc.signals)
+        # (position in the raw values, slot, signal) in mc.signals' order
+        self._signals = tuple((order.index(name), codec.slot(mc.name, name), sc)
+                              for name, sc in mc.signals.items())
+        self._completes = tuple(codec._assemblers[kind] for kind in mc.completes)
+
+    def __call__(self, data: bytes | bytearray, t: float, stamp: float) -> list[SensorSample]:
+        codec = self._codec
+        stats = codec.stats
+        if len(data) != self._length:
+            stats.wrong_length += 1
+            return []
+        if self._unpack is not None:
+            raws: Sequence[int | float] = self._unpack.unpack_from(data)
+        else:
+            try:
+                decoded = self._mc.raws(bytes(data))
+            except DecodeError:  # e.g. an unknown multiplexer value
+                stats.undecodable += 1
+                return []
+            raws = [decoded[name] for name in self._mc.signals]
+        stats.decoded += 1
+        values, times, value = codec._values, codec._times, self._mc.value
+        for at, slot, sc in self._signals:
+            v = value(sc, raws[at])
+            if not math.isfinite(v):
+                stats.special_values += 1
+            values[slot] = v
+            times[slot] = t
+        samples = [assemble(t, stamp) for assemble in self._completes]
+        stats.samples += len(samples)
+        return samples
+
+
+class _SampleAssembler:
+    """A ChassisSample or BoomSample from the latest values: a field whose value is older than
+    max_age_s at the completing frame's time `t` (or unmapped) is NaN; a flag is true when
+    all of its fields are finite."""
+
+    def __init__(self, codec: Codec, kind: str, spec: SampleSpec) -> None:
+        self._codec, self._max_age = codec, spec.max_age_s
+        names = list(spec.fields)
+        self._slots = tuple(codec.slot(ref.message, ref.signal) for ref in spec.fields.values())
+        fields, flags = (CHASSIS_FIELDS, CHASSIS_FLAGS) if kind == 'chassis' else (BOOM_FIELDS, BOOM_FLAGS)
+        # index into the values in mapping order, an unmapped field the NaN appended after them
+        self._picks = tuple(names.index(f) if f in names else len(names) for f in fields)
+        self._flags = tuple(tuple(names.index(f) for f in spec.flags[flag]) for flag in flags)
+        self._chassis = kind == 'chassis'
+        self._source = spec.source
+
+    def __call__(self, t: float, stamp: float) -> SensorSample:
+        values, times, age = self._codec._values, self._codec._times, self._max_age
+        got = [values[s] if t - times[s] <= age else NAN for s in self._slots]
+        flags = [all(math.isfinite(got[i]) for i in names) for names in self._flags]
+        got.append(NAN)
+        p = [got[i] for i in self._picks]
+        if self._chassis:
+            return ChassisSample(stamp, p[0], p[1], p[2], p[3], p[4], self._source, flags[0])
+        return BoomSample(stamp, p[0], p[1], p[2], p[3], p[4], p[5], flags[0], flags[1])
+
+
+class _HeightsAssembler:
+    """A HeightsSample from the latest value of each sensor (NaN when older than max_age_s)."""
+
+    def __init__(self, codec: Codec, spec: HeightsSpec) -> None:
+        self._codec, self._max_age = codec, spec.max_age_s
+        self._slots = tuple(codec.slot(s.ref.message, s.ref.signal) for s in spec.sensors)
+        self._names = tuple(s.name for s in spec.sensors)
+        self._positions = [s.position_m for s in spec.sensors]
+        self._target = spec.target_height_m
+
+    def __call__(self, t: float, stamp: float) -> HeightsSample:
+        values, times, age = self._codec._values, self._codec._times, self._max_age
+        heights = np.array([values[s] if t - times[s] <= age else NAN for s in self._slots])
+        return HeightsSample(stamp=stamp, names=self._names, positions=np.array(self._positions),
+                             heights=heights, valid=np.isfinite(heights),
+                             target_height=self._target)
 
 
 def build_frame(mc: MessageCodec, raws: dict[str, int], timestamp: float) -> can.Message:
