@@ -21,7 +21,7 @@ first frame lands at `SHIFTED_ORIGIN_S`; relative timing stays exact.
 """
 from __future__ import annotations
 
-import heapq
+import bisect
 import io
 import math
 import re
@@ -52,6 +52,7 @@ MAX_LISTED = 10  # line numbers named in a summary; the counts are complete
 # channels or writers in one log); one older than a frame already replayed stops the replay.
 REORDER_WINDOW_S = 1.0
 REORDER_MAX_FRAMES = 100_000  # and at most this many frames held for it (memory)
+_COMPACT_AT = 4096  # frames handed on before the reorder buffer drops them
 _ASC_BLOCK_BEGIN = re.compile(r'^\s*begin\s+triggerblock', re.IGNORECASE)
 _ASC_BLOCK_END = re.compile(r'^\s*end\s+triggerblock', re.IGNORECASE)
 _TEXT_READERS: dict[str, Any] = {'.asc': can.ASCReader, '.log': can.CanutilsLogReader,
@@ -460,31 +461,44 @@ def _in_time_order(frames: Iterator[can.Message], path: Path, report: ReplayRepo
     REORDER_MAX_FRAMES frames) are sorted (counted, noted); the first one older than a frame already handed on stops the
     replay there (it and every later frame counted as out of order, noted). Equal stamps keep
     their file order."""
+    # The frames held back, (t, file position, frame) sorted, from `head` on: a frame in order
+    # is appended, one out of order inserted at its place; the oldest are handed on once they
+    # are window_s older than the newest.
     held: list[tuple[float, int, can.Message]] = []
+    head = 0
     newest = handed = -math.inf
     back = 0.0
     for seq, msg in enumerate(frames):
         t = msg.timestamp
         if report.out_of_order or t < handed:
             if not report.out_of_order:  # what was read before it still goes out, in order
-                while held:
-                    yield heapq.heappop(held)[2]
+                yield from [m for _, _, m in held[head:]]
+                del held[:]
+                head = 0
                 report.notes.append(
                     f'replay {path}: a frame at {t:.6f} s comes after one at {handed:.6f} s '
                     f'already replayed (more than {window_s:g} s out of time order): the '
                     'replay stops there; the frames from there on are counted as lost')
             report.out_of_order += 1
             continue
-        if t < newest:
+        if t >= newest:
+            newest = t
+            held.append((t, seq, msg))
+        else:
             report.sorted_frames += 1
             back = max(back, newest - t)
-        newest = max(newest, t)
-        heapq.heappush(held, (t, seq, msg))
-        while held and (held[0][0] <= newest - window_s or len(held) > REORDER_MAX_FRAMES):
-            handed = held[0][0]
-            yield heapq.heappop(held)[2]
-    while held:
-        yield heapq.heappop(held)[2]
+            bisect.insort(held, (t, seq, msg), lo=head)
+        limit = newest - window_s
+        while held[head][0] <= limit or len(held) - head > REORDER_MAX_FRAMES:
+            handed = held[head][0]
+            yield held[head][2]
+            head += 1
+            if head == len(held):
+                break
+        if head >= _COMPACT_AT:
+            del held[:head]
+            head = 0
+    yield from [m for _, _, m in held[head:]]
     if report.sorted_frames:
         report.notes.append(f'replay {path}: {report.sorted_frames} frames out of time order by '
                             f'up to {back:.6f} s: replayed sorted')
