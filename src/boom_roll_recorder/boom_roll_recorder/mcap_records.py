@@ -11,14 +11,14 @@ from __future__ import annotations
 
 import itertools
 import struct
-from collections import defaultdict
+from collections import Counter, defaultdict
 from io import BytesIO
 from typing import TYPE_CHECKING
 
 from rosbags.rosbag2.storage_mcap import PendingChunk, write_record, write_string
 
 if TYPE_CHECKING:
-    from collections.abc import Sequence
+    from collections.abc import Mapping, Sequence
 
     from rosbags.rosbag2.storage_mcap import McapWriter
 
@@ -33,31 +33,37 @@ _INDEX_HEAD = struct.Struct('<HI')  # channel id, byte length of the entries
 
 
 def append_messages(writer: McapWriter, channel_ids: Sequence[int],
-                    messages: Sequence[tuple[int, int, bytes]]) -> None:
+                    messages: Sequence[tuple[int, int, bytes]],
+                    counts: Mapping[int, int] | None = None) -> tuple[int, int]:
     """Append (topic index, log time ns, CDR bytes) per message to the pending chunk, indexed
-    and counted as ``McapWriter.write`` does; `channel_ids[topic index]` is the channel. The
-    chunk is not closed here, however large it grows (the caller checkpoints)."""
+    and counted as ``McapWriter.write`` does; `channel_ids[topic index]` is the channel,
+    `counts` the messages per topic index where the caller has them. Returns the earliest and
+    latest log time of `messages` (ValueError if there is none). The chunk is not closed
+    here, however large it grows (the caller checkpoints)."""
     if not messages:
-        return
+        raise ValueError('append_messages: no messages')
     chunk = writer.chunk
     pos = chunk.bio.tell()
-    index, stats = chunk.msgs, writer.channel_stats
+    index = chunk.msgs  # a channel's message index starts at its first message in the chunk
     parts: list[bytes] = []
+    put = parts.append
     pack = _MESSAGE.pack
     for topic, t_ns, data in messages:
         cid = channel_ids[topic]
         index[cid].append((t_ns, pos))
-        stats[cid] += 1
-        head = pack(_OP_MESSAGE, _MESSAGE_FIELDS + len(data), cid, 0, t_ns, t_ns)
-        parts += (head, data)
-        pos += len(head) + len(data)
+        size = len(data)
+        put(pack(_OP_MESSAGE, _MESSAGE_FIELDS + size, cid, 0, t_ns, t_ns))
+        put(data)
+        pos += _MESSAGE.size + size
     _ = chunk.bio.write(b''.join(parts))
-    stamps = [m[1] for m in messages]
-    lo, hi = min(stamps), max(stamps)
+    for topic, n in (Counter(m[0] for m in messages) if counts is None else counts).items():
+        writer.channel_stats[channel_ids[topic]] += n
+    lo, hi = min(m[1] for m in messages), max(m[1] for m in messages)
     writer.message_start_time = min(lo, writer.message_start_time)
     writer.message_end_time = max(hi, writer.message_end_time)
     chunk.message_start_time = min(lo, chunk.message_start_time)
     chunk.message_end_time = max(hi, chunk.message_end_time)
+    return lo, hi
 
 
 def close_chunk(writer: McapWriter) -> None:

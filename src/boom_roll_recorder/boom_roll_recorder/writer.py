@@ -329,9 +329,9 @@ class _CheckpointingWriter(Writer):
         return cast('_DurableStorage', self.storage)
 
     def write_many(self, connections: Sequence[Connection],
-                   messages: Sequence[tuple[int, int, bytes]]) -> None:
+                   messages: Sequence[tuple[int, int, bytes]], counts: Mapping[int, int]) -> None:
         """write() of each (index into `connections`, log time ns, data), the MCAP records
-        in one call."""
+        in one call; `counts`: the messages per index."""
         storage = self.durable_storage
         if not messages:
             return
@@ -339,12 +339,11 @@ class _CheckpointingWriter(Writer):
             for topic, t_ns, data in messages:
                 self.write(connections[topic], t_ns, data)
             return
-        mcap_records.append_messages(storage, [c.id for c in connections], messages)
-        for topic, n in Counter(m[0] for m in messages).items():
+        lo, hi = mcap_records.append_messages(storage, [c.id for c in connections], messages, counts)
+        for topic, n in counts.items():
             self.counts[connections[topic].id] += n
-        stamps = [m[1] for m in messages]
-        self.min_timestamp = min(self.min_timestamp, min(stamps))
-        self.max_timestamp = max(self.max_timestamp, max(stamps))
+        self.min_timestamp = min(self.min_timestamp, lo)
+        self.max_timestamp = max(self.max_timestamp, hi)
 
     def checkpoint(self) -> None:
         storage = self.durable_storage
@@ -487,13 +486,14 @@ class BagWriter:
         """Append serialized messages, (topic id, log time ns, CDR bytes) each, in their order:
         the bag write() would make, in one call (MCAP: one chunk append)."""
         writer = self._require_open()
-        unknown = {m[0] for m in messages}.difference(range(len(self._connections)))
+        counts = Counter(m[0] for m in messages)
+        unknown = set(counts).difference(range(len(self._connections)))
         if unknown:
             raise RecordingError(f'bag {self.path}: unknown topic id {min(unknown)}')
         if not messages:
             return
         try:
-            writer.write_many(self._connections, messages)
+            writer.write_many(self._connections, messages, counts)
         except _WRITE_ERRORS as err:
             self._abort(f'writing failed: {err}', err)
         self.pending_count += len(messages)
