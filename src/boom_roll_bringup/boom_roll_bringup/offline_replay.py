@@ -17,6 +17,7 @@ publish order per topic; the inputs of different topics are independent of each 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -34,8 +35,8 @@ from boom_roll_bringup.replay_cdr import ReplayPacker, stamp
 from boom_roll_common.failsafe_tally import FailsafeTally
 from boom_roll_common.lockstep import LockstepDriver
 from boom_roll_common.samples import BoomSample, ChassisSample, HeightsSample
-from boom_roll_common.stamps import seconds_to_ns, split_ns
-from boom_roll_controller.core import Controller, ControlOutput
+from boom_roll_common.stamps import NS_PER_S, seconds_to_ns, split_ns
+from boom_roll_controller.core import Controller
 from boom_roll_controller.params import ControllerParams
 from boom_roll_controller.ros_conversions import diagnostics_due, diagnostics_entry, output_key
 from boom_roll_recorder.node import offered_qos
@@ -82,8 +83,9 @@ class OfflineReplayResult(NamedTuple):
 
 
 class _Bag:
-    """The replay's bag: one topic id per topic; messages (CDR bytes) collected and written
-    BATCH at a time. Without a writer nothing is packed (`on` false) and nothing written."""
+    """The replay's bag: one topic id per topic; messages (topic id, log time ns, CDR bytes)
+    appended to `pending` and written BATCH at a time. Without a writer nothing is packed
+    (`on` false) and nothing written."""
 
     BATCH = 4096
 
@@ -91,12 +93,12 @@ class _Bag:
         self.writer, self.messages = writer, 0
         self.on = writer is not None
         self.raw = self.on and raw_frames
-        self._pending: list[tuple[int, int, bytes]] = []
+        self.pending: list[tuple[int, int, bytes]] = []
         self.ids: dict[str, int] = {}
         self.rx_id = -1
         if writer is None:
             return
-        types = MessageTypes()
+        types = MessageTypes(packages=())  # only the types of these topics, parsed on demand
         topics = dict(_TOPICS)
         if raw_frames:
             topics[f'/{RX_TOPIC}'] = ('can_msgs/msg/Frame', RAW_QOS.depth)
@@ -105,18 +107,15 @@ class _Bag:
                                                [offered_qos(QoSProfile(depth=depth))])
         self.rx_id = self.ids.get(f'/{RX_TOPIC}', -1)
 
-    def add(self, topic_id: int, t_ns: int, data: bytes) -> None:
-        self._pending.append((topic_id, t_ns, data))
-
     def flush(self, at_least: int = 1) -> None:
         """Write what is pending once it is `at_least` messages."""
-        if self.writer is not None and len(self._pending) >= at_least:
-            self.writer.write_many(self._pending)
-            self.messages += len(self._pending)
-            self._pending = []
+        if self.writer is not None and len(self.pending) >= at_least:
+            self.writer.write_many(self.pending)
+            self.messages += len(self.pending)
+            self.pending = []
 
 
-class _Route(NamedTuple):
+class _Sink(NamedTuple):
     """Where a sample type goes: its topic's id in the bag (-1: none), its packer, the core's
     input."""
 
@@ -165,81 +164,80 @@ class OfflineReplay:
             failsafe=self.tally, report=self.report, codec=self.codec,
             wall_seconds=time.monotonic() - started, messages=bag.messages)
 
-    def _routes(self, bag: _Bag) -> dict[type, _Route]:
+    def _sinks(self, bag: _Bag) -> dict[type, _Sink]:
         ctl, packer, ids = self.controller, self.packer, bag.ids
         return {
-            ChassisSample: _Route(ids.get('/chassis/state', -1), packer.chassis, ctl.on_chassis),
-            BoomSample: _Route(ids.get('/boom/state', -1), packer.boom, ctl.on_boom),
-            HeightsSample: _Route(ids.get('/boom/heights', -1), packer.heights, ctl.on_heights),
+            ChassisSample: _Sink(ids.get('/chassis/state', -1), packer.chassis, ctl.on_chassis),
+            BoomSample: _Sink(ids.get('/boom/state', -1), packer.boom, ctl.on_boom),
+            HeightsSample: _Sink(ids.get('/boom/heights', -1), packer.heights, ctl.on_heights),
         }
 
     def _run(self, bag: _Bag) -> LockstepDriver:
-        frames, ctl = self._frames, self.controller
-        frame = next(frames, None)
-        origin = seconds_to_ns(frame.timestamp) if frame is not None else 0
-        driver = LockstepDriver(seconds_to_ns(ctl.control_period), origin)
-        routes, clock_id = self._routes(bag), bag.ids.get('/clock', -1)
-        while frame is not None:
-            before = driver.now_ns
-            t_k = driver.advance()
-            inputs: list[tuple[Callable[[Any], None], Any]] = []
-            while frame is not None:
-                frame_ns = seconds_to_ns(frame.timestamp)
-                if frame_ns > t_k:
-                    break
-                self._frame(bag, before, frame, frame_ns, routes, inputs)
-                frame = next(frames, None)
-            if bag.on:
-                bag.add(clock_id, t_k, self.packer.clock(t_k))
-            for feed, sample in inputs:
-                self._feed(feed, sample)
-            self._publish(bag, t_k, ctl.step(t_k * 1e-9))
-            driver.stop_waiting()
-            bag.flush(at_least=bag.BATCH)
+        """The frames in log order, each taken in the period its time falls in (t_{k-1}, t_k];
+        the tick at t_k once the first frame after it comes, and after the last frame."""
+        frames = self._frames
+        first = next(frames, None)
+        origin = seconds_to_ns(first.timestamp) if first is not None else 0
+        driver = LockstepDriver(seconds_to_ns(self.controller.control_period), origin)
+        if first is None:
+            return driver
+        sinks, take = self._sinks(bag), self._frame
+        period_start, t_k = origin, driver.advance()
+        for frame in itertools.chain((first,), frames):
+            frame_ns = seconds_to_ns(frame.timestamp)
+            while frame_ns > t_k:
+                self._tick(bag, t_k)
+                driver.stop_waiting()
+                period_start, t_k = t_k, driver.advance()
+            take(bag, period_start, frame, frame_ns, sinks)
+        self._tick(bag, t_k)
+        driver.stop_waiting()
         return driver
 
-    def _frame(self, bag: _Bag, t_ns: int, frame: Any, frame_ns: int, routes: dict[type, _Route],
-               inputs: list[tuple[Callable[[Any], None], Any]]) -> None:
-        """One frame: its can/rx message, its samples' messages, and (core input, sample as
-        the controller takes it) per sample into `inputs`."""
+    def _frame(self, bag: _Bag, t_ns: int, frame: Any, frame_ns: int,
+               sinks: dict[type, _Sink]) -> None:
+        """One frame at log time `t_ns`: its can/rx message, its samples' messages, and its
+        samples into the core as the controller node takes them from the bridge's messages."""
+        pending = bag.pending
         if bag.raw:
             try:
-                bag.add(bag.rx_id, t_ns, self.packer.frame(*frame_row(frame, self.channel, frame_ns)))
+                pending.append((bag.rx_id, t_ns,
+                                self.packer.frame(*frame_row(frame, self.channel, frame_ns))))
             except FrameError:  # what can_msgs/Frame cannot hold: the bridge skips it too
                 pass
-        try:
-            for sample in self.codec.decode_all(frame):  # counts what it cannot decode
-                route = routes[type(sample)]
-                sec, nanosec = stamp(sample.stamp)  # the bridge drops a frame it cannot stamp
-                if route.topic_id >= 0:
-                    bag.add(route.topic_id, t_ns, route.pack(sample, sec, nanosec))
-                # The stamp the controller node reads from the header (stamps.stamp_seconds):
-                # the frame's own where floats are coarser than 1 ns (a log near 1.7e9 s).
-                taken = float(sec) + float(nanosec) * 1e-9
-                inputs.append((route.feed, sample if taken == sample.stamp else
-                               dataclasses.replace(sample, stamp=taken)))
-        except ValueError:
-            self.codec.stats.undecodable += 1
+        # read_log hands on frames inside ROS time only, so the header stamp always exists.
+        sec, nanosec = divmod(frame_ns, NS_PER_S)
+        # The stamp the controller node reads from the header (stamps.stamp_seconds): the
+        # frame's own where floats are coarser than 1 ns (a log near 1.7e9 s).
+        taken = float(sec) + float(nanosec) * 1e-9
+        for sample in self.codec.decode_all(frame, taken):  # counts what it cannot decode
+            topic_id, pack, feed = sinks[type(sample)]
+            if topic_id >= 0:
+                pending.append((topic_id, t_ns, pack(sample, sec, nanosec)))
+            try:
+                feed(sample)
+            except ValueError:  # InputShapeError: the node counts it, never fatal
+                self.dropped += 1
 
-    def _feed(self, feed: Callable[[Any], None], sample: Any) -> None:
-        """As the controller node takes a message: one it cannot use is counted, never fatal."""
-        try:
-            feed(sample)
-        except ValueError:  # InputShapeError
-            self.dropped += 1
-
-    def _publish(self, bag: _Bag, t_ns: int, out: ControlOutput) -> None:
-        style = self.config.params.style
-        self.tally.add(t_ns, bool(out.failsafe[0]), str(out.failsafe_reason[0]))
+    def _tick(self, bag: _Bag, t_ns: int) -> None:
+        """/clock at t_k, the core's tick there, its command, status and (when due)
+        diagnostics."""
+        pending, ids = bag.pending, bag.ids
         if bag.on:
-            sec, nanosec = stamp(out.stamp)
-            bag.add(bag.ids['/damper/command'], t_ns, self.packer.command(out, sec, nanosec))
-            bag.add(bag.ids['/controller/status'], t_ns, self.packer.status(out, style, sec, nanosec))
+            pending.append((ids['/clock'], t_ns, self.packer.clock(t_ns)))
+        out = self.controller.step(t_ns * 1e-9)
+        style = self.config.params.style
+        self.tally.add(t_ns, out.failsafe.item(0), out.failsafe_reason[0])
+        if bag.on:
+            command, status = self.packer.control(out, style, *stamp(out.stamp))
+            pending.append((ids['/damper/command'], t_ns, command))
+            pending.append((ids['/controller/status'], t_ns, status))
         key = output_key(out)
         if diagnostics_due(key, self._last_key, t_ns, self._last_diag_ns):
             if bag.on:
                 entry = diagnostics_entry(out, style, CONTROLLER_NAME, self.dropped)
-                bag.add(bag.ids['/diagnostics'], t_ns, self.packer.diagnostics(
-                    *entry, *split_ns(t_ns)))
+                pending.append((ids['/diagnostics'], t_ns,
+                                self.packer.diagnostics(*entry, *split_ns(t_ns))))
             self._last_diag_ns = t_ns
         self._last_key = key
+        bag.flush(at_least=bag.BATCH)

@@ -102,8 +102,7 @@ class ReplayPacker:
         self._clock = _Layout().i32().u32().compile()
         self._frames: dict[bytes, struct.Struct] = {}
         self._heights: dict[tuple[tuple[str, ...], int], tuple[struct.Struct, tuple[object, ...]]] = {}
-        self._commands: dict[int, struct.Struct] = {}
-        self._statuses: dict[tuple[int, ...], struct.Struct] = {}
+        self._controls: dict[tuple[int, ...], tuple[struct.Struct, struct.Struct]] = {}
 
     def frame(self, sec: int, nanosec: int, frame_id: str, can_id: int, is_rtr: bool,
               is_extended: bool, is_error: bool, dlc: int, data: bytes) -> bytes:
@@ -157,43 +156,48 @@ class ReplayPacker:
 
     def command(self, out: ControlOutput, sec: int, nanosec: int) -> bytes:
         """boom_roll_msgs/DamperCommand of case 0: its current on all four dampers."""
-        trigger = out.trigger[0].encode()
-        layout = self._commands.get(len(trigger))
-        if layout is None:
-            layout = self._commands[len(trigger)] = (
-                _Layout().header(len(self._command_id)).f64(4).f64().u8().string(len(trigger))
-                .compile())
-        fid = self._command_id
-        current = float(out.current[0])
-        return layout.pack(ENCAPSULATION, sec, nanosec, len(fid) + 1, fid, current, current,
-                           current, current, float(out.damping_rate[0]), int(out.mode[0]),
-                           len(trigger) + 1, trigger)
+        return self.control(out, '', sec, nanosec)[0]
 
     def status(self, out: ControlOutput, style: str, sec: int, nanosec: int) -> bytes:
         """boom_roll_msgs/ControllerStatus of case 0 (counters clamped to uint32, the
         estimator's values NaN where no law adds them)."""
+        return self.control(out, style, sec, nanosec)[1]
+
+    def control(self, out: ControlOutput, style: str, sec: int, nanosec: int) -> tuple[bytes, bytes]:
+        """(DamperCommand, ControllerStatus) of case 0 of a tick, its values read once."""
         texts = (style.encode(), out.trigger[0].encode(), out.failsafe_reason[0].encode())
         key = tuple(len(t) for t in texts)
-        layout = self._statuses.get(key)
-        if layout is None:
-            layout = self._statuses[key] = (
-                _Layout().header(len(self._command_id)).u8().string(key[0]).string(key[1]).flag()
-                .string(key[2]).f64().flag().f64(4).u32(4).f64(4).flag().compile())
+        layouts = self._controls.get(key)
+        if layouts is None:
+            layouts = self._controls[key] = self._control_layouts(key)
         fid = self._command_id
+        mode, current = out.mode.item(0), out.current.item(0)
         est = out.law_values  # what ControlOutput's attributes read, without their look-up
         gate = est.get('est_mode_gate_open')
-        return layout.pack(
-            ENCAPSULATION, sec, nanosec, len(fid) + 1, fid, int(out.mode[0]),
-            key[0] + 1, texts[0], key[1] + 1, texts[1], bool(out.failsafe[0]), key[2] + 1, texts[2],
-            float(out.terrain_severity[0]), bool(out.gate_open[0]),
-            float(out.chassis_rate_filtered[0]), float(out.boom_rate_to_ground_filtered[0]),
-            float(out.current[0]), float(out.duty_cycle[0]),
-            _u32(out.trigger_count[0]), _u32(out.failsafe_count[0]),
-            _u32(out.messages_received[0]), _u32(out.messages_rejected[0]),
+        command = layouts[0].pack(
+            ENCAPSULATION, sec, nanosec, len(fid) + 1, fid, current, current, current, current,
+            out.damping_rate.item(0), mode, key[1] + 1, texts[1])
+        status = layouts[1].pack(
+            ENCAPSULATION, sec, nanosec, len(fid) + 1, fid, mode,
+            key[0] + 1, texts[0], key[1] + 1, texts[1], out.failsafe.item(0), key[2] + 1, texts[2],
+            out.terrain_severity.item(0), out.gate_open.item(0),
+            out.chassis_rate_filtered.item(0), out.boom_rate_to_ground_filtered.item(0),
+            current, out.duty_cycle.item(0),
+            _u32(out.trigger_count.item(0)), _u32(out.failsafe_count.item(0)),
+            _u32(out.messages_received.item(0)), _u32(out.messages_rejected.item(0)),
             _estimate(est.get('est_chassis_roll')), _estimate(est.get('est_chassis_rate')),
             _estimate(est.get('est_boom_angle_to_ground')), _estimate(est.get('est_boom_rate_to_ground')),
             gate is not None and bool(gate[0]))
+        return command, status
 
+    def _control_layouts(self, key: tuple[int, ...]) -> tuple[struct.Struct, struct.Struct]:
+        """The command's and the status's layout for texts of `key` bytes (style, trigger,
+        fail-safe reason)."""
+        fid_bytes = len(self._command_id)
+        command = _Layout().header(fid_bytes).f64(4).f64().u8().string(key[1]).compile()
+        status = (_Layout().header(fid_bytes).u8().string(key[0]).string(key[1]).flag()
+                  .string(key[2]).f64().flag().f64(4).u32(4).f64(4).flag().compile())
+        return command, status
 
     def diagnostics(self, level: int, name: str, message: str, hardware_id: str,
                     values: Mapping[str, str], sec: int, nanosec: int) -> bytes:
@@ -227,8 +231,8 @@ def _put_string(buf: bytearray, text: str) -> None:
     buf.append(0)
 
 
-def _u32(x: Any) -> int:
-    return min(max(int(x), 0), _U32_MAX)
+def _u32(x: int) -> int:
+    return min(max(x, 0), _U32_MAX)
 
 
 def _estimate(values: Any) -> float:
