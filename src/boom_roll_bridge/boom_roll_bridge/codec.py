@@ -484,21 +484,19 @@ class _SampleAssembler:
 
     def __init__(self, codec: Codec, kind: str, spec: SampleSpec) -> None:
         self._codec, self._max_age = codec, spec.max_age_s
-        names = list(spec.fields)
-        self._slots = tuple(codec.slot(ref.message, ref.signal) for ref in spec.fields.values())
         fields, flags = (CHASSIS_FIELDS, CHASSIS_FLAGS) if kind == 'chassis' else (BOOM_FIELDS, BOOM_FLAGS)
-        # index into the values in mapping order, an unmapped field the NaN appended after them
-        self._picks = tuple(names.index(f) if f in names else len(names) for f in fields)
-        self._flags = tuple(tuple(names.index(f) for f in spec.flags[flag]) for flag in flags)
+        refs = spec.fields
+        # per sample field its signal's slot; an unmapped one a slot never set (always NaN)
+        self._slots = tuple(codec.slot(refs[f].message, refs[f].signal) if f in refs else
+                            codec.slot('', f'unmapped {kind} {f}') for f in fields)
+        self._flags = tuple(tuple(fields.index(f) for f in spec.flags[flag]) for flag in flags)
         self._chassis = kind == 'chassis'
         self._source = spec.source
 
     def __call__(self, t: float, stamp: float) -> SensorSample:
         values, times, age = self._codec._values, self._codec._times, self._max_age
-        got = [values[s] if t - times[s] <= age else NAN for s in self._slots]
-        flags = [all(math.isfinite(got[i]) for i in names) for names in self._flags]
-        got.append(NAN)
-        p = [got[i] for i in self._picks]
+        p = [values[s] if t - times[s] <= age else NAN for s in self._slots]
+        flags = [all([math.isfinite(p[i]) for i in names]) for names in self._flags]
         if self._chassis:
             return ChassisSample(stamp, p[0], p[1], p[2], p[3], p[4], self._source, flags[0])
         return BoomSample(stamp, p[0], p[1], p[2], p[3], p[4], p[5], flags[0], flags[1])

@@ -13,7 +13,7 @@ from typing import Any
 
 import can
 
-from boom_roll_common.stamps import ns_to_seconds, seconds_to_ns, split_ns, stamp_ns
+from boom_roll_common.stamps import NS_PER_S, ns_to_seconds, seconds_to_ns, stamp_ns
 
 RX_TOPIC = 'can/rx'
 TX_TOPIC = 'can/tx'
@@ -82,18 +82,21 @@ def frame_row(frame: can.Message, channel: str, stamp_ns: int | None = None) -> 
     if frame.dlc > DATA_BYTES or len(payload) > DATA_BYTES:
         raise FrameError(f'frame {frame.arbitration_id:#x}: {max(frame.dlc, len(payload))} data '
                          f'bytes; can_msgs/Frame holds at most {DATA_BYTES} (no CAN FD)')
-    _check_id(int(frame.arbitration_id), bool(frame.is_extended_id))
-    try:
-        sec, nanosec = split_ns(seconds_to_ns(frame.timestamp) if stamp_ns is None else stamp_ns)
-    except ValueError as exc:
-        raise FrameError(f'frame {frame.arbitration_id:#x}: {exc}') from exc
+    arbitration_id, is_extended = int(frame.arbitration_id), bool(frame.is_extended_id)
+    if not 0 <= arbitration_id <= (EXTENDED_ID_MAX if is_extended else STANDARD_ID_MAX):
+        _check_id(arbitration_id, is_extended)  # raises, naming the range
+    if stamp_ns is None:
+        try:
+            stamp_ns = seconds_to_ns(frame.timestamp)
+        except ValueError as exc:
+            raise FrameError(f'frame {frame.arbitration_id:#x}: {exc}') from exc
+    sec, nanosec = divmod(stamp_ns, NS_PER_S)
     if not STAMP_SEC_MIN <= sec <= STAMP_SEC_MAX:
         raise FrameError(f'frame {frame.arbitration_id:#x}: stamp {frame.timestamp!r} s is '
                          f'outside ROS time\'s int32 seconds ({STAMP_SEC_MIN}..{STAMP_SEC_MAX})')
     own = frame.channel if isinstance(frame.channel, str) and frame.channel else channel
-    return (sec, nanosec, own, int(frame.arbitration_id), bool(frame.is_remote_frame),
-            bool(frame.is_extended_id), bool(frame.is_error_frame), int(frame.dlc),
-            payload.ljust(DATA_BYTES, b'\0'))
+    return (sec, nanosec, own, arbitration_id, bool(frame.is_remote_frame), is_extended,
+            bool(frame.is_error_frame), int(frame.dlc), payload.ljust(DATA_BYTES, b'\0'))
 
 
 def from_frame(msg: Any, channel: str | None = None) -> can.Message:

@@ -100,18 +100,19 @@ class ReplayPacker:
         self._chassis = _Layout().header(len(self._chassis_id)).f64(5).u8().flag().compile()
         self._boom = _Layout().header(len(self._boom_id)).f64(6).flag(2).compile()
         self._clock = _Layout().i32().u32().compile()
-        self._frames: dict[bytes, struct.Struct] = {}
+        self._frames: dict[str, tuple[struct.Struct, bytes]] = {}  # by frame_id
         self._heights: dict[tuple[tuple[str, ...], int], tuple[struct.Struct, tuple[object, ...]]] = {}
-        self._controls: dict[tuple[int, ...], tuple[struct.Struct, struct.Struct]] = {}
+        self._controls: dict[tuple[str, str, str], _ControlShape] = {}
 
     def frame(self, sec: int, nanosec: int, frame_id: str, can_id: int, is_rtr: bool,
               is_extended: bool, is_error: bool, dlc: int, data: bytes) -> bytes:
         """can_msgs/Frame; `data` the 8 payload bytes."""
-        fid = frame_id.encode()
-        layout = self._frames.get(fid)
-        if layout is None:
-            layout = self._frames[fid] = (
-                _Layout().header(len(fid)).u32().flag(3).u8().octets(8).compile())
+        cached = self._frames.get(frame_id)
+        if cached is None:
+            fid = frame_id.encode()
+            cached = self._frames[frame_id] = (
+                _Layout().header(len(fid)).u32().flag(3).u8().octets(8).compile(), fid)
+        layout, fid = cached
         return layout.pack(ENCAPSULATION, sec, nanosec, len(fid) + 1, fid, can_id, is_rtr,
                            is_extended, is_error, dlc, data)
 
@@ -165,21 +166,20 @@ class ReplayPacker:
 
     def control(self, out: ControlOutput, style: str, sec: int, nanosec: int) -> tuple[bytes, bytes]:
         """(DamperCommand, ControllerStatus) of case 0 of a tick, its values read once."""
-        texts = (style.encode(), out.trigger[0].encode(), out.failsafe_reason[0].encode())
-        key = tuple(len(t) for t in texts)
-        layouts = self._controls.get(key)
-        if layouts is None:
-            layouts = self._controls[key] = self._control_layouts(key)
+        texts = (style, out.trigger[0], out.failsafe_reason[0])
+        shape = self._controls.get(texts)
+        if shape is None:
+            shape = self._controls[texts] = _ControlShape(self._command_id, *texts)
         fid = self._command_id
         mode, current = out.mode.item(0), out.current.item(0)
         est = out.law_values  # what ControlOutput's attributes read, without their look-up
         gate = est.get('est_mode_gate_open')
-        command = layouts[0].pack(
+        command = shape.command.pack(
             ENCAPSULATION, sec, nanosec, len(fid) + 1, fid, current, current, current, current,
-            out.damping_rate.item(0), mode, key[1] + 1, texts[1])
-        status = layouts[1].pack(
-            ENCAPSULATION, sec, nanosec, len(fid) + 1, fid, mode,
-            key[0] + 1, texts[0], key[1] + 1, texts[1], out.failsafe.item(0), key[2] + 1, texts[2],
+            out.damping_rate.item(0), mode, *shape.trigger)
+        status = shape.status.pack(
+            ENCAPSULATION, sec, nanosec, len(fid) + 1, fid, mode, *shape.style, *shape.trigger,
+            out.failsafe.item(0), *shape.reason,
             out.terrain_severity.item(0), out.gate_open.item(0),
             out.chassis_rate_filtered.item(0), out.boom_rate_to_ground_filtered.item(0),
             current, out.duty_cycle.item(0),
@@ -188,15 +188,6 @@ class ReplayPacker:
             _estimate(est.get('est_chassis_roll')), _estimate(est.get('est_chassis_rate')),
             _estimate(est.get('est_boom_angle_to_ground')), _estimate(est.get('est_boom_rate_to_ground')),
             gate is not None and bool(gate[0]))
-        return command, status
-
-    def _control_layouts(self, key: tuple[int, ...]) -> tuple[struct.Struct, struct.Struct]:
-        """The command's and the status's layout for texts of `key` bytes (style, trigger,
-        fail-safe reason)."""
-        fid_bytes = len(self._command_id)
-        command = _Layout().header(fid_bytes).f64(4).f64().u8().string(key[1]).compile()
-        status = (_Layout().header(fid_bytes).u8().string(key[0]).string(key[1]).flag()
-                  .string(key[2]).f64().flag().f64(4).u32(4).f64(4).flag().compile())
         return command, status
 
     def diagnostics(self, level: int, name: str, message: str, hardware_id: str,
@@ -217,6 +208,21 @@ class ReplayPacker:
 
 
 _STAMP = struct.Struct('<iI')
+
+
+class _ControlShape:
+    """The command's and the status's layout for one (style, trigger, fail-safe reason), and
+    those texts as CDR strings' (length with the NUL, UTF-8 bytes)."""
+
+    def __init__(self, command_frame: bytes, style: str, trigger: str, reason: str) -> None:
+        self.style, self.trigger, self.reason = (
+            (len(raw) + 1, raw) for raw in (style.encode(), trigger.encode(), reason.encode()))
+        n = len(command_frame)
+        self.command = (_Layout().header(n).f64(4).f64().u8().string(len(self.trigger[1]))
+                        .compile())
+        self.status = (_Layout().header(n).u8().string(len(self.style[1]))
+                       .string(len(self.trigger[1])).flag().string(len(self.reason[1])).f64()
+                       .flag().f64(4).u32(4).f64(4).flag().compile())
 
 
 def _put_u32(buf: bytearray, n: int) -> None:
