@@ -88,6 +88,50 @@ def test_offline_replay_equals_the_lock_step_replay(any_epoch_log: Path, tmp_pat
     assert len(modes) > 1, 'the trigger never fired: vacuous check'
 
 
+@pytest.fixture(scope='module')
+def messy_log(sim_can_log: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The wing-raise log with what a bus also carries: an identifier in no DBC, a mapped
+    frame of the wrong length, a remote and an error frame, a sensor frame from another source
+    address, a damper command, and frames out of time order within the reorder window."""
+    import can
+
+    frames = list(can.BLFReader(str(sim_can_log)))
+    extra = {
+        50: dict(arbitration_id=0x123, data=b'\x01\x02', is_extended_id=False),
+        60: dict(arbitration_id=frames[60].arbitration_id, data=b'\x01\x02\x03'),
+        70: dict(arbitration_id=frames[70].arbitration_id, is_remote_frame=True, dlc=8),
+        80: dict(arbitration_id=0, is_error_frame=True, dlc=0),
+        90: dict(arbitration_id=(frames[90].arbitration_id & ~0xFF) | 0x33, data=frames[90].data),
+        95: dict(arbitration_id=0x0CEF5327, data=bytes(8)),
+    }
+    out = []
+    for i, frame in enumerate(frames):
+        out.append(frame)
+        if i in extra:
+            out.append(can.Message(timestamp=frame.timestamp, **{'is_extended_id': True, **extra[i]}))
+    out[300], out[312] = out[312], out[300]
+    path = tmp_path_factory.mktemp('canlog') / 'messy.blf'
+    with can.BLFWriter(str(path)) as writer:
+        for frame in out:
+            writer.on_message_received(frame)
+    return path
+
+
+def test_a_messy_log_replays_as_the_lock_step_replay(messy_log: Path, tmp_path: Path,
+                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    args = ['--set', 'style=wing']
+    assert vehicle(['--replay', str(messy_log), '--replay-rate', '0', *args,
+                    '--bag', str(tmp_path / 'lockstep')]) == 0
+    assert replay([str(messy_log), *args, '--bag', str(tmp_path / 'offline')]) == 0
+    out = capsys.readouterr().out
+    assert '1 unknown id, 1 undecodable' in out and 'frames out of time order sorted' in out, out
+    lockstep, offline = messages(tmp_path / 'lockstep'), messages(tmp_path / 'offline')
+    assert set(offline) == set(COMPARED)
+    for topic in COMPARED:
+        assert offline[topic] == lockstep[topic], topic
+    assert len(offline['/can/rx']) == 756
+
+
 def test_without_raw_frames_the_bag_has_no_can_rx(sim_can_log: Path, tmp_path: Path) -> None:
     assert replay([str(sim_can_log), '--no-raw-frames', '--bag', str(tmp_path / 'b')]) == 0
     topics = messages(tmp_path / 'b')
