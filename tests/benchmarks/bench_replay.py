@@ -6,9 +6,10 @@ lock-step replay runs a shorter log (`--lockstep-seconds`), the reference of the
 Prints numbers only: wall time, and CPU time (user + system), the fairer of the two on a
 machine other work shares, each also as the ratio to the lock-step replay's of the same run.
 `--profile`: then, on the shorter log in this process, the offline replay's loop against the
-controller core alone fed the same samples at the same ticks (decoded beforehand), CPU time,
-best of 3 each, alternating: the core's share, and the speed the core alone caps the replay
-at; and the replay once more under cProfile, the share of its loop each part took (the
+controller core alone fed the same samples at the same ticks (decoded beforehand), and the loop
+with the core's outputs replayed (everything but the core), CPU time, best of `--repeat` (5)
+each, alternating: the core's share, the time outside it, and the speed the core alone caps the
+replay at; and the replay once more under cProfile, the share of its loop each part took (the
 controller core, log reading, DBC decoding, CDR packing, bag writing, the rest; cProfile
 weighs many small Python calls more than numpy's).
 
@@ -27,6 +28,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / 'tests'))  # support.can_logs
@@ -61,7 +63,7 @@ PARTS = {
     'log reading': [('replay.py', 'read_log')],
     'DBC decoding': [('codec.py', 'decode_all')],
     'CDR packing': [('raw_frames.py', 'frame_row')] + [('replay_cdr.py', n) for n in (
-        'frame', 'chassis', 'boom', 'heights', 'clock', 'command', 'status', 'diagnostics', 'stamp')],
+        'frame', 'chassis', 'boom', 'heights', 'clock', 'control', 'diagnostics', 'stamp')],
     'bag writing': [('writer.py', 'write_many')],
 }
 
@@ -93,26 +95,55 @@ def _core_alone(log: Path) -> float:
     return time.process_time() - started
 
 
-def _replay_loop(log: Path, bag: Path) -> float:
-    """CPU s of the offline replay of `log`, bag and all, in this process."""
+def _replay_loop(log: Path, bag: Path, outputs: list[Any] | None = None) -> float:
+    """CPU s of the offline replay of `log`, bag and all, in this process. With `outputs` (the
+    core's outputs of a run before, appended to when empty): the core's inputs dropped and
+    its outputs replayed, so what is measured is everything but the core."""
     from boom_roll_bringup.offline_replay import OfflineReplay, OfflineReplayConfig
     from boom_roll_controller.params import load_params_file
 
     replay = OfflineReplay(OfflineReplayConfig(log=log, params=load_params_file(STYLE5_FIELD, {}),
                                                bag=bag))
+    if outputs is not None:
+        replay.controller = _Replayed(replay.controller, outputs)  # type: ignore[assignment]
     started = time.process_time()
     replay.run()
     return time.process_time() - started
 
 
-def core_share(log: Path, seconds: float, work: Path) -> None:
-    core, loop = [], []
-    for k in range(3):
+class _Replayed:
+    """A controller core whose outputs are those recorded (recording them on the first run)."""
+
+    def __init__(self, core: Any, outputs: list[Any]) -> None:
+        self.control_period, self._core, self._outputs, self._k = core.control_period, core, outputs, 0
+        self._record = not outputs
+
+    def on_chassis(self, sample: Any) -> None:
+        if self._record:
+            self._core.on_sample(sample)
+
+    on_boom = on_heights = on_chassis
+
+    def step(self, now: float) -> Any:
+        if self._record:
+            self._outputs.append(self._core.step(now))
+        self._k += 1
+        return self._outputs[self._k - 1]
+
+
+def core_share(log: Path, seconds: float, work: Path, repeat: int = 5) -> None:
+    outputs: list[Any] = []
+    _replay_loop(log, work / f'bag_{time.time_ns()}_record', outputs)
+    core, loop, rest = [], [], []
+    for k in range(repeat):
         core.append(_core_alone(log))
         loop.append(_replay_loop(log, work / f'bag_{time.time_ns()}_loop{k}'))
-    print(f'  in process, CPU, best of 3: the offline replay loop {min(loop):.2f} s ({seconds / min(loop):.1f}x '
-          f'real time), the controller core alone {min(core):.2f} s ({seconds / min(core):.1f}x): '
-          f'the core {100 * min(core) / min(loop):.0f} % of the loop')
+        rest.append(_replay_loop(log, work / f'bag_{time.time_ns()}_rest{k}', outputs))
+    print(f'  in process, CPU, best of {repeat}: the offline replay loop {min(loop):.3f} s '
+          f'({seconds / min(loop):.1f}x real time), the controller core alone {min(core):.3f} s '
+          f'({seconds / min(core):.1f}x): the core {100 * min(core) / min(loop):.0f} % of the loop, '
+          f'{min(loop) - min(core):.3f} s outside it; the loop with the core\'s outputs replayed '
+          f'(everything but the core, measured directly) {min(rest):.3f} s')
 
 
 def profile_split(log: Path, bag: Path) -> None:
@@ -146,6 +177,7 @@ def main() -> None:
     parser.add_argument('--workdir', type=Path)
     parser.add_argument('--profile', action='store_true',
                         help='profile the offline replay of the shorter log')
+    parser.add_argument('--repeat', type=int, default=5, help='runs of each in-process part (5)')
     args = parser.parse_args()
     work = args.workdir or Path(tempfile.mkdtemp(prefix='bench_replay_'))
     work.mkdir(parents=True, exist_ok=True)
@@ -175,7 +207,7 @@ def main() -> None:
                   f'{speed[0] / reference[0]:5.1f}x / {speed[1] / reference[1]:5.1f}x the lock-step\'s  '
                   f'load {os.getloadavg()[0]:.1f}', flush=True)
     if args.profile:
-        core_share(logs[args.lockstep_seconds], args.lockstep_seconds, work)
+        core_share(logs[args.lockstep_seconds], args.lockstep_seconds, work, args.repeat)
         profile_split(logs[args.lockstep_seconds], work / f'bag_{time.time_ns()}_profile')
 
 
