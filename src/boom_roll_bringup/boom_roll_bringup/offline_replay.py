@@ -36,7 +36,7 @@ from boom_roll_common.failsafe_tally import FailsafeTally
 from boom_roll_common.lockstep import LockstepDriver
 from boom_roll_common.samples import BoomSample, ChassisSample, HeightsSample
 from boom_roll_common.stamps import NS_PER_S, seconds_to_ns, split_ns
-from boom_roll_controller.core import Controller
+from boom_roll_controller.core import Controller, ControlOutput
 from boom_roll_controller.params import ControllerParams
 from boom_roll_controller.ros_conversions import diagnostics_due, diagnostics_entry, output_key
 from boom_roll_recorder.node import offered_qos
@@ -115,6 +115,18 @@ class _Bag:
             self.pending = []
 
 
+BLOCK = 250  # control periods (5 s of log at 50 Hz) decoded, ticked and packed at a time
+
+
+class _Period(NamedTuple):
+    """One control period: its tick t_k (ns), the bag records of its frames and their samples,
+    the core's inputs (feed, sample) in decode order."""
+
+    t_ns: int
+    records: list[tuple[int, int, bytes]]
+    inputs: list[tuple[Callable[[Any], None], Any]]
+
+
 class _Sink(NamedTuple):
     """Where a sample type goes: its topic's id in the bag (-1: none), its packer, the core's
     input."""
@@ -174,7 +186,10 @@ class OfflineReplay:
 
     def _run(self, bag: _Bag) -> LockstepDriver:
         """The frames in log order, each taken in the period its time falls in (t_{k-1}, t_k];
-        the tick at t_k once the first frame after it comes, and after the last frame."""
+        the tick at t_k once the first frame after it comes, and after the last frame. Done
+        BLOCK periods at a time: the frames decoded and packed, then the core fed and ticked
+        period by period, then the ticks' output packed, each part in a run of its own (the
+        core ran ~15 % slower called between frames than in a run of its own calls)."""
         frames = self._frames
         first = next(frames, None)
         origin = seconds_to_ns(first.timestamp) if first is not None else 0
@@ -182,26 +197,32 @@ class OfflineReplay:
         if first is None:
             return driver
         sinks, take = self._sinks(bag), self._frame
-        period_start, t_k = origin, driver.advance()
+        periods: list[_Period] = []
+        period = _Period(driver.advance(), [], [])
         for frame in itertools.chain((first,), frames):
             frame_ns = seconds_to_ns(frame.timestamp)
-            while frame_ns > t_k:
-                self._tick(bag, t_k)
+            while frame_ns > period.t_ns:
+                periods.append(period)
+                if len(periods) == BLOCK:
+                    self._periods(bag, periods)
+                    periods = []
                 driver.stop_waiting()
-                period_start, t_k = t_k, driver.advance()
-            take(bag, period_start, frame, frame_ns, sinks)
-        self._tick(bag, t_k)
+                period = _Period(driver.advance(), [], [])
+            take(bag, period.t_ns - driver.period_ns, frame, frame_ns, sinks, period)
+        periods.append(period)
+        self._periods(bag, periods)
         driver.stop_waiting()
         return driver
 
     def _frame(self, bag: _Bag, t_ns: int, frame: Any, frame_ns: int,
-               sinks: dict[type, _Sink]) -> None:
-        """One frame at log time `t_ns`: its can/rx message, its samples' messages, and its
-        samples into the core as the controller node takes them from the bridge's messages."""
-        pending = bag.pending
+               sinks: dict[type, _Sink], period: _Period) -> None:
+        """One frame at log time `t_ns`: its can/rx message and its samples' messages into the
+        period's records, its samples, as the controller node takes them from the bridge's
+        messages, into the period's inputs."""
+        records = period.records
         if bag.raw:
             try:
-                pending.append((bag.rx_id, t_ns,
+                records.append((bag.rx_id, t_ns,
                                 self.packer.frame(*frame_row(frame, self.channel, frame_ns))))
             except FrameError:  # what can_msgs/Frame cannot hold: the bridge skips it too
                 pass
@@ -213,19 +234,30 @@ class OfflineReplay:
         for sample in self.codec.decode_all(frame, taken):  # counts what it cannot decode
             topic_id, pack, feed = sinks[type(sample)]
             if topic_id >= 0:
-                pending.append((topic_id, t_ns, pack(sample, sec, nanosec)))
-            try:
-                feed(sample)
-            except ValueError:  # InputShapeError: the node counts it, never fatal
-                self.dropped += 1
+                records.append((topic_id, t_ns, pack(sample, sec, nanosec)))
+            period.inputs.append((feed, sample))
 
-    def _tick(self, bag: _Bag, t_ns: int) -> None:
-        """/clock at t_k, the core's tick there, its command, status and (when due)
-        diagnostics."""
+    def _periods(self, bag: _Bag, periods: list[_Period]) -> None:
+        """The core fed each period's samples and ticked at its end, then each period's
+        records, /clock and the tick's messages into the bag."""
+        step, ticks = self.controller.step, []
+        for period in periods:
+            for feed, sample in period.inputs:
+                try:
+                    feed(sample)
+                except ValueError:  # InputShapeError: the node counts it, never fatal
+                    self.dropped += 1
+            ticks.append((step(period.t_ns * 1e-9), self.dropped))
+        for period, (out, dropped) in zip(periods, ticks, strict=True):
+            bag.pending += period.records
+            self._tick(bag, period.t_ns, out, dropped)
+
+    def _tick(self, bag: _Bag, t_ns: int, out: ControlOutput, dropped: int) -> None:
+        """/clock at t_k, the core's command, status and (when due) diagnostics of its tick
+        there, `dropped` the samples it could not take by then."""
         pending, ids = bag.pending, bag.ids
         if bag.on:
             pending.append((ids['/clock'], t_ns, self.packer.clock(t_ns)))
-        out = self.controller.step(t_ns * 1e-9)
         style = self.config.params.style
         self.tally.add(t_ns, out.failsafe.item(0), out.failsafe_reason[0])
         if bag.on:
@@ -235,7 +267,7 @@ class OfflineReplay:
         key = output_key(out)
         if diagnostics_due(key, self._last_key, t_ns, self._last_diag_ns):
             if bag.on:
-                entry = diagnostics_entry(out, style, CONTROLLER_NAME, self.dropped)
+                entry = diagnostics_entry(out, style, CONTROLLER_NAME, dropped)
                 pending.append((ids['/diagnostics'], t_ns,
                                 self.packer.diagnostics(*entry, *split_ns(t_ns))))
             self._last_diag_ns = t_ns
