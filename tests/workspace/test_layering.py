@@ -52,7 +52,7 @@ PURE: dict[str, frozenset[str]] = {
         'scenarios', 'terrain', 'sensors', 'series_io', 'series_columns', 'errors', 'sweep', 'identify',
         'identify_cache', 'model_card', 'estimator_plant', 'frames', 'open_loop')},
     **{f'boom_roll_recorder.{m}': ROS for m in ('typestore', 'writer', 'background', 'recover', 'errors',
-                                                  'mcap_records')},
+                                                  'mcap_records', 'metadata_yaml')},
     **{f'boom_roll_bringup.{m}': ROS | {'can'} for m in ('bench_report', 'ros_args', 'urdf_cli', 'replay_cdr',
                                                            'bag_accounting', 'core_warmup')},
     # The study's analysis; experiments.graph runs the bench graph (rclpy) when called.

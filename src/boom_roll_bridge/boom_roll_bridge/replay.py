@@ -458,12 +458,10 @@ def _on_ros_time(source: Iterator[tuple[str, can.Message]], path: Path,
 def _in_time_order(frames: Iterator[can.Message], path: Path, report: ReplayReport,
                    window_s: float = REORDER_WINDOW_S) -> Iterator[can.Message]:
     """The frames in time order: those out of order by at most ``window_s`` of log time (and
-    REORDER_MAX_FRAMES frames) are sorted (counted, noted); the first one older than a frame already handed on stops the
-    replay there (it and every later frame counted as out of order, noted). Equal stamps keep
-    their file order."""
-    # The frames held back, (t, file position, frame) sorted, from `head` on: a frame in order
-    # is appended, one out of order inserted at its place; the oldest are handed on once they
-    # are window_s older than the newest.
+    REORDER_MAX_FRAMES frames) are sorted (counted, noted); the first one older than a frame
+    already handed on stops the replay there (it and every later frame counted as out of
+    order, noted). Equal stamps keep their file order. The frames held back are a list sorted
+    by (time, file position) from `head` on: one in order appended, one out of order inserted."""
     held: list[tuple[float, int, can.Message]] = []
     head = 0
     newest = handed = -math.inf
@@ -473,8 +471,7 @@ def _in_time_order(frames: Iterator[can.Message], path: Path, report: ReplayRepo
         if report.out_of_order or t < handed:
             if not report.out_of_order:  # what was read before it still goes out, in order
                 yield from [m for _, _, m in held[head:]]
-                del held[:]
-                head = 0
+                held, head = [], 0
                 report.notes.append(
                     f'replay {path}: a frame at {t:.6f} s comes after one at {handed:.6f} s '
                     f'already replayed (more than {window_s:g} s out of time order): the '
@@ -489,15 +486,12 @@ def _in_time_order(frames: Iterator[can.Message], path: Path, report: ReplayRepo
             back = max(back, newest - t)
             bisect.insort(held, (t, seq, msg), lo=head)
         limit = newest - window_s
-        while held[head][0] <= limit or len(held) - head > REORDER_MAX_FRAMES:
+        while head < len(held) and (held[head][0] <= limit or len(held) - head > REORDER_MAX_FRAMES):
             handed = held[head][0]
             yield held[head][2]
             head += 1
-            if head == len(held):
-                break
         if head >= _COMPACT_AT:
-            del held[:head]
-            head = 0
+            held, head = held[head:], 0
     yield from [m for _, _, m in held[head:]]
     if report.sorted_frames:
         report.notes.append(f'replay {path}: {report.sorted_frames} frames out of time order by '
