@@ -17,6 +17,8 @@ from boom_roll_common.samples import (
     DamperMode,
     HeightsSample,
 )
+from support.refused_nodes import Refusal, refuse_in_a_process
+from support.ros import subprocess_env
 
 REPO = Path(__file__).resolve().parents[2]
 BRIDGE_YAML = REPO / 'config' / 'bridge.yaml'
@@ -169,19 +171,40 @@ def test_command_in_frames_out_clamped_then_timeout_to_zero(harness, sim, spin):
 
 
 def test_commands_repeated_at_command_rate(harness, sim, spin):
-    import time
+    """50 Hz repeats of the one command, each a frame with a new counter (none rejected as
+    frozen). Counted against the bridge's own command ticks, not the wall clock: a repeat is
+    never sooner than REPEAT_AT periods after the frame before it, and goes out at the first
+    tick once due, so each gap lies within one measured tick spacing of that (a loaded machine
+    spaces the ticks out, the rule holds all the same)."""
+    from boom_roll_bridge.command import CommandScheduler
 
     h = harness(command_timeout=5.0)
     wait_matched(spin, h)
     h.cmd_pub.publish(command_msg([1.0] * 4))
     assert spin(h.executor, lambda: sim.poll_command(0.0) is not None, 10.0)
+    ticks = []  # (scheduler time of a command tick, whether it sent a frame)
+    on_tick = h.bridge.scheduler.on_tick
+
+    def recorded(now):
+        tx = on_tick(now)
+        ticks.append((now, tx is not None))
+        return tx
+
+    h.bridge.scheduler.on_tick = recorded
+    while sim.poll_command(0.0) is not None:  # frames from before the recording: not counted
+        pass
     got = []
-    start = time.monotonic()
-    spin(h.executor, lambda: (got.extend(iter(lambda: sim.poll_command(0.0), None)),
-                              time.monotonic() - start > 0.5)[1], 5.0)
-    elapsed = time.monotonic() - start
-    # 50 Hz repeats of the one command, each with a new counter (none rejected as frozen).
-    assert 0.6 * 50 * elapsed <= len(got) <= 1.2 * 50 * elapsed + 1
+    assert spin(h.executor, lambda: (got.extend(iter(lambda: sim.poll_command(0.0), None)), len(got) >= 25)[1], 30.0)
+    got.extend(iter(lambda: sim.poll_command(0.0), None))
+    sent = [i for i, (_, tx) in enumerate(ticks) if tx]
+    assert len(got) == len(sent)  # every repeat the ticks decided is a frame on the bus
+    period = h.bridge.scheduler.period_s
+    assert period == pytest.approx(1.0 / 50)  # the mapping's command rate
+    due = CommandScheduler.REPEAT_AT * period
+    for a, b in zip(sent, sent[1:]):
+        gap = ticks[b][0] - ticks[a][0]
+        spacing = ticks[b][0] - ticks[b - 1][0]  # the tick that sent it after the one before
+        assert due - 1e-9 <= gap < due + spacing + 1e-9, (gap, spacing)
     assert all(np.allclose(c.currents, 1.0) for c in got)
     assert sim.codec.stats.commands_rejected_counter == 0
 
@@ -252,19 +275,17 @@ def test_injected_bus_not_shut_down_by_node(ros_context, channel):
         bus.shutdown()
 
 
-def test_bad_mapping_refuses_to_start(ros_context, tmp_path):
-    from rclpy.parameter import Parameter
-
+def test_bad_mapping_refuses_to_start(tmp_path):
     from boom_roll_bridge.errors import BridgeConfigError
-    from boom_roll_bridge.node import BridgeNode
 
     bad = tmp_path / 'bad.yaml'
     bad.write_text(BRIDGE_YAML.read_text().replace('signal: RollAngle', 'signal: Roll')
                    .replace('dbc: boom_roll.dbc', f'dbc: {REPO / "config" / "boom_roll.dbc"}'))
+    # In a process of its own (support.refused_nodes): a refused node's teardown has hung a worker.
+    refused = refuse_in_a_process({'bad mapping': Refusal('bridge', {'config_file': str(bad)})}, subprocess_env(5))
     with pytest.raises(BridgeConfigError, match=r'bad\.yaml: chassis\.fields\.roll\.signal: '
                                                 r'signal Roll not in message SSI'):
-        BridgeNode(context=ros_context, start_parameter_services=False,
-                   parameter_overrides=[Parameter('config_file', value=str(bad))])
+        refused.raise_for('bad mapping')
 
 
 def test_replay_file_and_log_file(harness, sim_codec, spin, tmp_path):

@@ -14,7 +14,8 @@ from boom_roll_recorder.errors import BagOpenError
 from boom_roll_recorder.node import RecorderConfig, RecorderNode, StampSource
 from boom_roll_recorder.typestore import MessageTypes
 from boom_roll_recorder.writer import StorageFormat
-from support.ros import DOMAIN_BASE, WORKER_INDEX, ros_context_on
+from support.refused_nodes import Refusal, refuse_in_a_process
+from support.ros import WHOLE_DOMAIN_ID, ros_context_on, subprocess_env
 from support.rosidl import installed_type_hash
 
 rclpy = pytest.importorskip('rclpy')
@@ -35,9 +36,8 @@ LATCHED = QoSProfile(
 
 # These tests assert on every topic of their domain, so no other test may share it, not even
 # the lingering discovery of an earlier in-process graph of this worker (a vehicle's lifecycle
-# topics turned up once): a domain of their own per worker, clear of the workers' base+10k+0..9
-# and of the bench's reserved 150-230.
-RECORDER_DOMAIN = DOMAIN_BASE + 20 + WORKER_INDEX
+# topics turned up once): a domain of their own per worker, the last of its block (support.ros).
+RECORDER_DOMAIN = WHOLE_DOMAIN_ID
 
 
 @pytest.fixture
@@ -242,11 +242,13 @@ def test_header_stamp_as_log_time(graph, ros_context, spin, tmp_path):
     assert all(t >= before for t in stamps['/value'])  # no header: receive time
 
 
-def test_unwritable_output_is_an_error_at_start(ros_context, tmp_path):
+def test_unwritable_output_is_an_error_at_start(tmp_path):
     (tmp_path / 'file').write_text('')
     output = tmp_path / 'file' / 'bag'
+    # In a process of its own (support.refused_nodes): a refused node's teardown has hung a worker.
+    refused = refuse_in_a_process({'unwritable': Refusal('recorder', {'output': str(output)})}, subprocess_env(5))
     with pytest.raises(BagOpenError, match=f'bag {output}: cannot create it'):
-        RecorderNode(RecorderConfig(output=output), context=ros_context)
+        refused.raise_for('unwritable')
 
 
 @pytest.mark.parametrize(
