@@ -23,16 +23,14 @@ import os
 import re
 import shutil
 import sqlite3
-import textwrap
 import threading
 from collections import Counter
 from contextlib import contextmanager, suppress
 from enum import Enum
 from io import BytesIO
 from pathlib import Path, PosixPath
-from typing import IO, TYPE_CHECKING, NoReturn, cast
+from typing import TYPE_CHECKING, NoReturn, cast
 
-import yaml
 from rosbags.rosbag2 import Writer, WriterError
 from rosbags.rosbag2 import storage_mcap as rosbags_mcap
 from rosbags.rosbag2 import writer as rosbags_writer
@@ -43,6 +41,7 @@ from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
 from boom_roll_common.guard import contained
 from boom_roll_recorder import mcap_records
 from boom_roll_recorder.errors import BagOpenError, BagWriteError, RecordingError
+from boom_roll_recorder.metadata_yaml import LibyamlSafeDump, metadata_yaml_text
 
 if TYPE_CHECKING:
     from collections.abc import Iterator, Mapping, Sequence
@@ -71,11 +70,6 @@ class StorageFormat(Enum):
     SQLITE3 = 'sqlite3'
 
 
-def metadata_yaml_text(bagfile_information: str) -> str:
-    """metadata.yaml from the ``rosbag2_bagfile_information`` YAML rosbags hands its storage."""
-    return 'rosbag2_bagfile_information:\n' + textwrap.indent(bagfile_information, '  ') + '\n'
-
-
 def jazzy_metadata(bagfile_information: str) -> str:
     """rosbags' ``rosbag2_bagfile_information`` YAML with rosbag2 Jazzy's ``ros_distro``."""
     return re.sub(
@@ -90,25 +84,6 @@ def _replace_text(path: Path, text: str) -> None:
     _ = tmp.replace(path)
 
 
-class _LibyamlSafeDump:
-    """What rosbags' Writer.close uses of ruamel's ``YAML(typ='safe')`` (``default_flow_style``,
-    ``dump(data, stream)``), done by PyYAML's libyaml emitter.
-
-    A checkpoint renders metadata.yaml twice; ruamel's pure-Python emitter took ~45 ms a
-    time, in the writer thread but holding the GIL the executor thread needs, libyaml ~8 ms.
-    Same mapping, same key order (a reader sees the same data; the text differs only in
-    line wrapping).
-    """
-
-    def __init__(self, typ: str = 'safe') -> None:
-        self.typ = typ
-        self.default_flow_style: bool | None = False
-
-    def dump(self, data: object, stream: IO[str]) -> None:
-        yaml.dump(data, stream, Dumper=getattr(yaml, 'CSafeDumper', yaml.SafeDumper),
-                  default_flow_style=self.default_flow_style, sort_keys=False, width=2**16)
-
-
 _YAML_SWAP = threading.Lock()  # one bag's close at a time swaps rosbags' YAML class
 
 
@@ -116,7 +91,7 @@ _YAML_SWAP = threading.Lock()  # one bag's close at a time swaps rosbags' YAML c
 def _libyaml_metadata() -> Iterator[None]:
     with _YAML_SWAP:
         saved = rosbags_writer.YAML  # type: ignore[attr-defined]
-        rosbags_writer.YAML = _LibyamlSafeDump  # type: ignore[attr-defined]
+        rosbags_writer.YAML = LibyamlSafeDump  # type: ignore[attr-defined]
         try:
             yield
         finally:
@@ -329,9 +304,9 @@ class _CheckpointingWriter(Writer):
         return cast('_DurableStorage', self.storage)
 
     def write_many(self, connections: Sequence[Connection],
-                   messages: Sequence[tuple[int, int, bytes]]) -> None:
+                   messages: Sequence[tuple[int, int, bytes]], counts: Mapping[int, int]) -> None:
         """write() of each (index into `connections`, log time ns, data), the MCAP records
-        in one call."""
+        in one call; `counts`: the messages per index."""
         storage = self.durable_storage
         if not messages:
             return
@@ -339,12 +314,11 @@ class _CheckpointingWriter(Writer):
             for topic, t_ns, data in messages:
                 self.write(connections[topic], t_ns, data)
             return
-        mcap_records.append_messages(storage, [c.id for c in connections], messages)
-        for topic, n in Counter(m[0] for m in messages).items():
+        lo, hi = mcap_records.append_messages(storage, [c.id for c in connections], messages, counts)
+        for topic, n in counts.items():
             self.counts[connections[topic].id] += n
-        stamps = [m[1] for m in messages]
-        self.min_timestamp = min(self.min_timestamp, min(stamps))
-        self.max_timestamp = max(self.max_timestamp, max(stamps))
+        self.min_timestamp = min(self.min_timestamp, lo)
+        self.max_timestamp = max(self.max_timestamp, hi)
 
     def checkpoint(self) -> None:
         storage = self.durable_storage
@@ -487,13 +461,14 @@ class BagWriter:
         """Append serialized messages, (topic id, log time ns, CDR bytes) each, in their order:
         the bag write() would make, in one call (MCAP: one chunk append)."""
         writer = self._require_open()
-        unknown = {m[0] for m in messages}.difference(range(len(self._connections)))
+        counts = Counter(m[0] for m in messages)
+        unknown = set(counts).difference(range(len(self._connections)))
         if unknown:
             raise RecordingError(f'bag {self.path}: unknown topic id {min(unknown)}')
         if not messages:
             return
         try:
-            writer.write_many(self._connections, messages)
+            writer.write_many(self._connections, messages, counts)
         except _WRITE_ERRORS as err:
             self._abort(f'writing failed: {err}', err)
         self.pending_count += len(messages)
