@@ -18,7 +18,7 @@ pytestmark = pytest.mark.slow
 OFFSET = 5  # the subprocess domain of this module's foreign graph and benches
 # Long enough to be stopped: a foreign graph in another process is discovered after the bench's
 # own graph is ready, so its check before the first tick passes, and a 4 s run (0.5 s of wall
-# time) ended beside it 4 times of 4; the guard's periodic check stops a longer run.
+# time) ended beside it in 12 runs of 12; the guard's periodic check stops a longer run.
 DURATION_S = 60
 
 
