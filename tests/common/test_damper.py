@@ -6,7 +6,13 @@ import math
 import numpy as np
 import pytest
 
-from boom_roll_common.damper import CURRENT_TABLE_A, RATE_TABLE_NS_M, current_to_rate, rate_to_current
+from boom_roll_common.damper import (
+    CURRENT_TABLE_A,
+    RATE_TABLE_NS_M,
+    current_to_rate,
+    rate_to_current,
+    rate_to_current_one,
+)
 
 
 @pytest.mark.parametrize('current, rate', list(zip(CURRENT_TABLE_A, RATE_TABLE_NS_M)))
@@ -50,3 +56,13 @@ def test_arrays_round_trip() -> None:
 def test_scalar_in_scalar_out() -> None:
     assert isinstance(current_to_rate(1.0), float)
     assert isinstance(rate_to_current(64e3), float)
+
+
+def test_the_scalar_form_is_the_array_forms_bits() -> None:
+    rng = np.random.default_rng(0)
+    table = np.array(RATE_TABLE_NS_M)
+    rates = np.concatenate([rng.uniform(-1e4, 140e3, 20_000), table, np.nextafter(table, 0.0),
+                            np.nextafter(table, np.inf), [math.nan, math.inf, -math.inf, 0.0, -0.0]])
+    expected = rate_to_current(rates)
+    got = np.array([rate_to_current_one(float(r)) for r in rates])
+    assert got.tobytes() == expected.tobytes()

@@ -49,3 +49,13 @@ def rate_to_current(rate_Ns_m: npt.ArrayLike) -> ArrayOrFloat:
     x = _finite_or(np.asarray(rate_Ns_m, dtype=np.float64), RATE_MIN_NS_M)
     out = np.interp(np.clip(x, RATE_MIN_NS_M, RATE_MAX_NS_M), _RATES, _CURRENTS)
     return float(out) if out.ndim == 0 else out
+
+
+def rate_to_current_one(rate_Ns_m: float) -> float:
+    """rate_to_current of one float, in scalar arithmetic numba compiles as it is (the
+    controller's compiled tick calls it): the same NaN rule, clamp and table, and the same bits
+    (numba's scalar np.interp is numpy's)."""
+    x = RATE_MIN_NS_M if rate_Ns_m != rate_Ns_m else rate_Ns_m
+    x = x if x > RATE_MIN_NS_M else RATE_MIN_NS_M  # np.clip's max, then its min
+    x = x if x < RATE_MAX_NS_M else RATE_MAX_NS_M
+    return float(np.interp(x, _RATES, _CURRENTS))

@@ -6,8 +6,9 @@ core calls `health` and `finish`):
   clock), which inputs fail a case's needs, the fail-safe, and the filtered rates the laws
   may use (NaN where their input is not usable);
 - `finish`: the command from the rate and mode the laws gave: the default rate where no law
-  raised it or the fail-safe holds, the damper current (finite, 0-2 A), the trigger code, the
-  counters and the duty cycle.
+  raised it or the fail-safe holds, the damper current (finite, 0-2 A; the compiled path takes
+  it from boom_roll_common.damper's scalar form), the trigger code, the counters and the duty
+  cycle.
 
 On one case the numpy path's cost is its calls, not its arithmetic: ~40 ufunc calls per tick
 here, one call each compiled. tests/controller/test_tick_parts.py holds the two paths equal to
@@ -23,12 +24,9 @@ import numpy.typing as npt
 from boom_roll_common.damper import (
     CURRENT_MAX_A,
     CURRENT_MIN_A,
-    CURRENT_TABLE_A,
-    RATE_MAX_NS_M,
-    RATE_MIN_NS_M,
-    RATE_TABLE_NS_M,
     current_to_rate,
     rate_to_current,
+    rate_to_current_one,
 )
 from boom_roll_common.samples import DamperMode
 
@@ -43,8 +41,6 @@ _OK, _STALE, _NO_SAMPLE, _AHEAD = int(Health.OK), int(Health.STALE), int(Health.
 _CH, _BR = int(Input.CHASSIS), int(Input.BOOM_ROLL)
 _M_DEFAULT, _M_TRIGGERED, _M_FAILSAFE = (int(DamperMode.DEFAULT), int(DamperMode.TRIGGERED),
                                         int(DamperMode.FAILSAFE))
-_RATES = np.asarray(RATE_TABLE_NS_M, dtype=np.float64)  # rate_to_current's table
-_CURRENTS = np.asarray(CURRENT_TABLE_A, dtype=np.float64)
 
 
 class TickHealth(NamedTuple):
@@ -167,25 +163,16 @@ def _finish_numpy(rate: F, mode: Ints, failsafe: B, default_rate: F, default_cur
 
 def _finish_kernel(rate: F, mode: Ints, failsafe: B, default_rate: F, default_current: F, code: Ints,
                    prev_mode: Ints, prev_failsafe: B, raised_ticks: Ints, trigger_count: Ints,
-                   failsafe_count: Ints, ticks: int, rates_table: F,
-                   currents_table: F) -> tuple[bool, F, Ints, F, Ints, Ints, Ints, Ints, F]:
-    """_finish_numpy, rate_to_current included (numba's scalar np.interp gives numpy's bits);
-    first the check that every current is finite (False: nothing else computed)."""
+                   failsafe_count: Ints, ticks: int) -> tuple[bool, F, Ints, F, Ints, Ints, Ints, Ints, F]:
+    """_finish_numpy, the damper's own rate_to_current_one for the current; first the check
+    that every current is finite (False: nothing else computed)."""
     n = rate.shape[0]
     out_rate, out_mode, current, out_code = np.empty(n), np.empty(n, np.int64), np.empty(n), np.empty(n, np.int64)
     rt, tc, fc, duty = (np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.int64),
                         np.empty(n))
     for i in range(n):
         raised = mode[i] != _M_DEFAULT and not failsafe[i]
-        if raised:
-            r = rate[i]
-            if r != r:  # damper's _finite_or: NaN -> the passive end; then its clip
-                r = RATE_MIN_NS_M
-            r = r if r > RATE_MIN_NS_M else RATE_MIN_NS_M
-            r = r if r < RATE_MAX_NS_M else RATE_MAX_NS_M
-            c = np.interp(r, rates_table, currents_table)
-        else:
-            c = default_current[i]
+        c = rate_to_current_one(rate[i]) if raised else default_current[i]
         if not np.isfinite(c):
             return False, out_rate, out_mode, current, out_code, rt, tc, fc, duty
         c = c if c > CURRENT_MIN_A else CURRENT_MIN_A  # np.clip's max, then min
@@ -202,7 +189,7 @@ def _finish_kernel(rate: F, mode: Ints, failsafe: B, default_rate: F, default_cu
     return True, out_rate, out_mode, current, out_code, rt, tc, fc, duty
 
 
-_finish_compiled = Kernel(_finish_kernel)
+_finish_compiled = Kernel(_finish_kernel, uses=(rate_to_current_one,))
 
 
 def finish(backend: str, rate: F, mode: Ints, failsafe: B, default_rate: F, default_current: F,
@@ -214,7 +201,7 @@ def finish(backend: str, rate: F, mode: Ints, failsafe: B, default_rate: F, defa
     args = (rate, mode, failsafe, default_rate, default_current, code, prev_mode, prev_failsafe,
             raised_ticks, trigger_count, failsafe_count, ticks)
     if backend == 'compiled':
-        finite, *out = _finish_compiled(*args, _RATES, _CURRENTS)
+        finite, *out = _finish_compiled(*args)
         if finite:
             return Finished(*out)
     # the numpy path, and the compiled one's rare non-finite current (nan_to_num's repair)
